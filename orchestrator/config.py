@@ -1,0 +1,151 @@
+"""Small helpers to read and validate TOML tables with precise error messages.
+
+Every error names the dotted key and the expected form, and unknown keys get a
+"did you mean" suggestion. Nothing here executes code from the file.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from collections.abc import Iterable
+from difflib import get_close_matches
+from pathlib import Path
+from typing import Any
+
+from .errors import ConfigError
+
+MAX_CONFIG_BYTES = 4 * 1024 * 1024
+
+
+def load_toml(path: str | Path) -> dict[str, Any]:
+    """Parse a TOML file; missing files and syntax errors become :class:`ConfigError`."""
+    path = Path(path)
+    try:
+        data = path.read_bytes()
+    except OSError as e:
+        raise ConfigError(str(path), f"cannot read the file ({e.strerror})") from None
+    if len(data) > MAX_CONFIG_BYTES:
+        raise ConfigError(str(path), f"file larger than {MAX_CONFIG_BYTES} bytes")
+    try:
+        return tomllib.loads(data.decode("utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
+        raise ConfigError(str(path), f"invalid TOML ({e})") from None
+
+
+def join(where: str, key: str) -> str:
+    """Dotted path ``where.key``."""
+    return f"{where}.{key}" if where else key
+
+
+def check_keys(table: dict[str, Any], allowed: Iterable[str], where: str) -> None:
+    """Raise for the first key of ``table`` not in ``allowed``, suggesting the closest one."""
+    allowed = list(allowed)
+    for key in table:
+        if key not in allowed:
+            hint = get_close_matches(key, allowed, n=1, cutoff=0.6)
+            tip = f"; did you mean {hint[0]!r}?" if hint else f"; expected one of {', '.join(sorted(allowed))}"
+            raise ConfigError(join(where, key), f"unknown key{tip}")
+
+
+def table(data: dict[str, Any], key: str, where: str, required: bool = False) -> dict[str, Any]:
+    """The sub-table ``data[key]`` ({} if absent and not required)."""
+    if key not in data:
+        if required:
+            raise ConfigError(join(where, key), "missing required table")
+        return {}
+    value = data[key]
+    if not isinstance(value, dict):
+        raise ConfigError(join(where, key), f"expected a table, got {type(value).__name__}")
+    return value
+
+
+def number(data: dict[str, Any], key: str, where: str, default: float | None = None,
+           positive: bool = False, nonneg: bool = False) -> float:
+    """A finite float ``data[key]`` (ints accepted); ``default`` if absent (None: required)."""
+    if key not in data:
+        if default is None:
+            raise ConfigError(join(where, key), "missing required value (a number)")
+        return float(default)
+    return check_number(data[key], join(where, key), positive, nonneg)
+
+
+def check_number(value: Any, key: str, positive: bool = False, nonneg: bool = False) -> float:
+    """``value`` as a finite float, or :class:`ConfigError` naming ``key``."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(key, f"expected a number, got {value!r}")
+    value = float(value)
+    if not math.isfinite(value):
+        raise ConfigError(key, f"expected a finite number, got {value}")
+    if positive and value <= 0:
+        raise ConfigError(key, f"expected a value > 0, got {value:g}")
+    if nonneg and value < 0:
+        raise ConfigError(key, f"expected a value >= 0, got {value:g}")
+    return value
+
+
+def string(data: dict[str, Any], key: str, where: str, default: str | None = None,
+           choices: Iterable[str] | None = None) -> str:
+    """A string ``data[key]``, optionally one of ``choices``."""
+    if key not in data:
+        if default is None:
+            raise ConfigError(join(where, key), "missing required value (a string)")
+        return default
+    value = data[key]
+    if not isinstance(value, str):
+        raise ConfigError(join(where, key), f"expected a string, got {value!r}")
+    if choices is not None and value not in (choices := list(choices)):
+        hint = get_close_matches(value, choices, n=1)
+        tip = f"; did you mean {hint[0]!r}?" if hint else ""
+        raise ConfigError(join(where, key), f"expected one of {', '.join(choices)}, got {value!r}{tip}")
+    return value
+
+
+def string_list(data: dict[str, Any], key: str, where: str, default: list[str] | None = None) -> list[str]:
+    """A list of strings ``data[key]``."""
+    if key not in data:
+        if default is None:
+            raise ConfigError(join(where, key), "missing required value (a list of strings)")
+        return list(default)
+    value = data[key]
+    if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+        raise ConfigError(join(where, key), f"expected a list of strings, got {value!r}")
+    return list(value)
+
+
+def scalar(value: Any, key: str) -> float | int | bool | str:
+    """A parameter value: finite number, bool or string."""
+    if isinstance(value, (bool, str)):
+        return value
+    if isinstance(value, int):
+        return value
+    return check_number(value, key)
+
+
+def parse_override(text: str) -> tuple[list[str], Any]:
+    """``a.b.c=VALUE`` → (['a', 'b', 'c'], value) with VALUE read as a TOML value (or a bare string)."""
+    key, sep, raw = text.partition("=")
+    key = key.strip()
+    if not sep or not key:
+        raise ConfigError(text, "expected dotted.key=VALUE")
+    try:
+        value = tomllib.loads(f"v = {raw.strip()}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw.strip()
+    parts = [p for p in key.split(".")]
+    if any(not p for p in parts):
+        raise ConfigError(key, "empty component in dotted key")
+    return parts, value
+
+
+def apply_override(data: dict[str, Any], parts: list[str], value: Any) -> None:
+    """Set ``data[parts[0]]...[parts[-1]] = value``, creating tables as needed."""
+    node = data
+    for i, part in enumerate(parts[:-1]):
+        nxt = node.get(part)
+        if nxt is None:
+            nxt = node[part] = {}
+        if not isinstance(nxt, dict):
+            raise ConfigError(".".join(parts[:i + 1]), "is a value, not a table")
+        node = nxt
+    node[parts[-1]] = value

@@ -1,0 +1,261 @@
+"""Slave adapter: one FMI 2.0 co-simulation instance over fmpy.
+
+Two layers, as in fmpy: the checked layer (``instantiate``, ``set_parameters``,
+``initialize``, ...) goes through fmpy's ``FMU2Slave`` and turns every bad
+status into :class:`~orchestrator.errors.FmiCallError`; the hot path
+(``set_inputs``/``do_step``/``get_outputs``) calls the raw ctypes functions
+with preallocated buffers and checks the status itself. Value references come
+from the model description, never from code.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import shutil
+import tempfile
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from fmpy import read_model_description
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import (
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+    fmi2StepFinishedTYPE,
+)
+
+from .errors import FmiCallError, FmuLoadError
+from .safezip import extract_fmu
+
+_WARNING = 1
+
+
+@dataclass(frozen=True)
+class Variable:
+    """A model variable: name, value reference, type, causality, variability, start, unit."""
+
+    name: str
+    vr: int
+    type: str
+    causality: str
+    variability: str
+    start: str | None
+    unit: str | None
+    description: str | None
+
+
+class FmuModel:
+    """An FMU file read once: its model description and extracted binary.
+
+    Several :class:`SlaveAdapter` instances share one ``FmuModel``.
+    """
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+        if not self.path.is_file():
+            raise FmuLoadError(f"FMU not found: {self.path}")
+        try:
+            self.description = read_model_description(str(self.path))
+        except Exception as e:  # fmpy raises plain exceptions for corrupt archives
+            raise FmuLoadError(f"{self.path}: not a readable FMU ({e})") from e
+        if self.description.fmiVersion != "2.0" or self.description.coSimulation is None:
+            raise FmuLoadError(f"{self.path}: expected an FMI 2.0 co-simulation FMU")
+        self.variables = {
+            v.name: Variable(v.name, v.valueReference, v.type, v.causality, v.variability, v.start,
+                             v.unit or (v.declaredType.unit if v.declaredType is not None else None),
+                             v.description)
+            for v in self.description.modelVariables
+        }
+        self.identifier = self.description.coSimulation.modelIdentifier
+        self._dir = tempfile.mkdtemp(prefix=f"bogie_{self.identifier}_")
+        try:
+            extract_fmu(self.path, self._dir)
+        except Exception:
+            shutil.rmtree(self._dir, ignore_errors=True)
+            raise
+
+    @property
+    def directory(self) -> str:
+        """Directory the FMU is extracted to."""
+        return self._dir
+
+    def variable(self, name: str) -> Variable:
+        """The variable ``name``; raises :class:`FmuLoadError` with a suggestion if absent."""
+        try:
+            return self.variables[name]
+        except KeyError:
+            from difflib import get_close_matches
+
+            hint = get_close_matches(name, self.variables, n=1)
+            tip = f"; did you mean {hint[0]!r}?" if hint else ""
+            raise FmuLoadError(f"{self.path.name} has no variable {name!r}{tip}") from None
+
+    def names(self, causality: str) -> list[str]:
+        """Names of the variables with ``causality``, in value-reference order."""
+        return [v.name for v in sorted(self.variables.values(), key=lambda v: v.vr) if v.causality == causality]
+
+    def close(self) -> None:
+        """Remove the extracted files."""
+        shutil.rmtree(self._dir, ignore_errors=True)
+
+
+class SlaveAdapter:
+    """One instance of an FMU, stepped by the master."""
+
+    def __init__(self, model: FmuModel, name: str) -> None:
+        self.model = model
+        self.name = name
+        self.log: list[str] = []
+        self._fmu = FMU2Slave(guid=model.description.guid, unzipDirectory=model.directory,
+                              modelIdentifier=model.identifier, instanceName=name)
+        self._callbacks = self._make_callbacks()
+        self._raw = self._fmu._functions
+        self._component = None
+        self._in_refs = (ctypes.c_uint * 0)()
+        self._out_refs = (ctypes.c_uint * 0)()
+        self._in_buf: np.ndarray = np.zeros(0)
+        self._out_buf: np.ndarray = np.zeros(0)
+        self.time = 0.0
+
+    # -- logging -----------------------------------------------------------------------
+    def _make_callbacks(self) -> fmi2CallbackFunctions:
+        from fmpy import calloc, free
+        from fmpy.logging import addLoggerProxy
+
+        def logger(env, instance, status, category, message):  # noqa: ARG001
+            text = message.decode("utf-8", "replace") if message else ""
+            self.log.append(text)
+            del self.log[:-200]
+
+        callbacks = fmi2CallbackFunctions()
+        callbacks.logger = fmi2CallbackLoggerTYPE(logger)
+        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        callbacks.stepFinished = fmi2StepFinishedTYPE()
+        addLoggerProxy(ctypes.byref(callbacks))
+        return callbacks
+
+    def _fail(self, function: str, status: int) -> FmiCallError:
+        return FmiCallError(self.name, function, status, self.time, self.log)
+
+    def _checked(self, function: str, call, *args):
+        try:
+            return call(*args)
+        except FMICallException as e:
+            raise self._fail(function, e.status) from None
+
+    # -- life cycle ----------------------------------------------------------------------
+    def instantiate(self) -> None:
+        """fmi2Instantiate with our logger; raises if the FMU refuses."""
+        try:
+            self._fmu.instantiate(callbacks=self._callbacks, loggingOn=False)
+        except Exception as e:
+            raise FmiCallError(self.name, "fmi2Instantiate", 3, None, [*self.log, str(e)]) from None
+        self._component = self._fmu.component
+
+    def setup(self, start_time: float, stop_time: float | None = None) -> None:
+        """fmi2SetupExperiment."""
+        self.time = start_time
+        self._checked("fmi2SetupExperiment", self._fmu.setupExperiment, None, start_time, stop_time)
+
+    def enter_initialization(self) -> None:
+        """fmi2EnterInitializationMode."""
+        self._checked("fmi2EnterInitializationMode", self._fmu.enterInitializationMode)
+
+    def exit_initialization(self) -> None:
+        """fmi2ExitInitializationMode."""
+        self._checked("fmi2ExitInitializationMode", self._fmu.exitInitializationMode)
+
+    def terminate(self) -> None:
+        """fmi2Terminate."""
+        self._checked("fmi2Terminate", self._fmu.terminate)
+
+    def reset(self) -> None:
+        """fmi2Reset: back to the state after instantiation."""
+        self._checked("fmi2Reset", self._fmu.reset)
+
+    def free(self) -> None:
+        """fmi2FreeInstance (idempotent)."""
+        if self._component is not None:
+            self._fmu.freeInstance()
+            self._component = None
+
+    # -- values --------------------------------------------------------------------------
+    def set_values(self, values: dict[str, float | int | bool | str]) -> None:
+        """Set variables by name (any type), batched per type."""
+        groups: dict[str, tuple[list[int], list]] = {}
+        for name, value in values.items():
+            var = self.model.variable(name)
+            refs, vals = groups.setdefault(var.type, ([], []))
+            refs.append(var.vr)
+            vals.append(value)
+        setters = {"Real": self._fmu.setReal, "Integer": self._fmu.setInteger,
+                   "Boolean": self._fmu.setBoolean, "String": self._fmu.setString}
+        for typ, (refs, vals) in groups.items():
+            if typ == "String":
+                vals = [str(v).encode() for v in vals]
+            self._checked(f"fmi2Set{typ}", setters[typ], refs, vals)
+
+    def get_reals(self, names: Sequence[str]) -> list[float]:
+        """Get Real variables by name (checked layer)."""
+        refs = [self.model.variable(n).vr for n in names]
+        return list(self._checked("fmi2GetReal", self._fmu.getReal, refs))
+
+    # -- hot path ---------------------------------------------------------------------------
+    def bind(self, inputs: Sequence[str], outputs: Sequence[str], out_buffer: np.ndarray) -> np.ndarray:
+        """Precompute value references; outputs are written straight into ``out_buffer``.
+
+        Returns this instance's input buffer, which the master fills before each step.
+        """
+        self._in_refs = (ctypes.c_uint * len(inputs))(*[self.model.variable(n).vr for n in inputs])
+        self._out_refs = (ctypes.c_uint * len(outputs))(*[self.model.variable(n).vr for n in outputs])
+        self._in_buf = np.zeros(len(inputs))
+        if out_buffer.dtype != np.float64 or not out_buffer.flags.c_contiguous or len(out_buffer) != len(outputs):
+            raise ValueError("output buffer must be a contiguous float64 array of the output count")
+        self._out_buf = out_buffer
+        self._in_ptr = self._in_buf.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
+        self._out_ptr = out_buffer.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
+        self._n_in, self._n_out = len(inputs), len(outputs)
+        self._set_real = self._raw["fmi2SetReal"]
+        self._get_real = self._raw["fmi2GetReal"]
+        self._do_step = self._raw["fmi2DoStep"]
+        return self._in_buf
+
+    def set_inputs(self) -> None:
+        """fmi2SetReal of the bound inputs from the input buffer."""
+        if self._n_in:
+            status = self._set_real(self._component, self._in_refs, self._n_in, self._in_ptr)
+            if status > _WARNING:
+                raise self._fail("fmi2SetReal", status)
+
+    def get_outputs(self) -> None:
+        """fmi2GetReal of the bound outputs into the output buffer."""
+        if self._n_out:
+            status = self._get_real(self._component, self._out_refs, self._n_out, self._out_ptr)
+            if status > _WARNING:
+                raise self._fail("fmi2GetReal", status)
+
+    def do_step(self, t: float, h: float) -> None:
+        """fmi2DoStep from t by h (s)."""
+        self.time = t
+        status = self._do_step(self._component, t, h, 1)
+        if status > _WARNING:
+            raise self._fail("fmi2DoStep", status)
+
+    # -- FMU state ------------------------------------------------------------------------------
+    def save_state(self):
+        """fmi2GetFMUstate (for retries)."""
+        return self._checked("fmi2GetFMUstate", self._fmu.getFMUstate)
+
+    def restore_state(self, state) -> None:
+        """fmi2SetFMUstate."""
+        self._checked("fmi2SetFMUstate", self._fmu.setFMUstate, state)
+
+    def free_state(self, state) -> None:
+        """fmi2FreeFMUstate."""
+        self._checked("fmi2FreeFMUstate", self._fmu.freeFMUstate, state)

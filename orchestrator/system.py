@@ -1,0 +1,235 @@
+"""System description as data: FMU instances, parameters, connections, step, algorithm.
+
+A system is read from a TOML table (see ``scenarios/*.toml`` and the README).
+Connections join an output to an input by ``"<instance>.<variable>"``; when
+both ends have the derivative variables ``der(x)`` and ``der(x,2)`` (FMI
+structured naming), the whole chain is connected, which is how kinematic
+Taylor triples and force rates travel.
+"""
+
+from __future__ import annotations
+
+import fnmatch
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from . import config as C
+from .errors import ConfigError
+
+ALGORITHMS = ("jacobi", "gauss-seidel")
+MAX_DER_ORDER = 2
+
+
+def der_name(name: str, order: int) -> str:
+    """FMI structured name of the ``order``-th derivative of ``name``."""
+    return name if order == 0 else (f"der({name})" if order == 1 else f"der({name},{order})")
+
+
+@dataclass
+class Instance:
+    """One FMU instance: its name, FMU file, parameter values and input start values."""
+
+    name: str
+    fmu: Path
+    parameters: dict[str, Any] = field(default_factory=dict)
+    inputs: dict[str, float] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Connection:
+    """Output ``src`` = (instance, variable) feeds input ``dst``; ``chain`` also connects derivatives."""
+
+    src: tuple[str, str]
+    dst: tuple[str, str]
+    chain: bool = True
+
+
+@dataclass
+class Manipulator:
+    """A scheduled change of unconnected inputs matching ``target`` ("instance.variable" glob)."""
+
+    kind: str  # "ramp" or "step"
+    target: str
+    start: float  # s
+    duration: float  # s (0 for a step)
+    from_value: float
+    to_value: float
+
+    def value(self, t: float) -> float | None:
+        """The commanded value at t (s), or None before ``start``."""
+        if t < self.start:
+            return None
+        if self.kind == "step" or self.duration <= 0 or t >= self.start + self.duration:
+            return self.to_value
+        return self.from_value + (self.to_value - self.from_value) * (t - self.start) / self.duration
+
+
+@dataclass
+class System:
+    """Everything the master needs to run a co-simulation."""
+
+    instances: dict[str, Instance]
+    connections: list[Connection]
+    step: float
+    stop: float
+    start: float = 0.0
+    algorithm: str = "gauss-seidel"
+    order: list[str] = field(default_factory=list)
+    output_interval: float | None = None
+    record: list[str] = field(default_factory=lambda: ["*"])
+    manipulators: list[Manipulator] = field(default_factory=list)
+    shared_parameters: dict[str, Any] = field(default_factory=dict)  # to every instance that has them
+    shared_inputs: dict[str, float] = field(default_factory=dict)  # start values of unconnected inputs
+    name: str = "system"
+    description: str = ""
+
+    @property
+    def steps(self) -> int:
+        """Number of macro steps from start to stop."""
+        return round((self.stop - self.start) / self.step)
+
+    @property
+    def decimation(self) -> int:
+        """Record every n-th macro step."""
+        return 1 if self.output_interval is None else round(self.output_interval / self.step)
+
+    def validate(self) -> None:
+        """Check step, stop, interval and order; raises :class:`ConfigError`."""
+        if not self.step > 0:
+            raise ConfigError("simulation.step", f"expected a step > 0 s, got {self.step:g}")
+        if not self.stop > self.start:
+            raise ConfigError("simulation.stop", f"expected stop > start = {self.start:g} s, got {self.stop:g}")
+        if self.step > self.stop - self.start:
+            raise ConfigError("simulation.step", f"step {self.step:g} s is longer than the run "
+                                                 f"({self.stop - self.start:g} s)")
+        n = (self.stop - self.start) / self.step
+        if abs(n - round(n)) > 1e-9 * max(1.0, n):
+            raise ConfigError("simulation.stop", f"the run ({self.stop - self.start:g} s) is not a whole "
+                                                 f"number of steps of {self.step:g} s")
+        if self.output_interval is not None:
+            m = self.output_interval / self.step
+            if self.output_interval <= 0 or abs(m - round(m)) > 1e-9 * max(1.0, m) or round(m) < 1:
+                raise ConfigError("output.interval", f"{self.output_interval:g} s is not a positive multiple "
+                                                     f"of the step {self.step:g} s")
+        if self.algorithm not in ALGORITHMS:
+            raise ConfigError("simulation.algorithm", f"expected one of {', '.join(ALGORITHMS)}, "
+                                                      f"got {self.algorithm!r}")
+        names = set(self.instances)
+        for name in self.order:
+            if name not in names:
+                raise ConfigError("simulation.order", f"unknown instance {name!r}")
+        if self.order and sorted(self.order) != sorted(names):
+            missing = sorted(names - set(self.order))
+            raise ConfigError("simulation.order", f"must list every instance once; missing {missing}")
+        for c in self.connections:
+            for end, (inst, _) in (("from", c.src), ("to", c.dst)):
+                if inst not in names:
+                    raise ConfigError(f"connections.{end}", f"unknown instance {inst!r}")
+
+    def execution_order(self) -> list[str]:
+        """Instances in stepping order (``order`` or declaration order)."""
+        return list(self.order) if self.order else list(self.instances)
+
+    def recorded(self, name: str) -> bool:
+        """True if the variable "instance.variable" matches a ``record`` pattern."""
+        return any(fnmatch.fnmatchcase(name, pattern) for pattern in self.record)
+
+
+_TOP_KEYS = ("name", "description", "simulation", "output", "fmus", "parameters", "inputs", "instances",
+             "connections", "manipulators")
+_SIM_KEYS = ("start", "stop", "step", "algorithm", "order")
+
+
+def _split(ref: Any, key: str) -> tuple[str, str]:
+    if not isinstance(ref, str) or "." not in ref:
+        raise ConfigError(key, f"expected \"<instance>.<variable>\", got {ref!r}")
+    inst, var = ref.split(".", 1)
+    return inst, var
+
+
+def resolve_fmu(ref: str, base: Path, aliases: dict[str, str], fmu_dir: Path | None) -> Path:
+    """Path of an FMU given as an alias, a model name in ``fmu_dir``, or a path relative to ``base``."""
+    ref = aliases.get(ref, ref)
+    if not ref.endswith(".fmu") and fmu_dir is not None:
+        return fmu_dir / f"{ref}.fmu"
+    path = Path(ref)
+    return path if path.is_absolute() else (base / path)
+
+
+def system_from_dict(data: dict[str, Any], base: Path, fmu_dir: Path | None = None) -> System:
+    """Build and validate a :class:`System` from a parsed TOML table.
+
+    ``base`` is the directory relative FMU paths refer to; ``fmu_dir`` holds the
+    FMUs named by model identifier (``fmu = "WheelRail"``).
+    """
+    C.check_keys(data, _TOP_KEYS, "")
+    sim = C.table(data, "simulation", "", required=True)
+    C.check_keys(sim, _SIM_KEYS, "simulation")
+    out = C.table(data, "output", "")
+    C.check_keys(out, ("interval", "variables"), "output")
+    aliases = {k: C.string(C.table(data, "fmus", ""), k, "fmus") for k in C.table(data, "fmus", "")}
+    shared = {k: C.scalar(v, f"parameters.{k}") for k, v in C.table(data, "parameters", "").items()}
+    shared_inputs = {k: C.check_number(v, f"inputs.{k}") for k, v in C.table(data, "inputs", "").items()}
+
+    instances: dict[str, Instance] = {}
+    for name, spec in C.table(data, "instances", "", required=True).items():
+        where = f"instances.{name}"
+        if not isinstance(spec, dict):
+            raise ConfigError(where, "expected a table with 'fmu' and optional 'parameters', 'inputs'")
+        C.check_keys(spec, ("fmu", "parameters", "inputs"), where)
+        fmu = resolve_fmu(C.string(spec, "fmu", where), base, aliases, fmu_dir)
+        params = {k: C.scalar(v, f"{where}.parameters.{k}") for k, v in C.table(spec, "parameters", where).items()}
+        inputs = {k: C.check_number(v, f"{where}.inputs.{k}") for k, v in C.table(spec, "inputs", where).items()}
+        instances[name] = Instance(name, fmu, params, inputs)
+    if not instances:
+        raise ConfigError("instances", "at least one instance is required")
+
+    connections = []
+    raw = data.get("connections", [])
+    if not isinstance(raw, list):
+        raise ConfigError("connections", "expected an array of tables [[connections]]")
+    for k, c in enumerate(raw):
+        where = f"connections[{k}]"
+        if not isinstance(c, dict):
+            raise ConfigError(where, "expected a table with 'from' and 'to'")
+        C.check_keys(c, ("from", "to", "chain"), where)
+        chain = c.get("chain", True)
+        if not isinstance(chain, bool):
+            raise ConfigError(f"{where}.chain", f"expected true or false, got {chain!r}")
+        connections.append(Connection(_split(c.get("from"), f"{where}.from"),
+                                      _split(c.get("to"), f"{where}.to"), chain))
+
+    manipulators = []
+    raw = data.get("manipulators", [])
+    if not isinstance(raw, list):
+        raise ConfigError("manipulators", "expected an array of tables [[manipulators]]")
+    for k, m in enumerate(raw):
+        where = f"manipulators[{k}]"
+        if not isinstance(m, dict):
+            raise ConfigError(where, "expected a table")
+        C.check_keys(m, ("type", "target", "start", "duration", "from_value", "to_value"), where)
+        kind = C.string(m, "type", where, choices=("ramp", "step"))
+        manipulators.append(Manipulator(
+            kind, C.string(m, "target", where), C.number(m, "start", where, 0.0, nonneg=True),
+            C.number(m, "duration", where, 0.0, nonneg=True),
+            C.number(m, "from_value", where, 0.0), C.number(m, "to_value", where)))
+
+    system = System(
+        instances=instances,
+        connections=connections,
+        step=C.number(sim, "step", "simulation", positive=True),
+        stop=C.number(sim, "stop", "simulation", positive=True),
+        start=C.number(sim, "start", "simulation", 0.0, nonneg=True),
+        algorithm=C.string(sim, "algorithm", "simulation", "gauss-seidel", ALGORITHMS),
+        order=C.string_list(sim, "order", "simulation", []),
+        output_interval=C.number(out, "interval", "output", positive=True) if "interval" in out else None,
+        record=C.string_list(out, "variables", "output", ["*"]),
+        manipulators=manipulators,
+        shared_parameters=shared,
+        shared_inputs=shared_inputs,
+        name=C.string(data, "name", "", "system"),
+        description=C.string(data, "description", "", ""),
+    )
+    system.validate()
+    return system

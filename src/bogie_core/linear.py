@@ -1,0 +1,152 @@
+"""Linear stability analysis (MODEL.md §7): eigenvalues, modes, root locus,
+critical speed and hunting frequency.
+
+Pure functions of a :class:`~bogie_core.multibody.Model` and a speed, in the
+style of python-control: linearise (the model's M, C(v), K) → eigenvalues.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq
+
+from .errors import StabilityRangeError
+from .multibody import Model
+from .parameters import V_MIN, BogieParams, check_speed
+
+#: Imaginary part (rad/s) below which an eigenvalue counts as non-oscillatory.
+OSCILLATORY_MIN = 1e-3 * 2 * math.pi
+
+
+@dataclass(frozen=True)
+class Mode:
+    """One eigenvalue with its frequency (Hz), damping ratio and body shares."""
+
+    eigenvalue: complex
+    frequency_hz: float
+    damping_ratio: float
+    shares: dict[str, float]  # kinetic-energy share of each body, sums to 1
+    shape: np.ndarray  # complex mode shape of the coordinates q, largest entry 1
+
+    @property
+    def dominant_body(self) -> str:
+        """The body with the largest kinetic-energy share."""
+        return max(self.shares, key=self.shares.get)
+
+    @property
+    def label(self) -> str:
+        """A name for the mode: 'bogie hunting', 'wheelset hunting', 'frame lateral', ..."""
+        wheelsets = sum(s for b, s in self.shares.items() if b.startswith("wheelset"))
+        dom = self.dominant_body
+        if dom.startswith("wheelset"):
+            return "bogie hunting" if "frame" in self.shares and wheelsets < 0.9 else "wheelset hunting"
+        if dom == "frame":
+            return "frame lateral" if self._lateral_fraction("frame") >= 0.5 else "frame yaw"
+        return f"{dom} mode"
+
+    def _lateral_fraction(self, body: str) -> float:
+        return self._coord_share.get(f"{body}.y", 0.0) / max(self.shares.get(body, 0.0), 1e-300)
+
+    _coord_share: dict[str, float] = None  # type: ignore[assignment]
+
+
+def eigenvalues(model: Model, v: float) -> np.ndarray:
+    """All eigenvalues (1/s) of the linear model at speed v (m/s), sorted by real part."""
+    lam = np.linalg.eigvals(model.state_matrix(check_speed(v)))
+    return lam[np.argsort(-lam.real)]
+
+
+def modes(model: Model, v: float) -> list[Mode]:
+    """Modes (one per conjugate pair, Im λ ≥ 0) at speed v, least damped first."""
+    A = model.state_matrix(check_speed(v))
+    lam, vec = np.linalg.eig(A)
+    n = model.n
+    masses = np.diag(model.M)
+    out: list[Mode] = []
+    for k in np.argsort(-lam.real):
+        l_k = lam[k]
+        if l_k.imag < -OSCILLATORY_MIN:
+            continue
+        q = vec[:n, k]
+        energy = masses * np.abs(l_k * q) ** 2 if abs(l_k) > 0 else masses * np.abs(q) ** 2
+        total = energy.sum() or 1.0
+        coord = {name: float(e / total) for name, e in zip(model.dof_names, energy)}
+        shares: dict[str, float] = {}
+        for name, s in coord.items():
+            body = name.rsplit(".", 1)[0]
+            shares[body] = shares.get(body, 0.0) + s
+        scale = q[np.argmax(np.abs(q))]
+        mode = Mode(complex(l_k), abs(l_k.imag) / (2 * math.pi),
+                    float(-l_k.real / abs(l_k)) if abs(l_k) > 0 else 1.0,
+                    shares, q / scale if scale != 0 else q)
+        object.__setattr__(mode, "_coord_share", coord)
+        out.append(mode)
+    return out
+
+
+def least_damped_oscillatory(model: Model, v: float, f_max_hz: float = math.inf) -> Mode:
+    """The oscillatory mode with the largest real part at speed v (below f_max_hz)."""
+    for m in modes(model, v):
+        if m.eigenvalue.imag > OSCILLATORY_MIN and m.frequency_hz <= f_max_hz:
+            return m
+    raise ValueError(f"no oscillatory mode at v = {v} m/s")
+
+
+def max_real_part(model: Model, v: float) -> float:
+    """Largest real part of the eigenvalues at speed v, 1/s."""
+    return float(eigenvalues(model, v)[0].real)
+
+
+def root_locus(model: Model, speeds: np.ndarray) -> np.ndarray:
+    """Eigenvalues at every speed: array (len(speeds), 2n), each row sorted by real part."""
+    return np.array([eigenvalues(model, v) for v in speeds])
+
+
+@dataclass(frozen=True)
+class CriticalSpeed:
+    """Result of :func:`critical_speed`. ``speed`` is None when stable up to ``v_max``."""
+
+    speed: float | None  # m/s
+    v_max: float  # m/s, upper end of the search
+    mode: Mode | None  # the mode that becomes unstable, at the critical speed
+
+    @property
+    def speed_kmh(self) -> float | None:
+        """Critical speed in km/h (None when stable over the range)."""
+        return None if self.speed is None else self.speed * 3.6
+
+
+def critical_speed(model: Model, v_max: float, v_min: float = V_MIN, n_grid: int = 60,
+                   xtol: float = 1e-6) -> CriticalSpeed:
+    """Lowest speed in [v_min, v_max] (m/s) where max Re λ crosses zero upwards.
+
+    Brackets the crossing on a grid of ``n_grid`` speeds, then refines it with
+    Brent's method to ``xtol`` m/s. If the model is already unstable at
+    ``v_min`` the critical speed is ``v_min``.
+    """
+    check_speed(v_min)
+    if not v_max > v_min:
+        raise StabilityRangeError(f"v_max = {v_max} m/s must exceed v_min = {v_min} m/s")
+    grid = np.linspace(v_min, v_max, n_grid)
+    growth = [max_real_part(model, v) for v in grid]
+    if growth[0] > 0:
+        return CriticalSpeed(v_min, v_max, modes(model, v_min)[0])
+    for (v0, g0), (v1, g1) in zip(zip(grid, growth), zip(grid[1:], growth[1:])):
+        if g0 <= 0 < g1:
+            vc = brentq(lambda v: max_real_part(model, v), v0, v1, xtol=xtol)
+            return CriticalSpeed(vc, v_max, modes(model, vc)[0])
+    return CriticalSpeed(None, v_max, None)
+
+
+def klingel_wavelength(p: BogieParams, bogie: bool = False) -> float:
+    """Klingel's kinematic wavelength (m): free wheelset, or rigid bogie if ``bogie``."""
+    lam = 2 * math.pi * math.sqrt(p.r_0 * p.l_0 / p.lambda_e)
+    return lam * math.sqrt(1 + p.b**2 / p.l_0**2) if bogie else lam
+
+
+def klingel_frequency(p: BogieParams, v: float, bogie: bool = False) -> float:
+    """Kinematic hunting frequency v/λ (Hz) at speed v (m/s)."""
+    return v / klingel_wavelength(p, bogie)

@@ -1,0 +1,197 @@
+"""Parameter objects of the bogie model (MODEL.md §2, §5), in SI units.
+
+All objects are frozen dataclasses that validate themselves on construction and
+raise :class:`~bogie_core.errors.ParameterError` naming the bad field.
+Distances are stored as the half values used by the equations: ``b`` is half the
+wheel base (2b = 2.5 m), ``l_0``, ``l_1``, ``l_2`` are half the lateral spacings.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields, replace
+from typing import Any, Literal
+
+from .errors import ParameterError, SpeedError
+
+#: Gravitational acceleration, m/s².
+G = 9.81
+#: Lowest running speed accepted by the creep model, m/s.
+V_MIN = 1.0
+
+# Validation rules per field: "pos" (> 0), "nonneg" (>= 0), "any" (finite, any sign).
+_Rule = Literal["pos", "nonneg", "any"]
+
+
+def param(default: float, unit: str, doc: str, rule: _Rule = "pos") -> Any:
+    """A dataclass field carrying its unit, description and validation rule."""
+    return field(default=default, metadata={"unit": unit, "doc": doc, "rule": rule})
+
+
+def describe(cls: type) -> dict[str, tuple[str, str]]:
+    """{field: (unit, description)} of a parameter dataclass."""
+    return {f.name: (f.metadata.get("unit", ""), f.metadata.get("doc", "")) for f in fields(cls)}
+
+
+def _check(obj: Any) -> None:
+    for f in fields(obj):
+        rule = f.metadata.get("rule")
+        if rule is None:
+            continue
+        value = getattr(obj, f.name)
+        unit = f.metadata.get("unit", "")
+        where = f" in {unit}" if unit else ""
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ParameterError(f.name, value, f"a number{where}")
+        if not math.isfinite(value):
+            raise ParameterError(f.name, value, f"a finite number{where}")
+        if rule == "pos" and value <= 0:
+            raise ParameterError(f.name, value, f"a value > 0{where}")
+        if rule == "nonneg" and value < 0:
+            raise ParameterError(f.name, value, f"a value >= 0{where}")
+
+
+def check_speed(v: float) -> float:
+    """Return ``v`` (m/s) if the creep model holds there, else raise :class:`SpeedError`."""
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        raise SpeedError("v", v, "a finite speed in m/s")
+    if v < V_MIN:
+        raise SpeedError("v", v, f"a speed >= {V_MIN} m/s (linear creep is meaningless below)")
+    return float(v)
+
+
+@dataclass(frozen=True)
+class BogieParams:
+    """Table 1 of the paper (MODEL.md §2), SI units, half distances.
+
+    ``k_gpsi`` is the only stiffness allowed to be negative (it is, by default):
+    the gravitational angular stiffness destabilises the wheelset yaw.
+    """
+
+    m_w: float = param(3085.0, "kg", "wheelset mass")
+    I_w: float = param(2024.0, "kg.m2", "wheelset yaw inertia")
+    m_f: float = param(7186.0, "kg", "frame mass incl. the non-flexible part of the drives")
+    I_f: float = param(9751.0, "kg.m2", "frame yaw inertia incl. the non-flexible part of the drives")
+    k_px: float = param(40e6, "N/m", "primary longitudinal stiffness per axle")
+    k_py: float = param(6e6, "N/m", "primary lateral stiffness per axle")
+    c_px: float = param(0.0, "N.s/m", "primary longitudinal damping per axle", "nonneg")
+    c_py: float = param(0.0, "N.s/m", "primary lateral damping per axle", "nonneg")
+    k_sx: float = param(0.8e6, "N/m", "secondary longitudinal stiffness per bogie", "nonneg")
+    k_sy: float = param(0.8e6, "N/m", "secondary lateral stiffness per bogie", "nonneg")
+    c_sx: float = param(1.0e6, "N.s/m", "secondary longitudinal damping per bogie", "nonneg")
+    c_sy: float = param(60e3, "N.s/m", "secondary lateral damping per bogie", "nonneg")
+    b: float = param(1.25, "m", "half wheel base (2b = 2.5 m)")
+    l_0: float = param(0.7465, "m", "half distance of the contact points (2l_0 = 1.493 m)")
+    l_1: float = param(1.1, "m", "half lateral spacing of the primary springs")
+    l_2: float = param(1.1, "m", "half lateral spacing of the secondary springs")
+    r_0: float = param(0.625, "m", "rolling radius")
+    lambda_e: float = param(0.15, "1", "equivalent conicity", "nonneg")
+    f_xi: float = param(8.624e6, "N", "longitudinal creep coefficient per wheel")
+    f_eta: float = param(8.144e6, "N", "lateral creep coefficient per wheel")
+    k_gy: float = param(41.4e3, "N/m", "gravitational stiffness", "nonneg")
+    k_gpsi: float = param(-23e3, "N.m/rad", "gravitational angular stiffness (may be negative)", "any")
+    k_r: float = param(50e6, "N/m", "flange contact stiffness")
+    delta: float = param(0.008, "m", "flange clearance (assumption)", "nonneg")
+    c_r: float = param(0.0, "N.s/m", "flange contact damping (assumption)", "nonneg")
+    P_0: float = param(21e3 * G, "N", "static axle load (21 t)")
+
+    def __post_init__(self) -> None:
+        _check(self)
+
+    def with_(self, **changes: float) -> BogieParams:
+        """A copy with some fields changed (validated again)."""
+        return replace(self, **changes)
+
+
+@dataclass(frozen=True)
+class ModalDrive:
+    """Drive unit in the modal parameterisation of MODEL.md §5a.
+
+    ``f_y`` is the suspension frequency (Hz), ``xi_y`` the damping ratio; the
+    lateral and yaw stiffness and damping follow from eq. (4).
+    """
+
+    f_y: float = param(3.0, "Hz", "drive suspension frequency")
+    xi_y: float = param(0.3, "1", "drive suspension damping ratio", "nonneg")
+    m_d: float = param(1765.0, "kg", "mass of the flexibly suspended part of the drive")
+    I_d: float = param(1019.0, "kg.m2", "yaw inertia of the flexibly suspended part of the drive")
+
+    def __post_init__(self) -> None:
+        _check(self)
+
+    @property
+    def omega(self) -> float:
+        """Suspension circular frequency 2π f_y, rad/s."""
+        return 2.0 * math.pi * self.f_y
+
+    @property
+    def k_y(self) -> float:
+        """Lateral suspension stiffness (2π f_y)² m_d, N/m."""
+        return self.omega**2 * self.m_d
+
+    @property
+    def c_y(self) -> float:
+        """Lateral suspension damping 2 ξ_y m_d 2π f_y, N s/m."""
+        return 2.0 * self.xi_y * self.m_d * self.omega
+
+    @property
+    def k_psi(self) -> float:
+        """Yaw suspension stiffness (2π f_y)² I_d, N m/rad."""
+        return self.omega**2 * self.I_d
+
+    @property
+    def c_psi(self) -> float:
+        """Yaw suspension damping 2 ξ_y I_d 2π f_y, N m s/rad."""
+        return 2.0 * self.xi_y * self.I_d * self.omega
+
+
+@dataclass(frozen=True)
+class PhysicalDrive:
+    """Drive unit in the physical parameterisation of MODEL.md §5b (Table 2).
+
+    Positions along the drive axis are measured from the rubber joint J towards
+    the swing rods S: rods at ``l``, damper at ``l_1``, centre of mass at ``l_2``,
+    hollow-shaft coupling (the axle) at ``l_3``. ``sigma`` = +1 puts S ahead of J.
+    ``h`` = 0 is the non-elastic connection (drive fixed to the frame).
+    """
+
+    h: float = param(0.47, "m", "swing-rod length (0: non-elastic connection)", "nonneg")
+    l: float = param(1.7655, "m", "rubber joint J to the swing rods S")
+    l_1: float = param(1.384, "m", "rubber joint J to the lateral damper", "nonneg")
+    l_2: float = param(1.078, "m", "rubber joint J to the centre of mass")
+    l_3: float = param(0.612, "m", "rubber joint J to the hollow-shaft coupling (the axle)", "nonneg")
+    k_c: float = param(0.34e6, "N/m", "lateral stiffness of the hollow-shaft coupling", "nonneg")
+    c_y: float = param(40e3, "N.s/m", "lateral damper", "nonneg")
+    m_d: float = param(4000.0, "kg", "mass of the flexibly suspended part of the drive")
+    I_d: float = param(1070.0, "kg.m2", "yaw inertia of the flexibly suspended part of the drive")
+    k_j: float = param(1e8, "N/m", "lateral stiffness of the rubber joint J (assumption)")
+    sigma: int = field(default=1, metadata={"unit": "1", "doc": "+1: swing rods ahead of the joint, -1: behind"})
+
+    def __post_init__(self) -> None:
+        _check(self)
+        if self.sigma not in (1, -1):
+            raise ParameterError("sigma", self.sigma, "+1 or -1")
+
+    @property
+    def rigid(self) -> bool:
+        """True for h = 0: the non-elastic connection."""
+        return self.h == 0.0
+
+    @property
+    def k_h(self) -> float:
+        """Pendulum stiffness of the swing rods m_d g (l_2/l) / h, N/m (inf for h = 0)."""
+        return math.inf if self.rigid else self.m_d * G * (self.l_2 / self.l) / self.h
+
+    def offset(self, l_p: float) -> float:
+        """Longitudinal offset of the point at distance ``l_p`` from J, from the axle, m."""
+        return self.sigma * (l_p - self.l_3)
+
+
+#: Table 2 presets.
+DRIVE_PRESETS: dict[str, PhysicalDrive] = {
+    "A": PhysicalDrive(),
+    "B": PhysicalDrive(h=0.485, l=1.812, l_1=1.622, l_2=0.808, l_3=1.2,
+                       k_c=0.34e6, c_y=40e3, m_d=4146.0, I_d=683.0),
+}
+
+Drive = ModalDrive | PhysicalDrive

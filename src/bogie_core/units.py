@@ -1,0 +1,417 @@
+"""The three co-simulation units of the bogie, as pure-numpy steppers.
+
+Each unit integrates its own bodies (one row block of the monolithic model,
+:mod:`bogie_core.partition`) and exchanges with its neighbours:
+
+* kinematics as Taylor triples (value, first and second time derivative) at
+  the step start: the neighbour's motion over the step is that quadratic;
+* forces as pairs (value, rate): linear over the step.
+
+The FMU slaves are thin wrappers around these classes, and tests call them
+directly to compare with the FMUs. Port vectors are flat sequences whose
+layout is given by each class's ``INPUTS``/``OUTPUTS`` names, which are the
+FMU variable names.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from .bogie import drive_elements, primary_elements, secondary_elements, wheelset_elements
+from .multibody import Body, ForceInput, Model
+from .parameters import V_MIN, BogieParams, Drive, check_speed
+from .partition import BlockStepper, Layout, Region, shift_inputs
+from .track import Track
+
+
+def kin(name: str) -> list[str]:
+    """Port names of a kinematic triple: ``name``, ``der(name)``, ``der(name,2)``."""
+    return [name, f"der({name})", f"der({name},2)"]
+
+
+def rate(name: str) -> list[str]:
+    """Port names of a force with its rate: ``name``, ``der(name)``."""
+    return [name, f"der({name})"]
+
+
+_DERIVED = {0: "", 1: "/s", 2: "/s2"}
+
+
+def split_der(name: str) -> tuple[str, int]:
+    """('x', k) for the structured names ``x``, ``der(x)`` and ``der(x,k)``."""
+    if name.startswith("der(") and name.endswith(")"):
+        inner = name[4:-1]
+        base, _, order = inner.partition(",")
+        return base, int(order) if order else 1
+    return name, 0
+
+
+def describe_port(name: str, docs: dict[str, tuple[str, str]]) -> tuple[str, str]:
+    """(unit, description) of a port, deriving both for ``der(...)`` names from ``docs``."""
+    base, k = split_der(name)
+    unit, doc = docs[base]
+    if k == 0:
+        return unit, doc
+    prefix = "time derivative of" if k == 1 else "second time derivative of"
+    return unit + _DERIVED[k], f"{prefix} {doc}"
+
+
+class _Basis:
+    """Builds output rows over a block's basis (see :mod:`bogie_core.partition`)."""
+
+    def __init__(self, model: Model, lay: Layout) -> None:
+        self.model, self.lay = model, lay
+
+    def e(self, part: str, i: int = 0) -> np.ndarray:
+        row = np.zeros(self.lay.n_basis)
+        row[self.lay.b(part).start + i] = 1.0
+        return row
+
+    def point(self, body_index: int, dx: float, order: int) -> np.ndarray:
+        """Lateral motion (order 0, 1, 2) of an own body's point dx ahead of its centre."""
+        part = ("q", "qd", "qdd")[order]
+        return self.e(part, 2 * body_index) + dx * self.e(part, 2 * body_index + 1)
+
+    def reaction(self, body: str, v: float) -> tuple[np.ndarray, np.ndarray]:
+        """Rows (2, n_basis) of the force/moment on ``body`` and of their rates."""
+        m, lay = self.model, self.lay
+        i = 2 * m._index[body]
+        K = m._K_all[i:i + 2]
+        C = m._C_all[i:i + 2] + m._C1_all[i:i + 2] / v
+        n = m.n
+        f = np.zeros((2, lay.n_basis))
+        df = np.zeros((2, lay.n_basis))
+        for target, (pos, vel) in ((f, (("q", "u"), ("qd", "ud"))), (df, (("qd", "ud"), ("qdd", "udd")))):
+            target[:, lay.b(pos[0])] -= K[:, :n]
+            target[:, lay.b(pos[1])] -= K[:, n:]
+            target[:, lay.b(vel[0])] -= C[:, :n]
+            target[:, lay.b(vel[1])] -= C[:, n:]
+        return f, df
+
+
+class _Unit:
+    """Common state handling around a :class:`BlockStepper`: state, inputs, outputs.
+
+    Subclasses define ``output_matrix`` and the map from their input vector
+    ``ext`` = [ports (INPUTS order), internal inputs, 1] to the stepper's x_in.
+    """
+
+    INPUTS: list[str] = []
+    OUTPUTS: list[str] = []
+    DOCS: dict[str, tuple[str, str]] = {}
+
+    def __init__(self, model: Model, input_map: np.ndarray) -> None:
+        self.model = model
+        self.lay = Layout(model.n, model.n_prescribed, 2 * len(model.forces))
+        self.basis = _Basis(model, self.lay)
+        self.stepper = BlockStepper(model, self.output_matrix, input_map)
+        self.out = np.zeros(len(self.OUTPUTS))
+        self.t = 0.0
+        self.events = 0
+
+    @property
+    def z(self) -> np.ndarray:
+        """State [q, q̇] of the unit's bodies."""
+        return self.stepper.z
+
+    def output_matrix(self, region: Region, v: float) -> np.ndarray:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def initial_state(self, y: float = 0.0, psi: float = 0.0, vy: float = 0.0, vpsi: float = 0.0) -> None:
+        """Set the initial displacement (m, rad) and rates (m/s, rad/s) of the unit's body."""
+        if self.model.n:
+            self.stepper.z[:] = (y, psi, vy, vpsi)
+        self.stepper.region = self.stepper.region_now()
+
+    def _set_ports(self, ports: Sequence[float]) -> None:
+        self.stepper.ext[:len(self.INPUTS)] = ports
+
+    def _advance(self, v: float, h: float) -> None:
+        self.out, events = self.stepper.step(v, h)
+        self.events += events
+        self.t += h
+
+    def state_dict(self) -> dict:
+        """Complete internal state as JSON-serialisable values."""
+        return {"vec": self.stepper.vec.tolist(), "region": list(self.stepper.region),
+                "out": self.out.tolist(), "t": self.t, "events": self.events}
+
+    def load_state(self, state: dict) -> None:
+        """Restore a state from :meth:`state_dict`."""
+        self.stepper.vec[:] = state["vec"]
+        self.stepper.region = tuple(int(r) for r in state["region"])
+        self.out = np.array(state["out"], dtype=float)
+        self.t = float(state["t"])
+        self.events = int(state["events"])
+
+
+def _input_map(lay: Layout, n_ext: int, pairs: list[tuple[int, int]]) -> np.ndarray:
+    """Selection matrix x_in[i] = ext[j] for (i, j) in pairs; the last entries (1) are joined."""
+    P = np.zeros((lay.n_in, n_ext))
+    for i, j in pairs:
+        P[i, j] = 1.0
+    P[-1, -1] = 1.0
+    return P
+
+
+class WheelsetUnit(_Unit):
+    """One wheelset on track (MODEL.md §3) with its primary suspension to the frame.
+
+    Inputs: running speed v (m/s), the frame's lateral displacement at the axle
+    (m) and its yaw (rad) as Taylor triples, and the lateral force of a drive
+    unit on the wheelset (N, with its rate). The track alignment at the axle,
+    s = x + ∫v dt, is sampled internally and follows the cubic Hermite
+    polynomial through its values and slopes at both ends of each step.
+    """
+
+    INPUTS = ["v", *kin("frame.y"), *kin("frame.psi"), *rate("F_drive")]
+    OUTPUTS = [*kin("y"), *kin("psi"), "H", "F_creep", "M_creep", "F_gravity", "M_gravity",
+               "F_flange", "y_track", "F_primary", "M_primary"]
+    DOCS = {
+        "v": ("m/s", "running speed"),
+        "frame.y": ("m", "lateral displacement of the frame at this axle"),
+        "frame.psi": ("rad", "yaw angle of the frame"),
+        "F_drive": ("N", "lateral force of the drive unit's hollow-shaft coupling on the wheelset"),
+        "y": ("m", "lateral displacement of the wheelset"),
+        "psi": ("rad", "yaw angle of the wheelset"),
+        "H": ("N", "track shift force H = -(F_creep + F_gravity + F_flange), positive to +y"),
+        "F_creep": ("N", "lateral creep force on the wheelset"),
+        "M_creep": ("N.m", "creep yaw moment on the wheelset"),
+        "F_gravity": ("N", "gravitational lateral force on the wheelset"),
+        "M_gravity": ("N.m", "gravitational yaw moment on the wheelset"),
+        "F_flange": ("N", "flange contact force on the wheelset"),
+        "y_track": ("m", "track alignment at the axle"),
+        "F_primary": ("N", "primary suspension lateral force on the frame at this axle"),
+        "M_primary": ("N.m", "primary suspension yaw moment on the frame"),
+    }
+
+    def __init__(self, p: BogieParams, x: float = 0.0, track: Track | None = None) -> None:
+        bodies, elements = wheelset_elements(p, "unit", x, "frame")
+        model = Model(bodies, elements, prescribed=[Body("rail_unit", x, 1, 1), Body("frame", x, 1, 1)],
+                      forces=[ForceInput("wheelset_unit", x, "drive")])
+        self.law = model.contacts[0].law
+        lay = Layout(model.n, model.n_prescribed, 2 * len(model.forces))
+        n_ports = len(self.INPUTS)
+        self._track_at = n_ports  # ext index of the 4 rail Taylor coefficients
+        pairs = [(lay.u(d).start + 2, 1 + d) for d in range(3)]  # frame.y
+        pairs += [(lay.u(d).start + 3, 4 + d) for d in range(3)]  # frame.psi
+        pairs += [(lay.f(0).start, 7), (lay.f(1).start, 8)]  # F_drive
+        pairs += [(lay.u(k).start, n_ports + k) for k in range(4)]  # rail.y
+        super().__init__(model, _input_map(lay, n_ports + 5, pairs))
+        self.p, self.x = p, x
+        self.track = track or Track()
+        self.s = x
+        self._track_now = self.track.derivatives(self.s)
+
+    def output_matrix(self, region: Region, v: float) -> np.ndarray:
+        b, law = self.basis, self.law
+        y_r = b.e("q", 0) - b.e("u", 0)
+        yd_r = b.e("qd", 0) - b.e("ud", 0)
+        psi, psid = b.e("q", 1), b.e("qd", 1)
+        F_c = -2 * law.f_eta / v * yd_r + 2 * law.f_eta * psi
+        M_c = -2 * law.f_xi * law.l_0 * (law.lambda_e / law.r_0 * y_r + law.l_0 / v * psid)
+        F_g, M_g = -law.k_gy * y_r, -law.k_gpsi * psi
+        side = region[0]
+        F_fl = (-law.k_r * y_r + side * law.k_r * law.delta * b.e("one") - law.c_r * yd_r
+                if side else np.zeros_like(y_r))
+        F_p, _ = b.reaction("frame", v)
+        return np.vstack([b.e("q", 0), b.e("qd", 0), b.e("qdd", 0), psi, psid, b.e("qdd", 1),
+                          -(F_c + F_g + F_fl), F_c, M_c, F_g, M_g, F_fl, b.e("u", 0), F_p[0], F_p[1]])
+
+    def _set_track(self, coefficients: tuple[float, float, float, float]) -> None:
+        self.stepper.ext[self._track_at:self._track_at + 4] = coefficients
+
+    def _track_exact(self, v: float) -> None:
+        """Rail inputs that reproduce the exact track, slope and curvature at the current s."""
+        y, d, dd = self._track_now
+        self._set_track((y, v * d, v * v * dd, 0.0))
+
+    def start(self, ports: Sequence[float]) -> np.ndarray:
+        """Outputs at the initial time for the inputs ``ports`` (layout INPUTS)."""
+        v = check_speed(float(ports[0]))
+        self._set_ports(ports)
+        self._track_exact(v)
+        self.out = self.stepper.outputs_now(v)
+        return self.out
+
+    def step(self, ports: Sequence[float], h: float) -> np.ndarray:
+        """Advance by h (s) with the inputs ``ports`` (layout INPUTS); return the outputs."""
+        v = ports[0]
+        if not v >= V_MIN:
+            check_speed(float(v))
+        self._set_ports(ports)
+        track_next = None
+        if not self.track.is_ideal:
+            y0, d0, _ = self._track_now
+            track_next = self.track.derivatives(self.s + v * h)
+            y1, d1, _ = track_next
+            yd0, yd1 = v * d0, v * d1
+            self._set_track((y0, yd0, 2 * (3 * (y1 - y0) / h - 2 * yd0 - yd1) / h,
+                             6 * (2 * (y0 - y1) / h + yd0 + yd1) / (h * h)))
+        self._advance(v, h)
+        self.s += v * h
+        if track_next is not None:
+            self._track_now = track_next
+        return self.out
+
+    def state_dict(self) -> dict:
+        return {**super().state_dict(), "s": self.s}
+
+    def load_state(self, state: dict) -> None:
+        super().load_state(state)
+        self.s = float(state["s"])
+        self._track_now = self.track.derivatives(self.s)
+
+
+#: Axle slots of the frame unit (2 or 3 of them are used).
+MAX_AXLES = 3
+
+
+class FrameUnit(_Unit):
+    """The bogie frame with primary and secondary suspension (MODEL.md §4).
+
+    Inputs per axle slot k = 1..3: the wheelset's lateral displacement (m) and
+    yaw (rad) as Taylor triples, and the drive unit's lateral force (N, at the
+    axle) and yaw moment (N m) on the frame with their rates; then the car
+    body's lateral displacement at the bogie centre and its yaw (zero for a
+    fixed car body). Only the first ``len(x_axles)`` slots are used.
+    """
+
+    INPUTS = [
+        *[n for k in range(1, MAX_AXLES + 1) for n in (*kin(f"wheelset{k}.y"), *kin(f"wheelset{k}.psi"))],
+        *[n for k in range(1, MAX_AXLES + 1) for n in (*rate(f"drive{k}.F"), *rate(f"drive{k}.M"))],
+        *kin("carbody.y"), *kin("carbody.psi"),
+    ]
+    OUTPUTS = [*kin("y"), *kin("psi"), *[n for k in range(1, MAX_AXLES + 1) for n in kin(f"axle{k}.y")],
+               *rate("carbody.F"), *rate("carbody.M")]
+    DOCS = {
+        **{f"wheelset{k}.y": ("m", f"lateral displacement of wheelset {k}") for k in range(1, MAX_AXLES + 1)},
+        **{f"wheelset{k}.psi": ("rad", f"yaw angle of wheelset {k}") for k in range(1, MAX_AXLES + 1)},
+        **{f"drive{k}.F": ("N", f"lateral force of drive unit {k} on the frame at axle {k}")
+           for k in range(1, MAX_AXLES + 1)},
+        **{f"drive{k}.M": ("N.m", f"yaw moment of drive unit {k} on the frame about axle {k}")
+           for k in range(1, MAX_AXLES + 1)},
+        **{f"axle{k}.y": ("m", f"lateral displacement of the frame at axle {k}") for k in range(1, MAX_AXLES + 1)},
+        "carbody.y": ("m", "lateral displacement of the car body at the bogie centre"),
+        "carbody.psi": ("rad", "yaw angle of the car body"),
+        "carbody.F": ("N", "secondary suspension lateral force on the car body at the bogie centre"),
+        "carbody.M": ("N.m", "secondary suspension yaw moment on the car body"),
+        "y": ("m", "lateral displacement of the frame centre"),
+        "psi": ("rad", "yaw angle of the frame"),
+    }
+
+    def __init__(self, p: BogieParams, x_axles: Sequence[float] | None = None,
+                 m_f: float | None = None, I_f: float | None = None) -> None:
+        x_axles = tuple(x_axles) if x_axles is not None else (p.b, -p.b)
+        if not 1 <= len(x_axles) <= MAX_AXLES:
+            raise ValueError(f"x_axles = {x_axles}: expected 1 to {MAX_AXLES} axle positions")
+        self.x_axles = x_axles
+        frame = Body("frame", 0.0, p.m_f if m_f is None else m_f, p.I_f if I_f is None else I_f)
+        wheelsets = [Body(f"wheelset{k}", x, 1, 1) for k, x in enumerate(x_axles, start=1)]
+        elements = [e for k, x in enumerate(x_axles, start=1)
+                    for e in primary_elements(p, f"wheelset{k}", x, "frame")]
+        elements += secondary_elements(p, "frame", "carbody")
+        model = Model([frame], elements, prescribed=[*wheelsets, Body("carbody", 0.0, 1, 1)],
+                      forces=[ForceInput("frame", x, f"drive{k}") for k, x in enumerate(x_axles, start=1)])
+        lay, na = Layout(model.n, model.n_prescribed, 2 * len(model.forces)), len(x_axles)
+        pairs = []
+        for k in range(na):
+            pairs += [(lay.u(d).start + 2 * k + c, 6 * k + 3 * c + d) for c in range(2) for d in range(3)]
+            pairs += [(lay.f(d).start + 2 * k + c, 6 * MAX_AXLES + 4 * k + 2 * c + d)
+                      for c in range(2) for d in range(2)]
+        pairs += [(lay.u(d).start + 2 * na + c, 10 * MAX_AXLES + 3 * c + d) for c in range(2) for d in range(3)]
+        super().__init__(model, _input_map(lay, len(self.INPUTS) + 1, pairs))
+
+    def output_matrix(self, region: Region, v: float) -> np.ndarray:
+        b = self.basis
+        rows = [b.point(0, 0.0, d) for d in range(3)] + [b.e(p, 1) for p in ("q", "qd", "qdd")]
+        for k in range(MAX_AXLES):
+            x = self.x_axles[k] if k < len(self.x_axles) else 0.0
+            rows += [b.point(0, x, d) for d in range(3)]
+        f, df = b.reaction("carbody", v)
+        return np.vstack([*rows, f[0], df[0], f[1], df[1]])
+
+    def start(self, ports: Sequence[float]) -> np.ndarray:
+        """Outputs at the initial time for the inputs ``ports`` (layout INPUTS)."""
+        self._set_ports(ports)
+        self.out = self.stepper.outputs_now(1.0)
+        return self.out
+
+    def step(self, ports: Sequence[float], h: float) -> np.ndarray:
+        """Advance by h (s) with the inputs ``ports`` (layout INPUTS); return the outputs."""
+        self._set_ports(ports)
+        self._advance(1.0, h)
+        return self.out
+
+
+class DriveUnitModel(_Unit):
+    """A drive unit suspended from the frame at axle x (MODEL.md §5).
+
+    Inputs: the frame's lateral displacement at the axle (m) and its yaw (rad),
+    and the wheelset's lateral displacement (m), as Taylor triples (the
+    wheelset matters only for the hollow-shaft coupling of the physical
+    parameterisation). Outputs: the motion of the drive's centre of mass, the
+    force (N, at the axle) and moment (N m) it puts on the frame, the coupling
+    force on the wheelset (N), each with its rate, and the drive's lateral
+    displacement relative to the frame at its centre of mass (m).
+    """
+
+    INPUTS = [*kin("frame.y"), *kin("frame.psi"), *kin("wheelset.y")]
+    OUTPUTS = [*kin("y"), *kin("psi"), *rate("F_frame"), *rate("M_frame"), *rate("F_wheelset"), "y_rel"]
+    DOCS = {
+        "frame.y": ("m", "lateral displacement of the frame at the drive's axle"),
+        "frame.psi": ("rad", "yaw angle of the frame"),
+        "wheelset.y": ("m", "lateral displacement of the drive's wheelset"),
+        "y": ("m", "lateral displacement of the drive's centre of mass"),
+        "psi": ("rad", "yaw angle of the drive"),
+        "F_frame": ("N", "lateral force of the drive on the frame at the axle"),
+        "M_frame": ("N.m", "yaw moment of the drive on the frame about the axle"),
+        "F_wheelset": ("N", "lateral force of the hollow-shaft coupling on the wheelset"),
+        "y_rel": ("m", "lateral displacement of the drive relative to the frame at its centre of mass"),
+    }
+
+    def __init__(self, drive: Drive, x: float = 0.0) -> None:
+        bodies, elements = drive_elements(drive, "unit", x, frame="frame")
+        model = Model(bodies, elements, prescribed=[Body("frame", x, 1, 1), Body("wheelset_unit", x, 1, 1)])
+        self.drive, self.x = drive, x
+        self.x_g = bodies[0].x if bodies else x
+        lay = Layout(model.n, model.n_prescribed, 0)
+        pairs = [(lay.u(d).start + c, 3 * c + d) for c in range(3) for d in range(3)]
+        super().__init__(model, _input_map(lay, len(self.INPUTS) + 1, pairs))
+
+    @property
+    def rigid(self) -> bool:
+        """True if the drive is fixed to the frame (physical h = 0): no body of its own."""
+        return self.model.n == 0
+
+    def output_matrix(self, region: Region, v: float) -> np.ndarray:
+        b, dx = self.basis, self.x_g - self.x
+        parts = ("u", "ud", "udd")
+        frame_at_g = [b.e(parts[d], 0) + dx * b.e(parts[d], 1) for d in range(3)]
+        if self.rigid:
+            motion = frame_at_g + [b.e(p, 1) for p in parts]
+            y_rel = np.zeros(self.lay.n_basis)
+        else:
+            motion = [b.point(0, 0.0, d) for d in range(3)] + [b.e(p, 1) for p in ("q", "qd", "qdd")]
+            y_rel = motion[0] - frame_at_g[0]
+        f, df = b.reaction("frame", v)
+        fw, dfw = b.reaction("wheelset_unit", v)
+        return np.vstack([*motion, f[0], df[0], f[1], df[1], fw[0], dfw[0], y_rel])
+
+    def start(self, ports: Sequence[float]) -> np.ndarray:
+        """Outputs at the initial time for the inputs ``ports`` (layout INPUTS)."""
+        self._set_ports(ports)
+        self.out = self.stepper.outputs_now(1.0)
+        return self.out
+
+    def step(self, ports: Sequence[float], h: float) -> np.ndarray:
+        """Advance by h (s) with the inputs ``ports`` (layout INPUTS); return the outputs."""
+        self._set_ports(ports)
+        self._advance(1.0, h)
+        return self.out
+
+
+__all__ = ["MAX_AXLES", "DriveUnitModel", "FrameUnit", "WheelsetUnit", "describe_port", "kin", "rate",
+           "shift_inputs", "split_der"]

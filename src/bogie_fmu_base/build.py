@@ -1,0 +1,117 @@
+"""Build the bogie FMUs with pythonfmu.
+
+Every FMU of a process shares one Python module cache, so the physics core and
+this base package are bundled into each FMU under content-hashed names
+(``_bogiecore_<hash>``, ``_bogiefmubase_<hash>``) and the slave script gets a
+hashed module name too. FMUs built from the same sources share their modules
+harmlessly; FMUs from different versions, or a host that has its own
+``bogie_core`` imported, never pick up the wrong copy.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import re
+import shutil
+import sys
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+#: FMU model identifier -> (source package, slave script)
+FMUS: dict[str, tuple[str, str]] = {
+    "DriveUnit": ("driveunit_fmu", "driveunit.py"),
+    "WheelRail": ("wheelrail_fmu", "wheelrail.py"),
+    "BogieFrame": ("bogieframe_fmu", "bogieframe.py"),
+}
+
+_VENDORED = ("bogie_core", "bogie_fmu_base")
+
+#: Capabilities declared in the CoSimulation element.
+OPTIONS = {
+    "needsExecutionTool": False,
+    "canHandleVariableCommunicationStepSize": True,
+    "canBeInstantiatedOnlyOncePerProcess": False,
+    "canGetAndSetFMUstate": True,
+    "canSerializeFMUstate": True,
+}
+
+
+@dataclass(frozen=True)
+class BuildError(RuntimeError):
+    """An FMU could not be built."""
+
+    message: str
+
+    def __str__(self) -> str:
+        return self.message
+
+
+def package_dir(name: str) -> Path:
+    """Source directory of the importable package ``name``."""
+    spec = importlib.util.find_spec(name)
+    if spec is None or not spec.submodule_search_locations:
+        raise BuildError(f"package {name!r} not found; install the project first")
+    return Path(next(iter(spec.submodule_search_locations)))
+
+
+def _sources(directory: Path) -> list[Path]:
+    return sorted(p for p in directory.rglob("*.py") if "__pycache__" not in p.parts)
+
+
+def source_hash(model: str) -> str:
+    """Hash (10 hex digits) of everything that goes into the FMU ``model``."""
+    pkg, script = FMUS[model]
+    digest = hashlib.sha256()
+    for path in [package_dir(pkg) / script, *(p for v in _VENDORED for p in _sources(package_dir(v)))]:
+        digest.update(path.name.encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()[:10]
+
+
+def _rewrite_imports(text: str, names: dict[str, str]) -> str:
+    for old, new in names.items():
+        text = re.sub(rf"\b{old}\b", new, text)
+    return text
+
+
+def build_fmu(model: str, out_dir: Path) -> Path:
+    """Build ``fmus/<model>.fmu`` into ``out_dir``; returns its path."""
+    from pythonfmu.builder import FmuBuilder
+
+    if model not in FMUS:
+        raise BuildError(f"unknown FMU {model!r}; expected one of {', '.join(FMUS)}")
+    pkg, script = FMUS[model]
+    tag = source_hash(model)
+    names = {v: f"_{v.replace('_', '')}_{tag}" for v in _VENDORED}
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="bogie_fmu_") as tmp:
+        tmp_dir = Path(tmp)
+        vendored = []
+        for original, hashed in names.items():
+            dest = tmp_dir / "vendor" / hashed
+            shutil.copytree(package_dir(original), dest, ignore=shutil.ignore_patterns("__pycache__", "build.py"))
+            for path in _sources(dest):
+                path.write_text(_rewrite_imports(path.read_text(), names))
+            vendored.append(dest)
+        slave = tmp_dir / f"{Path(script).stem}_{tag}.py"
+        slave.write_text(_rewrite_imports((package_dir(pkg) / script).read_text(), names))
+        docs = package_dir(pkg) / "doc"
+        sys.path.insert(0, str(tmp_dir / "vendor"))
+        try:
+            path = FmuBuilder.build_FMU(slave, dest=out_dir / f"{model}.fmu", project_files=vendored,
+                                        documentation_folder=docs if docs.is_dir() else None, **OPTIONS)
+        except Exception as e:  # pythonfmu raises bare exceptions
+            raise BuildError(f"building {model}: {e}") from e
+        finally:
+            sys.path.remove(str(tmp_dir / "vendor"))
+            for mod in [m for m in sys.modules if m.startswith(tuple([*names.values(), slave.stem]))]:
+                del sys.modules[mod]
+    return Path(path)
+
+
+def build_all(out_dir: Path) -> list[Path]:
+    """Build every FMU into ``out_dir``."""
+    return [build_fmu(model, out_dir) for model in FMUS]

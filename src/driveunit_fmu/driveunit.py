@@ -1,0 +1,56 @@
+"""DriveUnit FMU: a flexibly suspended drive unit (MODEL.md §5).
+
+Modal parameterisation (f_y, ξ_y; §5a) or physical (swing rods, rubber
+joint, lateral damper, hollow-shaft coupling; §5b). It integrates the drive
+body and puts its suspension forces on the frame and, through the coupling,
+on its wheelset. See fmus/README.md for the port table.
+"""
+
+from bogie_core import parameters, units
+from bogie_fmu_base.slave import UnitSlave
+
+MODAL_FIELDS = ("f_y", "xi_y", "m_d", "I_d")
+PHYSICAL_FIELDS = ("h", "l", "l_1", "l_2", "l_3", "k_c", "c_y", "k_j")
+
+
+class DriveUnit(UnitSlave):
+    """A drive unit on the bogie frame, modal or physical parameterisation."""
+
+    description = "Flexibly suspended drive unit: swing rods, rubber joint, lateral damper, hollow-shaft coupling"
+    author = "bogie-cosim"
+    version = "0.1.0"
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.string_parameter("parameterization", "modal", "'modal' (f_y, xi_y) or 'physical' (h, l, ..., k_c)")
+        self.parameter("x", 1.25, "m", "longitudinal position of the drive's axle ahead of the bogie centre")
+        modal_docs = parameters.describe(parameters.ModalDrive)
+        modal = parameters.ModalDrive()
+        for name in MODAL_FIELDS:
+            unit, doc = modal_docs[name]
+            self.parameter(name, getattr(modal, name), unit, doc)
+        phys_docs = parameters.describe(parameters.PhysicalDrive)
+        phys = parameters.DRIVE_PRESETS["A"]
+        for name in PHYSICAL_FIELDS:
+            unit, doc = phys_docs[name]
+            self.parameter(name, getattr(phys, name), unit, f"{doc} (physical)")
+        self.integer_parameter("sigma", 1, "+1: swing rods ahead of the rubber joint, -1: behind (physical)")
+        self.parameter("y0", 0.0, "m", "initial lateral displacement of the drive's centre of mass")
+        self.parameter("psi0", 0.0, "rad", "initial yaw angle of the drive")
+        docs_port = units.DriveUnitModel.DOCS
+        self.inputs(units.DriveUnitModel.INPUTS, lambda n: units.describe_port(n, docs_port))
+        self.outputs(units.DriveUnitModel.OUTPUTS, lambda n: units.describe_port(n, docs_port))
+
+    def build_unit(self):
+        kind = self.value("parameterization")
+        if kind == "modal":
+            drive = parameters.ModalDrive(**{name: self.value(name) for name in MODAL_FIELDS})
+        elif kind == "physical":
+            drive = parameters.PhysicalDrive(**{name: self.value(name) for name in PHYSICAL_FIELDS},
+                                             m_d=self.value("m_d"), I_d=self.value("I_d"),
+                                             sigma=self.value("sigma"))
+        else:
+            raise parameters.ParameterError("parameterization", kind, "'modal' or 'physical'")
+        unit = units.DriveUnitModel(drive, self.value("x"))
+        unit.initial_state(self.value("y0"), self.value("psi0"))
+        return unit
