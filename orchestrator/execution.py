@@ -10,6 +10,7 @@ with which status.
 
 from __future__ import annotations
 
+import contextlib
 import fnmatch
 import time
 from collections.abc import Callable, Iterable
@@ -222,6 +223,17 @@ class Simulation:
                 raise ConfigError(f"instances.{p.slave.name}", f"initialisation failed: {e}") from None
             p.slave.get_outputs()
 
+    def start_value(self, instance: str, name: str) -> float | int | bool | str | None:
+        """The value a parameter or input of ``instance`` starts with (set by the system or the FMU default)."""
+        values = self._start_values[instance]
+        if name in values:
+            return values[name]
+        start = self.slaves[instance].model.variable(name).start
+        try:
+            return float(start) if start is not None else None
+        except ValueError:
+            return start
+
     # -- running -------------------------------------------------------------------------------
     def recorded_names(self) -> list[str]:
         """'<instance>.<output>' names that match the system's record patterns."""
@@ -282,10 +294,8 @@ class Simulation:
                 end(n, t, self.signals)
             obs.finish(ok)
         for slave in self.slaves.values():
-            try:
+            with contextlib.suppress(FmiCallError):
                 slave.terminate()
-            except FmiCallError:
-                pass
 
     @staticmethod
     def _peaks(observers: list[Observer]) -> dict[str, float]:

@@ -74,7 +74,7 @@ class CsvRecorder(_Decimated):
     def start(self, names: list[str], indices: np.ndarray, decimation: int) -> None:
         super().start(names, indices, decimation)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._fh = open(self.part, "w", newline="")
+        self._fh = open(self.part, "w", newline="")  # noqa: SIM115 - closed in finish()
         csv.writer(self._fh, quoting=csv.QUOTE_ALL).writerow(["time", *names])
 
     def _flush(self) -> None:

@@ -127,7 +127,7 @@ class SlaveAdapter:
         from fmpy import calloc, free
         from fmpy.logging import addLoggerProxy
 
-        def logger(env, instance, status, category, message):  # noqa: ARG001
+        def logger(env, instance, status, category, message):
             text = message.decode("utf-8", "replace") if message else ""
             self.log.append(text)
             del self.log[:-200]

@@ -23,34 +23,54 @@ OSCILLATORY_MIN = 1e-3 * 2 * math.pi
 
 @dataclass(frozen=True)
 class Mode:
-    """One eigenvalue with its frequency (Hz), damping ratio and body shares."""
+    """One eigenvalue with its frequency (Hz), damping ratio and participation.
+
+    ``shares``/``coord_shares``: kinetic-energy share of each body / coordinate
+    (sum 1); ``shape``: complex mode shape of q, largest entry 1; ``speed``: m/s.
+    """
 
     eigenvalue: complex
     frequency_hz: float
     damping_ratio: float
-    shares: dict[str, float]  # kinetic-energy share of each body, sums to 1
-    shape: np.ndarray  # complex mode shape of the coordinates q, largest entry 1
+    shares: dict[str, float]
+    coord_shares: dict[str, float]
+    shape: np.ndarray
+    dof_names: tuple[str, ...]
+    speed: float
 
     @property
     def dominant_body(self) -> str:
         """The body with the largest kinetic-energy share."""
         return max(self.shares, key=self.shares.get)
 
+    def kinematic_ratio(self) -> float:
+        """|ψ|·v / (|y|·ω) of the wheelset with the largest lateral share (1 for kinematic hunting)."""
+        ys = {n: s for n, s in self.coord_shares.items() if n.startswith("wheelset") and n.endswith(".y")}
+        omega = abs(self.eigenvalue.imag)
+        if not ys or omega == 0:
+            return math.nan
+        name = max(ys, key=ys.get)
+        body = name[:-2]
+        y = abs(self.shape[self.dof_names.index(f"{body}.y")])
+        psi = abs(self.shape[self.dof_names.index(f"{body}.psi")])
+        return psi * self.speed / (y * omega) if y > 0 else math.inf
+
     @property
     def label(self) -> str:
-        """A name for the mode: 'bogie hunting', 'wheelset hunting', 'frame lateral', ..."""
-        wheelsets = sum(s for b, s in self.shares.items() if b.startswith("wheelset"))
-        dom = self.dominant_body
-        if dom.startswith("wheelset"):
-            return "bogie hunting" if "frame" in self.shares and wheelsets < 0.9 else "wheelset hunting"
-        if dom == "frame":
-            return "frame lateral" if self._lateral_fraction("frame") >= 0.5 else "frame yaw"
-        return f"{dom} mode"
+        """'bogie hunting', 'wheelset hunting', or '<body> lateral|yaw' (Hz range in MODEL.md §7).
 
-    def _lateral_fraction(self, body: str) -> float:
-        return self._coord_share.get(f"{body}.y", 0.0) / max(self.shares.get(body, 0.0), 1e-300)
-
-    _coord_share: dict[str, float] = None  # type: ignore[assignment]
+        Hunting is the oscillation whose wheelsets roll kinematically (ψ v ≈ ẏ,
+        kinematic ratio within 0.5–2) with a substantial wheelset lateral share;
+        it is bogie hunting when the frame takes part (share ≥ 10 %).
+        """
+        lateral_ws = sum(s for n, s in self.coord_shares.items() if n.startswith("wheelset") and n.endswith(".y"))
+        ratio = self.kinematic_ratio()
+        if self.frequency_hz > 0 and lateral_ws >= 0.1 and 0.5 <= ratio <= 2.0:
+            return "bogie hunting" if self.shares.get("frame", 0.0) >= 0.1 else "wheelset hunting"
+        body = self.dominant_body
+        lateral = self.coord_shares.get(f"{body}.y", 0.0) >= 0.5 * self.shares[body]
+        kind = "lateral" if lateral else "yaw"
+        return f"{body} {kind}" if self.frequency_hz > 0 else f"{body} {kind} (aperiodic)"
 
 
 def eigenvalues(model: Model, v: float) -> np.ndarray:
@@ -60,7 +80,7 @@ def eigenvalues(model: Model, v: float) -> np.ndarray:
 
 
 def modes(model: Model, v: float) -> list[Mode]:
-    """Modes (one per conjugate pair, Im λ ≥ 0) at speed v, least damped first."""
+    """Modes (one per conjugate pair, Im λ ≥ 0) at speed v (m/s), least damped first."""
     A = model.state_matrix(check_speed(v))
     lam, vec = np.linalg.eig(A)
     n = model.n
@@ -79,11 +99,10 @@ def modes(model: Model, v: float) -> list[Mode]:
             body = name.rsplit(".", 1)[0]
             shares[body] = shares.get(body, 0.0) + s
         scale = q[np.argmax(np.abs(q))]
-        mode = Mode(complex(l_k), abs(l_k.imag) / (2 * math.pi),
-                    float(-l_k.real / abs(l_k)) if abs(l_k) > 0 else 1.0,
-                    shares, q / scale if scale != 0 else q)
-        object.__setattr__(mode, "_coord_share", coord)
-        out.append(mode)
+        freq = abs(l_k.imag) / (2 * math.pi) if l_k.imag > OSCILLATORY_MIN else 0.0
+        zeta = float(-l_k.real / abs(l_k)) if abs(l_k) > 0 else 1.0
+        out.append(Mode(complex(l_k), freq, zeta, shares, coord, q / scale if scale != 0 else q,
+                        tuple(model.dof_names), float(v)))
     return out
 
 

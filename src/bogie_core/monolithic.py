@@ -116,7 +116,7 @@ def simulate(model: Model, v: float, t_end: float, dt_out: float,
         f += model.flange_forces(q_all, qd_all)
         return np.concatenate([qd, minv * f])
 
-    steps = int(round(t_end / dt_out))
+    steps = round(t_end / dt_out)
     t_eval = np.arange(steps + 1) * dt_out
     z0 = _initial_state(model, q0, qd0)
     sol = solve_ivp(rhs, (0.0, t_eval[-1]), z0, method=method, t_eval=t_eval,
@@ -142,7 +142,7 @@ def simulate_linear(model: Model, v: float, t_end: float, dt_out: float,
     v = check_speed(v)
     A = model.state_matrix(v)
     Phi = expm(A * dt_out)
-    steps = int(round(t_end / dt_out))
+    steps = round(t_end / dt_out)
     Z = np.empty((steps + 1, 2 * model.n))
     Z[0] = _initial_state(model, q0, qd0)
     for k in range(steps):

@@ -115,3 +115,20 @@ def build_fmu(model: str, out_dir: Path) -> Path:
 def build_all(out_dir: Path) -> list[Path]:
     """Build every FMU into ``out_dir``."""
     return [build_fmu(model, out_dir) for model in FMUS]
+
+
+def built_hash(fmu: Path) -> str | None:
+    """The source hash an FMU was built from (from its slave module name), or None."""
+    import zipfile
+
+    try:
+        with zipfile.ZipFile(fmu) as zf:
+            module = zf.read("resources/slavemodule.txt").decode().strip()
+    except (OSError, KeyError, zipfile.BadZipFile):
+        return None
+    return module.rsplit("_", 1)[-1]
+
+
+def up_to_date(out_dir: Path) -> bool:
+    """True if every FMU in ``out_dir`` was built from the current sources."""
+    return all(built_hash(Path(out_dir) / f"{m}.fmu") == source_hash(m) for m in FMUS)

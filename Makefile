@@ -1,0 +1,43 @@
+# bogie-cosim: the two set-up commands are `make demo` (main job) and `make test` (tests).
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed-stamp
+FMUS   := fmus/DriveUnit.fmu fmus/WheelRail.fmu fmus/BogieFrame.fmu
+SOURCES := $(shell find src orchestrator -name '*.py' 2>/dev/null)
+
+.PHONY: demo test test-slow lint bench fmus clean
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e ".[test,dev]"
+	touch $(STAMP)
+
+$(FMUS) &: $(STAMP) $(SOURCES)
+	$(BIN)/bogie-cosim build --out fmus
+
+fmus: $(FMUS)
+
+## Main job: install, build the FMUs, run the paper bogie, write results and plots to runs/demo.
+demo: $(FMUS)
+	$(BIN)/bogie-cosim run scenarios/paper_bogie.toml --out runs/demo
+	$(BIN)/bogie-cosim stability --case all | tee runs/demo/stability.txt
+	$(BIN)/bogie-cosim rootlocus --case all --out runs/demo
+
+## Tests (the default, fast set; CI runs this).
+test: $(FMUS)
+	$(BIN)/python -m pytest -q
+
+## Long studies, on demand.
+test-slow: $(FMUS)
+	$(BIN)/python -m pytest -q -m slow
+
+lint: $(STAMP)
+	$(BIN)/ruff check src orchestrator tests bench
+
+bench: $(FMUS)
+	@for b in bench/bench_*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done
+
+clean:
+	rm -rf runs fmus/*.fmu .pytest_cache

@@ -1,0 +1,76 @@
+"""Shared options of the linear-analysis commands: which bogie, which parameters."""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import fields
+from typing import Any
+
+from bogie_core.bogie import CASES, CONFIGURATIONS, Case, bogie_model
+from bogie_core.multibody import Model
+from bogie_core.parameters import BogieParams, ModalDrive
+from orchestrator import config as C
+
+
+def add_model_arguments(p: argparse.ArgumentParser) -> None:
+    """--case, --fy, --xi, --fy-rear, --xi-rear, --conicity, --config."""
+    p.add_argument("--case", choices=[*CASES, "all"], default="flexible",
+                   help="bogie model (default flexible; 'all' = the six configurations of MODEL.md §6)")
+    p.add_argument("--fy", type=float, default=None, help="drive suspension frequency f_y, Hz (default 3)")
+    p.add_argument("--xi", type=float, default=None, help="drive suspension damping ratio xi_y (default 0.3)")
+    p.add_argument("--fy-rear", type=float, default=None, help="rear drive f_y, Hz (default: --fy)")
+    p.add_argument("--xi-rear", type=float, default=None, help="rear drive xi_y (default: --xi)")
+    p.add_argument("--conicity", type=float, default=None, help="equivalent conicity lambda_e")
+    p.add_argument("--config", default=None, metavar="FILE.toml",
+                   help="TOML with MODEL.md §2 symbols (SI) for [bogie] and f_y, xi_y, m_d, I_d for "
+                        "[drive] and [drive_rear]")
+
+
+_BOGIE = [f.name for f in fields(BogieParams)]
+_DRIVE = [f.name for f in fields(ModalDrive)]
+
+
+def _drive(table: dict[str, Any], where: str, base: ModalDrive) -> ModalDrive:
+    C.check_keys(table, _DRIVE, where)
+    values = {k: C.check_number(v, f"{where}.{k}") for k, v in table.items()}
+    return ModalDrive(**{**{k: getattr(base, k) for k in _DRIVE}, **values})
+
+
+def params_from_args(args: argparse.Namespace) -> tuple[BogieParams, ModalDrive, ModalDrive]:
+    """Bogie parameters and front/rear drives from --config and the flags (flags win)."""
+    bogie: dict[str, float] = {}
+    front, rear = ModalDrive(), None
+    if args.config:
+        data = C.load_toml(args.config)
+        C.check_keys(data, ("bogie", "drive", "drive_rear"), args.config)
+        table = C.table(data, "bogie", "")
+        C.check_keys(table, _BOGIE, "bogie")
+        bogie = {k: C.check_number(v, f"bogie.{k}") for k, v in table.items()}
+        front = _drive(C.table(data, "drive", ""), "drive", front)
+        if "drive_rear" in data:
+            rear = _drive(C.table(data, "drive_rear", ""), "drive_rear", front)
+    if args.conicity is not None:
+        bogie["lambda_e"] = C.check_number(args.conicity, "--conicity", nonneg=True)
+    p = BogieParams(**bogie)
+    if args.fy is not None or args.xi is not None:
+        front = ModalDrive(args.fy if args.fy is not None else front.f_y,
+                           args.xi if args.xi is not None else front.xi_y, front.m_d, front.I_d)
+    rear = rear or front
+    if args.fy_rear is not None or args.xi_rear is not None:
+        rear = ModalDrive(args.fy_rear if args.fy_rear is not None else rear.f_y,
+                          args.xi_rear if args.xi_rear is not None else rear.xi_y, rear.m_d, rear.I_d)
+    return p, front, rear
+
+
+def models_from_args(args: argparse.Namespace) -> list[tuple[str, str, Model]]:
+    """[(case, label, model)]: one model, or the six configurations for --case all."""
+    p, front, rear = params_from_args(args)
+    if args.case == "all":
+        out = []
+        for n, c in CONFIGURATIONS.items():
+            out.append((c.case, f"{n}: {c.label}", bogie_model(p, c.case, c.front or front, c.rear or rear)))
+        return out
+    case: Case = args.case
+    label = case if case != "flexible" else (
+        f"flexible, f_y = {front.f_y:g}/{rear.f_y:g} Hz, xi_y = {front.xi_y:g}/{rear.xi_y:g}")
+    return [(case, label, bogie_model(p, case, front, rear))]

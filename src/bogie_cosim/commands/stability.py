@@ -1,0 +1,50 @@
+"""``bogie-cosim stability``: linear critical speed and the mode that goes unstable."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from bogie_core.linear import critical_speed
+
+from ._model import add_model_arguments, models_from_args
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("stability", help="linear critical speed (eigenvalues, MODEL.md §7)")
+    add_model_arguments(p)
+    p.add_argument("--vmax-kmh", type=float, default=600.0, help="upper end of the search, km/h (default 600)")
+    p.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    p.set_defaults(func=run)
+
+
+def stability_record(case: str, label: str, model, v_max: float) -> dict:
+    """The JSON record of one model."""
+    cs = critical_speed(model, v_max)
+    mode = cs.mode
+    return {
+        "case": case,
+        "label": label,
+        "critical_speed_kmh": cs.speed_kmh,
+        "critical_speed_ms": cs.speed,
+        "hunting_frequency_hz": mode.frequency_hz if mode else None,
+        "unstable_mode": mode.label if mode else None,
+        "dominant_body": mode.dominant_body if mode else None,
+        "body_shares": {k: round(v, 4) for k, v in mode.shares.items()} if mode else None,
+        "vmax_kmh": v_max * 3.6,
+    }
+
+
+def run(args: argparse.Namespace) -> int:
+    if not args.vmax_kmh > 3.6:
+        raise ValueError(f"--vmax-kmh = {args.vmax_kmh:g}: expected a speed above 3.6 km/h")
+    records = [stability_record(c, label, m, args.vmax_kmh / 3.6) for c, label, m in models_from_args(args)]
+    if args.json:
+        print(json.dumps(records[0] if len(records) == 1 else {"configurations": records}, indent=2))
+        return 0
+    print(f"{'configuration':55s} {'v_crit km/h':>12s} {'f Hz':>7s}  unstable mode")
+    for r in records:
+        v = "stable" if r["critical_speed_kmh"] is None else f"{r['critical_speed_kmh']:.1f}"
+        f = "" if r["hunting_frequency_hz"] is None else f"{r['hunting_frequency_hz']:.2f}"
+        print(f"{r['label']:55s} {v:>12s} {f:>7s}  {r['unstable_mode'] or '-'}")
+    return 0

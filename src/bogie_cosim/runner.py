@@ -1,0 +1,109 @@
+"""Run a scenario: simulate, record to CSV, summarise, plot. Shared by ``run`` and the studies."""
+
+from __future__ import annotations
+
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any
+
+from orchestrator.execution import RunResult, Simulation, SimulationFailed
+from orchestrator.observers import CsvRecorder, MemoryRecorder, Observer, PeakObserver
+
+from .io import write_json
+from .progress import ProgressBar
+from .scenario import Scenario
+
+
+def wheelsets(sim: Simulation) -> list[str]:
+    """WheelRail instances, front first (largest axle position x)."""
+    names = [n for n, s in sim.slaves.items() if s.model.identifier == "WheelRail"]
+    return sorted(names, key=lambda n: -float(sim.start_value(n, "x")))
+
+
+def instances_of(sim: Simulation, identifier: str) -> list[str]:
+    """Instances of the FMU with model identifier ``identifier``, in declaration order."""
+    return [n for n, s in sim.slaves.items() if s.model.identifier == identifier]
+
+
+def peak_names(sim: Simulation) -> list[str]:
+    """Signals whose max |x| the summary reports."""
+    names = [f"{w}.H" for w in wheelsets(sim)] + [f"{w}.y" for w in wheelsets(sim)]
+    names += [f"{f}.y" for f in instances_of(sim, "BogieFrame")]
+    names += [f"{d}.y_rel" for d in instances_of(sim, "DriveUnit")]
+    return names
+
+
+def summarize(sim: Simulation, result: RunResult, scenario: Scenario) -> dict[str, Any]:
+    """summary.json content: the assessment numbers (kN, mm) and the run's timing."""
+    peaks = result.peaks
+    ws = wheelsets(sim)
+    frames = instances_of(sim, "BogieFrame")
+    drives = instances_of(sim, "DriveUnit")
+    summary: dict[str, Any] = {
+        "scenario": scenario.system.name,
+        "status": result.status,
+        "max_abs_track_shift_force_kN": [peaks.get(f"{w}.H", 0.0) / 1e3 for w in ws],
+        "axles": ws,
+        "max_abs_wheelset_lateral_mm": [peaks.get(f"{w}.y", 0.0) * 1e3 for w in ws],
+        "max_abs_frame_lateral_mm": max((peaks.get(f"{f}.y", 0.0) for f in frames), default=0.0) * 1e3,
+        "max_abs_drive_relative_mm": max((peaks.get(f"{d}.y_rel", 0.0) for d in drives), default=0.0) * 1e3,
+        "speed_kmh": None if scenario.speed_ms is None else scenario.speed_ms * 3.6,
+        "wall_time_s": result.wall_time_s,
+        "setup_time_s": result.setup_time_s,
+        "macro_steps": result.steps_done,
+        "step_s": result.step,
+        "stop_time_s": scenario.system.stop,
+        "algorithm": result.algorithm,
+        "real_time_factor": (result.steps_done * result.step / result.wall_time_s) if result.wall_time_s else None,
+    }
+    if result.error:
+        summary["error"] = result.error
+    return summary
+
+
+def run_scenario(scenario: Scenario, out: Path | None, progress: bool = True,
+                 extra: list[Observer] = (), memory: bool = False,
+                 sim: Simulation | None = None) -> tuple[RunResult, dict[str, Any], MemoryRecorder | None]:
+    """Simulate ``scenario``; with ``out``, stream results.csv and write summary.json there.
+
+    Raises :class:`SimulationFailed` after writing the partial results and a
+    summary with status "failed". Pass ``sim`` to reuse loaded FMUs (it is reset first).
+    """
+    own = sim is None
+    if own:
+        sim = Simulation(scenario.system)
+    else:
+        sim.reset()
+    try:
+        peaks = PeakObserver(peak_names(sim))
+        observers: list[Observer] = [peaks, *extra]
+        recorder = CsvRecorder(out / "results.csv") if out is not None else None
+        if recorder:
+            observers.append(recorder)
+        mem = MemoryRecorder() if memory else None
+        if mem:
+            observers.append(mem)
+        bar = ProgressBar(scenario.system.steps, f"{scenario.system.name}", enabled=progress)
+        try:
+            result = sim.run(observers, progress=bar.update)
+        except SimulationFailed as e:
+            bar.close()
+            summary = summarize(sim, e.result, scenario)
+            if out is not None:
+                summary["results_csv"] = recorder.final_path.name if recorder.final_path else None
+                write_json(out / "summary.json", summary)
+            raise
+        bar.close()
+        summary = summarize(sim, result, scenario)
+        if out is not None:
+            summary["results_csv"] = "results.csv"
+            write_json(out / "summary.json", summary)
+        return result, summary, mem
+    finally:
+        if own:
+            sim.close()
+
+
+def result_dict(result: RunResult) -> dict[str, Any]:
+    """A RunResult as plain data."""
+    return asdict(result)
