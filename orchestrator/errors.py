@@ -22,6 +22,16 @@ class FmuLoadError(ValueError):
     """An FMU is missing, corrupt, or does not have the expected ports."""
 
 
+def one_line(message: str) -> str:
+    """A log message as one line: the last non-empty line, a Python exception repr unwrapped."""
+    import re
+
+    lines = [ln.strip() for ln in message.splitlines() if ln.strip()]
+    text = lines[-1] if lines else ""
+    m = re.fullmatch(r"""\w+\((['"])(.*)\1\)""", text)
+    return m.group(2) if m else text
+
+
 class FmiCallError(RuntimeError):
     """An FMI function returned a status worse than fmi2Warning."""
 
@@ -34,8 +44,13 @@ class FmiCallError(RuntimeError):
         self.log = list(log or [])
         label = STATUS_NAMES[status] if 0 <= status < len(STATUS_NAMES) else f"illegal status {status}"
         at = f" at t = {time:.6g} s" if time is not None else ""
-        detail = f": {self.log[-1]}" if self.log else ""
+        detail = f": {one_line(self.log[-1])}" if self.log else ""
         super().__init__(f"{instance}: {function} returned fmi2{label.capitalize()}{at}{detail}")
+
+    @property
+    def detail(self) -> str:
+        """The FMU's last log message in one line, or the status if it logged nothing."""
+        return one_line(self.log[-1]) if self.log else f"{self.function} returned fmi2{self.status_name.capitalize()}"
 
     @property
     def status_name(self) -> str:

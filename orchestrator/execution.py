@@ -200,7 +200,7 @@ class Simulation:
             try:
                 slave.set_values(self._start_values[name])
             except FmiCallError as e:
-                raise ConfigError(f"instances.{name}", f"rejected a parameter value: {e}") from None
+                raise ConfigError(f"instances.{name}", f"rejected a parameter value: {e.detail}") from None
         for slave in self.slaves.values():
             slave.enter_initialization()
         plans = [self.plans[n] for n in sys_.execution_order()]
@@ -213,14 +213,14 @@ class Simulation:
                 try:
                     p.slave.get_outputs()
                 except FmiCallError as e:
-                    raise ConfigError(f"instances.{p.slave.name}", f"initialisation failed: {e}") from None
+                    raise ConfigError(f"instances.{p.slave.name}", f"initialisation failed: {e.detail}") from None
             if np.array_equal(before, self.signals):
                 break
         for p in plans:
             try:
                 p.slave.exit_initialization()
             except FmiCallError as e:
-                raise ConfigError(f"instances.{p.slave.name}", f"initialisation failed: {e}") from None
+                raise ConfigError(f"instances.{p.slave.name}", f"initialisation failed: {e.detail}") from None
             p.slave.get_outputs()
 
     def start_value(self, instance: str, name: str) -> float | int | bool | str | None:

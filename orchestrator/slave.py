@@ -32,7 +32,41 @@ from fmpy.fmi2 import (
 from .errors import FmiCallError, FmuLoadError
 from .safezip import extract_fmu
 
-_WARNING = 1
+_WARNING, _FATAL = 1, 4
+
+#: instance name -> its log. fmpy's logger proxy keeps a single global target, so one
+#: process-wide logger dispatches messages by the instance name the FMU passes.
+_LOGS: dict[str, list[str]] = {}
+_CALLBACKS: fmi2CallbackFunctions | None = None
+MAX_LOG = 200
+
+
+def _dispatch(env, instance, status, category, message) -> None:
+    name = instance.decode("utf-8", "replace") if instance else ""
+    log = _LOGS.get(name)
+    if log is not None:
+        log.append(message.decode("utf-8", "replace") if message else "")
+        del log[:-MAX_LOG]
+
+
+def _shared_callbacks(name: str, log: list[str]) -> fmi2CallbackFunctions:
+    """The process-wide callbacks; registers ``log`` for messages of instance ``name``."""
+    global _CALLBACKS
+    if name in _LOGS:
+        raise ValueError(f"instance name {name!r} is already in use in this process")
+    _LOGS[name] = log
+    if _CALLBACKS is None:
+        from fmpy import calloc, free
+        from fmpy.logging import addLoggerProxy
+
+        callbacks = fmi2CallbackFunctions()
+        callbacks.logger = fmi2CallbackLoggerTYPE(_dispatch)
+        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        callbacks.stepFinished = fmi2StepFinishedTYPE()
+        addLoggerProxy(ctypes.byref(callbacks))
+        _CALLBACKS = callbacks
+    return _CALLBACKS
 
 
 @dataclass(frozen=True)
@@ -116,6 +150,7 @@ class SlaveAdapter:
         self._callbacks = self._make_callbacks()
         self._raw = self._fmu._functions
         self._component = None
+        self._dead = False
         self._in_refs = (ctypes.c_uint * 0)()
         self._out_refs = (ctypes.c_uint * 0)()
         self._in_buf: np.ndarray = np.zeros(0)
@@ -124,26 +159,18 @@ class SlaveAdapter:
 
     # -- logging -----------------------------------------------------------------------
     def _make_callbacks(self) -> fmi2CallbackFunctions:
-        from fmpy import calloc, free
-        from fmpy.logging import addLoggerProxy
-
-        def logger(env, instance, status, category, message):
-            text = message.decode("utf-8", "replace") if message else ""
-            self.log.append(text)
-            del self.log[:-200]
-
-        callbacks = fmi2CallbackFunctions()
-        callbacks.logger = fmi2CallbackLoggerTYPE(logger)
-        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        callbacks.stepFinished = fmi2StepFinishedTYPE()
-        addLoggerProxy(ctypes.byref(callbacks))
-        return callbacks
+        return _shared_callbacks(self.name, self.log)
 
     def _fail(self, function: str, status: int) -> FmiCallError:
+        if status >= _FATAL:
+            # FMI 2.0: after fmi2Fatal no other function may be called on the instance (not even
+            # fmi2FreeInstance); pythonfmu 0.7 has already released its Python object by then.
+            self._dead = True
         return FmiCallError(self.name, function, status, self.time, self.log)
 
     def _checked(self, function: str, call, *args):
+        if self._dead:
+            raise FmiCallError(self.name, function, _FATAL, self.time, [*self.log, "instance is dead after fmi2Fatal"])
         try:
             return call(*args)
         except FMICallException as e:
@@ -153,7 +180,7 @@ class SlaveAdapter:
     def instantiate(self) -> None:
         """fmi2Instantiate with our logger; raises if the FMU refuses."""
         try:
-            self._fmu.instantiate(callbacks=self._callbacks, loggingOn=False)
+            self._fmu.instantiate(callbacks=self._callbacks, loggingOn=True)  # cppfmu logs only then
         except Exception as e:
             raise FmiCallError(self.name, "fmi2Instantiate", 3, None, [*self.log, str(e)]) from None
         self._component = self._fmu.component
@@ -172,8 +199,9 @@ class SlaveAdapter:
         self._checked("fmi2ExitInitializationMode", self._fmu.exitInitializationMode)
 
     def terminate(self) -> None:
-        """fmi2Terminate."""
-        self._checked("fmi2Terminate", self._fmu.terminate)
+        """fmi2Terminate (skipped for an instance that returned fmi2Fatal)."""
+        if not self._dead:
+            self._checked("fmi2Terminate", self._fmu.terminate)
 
     def reset(self) -> None:
         """fmi2Reset: back to the state after instantiation."""
@@ -181,9 +209,10 @@ class SlaveAdapter:
 
     def free(self) -> None:
         """fmi2FreeInstance (idempotent)."""
-        if self._component is not None:
+        if self._component is not None and not self._dead:
             self._fmu.freeInstance()
-            self._component = None
+        self._component = None
+        _LOGS.pop(self.name, None)
 
     # -- values --------------------------------------------------------------------------
     def set_values(self, values: dict[str, float | int | bool | str]) -> None:
@@ -198,7 +227,7 @@ class SlaveAdapter:
                    "Boolean": self._fmu.setBoolean, "String": self._fmu.setString}
         for typ, (refs, vals) in groups.items():
             if typ == "String":
-                vals = [str(v).encode() for v in vals]
+                vals = [str(v) for v in vals]
             self._checked(f"fmi2Set{typ}", setters[typ], refs, vals)
 
     def get_reals(self, names: Sequence[str]) -> list[float]:

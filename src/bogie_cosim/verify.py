@@ -1,0 +1,150 @@
+"""Verification of the co-simulation against the core: same parameters, three ways.
+
+``bogie_of`` rebuilds the monolithic core model of a bogie scenario from the
+parameter values the master sets on its FMUs (so the comparison uses one
+parameter object), ``cosim_response`` runs the scenario and returns the state
+history in the core model's coordinate order, and ``cosim_decay_rate`` /
+``cosim_critical_speed`` measure the hunting growth rate and the linear
+critical speed from co-simulations.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from bogie_core.bogie import bogie_model
+from bogie_core.decay import modal_decay_rate
+from bogie_core.linear import least_damped_oscillatory
+from bogie_core.multibody import Model
+from bogie_core.parameters import BogieParams, ModalDrive, PhysicalDrive
+from orchestrator.execution import Simulation
+from orchestrator.observers import MemoryRecorder
+
+from .scenario import Scenario, load_scenario
+
+_BOGIE_FIELDS = {f.name for f in fields(BogieParams)}
+
+
+def _values(sim: Simulation, instance: str) -> dict[str, Any]:
+    model = sim.slaves[instance].model
+    return {name: sim.start_value(instance, name) for name in model.names("parameter")}
+
+
+def _drive(values: dict[str, Any]) -> ModalDrive | PhysicalDrive:
+    if values.get("parameterization", "modal") == "physical":
+        return PhysicalDrive(**{k: float(values[k]) for k in ("h", "l", "l_1", "l_2", "l_3", "k_c", "c_y",
+                                                              "m_d", "I_d", "k_j")},
+                             sigma=int(values.get("sigma", 1)))
+    return ModalDrive(**{k: float(values[k]) for k in ("f_y", "xi_y", "m_d", "I_d")})
+
+
+def bogie_of(sim: Simulation) -> Model:
+    """The monolithic core model with the parameters the master sets on the scenario's FMUs.
+
+    Expects the instance names of ``scenarios/systems/bogie*.toml``.
+    """
+    names = set(sim.slaves)
+    wheel = _values(sim, "wheelset_front")
+    frame = _values(sim, "frame")
+    merged = {**{k: v for k, v in wheel.items() if k in _BOGIE_FIELDS},
+              **{k: v for k, v in frame.items() if k in _BOGIE_FIELDS}}
+    for key in _BOGIE_FIELDS & set(wheel) & set(frame):
+        if float(wheel[key]) != float(frame[key]):
+            raise ValueError(f"{key} differs between frame ({frame[key]}) and wheelset ({wheel[key]})")
+    b = float(frame["x_axle1"])
+    p = BogieParams(**{k: float(v) for k, v in merged.items()}, b=b)
+    if "drive_front" in names:
+        return bogie_model(p, "flexible", _drive(_values(sim, "drive_front")), _drive(_values(sim, "drive_rear")))
+    return bogie_model(p, "none")
+
+
+#: core coordinate "<body>.<y|psi>" -> co-simulation output (the bodies share the names)
+def _signal(coordinate: str, derivative: bool) -> str:
+    body, coord = coordinate.split(".")
+    return f"{body}.der({coord})" if derivative else f"{body}.{coord}"
+
+
+@dataclass
+class CosimResponse:
+    """States [q, q̇] (core order) sampled by the co-simulation, and the core model."""
+
+    t: np.ndarray
+    states: np.ndarray
+    model: Model
+    speed: float
+    scenario: Scenario
+
+
+def cosim_response(scenario: Scenario, model: Model | None = None) -> CosimResponse:
+    """Run ``scenario`` (every output recorded) and return its states in the coordinates of
+    ``model`` (default: :func:`bogie_of` the scenario); instance names must equal body names."""
+    with Simulation(scenario.system) as sim:
+        model = model or bogie_of(sim)
+        rec = MemoryRecorder()
+        sim.run([rec])
+    cols = [_signal(c, False) for c in model.dof_names] + [_signal(c, True) for c in model.dof_names]
+    states = np.column_stack([rec[c] for c in cols])
+    return CosimResponse(rec.time, states, model, float(scenario.speed_ms), scenario)
+
+
+def cosim_decay_rate(path: str | Path, speed_kmh: float, overrides: list[str] = (), t0: float = 2.0,
+                     fmu_dir: str | Path = "fmus", model: Model | None = None) -> tuple[float, float]:
+    """(co-simulated, eigenvalue) growth rate of the hunting mode, 1/s, at ``speed_kmh``."""
+    scenario = load_scenario(path, [*overrides, f"speed.kmh={speed_kmh}"], fmu_dir=fmu_dir)
+    r = cosim_response(scenario, model)
+    mode = least_damped_oscillatory(r.model, r.speed)
+    rate = modal_decay_rate(r.model, r.speed, r.t, r.states, t0=t0, mode=mode)
+    return rate, mode.eigenvalue.real
+
+
+def cosim_critical_speed(rate_at: Callable[[float], float], lo_kmh: float, hi_kmh: float,
+                         tol_kmh: float = 0.5) -> float:
+    """Bisection on the sign of the co-simulated growth rate between lo (stable) and hi (unstable), km/h."""
+    if not (rate_at(lo_kmh) < 0 < rate_at(hi_kmh)):
+        raise ValueError(f"[{lo_kmh}, {hi_kmh}] km/h does not bracket the critical speed")
+    while hi_kmh - lo_kmh > tol_kmh:
+        mid = 0.5 * (lo_kmh + hi_kmh)
+        if rate_at(mid) < 0:
+            lo_kmh = mid
+        else:
+            hi_kmh = mid
+    return 0.5 * (lo_kmh + hi_kmh)
+
+
+def normalised_error(r: CosimResponse) -> float:
+    """‖q_cosim − q_exact‖₂ / ‖q_exact‖₂ over all coordinates and samples (exact linear reference)."""
+    from bogie_core.monolithic import simulate_linear
+
+    dt = float(r.t[1] - r.t[0])
+    n = r.model.n
+    ref = simulate_linear(r.model, r.speed, float(r.t[-1] - r.t[0]), dt, q0=r.states[0, :n], qd0=r.states[0, n:])
+    return float(np.linalg.norm(r.states[:, :n] - ref.q) / np.linalg.norm(ref.q))
+
+
+def convergence_table(path: str | Path, speeds_kmh: list[float], steps: list[float], stop: float = 8.0,
+                      fmu_dir: str | Path = "fmus", progress: Callable[[str], None] | None = None) -> list[dict]:
+    """Decay-rate error (1/s) and normalised time-history error against the macro step, per algorithm."""
+    rows = []
+    for v in speeds_kmh:
+        for algorithm in ("jacobi", "gauss-seidel"):
+            for h in steps:
+                interval = max(h, 0.01) if abs(round(max(h, 0.01) / h) * h - max(h, 0.01)) < 1e-12 else h
+                scenario = load_scenario(path, [f"speed.kmh={v}", f'simulation.algorithm="{algorithm}"',
+                                                f"simulation.step={h}", f"simulation.stop={stop}",
+                                                f"output.interval={interval}"], fmu_dir=fmu_dir)
+                r = cosim_response(scenario)
+                mode = least_damped_oscillatory(r.model, r.speed)
+                rate = modal_decay_rate(r.model, r.speed, r.t, r.states, t0=2.0, mode=mode)
+                rows.append({"speed_kmh": v, "algorithm": algorithm, "step_s": h,
+                             "decay_rate_1_per_s": rate, "eigenvalue_real_1_per_s": mode.eigenvalue.real,
+                             "decay_rate_error_1_per_s": rate - mode.eigenvalue.real,
+                             "normalised_error": normalised_error(r)})
+                if progress:
+                    err = rows[-1]["decay_rate_error_1_per_s"]
+                    progress(f"{v:g} km/h {algorithm} h = {h:g} s: error {err:+.2e} 1/s")
+    return rows
