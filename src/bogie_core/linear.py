@@ -88,7 +88,7 @@ def modes(model: Model, v: float) -> list[Mode]:
     out: list[Mode] = []
     for k in np.argsort(-lam.real):
         l_k = lam[k]
-        if l_k.imag < -OSCILLATORY_MIN:
+        if l_k.imag < 0:  # LAPACK returns exact conjugate pairs: keep the member with Im λ > 0
             continue
         q = vec[:n, k]
         energy = masses * np.abs(l_k * q) ** 2 if abs(l_k) > 0 else masses * np.abs(q) ** 2

@@ -37,35 +37,43 @@ def run(args: argparse.Namespace) -> int:
     import matplotlib.pyplot as plt
 
     speeds = np.linspace(args.vmin_kmh, args.vmax_kmh, args.points) / 3.6
-    fig, ax = plt.subplots(figsize=(8, 5.5))
+    models = models_from_args(args)
+    cols = min(3, len(models))
+    rows_n = -(-len(models) // cols)
+    fig, axes = plt.subplots(rows_n, cols, figsize=(5.2 * cols, 4.2 * rows_n), squeeze=False)
     buf = io.StringIO()
     writer = csv.writer(buf)
     writer.writerow(["configuration", "speed_kmh", "real_1_per_s", "imag_rad_per_s", "frequency_hz",
                      "damping_ratio", "mode", "dominant_body"])
-    markers = "osv^D<>"
-    for k, (_case, label, model) in enumerate(models_from_args(args)):
+    for ax, (_case, label, model) in zip(axes.flat, models):
         pts = []
         for v in speeds:
             for m in modes(model, v):
-                writer.writerow([label, f"{v * 3.6:.3f}", f"{m.eigenvalue.real:.6g}", f"{m.eigenvalue.imag:.6g}",
-                                 f"{m.frequency_hz:.6g}", f"{m.damping_ratio:.6g}", m.label, m.dominant_body])
-                pts.append((v * 3.6, m.eigenvalue.real, m.frequency_hz))
+                lam = m.eigenvalue
+                for ev in ((lam, lam.conjugate()) if lam.imag > 0 else (lam,)):  # every eigenvalue
+                    writer.writerow([label, f"{v * 3.6:.3f}", f"{ev.real:.9g}", f"{ev.imag:.9g}",
+                                     f"{m.frequency_hz:.6g}", f"{m.damping_ratio:.6g}", m.label, m.dominant_body])
+                pts.append((v * 3.6, lam.real, m.frequency_hz))
         pts = np.array(pts)
-        sc = ax.scatter(pts[:, 1], pts[:, 2], c=pts[:, 0], s=10, cmap="viridis", marker=markers[k % 7],
-                        label=label)
+        sc = ax.scatter(pts[:, 1], pts[:, 2], c=pts[:, 0], s=6, cmap="viridis",
+                        vmin=args.vmin_kmh, vmax=args.vmax_kmh)
         cs = critical_speed(model, speeds[-1], v_min=speeds[0])
         if cs.speed is not None:
-            ax.plot([0.0], [cs.mode.frequency_hz], "r*", ms=14)
-            ax.annotate(f"  v_crit = {cs.speed_kmh:.0f} km/h\n  {cs.mode.label}",
+            ax.plot([0.0], [cs.mode.frequency_hz], "r*", ms=12)
+            ax.annotate(f" {cs.speed_kmh:.0f} km/h, {cs.mode.frequency_hz:.2f} Hz\n {cs.mode.label}",
                         (0.0, cs.mode.frequency_hz), color="r", fontsize=8)
-    ax.axvline(0.0, color="k", lw=0.8)
-    ax.set_xlabel("real part of eigenvalue, 1/s")
-    ax.set_ylabel("frequency, Hz")
-    ax.set_xlim(left=max(ax.get_xlim()[0], -40.0))
-    ax.set_ylim(0.0, 12.0)
-    ax.set_title("Root locus (colour: speed, km/h; star: critical point)")
-    fig.colorbar(sc, ax=ax, label="speed, km/h")
-    ax.legend(fontsize=7, loc="upper left")
+        ax.axvline(0.0, color="k", lw=0.8)
+        ax.set_xlim(-30.0, 6.0)
+        ax.set_ylim(0.0, 11.0)
+        ax.set_title(label, fontsize=9)
+        ax.set_xlabel("real part, 1/s")
+        ax.set_ylabel("frequency, Hz")
+        ax.grid(alpha=0.3)
+    for ax in list(axes.flat)[len(models):]:
+        ax.set_visible(False)
+    fig.colorbar(sc, ax=axes, label="speed, km/h", shrink=0.8)
+    fig.suptitle("Root locus (star: critical point)")
+    fig.subplots_adjust(hspace=0.35, wspace=0.3)
     out = args.out
     atomic_write_text(out / "rootlocus.csv", buf.getvalue())
     savefig(fig, out / "rootlocus.png")

@@ -1,0 +1,64 @@
+"""Linear studies of the paper's §1.2 and §3 on the core model (no co-simulation needed).
+
+* :func:`fy_sweep`: linear critical speed against the drive suspension frequency
+  f_y for several damping ratios ξ_y (paper Fig. 2/4 style), with the no-drive
+  and rigid limits;
+* :func:`hunting_frequency_map`: the hunting frequency against speed for several
+  conicities (paper Fig. 12), from the eigenvalues of the bogie without drive
+  and from Klingel's kinematic formula.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from bogie_core.bogie import bogie_model
+from bogie_core.linear import critical_speed, klingel_frequency, least_damped_oscillatory
+from bogie_core.parameters import BogieParams, ModalDrive
+
+
+def fy_sweep(p: BogieParams, xis: Sequence[float], fys: Sequence[float], v_max: float = 200.0,
+             progress: Callable[[int, int], None] | None = None) -> list[dict]:
+    """Rows {xi_y, f_y_hz, critical_speed_kmh, hunting_frequency_hz, unstable_mode} (None: stable)."""
+    rows = []
+    total, done = len(xis) * len(fys), 0
+    for xi in xis:
+        for fy in fys:
+            cs = critical_speed(bogie_model(p, "flexible", ModalDrive(fy, xi)), v_max)
+            rows.append({"xi_y": xi, "f_y_hz": fy, "critical_speed_kmh": cs.speed_kmh,
+                         "hunting_frequency_hz": cs.mode.frequency_hz if cs.mode else None,
+                         "unstable_mode": cs.mode.label if cs.mode else None})
+            done += 1
+            if progress:
+                progress(done, total)
+    return rows
+
+
+def limits(p: BogieParams, v_max: float = 200.0) -> dict[str, float | None]:
+    """Critical speeds (km/h) of the no-drive and rigid-drive bogies."""
+    return {case: critical_speed(bogie_model(p, case), v_max).speed_kmh for case in ("none", "rigid")}
+
+
+def hunting_frequency_map(p: BogieParams, speeds_kmh: Sequence[float], conicities: Sequence[float]) -> list[dict]:
+    """Rows {lambda_e, speed_kmh, hunting_hz (eigenvalue, no-drive bogie), klingel_wheelset_hz, klingel_bogie_hz}.
+
+    The eigenvalue column is the least-damped oscillatory mode below 5 Hz.
+    """
+    rows = []
+    for lam in conicities:
+        q = p.with_(lambda_e=lam)
+        model = bogie_model(q, "none")
+        for v_kmh in speeds_kmh:
+            v = v_kmh / 3.6
+            mode = least_damped_oscillatory(model, v, f_max_hz=5.0)
+            rows.append({"lambda_e": lam, "speed_kmh": v_kmh, "hunting_hz": mode.frequency_hz,
+                         "klingel_wheelset_hz": klingel_frequency(q, v),
+                         "klingel_bogie_hz": klingel_frequency(q, v, bogie=True)})
+    return rows
+
+
+def default_fy_grid() -> np.ndarray:
+    """f_y from 0.5 to 15 Hz, dense around the hunting frequency, Hz."""
+    return np.unique(np.concatenate([np.arange(0.5, 5.0, 0.25), np.arange(5.0, 15.01, 1.0)]))
