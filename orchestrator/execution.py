@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import single_threaded_blas
 from .algorithms import BoundInput, InputPlan, make_algorithm
 from .errors import ConfigError, FmiCallError, FmuLoadError
 from .observers import Observer, PeakObserver
@@ -57,6 +58,7 @@ class Simulation:
     """A loaded, connected co-simulation of a :class:`System`."""
 
     def __init__(self, system: System, models: dict | None = None) -> None:
+        single_threaded_blas()
         t0 = time.perf_counter()
         self.system = system
         self._own_models = models is None

@@ -7,6 +7,8 @@ from pathlib import Path
 
 import pytest
 
+import orchestrator  # noqa: F401  (sets one BLAS thread before numpy is imported)
+
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "scenarios"
 

@@ -22,7 +22,6 @@ Layouts, with n own coordinates, n_e prescribed coordinates, n_F force inputs:
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -83,11 +82,20 @@ class Layout:
 
 @dataclass
 class StepMatrix:
-    """One cached step: ``res = T @ [z; x_in]`` gives [z(h), outputs, contact checks]."""
+    """One cached step: ``res = T @ [z; ext]`` gives [z(h), outputs, contact checks].
+
+    ``res`` is a preallocated result buffer with views ``z1``, ``out`` and ``chk``.
+    """
 
     T: np.ndarray
     n_z: int
     n_out: int
+
+    def __post_init__(self) -> None:
+        self.res = np.empty(self.T.shape[0])
+        self.z1 = self.res[:self.n_z]
+        self.out = self.res[self.n_z:self.n_z + self.n_out]
+        self.chk = self.res[self.n_z + self.n_out:]
 
 
 def shift_inputs(x_in: np.ndarray, tau: float, lay: Layout) -> np.ndarray:
@@ -130,7 +138,9 @@ class BlockStepper:
             (model.dof(c.body, "y"), model.dof(c.rail, "y") - model.n, c.law) for c in model.contacts
         ]
         self._cache: dict[tuple, StepMatrix] = {}
+        self._last: tuple = ((), None, None, None)  # (region, v, h, StepMatrix) of the previous step
         self._rel = self._relative_rows() @ self._ext_map()
+        self._delta = self._contacts[0][2].delta if len(self._contacts) == 1 else None
         self.region = self.region_now()
 
     def _ext_map(self) -> np.ndarray:
@@ -301,25 +311,33 @@ class BlockStepper:
         """Advance the state by h (s) at speed v (m/s) with the current inputs ``ext``.
 
         Returns (outputs at the step end, number of contact events located); the
-        state ``z`` and ``region`` are updated in place. Raises :class:`StepError`
-        on a non-finite result.
+        state ``z`` and ``region`` are updated in place. The outputs are a view of
+        a buffer reused by the next step. Raises :class:`StepError` on a
+        non-finite result.
         """
-        sm = self.step_matrix(self.region, v, h)
-        res = sm.T @ self.vec
-        if not math.isfinite(res.sum()):
-            raise StepError("non-finite state or output")
-        n_z, n_out = sm.n_z, sm.n_out
+        region, last_v, last_h, sm = self._last
+        if region != self.region or v != last_v or h != last_h:
+            sm = self.step_matrix(self.region, v, h)
+            self._last = (self.region, v, h, sm)
+        res = sm.res
+        np.dot(sm.T, self.vec, out=res)
+        r0 = res[0] if sm.n_z else res.sum()
+        if r0 - r0 != 0.0:  # NaN or inf anywhere in [z, ext] reaches every row of the product
+            raise StepError("non-finite state or input")
         if self._contacts:
-            nc = 2 * len(self._contacts)
-            chk = res[n_z + n_out:]
-            end = self._classify(chk[:nc])
-            if end != self.region or self._classify(chk[nc:]) != self.region:
-                z1, out, events, self.region = self._step_with_events(
-                    self.z.copy(), self.x_in(), self.region, v, h)
-                self.z[:] = z1
-                return out, events
-        self.z[:] = res[:n_z]
-        return res[n_z:n_z + n_out], 0
+            chk = sm.chk
+            delta = self._delta
+            free_stays_free = (delta is not None and not self.region
+                               and -delta <= chk[0] <= delta and -delta <= chk[2] <= delta)
+            if not free_stays_free:
+                nc = 2 * len(self._contacts)
+                if self._classify(chk[:nc]) != self.region or self._classify(chk[nc:]) != self.region:
+                    z1, out, events, self.region = self._step_with_events(
+                        self.z.copy(), self.x_in(), self.region, v, h)
+                    self.z[:] = z1
+                    return out, events
+        np.copyto(self.z, sm.z1)
+        return sm.out, 0
 
     def _advance(self, z: np.ndarray, x_in: np.ndarray, region: Region, v: float, tau: float) -> np.ndarray:
         if tau <= 0.0:

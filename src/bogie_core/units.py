@@ -107,6 +107,7 @@ class _Unit:
         self.lay = Layout(model.n, model.n_prescribed, 2 * len(model.forces))
         self.basis = _Basis(model, self.lay)
         self.stepper = BlockStepper(model, self.output_matrix, input_map)
+        self._ports = self.stepper.ext[:len(self.INPUTS)]
         self.out = np.zeros(len(self.OUTPUTS))
         self.t = 0.0
         self.events = 0
@@ -126,7 +127,7 @@ class _Unit:
         self.stepper.region = self.stepper.region_now()
 
     def _set_ports(self, ports: Sequence[float]) -> None:
-        self.stepper.ext[:len(self.INPUTS)] = ports
+        self._ports[:] = ports
 
     def _advance(self, v: float, h: float) -> None:
         self.out, events = self.stepper.step(v, h)

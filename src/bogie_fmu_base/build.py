@@ -76,14 +76,20 @@ def _rewrite_imports(text: str, names: dict[str, str]) -> str:
     return text
 
 
-def build_fmu(model: str, out_dir: Path) -> Path:
-    """Build ``fmus/<model>.fmu`` into ``out_dir``; returns its path."""
+def build_fmu(model: str, out_dir: Path, extra_source: str = "", name: str | None = None) -> Path:
+    """Build ``<model>.fmu`` into ``out_dir``; returns its path.
+
+    ``extra_source`` is appended to the slave script (e.g. a subclass for a
+    benchmark variant); ``name`` is then the FMU file name (the subclass name).
+    """
     from pythonfmu.builder import FmuBuilder
 
     if model not in FMUS:
         raise BuildError(f"unknown FMU {model!r}; expected one of {', '.join(FMUS)}")
     pkg, script = FMUS[model]
     tag = source_hash(model)
+    if extra_source:
+        tag = hashlib.sha256((tag + extra_source).encode()).hexdigest()[:10]
     names = {v: f"_{v.replace('_', '')}_{tag}" for v in _VENDORED}
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -97,11 +103,11 @@ def build_fmu(model: str, out_dir: Path) -> Path:
                 path.write_text(_rewrite_imports(path.read_text(), names))
             vendored.append(dest)
         slave = tmp_dir / f"{Path(script).stem}_{tag}.py"
-        slave.write_text(_rewrite_imports((package_dir(pkg) / script).read_text(), names))
+        slave.write_text(_rewrite_imports((package_dir(pkg) / script).read_text() + extra_source, names))
         docs = package_dir(pkg) / "doc"
         sys.path.insert(0, str(tmp_dir / "vendor"))
         try:
-            path = FmuBuilder.build_FMU(slave, dest=out_dir / f"{model}.fmu", project_files=vendored,
+            path = FmuBuilder.build_FMU(slave, dest=out_dir / f"{name or model}.fmu", project_files=vendored,
                                         documentation_folder=docs if docs.is_dir() else None, **OPTIONS)
         except Exception as e:  # pythonfmu raises bare exceptions
             raise BuildError(f"building {model}: {e}") from e

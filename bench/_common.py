@@ -1,0 +1,80 @@
+"""Helpers shared by the benchmark scripts: no-op FMUs, interleaved timing, machine load."""
+
+from __future__ import annotations
+
+import os
+import statistics
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIO = ROOT / "scenarios" / "paper_bogie.toml"
+FMU_DIR = ROOT / "fmus"
+
+#: Appended to each real slave script: a subclass with the same ports whose unit does nothing.
+NOOP_SOURCE = '''
+
+
+class _NoopUnit:
+    """Same ports, no physics: returns the same zero outputs every step."""
+
+    def __init__(self, n_out):
+        import numpy as _np
+
+        self.out = _np.zeros(n_out)
+
+    def start(self, ports):
+        return self.out
+
+    def step(self, ports, h):
+        return self.out
+
+    def state_dict(self):
+        return {}
+
+    def load_state(self, state):
+        pass
+
+
+class Noop{model}({model}):
+    """{model} with the same ports and no physics (benchmark floor)."""
+
+    def build_unit(self):
+        return _NoopUnit(self._out.stop - self._out.start)
+'''
+
+
+def build_noop_fmus(out_dir: Path) -> dict[str, Path]:
+    """Build NoopDriveUnit/NoopWheelRail/NoopBogieFrame into ``out_dir``; {model: path}."""
+    from bogie_fmu_base.build import FMUS, build_fmu
+
+    out = {}
+    for model in FMUS:
+        out[model] = build_fmu(model, out_dir, NOOP_SOURCE.replace("{model}", model), name=f"Noop{model}")
+    return out
+
+
+def load() -> str:
+    """The machine's load averages, for the record."""
+    one, five, fifteen = os.getloadavg()
+    return f"load average {one:.2f} {five:.2f} {fifteen:.2f} on {os.cpu_count()} cores"
+
+
+def interleaved(cases: dict[str, Callable[[], float]], repeats: int = 5) -> dict[str, list[float]]:
+    """Run every case ``repeats`` times, alternating, and return the measured values per case."""
+    values: dict[str, list[float]] = {k: [] for k in cases}
+    for _ in range(repeats):
+        for name, fn in cases.items():
+            values[name].append(fn())
+    return values
+
+
+def median(xs: list[float]) -> float:
+    return statistics.median(xs)
+
+
+def timed(fn: Callable[[], object]) -> float:
+    t0 = time.perf_counter()
+    fn()
+    return time.perf_counter() - t0
