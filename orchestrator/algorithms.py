@@ -53,7 +53,7 @@ class Jacobi:
 
     name = "jacobi"
 
-    def prepare(self, plans: list[InputPlan], signals: np.ndarray, prev: np.ndarray) -> None:
+    def prepare(self, plans: list[InputPlan], signals: np.ndarray, prev: np.ndarray, h: float) -> None:
         """Bind the plans (in stepping order) and the signal vectors."""
         self.plans, self.signals, self.prev = plans, signals, prev
 
@@ -70,52 +70,49 @@ class Jacobi:
             p.slave.get_outputs()
 
 
-@dataclass
-class _Interpolation:
-    """Inputs of one plan whose chain top is interpolated (vectorised per order)."""
-
-    dst: np.ndarray  # positions in the plan's buffer
-    pos: np.ndarray  # source value signal
-    vel: np.ndarray  # source first-derivative signal (order 2 only)
-
-
 class GaussSeidel:
-    """Instances step in order; inputs from instances that already stepped are interpolated."""
+    """Instances step in order; inputs from instances that already stepped are interpolated.
+
+    ``signals`` and ``prev`` must be the two halves of one array (``stacked``), so
+    that each instance's inputs are one matrix product ``W @ [signals, prev]``
+    with the interpolation weights of the step ``h`` folded into ``W``.
+    """
 
     name = "gauss-seidel"
 
-    def prepare(self, plans: list[InputPlan], signals: np.ndarray, prev: np.ndarray) -> None:
-        """Bind the plans (in stepping order) and precompute the interpolated inputs."""
-        self.plans, self.signals, self.prev = plans, signals, prev
-        self._interp: list[dict[int, _Interpolation]] = []
+    def prepare(self, plans: list[InputPlan], signals: np.ndarray, prev: np.ndarray, h: float) -> None:
+        """Bind the plans (in stepping order) and build each plan's weight matrix for step h (s)."""
+        stacked = signals.base if signals.base is not None else None
+        if stacked is None or prev.base is not stacked or signals.size + prev.size != stacked.size:
+            raise ValueError("signals and prev must be the halves of one stacked array")
+        self.plans, self.signals, self.prev, self.stacked = plans, signals, prev, stacked
+        n = signals.size
+        self._weights: list[np.ndarray] = []
         stepped: set[str] = set()
         for p in plans:
-            groups: dict[int, list[tuple[int, int, int]]] = {}
+            W = np.zeros((len(p.inputs), 2 * n))
             for j, b in enumerate(p.inputs):
-                if b.source in stepped and b.order == b.top:
-                    vel = b.chain[1] if b.top >= 2 else -1
-                    groups.setdefault(b.top, []).append((j, b.chain[0], vel))
-            self._interp.append({
-                k: _Interpolation(*(np.array(col, dtype=np.intp) for col in zip(*rows)))
-                for k, rows in groups.items()
-            })
+                if b.source not in stepped or b.order < b.top:
+                    W[j, n + b.src] = 1.0  # value at t_n
+                elif b.top == 0:
+                    W[j, b.src] = 1.0  # plain Gauss-Seidel: the new value
+                elif b.top == 1:
+                    W[j, b.chain[0]] += 1.0 / h
+                    W[j, n + b.chain[0]] -= 1.0 / h
+                else:  # 2 (x1 - x0 - h v0) / h^2
+                    W[j, b.chain[0]] += 2.0 / (h * h)
+                    W[j, n + b.chain[0]] -= 2.0 / (h * h)
+                    W[j, n + b.chain[1]] -= 2.0 / h
+            self._weights.append(W)
             stepped.add(p.slave.name)
 
     def step(self, t: float, h: float) -> None:
         """One macro step from t by h (s)."""
-        cur, prev = self.signals, self.prev
-        np.copyto(prev, cur)
-        for p, interp in zip(self.plans, self._interp):
+        np.copyto(self.prev, self.signals)
+        stacked = self.stacked
+        for p, W in zip(self.plans, self._weights):
             if p.inputs:
-                buf = p.buf
-                np.take(prev, p.src, out=buf)
-                for k, g in interp.items():
-                    if k == 0:
-                        buf[g.dst] = cur[g.pos]
-                    elif k == 1:
-                        buf[g.dst] = (cur[g.pos] - prev[g.pos]) / h
-                    else:
-                        buf[g.dst] = (cur[g.pos] - prev[g.pos] - h * prev[g.vel]) * (2.0 / (h * h))
+                np.dot(W, stacked, out=p.buf)
                 p.slave.set_inputs()
             p.slave.do_step(t, h)
             p.slave.get_outputs()

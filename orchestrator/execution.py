@@ -143,8 +143,9 @@ class Simulation:
                         hits += 1
             if not hits:
                 raise ConfigError(f"manipulators[{m_idx}].target", f"no input matches {m.target!r}")
-        self.signals = np.zeros(k)
-        self.prev = np.zeros(k)
+        self._stacked = np.zeros(2 * k)  # [signals at the current point, signals at t_n]
+        self.signals = self._stacked[:k]
+        self.prev = self._stacked[k:]
         self._n_outputs = n_outputs
         self.plans: dict[str, InputPlan] = {}
         for name, slave in self.slaves.items():
@@ -253,7 +254,7 @@ class Simulation:
                 obs.bind(self.index)
             obs.start(names, indices, sys_.decimation)
         algorithm = make_algorithm(sys_.algorithm)
-        algorithm.prepare([self.plans[n] for n in sys_.execution_order()], self.signals, self.prev)
+        algorithm.prepare([self.plans[n] for n in sys_.execution_order()], self.signals, self.prev, sys_.step)
         self.initialize()
         t0, h, steps = sys_.start, sys_.step, sys_.steps
         for obs in observers:

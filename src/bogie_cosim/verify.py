@@ -78,6 +78,8 @@ class CosimResponse:
     model: Model
     speed: float
     scenario: Scenario
+    wall_time_s: float = 0.0  # the stepping loop only
+    setup_time_s: float = 0.0  # loading and instantiating
 
 
 def cosim_response(scenario: Scenario, model: Model | None = None) -> CosimResponse:
@@ -86,10 +88,11 @@ def cosim_response(scenario: Scenario, model: Model | None = None) -> CosimRespo
     with Simulation(scenario.system) as sim:
         model = model or bogie_of(sim)
         rec = MemoryRecorder()
-        sim.run([rec])
+        result = sim.run([rec])
     cols = [_signal(c, False) for c in model.dof_names] + [_signal(c, True) for c in model.dof_names]
     states = np.column_stack([rec[c] for c in cols])
-    return CosimResponse(rec.time, states, model, float(scenario.speed_ms), scenario)
+    return CosimResponse(rec.time, states, model, float(scenario.speed_ms), scenario,
+                         result.wall_time_s, result.setup_time_s)
 
 
 def cosim_decay_rate(path: str | Path, speed_kmh: float, overrides: list[str] = (), t0: float = 2.0,
