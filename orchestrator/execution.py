@@ -19,10 +19,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .algorithms import BoundInput, InputPlan, make_algorithm
-from .errors import ConfigError, FmiCallError, FmuLoadError
+from .errors import ConfigError, FmiCallError
 from .observers import Observer, PeakObserver
 from .slave import FmuModel, SlaveAdapter
-from .system import MAX_DER_ORDER, System, der_name
+from .system import System
+from .wiring import expand_connections, start_values
 
 #: Fixed-point passes to propagate start values through the connections.
 INIT_PASSES = 8
@@ -77,21 +78,10 @@ class Simulation:
         self.setup_time_s = time.perf_counter() - t0
 
     # -- wiring --------------------------------------------------------------------------
-    def _variable(self, inst: str, var: str, causality: str, key: str):
-        model = self.slaves[inst].model
-        try:
-            v = model.variable(var)
-        except FmuLoadError as e:
-            raise ConfigError(key, str(e)) from None
-        if v.causality != causality:
-            raise ConfigError(key, f"{inst}.{var} is a {v.causality}, expected an {causality}")
-        if v.type != "Real":
-            raise ConfigError(key, f"{inst}.{var} is {v.type}; only Real signals can be connected")
-        return v
-
     def _resolve(self) -> None:
         """Outputs → signal indices, connected inputs → bound inputs, parameters and start values."""
         sys_ = self.system
+        models = {n: s.model for n, s in self.slaves.items()}
         self.outputs: dict[str, list[str]] = {n: s.model.names("output") for n, s in self.slaves.items()}
         self.index: dict[str, int] = {}
         offsets: dict[str, int] = {}
@@ -104,25 +94,10 @@ class Simulation:
         n_outputs = k
         # connections, with derivative chains
         bound: dict[str, dict[str, BoundInput]] = {n: {} for n in self.slaves}
-        for c_idx, c in enumerate(sys_.connections):
-            key = f"connections[{c_idx}]"
-            (si, sv), (di, dv) = c.src, c.dst
-            self._variable(si, sv, "output", f"{key}.from")
-            self._variable(di, dv, "input", f"{key}.to")
-            orders = [0]
-            if c.chain:
-                for order in range(1, MAX_DER_ORDER + 1):
-                    src_model, dst_model = self.slaves[si].model, self.slaves[di].model
-                    if der_name(sv, order) in src_model.variables and der_name(dv, order) in dst_model.variables:
-                        orders.append(order)
-                    else:
-                        break
-            chain = tuple(self.index[f"{si}.{der_name(sv, o)}"] for o in orders)
-            for order in orders:
-                dname = der_name(dv, order)
-                if dname in bound[di]:
-                    raise ConfigError(f"{key}.to", f"input {di}.{dname} is connected twice")
-                bound[di][dname] = BoundInput(chain[order], order, orders[-1], chain, si)
+        for link in expand_connections(sys_, models):
+            si = link.src[0]
+            chain = tuple(self.index[f"{si}.{v}"] for v in link.chain)
+            bound[link.dst[0]][link.dst[1]] = BoundInput(chain[link.order], link.order, link.top, chain, si)
         # manipulated inputs: constants at the end of the signal vector
         self._manipulated: list[tuple[int, object]] = []
         for m_idx, m in enumerate(sys_.manipulators):
@@ -153,37 +128,8 @@ class Simulation:
             self.plans[name] = InputPlan(slave, list(bound[name].values()), buf)
         self._bound = bound
         # parameter values and input start values
-        self._start_values: dict[str, dict] = {}
-        for name, inst in sys_.instances.items():
-            model = self.slaves[name].model
-            values: dict = {}
-            for pname, value in sys_.shared_parameters.items():
-                v = model.variables.get(pname)
-                if v is not None and v.causality == "parameter":
-                    values[pname] = value
-            for pname, value in inst.parameters.items():
-                key = f"instances.{name}.parameters.{pname}"
-                try:
-                    v = model.variable(pname)
-                except FmuLoadError as e:
-                    raise ConfigError(key, str(e)) from None
-                if v.causality != "parameter":
-                    raise ConfigError(key, f"{pname} is a {v.causality}, not a parameter")
-                values[pname] = value
-            for iname, value in sys_.shared_inputs.items():
-                v = model.variables.get(iname)
-                if v is not None and v.causality == "input" and iname not in bound[name]:
-                    values[iname] = value
-            for iname, value in inst.inputs.items():
-                key = f"instances.{name}.inputs.{iname}"
-                self._variable(name, iname, "input", key)
-                if iname in bound[name] and bound[name][iname].source is not None:
-                    raise ConfigError(key, f"{name}.{iname} is connected; its start value comes from the source")
-                values[iname] = value
-            self._start_values[name] = values
-        for pname in sys_.shared_parameters:
-            if not any(pname in vals for vals in self._start_values.values()):
-                raise ConfigError(f"parameters.{pname}", "no instance has a parameter of that name")
+        connected = {(n, var) for n, b in bound.items() for var, bi in b.items() if bi.source is not None}
+        self._start_values = start_values(sys_, models, connected)
         # constants start at the instance's start value
         for name, slave in self.slaves.items():
             for var, b in bound[name].items():
