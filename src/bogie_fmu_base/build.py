@@ -6,16 +6,26 @@ this base package are bundled into each FMU under content-hashed names
 hashed module name too. FMUs built from the same sources share their modules
 harmlessly; FMUs from different versions, or a host that has its own
 ``bogie_core`` imported, never pick up the wrong copy.
+
+On Linux the FMU's ``binaries/linux64/<model>.so`` is a small loader compiled
+from ``loader.c`` (needs a C compiler and the Python headers) in front of
+pythonfmu's binary, so that the FMU also runs in hosts without Python; see
+``loader.c`` and fmus/README.md ("What a host needs").
 """
 
 from __future__ import annotations
 
 import hashlib
 import importlib.util
+import os
 import re
+import shlex
 import shutil
+import subprocess
 import sys
+import sysconfig
 import tempfile
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -27,6 +37,10 @@ FMUS: dict[str, tuple[str, str]] = {
 }
 
 _VENDORED = ("bogie_core", "bogie_fmu_base")
+
+#: C source of the Linux loader and the name pythonfmu's binary keeps next to it (its soname).
+LOADER_SOURCE = Path(__file__).with_name("loader.c")
+PYTHONFMU_LIBRARY = "libpythonfmu-export.so"
 
 #: Capabilities declared in the CoSimulation element.
 OPTIONS = {
@@ -64,7 +78,8 @@ def source_hash(model: str) -> str:
     """Hash (10 hex digits) of everything that goes into the FMU ``model``."""
     pkg, script = FMUS[model]
     digest = hashlib.sha256()
-    for path in [package_dir(pkg) / script, *(p for v in _VENDORED for p in _sources(package_dir(v)))]:
+    for path in [package_dir(pkg) / script, LOADER_SOURCE,
+                 *(p for v in _VENDORED for p in _sources(package_dir(v)))]:
         digest.update(path.name.encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()[:10]
@@ -92,7 +107,8 @@ def build_fmu(model: str, out_dir: Path) -> Path:
         vendored = []
         for original, hashed in names.items():
             dest = tmp_dir / "vendor" / hashed
-            shutil.copytree(package_dir(original), dest, ignore=shutil.ignore_patterns("__pycache__", "build.py"))
+            shutil.copytree(package_dir(original), dest,
+                            ignore=shutil.ignore_patterns("__pycache__", "build.py", "*.c"))
             for path in _sources(dest):
                 path.write_text(_rewrite_imports(path.read_text(), names))
             vendored.append(dest)
@@ -109,7 +125,59 @@ def build_fmu(model: str, out_dir: Path) -> Path:
             sys.path.remove(str(tmp_dir / "vendor"))
             for mod in [m for m in sys.modules if m.startswith(tuple([*names.values(), slave.stem]))]:
                 del sys.modules[mod]
+    if sys.platform.startswith("linux"):
+        add_linux_loader(Path(path), model)
     return Path(path)
+
+
+def _compiler() -> list[str]:
+    return shlex.split(os.environ.get("CC") or sysconfig.get_config_var("CC") or "cc")
+
+
+def add_linux_loader(fmu: Path, model: str) -> None:
+    """Put the loader (``loader.c``) in front of pythonfmu's Linux binary in ``fmu``.
+
+    ``binaries/linux64/<model>.so`` becomes the loader, linked (RUNPATH
+    ``$ORIGIN`` and the interpreter's LIBDIR) against pythonfmu's binary, now
+    ``binaries/linux64/libpythonfmu-export.so``, and against the building
+    interpreter's shared libpython, whose program name it records.
+    """
+    if not sysconfig.get_config_var("Py_ENABLE_SHARED"):
+        raise BuildError(f"building {model}: this Python has no shared libpython, which FMUs for hosts "
+                         "without Python need; use a Python built with --enable-shared")
+    libdir = sysconfig.get_config_var("LIBDIR")
+    soname = sysconfig.get_config_var("INSTSONAME")
+    binary = f"binaries/linux64/{model}.so"
+    with zipfile.ZipFile(fmu) as zf:
+        entries = {info.filename: (info, zf.read(info)) for info in zf.infolist()}
+    if binary not in entries:
+        raise BuildError(f"building {model}: the FMU has no {binary}")
+    with tempfile.TemporaryDirectory(prefix="bogie_loader_") as tmp:
+        lib = Path(tmp) / PYTHONFMU_LIBRARY
+        lib.write_bytes(entries[binary][1])
+        out = Path(tmp) / f"{model}.so"
+        command = [*_compiler(), "-shared", "-fPIC", "-O2", "-Wall", f"-I{sysconfig.get_paths()['include']}",
+                   f'-DBOGIE_PYTHON_EXECUTABLE="{sys.executable}"', f'-DBOGIE_LIBPYTHON="{soname}"',
+                   str(LOADER_SOURCE), "-o", str(out), "-Wl,--no-as-needed", str(lib), f"-L{libdir}",
+                   f"-lpython{sysconfig.get_config_var('LDVERSION')}", "-ldl",
+                   f"-Wl,--enable-new-dtags,-rpath,$ORIGIN:{libdir}"]
+        try:
+            subprocess.run(command, check=True, capture_output=True, text=True)
+        except (OSError, subprocess.CalledProcessError) as e:
+            detail = getattr(e, "stderr", "") or str(e)
+            raise BuildError(f"building {model}: compiling the Linux loader failed (a C compiler and the "
+                             f"Python headers are needed): {detail.strip()}") from e
+        loader = out.read_bytes()
+    info = entries[binary][0]
+    tmp_fmu = fmu.with_name(f".{fmu.name}.tmp")
+    with zipfile.ZipFile(tmp_fmu, "w", zipfile.ZIP_DEFLATED) as zf:
+        for name, (entry, data) in entries.items():
+            zf.writestr(entry, loader if name == binary else data)
+            if name == binary:
+                library = zipfile.ZipInfo(f"binaries/linux64/{PYTHONFMU_LIBRARY}", entry.date_time)
+                library.external_attr, library.compress_type = info.external_attr, zipfile.ZIP_DEFLATED
+                zf.writestr(library, data)
+    os.replace(tmp_fmu, fmu)
 
 
 def build_all(out_dir: Path) -> list[Path]:

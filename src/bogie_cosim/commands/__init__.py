@@ -1,5 +1,5 @@
 """Subcommands of ``bogie-cosim``; each module has ``register(subparsers)``."""
 
-from . import build, rootlocus, run, stability
+from . import build, export_ssp, rootlocus, run, stability
 
-COMMANDS = [build, run, stability, rootlocus]
+COMMANDS = [build, run, stability, rootlocus, export_ssp]

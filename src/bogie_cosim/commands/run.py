@@ -1,18 +1,20 @@
-"""``bogie-cosim run``: co-simulate a scenario with the fmpy master."""
+"""``bogie-cosim run``: co-simulate a scenario (TOML) or an SSP archive with the fmpy master."""
 
 from __future__ import annotations
 
 import argparse
+import tempfile
 from pathlib import Path
 
 from ..plots import plot_run
 from ..runner import run_scenario
 from ..scenario import load_scenario
+from ..ssp_scenario import load_ssp_scenario
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("run", help="co-simulate a scenario (TOML) and write results, summary and plots")
-    p.add_argument("scenario", type=Path, help="scenario file (TOML)")
+    p.add_argument("scenario", type=Path, help="scenario file (TOML) or SSP archive (.ssp)")
     p.add_argument("--out", type=Path, required=True, help="output directory")
     p.add_argument("--algorithm", choices=["jacobi", "gauss-seidel"], default=None)
     p.add_argument("--step", type=float, default=None, help="macro step, s")
@@ -31,9 +33,13 @@ def run(args: argparse.Namespace) -> int:
                        ("simulation.step", args.step), ("simulation.stop", args.stop)):
         if value is not None:
             overrides.append(f"{key}={value}")
-    scenario = load_scenario(args.scenario, overrides, fmu_dir=args.fmu_dir)
-    args.out.mkdir(parents=True, exist_ok=True)
-    result, summary, _ = run_scenario(scenario, args.out, progress=not args.quiet)
+    with tempfile.TemporaryDirectory(prefix="bogie_ssp_") as workdir:  # an SSP's FMUs live here for the run
+        if args.scenario.suffix in (".ssp", ".ssd"):
+            scenario = load_ssp_scenario(args.scenario, workdir, overrides)
+        else:
+            scenario = load_scenario(args.scenario, overrides, fmu_dir=args.fmu_dir)
+        args.out.mkdir(parents=True, exist_ok=True)
+        result, summary, _ = run_scenario(scenario, args.out, progress=not args.quiet)
     if not args.no_plots:
         plot_run(args.out / "results.csv", args.out, scenario.system.description or scenario.system.name)
     forces = ", ".join(f"{f:.2f}" for f in summary["max_abs_track_shift_force_kN"])

@@ -1,0 +1,483 @@
+"""SSP 1.0 export and import of a system (System Structure and Parameterization).
+
+Export (:func:`export_ssp`) writes ``SystemStructure.ssd`` and the FMUs under
+``resources/`` into a zip archive:
+
+* every component with all its connectors (inputs, outputs, parameters; Real
+  connectors carry their unit, defined in ``ssd:Units``);
+* every variable connection explicitly: a chained connection of the system
+  (``x`` with ``der(x)``, ``der(x,2)``) becomes one SSP connection per member;
+* a parameter binding per component with exactly the values our master sets
+  (shared and per-instance parameters, start values of unconnected inputs),
+  from :func:`orchestrator.wiring.start_values`;
+* the DefaultExperiment with two annotations: the OSP one
+  (``osp:FixedStepAlgorithm``) so that libcosim runs it with the macro step,
+  and ours (``bc:Master``: algorithm, order, output interval, recorded
+  variables) so that our master runs it exactly as the scenario.
+
+Import (:func:`read_ssp`) turns an archive back into the system table that
+:func:`orchestrator.system.system_from_dict` validates: bindings become
+parameters or input start values (by causality), connections whose members
+form a complete derivative chain become one chained connection again, so the
+Gauss–Seidel interpolation is the same as for the scenario. The archive is
+extracted with :mod:`orchestrator.safezip` and XML is parsed with defusedxml
+(no DTDs, no entity expansion). Features we cannot honour exactly (parameter
+mappings, prefixes, transformations, nested systems) are refused, not ignored.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+import xml.etree.ElementTree as ET
+import zipfile
+from collections.abc import Mapping
+from pathlib import Path, PurePosixPath
+from typing import Any
+
+from defusedxml import ElementTree as SafeET
+from fmpy import read_model_description
+
+from .errors import ConfigError, FmuLoadError
+from .safezip import extract_fmu
+from .slave import FmuModel
+from .system import System, der_name
+from .wiring import chain_orders, expand_connections, start_values
+
+SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
+SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"
+SSV = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
+OSP = "http://opensimulationplatform.com/SSP/OSPAnnotations"
+BC = "urn:bogie-cosim:ssp-annotations:1"
+NAMESPACES = {"ssd": SSD, "ssc": SSC, "ssv": SSV, "osp": OSP, "bc": BC}
+OSP_TYPE = "com.opensimulationplatform"
+OWN_TYPE = "org.bogie-cosim.master"
+SSD_NAME = "SystemStructure.ssd"
+MAX_SSD_BYTES = 16 * 1024 * 1024
+_BASE_UNITS = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
+_CAUSALITY_KIND = {"input": "input", "output": "output", "parameter": "parameter",
+                   "calculatedParameter": "calculatedParameter"}
+
+for _prefix, _uri in NAMESPACES.items():
+    ET.register_namespace(_prefix, _uri)
+
+
+def _q(ns: str, tag: str) -> str:
+    return f"{{{NAMESPACES[ns]}}}{tag}"
+
+
+def _real(value: float) -> str:
+    """Shortest text that reads back as the same double."""
+    return repr(float(value))
+
+
+def _typed_value(parent: ET.Element, ns: str, var_type: str, value: Any, key: str) -> None:
+    """Append <ns:Real value=...> (or Integer, Boolean, String) for ``value`` of an FMU variable type."""
+    if var_type == "Real":
+        ET.SubElement(parent, _q(ns, "Real"), value=_real(value))
+    elif var_type in ("Integer", "Enumeration"):
+        if isinstance(value, bool) or float(value) != int(value):
+            raise ConfigError(key, f"expected an integer, got {value!r}")
+        ET.SubElement(parent, _q(ns, "Integer"), value=str(int(value)))
+    elif var_type == "Boolean":
+        ET.SubElement(parent, _q(ns, "Boolean"), value="true" if value else "false")
+    elif var_type == "String":
+        ET.SubElement(parent, _q(ns, "String"), value=str(value))
+    else:
+        raise ConfigError(key, f"variables of type {var_type} cannot be bound")
+
+
+# -- export -------------------------------------------------------------------------------------
+def _archive_names(system: System) -> dict[str, str]:
+    """FMU path -> its name under resources/ (the file name, made unique)."""
+    names: dict[str, str] = {}
+    used: set[str] = set()
+    for inst in system.instances.values():
+        key = str(Path(inst.fmu).resolve())
+        if key in names:
+            continue
+        stem, suffix, k = Path(inst.fmu).stem, Path(inst.fmu).suffix, 1
+        name = f"{stem}{suffix}"
+        while name in used:
+            k += 1
+            name = f"{stem}_{k}{suffix}"
+        used.add(name)
+        names[key] = f"resources/{name}"
+    return names
+
+
+def _units(models: Mapping[str, FmuModel]) -> ET.Element | None:
+    units: dict[str, Any] = {}
+    for model in models.values():
+        for unit in model.description.unitDefinitions:
+            units.setdefault(unit.name, unit)
+    if not units:
+        return None
+    root = ET.Element(_q("ssd", "Units"))
+    for name, unit in units.items():
+        el = ET.SubElement(root, _q("ssc", "Unit"), name=name)
+        base = unit.baseUnit
+        attrib = {k: str(getattr(base, k)) for k in _BASE_UNITS if base is not None and getattr(base, k)}
+        if base is not None and base.factor != 1.0:
+            attrib["factor"] = _real(base.factor)
+        if base is not None and base.offset != 0.0:
+            attrib["offset"] = _real(base.offset)
+        ET.SubElement(el, _q("ssc", "BaseUnit"), attrib)
+    return root
+
+
+def system_structure(system: System, models: Mapping[str, FmuModel], sources: Mapping[str, str],
+                     generator: str = "bogie-cosim") -> ET.Element:
+    """The ``ssd:SystemStructureDescription`` element of ``system``.
+
+    ``models`` maps instance names to their loaded FMUs, ``sources`` instance
+    names to the FMU paths inside the archive.
+    """
+    if system.manipulators:
+        raise ConfigError("manipulators", "SSP 1.0 cannot express inputs that change during the run; "
+                                          "use a constant speed to export")
+    links = expand_connections(system, models)
+    connected = {link.dst for link in links}
+    values = start_values(system, models, connected)
+
+    root = ET.Element(_q("ssd", "SystemStructureDescription"), name=system.name, version="1.0",
+                      generationTool=generator)
+    sys_el = ET.SubElement(root, _q("ssd", "System"), name=system.name)
+    if system.description:
+        sys_el.set("description", system.description)
+    elements = ET.SubElement(sys_el, _q("ssd", "Elements"))
+    for name in system.instances:
+        model = models[name]
+        comp = ET.SubElement(elements, _q("ssd", "Component"), name=name, source=sources[name],
+                             type="application/x-fmu-sharedlibrary")
+        connectors = ET.SubElement(comp, _q("ssd", "Connectors"))
+        for var in sorted(model.variables.values(), key=lambda v: v.vr):
+            kind = _CAUSALITY_KIND.get(var.causality)
+            if kind is None:
+                continue
+            con = ET.SubElement(connectors, _q("ssd", "Connector"), name=var.name, kind=kind)
+            typ = ET.SubElement(con, _q("ssc", var.type if var.type != "Enumeration" else "Integer"))
+            if var.type == "Real" and var.unit:
+                typ.set("unit", var.unit)
+        if values[name]:
+            bindings = ET.SubElement(comp, _q("ssd", "ParameterBindings"))
+            binding = ET.SubElement(bindings, _q("ssd", "ParameterBinding"))
+            pvalues = ET.SubElement(binding, _q("ssd", "ParameterValues"))
+            pset = ET.SubElement(pvalues, _q("ssv", "ParameterSet"), version="1.0", name=name)
+            params = ET.SubElement(pset, _q("ssv", "Parameters"))
+            for pname, value in values[name].items():
+                p = ET.SubElement(params, _q("ssv", "Parameter"), name=pname)
+                _typed_value(p, "ssv", model.variable(pname).type, value, f"instances.{name}.{pname}")
+    connections = ET.SubElement(sys_el, _q("ssd", "Connections"))
+    for link in links:
+        ET.SubElement(connections, _q("ssd", "Connection"), startElement=link.src[0], startConnector=link.src[1],
+                      endElement=link.dst[0], endConnector=link.dst[1])
+    units = _units(models)
+    if units is not None:
+        root.append(units)
+    experiment = ET.SubElement(root, _q("ssd", "DefaultExperiment"), startTime=_real(system.start),
+                               stopTime=_real(system.stop))
+    annotations = ET.SubElement(experiment, _q("ssd", "Annotations"))
+    osp = ET.SubElement(annotations, _q("ssc", "Annotation"), type=OSP_TYPE)
+    algorithm = ET.SubElement(osp, _q("osp", "Algorithm"))
+    ET.SubElement(algorithm, _q("osp", "FixedStepAlgorithm"), baseStepSize=_real(system.step))
+    own = ET.SubElement(annotations, _q("ssc", "Annotation"), type=OWN_TYPE)
+    master = ET.SubElement(own, _q("bc", "Master"), algorithm=system.algorithm, step=_real(system.step),
+                           order=" ".join(system.execution_order()), record=" ".join(system.record))
+    if system.output_interval is not None:
+        master.set("outputInterval", _real(system.output_interval))
+    ET.indent(root)
+    return root
+
+
+def export_ssp(system: System, path: str | Path, generator: str = "bogie-cosim") -> Path:
+    """Write ``system`` as an SSP archive to ``path`` (atomically); returns the path."""
+    path = Path(path)
+    archive_names = _archive_names(system)
+    models: dict[str, FmuModel] = {}
+    loaded: dict[str, FmuModel] = {}
+    try:
+        for name, inst in system.instances.items():
+            key = str(Path(inst.fmu).resolve())
+            if key not in loaded:
+                try:
+                    loaded[key] = FmuModel(inst.fmu)
+                except FmuLoadError as e:
+                    raise ConfigError(f"instances.{name}.fmu", str(e)) from None
+            models[name] = loaded[key]
+        sources = {n: archive_names[str(Path(i.fmu).resolve())] for n, i in system.instances.items()}
+        root = system_structure(system, models, sources, generator)
+    finally:
+        for model in loaded.values():
+            model.close()
+    text = b'<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="utf-8") + b"\n"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    os.close(fd)
+    try:
+        with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zf:
+            zf.writestr(SSD_NAME, text)
+            for fmu, arcname in archive_names.items():
+                zf.write(fmu, arcname)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+# -- import -------------------------------------------------------------------------------------
+def _attr(el: ET.Element, name: str, where: str) -> str:
+    value = el.get(name)
+    if value is None:
+        raise ConfigError(where, f"missing attribute {name!r}")
+    return value
+
+
+def _float(text: str, where: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise ConfigError(where, f"expected a number, got {text!r}") from None
+
+
+def _parse_xml(path: Path, where: str) -> ET.Element:
+    if path.stat().st_size > MAX_SSD_BYTES:
+        raise ConfigError(where, f"file larger than {MAX_SSD_BYTES} bytes")
+    try:
+        return SafeET.parse(path, forbid_dtd=True).getroot()
+    except ET.ParseError as e:
+        raise ConfigError(where, f"invalid XML ({e})") from None
+    except Exception as e:  # defusedxml's DTD/entity refusals
+        raise ConfigError(where, f"refused XML ({type(e).__name__}: {e})") from None
+
+
+def _inside(base: Path, ref: str, where: str) -> Path:
+    """``base / ref`` if it stays inside ``base`` (no absolute paths, no '..', no URIs)."""
+    if not ref or "\\" in ref or ":" in ref or PurePosixPath(ref).is_absolute() or ".." in PurePosixPath(ref).parts:
+        raise ConfigError(where, f"{ref!r} is not a relative path inside the archive")
+    path = base / ref
+    if not path.is_file():
+        raise ConfigError(where, f"{ref!r} is not in the archive")
+    return path
+
+
+def _parameter_values(pset: ET.Element, where: str) -> dict[str, Any]:
+    if pset.tag != _q("ssv", "ParameterSet"):
+        raise ConfigError(where, f"expected an ssv:ParameterSet, got {pset.tag}")
+    out: dict[str, Any] = {}
+    params = pset.find("ssv:Parameters", NAMESPACES)
+    for p in [] if params is None else params.findall("ssv:Parameter", NAMESPACES):
+        pname = _attr(p, "name", where)
+        key = f"{where}.{pname}"
+        if len(p) != 1:
+            raise ConfigError(key, "expected one typed value (ssv:Real, ssv:Integer, ssv:Boolean, ssv:String)")
+        el = p[0]
+        text = _attr(el, "value", key)
+        kind = el.tag.rpartition("}")[2]
+        if kind == "Real":
+            out[pname] = _float(text, key)
+        elif kind in ("Integer", "Enumeration"):
+            try:
+                out[pname] = int(text)
+            except ValueError:
+                raise ConfigError(key, f"expected an integer, got {text!r}") from None
+        elif kind == "Boolean":
+            if text not in ("true", "false", "1", "0"):
+                raise ConfigError(key, f"expected true or false, got {text!r}")
+            out[pname] = text in ("true", "1")
+        elif kind == "String":
+            out[pname] = text
+        else:
+            raise ConfigError(key, f"unsupported parameter type {kind}")
+    return out
+
+
+def _bindings(comp: ET.Element, base: Path, where: str) -> dict[str, Any]:
+    """The values of a component's parameter bindings (later bindings override earlier ones)."""
+    values: dict[str, Any] = {}
+    bindings = comp.find("ssd:ParameterBindings", NAMESPACES)
+    for k, b in enumerate([] if bindings is None else bindings.findall("ssd:ParameterBinding", NAMESPACES)):
+        key = f"{where}.ParameterBindings[{k}]"
+        if b.get("prefix"):
+            raise ConfigError(key, "parameter bindings with a prefix are not supported")
+        if b.find("ssd:ParameterMapping", NAMESPACES) is not None:
+            raise ConfigError(key, "parameter mappings are not supported")
+        if b.get("type", "application/x-ssp-parameter-set") != "application/x-ssp-parameter-set":
+            raise ConfigError(key, f"unsupported parameter source type {b.get('type')!r}")
+        source = b.get("source")
+        if source is not None:
+            pset = _parse_xml(_inside(base, source, f"{key}.source"), f"{key}.source")
+        else:
+            inline = b.find("ssd:ParameterValues", NAMESPACES)
+            pset = inline.find("ssv:ParameterSet", NAMESPACES) if inline is not None else None
+            if pset is None:
+                raise ConfigError(key, "expected a source or inline ssd:ParameterValues")
+        values.update(_parameter_values(pset, key))
+    return values
+
+
+def _master_annotation(experiment: ET.Element | None) -> tuple[dict[str, str], float | None]:
+    """Our master annotation's attributes and the OSP fixed step (s), if present."""
+    own: dict[str, str] = {}
+    osp_step = None
+    annotations = experiment.find("ssd:Annotations", NAMESPACES) if experiment is not None else None
+    for ann in [] if annotations is None else annotations.findall("ssc:Annotation", NAMESPACES):
+        if ann.get("type") == OWN_TYPE:
+            master = ann.find("bc:Master", NAMESPACES)
+            if master is not None:
+                own = dict(master.attrib)
+        elif ann.get("type") == OSP_TYPE:
+            fixed = ann.find("osp:Algorithm/osp:FixedStepAlgorithm", NAMESPACES)
+            if fixed is not None:
+                text = fixed.get("baseStepSize", fixed.get("stepSize"))
+                if text is not None:
+                    osp_step = _float(text, "DefaultExperiment.FixedStepAlgorithm.baseStepSize")
+    return own, osp_step
+
+
+def _variables(fmu: Path, where: str) -> dict[str, Any]:
+    try:
+        md = read_model_description(str(fmu))
+    except Exception as e:  # fmpy raises plain exceptions for corrupt archives
+        raise ConfigError(where, f"not a readable FMU ({e})") from None
+    return {v.name: v for v in md.modelVariables}
+
+
+class _Vars:
+    """The ``ModelLike`` view of a model description's variables (for :func:`chain_orders`)."""
+
+    def __init__(self, variables: dict[str, Any]) -> None:
+        self.variables = variables
+
+
+def read_ssp(path: str | Path, dest: str | Path) -> dict[str, Any]:
+    """Extract the SSP archive ``path`` into ``dest`` and return its system table.
+
+    The table has the form of a system TOML (``simulation``, ``output``,
+    ``instances``, ``connections``) with FMU paths relative to ``dest``; pass
+    it to :func:`orchestrator.system.system_from_dict` with ``base=dest``.
+    """
+    path, dest = Path(path), Path(dest)
+    if path.suffix == ".ssd":
+        base, ssd_path = path.parent, path
+    else:
+        if not path.is_file():
+            raise ConfigError(str(path), "no such file")
+        try:
+            extract_fmu(path, dest)
+        except FmuLoadError as e:
+            raise ConfigError(str(path), str(e)) from None
+        base, ssd_path = dest, dest / SSD_NAME
+        if not ssd_path.is_file():
+            raise ConfigError(str(path), f"the archive has no {SSD_NAME}")
+    root = _parse_xml(ssd_path, SSD_NAME)
+    if root.tag != _q("ssd", "SystemStructureDescription"):
+        raise ConfigError(SSD_NAME, "not an SSP 1.0 SystemStructureDescription")
+    system = root.find("ssd:System", NAMESPACES)
+    if system is None:
+        raise ConfigError(SSD_NAME, "no ssd:System")
+    experiment = root.find("ssd:DefaultExperiment", NAMESPACES)
+    own, osp_step = _master_annotation(experiment)
+
+    instances: dict[str, dict[str, Any]] = {}
+    variables: dict[str, _Vars] = {}
+    elements = system.find("ssd:Elements", NAMESPACES)
+    for comp in [] if elements is None else list(elements):
+        kind = comp.tag.rpartition("}")[2]
+        name = comp.get("name", "")
+        where = f"Elements.{name or kind}"
+        if kind != "Component":
+            raise ConfigError(where, f"ssd:{kind} elements (nested systems) are not supported")
+        if not name or "." in name:
+            raise ConfigError(where, "component names must be non-empty and contain no '.'")
+        if comp.get("type", "application/x-fmu-sharedlibrary") != "application/x-fmu-sharedlibrary":
+            raise ConfigError(where, f"unsupported component type {comp.get('type')!r}")
+        source = _attr(comp, "source", where)
+        fmu = _inside(base, source, f"{where}.source")
+        variables[name] = _Vars(_variables(fmu, f"{where}.source"))
+        params: dict[str, Any] = {}
+        inputs: dict[str, float] = {}
+        for pname, value in _bindings(comp, base, where).items():
+            var = variables[name].variables.get(pname)
+            if var is None:
+                raise ConfigError(f"{where}.{pname}", f"{Path(source).name} has no variable {pname!r}")
+            if var.causality == "input":
+                inputs[pname] = value
+            elif var.causality == "parameter":
+                params[pname] = value
+            else:
+                raise ConfigError(f"{where}.{pname}", f"cannot bind a value to a {var.causality}")
+        instances[name] = {"fmu": str(fmu.relative_to(base)), "parameters": params, "inputs": inputs}
+    if not instances:
+        raise ConfigError("Elements", "the system has no components")
+
+    raw: list[tuple[tuple[str, str], tuple[str, str]]] = []
+    conns = system.find("ssd:Connections", NAMESPACES)
+    for k, c in enumerate([] if conns is None else conns.findall("ssd:Connection", NAMESPACES)):
+        where = f"Connections[{k}]"
+        if len(c):
+            raise ConfigError(where, "connection transformations are not supported")
+        src = (_attr(c, "startElement", where), _attr(c, "startConnector", where))
+        dst = (_attr(c, "endElement", where), _attr(c, "endConnector", where))
+        for end, (inst, _) in (("startElement", src), ("endElement", dst)):
+            if inst not in instances:
+                raise ConfigError(f"{where}.{end}", f"unknown component {inst!r} (system connectors "
+                                                    "are not supported)")
+        raw.append((src, dst))
+
+    step = own.get("step")
+    simulation: dict[str, Any] = {"algorithm": own.get("algorithm", "jacobi")}
+    if step is not None or osp_step is not None:
+        simulation["step"] = _float(step, "bc:Master.step") if step is not None else osp_step
+    if experiment is not None:
+        simulation["start"] = _float(experiment.get("startTime", "0"), "DefaultExperiment.startTime")
+        if experiment.get("stopTime") is not None:
+            simulation["stop"] = _float(experiment.get("stopTime"), "DefaultExperiment.stopTime")
+    if own.get("order"):
+        simulation["order"] = own["order"].split()
+    output: dict[str, Any] = {}
+    if own.get("outputInterval"):
+        output["interval"] = _float(own["outputInterval"], "bc:Master.outputInterval")
+    if own.get("record"):
+        output["variables"] = own["record"].split()
+    table: dict[str, Any] = {"name": system.get("name") or root.get("name") or "ssp",
+                             "simulation": simulation, "instances": instances,
+                             "connections": _chained(raw, variables)}
+    if system.get("description"):
+        table["description"] = system.get("description")
+    if output:
+        table["output"] = output
+    return table
+
+
+def _chained(raw: list[tuple[tuple[str, str], tuple[str, str]]],
+             variables: Mapping[str, _Vars]) -> list[dict[str, Any]]:
+    """Connections as system-table entries, complete derivative chains joined into one.
+
+    A connection ``x`` -> ``u`` whose listed companions ``der(x)`` -> ``der(u)``, ...
+    are exactly the chain our master would expand becomes one chained
+    connection; everything else stays a plain (``chain = false``) connection.
+    """
+    listed = set(raw)
+    joined: set[tuple[tuple[str, str], tuple[str, str]]] = set()
+    out: list[dict[str, Any]] = []
+    for src, dst in raw:
+        if (src, dst) in joined:
+            continue
+        orders = chain_orders(variables, src, dst) if src[1] in variables[src[0]].variables \
+            and dst[1] in variables[dst[0]].variables else [0]
+        members = [((src[0], der_name(src[1], o)), (dst[0], der_name(dst[1], o))) for o in orders]
+        higher = ((src[0], der_name(src[1], len(orders))), (dst[0], der_name(dst[1], len(orders))))
+        if all(m in listed for m in members) and higher not in listed:
+            joined.update(members)
+            out.append({"from": f"{src[0]}.{src[1]}", "to": f"{dst[0]}.{dst[1]}"})
+        else:
+            out.append({"from": f"{src[0]}.{src[1]}", "to": f"{dst[0]}.{dst[1]}", "chain": False})
+    # a derivative member listed before its base was emitted plain; drop it if its chain was joined
+    return [c for c in out if c.get("chain", True) or (_split(c["from"]), _split(c["to"])) not in joined]
+
+
+def _split(ref: str) -> tuple[str, str]:
+    inst, _, var = ref.partition(".")
+    return inst, var
