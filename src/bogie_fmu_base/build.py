@@ -38,6 +38,9 @@ FMUS: dict[str, tuple[str, str]] = {
 
 _VENDORED = ("bogie_core", "bogie_fmu_base")
 
+#: Build-time files of bogie_fmu_base that do not go into the FMUs.
+_NOT_VENDORED = ("build.py", "portdoc.py", "*.c")
+
 #: C source of the Linux loader and the name pythonfmu's binary keeps next to it (its soname).
 LOADER_SOURCE = Path(__file__).with_name("loader.c")
 PYTHONFMU_LIBRARY = "libpythonfmu-export.so"
@@ -78,8 +81,10 @@ def source_hash(model: str) -> str:
     """Hash (10 hex digits) of everything that goes into the FMU ``model``."""
     pkg, script = FMUS[model]
     digest = hashlib.sha256()
+    docs = package_dir(pkg) / "doc"
     for path in [package_dir(pkg) / script, LOADER_SOURCE,
-                 *(p for v in _VENDORED for p in _sources(package_dir(v)))]:
+                 *(p for v in _VENDORED for p in _sources(package_dir(v))),
+                 *(sorted(p for p in docs.rglob("*") if p.is_file()) if docs.is_dir() else [])]:
         digest.update(path.name.encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()[:10]
@@ -93,7 +98,10 @@ def _rewrite_imports(text: str, names: dict[str, str]) -> str:
 
 def build_fmu(model: str, out_dir: Path) -> Path:
     """Build ``fmus/<model>.fmu`` into ``out_dir``; returns its path."""
+    from fmpy import read_model_description
     from pythonfmu.builder import FmuBuilder
+
+    from .portdoc import index_html
 
     if model not in FMUS:
         raise BuildError(f"unknown FMU {model!r}; expected one of {', '.join(FMUS)}")
@@ -108,7 +116,7 @@ def build_fmu(model: str, out_dir: Path) -> Path:
         for original, hashed in names.items():
             dest = tmp_dir / "vendor" / hashed
             shutil.copytree(package_dir(original), dest,
-                            ignore=shutil.ignore_patterns("__pycache__", "build.py", "*.c"))
+                            ignore=shutil.ignore_patterns("__pycache__", *_NOT_VENDORED))
             for path in _sources(dest):
                 path.write_text(_rewrite_imports(path.read_text(), names))
             vendored.append(dest)
@@ -125,39 +133,43 @@ def build_fmu(model: str, out_dir: Path) -> Path:
             sys.path.remove(str(tmp_dir / "vendor"))
             for mod in [m for m in sys.modules if m.startswith(tuple([*names.values(), slave.stem]))]:
                 del sys.modules[mod]
+    path = Path(path)
+    entries = {"documentation/index.html": index_html(read_model_description(str(path))).encode()}
     if sys.platform.startswith("linux"):
-        add_linux_loader(Path(path), model)
-    return Path(path)
+        entries.update(linux_loader(path, model))
+    update_archive(path, entries)
+    return path
 
 
 def _compiler() -> list[str]:
     return shlex.split(os.environ.get("CC") or sysconfig.get_config_var("CC") or "cc")
 
 
-def add_linux_loader(fmu: Path, model: str) -> None:
-    """Put the loader (``loader.c``) in front of pythonfmu's Linux binary in ``fmu``.
+def linux_loader(fmu: Path, model: str) -> dict[str, bytes]:
+    """The loader (``loader.c``) to put in front of pythonfmu's Linux binary in ``fmu``.
 
-    ``binaries/linux64/<model>.so`` becomes the loader, linked (RUNPATH
-    ``$ORIGIN`` and the interpreter's LIBDIR) against pythonfmu's binary, now
-    ``binaries/linux64/libpythonfmu-export.so``, and against the building
-    interpreter's shared libpython, whose program name it records.
+    Returns the new archive entries: ``binaries/linux64/<model>.so`` is the
+    loader, linked (RUNPATH ``$ORIGIN`` and the interpreter's LIBDIR) against
+    pythonfmu's binary, now ``binaries/linux64/libpythonfmu-export.so``, and
+    against the building interpreter's shared libpython, whose program name it records.
     """
     if not sysconfig.get_config_var("Py_ENABLE_SHARED"):
         raise BuildError(f"building {model}: this Python has no shared libpython, which FMUs for hosts "
                          "without Python need; use a Python built with --enable-shared")
     libdir = sysconfig.get_config_var("LIBDIR")
-    soname = sysconfig.get_config_var("INSTSONAME")
     binary = f"binaries/linux64/{model}.so"
     with zipfile.ZipFile(fmu) as zf:
-        entries = {info.filename: (info, zf.read(info)) for info in zf.infolist()}
-    if binary not in entries:
-        raise BuildError(f"building {model}: the FMU has no {binary}")
+        try:
+            original = zf.read(binary)
+        except KeyError:
+            raise BuildError(f"building {model}: the FMU has no {binary}") from None
     with tempfile.TemporaryDirectory(prefix="bogie_loader_") as tmp:
         lib = Path(tmp) / PYTHONFMU_LIBRARY
-        lib.write_bytes(entries[binary][1])
+        lib.write_bytes(original)
         out = Path(tmp) / f"{model}.so"
         command = [*_compiler(), "-shared", "-fPIC", "-O2", "-Wall", f"-I{sysconfig.get_paths()['include']}",
-                   f'-DBOGIE_PYTHON_EXECUTABLE="{sys.executable}"', f'-DBOGIE_LIBPYTHON="{soname}"',
+                   f'-DBOGIE_PYTHON_EXECUTABLE="{sys.executable}"',
+                   f'-DBOGIE_LIBPYTHON="{sysconfig.get_config_var("INSTSONAME")}"',
                    str(LOADER_SOURCE), "-o", str(out), "-Wl,--no-as-needed", str(lib), f"-L{libdir}",
                    f"-lpython{sysconfig.get_config_var('LDVERSION')}", "-ldl",
                    f"-Wl,--enable-new-dtags,-rpath,$ORIGIN:{libdir}"]
@@ -167,17 +179,22 @@ def add_linux_loader(fmu: Path, model: str) -> None:
             detail = getattr(e, "stderr", "") or str(e)
             raise BuildError(f"building {model}: compiling the Linux loader failed (a C compiler and the "
                              f"Python headers are needed): {detail.strip()}") from e
-        loader = out.read_bytes()
-    info = entries[binary][0]
-    tmp_fmu = fmu.with_name(f".{fmu.name}.tmp")
-    with zipfile.ZipFile(tmp_fmu, "w", zipfile.ZIP_DEFLATED) as zf:
-        for name, (entry, data) in entries.items():
-            zf.writestr(entry, loader if name == binary else data)
-            if name == binary:
-                library = zipfile.ZipInfo(f"binaries/linux64/{PYTHONFMU_LIBRARY}", entry.date_time)
-                library.external_attr, library.compress_type = info.external_attr, zipfile.ZIP_DEFLATED
-                zf.writestr(library, data)
-    os.replace(tmp_fmu, fmu)
+        return {binary: out.read_bytes(), f"binaries/linux64/{PYTHONFMU_LIBRARY}": original}
+
+
+def update_archive(fmu: Path, entries: dict[str, bytes]) -> None:
+    """Replace or add ``entries`` (name -> content) in the zip archive ``fmu`` (atomically)."""
+    tmp = fmu.with_name(f".{fmu.name}.tmp")
+    with zipfile.ZipFile(fmu) as src, zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as dst:
+        for info in src.infolist():
+            if info.filename not in entries:
+                dst.writestr(info, src.read(info))
+        for name, data in entries.items():
+            info = zipfile.ZipInfo(name, src.infolist()[0].date_time)
+            info.compress_type = zipfile.ZIP_DEFLATED
+            info.external_attr = (0o755 if name.startswith("binaries/") else 0o644) << 16
+            dst.writestr(info, data)
+    os.replace(tmp, fmu)
 
 
 def build_all(out_dir: Path) -> list[Path]:

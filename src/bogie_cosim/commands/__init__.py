@@ -1,5 +1,5 @@
 """Subcommands of ``bogie-cosim``; each module has ``register(subparsers)``."""
 
-from . import build, export_ssp, rootlocus, run, stability
+from . import build, export_ssp, fmu_docs, rootlocus, run, stability
 
-COMMANDS = [build, run, stability, rootlocus, export_ssp]
+COMMANDS = [build, run, stability, rootlocus, export_ssp, fmu_docs]
