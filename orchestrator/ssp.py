@@ -457,7 +457,8 @@ def _chained(raw: list[tuple[tuple[str, str], tuple[str, str]]],
 
     A connection ``x`` -> ``u`` whose listed companions ``der(x)`` -> ``der(u)``, ...
     are exactly the chain our master would expand becomes one chained
-    connection; everything else stays a plain (``chain = false``) connection.
+    connection; everything else stays a plain (``chain = false``) connection,
+    which the master neither expands nor interpolates as a chain.
     """
     listed = set(raw)
     joined: set[tuple[tuple[str, str], tuple[str, str]]] = set()
@@ -469,7 +470,7 @@ def _chained(raw: list[tuple[tuple[str, str], tuple[str, str]]],
             and dst[1] in variables[dst[0]].variables else [0]
         members = [((src[0], der_name(src[1], o)), (dst[0], der_name(dst[1], o))) for o in orders]
         higher = ((src[0], der_name(src[1], len(orders))), (dst[0], der_name(dst[1], len(orders))))
-        if all(m in listed for m in members) and higher not in listed:
+        if len(orders) > 1 and all(m in listed for m in members) and higher not in listed:
             joined.update(members)
             out.append({"from": f"{src[0]}.{src[1]}", "to": f"{dst[0]}.{dst[1]}"})
         else:

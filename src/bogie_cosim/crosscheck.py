@@ -78,7 +78,8 @@ CASES = [
          forces={"drive1.F": Ramp(10e3), "drive2.F": Ramp(4e3)},
          ports={"drive1.F": "drive1.F", "drive2.F": "drive2.F"}),
     Case("DriveUnit", "driveunit_fmu", lambda: DriveUnitModel(ModalDrive(), 1.25), 1.0,
-         prescribed={"frame.y": Ramp(2e-3)}, ports={"frame.y": "frame.y"}),
+         prescribed={"frame.y": Ramp(2e-3), "frame.psi": Ramp(1e-3, RAMP / 2)},
+         ports={"frame.y": "frame.y", "frame.psi": "frame.psi"}),
 ]
 
 
