@@ -5,8 +5,10 @@ headers that fmpy ships (fmpy/c-code). It runs in an empty environment (only
 PATH=/usr/bin:/bin: no PYTHONHOME, PYTHONPATH or virtualenv), so the FMU's
 loader has to start the interpreter of the build environment by itself. Its
 outputs after instantiate -> setup -> init -> 300 doStep must equal fmpy's
-simulate_fmu with the same start values; the same Python code computes both,
-so the agreement is to the last bit (asserted to 1e-12 of each signal's range).
+simulate_fmu with the same start values. The same Python code computes both;
+they differ only because fmpy's step sizes, (n+1)·h - n·h, vary in the last
+bits (measured: up to 6e-11 N on forces of kN), so the test asks for 1e-12 of
+each signal's range.
 """
 
 from __future__ import annotations
