@@ -4,9 +4,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from orchestrator import config as C
 from orchestrator.ssp import read_ssp
 from orchestrator.system import system_from_dict
+
+from orchestrator import config as C
 
 from .scenario import Scenario
 
