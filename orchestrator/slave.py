@@ -34,39 +34,44 @@ from .safezip import extract_fmu
 
 _WARNING, _FATAL = 1, 4
 
-#: instance name -> its log. fmpy's logger proxy keeps a single global target, so one
-#: process-wide logger dispatches messages by the instance name the FMU passes.
-_LOGS: dict[str, list[str]] = {}
-_CALLBACKS: fmi2CallbackFunctions | None = None
+#: componentEnvironment id -> the log of that instance. fmpy's logger proxy (which formats
+#: the variadic message) keeps a single global target, so one process-wide Python logger
+#: dispatches each message by the componentEnvironment of the instance's own callbacks.
+_LOGS: dict[int, list[str]] = {}
+_PROXY: fmi2CallbackFunctions | None = None
+_NEXT_ENV = [1]
 MAX_LOG = 200
 
 
 def _dispatch(env, instance, status, category, message) -> None:
-    name = instance.decode("utf-8", "replace") if instance else ""
-    log = _LOGS.get(name)
+    log = _LOGS.get(env or 0)
     if log is not None:
         log.append(message.decode("utf-8", "replace") if message else "")
         del log[:-MAX_LOG]
 
 
-def _shared_callbacks(name: str, log: list[str]) -> fmi2CallbackFunctions:
-    """The process-wide callbacks; registers ``log`` for messages of instance ``name``."""
-    global _CALLBACKS
-    if name in _LOGS:
-        raise ValueError(f"instance name {name!r} is already in use in this process")
-    _LOGS[name] = log
-    if _CALLBACKS is None:
-        from fmpy import calloc, free
+def _callbacks_for(log: list[str]) -> tuple[fmi2CallbackFunctions, int]:
+    """Callbacks of one instance, whose messages go to ``log``; returns (callbacks, env id)."""
+    global _PROXY
+    from fmpy import calloc, free
+
+    if _PROXY is None:
         from fmpy.logging import addLoggerProxy
 
-        callbacks = fmi2CallbackFunctions()
-        callbacks.logger = fmi2CallbackLoggerTYPE(_dispatch)
-        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        callbacks.stepFinished = fmi2StepFinishedTYPE()
-        addLoggerProxy(ctypes.byref(callbacks))
-        _CALLBACKS = callbacks
-    return _CALLBACKS
+        first = fmi2CallbackFunctions()
+        first.logger = fmi2CallbackLoggerTYPE(_dispatch)
+        addLoggerProxy(ctypes.byref(first))  # first.logger is now the native proxy
+        _PROXY = first
+    env = _NEXT_ENV[0]
+    _NEXT_ENV[0] += 1
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = _PROXY.logger
+    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    callbacks.stepFinished = fmi2StepFinishedTYPE()
+    callbacks.componentEnvironment = env
+    _LOGS[env] = log
+    return callbacks, env
 
 
 @dataclass(frozen=True)
@@ -159,7 +164,8 @@ class SlaveAdapter:
 
     # -- logging -----------------------------------------------------------------------
     def _make_callbacks(self) -> fmi2CallbackFunctions:
-        return _shared_callbacks(self.name, self.log)
+        callbacks, self._env = _callbacks_for(self.log)
+        return callbacks
 
     def _fail(self, function: str, status: int) -> FmiCallError:
         if status >= _FATAL:
@@ -212,7 +218,7 @@ class SlaveAdapter:
         if self._component is not None and not self._dead:
             self._fmu.freeInstance()
         self._component = None
-        _LOGS.pop(self.name, None)
+        _LOGS.pop(self._env, None)
 
     # -- values --------------------------------------------------------------------------
     def set_values(self, values: dict[str, float | int | bool | str]) -> None:
