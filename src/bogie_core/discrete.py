@@ -16,8 +16,8 @@ from scipy.linalg import expm
 N_POLY = 4
 
 
-def polynomial_step_maps(A: np.ndarray, E: np.ndarray, h: float) -> tuple[np.ndarray, list[np.ndarray]]:
-    """Φ = e^{Ah} and [Γ0, Γ1, Γ2, Γ3] for forcing E·f(τ) over a step h (s)."""
+def augmented_matrix(A: np.ndarray, E: np.ndarray) -> np.ndarray:
+    """Van Loan's augmented matrix of ż = A z + E f(τ) with cubic f; its exponential gives Φ and Γk."""
     n, m = E.shape
     dim = n + N_POLY * m
     aug = np.zeros((dim, dim))
@@ -26,5 +26,17 @@ def polynomial_step_maps(A: np.ndarray, E: np.ndarray, h: float) -> tuple[np.nda
     for k in range(N_POLY - 1):
         r = n + k * m
         aug[r:r + m, r + m:r + 2 * m] = np.eye(m)
+    return aug
+
+
+def step_maps(aug: np.ndarray, n: int, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """(Φ, [Γ0 Γ1 Γ2 Γ3] side by side) over a step h (s) from an :func:`augmented_matrix` of n states."""
     ex = expm(aug * h)
-    return ex[:n, :n], [ex[:n, n + k * m:n + (k + 1) * m] for k in range(N_POLY)]
+    return ex[:n, :n], ex[:n, n:]
+
+
+def polynomial_step_maps(A: np.ndarray, E: np.ndarray, h: float) -> tuple[np.ndarray, list[np.ndarray]]:
+    """Φ = e^{Ah} and [Γ0, Γ1, Γ2, Γ3] for forcing E·f(τ) over a step h (s)."""
+    n, m = E.shape
+    Phi, Gam = step_maps(augmented_matrix(A, E), n, h)
+    return Phi, [Gam[:, k * m:(k + 1) * m] for k in range(N_POLY)]

@@ -8,6 +8,7 @@ exponential.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -16,6 +17,7 @@ from scipy.linalg import expm
 
 from .multibody import Model
 from .parameters import check_speed
+from .saturation import CreepSaturation
 from .track import Track
 
 
@@ -58,32 +60,48 @@ def _initial_state(model: Model, q0: dict[str, float] | np.ndarray | None,
 
 
 class _RailKinematics:
-    """Prescribed rail coordinates and rates at time t for constant speed v."""
+    """Prescribed rail coordinates and rates for the distance run S (m) and speed v (m/s):
+    axle i at s_i = x_i + S sees y_t(s_i) and ẏ_t = v y_t'(s_i)."""
 
-    def __init__(self, model: Model, track: Track, v: float) -> None:
-        self.v = v
+    def __init__(self, model: Model, track: Track) -> None:
         self.track = track
         self.rails = [(model.dof(b.name, "y") - model.n, b.x) for b in model.prescribed
                       if b.name.startswith("rail")]
         self.n_e = model.n_prescribed
 
-    def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+    def __call__(self, S: float, v: float) -> tuple[np.ndarray, np.ndarray]:
         u = np.zeros(self.n_e)
         ud = np.zeros(self.n_e)
         for i, x in self.rails:
-            y, dy, _ = self.track.derivatives(self.v * t + x)
-            u[i], ud[i] = y, self.v * dy
+            y, dy, _ = self.track.derivatives(S + x)
+            u[i], ud[i] = y, v * dy
         return u, ud
 
 
-def _outputs(model: Model, v: float, q: np.ndarray, qd: np.ndarray, u: np.ndarray,
-             ud: np.ndarray) -> tuple[list[float], list[float], list[float]]:
-    H, Ffl, yt = [], [], []
+def _creep_corrections(model: Model, saturation: CreepSaturation | None, q: np.ndarray, qd: np.ndarray,
+                       u: np.ndarray, ud: np.ndarray, v: float) -> list[tuple[int, int, float, float]]:
+    """[(iy, iψ, ΔF, ΔM)] of the creep saturation per contact (empty for linear creep)."""
+    if saturation is None:
+        return []
+    out = []
     for c in model.contacts:
         iy, ip = model.dof(c.body, "y"), model.dof(c.body, "psi")
         ir = model.dof(c.rail, "y") - model.n
+        F, M = c.law.creep(q[iy] - u[ir], qd[iy] - ud[ir], q[ip], qd[ip], v)
+        out.append((iy, ip, *saturation.correction(F, M, c.law.l_0)))
+    return out
+
+
+def _outputs(model: Model, v: float, q: np.ndarray, qd: np.ndarray, u: np.ndarray, ud: np.ndarray,
+             saturation: CreepSaturation | None = None) -> tuple[list[float], list[float], list[float]]:
+    H, Ffl, yt = [], [], []
+    corrections = _creep_corrections(model, saturation, q, qd, u, ud, v)
+    for k, c in enumerate(model.contacts):
+        iy, ip = model.dof(c.body, "y"), model.dof(c.body, "psi")
+        ir = model.dof(c.rail, "y") - model.n
         y_r, yd_r = q[iy] - u[ir], qd[iy] - ud[ir]
-        H.append(c.law.track_shift_force(y_r, yd_r, q[ip], qd[ip], v))
+        h = c.law.track_shift_force(y_r, yd_r, q[ip], qd[ip], v)
+        H.append(h - corrections[k][2] if corrections else h)
         Ffl.append(c.law.flange(y_r, yd_r))
         yt.append(u[ir])
     return H, Ffl, yt
@@ -93,41 +111,49 @@ def simulate(model: Model, v: float, t_end: float, dt_out: float,
              q0: dict[str, float] | np.ndarray | None = None,
              qd0: dict[str, float] | np.ndarray | None = None,
              track: Track | None = None, method: str = "DOP853",
-             rtol: float = 1e-9, atol: float = 1e-12, max_step: float = np.inf) -> TimeResponse:
-    """Integrate the nonlinear model at constant speed v (m/s) up to t_end (s).
+             rtol: float = 1e-9, atol: float = 1e-12, max_step: float = np.inf,
+             saturation: CreepSaturation | None = None,
+             speed: Callable[[float], float] | None = None) -> TimeResponse:
+    """Integrate the nonlinear model up to t_end (s) at constant speed v (m/s), or at ``speed(t)``.
 
     Output every ``dt_out`` s. Flange contact and the track alignment are
-    included; the step size control of ``method`` resolves the contact kinks.
+    included (axle i at s_i = x_i + ∫v dt); the step size control of ``method``
+    resolves the contact kinks. ``saturation`` adds the optional creep
+    saturation (:mod:`bogie_core.saturation`); ``speed`` (m/s as a function of
+    t in s) makes the speed vary (then ``v`` is only checked).
     """
     v = check_speed(v)
     track = track or Track()
     n = model.n
-    rails = _RailKinematics(model, track, v)
+    rails = _RailKinematics(model, track)
     minv = 1.0 / np.diag(model.M)
-    K, C, K_in, C_in = model.K, model.C(v), model.K_in, model.C_in(v)
-    n_e = model.n_prescribed
+    K, K_in = model.K, model.K_in
+    speed_of = speed or (lambda t: v)
 
     def rhs(t: float, z: np.ndarray) -> np.ndarray:
-        q, qd = z[:n], z[n:]
-        u, ud = rails(t)
-        f = -(K @ q + C @ qd + K_in @ u + C_in @ ud)
-        q_all = np.concatenate([q, u])
-        qd_all = np.concatenate([qd, ud])
-        f += model.flange_forces(q_all, qd_all)
-        return np.concatenate([qd, minv * f])
+        q, qd = z[:n], z[n:2 * n]
+        vt = speed_of(t)
+        u, ud = rails(z[2 * n], vt)
+        f = -(K @ q + model.C(vt) @ qd + K_in @ u + model.C_in(vt) @ ud)
+        f += model.flange_forces(np.concatenate([q, u]), np.concatenate([qd, ud]))
+        for iy, ip, dF, dM in _creep_corrections(model, saturation, q, qd, u, ud, vt):
+            f[iy] += dF
+            f[ip] += dM
+        return np.concatenate([qd, minv * f, [vt]])
 
     steps = round(t_end / dt_out)
     t_eval = np.arange(steps + 1) * dt_out
-    z0 = _initial_state(model, q0, qd0)
+    z0 = np.append(_initial_state(model, q0, qd0), 0.0)
     sol = solve_ivp(rhs, (0.0, t_eval[-1]), z0, method=method, t_eval=t_eval,
                     rtol=rtol, atol=atol, max_step=max_step)
     if not sol.success:
         raise RuntimeError(f"monolithic integration failed: {sol.message}")
-    q, qd = sol.y[:n].T, sol.y[n:].T
+    q, qd = sol.y[:n].T, sol.y[n:2 * n].T
     H, Ffl, yt = [], [], []
     for k, t in enumerate(sol.t):
-        u, ud = rails(t) if n_e else (np.zeros(0), np.zeros(0))
-        h, f, y = _outputs(model, v, q[k], qd[k], u, ud)
+        vt = speed_of(t)
+        u, ud = rails(sol.y[2 * n, k], vt)
+        h, f, y = _outputs(model, vt, q[k], qd[k], u, ud, saturation)
         H.append(h)
         Ffl.append(f)
         yt.append(y)

@@ -12,7 +12,18 @@ neither gained nor lost at contact onset.
 Everything a unit reports at the end of a step (its motion, accelerations,
 forces on its neighbours) is linear in the state and inputs within one contact
 region, so one cached matrix per (region, speed, step) does a whole step: the
-fast path. Steps with a contact event take the slow path.
+fast path. The same matrix gives the relative wheel–rail motion (y_r, ẏ_r, ÿ_r)
+at the start, middle and end of the step; a region change at the middle or the
+end, or a cubic Hermite bound through those values that reaches the clearance
+(a graze between the samples), sends the step down the slow path, which
+samples the exact solution adaptively, locates the first event by a
+safeguarded Newton iteration on the switching function (bracketed by the
+region test, so it never fails) and restarts from it.
+
+While the speed changes from step to step (a ramp), the step matrices are
+interpolated linearly in 1/v between cached nodes ``SPEED_GRID`` apart
+(relative error of the matrices ≈ 1e-7); at constant speed they are exact.
+The caches are bounded (least recently used entries go first).
 
 Layouts, with n own coordinates, n_e prescribed coordinates, n_F force inputs:
 
@@ -23,16 +34,28 @@ Layouts, with n own coordinates, n_e prescribed coordinates, n_F force inputs:
 from __future__ import annotations
 
 import math
+from collections import OrderedDict
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
-from .discrete import N_POLY, polynomial_step_maps
+from .discrete import N_POLY, augmented_matrix, step_maps
 from .multibody import Model
 
 #: Most contact events handled inside one step before the step is refused.
 MAX_EVENTS_PER_STEP = 50
+#: Step matrices kept per stepper (least recently used dropped first).
+CACHE_SIZE = 64
+#: Relative spacing of the speeds between which step matrices are interpolated while v changes.
+SPEED_GRID = 1e-3
+#: Depth (m) by which a suspected graze must pass the flange clearance to be resolved; shallower
+#: excursions between two samples of the exact solution (flange force < k_r · 1e-7 m) are ignored.
+GRAZE_MARGIN = 1e-7
+#: Most halvings of an interval that is suspected of hiding a graze.
+MAX_REFINE = 10
+#: Event location tolerance relative to the step.
+EVENT_RTOL = 1e-11
 
 Region = tuple[int, ...]
 OutputMatrix = Callable[[Region, float], np.ndarray]
@@ -83,7 +106,7 @@ class Layout:
 
 @dataclass
 class StepMatrix:
-    """One cached step: ``res = T @ [z; x_in]`` gives [z(h), outputs, contact checks]."""
+    """One cached step: ``res = T @ vec`` gives [z(h), outputs, switch values at 0, h/2, h]."""
 
     T: np.ndarray
     n_z: int
@@ -99,6 +122,58 @@ def shift_inputs(x_in: np.ndarray, tau: float, lay: Layout) -> np.ndarray:
     x[lay.u(2)] = u[2] + tau * u[3]
     x[lay.f(0)] = x_in[lay.f(0)] + tau * x_in[lay.f(1)]
     return x
+
+
+def _shift_generator(lay: Layout) -> np.ndarray:
+    """D with shift_inputs(x, τ) = exp(τ D) x (D is nilpotent: D⁴ = 0)."""
+    D = np.zeros((lay.n_in, lay.n_in))
+    for k in range(N_POLY - 1):
+        D[lay.u(k), lay.u(k + 1)] = np.eye(lay.n_e)
+    D[lay.f(0), lay.f(1)] = np.eye(lay.n_F)
+    return D
+
+
+def hermite_max(p0: float, m0: float, p1: float, m1: float, tau: float) -> float:
+    """Maximum over [0, τ] of the cubic with values p0, p1 and slopes m0, m1 at the ends."""
+    a0, a1, d = tau * m0, tau * m1, p0 - p1
+    qa, qb, qc = 6.0 * d + 3.0 * (a0 + a1), -6.0 * d - 4.0 * a0 - 2.0 * a1, a0
+    best = p0 if p0 > p1 else p1
+    if abs(qa) < 1e-300:
+        roots = (-qc / qb,) if qb != 0.0 else ()
+    else:
+        disc = qb * qb - 4.0 * qa * qc
+        if disc < 0.0:
+            return best
+        r = math.sqrt(disc)
+        roots = ((-qb - r) / (2.0 * qa), (-qb + r) / (2.0 * qa))
+    for u in roots:
+        if 0.0 < u < 1.0:
+            u2, u3 = u * u, u * u * u
+            p = (2 * u3 - 3 * u2 + 1) * p0 + (u3 - 2 * u2 + u) * a0 + (3 * u2 - 2 * u3) * p1 + (u3 - u2) * a1
+            if p > best:
+                best = p
+    return best
+
+
+@dataclass
+class _RegionData:
+    """Per (region, speed): augmented matrix, forcing map, basis and switch rows."""
+
+    aug: np.ndarray
+    L: np.ndarray  # stacked forcing maps [L0; L1; L2; L3] (N_POLY·n × n_in)
+    B: np.ndarray  # basis over [z; x_in]
+    SW: np.ndarray  # (y_r, ẏ_r, ÿ_r) per contact over [z; x_in]
+
+
+@dataclass
+class _Probe:
+    """The exact solution of one region at τ: state, inputs, switch values, region."""
+
+    tau: float
+    z: np.ndarray
+    x: np.ndarray
+    sw: np.ndarray
+    region: Region
 
 
 class BlockStepper:
@@ -125,12 +200,17 @@ class BlockStepper:
         self.z = self.vec[:2 * self.n]
         self.ext = self.vec[2 * self.n:]
         self.region: Region = ()
+        #: speed of the previous step (m/s); a different speed interpolates the step matrices
+        self.v_last: float | None = None
         self._minv = 1.0 / np.diag(model.M) if model.n else np.zeros(0)
         self._contacts = [
             (model.dof(c.body, "y"), model.dof(c.rail, "y") - model.n, c.law) for c in model.contacts
         ]
-        self._cache: dict[tuple, StepMatrix] = {}
-        self._rel = self._relative_rows() @ self._ext_map()
+        self._D = _shift_generator(self.lay)
+        self._E = self._ext_map()
+        self._cache: OrderedDict[tuple, StepMatrix] = OrderedDict()
+        self._regions: OrderedDict[tuple, _RegionData] = OrderedDict()
+        self._rel = self._relative_rows() @ self._E
         self.region = self.region_now()
 
     def _ext_map(self) -> np.ndarray:
@@ -183,17 +263,32 @@ class BlockStepper:
         A[n:, n:] = -self._minv[:, None] * C
         return A
 
+    def _region_data(self, region: Region, v: float) -> _RegionData:
+        key = (region, v)
+        rd = self._regions.get(key)
+        if rd is not None:
+            self._regions.move_to_end(key)
+            return rd
+        n = self.n
+        E = np.zeros((2 * n, n))
+        E[n:, :] = np.eye(n)
+        L = self._forcing(region, v)
+        B = self.basis_matrix(region, v)
+        rd = _RegionData(augmented_matrix(self._state_matrix(region, v), E), np.vstack(L), B,
+                         self._switch_rows() @ B)
+        self._regions[key] = rd
+        if len(self._regions) > CACHE_SIZE:
+            self._regions.popitem(last=False)
+        return rd
+
     def _transition(self, region: Region, v: float, h: float) -> tuple[np.ndarray, np.ndarray]:
         """(Φ, G): z(h) = Φ z0 + G x_in."""
         n = self.n
         if n == 0:
             return np.zeros((0, 0)), np.zeros((0, self.lay.n_in))
-        A = self._state_matrix(region, v)
-        E = np.zeros((2 * n, n))
-        E[n:, :] = np.eye(n)
-        Phi, Gam = polynomial_step_maps(A, E, h)
-        L = self._forcing(region, v)
-        return Phi, sum(g @ l for g, l in zip(Gam, L))
+        rd = self._region_data(region, v)
+        Phi, Gam = step_maps(rd.aug, 2 * n, h)
+        return Phi, Gam @ rd.L
 
     def basis_matrix(self, region: Region, v: float) -> np.ndarray:
         """B with b = B @ [z; x_in]: the output basis at τ = 0 of the inputs."""
@@ -217,42 +312,39 @@ class BlockStepper:
 
     def _shift_matrix(self, tau: float) -> np.ndarray:
         """S with shift_inputs(x, τ) = S @ x."""
-        lay = self.lay
-        S = np.zeros((lay.n_in, lay.n_in))
-        for j in range(lay.n_in):
-            e = np.zeros(lay.n_in)
-            e[j] = 1.0
-            S[:, j] = shift_inputs(e, tau, lay)
-        return S
+        D = self._D
+        D2 = D @ D
+        return np.eye(self.lay.n_in) + tau * D + (tau**2 / 2) * D2 + (tau**3 / 6) * (D2 @ D)
+
+    def _flow_matrix(self, region: Region, v: float, tau: float) -> np.ndarray:
+        """[z; x_in] at τ from [z; x_in] at 0 (within one region)."""
+        n2, n_in = 2 * self.n, self.lay.n_in
+        Phi, G = self._transition(region, v, tau)
+        F = np.zeros((n2 + n_in, n2 + n_in))
+        F[:n2, :n2] = Phi
+        F[:n2, n2:] = G
+        F[n2:, n2:] = self._shift_matrix(tau)
+        return F
 
     def step_matrix(self, region: Region, v: float, h: float) -> StepMatrix:
-        """Cached matrix of a whole step in one contact region (the fast path), on vec = [z, ext]."""
+        """Cached exact matrix of a whole step in one contact region (the fast path), on vec = [z, ext]."""
         key = (region, v, h)
         hit = self._cache.get(key)
         if hit is not None:
+            self._cache.move_to_end(key)
             return hit
-        n, lay = self.n, self.lay
-        Phi, G = self._transition(region, v, h)
+        n = self.n
+        to_end = self._flow_matrix(region, v, h)
         O = self._outputs(region, v)
-        # outputs at the end: basis at τ = 0 of (z(h), inputs shifted by h)
-        to_end = np.zeros((2 * n + lay.n_in, 2 * n + lay.n_in))
-        to_end[:2 * n, :2 * n] = Phi
-        to_end[:2 * n, 2 * n:] = G
-        to_end[2 * n:, 2 * n:] = self._shift_matrix(h)
-        rows = [np.hstack([Phi, G]), O @ self.basis_matrix(region, v) @ to_end]
+        B = self.basis_matrix(region, v)
+        rows = [to_end[:2 * n], O @ B @ to_end]
         if self._contacts:
-            Phi_m, G_m = self._transition(region, v, 0.5 * h)
-            mid = np.zeros((2 * n + lay.n_in, 2 * n + lay.n_in))
-            mid[:2 * n, :2 * n] = Phi_m
-            mid[:2 * n, 2 * n:] = G_m
-            mid[2 * n:, 2 * n:] = self._shift_matrix(0.5 * h)
-            rows.append(self._relative_rows() @ to_end)
-            rows.append(self._relative_rows() @ mid)
-        T = np.vstack(rows) @ self._ext_map()
-        sm = StepMatrix(T, 2 * n, O.shape[0])
-        if len(self._cache) > 256:
-            self._cache.clear()
+            SW = self._region_data(region, v).SW
+            rows += [SW, SW @ self._flow_matrix(region, v, 0.5 * h), SW @ to_end]
+        sm = StepMatrix(np.vstack(rows) @ self._E, 2 * n, O.shape[0])
         self._cache[key] = sm
+        if len(self._cache) > CACHE_SIZE:
+            self._cache.popitem(last=False)
         return sm
 
     def _relative_rows(self) -> np.ndarray:
@@ -266,12 +358,22 @@ class BlockStepper:
             R[2 * k + 1, 2 * n + lay.u(1).start + ir] = -1.0
         return R
 
+    def _switch_rows(self) -> np.ndarray:
+        """Rows giving (y_r, ẏ_r, ÿ_r) of every contact from the basis."""
+        lay = self.lay
+        S = np.zeros((3 * len(self._contacts), lay.n_basis))
+        for k, (iy, ir, _) in enumerate(self._contacts):
+            for d, (own, rail) in enumerate((("q", "u"), ("qd", "ud"), ("qdd", "udd"))):
+                S[3 * k + d, lay.b(own).start + iy] = 1.0
+                S[3 * k + d, lay.b(rail).start + ir] = -1.0
+        return S
+
     # -- contact regions -------------------------------------------------------------
-    def _classify(self, rel: np.ndarray) -> Region:
-        """Region from (y_r, ẏ_r) per contact: -1 left flange, 0 free, +1 right flange."""
+    def _classify(self, rel, stride: int = 2) -> Region:
+        """Region from (y_r, ẏ_r, ...) per contact: -1 flange at y_r < -δ, 0 free, +1 flange at y_r > δ."""
         out = []
         for k, (_, _, law) in enumerate(self._contacts):
-            y_r, yd_r = rel[2 * k], rel[2 * k + 1]
+            y_r, yd_r = rel[stride * k], rel[stride * k + 1]
             if y_r > law.delta and law.k_r * (y_r - law.delta) + law.c_r * yd_r > 0:
                 out.append(1)
             elif y_r < -law.delta and law.k_r * (y_r + law.delta) + law.c_r * yd_r < 0:
@@ -279,6 +381,35 @@ class BlockStepper:
             else:
                 out.append(0)
         return tuple(out)
+
+    def _suspect(self, region: Region, a, b, tau: float) -> bool:
+        """True if the cubic Hermite of the switching functions between samples a and b (τ apart)
+        may change the contact region in between although the ends agree."""
+        for k, (_, _, law) in enumerate(self._contacts):
+            y0, v0, c0 = a[3 * k], a[3 * k + 1], a[3 * k + 2]
+            y1, v1, c1 = b[3 * k], b[3 * k + 1], b[3 * k + 2]
+            side = region[k]
+            if side == 0:
+                reach = max(abs(y0), abs(y1)) + (4.0 / 27.0) * tau * (abs(v0) + abs(v1))
+                if reach <= law.delta + GRAZE_MARGIN:
+                    continue
+                for s in (1.0, -1.0):
+                    if hermite_max(s * y0, s * v0, s * y1, s * v1, tau) > law.delta + GRAZE_MARGIN and (
+                            law.c_r == 0.0 or hermite_max(
+                                law.k_r * (s * y0 - law.delta) + law.c_r * s * v0, s * (law.k_r * v0 + law.c_r * c0),
+                                law.k_r * (s * y1 - law.delta) + law.c_r * s * v1, s * (law.k_r * v1 + law.c_r * c1),
+                                tau) > law.k_r * GRAZE_MARGIN):
+                        return True
+            else:
+                s = float(side)
+                f0 = law.k_r * (s * y0 - law.delta) + law.c_r * s * v0
+                f1 = law.k_r * (s * y1 - law.delta) + law.c_r * s * v1
+                d0, d1 = s * (law.k_r * v0 + law.c_r * c0), s * (law.k_r * v1 + law.c_r * c1)
+                if min(f0, f1) - (4.0 / 27.0) * tau * (abs(d0) + abs(d1)) >= -law.k_r * GRAZE_MARGIN:
+                    continue
+                if -hermite_max(-f0, -d0, -f1, -d1, tau) < -law.k_r * GRAZE_MARGIN:
+                    return True
+        return False
 
     def region_of(self, z: np.ndarray, x_in: np.ndarray) -> Region:
         """Contact region of state z with the inputs x_in at τ = 0."""
@@ -297,6 +428,48 @@ class BlockStepper:
         return self._outputs(self.region, v) @ self.basis_matrix(self.region, v) @ x
 
     # -- stepping ----------------------------------------------------------------
+    def _fast(self, v: float, h: float) -> tuple[np.ndarray, StepMatrix]:
+        """T @ vec of the current region: exact at a constant speed, interpolated in 1/v while v changes."""
+        region = self.region
+        sm = self._cache.get((region, v, h))
+        if sm is not None:
+            return sm.T @ self.vec, sm
+        if self.v_last is None or v == self.v_last:
+            sm = self.step_matrix(region, v, h)
+            return sm.T @ self.vec, sm
+        g = math.log1p(SPEED_GRID)
+        j = math.floor(math.log(v) / g)
+        va, vb = math.exp(j * g), math.exp((j + 1) * g)
+        sa, sb = self.step_matrix(region, va, h), self.step_matrix(region, vb, h)
+        w = (1.0 / v - 1.0 / va) / (1.0 / vb - 1.0 / va)
+        ra = sa.T @ self.vec
+        return ra + w * (sb.T @ self.vec - ra), sa
+
+    def _clear(self, region: Region, chk: list[float], half: float) -> bool:
+        """Quick sufficient test that a step stays in ``region``: switch values at 0, h/2, h in ``chk``.
+
+        Bounds the cubic Hermite through the three samples (|p| ≤ max|p_i| + 4/27·τ·(|m_a| + |m_b|)
+        per half); if it cannot decide, the caller runs the full region and graze tests.
+        """
+        nc3 = 3 * len(self._contacts)
+        for k, (_, _, law) in enumerate(self._contacts):
+            i = 3 * k
+            y0, v0, a0 = chk[i], chk[i + 1], chk[i + 2]
+            ym, vm, am = chk[nc3 + i], chk[nc3 + i + 1], chk[nc3 + i + 2]
+            y1, v1, a1 = chk[2 * nc3 + i], chk[2 * nc3 + i + 1], chk[2 * nc3 + i + 2]
+            side = region[k]
+            c = (4.0 / 27.0) * half
+            if side == 0:
+                if max(abs(y0), abs(ym), abs(y1)) + c * (abs(v0) + 2.0 * abs(vm) + abs(v1)) > law.delta:
+                    return False
+            else:
+                kr, cr, d = law.k_r, law.c_r, law.delta
+                f0, fm, f1 = (kr * (side * y - d) + cr * side * yd for y, yd in ((y0, v0), (ym, vm), (y1, v1)))
+                slope = abs(kr * v0 + cr * a0) + 2.0 * abs(kr * vm + cr * am) + abs(kr * v1 + cr * a1)
+                if min(f0, fm, f1) - c * slope < 0.0 or side * ym <= d or side * y1 <= d:
+                    return False
+        return True
+
     def step(self, v: float, h: float) -> tuple[np.ndarray, int]:
         """Advance the state by h (s) at speed v (m/s) with the current inputs ``ext``.
 
@@ -304,20 +477,23 @@ class BlockStepper:
         state ``z`` and ``region`` are updated in place. Raises :class:`StepError`
         on a non-finite result.
         """
-        sm = self.step_matrix(self.region, v, h)
-        res = sm.T @ self.vec
+        res, sm = self._fast(v, h)
+        self.v_last = v
         if not math.isfinite(res.sum()):
             raise StepError("non-finite state or output")
         n_z, n_out = sm.n_z, sm.n_out
         if self._contacts:
-            nc = 2 * len(self._contacts)
-            chk = res[n_z + n_out:]
-            end = self._classify(chk[:nc])
-            if end != self.region or self._classify(chk[nc:]) != self.region:
-                z1, out, events, self.region = self._step_with_events(
-                    self.z.copy(), self.x_in(), self.region, v, h)
-                self.z[:] = z1
-                return out, events
+            chk = res[n_z + n_out:].tolist()
+            region = self.region
+            if not self._clear(region, chk, 0.5 * h):
+                k3 = 3 * len(self._contacts)
+                c0, cm, c1 = chk[:k3], chk[k3:2 * k3], chk[2 * k3:]
+                if (self._classify(c1, 3) != region or self._classify(cm, 3) != region
+                        or self._suspect(region, c0, cm, 0.5 * h) or self._suspect(region, cm, c1, 0.5 * h)):
+                    z1, out, events, self.region = self._step_with_events(
+                        self.z.copy(), self.x_in(), region, v, h)
+                    self.z[:] = z1
+                    return out, events
         self.z[:] = res[:n_z]
         return res[n_z:n_z + n_out], 0
 
@@ -327,35 +503,153 @@ class BlockStepper:
         Phi, G = self._transition(region, v, tau)
         return Phi @ z + G @ x_in
 
-    def _region_at(self, z: np.ndarray, x_in: np.ndarray, region: Region, v: float, tau: float) -> Region:
-        return self.region_of(self._advance(z, x_in, region, v, tau), shift_inputs(x_in, tau, self.lay))
+    # -- slow path: events inside a step ---------------------------------------------
+    def _prober(self, z0: np.ndarray, x0: np.ndarray, region: Region, v: float) -> Callable[[float], _Probe]:
+        """probe(τ): the exact solution of ``region`` from (z0, x0) at τ."""
+        rd = self._region_data(region, v)
+        n2 = 2 * self.n
+        d1 = self._D @ x0
+        d2 = self._D @ d1
+        d3 = self._D @ d2
+        lx = rd.L @ x0
+
+        def probe(tau: float) -> _Probe:
+            if tau == 0.0:
+                z, x = z0, x0
+            else:
+                Phi, Gam = step_maps(rd.aug, n2, tau)
+                z = Phi @ z0 + Gam @ lx
+                x = x0 + tau * (d1 + tau * (0.5 * d2 + (tau / 6.0) * d3))
+            sw = rd.SW @ np.concatenate([z, x])
+            return _Probe(tau, z, x, sw, self._classify(sw, 3))
+
+        return probe
+
+    def _switch(self, region: Region, lo: _Probe, hi: _Probe) -> Callable[[_Probe], tuple[float, float]]:
+        """Smooth switching function g (< 0 in ``region``) and its τ-derivative for the change lo → hi."""
+        k = next(i for i, (a, b) in enumerate(zip(region, hi.region)) if a != b)
+        law = self._contacts[k][2]
+        kr, cr, delta = law.k_r, law.c_r, law.delta
+        i = 3 * k
+        if region[k] == 0:
+            s = float(hi.region[k])
+            if s * lo.sw[i] - delta <= 0.0:
+                return lambda p: (s * p.sw[i] - delta, s * p.sw[i + 1])
+            return lambda p: (kr * (s * p.sw[i] - delta) + cr * s * p.sw[i + 1],
+                              s * (kr * p.sw[i + 1] + cr * p.sw[i + 2]))
+        s = float(region[k])
+        return lambda p: (-(kr * (s * p.sw[i] - delta) + cr * s * p.sw[i + 1]),
+                          -s * (kr * p.sw[i + 1] + cr * p.sw[i + 2]))
+
+    def _locate(self, probe: Callable[[float], _Probe], region: Region, lo: _Probe, hi: _Probe,
+                tol: float) -> _Probe:
+        """First point after the region change in (lo, hi], within ``tol``: safeguarded Newton."""
+        g = self._switch(region, lo, hi)
+        g_lo, _ = g(lo)
+        g_hi, _ = g(hi)
+        # regula falsi start, else the midpoint
+        tau = lo.tau + (hi.tau - lo.tau) * (-g_lo) / (g_hi - g_lo) if g_hi > g_lo else 0.5 * (lo.tau + hi.tau)
+        width_prev, stall = hi.tau - lo.tau, 0
+        for _ in range(200):
+            tau = min(max(tau, lo.tau + 0.25 * tol), hi.tau - 0.25 * tol)
+            p = probe(tau)
+            if p.region == region:
+                lo = p
+            else:
+                hi = p
+            width = hi.tau - lo.tau
+            if width <= tol:
+                break
+            stall = stall + 1 if width > 0.5 * width_prev else 0
+            width_prev = width
+            gv, gd = g(p)
+            newton = tau - gv / gd if gd != 0.0 else math.nan
+            if stall < 3 and lo.tau < newton < hi.tau:
+                # land just beyond the predicted root, so that the next probe closes the bracket
+                tau = newton + (0.5 * tol if newton > tau else -0.5 * tol)
+            else:
+                tau, stall = 0.5 * (lo.tau + hi.tau), 0
+        return hi
+
+    def _first_event(self, probe: Callable[[float], _Probe], region: Region, start: _Probe, end: _Probe,
+                     tol: float) -> tuple[_Probe | None, _Probe]:
+        """(the first event point, or None; the end sample) of the exact solution of ``region``."""
+
+        def examine(a: _Probe, b: _Probe, depth: int) -> _Probe | None:
+            if b.region != region:
+                return self._locate(probe, region, a, b, tol)
+            if depth >= MAX_REFINE or not self._suspect(region, a.sw, b.sw, b.tau - a.tau):
+                return None
+            m = probe(0.5 * (a.tau + b.tau))
+            return examine(a, m, depth + 1) or examine(m, b, depth + 1)
+
+        mid = probe(0.5 * end.tau)
+        return examine(start, mid, 0) or examine(mid, end, 0), end
 
     def _step_with_events(self, z, x_in, region, v, h):
         t_done, events = 0.0, 0
+        tol = EVENT_RTOL * h
         while True:
             rest = h - t_done
-            z1 = self._advance(z, x_in, region, v, rest)
-            x_end = shift_inputs(x_in, rest, self.lay)
-            half = self._region_at(z, x_in, region, v, 0.5 * rest)
-            if self.region_of(z1, x_end) == region and half == region:
-                out = self._outputs(region, v) @ self.basis_matrix(region, v) @ np.concatenate([z1, x_end])
-                return z1, out, events, region
+            probe = self._prober(z, x_in, region, v)
+            event, end = self._first_event(probe, region, probe(0.0), probe(rest), tol)
+            if event is None:
+                out = self._outputs(region, v) @ self._region_data(region, v).B @ np.concatenate([end.z, end.x])
+                return end.z, out, events, region
             events += 1
             if events > MAX_EVENTS_PER_STEP:
                 raise StepError(f"more than {MAX_EVENTS_PER_STEP} contact events in one step of {h} s")
-            hi = 0.5 * rest if half != region else rest
-            lo = 0.0
-            tol = max(1e-13, 1e-11 * rest)
-            while hi - lo > tol:  # bisection for the first region change
-                mid = 0.5 * (lo + hi)
-                if self._region_at(z, x_in, region, v, mid) == region:
-                    lo = mid
-                else:
-                    hi = mid
-            z = self._advance(z, x_in, region, v, hi)
-            x_in = shift_inputs(x_in, hi, self.lay)
-            t_done += hi
-            region = self.region_of(z, x_in)
+            z, x_in, region = event.z, event.x, event.region
+            t_done += event.tau
+
+    # -- nonlinear stepping (optional force laws) ------------------------------------------
+    def step_nonlinear(self, v: float, h: float, extra: Callable[[np.ndarray, np.ndarray], np.ndarray],
+                       substeps: int) -> tuple[np.ndarray, np.ndarray]:
+        """Advance by h (s) with classical Runge–Kutta substeps of the full equations.
+
+        The flange contact and the extra generalised force ``extra(z, x_in)`` (n,)
+        are evaluated at every stage; the inputs follow their Taylor polynomials.
+        Returns (the linear part of the outputs at the end, the inputs x_in at the end);
+        ``z`` and ``region`` are updated. For laws that are not piecewise linear
+        (creep saturation); the default path is :meth:`step`.
+        """
+        m, lay, n = self.model, self.lay, self.n
+        K, C, K_in, C_in, B = m.K, m.C(v), m.K_in, m.C_in(v), m.B_force
+        x0 = self.x_in()
+        d1 = self._D @ x0
+        d2 = self._D @ d1
+        d3 = self._D @ d2
+        su, sud, sf = lay.u(0), lay.u(1), lay.f(0)
+        minv = self._minv
+
+        def inputs(tau: float) -> np.ndarray:
+            return x0 + tau * (d1 + tau * (0.5 * d2 + (tau / 6.0) * d3))
+
+        def rhs(tau: float, z: np.ndarray) -> np.ndarray:
+            x = inputs(tau)
+            q, qd, u, ud = z[:n], z[n:], x[su], x[sud]
+            f = -(K @ q + C @ qd + K_in @ u + C_in @ ud) + B @ x[sf] + extra(z, x)
+            for iy, ir, law in self._contacts:
+                f[iy] += law.flange(q[iy] - u[ir], qd[iy] - ud[ir])
+            return np.concatenate([qd, minv * f])
+
+        z = self.z.copy()
+        dt = h / substeps
+        for k in range(substeps):
+            t = k * dt
+            k1 = rhs(t, z)
+            k2 = rhs(t + 0.5 * dt, z + 0.5 * dt * k1)
+            k3 = rhs(t + 0.5 * dt, z + 0.5 * dt * k2)
+            k4 = rhs(t + dt, z + dt * k3)
+            z = z + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        if not np.all(np.isfinite(z)):
+            raise StepError("non-finite state")
+        x_end = inputs(h)
+        self.z[:] = z
+        self.region = self.region_of(z, x_end)
+        self.v_last = v
+        out = self._outputs(self.region, v) @ self.basis_matrix(self.region, v) @ np.concatenate([z, x_end])
+        return out, x_end
 
 
 def energy(model: Model, z: np.ndarray) -> float:

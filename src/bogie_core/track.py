@@ -2,16 +2,27 @@
 
 A track gives the lateral alignment y_t(s) (m) and its first two derivatives
 along the track coordinate s (m). Outside the range of its data the track is
-ideal (y_t = 0), so every wheelset, at its own s_i = v·t + x_i, sees the same
+ideal (y_t = 0), so every wheelset, at its own s_i = x_i + ∫v dt, sees the same
 track.
+
+:class:`SampledTrack` interpolates its data with a cubic spline. The wheelset
+units evaluate the track once per macro step, so :meth:`SampledTrack.derivatives`
+evaluates the spline's piecewise cubics from flat tables with plain float
+arithmetic (about a microsecond) instead of calling scipy per point.
 """
 
 from __future__ import annotations
 
+import bisect
+import csv
+from array import array
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.interpolate import CubicSpline
+
+#: Relative tolerance on the sample spacing below which the data count as uniformly spaced.
+UNIFORM_RTOL = 1e-9
 
 
 class Track:
@@ -35,7 +46,7 @@ class Track:
 class SampledTrack(Track):
     """Alignment given at distances ``s`` (m, increasing) with values ``y`` (m).
 
-    Interpolated by a cubic spline; zero outside [s[0], s[-1]].
+    Interpolated by a cubic spline (not-a-knot); zero outside [s[0], s[-1]].
     """
 
     s: np.ndarray
@@ -47,13 +58,19 @@ class SampledTrack(Track):
         if self.s.ndim != 1 or self.s.shape != self.y.shape or len(self.s) < 4:
             raise ValueError("track needs at least 4 samples of distance and alignment of equal length")
         if not np.all(np.isfinite(self.s)) or not np.all(np.isfinite(self.y)):
-            raise ValueError("track distance and alignment must be finite")
-        if not np.all(np.diff(self.s) > 0):
+            raise ValueError("track distances and alignments must be finite")
+        steps = np.diff(self.s)
+        if not np.all(steps > 0):
             raise ValueError("track distances must be strictly increasing")
         self._spline = CubicSpline(self.s, self.y)
-        self._d1 = self._spline.derivative(1)
-        self._d2 = self._spline.derivative(2)
         self._lo, self._hi = float(self.s[0]), float(self.s[-1])
+        # flat tables of the piecewise cubics: p_i(d) = ((a d + b) d + c) d + e, d = s - x_i
+        self._x = array("d", self.s[:-1])
+        self._coef = array("d", np.ascontiguousarray(self._spline.c.T).ravel())
+        self._last = len(self._x) - 1
+        mean = (self._hi - self._lo) / (len(self.s) - 1)
+        uniform = bool(np.all(np.abs(steps - mean) <= UNIFORM_RTOL * mean))
+        self._inv_ds = 1.0 / mean if uniform else 0.0
 
     def alignment(self, s: np.ndarray | float) -> np.ndarray:
         s = np.asarray(s, dtype=float)
@@ -61,9 +78,16 @@ class SampledTrack(Track):
         return np.where(inside, self._spline(np.clip(s, self._lo, self._hi)), 0.0)
 
     def derivatives(self, s: float) -> tuple[float, float, float]:
-        if s < self._lo or s > self._hi:
+        if not self._lo <= s <= self._hi:
             return 0.0, 0.0, 0.0
-        return float(self._spline(s)), float(self._d1(s)), float(self._d2(s))
+        i = int((s - self._lo) * self._inv_ds) if self._inv_ds else bisect.bisect_right(self._x, s) - 1
+        if i > self._last:
+            i = self._last
+        d = s - self._x[i]
+        k = 4 * i
+        coef = self._coef
+        a, b, c = coef[k], coef[k + 1], coef[k + 2]
+        return ((a * d + b) * d + c) * d + coef[k + 3], (3.0 * a * d + 2.0 * b) * d + c, 6.0 * a * d + 2.0 * b
 
     @property
     def is_ideal(self) -> bool:
@@ -72,8 +96,6 @@ class SampledTrack(Track):
 
 def read_track_csv(path: str) -> SampledTrack:
     """Measured alignment from a CSV with columns ``distance_m, alignment_m`` (header optional)."""
-    import csv
-
     rows: list[tuple[float, float]] = []
     with open(path, newline="") as fh:
         for k, row in enumerate(csv.reader(fh)):
@@ -88,4 +110,17 @@ def read_track_csv(path: str) -> SampledTrack:
     if len(rows) < 4:
         raise ValueError(f"{path}: expected at least 4 rows of 'distance_m, alignment_m'")
     s, y = zip(*rows)
-    return SampledTrack(np.array(s), np.array(y))
+    try:
+        return SampledTrack(np.array(s), np.array(y))
+    except ValueError as e:
+        raise ValueError(f"{path}: {e}") from None
+
+
+def track_csv_text(s: np.ndarray, y: np.ndarray) -> str:
+    """CSV text ``distance_m,alignment_m`` at full precision (read back by :func:`read_track_csv`)."""
+    from io import StringIO
+
+    buf = StringIO()
+    buf.write("distance_m,alignment_m\n")
+    np.savetxt(buf, np.column_stack([s, y]), delimiter=",", fmt="%.17g")
+    return buf.getvalue()

@@ -15,6 +15,7 @@ FMU variable names.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -23,6 +24,7 @@ from .bogie import drive_elements, primary_elements, secondary_elements, wheelse
 from .multibody import Body, ForceInput, Model
 from .parameters import V_MIN, BogieParams, Drive, check_speed
 from .partition import BlockStepper, Layout, Region, shift_inputs
+from .saturation import CreepSaturation
 from .track import Track
 
 
@@ -136,7 +138,7 @@ class _Unit:
     def state_dict(self) -> dict:
         """Complete internal state as JSON-serialisable values."""
         return {"vec": self.stepper.vec.tolist(), "region": list(self.stepper.region),
-                "out": self.out.tolist(), "t": self.t, "events": self.events}
+                "out": self.out.tolist(), "t": self.t, "events": self.events, "v_last": self.stepper.v_last}
 
     def load_state(self, state: dict) -> None:
         """Restore a state from :meth:`state_dict`."""
@@ -145,6 +147,7 @@ class _Unit:
         self.out = np.array(state["out"], dtype=float)
         self.t = float(state["t"])
         self.events = int(state["events"])
+        self.stepper.v_last = state.get("v_last")
 
 
 def _input_map(lay: Layout, n_ext: int, pairs: list[tuple[int, int]]) -> np.ndarray:
@@ -187,7 +190,11 @@ class WheelsetUnit(_Unit):
         "M_primary": ("N.m", "primary suspension yaw moment on the frame"),
     }
 
-    def __init__(self, p: BogieParams, x: float = 0.0, track: Track | None = None) -> None:
+    #: Longest Runge–Kutta substep of the nonlinear path (creep saturation), s.
+    RK4_STEP = 0.5e-3
+
+    def __init__(self, p: BogieParams, x: float = 0.0, track: Track | None = None,
+                 saturation: CreepSaturation | None = None, rk4_step: float | None = None) -> None:
         bodies, elements = wheelset_elements(p, "unit", x, "frame")
         model = Model(bodies, elements, prescribed=[Body("rail_unit", x, 1, 1), Body("frame", x, 1, 1)],
                       forces=[ForceInput("wheelset_unit", x, "drive")])
@@ -204,6 +211,41 @@ class WheelsetUnit(_Unit):
         self.track = track or Track()
         self.s = x
         self._track_now = self.track.derivatives(self.s)
+        self.saturation = saturation
+        self.rk4_step = self.RK4_STEP if rk4_step is None else float(rk4_step)
+        if not self.rk4_step > 0:
+            raise ValueError(f"rk4_step = {rk4_step!r}: expected a substep > 0 s")
+
+    # -- optional creep saturation: nonlinear path ------------------------------------------
+    def _creep_correction(self, z: np.ndarray, x: np.ndarray, v: float) -> tuple[float, float]:
+        """(ΔF, ΔM) of the saturation at state z and inputs x_in (rail at index 0 of u)."""
+        lay = self.lay
+        F, M = self.law.creep(z[0] - x[lay.u(0).start], z[2] - x[lay.u(1).start], z[1], z[3], v)
+        return self.saturation.correction(F, M, self.law.l_0)
+
+    def _saturate_outputs(self, out: np.ndarray, z: np.ndarray, x: np.ndarray, v: float) -> np.ndarray:
+        """Add the saturation corrections to the linear outputs (accelerations, H, creep force and moment)."""
+        dF, dM = self._creep_correction(z, x, v)
+        out = out.copy()
+        out[2] += dF / self.p.m_w
+        out[5] += dM / self.p.I_w
+        out[6] -= dF
+        out[7] += dF
+        out[8] += dM
+        return out
+
+    def _advance(self, v: float, h: float) -> None:
+        if self.saturation is None:
+            super()._advance(v, h)
+            return
+        substeps = max(1, math.ceil(h / self.rk4_step - 1e-9))
+
+        def extra(z: np.ndarray, x: np.ndarray) -> np.ndarray:
+            return np.array(self._creep_correction(z, x, v))
+
+        out, x_end = self.stepper.step_nonlinear(v, h, extra, substeps)
+        self.out = self._saturate_outputs(out, self.stepper.z, x_end, v)
+        self.t += h
 
     def output_matrix(self, region: Region, v: float) -> np.ndarray:
         b, law = self.basis, self.law
@@ -234,6 +276,8 @@ class WheelsetUnit(_Unit):
         self._set_ports(ports)
         self._track_exact(v)
         self.out = self.stepper.outputs_now(v)
+        if self.saturation is not None:
+            self.out = self._saturate_outputs(self.out, self.stepper.z, self.stepper.x_in(), v)
         return self.out
 
     def step(self, ports: Sequence[float], h: float) -> np.ndarray:

@@ -9,6 +9,7 @@ from typing import Any
 from orchestrator.execution import RunResult, Simulation, SimulationFailed
 from orchestrator.observers import CsvRecorder, MemoryRecorder, Observer, PeakObserver
 
+from .assessment import TrackShiftObserver
 from .io import write_json
 from .progress import ProgressBar
 from .scenario import Scenario
@@ -28,7 +29,7 @@ def instances_of(sim: Simulation, identifier: str) -> list[str]:
 def peak_names(sim: Simulation) -> list[str]:
     """Signals whose max |x| the summary reports."""
     names = [f"{w}.H" for w in wheelsets(sim)] + [f"{w}.y" for w in wheelsets(sim)]
-    names += [f"{f}.y" for f in instances_of(sim, "BogieFrame")]
+    names += [f"{f}.{c}" for f in instances_of(sim, "BogieFrame") for c in ("y", "psi")]
     names += [f"{d}.y_rel" for d in instances_of(sim, "DriveUnit")]
     return names
 
@@ -46,6 +47,7 @@ def summarize(sim: Simulation, result: RunResult, scenario: Scenario) -> dict[st
         "axles": ws,
         "max_abs_wheelset_lateral_mm": [peaks.get(f"{w}.y", 0.0) * 1e3 for w in ws],
         "max_abs_frame_lateral_mm": max((peaks.get(f"{f}.y", 0.0) for f in frames), default=0.0) * 1e3,
+        "max_abs_frame_yaw_mrad": max((peaks.get(f"{f}.psi", 0.0) for f in frames), default=0.0) * 1e3,
         "max_abs_drive_relative_mm": max((peaks.get(f"{d}.y_rel", 0.0) for d in drives), default=0.0) * 1e3,
         "speed_kmh": None if scenario.speed_ms is None else scenario.speed_ms * 3.6,
         "wall_time_s": result.wall_time_s,
@@ -76,7 +78,8 @@ def run_scenario(scenario: Scenario, out: Path | None, progress: bool = True,
         sim.reset()
     try:
         peaks = PeakObserver(peak_names(sim))
-        observers: list[Observer] = [peaks, *extra]
+        track_shift = TrackShiftObserver(sim, wheelsets(sim), scenario.speed_ms)
+        observers: list[Observer] = [peaks, track_shift, *extra]
         recorder = CsvRecorder(out / "results.csv") if out is not None else None
         if recorder:
             observers.append(recorder)
@@ -89,12 +92,14 @@ def run_scenario(scenario: Scenario, out: Path | None, progress: bool = True,
         except SimulationFailed as e:
             bar.close()
             summary = summarize(sim, e.result, scenario)
+            summary.update(track_shift.summary())
             if out is not None:
                 summary["results_csv"] = recorder.final_path.name if recorder.final_path else None
                 write_json(out / "summary.json", summary)
             raise
         bar.close()
         summary = summarize(sim, result, scenario)
+        summary.update(track_shift.summary())
         if out is not None:
             summary["results_csv"] = "results.csv"
             write_json(out / "summary.json", summary)

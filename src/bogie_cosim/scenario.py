@@ -5,7 +5,11 @@ tables merge, arrays of tables concatenate, values override) and adds:
 
 * ``[speed]``: ``kmh`` or ``ms`` for a constant running speed, or a ramp
   (``from_kmh``, ``to_kmh``, ``start_s``, ``duration_s``) applied to every
-  input ``v`` of the wheel–rail instances.
+  input ``v`` of the wheel–rail instances;
+* ``[track]``: ``irregularity`` (a spectrum name, MODEL.md §9) or ``file``
+  (CSV ``distance_m, alignment_m``, relative to the scenario file), ``seed``,
+  ``wavelength_min_m``, ``wavelength_max_m``, ``length`` (m, default: the
+  distance run plus a margin) and ``taper_m``, set on every wheel–rail instance.
 
 ``--set dotted.key=VALUE`` overrides are applied to the merged table before it
 is validated, exactly like values in the file.
@@ -14,18 +18,22 @@ is validated, exactly like values in the file.
 from __future__ import annotations
 
 import copy
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from orchestrator import config as C
 from orchestrator.errors import ConfigError
 from orchestrator.system import System, system_from_dict
 
 from bogie_core.parameters import V_MIN
-from orchestrator import config as C
 
 MAX_INCLUDE_DEPTH = 8
-BOGIE_SECTIONS = ("speed", "include")
+BOGIE_SECTIONS = ("speed", "track", "include")
+TRACK_KEYS = ("irregularity", "file", "seed", "wavelength_min_m", "wavelength_max_m", "length", "taper_m")
+#: Generated track beyond the distance the front axle runs (m), when ``[track] length`` is not given.
+TRACK_MARGIN = 50.0
 
 
 @dataclass
@@ -37,6 +45,7 @@ class Scenario:
     path: Path | None = None
     speed_ms: float | None = None
     notes: list[str] = field(default_factory=list)
+    track: dict[str, Any] | None = None
 
 
 def merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
@@ -98,6 +107,77 @@ def apply_speed(data: dict[str, Any]) -> float | None:
     return v
 
 
+def _max_speed(data: dict[str, Any]) -> float | None:
+    """Highest speed (m/s) of ``[speed]`` or ``[inputs] v``, if it can be read."""
+    speed = data.get("speed")
+    values = []
+    if isinstance(speed, dict):
+        values += [speed[k] / 3.6 for k in ("kmh", "from_kmh", "to_kmh") if isinstance(speed.get(k), (int, float))]
+        if isinstance(speed.get("ms"), (int, float)):
+            values.append(speed["ms"])
+    v = data.get("inputs", {}).get("v") if isinstance(data.get("inputs"), dict) else None
+    if isinstance(v, (int, float)):
+        values.append(v)
+    values = [float(x) for x in values if not isinstance(x, bool) and x > 0]
+    return max(values) if values else None
+
+
+def default_track_length(data: dict[str, Any]) -> float:
+    """Distance run at the highest speed over the run, plus ``TRACK_MARGIN`` (m); 1000 m if unknown."""
+    sim = data.get("simulation", {}) if isinstance(data.get("simulation"), dict) else {}
+    v, stop, start = _max_speed(data), sim.get("stop"), sim.get("start", 0.0)
+    if v is None or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in (stop, start)):
+        return 1000.0
+    return math.ceil(v * max(float(stop) - float(start), 0.0) + TRACK_MARGIN)
+
+
+def apply_track(data: dict[str, Any], base: Path) -> dict[str, Any] | None:
+    """Turn ``[track]`` into WheelRail parameters (shared: every instance that has them); returns them."""
+    from bogie_core.irregularity import check_band, spectrum
+    from bogie_core.track import read_track_csv
+
+    track = data.pop("track", None)
+    if track is None:
+        return None
+    if not isinstance(track, dict):
+        raise ConfigError("track", "expected a table")
+    C.check_keys(track, TRACK_KEYS, "track")
+    name = C.string(track, "irregularity", "track", "")
+    file = C.string(track, "file", "track", "")
+    if name and file:
+        raise ConfigError("track", "give either 'irregularity' or 'file', not both")
+    if name:
+        try:
+            name = spectrum(name).name
+        except ValueError as e:
+            raise ConfigError("track.irregularity", str(e).split(": ", 1)[-1]) from None
+    if file:
+        path = Path(file) if Path(file).is_absolute() else (base / file)
+        path = path.resolve()
+        try:
+            read_track_csv(str(path))
+        except (OSError, ValueError) as e:
+            raise ConfigError("track.file", str(e)) from None
+        file = str(path)
+    seed = track.get("seed", 1)
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**31:
+        raise ConfigError("track.seed", f"expected an integer 0 <= seed < 2**31, got {seed!r}")
+    wl_min = C.number(track, "wavelength_min_m", "track", 1.0, positive=True)
+    wl_max = C.number(track, "wavelength_max_m", "track", 80.0, positive=True)
+    try:
+        check_band(wl_min, wl_max)
+    except ValueError as e:
+        raise ConfigError("track.wavelength_max_m", str(e)) from None
+    length = C.number(track, "length", "track", default_track_length(data), positive=True)
+    taper = C.number(track, "taper_m", "track", 10.0, nonneg=True)
+    if name and 2 * taper > length:
+        raise ConfigError("track.taper_m", f"{taper:g} m is longer than half the track ({length:g} m)")
+    params = {"irregularity": name, "track_file": file, "seed": seed, "wavelength_min_m": wl_min,
+              "wavelength_max_m": wl_max, "track_length_m": length, "track_taper_m": taper}
+    data.setdefault("parameters", {}).update(params)
+    return params
+
+
 def load_scenario(path: str | Path, overrides: list[str] = (), fmu_dir: str | Path | None = None,
                   changes: dict[str, Any] | None = None) -> Scenario:
     """Read, merge and validate a scenario; ``overrides`` are 'dotted.key=VALUE' strings.
@@ -112,6 +192,7 @@ def load_scenario(path: str | Path, overrides: list[str] = (), fmu_dir: str | Pa
         C.apply_override(data, parts, value)
     for key, value in (changes or {}).items():
         C.apply_override(data, key.split("."), value)
+    track = apply_track(data, path.parent)
     speed = apply_speed(data)
     system = system_from_dict(data, path.parent, Path(fmu_dir) if fmu_dir is not None else None)
-    return Scenario(system, data, path, speed)
+    return Scenario(system, data, path, speed, track=track)

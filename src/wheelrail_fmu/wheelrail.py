@@ -2,17 +2,18 @@
 
 The wheelset body with its wheel–rail contact (linear creep, gravitational
 stiffness, unilateral flange) and its primary suspension to the frame, whose
-attachment kinematics come in through the ports. See fmus/README.md for the
-port table and how to connect it.
+attachment kinematics come in through the ports. The track is ideal, generated
+from a named irregularity spectrum and a seed (MODEL.md §9), or read from a CSV
+file; the axle at x sees it at s = x + ∫v dt. Creep saturation is optional.
+See fmus/README.md for the port table and how to connect it.
 """
 
-from bogie_core import parameters, units
-from bogie_core.track import Track, read_track_csv
+from bogie_core import irregularity, parameters, saturation, units
 from bogie_fmu_base.slave import UnitSlave
 
 #: BogieParams fields that belong to a wheelset on track and its primary suspension.
 WHEELSET_FIELDS = ("m_w", "I_w", "k_px", "k_py", "c_px", "c_py", "l_1", "l_0", "r_0", "lambda_e",
-                   "f_xi", "f_eta", "k_gy", "k_gpsi", "k_r", "delta", "c_r")
+                   "f_xi", "f_eta", "k_gy", "k_gpsi", "k_r", "delta", "c_r", "P_0")
 
 
 class WheelRail(UnitSlave):
@@ -20,7 +21,7 @@ class WheelRail(UnitSlave):
 
     description = "Wheelset on track: creep, gravitational stiffness, flange contact, primary suspension"
     author = "bogie-cosim"
-    version = "0.1.0"
+    version = "0.2.0"
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -35,14 +36,32 @@ class WheelRail(UnitSlave):
         self.parameter("vy0", 0.0, "m/s", "initial lateral velocity of the wheelset")
         self.parameter("vpsi0", 0.0, "rad/s", "initial yaw rate of the wheelset")
         self.string_parameter("track_file", "", "CSV of track alignment (distance_m, alignment_m); "
-                                                "empty: ideal track")
+                                                "empty: ideal track or the generated irregularity")
+        self.string_parameter("irregularity", "", "alignment spectrum of a generated track: FRA1..FRA6 (AAR1..AAR6), "
+                                                  "DB-low, DB-high; empty: ideal track or track_file")
+        self.integer_parameter("seed", 1, "seed of the random phases of the generated track")
+        self.parameter("wavelength_min_m", irregularity.WAVELENGTH_MIN, "m",
+                       "shortest wavelength of the generated track")
+        self.parameter("wavelength_max_m", irregularity.WAVELENGTH_MAX, "m",
+                       "longest wavelength of the generated track")
+        self.parameter("track_length_m", 1000.0, "m", "length of the generated track from s = 0 (ideal beyond)")
+        self.parameter("track_taper_m", irregularity.TAPER, "m",
+                       "raised-cosine fade-in and fade-out at both ends of the generated track")
+        self.string_parameter("creep_model", "linear", "'linear' (MODEL.md §3, default) or 'shen-hedrick-elkins' "
+                                                       "(saturated creep, integrated by Runge-Kutta substeps)")
+        self.parameter("mu", saturation.MU, "1", "friction coefficient of the saturated creep model")
+        self.parameter("rk4_step_s", units.WheelsetUnit.RK4_STEP, "s",
+                       "longest Runge-Kutta substep of the saturated creep model")
         docs_port = units.WheelsetUnit.DOCS
         self.inputs(units.WheelsetUnit.INPUTS, lambda n: units.describe_port(n, docs_port), start={"v": 55.0})
         self.outputs(units.WheelsetUnit.OUTPUTS, lambda n: units.describe_port(n, docs_port))
 
     def build_unit(self):
         p = parameters.BogieParams(**{name: self.value(name) for name in WHEELSET_FIELDS})
-        path = self.value("track_file")
-        unit = units.WheelsetUnit(p, self.value("x"), read_track_csv(path) if path else Track())
+        track = irregularity.track_from_parameters(
+            self.value("irregularity"), self.value("track_file"), self.value("seed"), self.value("track_length_m"),
+            self.value("wavelength_min_m"), self.value("wavelength_max_m"), self.value("track_taper_m"))
+        law = saturation.creep_law(self.value("creep_model"), self.value("mu"), p.P_0)
+        unit = units.WheelsetUnit(p, self.value("x"), track, law, self.value("rk4_step_s"))
         unit.initial_state(self.value("y0"), self.value("psi0"), self.value("vy0"), self.value("vpsi0"))
         return unit
