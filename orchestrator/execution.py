@@ -172,7 +172,9 @@ class Simulation:
                 values[pname] = value
             for iname, value in sys_.shared_inputs.items():
                 v = model.variables.get(iname)
-                if v is not None and v.causality == "input" and iname not in bound[name]:
+                # connected inputs get their values from the source; manipulated ones start here too
+                if v is not None and v.causality == "input" and (
+                        iname not in bound[name] or bound[name][iname].source is None):
                     values[iname] = value
             for iname, value in inst.inputs.items():
                 key = f"instances.{name}.inputs.{iname}"

@@ -187,3 +187,17 @@ def track_from_parameters(irregularity: str = "", file: str = "", seed: int = 1,
     if irregularity:
         return generated_track(irregularity, seed, length, wavelength_min, wavelength_max, taper_length)
     return Track()
+
+
+def welch_psd(s: np.ndarray, y: np.ndarray, segment: float = 400.0) -> tuple[np.ndarray, np.ndarray]:
+    """One-sided Welch PSD of an alignment on a uniform grid: (Ω in rad/m, S in m²/(rad/m)).
+
+    Hann segments of about ``segment`` m with 50 % overlap; the PSD per cycle/m is
+    divided by 2π to give it per rad/m.
+    """
+    from scipy import signal
+
+    ds = float(s[1] - s[0])
+    nper = min(len(y), max(16, round(segment / ds)))
+    f, G = signal.welch(y, fs=1.0 / ds, window="hann", nperseg=nper, detrend="constant")
+    return 2 * math.pi * f, G / (2 * math.pi)

@@ -113,14 +113,17 @@ def simulate(model: Model, v: float, t_end: float, dt_out: float,
              track: Track | None = None, method: str = "DOP853",
              rtol: float = 1e-9, atol: float = 1e-12, max_step: float = np.inf,
              saturation: CreepSaturation | None = None,
-             speed: Callable[[float], float] | None = None) -> TimeResponse:
+             speed: Callable[[float], float] | None = None, speed_hold: float | None = None) -> TimeResponse:
     """Integrate the nonlinear model up to t_end (s) at constant speed v (m/s), or at ``speed(t)``.
 
     Output every ``dt_out`` s. Flange contact and the track alignment are
     included (axle i at s_i = x_i + ∫v dt); the step size control of ``method``
     resolves the contact kinks. ``saturation`` adds the optional creep
     saturation (:mod:`bogie_core.saturation`); ``speed`` (m/s as a function of
-    t in s) makes the speed vary (then ``v`` is only checked).
+    t in s) makes the speed vary (then ``v`` is only checked). With
+    ``speed_hold`` (s, a multiple of ``dt_out``) the speed is sampled every
+    ``speed_hold`` and held, as a co-simulation master holds an input over a
+    macro step, and the integration restarts at every sample.
     """
     v = check_speed(v)
     track = track or Track()
@@ -129,13 +132,26 @@ def simulate(model: Model, v: float, t_end: float, dt_out: float,
     minv = 1.0 / np.diag(model.M)
     K, K_in = model.K, model.K_in
     speed_of = speed or (lambda t: v)
+    held: list[float | None] = [None]  # the held speed of the current segment (speed_hold)
+
+    flanges = [(model.dof(c.body, "y"), model.dof(c.rail, "y") - n, c.law) for c in model.contacts]
+    damping = {}
+
+    def matrices(vt: float) -> tuple[np.ndarray, np.ndarray]:
+        if vt not in damping:
+            if len(damping) > 64:
+                damping.clear()
+            damping[vt] = (model.C(vt), model.C_in(vt))
+        return damping[vt]
 
     def rhs(t: float, z: np.ndarray) -> np.ndarray:
         q, qd = z[:n], z[n:2 * n]
-        vt = speed_of(t)
+        vt = speed_of(t) if held[0] is None else held[0]
         u, ud = rails(z[2 * n], vt)
-        f = -(K @ q + model.C(vt) @ qd + K_in @ u + model.C_in(vt) @ ud)
-        f += model.flange_forces(np.concatenate([q, u]), np.concatenate([qd, ud]))
+        C, C_in = matrices(vt)
+        f = -(K @ q + C @ qd + K_in @ u + C_in @ ud)
+        for iy, ir, law in flanges:  # the same law as Model.flange_forces
+            f[iy] += law.flange(q[iy] - u[ir], qd[iy] - ud[ir])
         for iy, ip, dF, dM in _creep_corrections(model, saturation, q, qd, u, ud, vt):
             f[iy] += dF
             f[ip] += dM
@@ -144,21 +160,40 @@ def simulate(model: Model, v: float, t_end: float, dt_out: float,
     steps = round(t_end / dt_out)
     t_eval = np.arange(steps + 1) * dt_out
     z0 = np.append(_initial_state(model, q0, qd0), 0.0)
-    sol = solve_ivp(rhs, (0.0, t_eval[-1]), z0, method=method, t_eval=t_eval,
-                    rtol=rtol, atol=atol, max_step=max_step)
-    if not sol.success:
-        raise RuntimeError(f"monolithic integration failed: {sol.message}")
-    q, qd = sol.y[:n].T, sol.y[n:2 * n].T
+    if speed_hold is None:
+        sol = solve_ivp(rhs, (0.0, t_eval[-1]), z0, method=method, t_eval=t_eval,
+                        rtol=rtol, atol=atol, max_step=max_step)
+        if not sol.success:
+            raise RuntimeError(f"monolithic integration failed: {sol.message}")
+        ts, ys, nfev = sol.t, sol.y, sol.nfev
+        v_out = [speed_of(t) for t in ts]
+    else:
+        every = round(speed_hold / dt_out)
+        if every < 1 or abs(every * dt_out - speed_hold) > 1e-9 * speed_hold:
+            raise ValueError(f"speed_hold = {speed_hold!r}: expected a multiple of dt_out = {dt_out!r}")
+        parts, nfev, z, v_out = [z0[:, None]], 0, z0, [speed_of(0.0)]
+        for k in range(0, steps, every):
+            k1 = min(k + every, steps)
+            held[0] = speed_of(t_eval[k])
+            sol = solve_ivp(rhs, (t_eval[k], t_eval[k1]), z, method=method, t_eval=t_eval[k + 1:k1 + 1],
+                            rtol=rtol, atol=atol, max_step=max_step)
+            if not sol.success:
+                raise RuntimeError(f"monolithic integration failed: {sol.message}")
+            parts.append(sol.y)
+            v_out += [held[0]] * (k1 - k)  # outputs at the segment's samples use its speed
+            nfev += sol.nfev
+            z = sol.y[:, -1]
+        ts, ys = t_eval, np.hstack(parts)
+    q, qd = ys[:n].T, ys[n:2 * n].T
     H, Ffl, yt = [], [], []
-    for k, t in enumerate(sol.t):
-        vt = speed_of(t)
-        u, ud = rails(sol.y[2 * n, k], vt)
+    for k, vt in enumerate(v_out):
+        u, ud = rails(ys[2 * n, k], vt)
         h, f, y = _outputs(model, vt, q[k], qd[k], u, ud, saturation)
         H.append(h)
         Ffl.append(f)
         yt.append(y)
-    return TimeResponse(sol.t, q, qd, model.dof_names, np.array(H), np.array(Ffl), np.array(yt),
-                        [c.body for c in model.contacts], sol.nfev)
+    return TimeResponse(ts, q, qd, model.dof_names, np.array(H), np.array(Ffl), np.array(yt),
+                        [c.body for c in model.contacts], nfev)
 
 
 def simulate_linear(model: Model, v: float, t_end: float, dt_out: float,

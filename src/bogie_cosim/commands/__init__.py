@@ -1,5 +1,5 @@
 """Subcommands of ``bogie-cosim``; each module has ``register(subparsers)``."""
 
-from . import build, rootlocus, run, stability
+from . import build, rootlocus, run, stability, track
 
-COMMANDS = [build, run, stability, rootlocus]
+COMMANDS = [build, run, stability, rootlocus, track]
