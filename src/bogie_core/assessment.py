@@ -17,6 +17,7 @@ feed them once.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -198,21 +199,77 @@ def sliding_mean_2m(H: np.ndarray, dt: float, v: np.ndarray | float, window: flo
     return means
 
 
-def dominant_phase(t: np.ndarray, a: np.ndarray, b: np.ndarray, f_range: tuple[float, float] = (0.3, 15.0)
-                   ) -> tuple[float, float]:
-    """(frequency Hz, phase of b relative to a in degrees, in (-180, 180]) at the spectral peak of a.
+def cross_phase(dt: float, a: np.ndarray, b: np.ndarray, band_hz: tuple[float, float],
+                segment_s: float = 4.0) -> tuple[float, float]:
+    """(frequency Hz, phase of b relative to a in degrees, (-180, 180]) at the peak of the cross spectrum.
 
-    The peak is searched in ``f_range``; the phase is that of the cross spectrum
-    conj(A)·B at the peak (Hann window, mean removed).
+    Welch cross-spectral density (Hann segments of ``segment_s``, 50 % overlap) of
+    signals sampled every dt (s); the peak of |S_ab| is searched in ``band_hz``.
+    A positive phase means b leads a.
     """
-    t, a, b = np.asarray(t), np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-    dt = float(t[1] - t[0])
-    w = np.hanning(len(a))
-    A = np.fft.rfft((a - a.mean()) * w)
-    B = np.fft.rfft((b - b.mean()) * w)
-    f = np.fft.rfftfreq(len(a), dt)
-    sel = (f >= f_range[0]) & (f <= f_range[1])
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    nper = min(len(a), max(16, round(segment_s / dt)))
+    f, S = signal.csd(a, b, fs=1.0 / dt, nperseg=nper, detrend="constant")
+    sel = (f >= band_hz[0]) & (f <= band_hz[1])
     if not sel.any():
-        raise ValueError(f"no spectral line in {f_range} Hz for {len(a)} samples of {dt:g} s")
-    k = np.flatnonzero(sel)[int(np.argmax(np.abs(A[sel])))]
-    return float(f[k]), math.degrees(float(np.angle(np.conj(A[k]) * B[k])))
+        raise ValueError(f"no spectral line in {band_hz} Hz for {len(a)} samples of {dt:g} s")
+    k = np.flatnonzero(sel)[int(np.argmax(np.abs(S[sel])))]
+    # scipy's csd is conj(A)·B: its angle is the phase of b relative to a
+    return float(f[k]), math.degrees(float(np.angle(S[k])))
+
+
+# -- nonlinear critical speed (MODEL.md §10) --------------------------------------------------
+def sliding_amplitude(y: np.ndarray, window: int) -> np.ndarray:
+    """max |y| over the last ``window`` samples (fewer at the start): the oscillation amplitude."""
+    y = np.abs(np.asarray(y, dtype=float))
+    if window <= 1:
+        return y
+    from scipy.ndimage import maximum_filter1d
+
+    # a trailing window: the filter is centred, so shift it by half the window
+    centred = maximum_filter1d(y, size=window, mode="nearest", origin=(window - 1) // 2)
+    return centred
+
+
+def ramp_down_critical_speed(t: np.ndarray, v: np.ndarray, amplitude: np.ndarray, threshold: float,
+                             t_from: float) -> float | None:
+    """Speed (as ``v``) at the first time t ≥ ``t_from`` at which ``amplitude`` falls below ``threshold``.
+
+    Ramp-down method: the vehicle starts on a limit cycle and the speed is lowered
+    slowly; the oscillation dies where its amplitude drops below the threshold.
+    None if it never does.
+    """
+    sel = np.flatnonzero((np.asarray(t) >= t_from) & (np.asarray(amplitude) < threshold))
+    return float(v[sel[0]]) if len(sel) else None
+
+
+def is_decaying(t: np.ndarray, amplitude: np.ndarray, early: tuple[float, float], late: float,
+                ratio: float = 0.9) -> bool:
+    """True if the amplitude over the last ``late`` s is below ``ratio`` times that over ``early`` (s)."""
+    t, a = np.asarray(t), np.asarray(amplitude)
+    a_early = a[(t >= early[0]) & (t <= early[1])].max()
+    a_late = a[t >= t[-1] - late].max()
+    return bool(a_late < ratio * a_early)
+
+
+def bisect_speed(stable: Callable[[float], bool], lo: float, hi: float, tol: float
+                 ) -> tuple[float | None, list[tuple[float, bool]]]:
+    """Lowest unstable speed between ``lo`` (expected stable) and ``hi`` (expected unstable) to ``tol``.
+
+    Returns (the midpoint of the final bracket, or None if the bracket ends do not
+    behave as expected; the (speed, stable) history).
+    """
+    history = []
+    for v in (lo, hi):
+        history.append((v, stable(v)))
+    if not history[0][1] or history[1][1]:
+        return None, history
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        s = stable(mid)
+        history.append((mid, s))
+        if s:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi), history

@@ -65,15 +65,17 @@ def summarize(sim: Simulation, result: RunResult, scenario: Scenario) -> dict[st
 
 def run_scenario(scenario: Scenario, out: Path | None, progress: bool = True,
                  extra: list[Observer] = (), memory: bool = False,
-                 sim: Simulation | None = None) -> tuple[RunResult, dict[str, Any], MemoryRecorder | None]:
+                 sim: Simulation | None = None,
+                 models: dict | None = None) -> tuple[RunResult, dict[str, Any], MemoryRecorder | None]:
     """Simulate ``scenario``; with ``out``, stream results.csv and write summary.json there.
 
     Raises :class:`SimulationFailed` after writing the partial results and a
-    summary with status "failed". Pass ``sim`` to reuse loaded FMUs (it is reset first).
+    summary with status "failed". Pass ``sim`` to reuse loaded FMUs (it is reset first),
+    or ``models`` (a dict shared between runs) to reuse extracted FMUs for a new simulation.
     """
     own = sim is None
     if own:
-        sim = Simulation(scenario.system)
+        sim = Simulation(scenario.system, models)
     else:
         sim.reset()
     try:

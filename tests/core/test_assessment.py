@@ -73,8 +73,14 @@ def test_instability_indicator_of_a_sinusoid_at_the_hunting_frequency():
     assert r2.sliding_2m_max == pytest.approx(res.sliding_2m_max, rel=1e-12)
 
 
-def test_dominant_phase():
-    t = np.arange(0, 20, 0.01)
-    f, ph = A.dominant_phase(t, np.sin(2 * np.pi * 2.0 * t), np.sin(2 * np.pi * 2.0 * t + 1.2))
-    assert f == pytest.approx(2.0, abs=0.05)
-    assert ph == pytest.approx(math.degrees(1.2), abs=1.0)
+def test_cross_phase():
+    dt = 0.01
+    t = np.arange(0, 30, dt)
+    rng = np.random.default_rng(2)
+    a = np.sin(2 * np.pi * 2.0 * t) + 0.2 * rng.normal(size=t.size)
+    b = 0.5 * np.sin(2 * np.pi * 2.0 * t + 1.2) + 3 * np.sin(2 * np.pi * 7.0 * t)  # 7 Hz is outside the band
+    f, ph = A.cross_phase(dt, a, b, (1.0, 4.0))
+    assert f == pytest.approx(2.0, abs=0.25)
+    assert ph == pytest.approx(math.degrees(1.2), abs=3.0)
+    _, ph_back = A.cross_phase(dt, b, a, (1.0, 4.0))
+    assert ph_back == pytest.approx(-ph, abs=1e-9)

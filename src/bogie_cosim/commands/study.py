@@ -1,0 +1,39 @@
+"""``bogie-cosim study``: the paper's time-domain studies (co-simulated), each writing CSV, PNG and claims."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from ..io import atomic_write_text
+from ..studies import STUDIES, StudyOptions, claims_table
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("study", help="run a study of the paper (Figs. 6, 7, 9, 13-15, nonlinear critical speed)")
+    p.add_argument("name", choices=[*STUDIES, "all"], help="which study ('all': every one)")
+    p.add_argument("--out", type=Path, required=True, help="output directory")
+    p.add_argument("--quick", action="store_true", help="fewer points, one track seed, shorter runs")
+    p.add_argument("--scenarios", type=Path, default=Path("scenarios"),
+                   help="directory with systems/bogie.toml and systems/bogie_no_drive.toml (default scenarios/)")
+    p.add_argument("--fmu-dir", type=Path, default=Path("fmus"), help="directory of the FMUs (default fmus/)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    for system in ("systems/bogie.toml", "systems/bogie_no_drive.toml"):
+        if not (args.scenarios / system).is_file():
+            raise ValueError(f"--scenarios {args.scenarios}: {system} not found")
+    args.out.mkdir(parents=True, exist_ok=True)
+    opts = StudyOptions(args.out, args.scenarios, args.fmu_dir, args.quick, not args.quiet)
+    names = list(STUDIES) if args.name == "all" else [args.name]
+    claims = []
+    for name in names:
+        claims += STUDIES[name](opts)
+        print(f"{name}: wrote {args.out}/{name.replace('-', '_')}*.csv, .png, _claims.json")
+    table = claims_table(claims)
+    suffix = "" if args.name == "all" else f"_{args.name.replace('-', '_')}"
+    atomic_write_text(args.out / f"claims{suffix}.md", table)
+    print(table)
+    return 0
