@@ -279,6 +279,17 @@ def mean_over_seeds(rows: list[dict[str, Any]], keys: Sequence[str], by: Sequenc
     return out
 
 
+def label_axes(ax, xlabel: str, ylabel: str, title: str | None = None, legend: bool = True) -> None:
+    """Axis labels, title, grid and legend of a study plot."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    if title:
+        ax.set_title(title)
+    ax.grid(alpha=0.3)
+    if legend:
+        ax.legend(fontsize=8)
+
+
 def plot_setup():
     """matplotlib.pyplot with the Agg backend."""
     import matplotlib

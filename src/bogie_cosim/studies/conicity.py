@@ -16,6 +16,7 @@ from .common import (
     assessment_row,
     flexible,
     hunting_frequency,
+    label_axes,
     mean_over_seeds,
     plot_setup,
     run_all,
@@ -71,11 +72,8 @@ def _plot(table, opts: StudyOptions) -> None:
         for name in CONFIGS:
             ys = [table[(name, lam, v)]["H_max_kN"] if (name, lam, v) in table else float("nan") for v in vs]
             ax.plot(vs, ys, "o-" if name != "none" else "k--", label=name)
-        ax.set_title(f"Fig. {num}: lambda_e = {lam:g}")
-        ax.set_xlabel("speed, km/h")
-        ax.grid(alpha=0.3)
-    axes[0].set_ylabel("max |H| (max over axles), kN")
-    axes[0].legend(fontsize=8)
+        label_axes(ax, "speed, km/h", "max |H| (max over axles), kN" if num == 13 else "",
+                   f"Fig. {num}: lambda_e = {lam:g}", legend=num == 13)
     fig.suptitle("Front/rear drive suspension frequencies, FRA5 track, xi_y = 0.3")
     savefig(fig, opts.out / "fig13_15.png")
 

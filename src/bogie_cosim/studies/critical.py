@@ -32,6 +32,7 @@ from .common import (
     Run,
     StudyOptions,
     flexible,
+    label_axes,
     plot_setup,
     run_all,
     slug,
@@ -140,11 +141,8 @@ def run(opts: StudyOptions) -> list[Claim]:
                 ax.axvline(r["v_crit_kmh"], color=color, ls="--" if r["method"] == "bisection" else "-", lw=0.8)
         ax.axvline(next(r["v_linear_kmh"] for r in rows if r["config"] == label), color=color, ls=":", lw=0.8)
     ax.axhline(0.5 * BogieParams().delta * 1e3, color="grey", lw=0.8)
-    ax.set_xlabel("speed, km/h (solid: ramp-down, dashed: bisection, dotted: linear critical speed)")
-    ax.set_ylabel("wheelset amplitude over 1 s, mm")
-    ax.set_title("Nonlinear critical speed on ideal track")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    label_axes(ax, "speed, km/h (solid: ramp-down, dashed: bisection, dotted: linear critical speed)",
+               "wheelset amplitude over 1 s, mm", "Nonlinear critical speed on ideal track")
     savefig(fig, opts.out / "critical_speed.png")
     claims = []
     for label in configs(opts.quick):

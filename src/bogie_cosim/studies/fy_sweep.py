@@ -27,6 +27,7 @@ from .common import (
     assessment_row,
     flexible,
     hunting_frequency,
+    label_axes,
     mean_over_seeds,
     ok,
     plot_setup,
@@ -139,10 +140,7 @@ def _plot_fy(flex, refs, f_h, path: Path, title: str) -> Path:
             if case in refs:
                 ax.axhline(refs[case][keys[-1]], color="k", ls=style, lw=1, label=f"{case} ({keys[-1]})")
         ax.axvline(f_h, color="grey", lw=0.8)
-        ax.set_xlabel("drive suspension frequency f_y, Hz (grey: hunting frequency)")
-        ax.set_ylabel(unit)
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
+        label_axes(ax, "f_y, Hz (grey: hunting frequency)", unit)
     fig.suptitle(title)
     return savefig(fig, path)
 
@@ -175,11 +173,7 @@ def fig7(opts: StudyOptions) -> list[Claim]:
         ax.plot([r["f_y_Hz"] for r in rs], [r["H_max_kN"] for r in rs], "o-", label=f"xi_y = {xi:g}")
     ax.axhline(none["H_max_kN"], color="k", ls="--", lw=1, label="no drive")
     ax.axvline(f_h, color="grey", lw=0.8)
-    ax.set_xlabel("f_y, Hz (grey: hunting frequency)")
-    ax.set_ylabel("max |H| (max over axles), kN")
-    ax.set_title("Fig. 7: FRA5, 200 km/h")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    label_axes(ax, "f_y, Hz (grey: hunting frequency)", "max |H| (max over axles), kN", "Fig. 7: FRA5, 200 km/h")
     savefig(fig, opts.out / "fig7.png")
     # at the f_y nearest the hunting frequency (narrow band of hunting frequencies): H against ξ
     f_near = min(fig7_grid(opts.quick), key=lambda f: abs(f - f_h))
