@@ -227,11 +227,12 @@ class WheelsetUnit(_Unit):
         """Add the saturation corrections to the linear outputs (accelerations, H, creep force and moment)."""
         dF, dM = self._creep_correction(z, x, v)
         out = out.copy()
-        out[2] += dF / self.p.m_w
-        out[5] += dM / self.p.I_w
-        out[6] -= dF
-        out[7] += dF
-        out[8] += dM
+        at = self.OUTPUTS.index
+        out[at("der(y,2)")] += dF / self.p.m_w
+        out[at("der(psi,2)")] += dM / self.p.I_w
+        out[at("H")] -= dF
+        out[at("F_creep")] += dF
+        out[at("M_creep")] += dM
         return out
 
     def _advance(self, v: float, h: float) -> None:
