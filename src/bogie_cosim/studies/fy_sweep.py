@@ -180,13 +180,22 @@ def fig7(opts: StudyOptions) -> list[Claim]:
     at = {xi: next(r["H_max_kN"] for r in rs if r["f_y_Hz"] == f_near) for xi, rs in by_xi.items()}
     xis = sorted(at)
     widths = {xi: sum(1 for r in rs if r["H_max_kN"] < none["H_max_kN"]) for xi, rs in by_xi.items()}
+    tuned = {xi: min(rs, key=lambda r: r["H_max_kN"]) for xi, rs in by_xi.items()}
     claims = [
-        Claim("7", "when the range of hunting frequency is small, a smaller xi_y reduces the track shift force",
+        Claim("7", "when the range of hunting frequency is small, a smaller xi_y reduces the track shift force "
+                   "(read: f_y at the hunting frequency)",
               f"max|H| at f_y = {f_near:g} Hz: "
               + ", ".join(f"xi {xi:g}: {at[xi]:.2f} kN" for xi in xis),
               f"H(xi={xis[0]:g}) < H(xi={xis[-1]:g}) at the f_y nearest the hunting frequency ({f_h:.2f} Hz)",
               at[xis[0]] < at[xis[-1]],
               {"f_y_Hz": f_near, "H_by_xi_kN": at, "points_below_no_drive_by_xi": widths}),
+        Claim("7", "(same claim, read: f_y tuned to the best value for each xi_y)",
+              "min over f_y of max|H|: " + ", ".join(
+                  f"xi {xi:g}: {tuned[xi]['H_max_kN']:.2f} kN at {tuned[xi]['f_y_Hz']:g} Hz" for xi in xis),
+              f"min over f_y for xi={xis[0]:g} < for xi={xis[-1]:g}",
+              tuned[xis[0]]["H_max_kN"] < tuned[xis[-1]]["H_max_kN"],
+              {"H_min_by_xi_kN": {xi: r["H_max_kN"] for xi, r in tuned.items()},
+               "f_y_at_min_by_xi_Hz": {xi: r["f_y_Hz"] for xi, r in tuned.items()}}),
     ]
     write_claims(opts.out / "fig7_claims.json", claims)
     return claims
