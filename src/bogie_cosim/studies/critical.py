@@ -7,8 +7,9 @@
   clearance. The slower the ramp, the smaller the lag of this estimate.
 * Bisection: constant-speed runs after the same 6 mm disturbance; a run is stable
   when the oscillation still decays at its end: the amplitude over the last 2 s is
-  below that over the 2 s before (the other modes excited by the disturbance have
-  died out by then).
+  below 0.98 times that over the 2 s before (the other modes excited by the
+  disturbance have died out by then; a steady limit cycle fluctuates by less than
+  2 %) and the wheelsets are off the flanges at the end.
 
 The linear critical speed (eigenvalues, MODEL.md §7) is reported beside them.
 """
@@ -43,6 +44,8 @@ from .common import (
 DISTURBANCE = 0.006  # m, front wheelset at t = 0
 SETTLE = 5.0  # s on the limit cycle before the ramp
 WHEELSETS = ("wheelset_front.y", "wheelset_rear.y")
+#: A bisection run is stable when its amplitude over the last 2 s is below DECAY × that of the 2 s before.
+DECAY = 0.98
 
 
 def configs(quick: bool) -> dict[str, Config]:
@@ -109,7 +112,8 @@ def bisection(config: Config, label: str, opts: StudyOptions, v_lin: float,
 
         def reduce(r: Run, summary, mem) -> dict[str, Any]:
             t, a = amplitude_of(mem)
-            return {"stable": is_decaying(t, a, (stop - 4.0, stop - 2.0), 2.0, ratio=1.0)}
+            on_flange = a[-1] >= BogieParams().delta
+            return {"stable": not on_flange and is_decaying(t, a, (stop - 4.0, stop - 2.0), 2.0, ratio=DECAY)}
 
         row = run_all([run], opts, f"critical_bisect_{slug(label)}_{len(decided)}", reduce, memory=True)[0]
         decided[v] = bool(row.get("stable", False))
@@ -118,7 +122,8 @@ def bisection(config: Config, label: str, opts: StudyOptions, v_lin: float,
     v, history = bisect_speed(stable, bracket[0] * v_lin, bracket[1] * v_lin, tol)
     return {"config": label, "method": "bisection", "v_linear_kmh": v_lin, "v_crit_kmh": v,
             "details": f"constant-speed runs of {stop:g} s after {DISTURBANCE * 1e3:g} mm, stable when the "
-                       f"amplitude still decays at the end (last 2 s < the 2 s before); tolerance {tol:g} km/h; "
+                       f"amplitude still decays at the end (last 2 s < {DECAY:g} x the 2 s before, off the flanges); "
+                       f"tolerance {tol:g} km/h; "
                        f"runs: " + ", ".join(f"{s:.1f}{'s' if ok else 'u'}" for s, ok in history),
             "status": "ok" if v is not None else "bracket failed"}
 
