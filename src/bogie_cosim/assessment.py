@@ -21,9 +21,12 @@ from bogie_core.parameters import BogieParams
 BLOCK = 2048
 
 
-def hunting_frequency_estimate(sim: Simulation, wheelset: str, v: float, b: float) -> float:
-    """Klingel's rigid-bogie frequency (Hz) at speed v (m/s) from a wheelset's parameters, half wheel base b (m)."""
+def hunting_frequency_estimate(sim: Simulation, wheelset: str, v: float, b: float) -> float | None:
+    """Klingel's rigid-bogie frequency (Hz) at speed v (m/s) from a wheelset's parameters, half wheel base b (m);
+    None without conicity (no kinematic oscillation)."""
     values = {k: float(sim.start_value(wheelset, k)) for k in ("lambda_e", "r_0", "l_0")}
+    if not values["lambda_e"] > 0:
+        return None
     return klingel_frequency(BogieParams(**values, b=b), v, bogie=True)
 
 
