@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-import orchestrator  # noqa: F401  (sets one BLAS thread before numpy is imported)
+import orchestrator  # noqa: F401  (one BLAS thread; also enforced at run time by Simulation)
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "scenarios"

@@ -8,6 +8,7 @@ exponential.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -16,6 +17,7 @@ from scipy.linalg import expm
 
 from .multibody import Model
 from .parameters import check_speed
+from .saturation import CreepSaturation
 from .track import Track
 
 
@@ -58,32 +60,48 @@ def _initial_state(model: Model, q0: dict[str, float] | np.ndarray | None,
 
 
 class _RailKinematics:
-    """Prescribed rail coordinates and rates at time t for constant speed v."""
+    """Prescribed rail coordinates and rates for the distance run S (m) and speed v (m/s):
+    axle i at s_i = x_i + S sees y_t(s_i) and ẏ_t = v y_t'(s_i)."""
 
-    def __init__(self, model: Model, track: Track, v: float) -> None:
-        self.v = v
+    def __init__(self, model: Model, track: Track) -> None:
         self.track = track
         self.rails = [(model.dof(b.name, "y") - model.n, b.x) for b in model.prescribed
                       if b.name.startswith("rail")]
         self.n_e = model.n_prescribed
 
-    def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+    def __call__(self, S: float, v: float) -> tuple[np.ndarray, np.ndarray]:
         u = np.zeros(self.n_e)
         ud = np.zeros(self.n_e)
         for i, x in self.rails:
-            y, dy, _ = self.track.derivatives(self.v * t + x)
-            u[i], ud[i] = y, self.v * dy
+            y, dy, _ = self.track.derivatives(S + x)
+            u[i], ud[i] = y, v * dy
         return u, ud
 
 
-def _outputs(model: Model, v: float, q: np.ndarray, qd: np.ndarray, u: np.ndarray,
-             ud: np.ndarray) -> tuple[list[float], list[float], list[float]]:
-    H, Ffl, yt = [], [], []
+def _creep_corrections(model: Model, saturation: CreepSaturation | None, q: np.ndarray, qd: np.ndarray,
+                       u: np.ndarray, ud: np.ndarray, v: float) -> list[tuple[int, int, float, float]]:
+    """[(iy, iψ, ΔF, ΔM)] of the creep saturation per contact (empty for linear creep)."""
+    if saturation is None:
+        return []
+    out = []
     for c in model.contacts:
         iy, ip = model.dof(c.body, "y"), model.dof(c.body, "psi")
         ir = model.dof(c.rail, "y") - model.n
+        F, M = c.law.creep(q[iy] - u[ir], qd[iy] - ud[ir], q[ip], qd[ip], v)
+        out.append((iy, ip, *saturation.correction(F, M, c.law.l_0)))
+    return out
+
+
+def _outputs(model: Model, v: float, q: np.ndarray, qd: np.ndarray, u: np.ndarray, ud: np.ndarray,
+             saturation: CreepSaturation | None = None) -> tuple[list[float], list[float], list[float]]:
+    H, Ffl, yt = [], [], []
+    corrections = _creep_corrections(model, saturation, q, qd, u, ud, v)
+    for k, c in enumerate(model.contacts):
+        iy, ip = model.dof(c.body, "y"), model.dof(c.body, "psi")
+        ir = model.dof(c.rail, "y") - model.n
         y_r, yd_r = q[iy] - u[ir], qd[iy] - ud[ir]
-        H.append(c.law.track_shift_force(y_r, yd_r, q[ip], qd[ip], v))
+        h = c.law.track_shift_force(y_r, yd_r, q[ip], qd[ip], v)
+        H.append(h - corrections[k][2] if corrections else h)
         Ffl.append(c.law.flange(y_r, yd_r))
         yt.append(u[ir])
     return H, Ffl, yt
@@ -93,46 +111,89 @@ def simulate(model: Model, v: float, t_end: float, dt_out: float,
              q0: dict[str, float] | np.ndarray | None = None,
              qd0: dict[str, float] | np.ndarray | None = None,
              track: Track | None = None, method: str = "DOP853",
-             rtol: float = 1e-9, atol: float = 1e-12, max_step: float = np.inf) -> TimeResponse:
-    """Integrate the nonlinear model at constant speed v (m/s) up to t_end (s).
+             rtol: float = 1e-9, atol: float = 1e-12, max_step: float = np.inf,
+             saturation: CreepSaturation | None = None,
+             speed: Callable[[float], float] | None = None, speed_hold: float | None = None) -> TimeResponse:
+    """Integrate the nonlinear model up to t_end (s) at constant speed v (m/s), or at ``speed(t)``.
 
     Output every ``dt_out`` s. Flange contact and the track alignment are
-    included; the step size control of ``method`` resolves the contact kinks.
+    included (axle i at s_i = x_i + ∫v dt); the step size control of ``method``
+    resolves the contact kinks. ``saturation`` adds the optional creep
+    saturation (:mod:`bogie_core.saturation`); ``speed`` (m/s as a function of
+    t in s) makes the speed vary (then ``v`` is only checked). With
+    ``speed_hold`` (s, a multiple of ``dt_out``) the speed is sampled every
+    ``speed_hold`` and held, as a co-simulation master holds an input over a
+    macro step, and the integration restarts at every sample.
     """
     v = check_speed(v)
     track = track or Track()
     n = model.n
-    rails = _RailKinematics(model, track, v)
+    rails = _RailKinematics(model, track)
     minv = 1.0 / np.diag(model.M)
-    K, C, K_in, C_in = model.K, model.C(v), model.K_in, model.C_in(v)
-    n_e = model.n_prescribed
+    K, K_in = model.K, model.K_in
+    speed_of = speed or (lambda t: v)
+    held: list[float | None] = [None]  # the held speed of the current segment (speed_hold)
+
+    flanges = [(model.dof(c.body, "y"), model.dof(c.rail, "y") - n, c.law) for c in model.contacts]
+    damping = {}
+
+    def matrices(vt: float) -> tuple[np.ndarray, np.ndarray]:
+        if vt not in damping:
+            if len(damping) > 64:
+                damping.clear()
+            damping[vt] = (model.C(vt), model.C_in(vt))
+        return damping[vt]
 
     def rhs(t: float, z: np.ndarray) -> np.ndarray:
-        q, qd = z[:n], z[n:]
-        u, ud = rails(t)
+        q, qd = z[:n], z[n:2 * n]
+        vt = speed_of(t) if held[0] is None else held[0]
+        u, ud = rails(z[2 * n], vt)
+        C, C_in = matrices(vt)
         f = -(K @ q + C @ qd + K_in @ u + C_in @ ud)
-        q_all = np.concatenate([q, u])
-        qd_all = np.concatenate([qd, ud])
-        f += model.flange_forces(q_all, qd_all)
-        return np.concatenate([qd, minv * f])
+        for iy, ir, law in flanges:  # the same law as Model.flange_forces
+            f[iy] += law.flange(q[iy] - u[ir], qd[iy] - ud[ir])
+        for iy, ip, dF, dM in _creep_corrections(model, saturation, q, qd, u, ud, vt):
+            f[iy] += dF
+            f[ip] += dM
+        return np.concatenate([qd, minv * f, [vt]])
 
     steps = round(t_end / dt_out)
     t_eval = np.arange(steps + 1) * dt_out
-    z0 = _initial_state(model, q0, qd0)
-    sol = solve_ivp(rhs, (0.0, t_eval[-1]), z0, method=method, t_eval=t_eval,
-                    rtol=rtol, atol=atol, max_step=max_step)
-    if not sol.success:
-        raise RuntimeError(f"monolithic integration failed: {sol.message}")
-    q, qd = sol.y[:n].T, sol.y[n:].T
+    z0 = np.append(_initial_state(model, q0, qd0), 0.0)
+    if speed_hold is None:
+        sol = solve_ivp(rhs, (0.0, t_eval[-1]), z0, method=method, t_eval=t_eval,
+                        rtol=rtol, atol=atol, max_step=max_step)
+        if not sol.success:
+            raise RuntimeError(f"monolithic integration failed: {sol.message}")
+        ts, ys, nfev = sol.t, sol.y, sol.nfev
+        v_out = [speed_of(t) for t in ts]
+    else:
+        every = round(speed_hold / dt_out)
+        if every < 1 or abs(every * dt_out - speed_hold) > 1e-9 * speed_hold:
+            raise ValueError(f"speed_hold = {speed_hold!r}: expected a multiple of dt_out = {dt_out!r}")
+        parts, nfev, z, v_out = [z0[:, None]], 0, z0, [speed_of(0.0)]
+        for k in range(0, steps, every):
+            k1 = min(k + every, steps)
+            held[0] = speed_of(t_eval[k])
+            sol = solve_ivp(rhs, (t_eval[k], t_eval[k1]), z, method=method, t_eval=t_eval[k + 1:k1 + 1],
+                            rtol=rtol, atol=atol, max_step=max_step)
+            if not sol.success:
+                raise RuntimeError(f"monolithic integration failed: {sol.message}")
+            parts.append(sol.y)
+            v_out += [held[0]] * (k1 - k)  # outputs at the segment's samples use its speed
+            nfev += sol.nfev
+            z = sol.y[:, -1]
+        ts, ys = t_eval, np.hstack(parts)
+    q, qd = ys[:n].T, ys[n:2 * n].T
     H, Ffl, yt = [], [], []
-    for k, t in enumerate(sol.t):
-        u, ud = rails(t) if n_e else (np.zeros(0), np.zeros(0))
-        h, f, y = _outputs(model, v, q[k], qd[k], u, ud)
+    for k, vt in enumerate(v_out):
+        u, ud = rails(ys[2 * n, k], vt)
+        h, f, y = _outputs(model, vt, q[k], qd[k], u, ud, saturation)
         H.append(h)
         Ffl.append(f)
         yt.append(y)
-    return TimeResponse(sol.t, q, qd, model.dof_names, np.array(H), np.array(Ffl), np.array(yt),
-                        [c.body for c in model.contacts], sol.nfev)
+    return TimeResponse(ts, q, qd, model.dof_names, np.array(H), np.array(Ffl), np.array(yt),
+                        [c.body for c in model.contacts], nfev)
 
 
 def simulate_linear(model: Model, v: float, t_end: float, dt_out: float,

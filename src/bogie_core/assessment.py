@@ -1,0 +1,275 @@
+"""Assessment of running behaviour from time series (MODEL.md §10), EN 14363 style.
+
+* Track shift force ΣY = H per axle: max |H|, and the 2 m sliding mean of H
+  low-pass filtered at 20 Hz (Butterworth, 4th order, causal).
+* Instability indicator: the sliding rms (over 100 m) of H band-passed around
+  the hunting frequency f_0 (f_0 ± 2 Hz, Butterworth, 4th order).
+* Prud'homme limit (ΣY)_lim = α (10 + P_0/3) kN, P_0 the static axle load in kN.
+
+Windows are in distance: a sample taken after the vehicle ran ds contributes
+with weight ds, so a speed ramp is handled. Every filter is causal and keeps
+only its state and the samples of the current window, so the streaming classes
+(:class:`SlidingDistanceMean`, :class:`TrackShiftAssessor`) run over arbitrarily
+long runs in bounded memory, fed block by block; the functions on whole arrays
+feed them once.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import signal
+
+#: EN 14363: low-pass of the track shift force before the 2 m sliding mean, Hz.
+LOWPASS_HZ = 20.0
+#: Sliding-mean window of the track shift force, m.
+WINDOW_M = 2.0
+#: Sliding-rms window of the instability indicator, m.
+RMS_WINDOW_M = 100.0
+#: Half width of the band-pass of the instability indicator, Hz.
+BAND_HALF_WIDTH_HZ = 2.0
+FILTER_ORDER = 4
+
+
+def prudhomme_limit(P_0: float, alpha: float = 1.0) -> float:
+    """Prud'homme limit α (10 + P_0/3) kN for the static axle load P_0, in N (P_0 in N)."""
+    return alpha * (10.0 + P_0 / 1e3 / 3.0) * 1e3
+
+
+class SlidingDistanceMean:
+    """Streaming mean over the last ``window`` metres: sample k has weight ds_k (m run before it).
+
+    ``push(x, ds)`` takes blocks (arrays of equal length) and returns the windowed
+    means of the block. While less than ``window`` has been run, the mean is over
+    what has been run (and :attr:`full` says from which sample on it is a full window).
+    """
+
+    def __init__(self, window: float) -> None:
+        if not window > 0:
+            raise ValueError(f"window = {window!r}: expected a length > 0 m")
+        self.window = window
+        self._x = np.zeros(0)
+        self._w = np.zeros(0)
+        self.distance = 0.0
+
+    def push(self, x: np.ndarray, ds: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(means, full) for the block: ``full[k]`` is True where the window was complete."""
+        x, ds = np.asarray(x, dtype=float), np.asarray(ds, dtype=float)
+        xs = np.concatenate([self._x, x])
+        ws = np.concatenate([self._w, ds])
+        cw = np.concatenate([[0.0], np.cumsum(ws)])
+        cx = np.concatenate([[0.0], np.cumsum(xs * ws)])
+        n_old = len(self._x)
+        end = np.arange(n_old + 1, len(xs) + 1)  # cumulative index after each new sample
+        # sample j covers the distance (cw[j], cw[j+1]]; the window is (P, cw[end]], P = cw[end] - window;
+        # the first sample in it counts with the part of its interval inside the window
+        P = cw[end] - self.window
+        start = np.clip(np.searchsorted(cw, P, side="right") - 1, 0, end - 1)
+        cut = np.maximum(P - cw[start], 0.0)
+        weight = cw[end] - cw[start] - cut
+        total = cx[end] - cx[start] - xs[start] * cut
+        safe = np.where(weight > 0, weight, 1.0)
+        means = np.where(weight > 0, total / safe, xs[end - 1])
+        run = self.distance + np.cumsum(ds)
+        full = run >= self.window * (1.0 - 1e-12)
+        self.distance = float(run[-1]) if len(run) else self.distance
+        keep = int(np.searchsorted(cw, cw[-1] - self.window, side="right")) - 1
+        keep = max(0, min(keep, len(xs) - 1))
+        self._x, self._w = xs[keep:], ws[keep:]
+        return means, full
+
+
+class _CausalFilter:
+    """A Butterworth filter (second-order sections) that keeps its state across blocks."""
+
+    def __init__(self, sos: np.ndarray) -> None:
+        self.sos = sos
+        self._zi: np.ndarray | None = None
+
+    def push(self, x: np.ndarray) -> np.ndarray:
+        if len(x) == 0:
+            return x
+        if self._zi is None:  # start in the steady state of the first sample
+            self._zi = signal.sosfilt_zi(self.sos) * x[0]
+        y, self._zi = signal.sosfilt(self.sos, x, zi=self._zi)
+        return y
+
+
+def lowpass_sos(fs: float, cutoff: float = LOWPASS_HZ) -> np.ndarray | None:
+    """4th-order Butterworth low-pass at ``cutoff`` (Hz) for sampling rate fs (Hz); None if fs ≤ 2·cutoff."""
+    if fs <= 2.0 * cutoff:
+        return None
+    return signal.butter(FILTER_ORDER, cutoff, btype="low", fs=fs, output="sos")
+
+
+def band(f0: float, half_width: float = BAND_HALF_WIDTH_HZ) -> tuple[float, float]:
+    """Pass band (Hz) of the instability indicator around f0: f0 ± half_width, the lower edge at least f0/2."""
+    if not f0 > 0:
+        raise ValueError(f"hunting frequency {f0!r}: expected a frequency > 0 Hz")
+    return max(f0 - half_width, 0.5 * f0), f0 + half_width
+
+
+def bandpass_sos(fs: float, f0: float, half_width: float = BAND_HALF_WIDTH_HZ) -> np.ndarray:
+    """4th-order Butterworth band-pass around f0 (Hz) at sampling rate fs (Hz)."""
+    lo, hi = band(f0, half_width)
+    hi = min(hi, 0.45 * fs)
+    if not lo < hi:
+        raise ValueError(f"band {lo:g}-{hi:g} Hz is empty at a sampling rate of {fs:g} Hz")
+    return signal.butter(FILTER_ORDER, [lo, hi], btype="band", fs=fs, output="sos")
+
+
+@dataclass
+class AxleAssessment:
+    """Results for one axle (N): max |H|, max |ΣY_2m|, max sliding rms of the band-passed H."""
+
+    max_abs: float
+    sliding_2m_max: float
+    instability_rms_max: float | None
+
+
+class TrackShiftAssessor:
+    """Streaming assessment of the track shift force of one axle sampled every ``dt`` (s).
+
+    ``f0`` (Hz) is the centre of the instability band; None skips the indicator.
+    Feed blocks with :meth:`push` (H in N, speed in m/s per sample).
+    """
+
+    def __init__(self, dt: float, f0: float | None = None, window: float = WINDOW_M,
+                 rms_window: float = RMS_WINDOW_M) -> None:
+        if not dt > 0:
+            raise ValueError(f"dt = {dt!r}: expected a sampling interval > 0 s")
+        self.dt = dt
+        sos = lowpass_sos(1.0 / dt)
+        self._low = _CausalFilter(sos) if sos is not None else None
+        self._mean = SlidingDistanceMean(window)
+        self._band = _CausalFilter(bandpass_sos(1.0 / dt, f0)) if f0 else None
+        self._rms = SlidingDistanceMean(rms_window) if f0 else None
+        self.max_abs = 0.0
+        self.sliding_max = 0.0
+        self._sliding_partial = 0.0
+        self.rms_max = 0.0
+        self._rms_partial = 0.0
+
+    def push(self, H: np.ndarray, v: np.ndarray | float) -> None:
+        """Add a block of samples: H (N) and the speed (m/s) at each sample."""
+        H = np.asarray(H, dtype=float)
+        if not len(H):
+            return
+        ds = np.broadcast_to(np.asarray(v, dtype=float) * self.dt, H.shape)
+        self.max_abs = max(self.max_abs, float(np.abs(H).max()))
+        low = self._low.push(H) if self._low is not None else H
+        means, full = self._mean.push(low, ds)
+        a = np.abs(means)
+        if full.any():
+            self.sliding_max = max(self.sliding_max, float(a[full].max()))
+        self._sliding_partial = max(self._sliding_partial, float(a.max()))
+        if self._band is not None:
+            ms, full = self._rms.push(self._band.push(H) ** 2, ds)
+            rms = np.sqrt(np.maximum(ms, 0.0))
+            if full.any():
+                self.rms_max = max(self.rms_max, float(rms[full].max()))
+            self._rms_partial = max(self._rms_partial, float(rms.max()))
+
+    def result(self) -> AxleAssessment:
+        """The maxima so far (over partial windows if no window was ever complete)."""
+        sliding = self.sliding_max if self._mean.distance >= self._mean.window else self._sliding_partial
+        rms = None
+        if self._rms is not None:
+            rms = self.rms_max if self._rms.distance >= self._rms.window else self._rms_partial
+        return AxleAssessment(self.max_abs, sliding, rms)
+
+
+def assess_track_shift_force(H: np.ndarray, dt: float, v: np.ndarray | float,
+                             f0: float | None = None) -> AxleAssessment:
+    """Assessment of one axle's H (N) sampled every dt (s) at speed v (m/s, scalar or per sample)."""
+    a = TrackShiftAssessor(dt, f0)
+    a.push(H, v)
+    return a.result()
+
+
+def sliding_mean_2m(H: np.ndarray, dt: float, v: np.ndarray | float, window: float = WINDOW_M) -> np.ndarray:
+    """ΣY_2m as a time series: H (N) low-passed at 20 Hz, then the sliding mean over ``window`` m."""
+    H = np.asarray(H, dtype=float)
+    sos = lowpass_sos(1.0 / dt)
+    low = _CausalFilter(sos).push(H) if sos is not None else H
+    means, _ = SlidingDistanceMean(window).push(low, np.broadcast_to(np.asarray(v, dtype=float) * dt, H.shape))
+    return means
+
+
+def cross_phase(dt: float, a: np.ndarray, b: np.ndarray, band_hz: tuple[float, float],
+                segment_s: float = 4.0) -> tuple[float, float]:
+    """(frequency Hz, phase of b relative to a in degrees, (-180, 180]) at the peak of the cross spectrum.
+
+    Welch cross-spectral density (Hann segments of ``segment_s``, 50 % overlap) of
+    signals sampled every dt (s); the peak of |S_ab| is searched in ``band_hz``.
+    A positive phase means b leads a.
+    """
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    nper = min(len(a), max(16, round(segment_s / dt)))
+    f, S = signal.csd(a, b, fs=1.0 / dt, nperseg=nper, detrend="constant")
+    sel = (f >= band_hz[0]) & (f <= band_hz[1])
+    if not sel.any():
+        raise ValueError(f"no spectral line in {band_hz} Hz for {len(a)} samples of {dt:g} s")
+    k = np.flatnonzero(sel)[int(np.argmax(np.abs(S[sel])))]
+    # scipy's csd is conj(A)·B: its angle is the phase of b relative to a
+    return float(f[k]), math.degrees(float(np.angle(S[k])))
+
+
+# -- nonlinear critical speed (MODEL.md §10) --------------------------------------------------
+def sliding_amplitude(y: np.ndarray, window: int) -> np.ndarray:
+    """max |y| over the last ``window`` samples (fewer at the start): the oscillation amplitude."""
+    y = np.abs(np.asarray(y, dtype=float))
+    if window <= 1:
+        return y
+    from scipy.ndimage import maximum_filter1d
+
+    # a trailing window: the filter is centred, so shift it by half the window
+    centred = maximum_filter1d(y, size=window, mode="nearest", origin=(window - 1) // 2)
+    return centred
+
+
+def ramp_down_critical_speed(t: np.ndarray, v: np.ndarray, amplitude: np.ndarray, threshold: float,
+                             t_from: float) -> float | None:
+    """Speed (as ``v``) at the first time t ≥ ``t_from`` at which ``amplitude`` falls below ``threshold``.
+
+    Ramp-down method: the vehicle starts on a limit cycle and the speed is lowered
+    slowly; the oscillation dies where its amplitude drops below the threshold.
+    None if it never does.
+    """
+    sel = np.flatnonzero((np.asarray(t) >= t_from) & (np.asarray(amplitude) < threshold))
+    return float(v[sel[0]]) if len(sel) else None
+
+
+def is_decaying(t: np.ndarray, amplitude: np.ndarray, early: tuple[float, float], late: float,
+                ratio: float = 0.9) -> bool:
+    """True if the amplitude over the last ``late`` s is below ``ratio`` times that over ``early`` (s)."""
+    t, a = np.asarray(t), np.asarray(amplitude)
+    a_early = a[(t >= early[0]) & (t <= early[1])].max()
+    a_late = a[t >= t[-1] - late].max()
+    return bool(a_late < ratio * a_early)
+
+
+def bisect_speed(stable: Callable[[float], bool], lo: float, hi: float, tol: float
+                 ) -> tuple[float | None, list[tuple[float, bool]]]:
+    """Lowest unstable speed between ``lo`` (expected stable) and ``hi`` (expected unstable) to ``tol``.
+
+    Returns (the midpoint of the final bracket, or None if the bracket ends do not
+    behave as expected; the (speed, stable) history).
+    """
+    history = []
+    for v in (lo, hi):
+        history.append((v, stable(v)))
+    if not history[0][1] or history[1][1]:
+        return None, history
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        s = stable(mid)
+        history.append((mid, s))
+        if s:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi), history
