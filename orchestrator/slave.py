@@ -198,7 +198,7 @@ class SlaveAdapter:
                    "Boolean": self._fmu.setBoolean, "String": self._fmu.setString}
         for typ, (refs, vals) in groups.items():
             if typ == "String":
-                vals = [str(v).encode() for v in vals]
+                vals = [str(v) for v in vals]  # fmpy encodes to UTF-8 itself
             self._checked(f"fmi2Set{typ}", setters[typ], refs, vals)
 
     def get_reals(self, names: Sequence[str]) -> list[float]:

@@ -7,7 +7,7 @@ alignment at each axle. The car body is fixed (the ground), as in the paper.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Literal
 
 from .contact import ContactLaw
@@ -69,7 +69,7 @@ def drive_elements(drive: Drive, axle: str, x: float, frame: str = "frame") -> t
     """The drive unit at axle x (m): its body and its links to the frame and wheelset.
 
     A physical drive with h = 0 has no body of its own; the caller lumps its
-    mass into the frame (see :func:`lumped_drive_inertia`) and only the
+    mass into the frame (see :func:`rigid_frame`) and only the
     hollow-shaft coupling to the wheelset remains.
     """
     name, ws = f"drive_{axle}", f"wheelset_{axle}"
@@ -90,10 +90,34 @@ def drive_elements(drive: Drive, axle: str, x: float, frame: str = "frame") -> t
     ]
 
 
-def lumped_drive_inertia(drive: Drive, x: float) -> tuple[float, float]:
-    """Mass (kg) and yaw inertia about the frame centre (kg m²) of a drive fixed to the frame."""
-    x_g = x + (drive.offset(drive.l_2) if isinstance(drive, PhysicalDrive) else 0.0)
-    return drive.m_d, drive.I_d + drive.m_d * x_g**2
+def drive_centre(drive: Drive, x: float) -> float:
+    """Longitudinal position (m) of the drive's centre of mass; the drive's axle is at x."""
+    return x + (drive.offset(drive.l_2) if isinstance(drive, PhysicalDrive) else 0.0)
+
+
+@dataclass(frozen=True)
+class RigidFrame:
+    """A frame with drives fixed to it: total mass (kg), centre of mass x_cm (m ahead of the
+    bogie centre) and yaw inertia about that centre (kg m²)."""
+
+    mass: float
+    x_cm: float
+    inertia: float
+
+
+def rigid_frame(m_f: float, I_f: float, drives: list[tuple[Drive, float]], x_f: float = 0.0) -> RigidFrame:
+    """Lump ``drives`` [(drive, axle x)] into a frame of mass m_f, inertia I_f about its centre x_f.
+
+    The drives' centres of mass need not be symmetric (a physical drive's sits
+    σ(l_2 - l_3) from its axle), so the assembly's centre of mass moves to
+    x_cm and its inertia is taken about x_cm (parallel-axis theorem). Keeping
+    the body at x_cm keeps the mass matrix diagonal; about any other point it
+    would couple lateral and yaw.
+    """
+    parts = [(m_f, x_f, I_f)] + [(d.m_d, drive_centre(d, x), d.I_d) for d, x in drives]
+    mass = sum(m for m, _, _ in parts)
+    x_cm = sum(m * xg for m, xg, _ in parts) / mass
+    return RigidFrame(mass, x_cm, sum(i + m * (xg - x_cm) ** 2 for m, xg, i in parts))
 
 
 def bogie_model(p: BogieParams | None = None, case: Case = "flexible",
@@ -104,6 +128,10 @@ def bogie_model(p: BogieParams | None = None, case: Case = "flexible",
     "single" (one elastically positioned wheelset, frame fixed, 2 DOF) or
     "flexible" (drives ``front``/``rear`` as bodies, 10 DOF). ``front`` defaults to
     the Table 1 modal drive at 3 Hz, ξ = 0.3; ``rear`` defaults to ``front``.
+    A physical drive with h = 0 is lumped into the frame like "rigid" does; the
+    frame body then sits at the assembly's centre of mass (:func:`rigid_frame`),
+    which is off the bogie centre when the drives' centres are not symmetric,
+    so ``frame.y`` is the lateral displacement there.
     """
     p = p or BogieParams()
     if case not in CASES:
@@ -118,7 +146,6 @@ def bogie_model(p: BogieParams | None = None, case: Case = "flexible",
         bodies, elements = wheelset_elements(p, "front", p.b, None)
         return Model(bodies, elements, prescribed=rails[:1])
 
-    m_f, I_f = p.m_f, p.I_f
     bodies: list[Body] = []
     elements: list[Element] = []
     for a in AXLES:
@@ -126,18 +153,18 @@ def bogie_model(p: BogieParams | None = None, case: Case = "flexible",
         bodies += b
         elements += e
     drive_bodies: list[Body] = []
+    lumped: list[tuple[Drive, float]] = []
     for a in AXLES:
         d = drives[a]
-        lump = case == "rigid" or (isinstance(d, PhysicalDrive) and d.rigid)
-        if case == "flexible" and not lump:
+        if case == "rigid" or (case == "flexible" and isinstance(d, PhysicalDrive) and d.rigid):
+            lumped.append((d, x_axle[a]))
+            if isinstance(d, PhysicalDrive):  # the hollow-shaft coupling stays, now frame to wheelset
+                elements += drive_elements(replace(d, h=0.0), a, x_axle[a])[1]
+        elif case == "flexible":
             b, e = drive_elements(d, a, x_axle[a])
             drive_bodies += b
             elements += e
-        elif lump:
-            dm, dI = lumped_drive_inertia(d, x_axle[a])
-            m_f, I_f = m_f + dm, I_f + dI
-            if isinstance(d, PhysicalDrive):
-                elements += drive_elements(d, a, x_axle[a])[1]
-    bodies.append(Body("frame", 0.0, m_f, I_f))
+    frame = rigid_frame(p.m_f, p.I_f, lumped)
+    bodies.append(Body("frame", frame.x_cm, frame.mass, frame.inertia))
     elements += secondary_elements(p)
     return Model(bodies + drive_bodies, elements, prescribed=rails)

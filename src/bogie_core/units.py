@@ -303,12 +303,15 @@ class FrameUnit(_Unit):
     }
 
     def __init__(self, p: BogieParams, x_axles: Sequence[float] | None = None,
-                 m_f: float | None = None, I_f: float | None = None) -> None:
+                 m_f: float | None = None, I_f: float | None = None, x_cm: float = 0.0) -> None:
         x_axles = tuple(x_axles) if x_axles is not None else (p.b, -p.b)
         if not 1 <= len(x_axles) <= MAX_AXLES:
             raise ValueError(f"x_axles = {x_axles}: expected 1 to {MAX_AXLES} axle positions")
         self.x_axles = x_axles
-        frame = Body("frame", 0.0, p.m_f if m_f is None else m_f, p.I_f if I_f is None else I_f)
+        # The body sits at its centre of mass x_cm (m ahead of the bogie centre; m_f, I_f about it):
+        # non-zero when drives are lumped into the frame (bogie.rigid_frame). Outputs refer to the bogie centre.
+        self.x_cm = float(x_cm)
+        frame = Body("frame", self.x_cm, p.m_f if m_f is None else m_f, p.I_f if I_f is None else I_f)
         wheelsets = [Body(f"wheelset{k}", x, 1, 1) for k, x in enumerate(x_axles, start=1)]
         elements = [e for k, x in enumerate(x_axles, start=1)
                     for e in primary_elements(p, f"wheelset{k}", x, "frame")]
@@ -325,13 +328,17 @@ class FrameUnit(_Unit):
         super().__init__(model, _input_map(lay, len(self.INPUTS) + 1, pairs))
 
     def output_matrix(self, region: Region, v: float) -> np.ndarray:
-        b = self.basis
-        rows = [b.point(0, 0.0, d) for d in range(3)] + [b.e(p, 1) for p in ("q", "qd", "qdd")]
+        b, x_cm = self.basis, self.x_cm
+        rows = [b.point(0, -x_cm, d) for d in range(3)] + [b.e(p, 1) for p in ("q", "qd", "qdd")]
         for k in range(MAX_AXLES):
             x = self.x_axles[k] if k < len(self.x_axles) else 0.0
-            rows += [b.point(0, x, d) for d in range(3)]
+            rows += [b.point(0, x - x_cm, d) for d in range(3)]
         f, df = b.reaction("carbody", v)
         return np.vstack([*rows, f[0], df[0], f[1], df[1]])
+
+    def initial_state(self, y: float = 0.0, psi: float = 0.0, vy: float = 0.0, vpsi: float = 0.0) -> None:
+        """Initial lateral displacement (m) at the bogie centre, yaw (rad) and their rates."""
+        super().initial_state(y + self.x_cm * psi, psi, vy + self.x_cm * vpsi, vpsi)
 
     def start(self, ports: Sequence[float]) -> np.ndarray:
         """Outputs at the initial time for the inputs ``ports`` (layout INPUTS)."""

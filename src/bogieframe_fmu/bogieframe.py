@@ -26,10 +26,12 @@ class BogieFrame(UnitSlave):
         for name in FRAME_FIELDS:
             unit, doc = docs[name]
             self.parameter(name, getattr(defaults, name), unit, doc)
+        self.parameter("x_cm", 0.0, "m", "longitudinal position of the frame's centre of mass ahead of the bogie "
+                                        "centre (m_f, I_f refer to it; non-zero with drives lumped into the frame)")
         self.integer_parameter("n_axles", 2, "number of axles (2 or 3)")
         for k, x in enumerate((defaults.b, -defaults.b, 0.0), start=1):
             self.parameter(f"x_axle{k}", x, "m", f"longitudinal position of axle {k} ahead of the bogie centre")
-        self.parameter("y0", 0.0, "m", "initial lateral displacement of the frame")
+        self.parameter("y0", 0.0, "m", "initial lateral displacement of the frame at the bogie centre")
         self.parameter("psi0", 0.0, "rad", "initial yaw angle of the frame")
         self.parameter("vy0", 0.0, "m/s", "initial lateral velocity of the frame")
         self.parameter("vpsi0", 0.0, "rad/s", "initial yaw rate of the frame")
@@ -42,6 +44,6 @@ class BogieFrame(UnitSlave):
         n = self.value("n_axles")
         if n not in (2, 3):
             raise parameters.ParameterError("n_axles", n, "2 or 3")
-        unit = units.FrameUnit(p, [self.value(f"x_axle{k}") for k in range(1, n + 1)])
+        unit = units.FrameUnit(p, [self.value(f"x_axle{k}") for k in range(1, n + 1)], x_cm=self.value("x_cm"))
         unit.initial_state(self.value("y0"), self.value("psi0"), self.value("vy0"), self.value("vpsi0"))
         return unit
