@@ -1,6 +1,7 @@
 """Eq. (12) against independent evaluations: the 1-DOF eq. (11) written out by hand, and the
 eigenvalues of the drive-only model (the FMU's elements, frame and wheelset fixed) as k_j → ∞."""
 
+import itertools
 import math
 from dataclasses import replace
 
@@ -74,7 +75,7 @@ def test_paper_trends_of_eq12():
     """f_y falls with h and rises with k_c (paper §4)."""
     for d in DRIVE_PRESETS.values():
         f = [suspension_frequency(replace(d, h=h)) for h in HEIGHTS]
-        assert all(a > b for a, b in zip(f, f[1:]))
+        assert all(a > b for a, b in itertools.pairwise(f))
         assert suspension_frequency(replace(d, k_c=0.0)) < suspension_frequency(d)
 
 
