@@ -56,6 +56,8 @@ def summarize(sim: Simulation, result: RunResult, scenario: Scenario) -> dict[st
         "algorithm": result.algorithm,
         "real_time_factor": (result.steps_done * result.step / result.wall_time_s) if result.wall_time_s else None,
     }
+    if scenario.notes:
+        summary["notes"] = list(scenario.notes)
     if result.error:
         summary["error"] = result.error
     return summary

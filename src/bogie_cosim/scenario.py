@@ -5,7 +5,10 @@ tables merge, arrays of tables concatenate, values override) and adds:
 
 * ``[speed]``: ``kmh`` or ``ms`` for a constant running speed, or a ramp
   (``from_kmh``, ``to_kmh``, ``start_s``, ``duration_s``) applied to every
-  input ``v`` of the wheel–rail instances.
+  input ``v`` of the wheel–rail instances;
+* ``[drives.<instance>]``: a Table 2 drive unit by preset (``preset = "A"``
+  plus overrides), turned into that instance's parameters
+  (:mod:`bogie_cosim.drive_scenario`).
 
 ``--set dotted.key=VALUE`` overrides are applied to the merged table before it
 is validated, exactly like values in the file.
@@ -18,14 +21,16 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from orchestrator import config as C
 from orchestrator.errors import ConfigError
 from orchestrator.system import System, system_from_dict
 
 from bogie_core.parameters import V_MIN
-from orchestrator import config as C
+
+from .drive_scenario import apply_drives
 
 MAX_INCLUDE_DEPTH = 8
-BOGIE_SECTIONS = ("speed", "include")
+BOGIE_SECTIONS = ("speed", "include", "drives")
 
 
 @dataclass
@@ -113,5 +118,6 @@ def load_scenario(path: str | Path, overrides: list[str] = (), fmu_dir: str | Pa
     for key, value in (changes or {}).items():
         C.apply_override(data, key.split("."), value)
     speed = apply_speed(data)
+    notes = apply_drives(data)
     system = system_from_dict(data, path.parent, Path(fmu_dir) if fmu_dir is not None else None)
-    return Scenario(system, data, path, speed)
+    return Scenario(system, data, path, speed, notes)
