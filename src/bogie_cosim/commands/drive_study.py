@@ -1,0 +1,190 @@
+"""``bogie-cosim drive-study``: the physical-drive studies (critical speed, h and c_y sweeps, step size)."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import math
+from pathlib import Path
+from typing import Any
+
+from bogie_core.parameters import DRIVE_PRESETS
+
+from ..io import atomic_write_text, savefig, write_json
+from ..progress import ProgressBar
+from ..studies.drive_common import scenario_for
+from ..studies.drive_step import STEPS, joint_frequency_hz, step_study
+from ..studies.drive_sweeps import C_Y_VALUES, H_VALUES, K_C_VALUES, critical_speed_sweep, time_sweep
+from ..studies.drive_track import stand_in_track
+
+STUDIES = ("vcrit", "h", "cy", "step")
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("drive-study", help="physical drive units A/B on the Table 1 bogie: critical speed, "
+                                           "h and c_y sweeps, co-simulation step size (CSV + PNG)")
+    p.add_argument("study", choices=STUDIES, help="vcrit: linear critical speed against h; h / cy: co-simulated "
+                                                  "max track shift force and displacements against h / c_y; "
+                                                  "step: co-simulation error against the macro step")
+    p.add_argument("--drive", choices=sorted(DRIVE_PRESETS), nargs="+", default=sorted(DRIVE_PRESETS))
+    p.add_argument("--out", type=Path, required=True, help="output directory")
+    p.add_argument("--speed-kmh", type=float, default=None,
+                   help="running speed, km/h (default 200 for h/cy, 160 for step)")
+    p.add_argument("--stop", type=float, default=10.0, help="simulated time per point, s (h/cy; default 10)")
+    p.add_argument("--track", type=Path, default=None, metavar="CSV",
+                   help="alignment CSV (distance_m, alignment_m) for h/cy (default: a DB-high-like stand-in, "
+                        "see docs/drive.md)")
+    p.add_argument("--ideal-track", action="store_true",
+                   help="h/cy on ideal track: the scenario's 1 mm initial disturbance only")
+    p.add_argument("--seed", type=int, default=1, help="seed of the stand-in track (default 1)")
+    p.add_argument("--values", type=float, nargs="+", default=None,
+                   help="h (m) or c_y (N s/m) values (default: the study's grid)")
+    p.add_argument("--kj", type=float, default=None, help="step study: joint stiffness k_j, N/m (default 1e8)")
+    p.add_argument("--scenarios", type=Path, default=Path("scenarios"), help="scenario directory")
+    p.add_argument("--fmu-dir", type=Path, default=Path("fmus"), help="directory of the FMUs (default fmus/)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+
+
+def write_rows(path: Path, rows: list[dict[str, Any]]) -> Path:
+    """Rows of dicts as CSV (atomic), empty fields for None."""
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=list(rows[0]))
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: "" if v is None else (f"{v:.6g}" if isinstance(v, float) else v) for k, v in r.items()})
+    return atomic_write_text(path, buf.getvalue())
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _nan(x):
+    return math.nan if x is None else x
+
+
+def run_vcrit(args: argparse.Namespace) -> list[Path]:
+    plt = _plt()
+    heights = args.values or H_VALUES
+    rows = [r for d in args.drive for r in critical_speed_sweep(d, heights, K_C_VALUES)]
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for d in args.drive:
+        for k_c, ls in zip(K_C_VALUES, ("-", "--")):
+            sel = [r for r in rows if r["drive"] == d and r["k_c_N_per_m"] == k_c]
+            ax.plot([r["h_m"] for r in sel], [_nan(r["critical_speed_kmh"]) for r in sel], ls, marker="o",
+                    label=f"drive {d}, k_c = {k_c / 1e6:g} kN/mm")
+    ax.set_xlabel("swing-rod length h, m (h = 0: drive lumped into the frame)")
+    ax.set_ylabel("linear critical speed, km/h")
+    ax.set_title("Table 1 bogie with two Table 2 drives")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    name = "drive_vcrit_" + "".join(args.drive)
+    return [write_rows(args.out / f"{name}.csv", rows), savefig(fig, args.out / f"{name}.png")]
+
+
+def run_time(args: argparse.Namespace, parameter: str) -> list[Path]:
+    plt = _plt()
+    speed = args.speed_kmh or 200.0
+    values = args.values or (H_VALUES if parameter == "h" else C_Y_VALUES)
+    k_cs = K_C_VALUES if parameter == "h" else (None,)
+    extra: dict[str, Any] = {}
+    track = args.track
+    if args.ideal_track:
+        track = None
+    else:
+        extra["instances.wheelset_front.parameters.y0"] = 0.0
+        if track is None:
+            track = stand_in_track(args.out / f"track_db_high_seed{args.seed}.csv", speed, args.stop, args.seed)
+    written = [track] if track is not None and track.parent == args.out else []
+    for d in args.drive:
+        bar = ProgressBar(len(values) * len(k_cs), f"drive {d}: {parameter}", enabled=not args.quiet, unit="run")
+        rows = time_sweep(d, parameter, values, scenario_for(d, args.scenarios), args.fmu_dir, k_cs, speed,
+                          args.stop, track, extra, progress=bar.update)
+        bar.close()
+        name = f"drive_{parameter}_{d}"
+        written.append(write_rows(args.out / f"{name}.csv", rows))
+        fig, axes = plt.subplots(1, 3 if parameter == "c_y" else 2, figsize=(13, 4.2))
+        scale, unit = (1.0, "m") if parameter == "h" else (1e-3, "kN s/m")
+        for k_c in k_cs:
+            sel = [r for r in rows if k_c is None or r["k_c_N_per_m"] == k_c]
+            x = [r["value"] * scale for r in sel]
+            tag = "" if k_c is None else f", k_c = {k_c / 1e6:g} kN/mm"
+            axes[0].plot(x, [_nan(r["H_front_kN"]) for r in sel], "o-", label=f"front axle{tag}")
+            axes[0].plot(x, [_nan(r["H_rear_kN"]) for r in sel], "s--", label=f"rear axle{tag}")
+            axes[1].plot(x, [_nan(r["frame_mm"]) for r in sel], "o-", label=f"frame{tag}")
+            if parameter == "c_y":
+                axes[2].plot(x, [_nan(r["drive_rel_mm"]) for r in sel], "o-", label=f"drive relative to frame{tag}")
+        axes[0].set_ylabel("max |track shift force H|, kN")
+        axes[1].set_ylabel("max |frame lateral displacement|, mm")
+        if parameter == "c_y":
+            axes[2].set_ylabel("max |drive - frame| at the drive's centre, mm")
+        where = "ideal track, 1 mm initial disturbance" if track is None else f"track {Path(track).name}"
+        for ax in axes:
+            ax.set_xlabel(f"{'swing-rod length h' if parameter == 'h' else 'lateral damper c_y'}, {unit}")
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=7)
+        fig.suptitle(f"Drive {d} on the Table 1 bogie, {speed:g} km/h, {where}", fontsize=10)
+        written.append(savefig(fig, args.out / f"{name}.png"))
+    return written
+
+
+def run_step(args: argparse.Namespace) -> list[Path]:
+    plt = _plt()
+    speed = args.speed_kmh or 160.0
+    steps = args.values or STEPS
+    written = []
+    for d in args.drive:
+        cases = step_study(d, scenario_for(d, args.scenarios), args.fmu_dir, steps, k_j=args.kj, speed_kmh=speed)
+        f_j = joint_frequency_hz(d, args.kj)
+        rows = [{"drive": c.drive, "k_j_N_per_m": c.k_j, "joint_mode_hz": f_j, "algorithm": c.algorithm,
+                 "order": c.order, "step_s": c.step_s, "omega_j_step": 2 * math.pi * f_j * c.step_s,
+                 "stable": c.stable, "accurate": c.accurate, "err_frame_y": c.err_frame_y,
+                 "err_H_front": c.err_H_front} for c in cases]
+        name = f"drive_step_{d}" + ("" if args.kj is None else f"_kj{args.kj:g}")
+        written.append(write_rows(args.out / f"{name}.csv", rows))
+        fig, ax = plt.subplots(figsize=(7, 4.5))
+        for alg, order in sorted({(c.algorithm, c.order) for c in cases}):
+            sel = [c for c in cases if (c.algorithm, c.order) == (alg, order)]
+            ax.semilogy([c.step_s * 1e3 for c in sel if c.stable], [c.err_frame_y for c in sel if c.stable],
+                        "o-", label=f"{alg}, {order} order")
+            bad = [c.step_s * 1e3 for c in sel if not c.stable]
+            if bad:
+                ax.plot(bad, [1.0] * len(bad), "x", ms=10, label=f"{alg}, {order}: unstable")
+        ax.set_xlabel("macro step, ms")
+        ax.set_ylabel("max |frame y - exact| / max |exact|")
+        ax.set_title(f"Drive {d}, k_j = {cases[0].k_j:g} N/m (joint mode {f_j:.0f} Hz), {speed:g} km/h",
+                     fontsize=10)
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=7)
+        written.append(savefig(fig, args.out / f"{name}.png"))
+        for r in rows:
+            state = "unstable" if not r["stable"] else f"err y_f {r['err_frame_y']:.2e}, H {r['err_H_front']:.2e}"
+            print(f"drive {d} {r['algorithm']:12s} {r['order']:12s} step {r['step_s'] * 1e3:5.2f} ms "
+                  f"(omega_j h = {r['omega_j_step']:.2f}): {state}")
+    return written
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.speed_kmh is not None and not args.speed_kmh >= 3.6:
+        raise ValueError(f"--speed-kmh = {args.speed_kmh:g}: expected at least 3.6 km/h")
+    if not args.stop > 0:
+        raise ValueError(f"--stop = {args.stop:g}: expected a time > 0 s")
+    args.out.mkdir(parents=True, exist_ok=True)
+    if args.study == "vcrit":
+        written = run_vcrit(args)
+    elif args.study == "step":
+        written = run_step(args)
+    else:
+        written = run_time(args, "h" if args.study == "h" else "c_y")
+    write_json(args.out / f"drive_study_{args.study}.json", {"study": args.study, "drives": args.drive,
+                                                             "files": [p.name for p in written]})
+    for p in written:
+        print(p)
+    return 0

@@ -1,0 +1,101 @@
+"""Studies with the Table 2 drives A and B on the Table 1 bogie (paper §5, Figs. 21–27, in spirit).
+
+The bogie is Table 1 (MODEL.md §2) and the drives are Table 2 (§5b): a hybrid
+of the paper's two tables, since its locomotives 1 and 2 (Table 3) are only
+partly specified. Both axles carry the same drive, σ = +1.
+
+* :func:`critical_speed_sweep`: the linear critical speed (MODEL.md §7) against
+  the swing-rod length h, for several k_c (h = 0 lumps the drive into the frame);
+* :func:`time_sweep`: co-simulated max |H| per axle and max frame and drive
+  displacements against h (Figs. 21, 22, 24, 25) or c_y (Figs. 23, 26) on a
+  track file (see :mod:`.drive_track`) or after an initial disturbance.
+
+Each point is the physical-drive scenario plus ``--set``-style changes, so a
+point can be rerun with ``bogie-cosim run``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+from bogie_core.bogie import bogie_model
+from bogie_core.drive_frequency import suspension_damping_ratio, suspension_frequency
+from bogie_core.linear import critical_speed
+from bogie_core.parameters import DRIVE_PRESETS, BogieParams
+
+from .drive_common import run_case
+
+H_VALUES = (0.0, 0.025, 0.05, 0.075, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5)
+K_C_VALUES = (0.0, 0.34e6)
+C_Y_VALUES = (0.0, 5e3, 10e3, 20e3, 40e3, 60e3, 80e3)
+PARAMETERS = ("h", "c_y")
+
+
+def _finite(x: float) -> float | None:
+    return x if math.isfinite(x) else None
+
+
+def critical_speed_sweep(drive: str, heights=H_VALUES, k_c_values=K_C_VALUES, p: BogieParams | None = None,
+                         v_max_kmh: float = 600.0) -> list[dict[str, Any]]:
+    """Rows {drive, h_m, k_c_N_per_m, f_y_hz, critical_speed_kmh, hunting_frequency_hz, unstable_mode}."""
+    p = p or BogieParams()
+    rows = []
+    for k_c in k_c_values:
+        for h in heights:
+            d = replace(DRIVE_PRESETS[drive], h=float(h), k_c=float(k_c))
+            cs = critical_speed(bogie_model(p, "flexible", d, d), v_max_kmh / 3.6)
+            rows.append({"drive": drive, "h_m": float(h), "k_c_N_per_m": float(k_c),
+                         "f_y_hz": _finite(suspension_frequency(d)),
+                         "critical_speed_kmh": cs.speed_kmh,
+                         "hunting_frequency_hz": cs.mode.frequency_hz if cs.mode else None,
+                         "unstable_mode": cs.mode.label if cs.mode else None})
+    return rows
+
+
+def time_sweep(drive: str, parameter: str, values, scenario: str | Path, fmu_dir: str | Path,
+               k_c_values=(None,), speed_kmh: float = 200.0, stop_s: float = 10.0,
+               track_file: str | Path | None = None, extra: dict[str, Any] | None = None,
+               progress=None) -> list[dict[str, Any]]:
+    """Co-simulate drive ``drive`` on both axles for each value of ``parameter`` ('h' or 'c_y').
+
+    ``k_c_values``: hollow-shaft stiffnesses to repeat the sweep with (None:
+    Table 2). ``track_file``: alignment CSV fed to both wheelsets (None: ideal
+    track, only the scenario's initial disturbance). ``extra``: further dotted
+    changes (e.g. a ``[track]`` section once it exists). Rows carry the
+    summary numbers: max |H| per axle (kN), max |y_frame| and max drive
+    displacement relative to the frame (mm), and the run status.
+    """
+    if parameter not in PARAMETERS:
+        raise ValueError(f"parameter = {parameter!r}: expected one of {', '.join(PARAMETERS)}")
+    rows = []
+    cases = [(k_c, v) for k_c in k_c_values for v in values]
+    for k, (k_c, value) in enumerate(cases):
+        changes: dict[str, Any] = {"speed.kmh": speed_kmh, "simulation.stop": stop_s, **(extra or {})}
+        d = replace(DRIVE_PRESETS[drive], **{parameter: float(value)})
+        for inst in ("drive_front", "drive_rear"):
+            changes[f"drives.{inst}.preset"] = drive
+            changes[f"drives.{inst}.{parameter}"] = float(value)
+            if k_c is not None:
+                changes[f"drives.{inst}.k_c"] = float(k_c)
+        if k_c is not None:
+            d = replace(d, k_c=float(k_c))
+        if track_file is not None:
+            changes["parameters.track_file"] = str(Path(track_file).resolve())
+        summary, _ = run_case(scenario, changes, fmu_dir)
+        ok = summary["status"] == "ok"
+        h_max = summary.get("max_abs_track_shift_force_kN", [None, None]) if ok else [None, None]
+        rows.append({
+            "drive": drive, "parameter": parameter, "value": float(value), "h_m": d.h, "k_c_N_per_m": d.k_c,
+            "c_y_N_s_per_m": d.c_y, "f_y_hz": _finite(suspension_frequency(d)),
+            "xi_y": suspension_damping_ratio(d), "speed_kmh": speed_kmh, "status": summary["status"],
+            "H_front_kN": h_max[0], "H_rear_kN": h_max[1],
+            "frame_mm": summary.get("max_abs_frame_lateral_mm") if ok else None,
+            "drive_rel_mm": summary.get("max_abs_drive_relative_mm") if ok else None,
+            "step_s": summary.get("step_s"),
+        })
+        if progress is not None:
+            progress(k + 1, len(cases))
+    return rows
