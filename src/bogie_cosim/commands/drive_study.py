@@ -28,6 +28,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                                                   "max track shift force and displacements against h / c_y; "
                                                   "step: co-simulation error against the macro step")
     p.add_argument("--drive", choices=sorted(DRIVE_PRESETS), nargs="+", default=sorted(DRIVE_PRESETS))
+    p.add_argument("--vs", choices=("h", "c_y"), default="h", help="vcrit: sweep h (default) or c_y")
     p.add_argument("--out", type=Path, required=True, help="output directory")
     p.add_argument("--speed-kmh", type=float, default=None,
                    help="running speed, km/h (default 200 for h/cy, 160 for step)")
@@ -72,20 +73,24 @@ def _nan(x):
 
 def run_vcrit(args: argparse.Namespace) -> list[Path]:
     plt = _plt()
-    heights = args.values or H_VALUES
-    rows = [r for d in args.drive for r in critical_speed_sweep(d, heights, K_C_VALUES)]
+    parameter = args.vs
+    values = args.values or (H_VALUES if parameter == "h" else C_Y_VALUES)
+    k_cs = K_C_VALUES if parameter == "h" else (DRIVE_PRESETS["A"].k_c,)
+    rows = [r for d in args.drive for r in critical_speed_sweep(d, values, k_cs, parameter=parameter)]
+    key, scale, label = (("h_m", 1.0, "swing-rod length h, m (h = 0: drive lumped into the frame)")
+                         if parameter == "h" else ("c_y_N_s_per_m", 1e-3, "lateral damper c_y, kN s/m"))
     fig, ax = plt.subplots(figsize=(7, 4.5))
     for d in args.drive:
-        for k_c, ls in zip(K_C_VALUES, ("-", "--")):
+        for k_c, ls in zip(k_cs, ("-", "--")):
             sel = [r for r in rows if r["drive"] == d and r["k_c_N_per_m"] == k_c]
-            ax.plot([r["h_m"] for r in sel], [_nan(r["critical_speed_kmh"]) for r in sel], ls, marker="o",
+            ax.plot([r[key] * scale for r in sel], [_nan(r["critical_speed_kmh"]) for r in sel], ls, marker="o",
                     label=f"drive {d}, k_c = {k_c / 1e6:g} kN/mm")
-    ax.set_xlabel("swing-rod length h, m (h = 0: drive lumped into the frame)")
+    ax.set_xlabel(label)
     ax.set_ylabel("linear critical speed, km/h")
     ax.set_title("Table 1 bogie with two Table 2 drives")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    name = "drive_vcrit_" + "".join(args.drive)
+    name = "drive_vcrit_" + ("" if parameter == "h" else "c_y_") + "".join(args.drive)
     return [write_rows(args.out / f"{name}.csv", rows), savefig(fig, args.out / f"{name}.png")]
 
 
@@ -118,10 +123,12 @@ def run_time(args: argparse.Namespace, parameter: str) -> list[Path]:
             tag = "" if k_c is None else f", k_c = {k_c / 1e6:g} kN/mm"
             axes[0].plot(x, [_nan(r["H_front_kN"]) for r in sel], "o-", label=f"front axle{tag}")
             axes[0].plot(x, [_nan(r["H_rear_kN"]) for r in sel], "s--", label=f"rear axle{tag}")
+            axes[0].plot(x, [_nan(r["H_rms_rear_kN"]) for r in sel], "s:", alpha=0.6, label=f"rear axle, rms{tag}")
             axes[1].plot(x, [_nan(r["frame_mm"]) for r in sel], "o-", label=f"frame{tag}")
+            axes[1].plot(x, [_nan(r["frame_rel_track_mm"]) for r in sel], "^:", label=f"frame - track{tag}")
             if parameter == "c_y":
                 axes[2].plot(x, [_nan(r["drive_rel_mm"]) for r in sel], "o-", label=f"drive relative to frame{tag}")
-        axes[0].set_ylabel("max |track shift force H|, kN")
+        axes[0].set_ylabel("track shift force H: max |H| and rms, kN")
         axes[1].set_ylabel("max |frame lateral displacement|, mm")
         if parameter == "c_y":
             axes[2].set_ylabel("max |drive - frame| at the drive's centre, mm")

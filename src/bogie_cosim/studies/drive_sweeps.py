@@ -5,7 +5,8 @@ of the paper's two tables, since its locomotives 1 and 2 (Table 3) are only
 partly specified. Both axles carry the same drive, σ = +1.
 
 * :func:`critical_speed_sweep`: the linear critical speed (MODEL.md §7) against
-  the swing-rod length h, for several k_c (h = 0 lumps the drive into the frame);
+  the swing-rod length h or the damper c_y, for several k_c (h = 0 lumps the
+  drive into the frame);
 * :func:`time_sweep`: co-simulated max |H| per axle and max frame and drive
   displacements against h (Figs. 21, 22, 24, 25) or c_y (Figs. 23, 26) on a
   track file (see :mod:`.drive_track`) or after an initial disturbance.
@@ -20,6 +21,8 @@ import math
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from bogie_core.bogie import bogie_model
 from bogie_core.drive_frequency import suspension_damping_ratio, suspension_frequency
@@ -38,17 +41,23 @@ def _finite(x: float) -> float | None:
     return x if math.isfinite(x) else None
 
 
-def critical_speed_sweep(drive: str, heights=H_VALUES, k_c_values=K_C_VALUES, p: BogieParams | None = None,
-                         v_max_kmh: float = 600.0) -> list[dict[str, Any]]:
-    """Rows {drive, h_m, k_c_N_per_m, f_y_hz, critical_speed_kmh, hunting_frequency_hz, unstable_mode}."""
+def critical_speed_sweep(drive: str, values=H_VALUES, k_c_values=K_C_VALUES, p: BogieParams | None = None,
+                         v_max_kmh: float = 600.0, parameter: str = "h") -> list[dict[str, Any]]:
+    """Linear critical speed against ``parameter`` ('h' in m or 'c_y' in N s/m), for each k_c.
+
+    Rows {drive, h_m, k_c_N_per_m, c_y_N_s_per_m, f_y_hz, xi_y, critical_speed_kmh,
+    hunting_frequency_hz (of the mode that goes unstable), unstable_mode}.
+    """
+    if parameter not in PARAMETERS:
+        raise ValueError(f"parameter = {parameter!r}: expected one of {', '.join(PARAMETERS)}")
     p = p or BogieParams()
     rows = []
     for k_c in k_c_values:
-        for h in heights:
-            d = replace(DRIVE_PRESETS[drive], h=float(h), k_c=float(k_c))
+        for value in values:
+            d = replace(DRIVE_PRESETS[drive], **{parameter: float(value)}, k_c=float(k_c))
             cs = critical_speed(bogie_model(p, "flexible", d, d), v_max_kmh / 3.6)
-            rows.append({"drive": drive, "h_m": float(h), "k_c_N_per_m": float(k_c),
-                         "f_y_hz": _finite(suspension_frequency(d)),
+            rows.append({"drive": drive, "h_m": d.h, "k_c_N_per_m": d.k_c, "c_y_N_s_per_m": d.c_y,
+                         "f_y_hz": _finite(suspension_frequency(d)), "xi_y": suspension_damping_ratio(d),
                          "critical_speed_kmh": cs.speed_kmh,
                          "hunting_frequency_hz": cs.mode.frequency_hz if cs.mode else None,
                          "unstable_mode": cs.mode.label if cs.mode else None})
@@ -65,8 +74,11 @@ def time_sweep(drive: str, parameter: str, values, scenario: str | Path, fmu_dir
     Table 2). ``track_file``: alignment CSV fed to both wheelsets (None: ideal
     track, only the scenario's initial disturbance). ``extra``: further dotted
     changes (e.g. a ``[track]`` section once it exists). Rows carry the
-    summary numbers: max |H| per axle (kN), max |y_frame| and max drive
-    displacement relative to the frame (mm), and the run status.
+    summary numbers: max |H| per axle (kN, every macro step), its rms (kN, on
+    the 0.01 s output grid), max |y_frame| and max drive
+    displacement relative to the frame (mm), the frame's displacement relative
+    to the track under the bogie centre (mm, the mean alignment at the two axles),
+    and the run status.
     """
     if parameter not in PARAMETERS:
         raise ValueError(f"parameter = {parameter!r}: expected one of {', '.join(PARAMETERS)}")
@@ -84,15 +96,21 @@ def time_sweep(drive: str, parameter: str, values, scenario: str | Path, fmu_dir
             d = replace(d, k_c=float(k_c))
         if track_file is not None:
             changes["parameters.track_file"] = str(Path(track_file).resolve())
-        summary, _ = run_case(scenario, changes, fmu_dir)
+        summary, mem = run_case(scenario, changes, fmu_dir, memory=True)
         ok = summary["status"] == "ok"
+        rel, rms = None, [None, None]
+        if ok:  # the frame relative to the track under the bogie centre (mean of the axles' alignments)
+            track = 0.5 * (mem["wheelset_front.y_track"] + mem["wheelset_rear.y_track"])
+            rel = float(np.abs(mem["frame.y"] - track).max()) * 1e3
+            rms = [float(np.sqrt(np.mean(mem[f"wheelset_{a}.H"] ** 2))) / 1e3 for a in ("front", "rear")]
         h_max = summary.get("max_abs_track_shift_force_kN", [None, None]) if ok else [None, None]
         rows.append({
             "drive": drive, "parameter": parameter, "value": float(value), "h_m": d.h, "k_c_N_per_m": d.k_c,
             "c_y_N_s_per_m": d.c_y, "f_y_hz": _finite(suspension_frequency(d)),
             "xi_y": suspension_damping_ratio(d), "speed_kmh": speed_kmh, "status": summary["status"],
-            "H_front_kN": h_max[0], "H_rear_kN": h_max[1],
+            "H_front_kN": h_max[0], "H_rear_kN": h_max[1], "H_rms_front_kN": rms[0], "H_rms_rear_kN": rms[1],
             "frame_mm": summary.get("max_abs_frame_lateral_mm") if ok else None,
+            "frame_rel_track_mm": rel,
             "drive_rel_mm": summary.get("max_abs_drive_relative_mm") if ok else None,
             "step_s": summary.get("step_s"),
         })
