@@ -117,17 +117,19 @@ def run_time(args: argparse.Namespace, parameter: str) -> list[Path]:
         written.append(write_rows(args.out / f"{name}.csv", rows))
         fig, axes = plt.subplots(1, 3 if parameter == "c_y" else 2, figsize=(13, 4.2))
         scale, unit = (1.0, "m") if parameter == "h" else (1e-3, "kN s/m")
-        for k_c in k_cs:
+        for i, k_c in enumerate(k_cs):
             sel = [r for r in rows if k_c is None or r["k_c_N_per_m"] == k_c]
             x = [r["value"] * scale for r in sel]
-            tag = "" if k_c is None else f", k_c = {k_c / 1e6:g} kN/mm"
-            axes[0].plot(x, [_nan(r["H_front_kN"]) for r in sel], "o-", label=f"front axle{tag}")
-            axes[0].plot(x, [_nan(r["H_rear_kN"]) for r in sel], "s--", label=f"rear axle{tag}")
-            axes[0].plot(x, [_nan(r["H_rms_rear_kN"]) for r in sel], "s:", alpha=0.6, label=f"rear axle, rms{tag}")
-            axes[1].plot(x, [_nan(r["frame_mm"]) for r in sel], "o-", label=f"frame{tag}")
-            axes[1].plot(x, [_nan(r["frame_rel_track_mm"]) for r in sel], "^:", label=f"frame - track{tag}")
+            tag, c = ("" if k_c is None else f", k_c = {k_c / 1e6:g} kN/mm"), f"C{i}"
+            axes[0].plot(x, [_nan(r["H_front_kN"]) for r in sel], "o-", color=c, label=f"front axle{tag}")
+            axes[0].plot(x, [_nan(r["H_rear_kN"]) for r in sel], "s--", color=c, label=f"rear axle{tag}")
+            axes[0].plot(x, [_nan(r["H_rms_rear_kN"]) for r in sel], "s:", color=c, alpha=0.6,
+                         label=f"rear axle, rms{tag}")
+            axes[1].plot(x, [_nan(r["frame_mm"]) for r in sel], "o-", color=c, label=f"frame{tag}")
+            axes[1].plot(x, [_nan(r["frame_rel_track_mm"]) for r in sel], "^:", color=c, label=f"frame - track{tag}")
             if parameter == "c_y":
-                axes[2].plot(x, [_nan(r["drive_rel_mm"]) for r in sel], "o-", label=f"drive relative to frame{tag}")
+                axes[2].plot(x, [_nan(r["drive_rel_mm"]) for r in sel], "o-", color=c,
+                             label=f"drive relative to frame{tag}")
         axes[0].set_ylabel("track shift force H: max |H| and rms, kN")
         axes[1].set_ylabel("max |frame lateral displacement|, mm")
         if parameter == "c_y":
