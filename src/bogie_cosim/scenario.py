@@ -10,6 +10,9 @@ tables merge, arrays of tables concatenate, values override) and adds:
   (CSV ``distance_m, alignment_m``, relative to the scenario file), ``seed``,
   ``wavelength_min_m``, ``wavelength_max_m``, ``length`` (m, default: the
   distance run plus a margin) and ``taper_m``, set on every wheel–rail instance.
+* ``[drives.<instance>]``: a Table 2 drive unit by preset (``preset = "A"``
+  plus overrides), turned into that instance's parameters
+  (:mod:`bogie_cosim.drive_scenario`).
 
 ``--set dotted.key=VALUE`` overrides are applied to the merged table before it
 is validated, exactly like values in the file.
@@ -28,8 +31,10 @@ from orchestrator import config as C
 from orchestrator.errors import ConfigError
 from orchestrator.system import System, system_from_dict
 
+from .drive_scenario import apply_drives
+
 MAX_INCLUDE_DEPTH = 8
-BOGIE_SECTIONS = ("speed", "track", "include")
+BOGIE_SECTIONS = ("speed", "track", "drives", "include")
 TRACK_KEYS = ("irregularity", "file", "seed", "wavelength_min_m", "wavelength_max_m", "length", "taper_m")
 #: Generated track beyond the distance the front axle runs (m), when ``[track] length`` is not given.
 TRACK_MARGIN = 50.0
@@ -193,5 +198,6 @@ def load_scenario(path: str | Path, overrides: list[str] = (), fmu_dir: str | Pa
         C.apply_override(data, key.split("."), value)
     track = apply_track(data, path.parent)
     speed = apply_speed(data)
+    notes = apply_drives(data)
     system = system_from_dict(data, path.parent, Path(fmu_dir) if fmu_dir is not None else None)
-    return Scenario(system, data, path, speed, track=track)
+    return Scenario(system, data, path, speed, notes, track=track)

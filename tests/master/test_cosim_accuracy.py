@@ -7,7 +7,7 @@ Tolerances: hunting growth rate within 0.005 1/s of Re λ at the default 5 ms ma
 
 import pytest
 
-from bogie_core.bogie import bogie_model, lumped_drive_inertia
+from bogie_core.bogie import bogie_model, rigid_frame
 from bogie_core.linear import critical_speed
 from bogie_core.parameters import BogieParams, ModalDrive
 from bogie_cosim.scenario import load_scenario
@@ -58,10 +58,11 @@ def test_rigid_scenario_uses_the_core_lumping(scenarios):
     from orchestrator.config import load_toml
 
     p = BogieParams()
-    m, inertia = lumped_drive_inertia(ModalDrive(), p.b)
+    rf = rigid_frame(p.m_f, p.I_f, [(ModalDrive(), p.b), (ModalDrive(), -p.b)])
     frame = load_toml(scenarios / "config2_rigid_drive.toml")["instances"]["frame"]["parameters"]
-    assert frame["m_f"] == pytest.approx(p.m_f + 2 * m, rel=1e-12)
-    assert frame["I_f"] == pytest.approx(p.I_f + 2 * inertia, rel=1e-12)
+    assert rf.x_cm == 0.0  # modal drives sit at their axles, symmetric
+    assert frame["m_f"] == pytest.approx(rf.mass, rel=1e-12)
+    assert frame["I_f"] == pytest.approx(rf.inertia, rel=1e-12)
 
 
 @pytest.mark.slow

@@ -1,5 +1,20 @@
 """Subcommands of ``bogie-cosim``; each module has ``register(subparsers)``."""
 
-from . import build, convergence, export_ssp, fmu_docs, linear_study, rootlocus, run, stability, study, track
+from . import (
+    absorber,
+    build,
+    convergence,
+    drive_frequency,
+    drive_study,
+    export_ssp,
+    fmu_docs,
+    linear_study,
+    rootlocus,
+    run,
+    stability,
+    study,
+    track,
+)
 
-COMMANDS = [build, run, stability, rootlocus, linear_study, convergence, track, study, export_ssp, fmu_docs]
+COMMANDS = [build, run, stability, rootlocus, linear_study, convergence, track, study, drive_frequency, absorber,
+            drive_study, export_ssp, fmu_docs]

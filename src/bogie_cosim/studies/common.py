@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from bogie_core.bogie import bogie_model, lumped_drive_inertia
+from bogie_core.bogie import bogie_model, rigid_frame
 from bogie_core.linear import least_damped_oscillatory
 from bogie_core.parameters import BogieParams, ModalDrive
 from orchestrator.execution import SimulationFailed
@@ -143,10 +143,9 @@ def scenario_toml(run: Run, scenarios: Path) -> str:
                       f"m_d = {d.m_d!r}", f"I_d = {d.I_d!r}"]
     elif run.config.case == "rigid":
         front, rear = run.config.drives()
-        dm_f, dI_f = lumped_drive_inertia(front, p.b)
-        dm_r, dI_r = lumped_drive_inertia(rear, -p.b)
-        lines += ["", "[instances.frame.parameters]", f"m_f = {p.m_f + dm_f + dm_r!r}",
-                  f"I_f = {p.I_f + dI_f + dI_r!r}"]
+        rf = rigid_frame(p.m_f, p.I_f, [(front, p.b), (rear, -p.b)])
+        lines += ["", "[instances.frame.parameters]", f"m_f = {rf.mass!r}", f"I_f = {rf.inertia!r}",
+                  f"x_cm = {rf.x_cm!r}"]
     return "\n".join(lines) + "\n"
 
 
