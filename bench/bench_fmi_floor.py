@@ -30,7 +30,7 @@ def stepping_time(fmu_dir: Path, noop: bool, stop: float) -> float:
 
 
 def main() -> None:
-    stop = float(sys.argv[1]) if len(sys.argv) > 1 else 10.0
+    stop = float(sys.argv[1]) if len(sys.argv) > 1 else 10.0  # the shipped paper bogie runs 10 s
     with tempfile.TemporaryDirectory() as tmp:
         noop_dir = Path(tmp)
         build_noop_fmus(noop_dir)

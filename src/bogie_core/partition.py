@@ -219,6 +219,8 @@ class BlockStepper:
         self._E = self._ext_map()
         self._cache: OrderedDict[tuple, StepMatrix] = OrderedDict()
         self._last: tuple = (None, None, None, None)  # (region, v, h, StepMatrix) of the last exact step
+        self._single = len(self._contacts) == 1
+        self._delta = self._contacts[0][2].delta if self._single else 0.0
         self._regions: OrderedDict[tuple, _RegionData] = OrderedDict()
         self._rel = self._relative_rows() @ self._E
         self.region = self.region_now()
@@ -506,7 +508,7 @@ class BlockStepper:
         if self._contacts:
             chk = res[n_z + n_out:].tolist()
             region = self.region
-            if not self._clear(region, chk, 0.5 * h):
+            if not (self._free_clear(chk, h) if self._single and not region[0] else self._clear(region, chk, 0.5 * h)):
                 k3 = 3 * len(self._contacts)
                 c0, cm, c1 = chk[:k3], chk[k3:2 * k3], chk[2 * k3:]
                 if (self._classify(c1, 3) != region or self._classify(cm, 3) != region
@@ -515,8 +517,17 @@ class BlockStepper:
                         self.z.copy(), self.x_in(), region, v, h)
                     self.z[:] = z1
                     return out, events
+        if res is sm.res:
+            np.copyto(self.z, sm.z1)
+            return sm.out, 0
         self.z[:] = res[:n_z]
         return res[n_z:n_z + n_out], 0
+
+    def _free_clear(self, chk: list[float], h: float) -> bool:
+        """:meth:`_clear` for one contact in the free region (the common case), inlined."""
+        y0, v0, _, ym, vm, _, y1, v1, _ = chk
+        return (max(abs(y0), abs(ym), abs(y1)) + (2.0 / 27.0) * h * (abs(v0) + 2.0 * abs(vm) + abs(v1))
+                <= self._delta)
 
     def _advance(self, z: np.ndarray, x_in: np.ndarray, region: Region, v: float, tau: float) -> np.ndarray:
         if tau <= 0.0:

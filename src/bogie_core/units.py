@@ -210,6 +210,7 @@ class WheelsetUnit(_Unit):
         super().__init__(model, _input_map(lay, n_ports + 5, pairs))
         self.p, self.x = p, x
         self.track = track or Track()
+        self._irregular = not self.track.is_ideal
         self.s = x
         self._track_now = self.track.derivatives(self.s)
         self.saturation = saturation
@@ -238,7 +239,7 @@ class WheelsetUnit(_Unit):
 
     def _advance(self, v: float, h: float) -> None:
         if self.saturation is None:
-            super()._advance(v, h)
+            _Unit._advance(self, v, h)
             return
         substeps = max(1, math.ceil(h / self.rk4_step - 1e-9))
 
@@ -287,9 +288,9 @@ class WheelsetUnit(_Unit):
         v = ports[0]
         if not v >= V_MIN:
             check_speed(float(v))
-        self._set_ports(ports)
+        self._ports[:] = ports
         track_next = None
-        if not self.track.is_ideal:
+        if self._irregular:
             y0, d0, _ = self._track_now
             track_next = self.track.derivatives(self.s + v * h)
             y1, d1, _ = track_next
