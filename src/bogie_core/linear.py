@@ -61,12 +61,14 @@ class Mode:
 
         Hunting is the oscillation whose wheelsets roll kinematically (ψ v ≈ ẏ,
         kinematic ratio within 0.5–2) with a substantial wheelset lateral share;
-        it is bogie hunting when the frame takes part (share ≥ 10 %).
+        it is bogie hunting when the frame takes part (share ≥ 10 %; the frames
+        ``frame_1``, ``frame_2``... of a locomotive count together).
         """
         lateral_ws = sum(s for n, s in self.coord_shares.items() if n.startswith("wheelset") and n.endswith(".y"))
         ratio = self.kinematic_ratio()
         if self.frequency_hz > 0 and lateral_ws >= 0.1 and 0.5 <= ratio <= 2.0:
-            return "bogie hunting" if self.shares.get("frame", 0.0) >= 0.1 else "wheelset hunting"
+            frames = sum(s for b, s in self.shares.items() if b == "frame" or b.startswith("frame_"))
+            return "bogie hunting" if frames >= 0.1 else "wheelset hunting"
         body = self.dominant_body
         lateral = self.coord_shares.get(f"{body}.y", 0.0) >= 0.5 * self.shares[body]
         kind = "lateral" if lateral else "yaw"

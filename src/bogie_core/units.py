@@ -1,4 +1,4 @@
-"""The three co-simulation units of the bogie, as pure-numpy steppers.
+"""The co-simulation units of the bogie and the locomotive, as pure-numpy steppers.
 
 Each unit integrates its own bodies (one row block of the monolithic model,
 :mod:`bogie_core.partition`) and exchanges with its neighbours:
@@ -413,5 +413,57 @@ class DriveUnitModel(_Unit):
         return self.out
 
 
-__all__ = ["MAX_AXLES", "DriveUnitModel", "FrameUnit", "WheelsetUnit", "describe_port", "kin", "rate",
+class CarBodyUnit(_Unit):
+    """A rigid car body in lateral and yaw carried on two bogies (MODEL.md §1, §4 with the car body moving).
+
+    Inputs per bogie k = 1, 2: the secondary suspension's lateral force (N) on
+    the car body at the bogie pivot and its yaw moment (N m) about the pivot,
+    each with its rate — the BogieFrame's ``carbody.F`` and ``carbody.M``.
+    Outputs: the motion of the car body's centre of mass, and the lateral
+    displacement at each pivot (what the frames take as ``carbody.y``), as
+    Taylor triples.
+    """
+
+    INPUTS = [n for k in (1, 2) for n in (*rate(f"bogie{k}.F"), *rate(f"bogie{k}.M"))]
+    OUTPUTS = [*kin("y"), *kin("psi"), *kin("pivot1.y"), *kin("pivot2.y")]
+    DOCS = {
+        **{f"bogie{k}.F": ("N", f"secondary suspension lateral force of bogie {k} on the car body at its pivot")
+           for k in (1, 2)},
+        **{f"bogie{k}.M": ("N.m", f"secondary suspension yaw moment of bogie {k} on the car body about its pivot")
+           for k in (1, 2)},
+        "y": ("m", "lateral displacement of the car body's centre of mass"),
+        "psi": ("rad", "yaw angle of the car body"),
+        **{f"pivot{k}.y": ("m", f"lateral displacement of the car body at the pivot of bogie {k}") for k in (1, 2)},
+    }
+
+    def __init__(self, m_c: float, I_c: float, x_pivots: Sequence[float]) -> None:
+        self.x_pivots = tuple(float(x) for x in x_pivots)
+        if len(self.x_pivots) != 2:
+            raise ValueError(f"x_pivots = {x_pivots}: expected two pivot positions")
+        model = Model([Body("carbody", 0.0, m_c, I_c)], [],
+                      forces=[ForceInput("carbody", x, f"bogie{k}") for k, x in enumerate(self.x_pivots, start=1)])
+        lay = Layout(model.n, model.n_prescribed, 2 * len(model.forces))
+        pairs = [(lay.f(d).start + 2 * k + c, 4 * k + 2 * c + d) for k in range(2) for c in range(2) for d in range(2)]
+        super().__init__(model, _input_map(lay, len(self.INPUTS) + 1, pairs))
+
+    def output_matrix(self, region: Region, v: float) -> np.ndarray:
+        b = self.basis
+        rows = [b.point(0, 0.0, d) for d in range(3)] + [b.e(p, 1) for p in ("q", "qd", "qdd")]
+        rows += [b.point(0, x, d) for x in self.x_pivots for d in range(3)]
+        return np.vstack(rows)
+
+    def start(self, ports: Sequence[float]) -> np.ndarray:
+        """Outputs at the initial time for the inputs ``ports`` (layout INPUTS)."""
+        self._set_ports(ports)
+        self.out = self.stepper.outputs_now(1.0)
+        return self.out
+
+    def step(self, ports: Sequence[float], h: float) -> np.ndarray:
+        """Advance by h (s) with the inputs ``ports`` (layout INPUTS); return the outputs."""
+        self._set_ports(ports)
+        self._advance(1.0, h)
+        return self.out
+
+
+__all__ = ["MAX_AXLES", "CarBodyUnit", "DriveUnitModel", "FrameUnit", "WheelsetUnit", "describe_port", "kin", "rate",
            "shift_inputs", "split_der"]

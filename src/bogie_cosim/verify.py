@@ -80,11 +80,12 @@ class CosimResponse:
     scenario: Scenario
 
 
-def cosim_response(scenario: Scenario, model: Model | None = None) -> CosimResponse:
+def cosim_response(scenario: Scenario, model: Model | Callable[[Simulation], Model] | None = None) -> CosimResponse:
     """Run ``scenario`` (every output recorded) and return its states in the coordinates of
-    ``model`` (default: :func:`bogie_of` the scenario); instance names must equal body names."""
+    ``model`` (or of ``model(sim)``; default: :func:`bogie_of` the scenario); instance names
+    must equal body names."""
     with Simulation(scenario.system) as sim:
-        model = model or bogie_of(sim)
+        model = model(sim) if callable(model) else (model or bogie_of(sim))
         rec = MemoryRecorder()
         sim.run([rec])
     cols = [_signal(c, False) for c in model.dof_names] + [_signal(c, True) for c in model.dof_names]

@@ -24,6 +24,7 @@ FMUS: dict[str, tuple[str, str]] = {
     "DriveUnit": ("driveunit_fmu", "driveunit.py"),
     "WheelRail": ("wheelrail_fmu", "wheelrail.py"),
     "BogieFrame": ("bogieframe_fmu", "bogieframe.py"),
+    "CarBody": ("carbody_fmu", "carbody.py"),
 }
 
 _VENDORED = ("bogie_core", "bogie_fmu_base")

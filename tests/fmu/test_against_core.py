@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from bogie_core.parameters import BogieParams, ModalDrive, PhysicalDrive
-from bogie_core.units import DriveUnitModel, FrameUnit, WheelsetUnit
+from bogie_core.units import CarBodyUnit, DriveUnitModel, FrameUnit, WheelsetUnit
 
 from .fmpy_host import Host, hosted
 
@@ -64,6 +64,14 @@ def test_bogieframe_matches_core(fmu_dir):
     _compare(fmu_dir / "BogieFrame.fmu", unit, {"m_f": 8000.0}, FrameUnit.INPUTS, scale)
 
 
+def test_carbody_matches_core(fmu_dir):
+    unit = CarBodyUnit(5e4, 2e6, (6.0, -5.5))
+    unit.initial_state(y=1e-3, psi=-2e-4, vy=1e-3)
+    params = {"m_c": 5e4, "I_c": 2e6, "x_pivot1": 6.0, "x_pivot2": -5.5, "y0": 1e-3, "psi0": -2e-4, "vy0": 1e-3}
+    _compare(fmu_dir / "CarBody.fmu", unit, params, CarBodyUnit.INPUTS,
+             {"bogie1.F": 2e3, "bogie1.M": 5e3, "bogie2.F": 1.5e3, "bogie2.M": 4e3})
+
+
 @pytest.mark.parametrize("drive,params", [
     (ModalDrive(2.0, 0.2), {"f_y": 2.0, "xi_y": 0.2}),
     (PhysicalDrive(h=0.2, k_j=1e7), {"parameterization": "physical", "h": 0.2, "k_j": 1e7, "m_d": 4000.0,
@@ -79,6 +87,7 @@ def test_driveunit_matches_core(fmu_dir, drive, params):
     ("WheelRail", {"y0": 3e-3}, {"v": 60.0}),
     ("BogieFrame", {"y0": 1e-3, "vpsi0": 1e-3}, {}),
     ("DriveUnit", {"y0": 1e-3}, {"frame.y": 1e-4}),
+    ("CarBody", {"vy0": 1e-3, "vpsi0": 1e-4}, {"bogie1.F": 500.0, "der(bogie2.M)": 100.0}),
 ])
 def test_restored_state_reproduces_the_continuation(fmu_dir, model, params, inputs):
     with hosted(fmu_dir / f"{model}.fmu", params) as h:

@@ -4,7 +4,7 @@ import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
-MODELS = ["DriveUnit", "WheelRail", "BogieFrame"]
+MODELS = ["DriveUnit", "WheelRail", "BogieFrame", "CarBody"]
 
 
 @pytest.mark.parametrize("model", MODELS)

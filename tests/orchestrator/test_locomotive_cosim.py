@@ -1,0 +1,66 @@
+"""The 15-instance locomotive co-simulation (scenarios/locomotive*.toml) against the core's
+monolithic assembly of the same vehicle (bogie_core.locomotive) on one parameter object.
+
+Tolerance (issue 10): hunting growth rate within 0.01 1/s of Re λ of the monolithic model
+(modal projection onto its left eigenvector), at the scenarios' 2 ms macro step; measured
+2e-4 (locomotive 1) and 4e-4 1/s (locomotive 2). The disturbance is 0.1 mm so that the
+unstable locomotive 2 stays clear of the flange over the 4 s run.
+"""
+
+from dataclasses import replace
+
+import pytest
+
+from bogie_core.locomotive import locomotive_model
+from bogie_core.parameters import PhysicalDrive
+from bogie_cosim.locomotive import decay_rate, locomotive_params_of, rigid_drive_changes
+from bogie_cosim.scenario import load_scenario
+from orchestrator.execution import Simulation
+from orchestrator.system import MAX_DER_ORDER, der_name
+
+DECAY_TOL = 0.01  # 1/s
+FAST = ["simulation.stop=4.0", "instances.wheelset_1.parameters.y0=1e-4"]
+
+
+def test_every_input_but_the_speed_is_connected(scenarios, fmu_dir):
+    sc = load_scenario(scenarios / "locomotive1.toml", fmu_dir=fmu_dir)
+    assert len(sc.system.instances) == 15
+    connected = {name: set() for name in sc.system.instances}
+    with Simulation(sc.system) as sim:
+        for c in sc.system.connections:
+            (si, sv), (di, dv) = c.src, c.dst
+            for order in range(MAX_DER_ORDER + 1):
+                if der_name(sv, order) in sim.slaves[si].model.variables and \
+                        der_name(dv, order) in sim.slaves[di].model.variables:
+                    connected[di].add(der_name(dv, order))
+        for name, slave in sim.slaves.items():
+            inputs = set(slave.model.names("input"))
+            if slave.model.identifier == "BogieFrame":
+                assert connected[name] == inputs, name  # all three axle slots and the car body
+            else:
+                assert connected[name] == inputs - {"v"}, name
+
+
+@pytest.mark.parametrize("n", [1, 2])
+def test_hunting_rate_matches_the_monolithic_locomotive(scenarios, fmu_dir, n):
+    sc = load_scenario(scenarios / f"locomotive{n}.toml", FAST, fmu_dir=fmu_dir)
+    rate, mode = decay_rate(sc)
+    assert mode.label == "bogie hunting"
+    assert abs(rate - mode.eigenvalue.real) < DECAY_TOL
+
+
+def test_rigid_drives_lumped_into_the_frames_match_the_core_lumping(scenarios, fmu_dir):
+    """h = 0 (non-elastic connection): the scenario lumps the drives into the frame parameters;
+    the co-simulation then matches the core model that lumps them itself."""
+    path = scenarios / "locomotive1.toml"
+    changes = rigid_drive_changes(load_scenario(path, ["parameters.h=0.0"], fmu_dir=fmu_dir))
+    assert len(changes) == 4  # m_f and I_f of both frames
+    sc = load_scenario(path, [*FAST, "parameters.h=0.0"], fmu_dir=fmu_dir, changes=changes)
+    with Simulation(load_scenario(path, fmu_dir=fmu_dir).system) as sim:
+        flexible = locomotive_params_of(sim)
+    rigid = replace(flexible, drives=tuple(replace(d, h=0.0) for d in flexible.drives))
+    assert all(isinstance(d, PhysicalDrive) and d.rigid for d in rigid.drives)
+    model = locomotive_model(rigid)  # lumps the drives itself
+    assert model.n == 18
+    rate, mode = decay_rate(sc, model=model)
+    assert abs(rate - mode.eigenvalue.real) < DECAY_TOL
