@@ -133,6 +133,21 @@ class _Unit:
         self.events += events
         self.t += h
 
+    def start(self, ports: Sequence[float]) -> np.ndarray:
+        """Outputs at the initial time for the inputs ``ports`` (layout INPUTS).
+
+        This default serves the units whose equations do not depend on the speed.
+        """
+        self._set_ports(ports)
+        self.out = self.stepper.outputs_now(1.0)
+        return self.out
+
+    def step(self, ports: Sequence[float], h: float) -> np.ndarray:
+        """Advance by h (s) with the inputs ``ports`` (layout INPUTS); return the outputs (speed-free units)."""
+        self._set_ports(ports)
+        self._advance(1.0, h)
+        return self.out
+
     def state_dict(self) -> dict:
         """Complete internal state as JSON-serialisable values."""
         return {"vec": self.stepper.vec.tolist(), "region": list(self.stepper.region),
@@ -333,18 +348,6 @@ class FrameUnit(_Unit):
         f, df = b.reaction("carbody", v)
         return np.vstack([*rows, f[0], df[0], f[1], df[1]])
 
-    def start(self, ports: Sequence[float]) -> np.ndarray:
-        """Outputs at the initial time for the inputs ``ports`` (layout INPUTS)."""
-        self._set_ports(ports)
-        self.out = self.stepper.outputs_now(1.0)
-        return self.out
-
-    def step(self, ports: Sequence[float], h: float) -> np.ndarray:
-        """Advance by h (s) with the inputs ``ports`` (layout INPUTS); return the outputs."""
-        self._set_ports(ports)
-        self._advance(1.0, h)
-        return self.out
-
 
 class DriveUnitModel(_Unit):
     """A drive unit suspended from the frame at axle x (MODEL.md §5).
@@ -400,18 +403,6 @@ class DriveUnitModel(_Unit):
         fw, dfw = b.reaction("wheelset_unit", v)
         return np.vstack([*motion, f[0], df[0], f[1], df[1], fw[0], dfw[0], y_rel])
 
-    def start(self, ports: Sequence[float]) -> np.ndarray:
-        """Outputs at the initial time for the inputs ``ports`` (layout INPUTS)."""
-        self._set_ports(ports)
-        self.out = self.stepper.outputs_now(1.0)
-        return self.out
-
-    def step(self, ports: Sequence[float], h: float) -> np.ndarray:
-        """Advance by h (s) with the inputs ``ports`` (layout INPUTS); return the outputs."""
-        self._set_ports(ports)
-        self._advance(1.0, h)
-        return self.out
-
 
 class CarBodyUnit(_Unit):
     """A rigid car body in lateral and yaw carried on two bogies (MODEL.md §1, §4 with the car body moving).
@@ -451,18 +442,6 @@ class CarBodyUnit(_Unit):
         rows = [b.point(0, 0.0, d) for d in range(3)] + [b.e(p, 1) for p in ("q", "qd", "qdd")]
         rows += [b.point(0, x, d) for x in self.x_pivots for d in range(3)]
         return np.vstack(rows)
-
-    def start(self, ports: Sequence[float]) -> np.ndarray:
-        """Outputs at the initial time for the inputs ``ports`` (layout INPUTS)."""
-        self._set_ports(ports)
-        self.out = self.stepper.outputs_now(1.0)
-        return self.out
-
-    def step(self, ports: Sequence[float], h: float) -> np.ndarray:
-        """Advance by h (s) with the inputs ``ports`` (layout INPUTS); return the outputs."""
-        self._set_ports(ports)
-        self._advance(1.0, h)
-        return self.out
 
 
 __all__ = ["MAX_AXLES", "CarBodyUnit", "DriveUnitModel", "FrameUnit", "WheelsetUnit", "describe_port", "kin", "rate",

@@ -1,0 +1,80 @@
+"""The locomotive commands: the 15-instance run, loco-verify, the study tables, the reduction
+arithmetic, the hunting verdict of the critical-speed trials, and one-line errors."""
+
+import csv
+import json
+import math
+
+import pytest
+
+from bogie_cosim.cli import main
+from bogie_cosim.studies.loco_sweep import h_points, reductions
+
+
+def test_run_locomotive_writes_six_axles(tmp_path, scenarios, fmu_dir, capsys):
+    out = tmp_path / "run"
+    assert main(["run", str(scenarios / "locomotive1.toml"), "--out", str(out), "--stop", "0.5",
+                 "--fmu-dir", str(fmu_dir), "--quiet", "--no-plots"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["axles"] == [f"wheelset_{k}" for k in range(1, 7)]  # front first
+    assert summary["macro_steps"] == 250 and summary["step_s"] == 0.002
+    header = next(csv.reader([(out / "results.csv").open().readline()]))
+    assert {"carbody.y", "carbody.pivot2.y", "frame_2.carbody.F", "drive_6.y_rel"} <= set(header)
+
+
+def test_loco_verify_json(scenarios, fmu_dir, capsys):
+    assert main(["loco-verify", str(scenarios / "locomotive1.toml"), "--stop", "3", "--json",
+                 "--set", "instances.wheelset_1.parameters.y0=1e-4", "--fmu-dir", str(fmu_dir)]) == 0
+    r = json.loads(capsys.readouterr().out)
+    assert r["instances"] == 15 and r["mode"] == "bogie hunting"
+    assert abs(r["difference_1_per_s"]) < 0.01
+    assert r["linear_critical_speed_kmh"] > 200.0  # locomotive 1 with drive A is stable at 200 km/h
+
+
+def test_loco_h_table_and_reduction(tmp_path, scenarios, fmu_dir, capsys):
+    out = tmp_path / "h"
+    assert main(["loco-h", str(scenarios / "locomotive1.toml"), "--out", str(out), "--h", "0", "0.2",
+                 "--kc", "340000", "--stop", "0.4", "--fmu-dir", str(fmu_dir)]) == 0
+    rows = list(csv.DictReader((out / "loco_h.csv").read_text().splitlines()))
+    assert [(float(r["h"]), float(r["k_c"])) for r in rows] == [(0.0, 340000.0), (0.2, 340000.0)]
+    assert all(r["status"] == "ok" and float(r["max_H_kN"]) > 0 for r in rows)
+    red = json.loads((out / "reduction.json").read_text())["reductions"]
+    assert len(red) == 1 and red[0]["best_h"] == 0.2
+    assert (out / "loco_h.png").stat().st_size > 1000
+
+
+def test_reductions_pick_the_best_h_per_kc():
+    rows = [{"k_c": kc, "h": h, "status": "ok", "max_H_kN": v}
+            for kc, h, v in ((0.0, 0.0, 40.0), (0.0, 0.1, 22.0), (0.0, 0.3, 30.0),
+                             (1.0, 0.0, 50.0), (1.0, 0.1, 40.0), (1.0, 0.3, 25.0))]
+    rows.append({"k_c": 1.0, "h": 0.2, "status": "failed", "max_H_kN": math.nan})
+    got = reductions(rows)
+    assert [(r["k_c"], r["best_h"]) for r in got] == [(0.0, 0.1), (1.0, 0.3)]
+    assert [r["reduction_percent"] for r in got] == pytest.approx([45.0, 50.0])
+    assert len(h_points([0.0, 0.1], [0.0, 1.0])) == 4
+
+
+@pytest.mark.parametrize("argv,fragment", [
+    (["loco-h", "scenarios/locomotive1.toml", "--out", "x", "--h", "-0.1"], "--h"),
+    (["loco-h", "scenarios/locomotive1.toml", "--out", "x", "--track-file", "nope.csv"], "nope.csv"),
+    (["loco-reduction", "--out", "x", "--h", "0.1", "0.2"], "--h must include 0"),
+    (["loco-critical", "scenarios/locomotive1.toml", "--out", "x", "--vmin-kmh", "300", "--vmax-kmh", "200"],
+     "--vmin-kmh"),
+])
+def test_bad_options_exit_2(capsys, argv, fragment):
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert fragment in err and err.count("\n") == 1
+
+
+@pytest.mark.slow
+def test_critical_speed_trials_tell_hunting_from_decay(scenarios, fmu_dir):
+    """Locomotive 1 with rigid drives (h = 0): linear critical speed 174 km/h. At 150 km/h the
+    5 mm disturbance dies out; at 300 km/h it ends on a flange limit cycle."""
+    from bogie_cosim.studies.loco_critical import trial
+
+    path = scenarios / "locomotive1.toml"
+    slow = trial(path, 150.0, {"parameters.h": 0.0}, fmu_dir=fmu_dir, stop=8.0)
+    fast = trial(path, 300.0, {"parameters.h": 0.0}, fmu_dir=fmu_dir, stop=8.0)
+    assert not slow.hunting and fast.hunting
+    assert fast.late_m > 8e-3  # beyond the flange clearance
