@@ -38,6 +38,10 @@ def test_loco_h_table_and_reduction(tmp_path, scenarios, fmu_dir, capsys):
     rows = list(csv.DictReader((out / "loco_h.csv").read_text().splitlines()))
     assert [(float(r["h"]), float(r["k_c"])) for r in rows] == [(0.0, 340000.0), (0.2, 340000.0)]
     assert all(r["status"] == "ok" and float(r["max_H_kN"]) > 0 for r in rows)
+    for r in rows:  # ideal track: displacements relative to the track are the absolute ones
+        for j in (1, 2):
+            assert float(r[f"frame_{j}_y_rel_mm"]) == pytest.approx(float(r[f"frame_{j}_y_mm"]), rel=1e-12)
+        assert float(r["wheelset_1_y_rel_mm"]) == pytest.approx(1.0, rel=1e-9)  # the 1 mm disturbance
     red = json.loads((out / "reduction.json").read_text())["reductions"]
     assert len(red) == 1 and red[0]["best_h"] == 0.2
     assert (out / "loco_h.png").stat().st_size > 1000

@@ -152,11 +152,11 @@ def _plot_h(rows: list[dict[str, Any]], title: str, path: Path) -> None:
         for key, style in (("bogie1_front_H_kN", "o-"), ("bogie1_rear_H_kN", "s--"),
                            ("bogie2_front_H_kN", "^-"), ("bogie2_rear_H_kN", "v--")):
             ax1.plot(h, [r.get(key, math.nan) for r in sel], style, ms=4, label=f"{key.split('_H')[0]}, {label}")
-        ax2.plot(h, [r.get("max_frame_y_mm", math.nan) for r in sel], "o-", ms=4, label=label)
+        ax2.plot(h, [r.get("max_frame_y_rel_mm", math.nan) for r in sel], "o-", ms=4, label=label)
     ax1.set_xlabel("swing-rod length h, m")
     ax1.set_ylabel("max |track shift force|, kN")
     ax2.set_xlabel("swing-rod length h, m")
-    ax2.set_ylabel("max |frame lateral displacement|, mm")
+    ax2.set_ylabel("max |frame lateral rel. to track|, mm")
     for ax in (ax1, ax2):
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
@@ -198,9 +198,9 @@ def run_cy(args: argparse.Namespace) -> int:
     cy = [r["c_y"] / 1e3 for r in rows]
     for key in ("bogie1_front_H_kN", "bogie1_rear_H_kN", "bogie2_front_H_kN", "bogie2_rear_H_kN"):
         axes[0].plot(cy, [r.get(key, math.nan) for r in rows], "o-", ms=4, label=key.split("_H")[0])
-    axes[1].plot(cy, [r.get("max_frame_y_mm", math.nan) for r in rows], "o-", ms=4)
+    axes[1].plot(cy, [r.get("max_frame_y_rel_mm", math.nan) for r in rows], "o-", ms=4)
     axes[2].plot(cy, [r.get("max_drive_rel_mm", math.nan) for r in rows], "o-", ms=4)
-    for ax, label in zip(axes, ("max |track shift force|, kN", "max |frame lateral|, mm",
+    for ax, label in zip(axes, ("max |track shift force|, kN", "max |frame lateral rel. to track|, mm",
                                 "max |drive relative to frame|, mm")):
         ax.set_xlabel("lateral damper c_y, kN s/m")
         ax.set_ylabel(label)

@@ -3,9 +3,10 @@
 Each study is a list of *points* (dotted-key changes of a locomotive scenario,
 the form a sweep runner takes) and :func:`run_point` runs one of them and
 returns one table row: max track shift force per axle, per bogie and overall
-(kN), max lateral displacement of each frame and of the drives relative to the
-frame (mm), and any further assessment numbers the summary carries (e.g. the
-2 m sliding mean of issue 4) under their summary keys.
+(kN), max lateral displacement of each frame (absolute and relative to the
+track) and of each wheelset relative to the track, max drive displacement
+relative to the frame (mm), and any further assessment numbers the summary
+carries (e.g. the 2 m sliding mean of issue 4) under their summary keys.
 
 * :func:`h_points`: swing-rod length h for several k_c (Figs. 21, 22, 24, 25);
 * :func:`cy_points`: lateral damper c_y (Figs. 23, 26);
@@ -25,7 +26,10 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from orchestrator.execution import SimulationFailed
+from orchestrator.observers import Observer
 
 from ..locomotive import rigid_drive_changes
 from ..runner import run_scenario
@@ -41,6 +45,40 @@ CY_VALUES = (0.0, 5e3, 10e3, 20e3, 40e3, 60e3, 80e3)
 EXTRA_SUMMARY_KEYS = ("track_shift_force_2m_max_kN", "prudhomme_limit_kN")
 
 Point = dict[str, Any]
+
+
+class TrackRelativePeaks(Observer):
+    """Max |x − mean(track alignment at the references)| per signal, m (absolute on ideal track).
+
+    ``pairs`` maps a row key to (signal, reference signals); for a frame the
+    references are the ``y_track`` outputs of its wheelsets, whose mean stands
+    in for the alignment under the frame centre.
+    """
+
+    def __init__(self, pairs: dict[str, tuple[str, list[str]]]) -> None:
+        self.pairs = pairs
+        self.peak = dict.fromkeys(pairs, 0.0)
+
+    def start(self, names: list[str], indices: np.ndarray, decimation: int) -> None:
+        where = dict(zip(names, indices))
+        self._idx = [(key, where[sig], np.array([where[r] for r in refs], dtype=np.intp))
+                     for key, (sig, refs) in self.pairs.items()]
+
+    def observe(self, n: int, t: float, signals: np.ndarray) -> None:
+        for key, i, refs in self._idx:
+            value = abs(signals[i] - signals[refs].mean())
+            if value > self.peak[key]:
+                self.peak[key] = value
+
+
+def _relative_pairs(n_wheelsets: int) -> dict[str, tuple[str, list[str]]]:
+    per = n_wheelsets // 2
+    pairs = {f"wheelset_{k}_y_rel_mm": (f"wheelset_{k}.y", [f"wheelset_{k}.y_track"])
+             for k in range(1, n_wheelsets + 1)}
+    for j in (1, 2):
+        pairs[f"frame_{j}_y_rel_mm"] = (f"frame_{j}.y", [f"wheelset_{k}.y_track"
+                                                         for k in range((j - 1) * per + 1, j * per + 1)])
+    return pairs
 
 
 def h_points(hs: Sequence[float] = H_VALUES, kcs: Sequence[float] = KC_VALUES) -> list[Point]:
@@ -76,8 +114,10 @@ def run_point(path: str | Path, point: Point, overrides: Sequence[str] = (),
         scenario = load_scenario(path, list(overrides), fmu_dir=fmu_dir, changes={**point, **extra})
     row: dict[str, Any] = {k.rsplit(".", 1)[-1]: v for k, v in point.items()}
     row["speed_kmh"] = scenario.speed_ms * 3.6 if scenario.speed_ms else None
+    n_wheelsets = sum(1 for name in scenario.system.instances if name.startswith("wheelset_"))
+    relative = TrackRelativePeaks(_relative_pairs(n_wheelsets))
     try:
-        result, summary, _ = run_scenario(scenario, None, progress=False)
+        result, summary, _ = run_scenario(scenario, None, progress=False, extra=[relative])
     except SimulationFailed as e:
         return {**row, "status": "failed", "error": str(e), "max_H_kN": math.nan}
     forces = summary["max_abs_track_shift_force_kN"]
@@ -91,6 +131,8 @@ def run_point(path: str | Path, point: Point, overrides: Sequence[str] = (),
         "frame_1_y_mm": result.peaks.get("frame_1.y", math.nan) * 1e3,
         "frame_2_y_mm": result.peaks.get("frame_2.y", math.nan) * 1e3,
         "max_frame_y_mm": summary["max_abs_frame_lateral_mm"],
+        **{k: v * 1e3 for k, v in relative.peak.items()},
+        "max_frame_y_rel_mm": 1e3 * max(relative.peak["frame_1_y_rel_mm"], relative.peak["frame_2_y_rel_mm"]),
         "max_drive_rel_mm": summary["max_abs_drive_relative_mm"],
         "wall_time_s": summary["wall_time_s"],
     }
