@@ -9,6 +9,7 @@ from . import (
     export_ssp,
     fmu_docs,
     linear_study,
+    loco,
     rootlocus,
     run,
     stability,
@@ -17,4 +18,4 @@ from . import (
 )
 
 COMMANDS = [build, run, stability, rootlocus, linear_study, convergence, track, study, drive_frequency, absorber,
-            drive_study, export_ssp, fmu_docs]
+            drive_study, loco, export_ssp, fmu_docs]
