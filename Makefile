@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 FMUS   := fmus/DriveUnit.fmu fmus/WheelRail.fmu fmus/BogieFrame.fmu
-SOURCES := $(shell find src orchestrator -name '*.py' 2>/dev/null)
+SOURCES := $(shell find src orchestrator -name '*.py' -o -name '*.c' 2>/dev/null)
 
 .PHONY: demo test test-slow lint bench fmus clean
 

@@ -34,7 +34,7 @@ class FmiCallError(RuntimeError):
         self.log = list(log or [])
         label = STATUS_NAMES[status] if 0 <= status < len(STATUS_NAMES) else f"illegal status {status}"
         at = f" at t = {time:.6g} s" if time is not None else ""
-        detail = f": {self.log[-1]}" if self.log else ""
+        detail = f": {' '.join(self.log[-1].split())}" if self.log else ""  # one line
         super().__init__(f"{instance}: {function} returned fmi2{label.capitalize()}{at}{detail}")
 
     @property

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import contextlib
 import fnmatch
+import re
 import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
@@ -26,6 +27,17 @@ from .system import MAX_DER_ORDER, System, der_name
 
 #: Fixed-point passes to propagate start values through the connections.
 INIT_PASSES = 8
+#: "<name> = <value>" in an FMU's refusal message (after an optional "<fmi function>: ").
+_REFUSED = re.compile(r"(?:^|: )([A-Za-z_][\w.(),]*) = ")
+_TYPES = {"Real": ((int, float), "a number"), "Integer": ((int,), "an integer"),
+          "Boolean": ((bool,), "true or false"), "String": ((str,), "a string")}
+
+
+def check_value_type(var, value: object, key: str) -> None:
+    """Raise :class:`ConfigError` if ``value`` does not fit the FMU variable's type."""
+    types, expected = _TYPES.get(var.type, ((object,), var.type))
+    if not isinstance(value, types) or (isinstance(value, bool) and var.type != "Boolean"):
+        raise ConfigError(key, f"{var.name} is {var.type}: expected {expected}, got {value!r}")
 
 
 class SimulationFailed(RuntimeError):
@@ -35,6 +47,14 @@ class SimulationFailed(RuntimeError):
         self.error = error
         self.result = result
         super().__init__(str(error))
+
+
+class SimulationInterrupted(KeyboardInterrupt):
+    """The run was interrupted (Ctrl-C, SIGTERM); ``result`` holds what was done until then."""
+
+    def __init__(self, result: RunResult) -> None:
+        self.result = result
+        super().__init__(f"interrupted after {result.steps_done} of {result.steps} macro steps")
 
 
 @dataclass
@@ -66,7 +86,10 @@ class Simulation:
             for name, inst in system.instances.items():
                 key = str(inst.fmu)
                 if key not in self.models:
-                    self.models[key] = FmuModel(inst.fmu)
+                    try:
+                        self.models[key] = FmuModel(inst.fmu)
+                    except FmuLoadError as e:
+                        raise ConfigError(f"instances.{name}.fmu", str(e)) from None
                 self.slaves[name] = SlaveAdapter(self.models[key], name)
             self._resolve()
             for slave in self.slaves.values():
@@ -160,6 +183,7 @@ class Simulation:
             for pname, value in sys_.shared_parameters.items():
                 v = model.variables.get(pname)
                 if v is not None and v.causality == "parameter":
+                    check_value_type(v, value, f"parameters.{pname}")
                     values[pname] = value
             for pname, value in inst.parameters.items():
                 key = f"instances.{name}.parameters.{pname}"
@@ -169,6 +193,7 @@ class Simulation:
                     raise ConfigError(key, str(e)) from None
                 if v.causality != "parameter":
                     raise ConfigError(key, f"{pname} is a {v.causality}, not a parameter")
+                check_value_type(v, value, key)
                 values[pname] = value
             for iname, value in sys_.shared_inputs.items():
                 v = model.variables.get(iname)
@@ -192,36 +217,59 @@ class Simulation:
                     self.signals[b.src] = float(start or 0.0)
 
     # -- initialisation ---------------------------------------------------------------------
+    def _init_error(self, error: FmiCallError) -> ConfigError:
+        """An FMU's refusal during initialisation as a ConfigError keyed by the offending value.
+
+        The bogie FMUs log ``"<function>: <name> = <value>: expected ..."`` for a
+        bad parameter; if ``<name>`` is a variable the system sets, the key is its
+        dotted path (``instances.<i>.parameters.<name>`` or ``parameters.<name>``).
+        """
+        name = error.instance
+        inst = self.system.instances[name]
+        message = " ".join(error.log[-1].split()) if error.log else str(error)
+        if message.startswith("fmi2") and ": " in message:
+            message = message.split(": ", 1)[1]  # the FMI function is an implementation detail here
+        match = _REFUSED.search(message)
+        key = f"instances.{name}"
+        if match:
+            var = match.group(1)
+            if var in inst.parameters:
+                key = f"instances.{name}.parameters.{var}"
+            elif var in inst.inputs:
+                key = f"instances.{name}.inputs.{var}"
+            elif var in self.system.shared_parameters:
+                key = f"parameters.{var}"
+            elif var in self.system.shared_inputs:
+                key = f"inputs.{var}"
+        return ConfigError(key, f"refused by the FMU of {name}: {message}")
+
     def initialize(self) -> None:
-        """Set parameters and start values, propagate through the connections, exit init mode."""
+        """Set parameters and start values, propagate through the connections, exit init mode.
+
+        A value an FMU refuses becomes a :class:`ConfigError` naming its dotted key.
+        """
         sys_ = self.system
-        for name, slave in self.slaves.items():
-            slave.setup(sys_.start, sys_.stop)
-            try:
+        try:
+            for name, slave in self.slaves.items():
+                slave.setup(sys_.start, sys_.stop)
                 slave.set_values(self._start_values[name])
-            except FmiCallError as e:
-                raise ConfigError(f"instances.{name}", f"rejected a parameter value: {e}") from None
-        for slave in self.slaves.values():
-            slave.enter_initialization()
-        plans = [self.plans[n] for n in sys_.execution_order()]
-        for _ in range(INIT_PASSES):
-            before = self.signals.copy()
-            for p in plans:
-                if p.inputs:
-                    np.take(self.signals, p.src, out=p.buf)
-                    p.slave.set_inputs()
-                try:
+            for slave in self.slaves.values():
+                slave.enter_initialization()
+            plans = [self.plans[n] for n in sys_.execution_order()]
+            for _ in range(INIT_PASSES):
+                before = self.signals.copy()
+                for p in plans:
+                    if p.inputs:
+                        np.take(self.signals, p.src, out=p.buf)
+                        p.slave.set_inputs()
                     p.slave.get_outputs()
-                except FmiCallError as e:
-                    raise ConfigError(f"instances.{p.slave.name}", f"initialisation failed: {e}") from None
-            if np.array_equal(before, self.signals):
-                break
-        for p in plans:
-            try:
+                if np.array_equal(before, self.signals):
+                    break
+            for p in plans:
                 p.slave.exit_initialization()
-            except FmiCallError as e:
-                raise ConfigError(f"instances.{p.slave.name}", f"initialisation failed: {e}") from None
-            p.slave.get_outputs()
+                p.slave.get_outputs()
+        except FmiCallError as e:
+            raise self._init_error(e) from None
 
     def start_value(self, instance: str, name: str) -> float | int | bool | str | None:
         """The value a parameter or input of ``instance`` starts with (set by the system or the FMU default)."""
@@ -241,25 +289,31 @@ class Simulation:
 
     def run(self, observers: Iterable[Observer] = (), progress: Callable[[int, int], None] | None = None,
             progress_every: int = 0) -> RunResult:
-        """Initialise and run to the stop time. Raises :class:`SimulationFailed` if a slave fails."""
+        """Initialise and run to the stop time.
+
+        Raises :class:`SimulationFailed` if a slave fails a step and
+        :class:`SimulationInterrupted` on KeyboardInterrupt; both carry the
+        :class:`RunResult` so far, and the observers have been finished with
+        the last completed macro step as their end point.
+        """
         sys_ = self.system
         observers = list(observers)
+        algorithm = make_algorithm(sys_.algorithm)
+        algorithm.prepare([self.plans[n] for n in sys_.execution_order()], self.signals, self.prev)
+        self.initialize()
         names = self.recorded_names()
         indices = np.array([self.index[n] for n in names], dtype=np.intp)
         for obs in observers:
             if isinstance(obs, PeakObserver):
                 obs.bind(self.index)
             obs.start(names, indices, sys_.decimation)
-        algorithm = make_algorithm(sys_.algorithm)
-        algorithm.prepare([self.plans[n] for n in sys_.execution_order()], self.signals, self.prev)
-        self.initialize()
         t0, h, steps = sys_.start, sys_.step, sys_.steps
         for obs in observers:
             obs.observe(0, t0, self.signals)
         manipulated = self._manipulated
         every = progress_every or max(1, steps // 100)
         wall0 = time.perf_counter()
-        n = 0
+        done = 0  # macro steps completed and observed
         try:
             for n in range(steps):
                 t = t0 + n * h
@@ -270,28 +324,43 @@ class Simulation:
                 algorithm.step(t, h)
                 for obs in observers:
                     obs.observe(n + 1, t0 + (n + 1) * h, self.signals)
-                if progress is not None and (n + 1) % every == 0:
-                    progress(n + 1, steps)
+                done = n + 1
+                if progress is not None and done % every == 0:
+                    progress(done, steps)
         except FmiCallError as e:
-            wall = time.perf_counter() - wall0
-            self._finish(observers, n, t0 + n * h, ok=False)
-            result = RunResult(n, steps, h, sys_.algorithm, self.setup_time_s, wall, t0 + n * h, "failed",
-                               {"instance": e.instance, "function": e.function, "status": e.status_name,
-                                "time_s": e.time, "message": str(e)}, self._peaks(observers))
+            # Raised inside algorithm.step, after it copied the consistent values at t_n to ``prev``
+            # (mid-step, ``signals`` mixes t_n and t_n+1 values): that is the end point.
+            result = self._stop(observers, done, wall0, "failed",
+                                {"instance": e.instance, "function": e.function, "status": e.status_name,
+                                 "time_s": e.time, "message": str(e)}, self.prev)
             raise SimulationFailed(e, result) from None
+        except KeyboardInterrupt:
+            # Could be anywhere in the loop: keep exactly what the observers recorded.
+            result = self._stop(observers, done, wall0, "interrupted", {"message": "interrupted"}, None)
+            raise SimulationInterrupted(result) from None
         except BaseException:
-            self._finish(observers, n, t0 + n * h, ok=False)
+            self._stop(observers, done, wall0, "failed", None, None)
             raise
         wall = time.perf_counter() - wall0
-        self._finish(observers, steps, t0 + steps * h, ok=True)
+        self._finish(observers, steps, t0 + steps * h, self.signals, ok=True)
         return RunResult(steps, steps, h, sys_.algorithm, self.setup_time_s, wall, t0 + steps * h,
                          peaks=self._peaks(observers))
 
-    def _finish(self, observers: list[Observer], n: int, t: float, ok: bool) -> None:
+    def _stop(self, observers: list[Observer], done: int, wall0: float, status: str,
+              error: dict | None, end_signals: np.ndarray | None) -> RunResult:
+        """Finish the observers of an aborted run (end point ``end_signals`` at step ``done``, if given)."""
+        sys_ = self.system
+        wall = time.perf_counter() - wall0
+        t_end = sys_.start + done * sys_.step
+        self._finish(observers, done, t_end, end_signals, ok=False)
+        return RunResult(done, sys_.steps, sys_.step, sys_.algorithm, self.setup_time_s, wall, t_end, status,
+                         error, self._peaks(observers))
+
+    def _finish(self, observers: list[Observer], n: int, t: float, signals: np.ndarray | None, ok: bool) -> None:
         for obs in observers:
             end = getattr(obs, "end_point", None)
-            if end is not None:
-                end(n, t, self.signals)
+            if end is not None and signals is not None:
+                end(n, t, signals)
             obs.finish(ok)
         for slave in self.slaves.values():
             with contextlib.suppress(FmiCallError):

@@ -1,8 +1,11 @@
-"""Safe extraction of FMU and SSP archives from untrusted sources.
+"""Safe reading of FMU and SSP archives from untrusted sources.
 
 Rejects entries with absolute paths, ``..`` components, backslashes, drive
 letters or symlink mode bits, and enforces limits on the number of entries,
-the total uncompressed size and the compression ratio (zip bombs).
+the total uncompressed size and the compression ratio (zip bombs). XML read
+from an archive (``modelDescription.xml``, SSP files) is size-limited and
+pre-parsed with defusedxml with DTDs forbidden, so no entity expansion (billion
+laughs) or external entity ever reaches lxml, which fmpy uses.
 """
 
 from __future__ import annotations
@@ -10,6 +13,7 @@ from __future__ import annotations
 import stat
 import zipfile
 from pathlib import Path, PurePosixPath
+from xml.etree.ElementTree import ParseError
 
 from .errors import FmuLoadError
 
@@ -17,6 +21,8 @@ from .errors import FmuLoadError
 MAX_ENTRIES = 10_000
 MAX_TOTAL_BYTES = 512 * 1024 * 1024
 MAX_RATIO = 200
+#: Largest XML file read from an archive, bytes.
+MAX_XML_BYTES = 16 * 1024 * 1024
 
 
 def check_member(info: zipfile.ZipInfo) -> PurePosixPath:
@@ -33,13 +39,13 @@ def check_member(info: zipfile.ZipInfo) -> PurePosixPath:
     return path
 
 
-def extract_fmu(archive: str | Path, dest: str | Path) -> None:
-    """Extract ``archive`` into ``dest`` after checking every entry and the size limits."""
+def open_archive(archive: str | Path) -> zipfile.ZipFile:
+    """Open ``archive`` and check every entry and the size limits."""
     try:
         zf = zipfile.ZipFile(archive)
     except (zipfile.BadZipFile, OSError) as e:
         raise FmuLoadError(f"{archive}: not a valid zip archive ({e})") from e
-    with zf:
+    try:
         infos = zf.infolist()
         if len(infos) > MAX_ENTRIES:
             raise FmuLoadError(f"{archive}: {len(infos)} entries exceed the limit of {MAX_ENTRIES}")
@@ -50,9 +56,56 @@ def extract_fmu(archive: str | Path, dest: str | Path) -> None:
             check_member(info)
             if info.compress_size and info.file_size / info.compress_size > MAX_RATIO and info.file_size > 1 << 20:
                 raise FmuLoadError(f"{archive}: entry {info.filename!r} has a suspicious compression ratio")
+    except BaseException:
+        zf.close()
+        raise
+    return zf
+
+
+def read_xml_member(zf: zipfile.ZipFile, name: str, archive: str | Path) -> bytes:
+    """The bytes of the XML entry ``name``, size-limited and checked by :func:`check_xml`."""
+    try:
+        info = zf.getinfo(name)
+    except KeyError:
+        raise FmuLoadError(f"{archive}: no {name} in the archive") from None
+    if info.file_size > MAX_XML_BYTES:
+        raise FmuLoadError(f"{archive}: {name} is larger than {MAX_XML_BYTES} bytes")
+    try:
+        with zf.open(info) as fh:
+            data = fh.read(MAX_XML_BYTES + 1)  # the header's size may lie
+    except (zipfile.BadZipFile, OSError, EOFError, ValueError) as e:
+        raise FmuLoadError(f"{archive}: cannot read {name} ({e})") from e
+    if len(data) > MAX_XML_BYTES:
+        raise FmuLoadError(f"{archive}: {name} is larger than {MAX_XML_BYTES} bytes")
+    check_xml(data, f"{archive}: {name}")
+    return data
+
+
+def check_xml(data: bytes, what: str) -> None:
+    """Parse ``data`` with defusedxml, DTDs forbidden; raises :class:`FmuLoadError` if refused."""
+    from defusedxml import DefusedXmlException
+    from defusedxml.ElementTree import fromstring
+
+    try:
+        fromstring(data, forbid_dtd=True, forbid_entities=True, forbid_external=True)
+    except DefusedXmlException as e:
+        raise FmuLoadError(f"{what}: refused, declares a DTD or entities ({type(e).__name__})") from None
+    except ParseError as e:
+        raise FmuLoadError(f"{what}: not well-formed XML ({e})") from None
+
+
+def check_model_description(archive: str | Path) -> None:
+    """Check the archive and its ``modelDescription.xml`` before fmpy (lxml) parses it."""
+    with open_archive(archive) as zf:
+        read_xml_member(zf, "modelDescription.xml", archive)
+
+
+def extract_fmu(archive: str | Path, dest: str | Path) -> None:
+    """Extract ``archive`` into ``dest`` after checking every entry and the size limits."""
+    with open_archive(archive) as zf:
         dest = Path(dest)
         root = dest.resolve()
-        for info in infos:
+        for info in zf.infolist():
             target = (dest / info.filename).resolve()
             if root != target and root not in target.parents:
                 raise FmuLoadError(f"archive entry {info.filename!r} escapes the extraction directory")

@@ -11,7 +11,9 @@ from the model description, never from code.
 from __future__ import annotations
 
 import ctypes
+import itertools
 import shutil
+import sys
 import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -30,9 +32,25 @@ from fmpy.fmi2 import (
 )
 
 from .errors import FmiCallError, FmuLoadError
-from .safezip import extract_fmu
+from .safezip import check_model_description, extract_fmu
 
 _WARNING = 1
+#: Messages per instance kept for error reports.
+LOG_LINES = 200
+#: componentEnvironment key -> the log list of its SlaveAdapter.
+_LOGS: dict[int, list[str]] = {}
+_LOG_KEYS = itertools.count(1)
+
+
+def _dispatch(env, instance, status, category, message) -> None:
+    """The one logger of every instance: routes by componentEnvironment to the adapter's log."""
+    log = _LOGS.get(env or 0)
+    if log is not None:
+        log.append(message.decode("utf-8", "replace") if message else "")
+        del log[:-LOG_LINES]
+
+
+_DISPATCH = fmi2CallbackLoggerTYPE(_dispatch)
 
 
 @dataclass(frozen=True)
@@ -59,10 +77,11 @@ class FmuModel:
         self.path = Path(path)
         if not self.path.is_file():
             raise FmuLoadError(f"FMU not found: {self.path}")
+        check_model_description(self.path)  # size limit, no DTD/entities, before lxml sees it
         try:
             self.description = read_model_description(str(self.path))
         except Exception as e:  # fmpy raises plain exceptions for corrupt archives
-            raise FmuLoadError(f"{self.path}: not a readable FMU ({e})") from e
+            raise FmuLoadError(f"{self.path}: not a readable FMU ({' '.join(str(e).split())})") from e
         if self.description.fmiVersion != "2.0" or self.description.coSimulation is None:
             raise FmuLoadError(f"{self.path}: expected an FMI 2.0 co-simulation FMU")
         self.variables = {
@@ -100,7 +119,16 @@ class FmuModel:
         return [v.name for v in sorted(self.variables.values(), key=lambda v: v.vr) if v.causality == causality]
 
     def close(self) -> None:
-        """Remove the extracted files."""
+        """Remove the extracted files, and the resources path pythonfmu put on ``sys.path``.
+
+        A pythonfmu FMU runs in the host's interpreter and prepends its
+        resources directory to ``sys.path`` at every fmi2Instantiate; without
+        this, every loaded FMU would leave entries (of a deleted directory) behind.
+        """
+        resources = str(Path(self._dir) / "resources")
+        sys.path[:] = [p for p in sys.path if p.rstrip("/") != resources]
+        for key in [k for k in sys.path_importer_cache if k.startswith(self._dir)]:
+            del sys.path_importer_cache[key]
         shutil.rmtree(self._dir, ignore_errors=True)
 
 
@@ -111,6 +139,8 @@ class SlaveAdapter:
         self.model = model
         self.name = name
         self.log: list[str] = []
+        self._log_key = next(_LOG_KEYS)
+        _LOGS[self._log_key] = self.log
         self._fmu = FMU2Slave(guid=model.description.guid, unzipDirectory=model.directory,
                               modelIdentifier=model.identifier, instanceName=name)
         self._callbacks = self._make_callbacks()
@@ -127,16 +157,14 @@ class SlaveAdapter:
         from fmpy import calloc, free
         from fmpy.logging import addLoggerProxy
 
-        def logger(env, instance, status, category, message):
-            text = message.decode("utf-8", "replace") if message else ""
-            self.log.append(text)
-            del self.log[:-200]
-
         callbacks = fmi2CallbackFunctions()
-        callbacks.logger = fmi2CallbackLoggerTYPE(logger)
+        callbacks.logger = _DISPATCH
         callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         callbacks.stepFinished = fmi2StepFinishedTYPE()
+        callbacks.componentEnvironment = ctypes.c_void_p(self._log_key)
+        # fmpy's proxy formats the printf-style message and calls the logger it was given
+        # last, for every FMU of the process; that is always _DISPATCH here.
         addLoggerProxy(ctypes.byref(callbacks))
         return callbacks
 
@@ -184,6 +212,7 @@ class SlaveAdapter:
         if self._component is not None:
             self._fmu.freeInstance()
             self._component = None
+        _LOGS.pop(self._log_key, None)
 
     # -- values --------------------------------------------------------------------------
     def set_values(self, values: dict[str, float | int | bool | str]) -> None:
@@ -198,7 +227,7 @@ class SlaveAdapter:
                    "Boolean": self._fmu.setBoolean, "String": self._fmu.setString}
         for typ, (refs, vals) in groups.items():
             if typ == "String":
-                vals = [str(v).encode() for v in vals]
+                vals = [str(v) for v in vals]  # fmpy encodes
             self._checked(f"fmi2Set{typ}", setters[typ], refs, vals)
 
     def get_reals(self, names: Sequence[str]) -> list[float]:

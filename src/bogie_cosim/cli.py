@@ -8,6 +8,8 @@ status 2, a failed simulation with 1, and no traceback is printed.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import signal
 import sys
 from collections.abc import Sequence
 
@@ -34,10 +36,16 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt  # SIGTERM ends a run like Ctrl-C: partial results and summary are kept
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the exit status."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    with contextlib.suppress(ValueError):  # only possible in the main thread
+        signal.signal(signal.SIGTERM, _interrupt)
     try:
         return int(args.func(args) or 0)
     except SimulationFailed as e:
@@ -49,8 +57,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (ValueError, OSError) as e:  # ConfigError, ParameterError, FmuLoadError are ValueErrors
         print(f"bogie-cosim: error: {e}", file=sys.stderr)
         return EXIT_USAGE
-    except KeyboardInterrupt:
-        print("bogie-cosim: interrupted", file=sys.stderr)
+    except KeyboardInterrupt as e:
+        print(f"bogie-cosim: interrupted{f': {e}' if str(e) else ''}", file=sys.stderr)
         return 130
 
 

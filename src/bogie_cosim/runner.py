@@ -6,10 +6,11 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
-from orchestrator.execution import RunResult, Simulation, SimulationFailed
+from orchestrator.execution import RunResult, Simulation, SimulationFailed, SimulationInterrupted
 from orchestrator.observers import CsvRecorder, MemoryRecorder, Observer, PeakObserver
 
 from .io import write_json
+from .ports import check_bogie_ports
 from .progress import ProgressBar
 from .scenario import Scenario
 
@@ -61,13 +62,29 @@ def summarize(sim: Simulation, result: RunResult, scenario: Scenario) -> dict[st
     return summary
 
 
+#: Files a run writes into its output directory (removed when a new run starts there).
+RUN_OUTPUTS = ("results.csv", "results.partial.csv", "results.csv.part", "summary.json")
+
+
+def start_output(out: Path, scenario: Scenario) -> None:
+    """Remove earlier results from ``out`` and mark the run as going on in summary.json."""
+    out.mkdir(parents=True, exist_ok=True)
+    for name in RUN_OUTPUTS:
+        (out / name).unlink(missing_ok=True)
+    write_json(out / "summary.json", {"scenario": scenario.system.name, "status": "running"})
+
+
 def run_scenario(scenario: Scenario, out: Path | None, progress: bool = True,
                  extra: list[Observer] = (), memory: bool = False,
                  sim: Simulation | None = None) -> tuple[RunResult, dict[str, Any], MemoryRecorder | None]:
     """Simulate ``scenario``; with ``out``, stream results.csv and write summary.json there.
 
-    Raises :class:`SimulationFailed` after writing the partial results and a
-    summary with status "failed". Pass ``sim`` to reuse loaded FMUs (it is reset first).
+    Raises :class:`SimulationFailed` (or :class:`SimulationInterrupted`) after
+    writing the partial results (``results.partial.csv``) and a summary with
+    status "failed" (or "interrupted"). While the run is going, summary.json
+    says "running" and earlier results in ``out`` are removed, so a run killed
+    outright never leaves a complete-looking result behind. Pass ``sim`` to
+    reuse loaded FMUs (it is reset first).
     """
     own = sim is None
     if own:
@@ -75,6 +92,9 @@ def run_scenario(scenario: Scenario, out: Path | None, progress: bool = True,
     else:
         sim.reset()
     try:
+        check_bogie_ports(sim)
+        if out is not None:
+            start_output(out, scenario)
         peaks = PeakObserver(peak_names(sim))
         observers: list[Observer] = [peaks, *extra]
         recorder = CsvRecorder(out / "results.csv") if out is not None else None
@@ -86,12 +106,18 @@ def run_scenario(scenario: Scenario, out: Path | None, progress: bool = True,
         bar = ProgressBar(scenario.system.steps, f"{scenario.system.name}", enabled=progress)
         try:
             result = sim.run(observers, progress=bar.update)
-        except SimulationFailed as e:
+        except (SimulationFailed, SimulationInterrupted) as e:
             bar.close()
             summary = summarize(sim, e.result, scenario)
             if out is not None:
                 summary["results_csv"] = recorder.final_path.name if recorder.final_path else None
                 write_json(out / "summary.json", summary)
+            raise
+        except Exception as e:  # refused at initialisation: ConfigError
+            bar.close()
+            if out is not None:
+                write_json(out / "summary.json", {"scenario": scenario.system.name, "status": "failed",
+                                                  "error": {"message": str(e)}})
             raise
         bar.close()
         summary = summarize(sim, result, scenario)

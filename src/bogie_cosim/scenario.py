@@ -18,11 +18,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from orchestrator import config as C
 from orchestrator.errors import ConfigError
 from orchestrator.system import System, system_from_dict
 
 from bogie_core.parameters import V_MIN
-from orchestrator import config as C
 
 MAX_INCLUDE_DEPTH = 8
 BOGIE_SECTIONS = ("speed", "include")

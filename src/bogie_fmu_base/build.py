@@ -6,6 +6,9 @@ this base package are bundled into each FMU under content-hashed names
 hashed module name too. FMUs built from the same sources share their modules
 harmlessly; FMUs from different versions, or a host that has its own
 ``bogie_core`` imported, never pick up the wrong copy.
+
+On Linux the FMU's binary is the status shim (:mod:`bogie_fmu_base.status_shim`)
+in front of pythonfmu's library, so refused calls return fmi2Error, not fmi2Fatal.
 """
 
 from __future__ import annotations
@@ -18,6 +21,8 @@ import sys
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
+
+from .status_shim import SOURCE, add_status_shim
 
 #: FMU model identifier -> (source package, slave script)
 FMUS: dict[str, tuple[str, str]] = {
@@ -64,7 +69,7 @@ def source_hash(model: str) -> str:
     """Hash (10 hex digits) of everything that goes into the FMU ``model``."""
     pkg, script = FMUS[model]
     digest = hashlib.sha256()
-    for path in [package_dir(pkg) / script, *(p for v in _VENDORED for p in _sources(package_dir(v)))]:
+    for path in [package_dir(pkg) / script, *(p for v in _VENDORED for p in _sources(package_dir(v))), SOURCE]:
         digest.update(path.name.encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()[:10]
@@ -78,12 +83,28 @@ def _rewrite_imports(text: str, names: dict[str, str]) -> str:
 
 def build_fmu(model: str, out_dir: Path) -> Path:
     """Build ``fmus/<model>.fmu`` into ``out_dir``; returns its path."""
-    from pythonfmu.builder import FmuBuilder
-
     if model not in FMUS:
         raise BuildError(f"unknown FMU {model!r}; expected one of {', '.join(FMUS)}")
     pkg, script = FMUS[model]
-    tag = source_hash(model)
+    docs = package_dir(pkg) / "doc"
+    return _build(model, (package_dir(pkg) / script).read_text(), Path(script).stem, source_hash(model), out_dir,
+                  docs if docs.is_dir() else None)
+
+
+def build_slave_source(name: str, source: str, out_dir: Path) -> Path:
+    """Build ``<name>.fmu`` from the text of a slave script that imports bogie_core/bogie_fmu_base.
+
+    For FMUs outside the three of :data:`FMUS`, e.g. the fault-injection FMUs of the tests.
+    """
+    digest = hashlib.sha256(source.encode())
+    for path in [*(p for v in _VENDORED for p in _sources(package_dir(v))), SOURCE]:
+        digest.update(path.read_bytes())
+    return _build(name, source, name.lower(), digest.hexdigest()[:10], out_dir, None)
+
+
+def _build(model: str, source: str, stem: str, tag: str, out_dir: Path, docs: Path | None) -> Path:
+    from pythonfmu.builder import FmuBuilder
+
     names = {v: f"_{v.replace('_', '')}_{tag}" for v in _VENDORED}
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -92,17 +113,19 @@ def build_fmu(model: str, out_dir: Path) -> Path:
         vendored = []
         for original, hashed in names.items():
             dest = tmp_dir / "vendor" / hashed
-            shutil.copytree(package_dir(original), dest, ignore=shutil.ignore_patterns("__pycache__", "build.py"))
+            ignore = shutil.ignore_patterns("__pycache__", "build.py", "status_shim.*")
+            shutil.copytree(package_dir(original), dest, ignore=ignore)
             for path in _sources(dest):
                 path.write_text(_rewrite_imports(path.read_text(), names))
             vendored.append(dest)
-        slave = tmp_dir / f"{Path(script).stem}_{tag}.py"
-        slave.write_text(_rewrite_imports((package_dir(pkg) / script).read_text(), names))
-        docs = package_dir(pkg) / "doc"
+        slave = tmp_dir / f"{stem}_{tag}.py"
+        slave.write_text(_rewrite_imports(source, names))
         sys.path.insert(0, str(tmp_dir / "vendor"))
         try:
             path = FmuBuilder.build_FMU(slave, dest=out_dir / f"{model}.fmu", project_files=vendored,
-                                        documentation_folder=docs if docs.is_dir() else None, **OPTIONS)
+                                        documentation_folder=docs, **OPTIONS)
+            if sys.platform.startswith("linux"):
+                add_status_shim(Path(path))
         except Exception as e:  # pythonfmu raises bare exceptions
             raise BuildError(f"building {model}: {e}") from e
         finally:

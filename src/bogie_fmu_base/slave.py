@@ -5,30 +5,83 @@ and behaves under any FMI 2.0 importer:
 
 * variables registered with unit and description; UnitDefinitions,
   ModelStructure/InitialUnknowns and a DefaultExperiment in the model description;
-* the FMI state machine (instantiated → initialisation → stepping → terminated):
-  calls out of order, fixed parameters set after initialisation and
-  non-finite inputs raise, which pythonfmu reports as fmi2Error;
+* the FMI state machine (instantiated → initialisation → stepping → terminated,
+  plus the error and step-failed states): calls out of order, fixed parameters
+  set after initialisation, non-finite inputs, a non-positive or non-finite step
+  and invalid parameter values are refused with fmi2Error and a log message
+  naming the variable or call;
 * a complete FMU state (every variable and the unit's internal state) for
   fmi2GetFMUstate/fmi2SetFMUstate, so a restored state continues bit for bit;
 * fast batched fmi2GetReal/fmi2SetReal over a flat value list;
-* a step that fails physically (a diverging state) returns fmi2Discard with a log message.
+* a step that fails physically (a state beyond :mod:`bogie_core.limits`, a
+  non-finite result) returns fmi2Discard with a log message.
+
+Statuses: pythonfmu 0.7 turns a Python exception into fmi2Fatal and may crash
+on the next call (docs/reliability.md). When the FMU carries the status shim
+(:mod:`bogie_fmu_base.status_shim`), no exception leaves an FMI entry point:
+the reason is logged with fmi2Error and the shim returns that status. Without
+the shim the exception propagates as before.
 """
 
 from __future__ import annotations
 
+import functools
 import math
+import sys
 import xml.etree.ElementTree as ET
+from collections.abc import Callable
+from pathlib import Path
 from typing import Any, ClassVar
 
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
 from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
+from bogie_core.errors import ParameterError
+from bogie_core.limits import state_violation
+
 from .unit_definitions import unit_definitions_xml
 
 INSTANTIATED, INITIALIZATION, STEPPING, TERMINATED = "instantiated", "initialization", "stepping", "terminated"
+#: FMI 2.0 "error" state (after fmi2Error) and "stepFailed" state (after fmi2Discard from fmi2DoStep).
+ERROR, STEP_FAILED = "error", "step failed"
+_INPUT_MODES = frozenset((INSTANTIATED, INITIALIZATION, STEPPING))
+_READ_MODES = frozenset((INITIALIZATION, STEPPING, TERMINATED, ERROR, STEP_FAILED))
+#: Resource file written by the status shim (lists the platforms whose binary is the shim).
+SHIM_MARKER = "status_shim.txt"
 
 _PARAMETER, _INPUT, _OUTPUT, _CALCULATED = 0, 1, 2, 3
+
+
+def _platform() -> str:
+    return "linux64" if sys.platform.startswith("linux") else ("win64" if sys.platform == "win32" else sys.platform)
+
+
+def fmi_call(function: str, on_error: Callable[..., Any] = lambda self, *args: None) -> Callable:
+    """Decorate an FMI entry point: an exception becomes a logged fmi2Error (with the shim).
+
+    ``on_error(self, *args)`` gives the value returned to pythonfmu instead
+    (value lists of the right length for the getters, False for fmi2DoStep).
+    """
+
+    def decorate(method: Callable) -> Callable:
+        @functools.wraps(method)
+        def call(self, *args):
+            try:
+                return method(self, *args)
+            except Exception as e:
+                if not self._status_via_log:
+                    raise
+                self._refuse(function, e)
+                return on_error(self, *args)
+
+        return call
+
+    return decorate
+
+
+def _values(default: Any) -> Callable[..., list]:
+    return lambda self, vrs, *rest: [default] * len(vrs)
 
 
 class UnitSlave(Fmi2Slave):
@@ -59,11 +112,19 @@ class UnitSlave(Fmi2Slave):
         self._unit: Any = None
         self._built_from: tuple | None = None
         self._start_time = 0.0
+        self._real_vrs: set[int] = set()
+        self._checked_reads: list[int] = []
+        resources = kwargs.get("resources")
+        marker = Path(resources) / SHIM_MARKER if resources else None
+        self._status_via_log = bool(marker and marker.is_file()
+                                    and _platform() in marker.read_text().split())
 
     # -- registration ---------------------------------------------------------------------
     def _register(self, var: Any, kind: int, unit: str | None, start: Any = 0.0, tunable: bool = False) -> int:
         vr = len(self.vars)
         self._r.append(float(start) if isinstance(var, Real) else 0.0)
+        if isinstance(var, Real):
+            self._real_vrs.add(vr)
         self._kind.append(kind)
         self._tunable.append(tunable)
         if unit:
@@ -137,11 +198,10 @@ class UnitSlave(Fmi2Slave):
         name = self.vars[vr].name
         if self._kind[vr] in (_OUTPUT, _CALCULATED):
             raise ValueError(f"{name} is an output and cannot be set")
-        if self._kind[vr] == _PARAMETER and self._mode not in (INSTANTIATED, INITIALIZATION) \
-                and not self._tunable[vr]:
+        if self._mode not in _INPUT_MODES:
+            raise ValueError(f"cannot set {name} in the {self._mode} state")
+        if self._kind[vr] == _PARAMETER and self._mode == STEPPING and not self._tunable[vr]:
             raise ValueError(f"{name} is a fixed parameter and cannot be set after initialisation")
-        if self._mode == TERMINATED:
-            raise ValueError(f"cannot set {name} after fmi2Terminate")
 
     def _set_parameter(self, vr: int, value: float) -> None:
         self._check_settable(vr)
@@ -159,28 +219,84 @@ class UnitSlave(Fmi2Slave):
         self._ints[vr] = int(value)
 
     def _set_input(self, vr: int, value: float) -> None:
+        self._check_settable(vr)
         if value - value != 0.0:  # NaN or inf
             raise ValueError(f"input {self.vars[vr].name} = {value}: must be finite")
-        if self._mode == TERMINATED:
-            raise ValueError(f"cannot set {self.vars[vr].name} after fmi2Terminate")
         self._r[vr] = float(value)
 
+    def _refuse(self, function: str, error: Exception) -> None:
+        """Enter the FMI error state and log why (one line; '%' escaped for the printf-style logger)."""
+        self._mode = ERROR
+        text = " ".join(f"{function}: {error}".split()).replace("%", "%%")
+        self.log(text, Fmi2Status.error)
+
     # -- fast batched access -----------------------------------------------------------------
+    def _check_reals(self, vrs: list[int]) -> None:
+        if vrs == self._checked_reads:  # the master asks for the same list every step
+            return
+        for vr in vrs:
+            if vr not in self._real_vrs:
+                raise ValueError(f"value reference {vr} is not a Real variable")
+        self._checked_reads = list(vrs)
+
+    @fmi_call("fmi2GetReal", _values(math.nan))
     def get_real(self, vrs: list[int]) -> list[float]:
+        if self._mode not in _READ_MODES:
+            self._check_readable(vrs)
+        self._check_reals(vrs)
         if self._mode == INITIALIZATION:
             self._refresh()
         r = self._r
         return [r[vr] for vr in vrs]
 
+    @fmi_call("fmi2SetReal")
     def set_real(self, vrs: list[int], values: list[float]) -> None:
-        r, kind = self._r, self._kind
+        r, kind, real = self._r, self._kind, self._real_vrs
+        fast = self._mode in _INPUT_MODES
         for vr, x in zip(vrs, values):
-            if kind[vr] == _INPUT and x - x == 0.0 and self._mode != TERMINATED:
+            if vr not in real:
+                raise ValueError(f"value reference {vr} is not a Real variable")
+            if fast and kind[vr] == _INPUT and x - x == 0.0:
                 r[vr] = x
             elif self.vars[vr].setter is not None:
                 self.vars[vr].setter(x)  # raises with the reason
             else:
                 self._check_settable(vr)
+
+    @fmi_call("fmi2GetInteger", _values(0))
+    def get_integer(self, vrs: list[int]) -> list[int]:
+        self._check_readable(vrs)
+        return super().get_integer(vrs)
+
+    @fmi_call("fmi2GetBoolean", _values(False))
+    def get_boolean(self, vrs: list[int]) -> list[bool]:
+        self._check_readable(vrs)
+        return super().get_boolean(vrs)
+
+    @fmi_call("fmi2GetString", _values(""))
+    def get_string(self, vrs: list[int]) -> list[str]:
+        self._check_readable(vrs)
+        return super().get_string(vrs)
+
+    @fmi_call("fmi2SetInteger")
+    def set_integer(self, vrs: list[int], values: list[int]) -> None:
+        super().set_integer(vrs, values)
+
+    @fmi_call("fmi2SetBoolean")
+    def set_boolean(self, vrs: list[int], values: list[bool]) -> None:
+        super().set_boolean(vrs, values)
+
+    @fmi_call("fmi2SetString")
+    def set_string(self, vrs: list[int], values: list[str]) -> None:
+        super().set_string(vrs, values)
+
+    def _check_readable(self, vrs: list[int]) -> None:
+        """Outputs are readable from initialisation mode on; parameters and inputs always."""
+        if self._mode in _READ_MODES:
+            return
+        for vr in vrs:
+            if self._kind[vr] in (_OUTPUT, _CALCULATED):
+                raise RuntimeError(f"output {self.vars[vr].name} read in the {self._mode} state")
 
     # -- life cycle ---------------------------------------------------------------------------
     def build_unit(self) -> Any:  # pragma: no cover - abstract
@@ -200,48 +316,71 @@ class UnitSlave(Fmi2Slave):
         out = self._unit.start(self._r[self._in])
         self._r[self._out] = out.tolist()
 
+    @fmi_call("fmi2SetupExperiment")
     def setup_experiment(self, start_time: float, stop_time: float | None = None,
                          tolerance: float | None = None) -> None:
         if self._mode != INSTANTIATED:
-            raise RuntimeError(f"fmi2SetupExperiment called in mode {self._mode}")
+            raise RuntimeError(f"called in the {self._mode} state")
+        if not math.isfinite(start_time):
+            raise ValueError(f"start time {start_time} must be finite")
         self._start_time = float(start_time)
 
+    @fmi_call("fmi2EnterInitializationMode")
     def enter_initialization_mode(self) -> None:
         if self._mode != INSTANTIATED:
-            raise RuntimeError(f"fmi2EnterInitializationMode called in mode {self._mode}")
+            raise RuntimeError(f"called in the {self._mode} state")
         self._mode = INITIALIZATION
 
+    @fmi_call("fmi2ExitInitializationMode")
     def exit_initialization_mode(self) -> None:
         if self._mode != INITIALIZATION:
-            raise RuntimeError(f"fmi2ExitInitializationMode called in mode {self._mode}")
+            raise RuntimeError(f"called in the {self._mode} state")
         self._refresh()
+        violation = state_violation(self._unit)
+        if violation:
+            raise ValueError(f"initial state out of bounds: {violation}")
         self._mode = STEPPING
 
+    @fmi_call("fmi2Terminate")
     def terminate(self) -> None:
-        if self._mode not in (STEPPING, INITIALIZATION):
-            raise RuntimeError(f"fmi2Terminate called in mode {self._mode}")
+        if self._mode not in (STEPPING, STEP_FAILED):
+            raise RuntimeError(f"called in the {self._mode} state")
         self._mode = TERMINATED
 
+    @fmi_call("fmi2DoStep", lambda self, *args: False)
     def do_step(self, current_time: float, step_size: float) -> bool:
         if self._mode != STEPPING:
-            raise RuntimeError(f"fmi2DoStep called in mode {self._mode}")
+            raise RuntimeError(f"called in the {self._mode} state")
         if not (step_size > 0.0 and math.isfinite(step_size)):
             raise ValueError(f"communication step size {step_size} must be positive and finite")
+        if not math.isfinite(current_time):
+            raise ValueError(f"communication point {current_time} must be finite")
         try:
             out = self._unit.step(self._r[self._in], step_size)
+            violation = state_violation(self._unit)
+        except ParameterError:
+            raise  # a bad input (e.g. a speed below the minimum): fmi2Error
         except (ArithmeticError, RuntimeError, ValueError) as e:
-            self.log(f"step from t = {current_time} s by {step_size} s refused: {e}", Fmi2Status.discard)
+            violation = str(e)
+        if violation:
+            self._mode = STEP_FAILED
+            self.log(f"fmi2DoStep: step from t = {current_time:.9g} s by {step_size:.9g} s discarded: "
+                     f"{violation}".replace("%", "%%"), Fmi2Status.discard)
             return False
         self._r[self._out] = out.tolist()
         return True
 
     # -- FMU state ----------------------------------------------------------------------------------
+    @fmi_call("fmi2GetFMUstate")
     def _get_fmu_state(self) -> dict[str, Any]:
+        if self._mode == ERROR:
+            raise RuntimeError("called in the error state")
         return {"r": list(self._r), "strings": {str(k): v for k, v in self._strings.items()},
                 "ints": {str(k): v for k, v in self._ints.items()}, "mode": self._mode,
                 "unit": self._unit.state_dict() if self._unit is not None else None,
                 "start_time": self._start_time}
 
+    @fmi_call("fmi2SetFMUstate")
     def _set_fmu_state(self, state: dict[str, Any]) -> None:
         self._r = list(state["r"])
         self._strings = {int(k): v for k, v in state["strings"].items()}

@@ -43,6 +43,10 @@ class WheelRail(UnitSlave):
     def build_unit(self):
         p = parameters.BogieParams(**{name: self.value(name) for name in WHEELSET_FIELDS})
         path = self.value("track_file")
-        unit = units.WheelsetUnit(p, self.value("x"), read_track_csv(path) if path else Track())
+        try:
+            track = read_track_csv(path) if path else Track()
+        except (OSError, ValueError) as e:
+            raise parameters.ParameterError("track_file", path, f"a readable track CSV ({e})") from None
+        unit = units.WheelsetUnit(p, self.value("x"), track)
         unit.initial_state(self.value("y0"), self.value("psi0"), self.value("vy0"), self.value("vpsi0"))
         return unit

@@ -6,10 +6,11 @@ import argparse
 from dataclasses import fields
 from typing import Any
 
+from orchestrator import config as C
+
 from bogie_core.bogie import CASES, CONFIGURATIONS, Case, bogie_model
 from bogie_core.multibody import Model
 from bogie_core.parameters import BogieParams, ModalDrive
-from orchestrator import config as C
 
 
 def add_model_arguments(p: argparse.ArgumentParser) -> None:

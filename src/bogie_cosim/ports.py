@@ -1,0 +1,48 @@
+"""The port set the bogie systems need from each of the three bogie FMUs.
+
+An FMU whose model identifier is WheelRail, BogieFrame or DriveUnit must have
+every port of the corresponding core unit (:mod:`bogie_core.units`) as a Real
+with the right causality; the runner also reads the axle position ``x`` of a
+WheelRail. A stale or foreign FMU under one of these names is refused before
+the run instead of failing (or silently mis-wiring) later.
+"""
+
+from __future__ import annotations
+
+from orchestrator.errors import ConfigError
+from orchestrator.execution import Simulation
+
+from bogie_core.units import DriveUnitModel, FrameUnit, WheelsetUnit
+
+#: model identifier -> (inputs, outputs, parameters) it must provide.
+REQUIRED_PORTS: dict[str, tuple[list[str], list[str], list[str]]] = {
+    "WheelRail": (WheelsetUnit.INPUTS, WheelsetUnit.OUTPUTS, ["x"]),
+    "BogieFrame": (FrameUnit.INPUTS, FrameUnit.OUTPUTS, []),
+    "DriveUnit": (DriveUnitModel.INPUTS, DriveUnitModel.OUTPUTS, []),
+}
+
+
+def missing_ports(variables: dict, identifier: str) -> list[str]:
+    """Descriptions of the required ports that ``variables`` (name -> Variable) lacks or mistypes."""
+    if identifier not in REQUIRED_PORTS:
+        return []
+    problems = []
+    for causality, names in zip(("input", "output", "parameter"), REQUIRED_PORTS[identifier]):
+        for name in names:
+            v = variables.get(name)
+            if v is None:
+                problems.append(f"no {causality} {name!r}")
+            elif v.causality != causality or v.type != "Real":
+                problems.append(f"{name!r} is a {v.type} {v.causality}, expected a Real {causality}")
+    return problems
+
+
+def check_bogie_ports(sim: Simulation) -> None:
+    """Raise :class:`ConfigError` (key ``instances.<name>.fmu``) for a bogie FMU without its ports."""
+    for name, slave in sim.slaves.items():
+        model = slave.model
+        problems = missing_ports(model.variables, model.identifier)
+        if problems:
+            shown = "; ".join(problems[:3]) + (f"; and {len(problems) - 3} more" if len(problems) > 3 else "")
+            raise ConfigError(f"instances.{name}.fmu", f"{model.path.name} (model {model.identifier}) lacks "
+                                                      f"the ports the bogie systems need: {shown}")

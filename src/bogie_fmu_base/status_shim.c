@@ -1,0 +1,376 @@
+/*
+ * FMI 2.0 status shim in front of the pythonfmu 0.7 export library.
+ *
+ * pythonfmu 0.7 turns every Python exception into fmi2Fatal, drops the log
+ * messages unless the FMU was instantiated with loggingOn, and releases its
+ * references to the Python slave, so the next call into that instance may
+ * crash the host. The bogie slaves therefore never let an exception escape:
+ * they log the reason with status fmi2Error (or fmi2Discard, fmi2Warning) and
+ * return normally. This library is the FMU binary; it loads the unchanged
+ * pythonfmu library next to it, forwards every call, and returns the worst of
+ * the inner status and the statuses logged during the call. It also
+ *
+ *   - always instantiates the inner FMU with loggingOn, and forwards messages
+ *     with status >= fmi2Warning to the host's logger whatever loggingOn the
+ *     host asked for (debug messages only with loggingOn and a matching
+ *     category, as fmi2SetDebugLogging says);
+ *   - after an fmi2Fatal from the inner library, refuses every further call on
+ *     that instance with fmi2Error instead of calling into released objects,
+ *     and leaks the inner instance on fmi2FreeInstance rather than freeing it
+ *     twice.
+ *
+ * No state machine lives here: the Python slave enforces the FMI rules.
+ */
+#define _GNU_SOURCE
+#include <dlfcn.h>
+#include <pthread.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fmi2Functions.h"
+
+#define INNER_LIBRARY "libpythonfmu-export.so"
+#define MESSAGE_MAX 4096
+
+typedef struct {
+    void *handle;
+    fmi2InstantiateTYPE *Instantiate;
+    fmi2FreeInstanceTYPE *FreeInstance;
+    fmi2SetupExperimentTYPE *SetupExperiment;
+    fmi2EnterInitializationModeTYPE *EnterInitializationMode;
+    fmi2ExitInitializationModeTYPE *ExitInitializationMode;
+    fmi2TerminateTYPE *Terminate;
+    fmi2ResetTYPE *Reset;
+    fmi2GetRealTYPE *GetReal;
+    fmi2GetIntegerTYPE *GetInteger;
+    fmi2GetBooleanTYPE *GetBoolean;
+    fmi2GetStringTYPE *GetString;
+    fmi2SetRealTYPE *SetReal;
+    fmi2SetIntegerTYPE *SetInteger;
+    fmi2SetBooleanTYPE *SetBoolean;
+    fmi2SetStringTYPE *SetString;
+    fmi2GetFMUstateTYPE *GetFMUstate;
+    fmi2SetFMUstateTYPE *SetFMUstate;
+    fmi2FreeFMUstateTYPE *FreeFMUstate;
+    fmi2SerializedFMUstateSizeTYPE *SerializedFMUstateSize;
+    fmi2SerializeFMUstateTYPE *SerializeFMUstate;
+    fmi2DeSerializeFMUstateTYPE *DeSerializeFMUstate;
+    fmi2GetDirectionalDerivativeTYPE *GetDirectionalDerivative;
+    fmi2SetRealInputDerivativesTYPE *SetRealInputDerivatives;
+    fmi2GetRealOutputDerivativesTYPE *GetRealOutputDerivatives;
+    fmi2DoStepTYPE *DoStep;
+    fmi2CancelStepTYPE *CancelStep;
+    fmi2GetStatusTYPE *GetStatus;
+    fmi2GetRealStatusTYPE *GetRealStatus;
+    fmi2GetIntegerStatusTYPE *GetIntegerStatus;
+    fmi2GetBooleanStatusTYPE *GetBooleanStatus;
+    fmi2GetStringStatusTYPE *GetStringStatus;
+} Inner;
+
+typedef struct {
+    fmi2Component inner;
+    fmi2CallbackFunctions host;   /* the host's callbacks */
+    fmi2CallbackFunctions own;    /* passed to the inner library: our logger */
+    char *name;
+    int logging_on;
+    size_t n_categories;
+    char **categories;
+    int worst;                    /* worst status logged during the current call */
+    int dead;                     /* the inner library returned fmi2Fatal */
+} Shim;
+
+static Inner inner;
+static int inner_ok;
+static char inner_error[MESSAGE_MAX + 256];
+static pthread_once_t inner_once = PTHREAD_ONCE_INIT;
+static __thread Shim *current;
+
+#define LOAD(field, symbol)                                                          \
+    if (!(inner.field = (symbol##TYPE *)dlsym(inner.handle, #symbol))) {             \
+        snprintf(inner_error, sizeof inner_error, "%s: missing %s", path, #symbol); \
+        return;                                                                      \
+    }
+
+static void load_inner(void) {
+    Dl_info info;
+    char path[MESSAGE_MAX / 2];
+    if (!dladdr((void *)&load_inner, &info) || !info.dli_fname) {
+        snprintf(inner_error, sizeof inner_error, "cannot locate the FMU binary");
+        return;
+    }
+    snprintf(path, sizeof path, "%s", info.dli_fname);
+    char *slash = strrchr(path, '/');
+    size_t dir = slash ? (size_t)(slash - path + 1) : 0;
+    snprintf(path + dir, sizeof path - dir, "%s", INNER_LIBRARY);
+    inner.handle = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+    if (!inner.handle) {
+        snprintf(inner_error, sizeof inner_error, "cannot load %s: %s", path, dlerror());
+        return;
+    }
+    LOAD(Instantiate, fmi2Instantiate)
+    LOAD(FreeInstance, fmi2FreeInstance)
+    LOAD(SetupExperiment, fmi2SetupExperiment)
+    LOAD(EnterInitializationMode, fmi2EnterInitializationMode)
+    LOAD(ExitInitializationMode, fmi2ExitInitializationMode)
+    LOAD(Terminate, fmi2Terminate)
+    LOAD(Reset, fmi2Reset)
+    LOAD(GetReal, fmi2GetReal)
+    LOAD(GetInteger, fmi2GetInteger)
+    LOAD(GetBoolean, fmi2GetBoolean)
+    LOAD(GetString, fmi2GetString)
+    LOAD(SetReal, fmi2SetReal)
+    LOAD(SetInteger, fmi2SetInteger)
+    LOAD(SetBoolean, fmi2SetBoolean)
+    LOAD(SetString, fmi2SetString)
+    LOAD(GetFMUstate, fmi2GetFMUstate)
+    LOAD(SetFMUstate, fmi2SetFMUstate)
+    LOAD(FreeFMUstate, fmi2FreeFMUstate)
+    LOAD(SerializedFMUstateSize, fmi2SerializedFMUstateSize)
+    LOAD(SerializeFMUstate, fmi2SerializeFMUstate)
+    LOAD(DeSerializeFMUstate, fmi2DeSerializeFMUstate)
+    LOAD(GetDirectionalDerivative, fmi2GetDirectionalDerivative)
+    LOAD(SetRealInputDerivatives, fmi2SetRealInputDerivatives)
+    LOAD(GetRealOutputDerivatives, fmi2GetRealOutputDerivatives)
+    LOAD(DoStep, fmi2DoStep)
+    LOAD(CancelStep, fmi2CancelStep)
+    LOAD(GetStatus, fmi2GetStatus)
+    LOAD(GetRealStatus, fmi2GetRealStatus)
+    LOAD(GetIntegerStatus, fmi2GetIntegerStatus)
+    LOAD(GetBooleanStatus, fmi2GetBooleanStatus)
+    LOAD(GetStringStatus, fmi2GetStringStatus)
+    inner_ok = 1;
+}
+
+__attribute__((destructor)) static void unload_inner(void) {
+    if (inner.handle) dlclose(inner.handle);
+}
+
+static int category_enabled(const Shim *s, const char *category) {
+    if (!s->logging_on) return 0;
+    if (s->n_categories == 0) return 1;
+    for (size_t i = 0; i < s->n_categories; ++i)
+        if (category && strcmp(s->categories[i], category) == 0) return 1;
+    return 0;
+}
+
+static void shim_log(Shim *s, fmi2Status status, const char *category, const char *text) {
+    if (status > s->worst) s->worst = status;
+    if (s->host.logger && (status >= fmi2Warning || category_enabled(s, category)))
+        s->host.logger(s->host.componentEnvironment, s->name, status, category ? category : "", "%s", text);
+}
+
+/* The logger the inner library calls (message is a printf format, as in FMI). */
+static void inner_logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status,
+                         fmi2String category, fmi2String message, ...) {
+    char text[MESSAGE_MAX];
+    va_list args;
+    (void)env;
+    (void)name;
+    va_start(args, message);
+    vsnprintf(text, sizeof text, message ? message : "", args);
+    va_end(args);
+    if (current) shim_log(current, status, category, text);
+}
+
+/* Every forwarded call: refuse dead instances, collect logged statuses, combine. */
+#define CALL(c, expr)                                                                          \
+    do {                                                                                       \
+        Shim *s_ = (Shim *)(c);                                                                \
+        if (!s_) return fmi2Error;                                                             \
+        if (s_->dead) {                                                                        \
+            Shim *p_ = current;                                                                \
+            current = s_;                                                                      \
+            shim_log(s_, fmi2Error, "logStatusError",                                          \
+                     "instance unusable after an earlier fmi2Fatal; only fmi2FreeInstance is allowed"); \
+            current = p_;                                                                      \
+            return fmi2Error;                                                                  \
+        }                                                                                      \
+        Shim *prev_ = current;                                                                 \
+        current = s_;                                                                          \
+        s_->worst = fmi2OK;                                                                    \
+        fmi2Status st_ = (expr);                                                               \
+        if (s_->worst > (int)st_ && s_->worst <= fmi2Error) st_ = (fmi2Status)s_->worst;       \
+        if (st_ == fmi2Fatal) s_->dead = 1;                                                    \
+        current = prev_;                                                                       \
+        return st_;                                                                            \
+    } while (0)
+
+#define INNER(c) (((Shim *)(c))->inner)
+
+const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
+
+const char *fmi2GetVersion(void) { return fmi2Version; }
+
+fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
+                              fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
+                              fmi2Boolean visible, fmi2Boolean loggingOn) {
+    if (!functions || !functions->logger) return NULL;
+    pthread_once(&inner_once, load_inner);
+    if (!inner_ok) {
+        functions->logger(functions->componentEnvironment, instanceName, fmi2Fatal, "logStatusFatal", "%s",
+                          inner_error);
+        return NULL;
+    }
+    Shim *s = calloc(1, sizeof *s);
+    if (!s) return NULL;
+    s->host = *functions;
+    s->own = *functions;
+    s->own.logger = inner_logger;
+    s->name = strdup(instanceName ? instanceName : "");
+    s->logging_on = loggingOn == fmi2True;
+    Shim *prev = current;
+    current = s;
+    s->inner = inner.Instantiate(instanceName, fmuType, fmuGUID, fmuResourceLocation, &s->own, visible, fmi2True);
+    current = prev;
+    if (!s->inner) {
+        free(s->name);
+        free(s);
+        return NULL;
+    }
+    return s;
+}
+
+static void free_categories(Shim *s) {
+    for (size_t i = 0; i < s->n_categories; ++i) free(s->categories[i]);
+    free(s->categories);
+    s->categories = NULL;
+    s->n_categories = 0;
+}
+
+void fmi2FreeInstance(fmi2Component c) {
+    Shim *s = (Shim *)c;
+    if (!s) return;
+    if (!s->dead) {
+        Shim *prev = current;
+        current = s;
+        inner.FreeInstance(s->inner);
+        current = prev;
+    }
+    free_categories(s);
+    free(s->name);
+    free(s);
+}
+
+fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
+                               const fmi2String categories[]) {
+    Shim *s = (Shim *)c;
+    if (!s) return fmi2Error;
+    free_categories(s);
+    s->logging_on = loggingOn == fmi2True;
+    if (nCategories && categories) {
+        s->categories = calloc(nCategories, sizeof *s->categories);
+        if (!s->categories) return fmi2Error;
+        for (size_t i = 0; i < nCategories; ++i) s->categories[i] = strdup(categories[i] ? categories[i] : "");
+        s->n_categories = nCategories;
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
+                               fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime) {
+    CALL(c, inner.SetupExperiment(INNER(c), toleranceDefined, tolerance, startTime, stopTimeDefined, stopTime));
+}
+
+fmi2Status fmi2EnterInitializationMode(fmi2Component c) { CALL(c, inner.EnterInitializationMode(INNER(c))); }
+
+fmi2Status fmi2ExitInitializationMode(fmi2Component c) { CALL(c, inner.ExitInitializationMode(INNER(c))); }
+
+fmi2Status fmi2Terminate(fmi2Component c) { CALL(c, inner.Terminate(INNER(c))); }
+
+fmi2Status fmi2Reset(fmi2Component c) { CALL(c, inner.Reset(INNER(c))); }
+
+fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[]) {
+    CALL(c, inner.GetReal(INNER(c), vr, nvr, value));
+}
+
+fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Integer value[]) {
+    CALL(c, inner.GetInteger(INNER(c), vr, nvr, value));
+}
+
+fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[]) {
+    CALL(c, inner.GetBoolean(INNER(c), vr, nvr, value));
+}
+
+fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2String value[]) {
+    CALL(c, inner.GetString(INNER(c), vr, nvr, value));
+}
+
+fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[]) {
+    CALL(c, inner.SetReal(INNER(c), vr, nvr, value));
+}
+
+fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer value[]) {
+    CALL(c, inner.SetInteger(INNER(c), vr, nvr, value));
+}
+
+fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Boolean value[]) {
+    CALL(c, inner.SetBoolean(INNER(c), vr, nvr, value));
+}
+
+fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2String value[]) {
+    CALL(c, inner.SetString(INNER(c), vr, nvr, value));
+}
+
+fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) { CALL(c, inner.GetFMUstate(INNER(c), state)); }
+
+fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) { CALL(c, inner.SetFMUstate(INNER(c), state)); }
+
+fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) { CALL(c, inner.FreeFMUstate(INNER(c), state)); }
+
+fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_t *size) {
+    CALL(c, inner.SerializedFMUstateSize(INNER(c), state, size));
+}
+
+fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi2Byte bytes[], size_t size) {
+    CALL(c, inner.SerializeFMUstate(INNER(c), state, bytes, size));
+}
+
+fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size_t size, fmi2FMUstate *state) {
+    CALL(c, inner.DeSerializeFMUstate(INNER(c), bytes, size, state));
+}
+
+fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[], size_t nUnknown,
+                                        const fmi2ValueReference vKnown_ref[], size_t nKnown,
+                                        const fmi2Real dvKnown[], fmi2Real dvUnknown[]) {
+    CALL(c, inner.GetDirectionalDerivative(INNER(c), vUnknown_ref, nUnknown, vKnown_ref, nKnown, dvKnown, dvUnknown));
+}
+
+fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                       const fmi2Integer order[], const fmi2Real value[]) {
+    CALL(c, inner.SetRealInputDerivatives(INNER(c), vr, nvr, order, value));
+}
+
+fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                        const fmi2Integer order[], fmi2Real value[]) {
+    CALL(c, inner.GetRealOutputDerivatives(INNER(c), vr, nvr, order, value));
+}
+
+fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
+                      fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
+    CALL(c, inner.DoStep(INNER(c), currentCommunicationPoint, communicationStepSize,
+                         noSetFMUStatePriorToCurrentPoint));
+}
+
+fmi2Status fmi2CancelStep(fmi2Component c) { CALL(c, inner.CancelStep(INNER(c))); }
+
+fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value) {
+    CALL(c, inner.GetStatus(INNER(c), s, value));
+}
+
+fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
+    CALL(c, inner.GetRealStatus(INNER(c), s, value));
+}
+
+fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value) {
+    CALL(c, inner.GetIntegerStatus(INNER(c), s, value));
+}
+
+fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
+    CALL(c, inner.GetBooleanStatus(INNER(c), s, value));
+}
+
+fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value) {
+    CALL(c, inner.GetStringStatus(INNER(c), s, value));
+}
