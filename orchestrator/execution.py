@@ -21,7 +21,9 @@ import numpy as np
 
 from .algorithms import BoundInput, InputPlan, make_algorithm
 from .errors import ConfigError, FmiCallError, FmuLoadError
+from .interrupts import InterruptLatch, LatchedInterrupt
 from .observers import Observer, PeakObserver
+from .retry import RetryingStep
 from .slave import FmuModel, SlaveAdapter
 from .system import MAX_DER_ORDER, System, der_name
 
@@ -31,6 +33,10 @@ INIT_PASSES = 8
 _REFUSED = re.compile(r"(?:^|: )([A-Za-z_][\w.(),]*) = ")
 _TYPES = {"Real": ((int, float), "a number"), "Integer": ((int,), "an integer"),
           "Boolean": ((bool,), "true or false"), "String": ((str,), "a string")}
+
+
+def _a(word: str) -> str:
+    return f"an {word}" if word[:1] in "aeiou" else f"a {word}"
 
 
 def check_value_type(var, value: object, key: str) -> None:
@@ -47,6 +53,18 @@ class SimulationFailed(RuntimeError):
         self.error = error
         self.result = result
         super().__init__(str(error))
+
+
+class NonFiniteOutput(FmiCallError):
+    """An instance returned fmi2OK but a NaN or infinite output (status reported as fmi2Error)."""
+
+    def __init__(self, instance: str, variable: str, value: float, t: float) -> None:
+        message = f"output {variable} = {value} after the step from t = {t:.6g} s is not finite"
+        super().__init__(instance, "fmi2GetReal", 3, t, [message])
+        self.variable = variable
+
+    def __str__(self) -> str:
+        return f"{self.instance}: {self.log[-1]}"
 
 
 class SimulationInterrupted(KeyboardInterrupt):
@@ -71,6 +89,7 @@ class RunResult:
     status: str = "ok"
     error: dict | None = None
     peaks: dict[str, float] = field(default_factory=dict)
+    retried_steps: int = 0  # (sub)steps retried after an fmi2Discard, see orchestrator.retry
 
 
 class Simulation:
@@ -107,7 +126,7 @@ class Simulation:
         except FmuLoadError as e:
             raise ConfigError(key, str(e)) from None
         if v.causality != causality:
-            raise ConfigError(key, f"{inst}.{var} is a {v.causality}, expected an {causality}")
+            raise ConfigError(key, f"{inst}.{var} is {_a(v.causality)}, expected {_a(causality)}")
         if v.type != "Real":
             raise ConfigError(key, f"{inst}.{var} is {v.type}; only Real signals can be connected")
         return v
@@ -192,7 +211,7 @@ class Simulation:
                 except FmuLoadError as e:
                     raise ConfigError(key, str(e)) from None
                 if v.causality != "parameter":
-                    raise ConfigError(key, f"{pname} is a {v.causality}, not a parameter")
+                    raise ConfigError(key, f"{pname} is {_a(v.causality)}, not a parameter")
                 check_value_type(v, value, key)
                 values[pname] = value
             for iname, value in sys_.shared_inputs.items():
@@ -296,10 +315,18 @@ class Simulation:
         :class:`RunResult` so far, and the observers have been finished with
         the last completed macro step as their end point.
         """
+        with InterruptLatch() as latch:
+            return self._run(list(observers), progress, progress_every, latch)
+
+    def _run(self, observers: list[Observer], progress: Callable[[int, int], None] | None, progress_every: int,
+             latch: InterruptLatch) -> RunResult:
         sys_ = self.system
-        observers = list(observers)
         algorithm = make_algorithm(sys_.algorithm)
         algorithm.prepare([self.plans[n] for n in sys_.execution_order()], self.signals, self.prev)
+        step = algorithm.step
+        if sys_.retries:
+            step = self._retrying = RetryingStep(algorithm, list(self.slaves.values()), self.signals, self.prev,
+                                                 sys_.retries)
         self.initialize()
         names = self.recorded_names()
         indices = np.array([self.index[n] for n in names], dtype=np.intp)
@@ -311,6 +338,7 @@ class Simulation:
         for obs in observers:
             obs.observe(0, t0, self.signals)
         manipulated = self._manipulated
+        outputs = self.signals[:self._n_outputs]
         every = progress_every or max(1, steps // 100)
         wall0 = time.perf_counter()
         done = 0  # macro steps completed and observed
@@ -321,22 +349,32 @@ class Simulation:
                     value = m.value(t)
                     if value is not None:
                         self.signals[idx] = value
-                algorithm.step(t, h)
+                step(t, h)
+                if not np.isfinite(outputs).all():
+                    raise self._non_finite(t)
                 for obs in observers:
                     obs.observe(n + 1, t0 + (n + 1) * h, self.signals)
                 done = n + 1
                 if progress is not None and done % every == 0:
                     progress(done, steps)
+                latch.check()
         except FmiCallError as e:
             # Raised inside algorithm.step, after it copied the consistent values at t_n to ``prev``
             # (mid-step, ``signals`` mixes t_n and t_n+1 values): that is the end point.
+            t = t0 + done * h  # the step that failed started here (fmi2SetReal/GetReal do not know it)
+            if not isinstance(e, NonFiniteOutput) and not np.isfinite(outputs).all():
+                e = self._non_finite(t)  # the cause: an earlier instance's non-finite output
+            elif e.time != t:
+                e = FmiCallError(e.instance, e.function, e.status, t, e.log)
             result = self._stop(observers, done, wall0, "failed",
                                 {"instance": e.instance, "function": e.function, "status": e.status_name,
                                  "time_s": e.time, "message": str(e)}, self.prev)
             raise SimulationFailed(e, result) from None
-        except KeyboardInterrupt:
-            # Could be anywhere in the loop: keep exactly what the observers recorded.
-            result = self._stop(observers, done, wall0, "interrupted", {"message": "interrupted"}, None)
+        except KeyboardInterrupt as e:
+            # A latched signal is raised after step ``done`` completed: ``signals`` are consistent. Any
+            # other KeyboardInterrupt could come from anywhere: keep exactly what the observers recorded.
+            end = self.signals if isinstance(e, LatchedInterrupt) else None
+            result = self._stop(observers, done, wall0, "interrupted", {"message": f"interrupted ({e})"}, end)
             raise SimulationInterrupted(result) from None
         except BaseException:
             self._stop(observers, done, wall0, "failed", None, None)
@@ -344,7 +382,18 @@ class Simulation:
         wall = time.perf_counter() - wall0
         self._finish(observers, steps, t0 + steps * h, self.signals, ok=True)
         return RunResult(steps, steps, h, sys_.algorithm, self.setup_time_s, wall, t0 + steps * h,
-                         peaks=self._peaks(observers))
+                         peaks=self._peaks(observers), retried_steps=self._retried())
+
+    def _retried(self) -> int:
+        retrying = getattr(self, "_retrying", None)
+        return retrying.retried if retrying is not None else 0
+
+    def _non_finite(self, t: float) -> NonFiniteOutput:
+        """The error for the first non-finite output: which instance, which variable, when."""
+        k = int(np.flatnonzero(~np.isfinite(self.signals[:self._n_outputs]))[0])
+        name = next(n for n, i in self.index.items() if i == k)
+        inst, var = name.split(".", 1)
+        return NonFiniteOutput(inst, var, float(self.signals[k]), t)
 
     def _stop(self, observers: list[Observer], done: int, wall0: float, status: str,
               error: dict | None, end_signals: np.ndarray | None) -> RunResult:
@@ -354,7 +403,7 @@ class Simulation:
         t_end = sys_.start + done * sys_.step
         self._finish(observers, done, t_end, end_signals, ok=False)
         return RunResult(done, sys_.steps, sys_.step, sys_.algorithm, self.setup_time_s, wall, t_end, status,
-                         error, self._peaks(observers))
+                         error, self._peaks(observers), self._retried())
 
     def _finish(self, observers: list[Observer], n: int, t: float, signals: np.ndarray | None, ok: bool) -> None:
         for obs in observers:

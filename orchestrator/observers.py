@@ -10,13 +10,32 @@ signals at every macro step, undecimated.
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import os
+import signal
 from pathlib import Path
 
 import numpy as np
 
 BLOCK_ROWS = 2048
+#: Rows formatted and written at a time.
+WRITE_ROWS = 256
+_DEFERRED = {signal.SIGINT, signal.SIGTERM}
+
+
+@contextlib.contextmanager
+def signals_deferred():
+    """Hold SIGINT/SIGTERM back (this thread) for a short critical section; they arrive after it."""
+    mask = getattr(signal, "pthread_sigmask", None)
+    if mask is None:
+        yield
+        return
+    old = mask(signal.SIG_BLOCK, _DEFERRED)
+    try:
+        yield
+    finally:
+        mask(signal.SIG_SETMASK, old)
 
 
 class Observer:
@@ -75,10 +94,21 @@ class CsvRecorder(_Decimated):
         super().start(names, indices, decimation)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._fh = open(self.part, "w", newline="")  # noqa: SIM115 - closed in finish()
+        self._row_format = ",".join(["%.17g"] * (len(indices) + 1)) + "\n"  # as np.savetxt(fmt="%.17g")
+        self._written = 0  # rows of the current block already in the file
         csv.writer(self._fh, quoting=csv.QUOTE_ALL).writerow(["time", *names])
 
     def _flush(self) -> None:
-        np.savetxt(self._fh, self._block[:self._rows], delimiter=",", fmt="%.17g")
+        """Write the pending rows in chunks. Each chunk's write and its bookkeeping happen with
+        SIGINT/SIGTERM held back, so an interrupt never writes a row twice nor loses one."""
+        fmt, rows = self._row_format, self._block[:self._rows]
+        while self._written < self._rows:
+            chunk = rows[self._written:self._written + WRITE_ROWS].tolist()
+            text = "".join([fmt % tuple(row) for row in chunk])
+            with signals_deferred():
+                self._fh.write(text)
+                self._written += len(chunk)
+        self._rows = self._written = 0
 
     def finish(self, ok: bool) -> None:
         self._flush()

@@ -53,6 +53,34 @@ def _dispatch(env, instance, status, category, message) -> None:
 _DISPATCH = fmi2CallbackLoggerTYPE(_dispatch)
 
 
+def fmi2_callbacks(log: list[str]) -> tuple[fmi2CallbackFunctions, int]:
+    """Callbacks for fmi2Instantiate whose logger appends to ``log``; returns (callbacks, key).
+
+    fmpy's logger proxy (it formats the printf-style message) calls the logger it
+    was given last, for every FMU of the process, so there is one logger,
+    :func:`_dispatch`, and each instance's componentEnvironment is the key of its
+    log. Call :func:`forget_log` with the key after fmi2FreeInstance.
+    """
+    from fmpy import calloc, free
+    from fmpy.logging import addLoggerProxy
+
+    key = next(_LOG_KEYS)
+    _LOGS[key] = log
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = _DISPATCH
+    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    callbacks.stepFinished = fmi2StepFinishedTYPE()
+    callbacks.componentEnvironment = ctypes.c_void_p(key)
+    addLoggerProxy(ctypes.byref(callbacks))
+    return callbacks, key
+
+
+def forget_log(key: int) -> None:
+    """Stop routing messages to the log registered under ``key``."""
+    _LOGS.pop(key, None)
+
+
 @dataclass(frozen=True)
 class Variable:
     """A model variable: name, value reference, type, causality, variability, start, unit."""
@@ -119,16 +147,26 @@ class FmuModel:
         return [v.name for v in sorted(self.variables.values(), key=lambda v: v.vr) if v.causality == causality]
 
     def close(self) -> None:
-        """Remove the extracted files, and the resources path pythonfmu put on ``sys.path``.
+        """Remove the extracted files, and what a pythonfmu FMU left in the host's interpreter.
 
-        A pythonfmu FMU runs in the host's interpreter and prepends its
-        resources directory to ``sys.path`` at every fmi2Instantiate; without
-        this, every loaded FMU would leave entries (of a deleted directory) behind.
+        A pythonfmu FMU runs in the host's interpreter: it prepends its resources
+        directory to ``sys.path`` at every fmi2Instantiate and imports its slave
+        module and its bundled copy of pythonfmu from there. Without this, every
+        loaded FMU would leave ``sys.path`` entries of a deleted directory behind,
+        and the FMU's pythonfmu copy (which has no binaries) would shadow the
+        installed one for the rest of the process. The bogie FMUs' own modules
+        have content-hashed names and no lazy imports, so they stay loaded and
+        are reused by later instances (an FMU built from other sources has other
+        names).
         """
-        resources = str(Path(self._dir) / "resources")
+        root = self._dir.rstrip("/") + "/"
+        resources = root + "resources"
         sys.path[:] = [p for p in sys.path if p.rstrip("/") != resources]
-        for key in [k for k in sys.path_importer_cache if k.startswith(self._dir)]:
+        for key in [k for k in sys.path_importer_cache if k.startswith(root)]:
             del sys.path_importer_cache[key]
+        for name in [n for n, m in sys.modules.items() if (n == "pythonfmu" or n.startswith("pythonfmu."))
+                     and (getattr(m, "__file__", None) or "").startswith(root)]:
+            del sys.modules[name]
         shutil.rmtree(self._dir, ignore_errors=True)
 
 
@@ -139,11 +177,9 @@ class SlaveAdapter:
         self.model = model
         self.name = name
         self.log: list[str] = []
-        self._log_key = next(_LOG_KEYS)
-        _LOGS[self._log_key] = self.log
         self._fmu = FMU2Slave(guid=model.description.guid, unzipDirectory=model.directory,
                               modelIdentifier=model.identifier, instanceName=name)
-        self._callbacks = self._make_callbacks()
+        self._callbacks, self._log_key = fmi2_callbacks(self.log)
         self._raw = self._fmu._functions
         self._component = None
         self._in_refs = (ctypes.c_uint * 0)()
@@ -151,22 +187,6 @@ class SlaveAdapter:
         self._in_buf: np.ndarray = np.zeros(0)
         self._out_buf: np.ndarray = np.zeros(0)
         self.time = 0.0
-
-    # -- logging -----------------------------------------------------------------------
-    def _make_callbacks(self) -> fmi2CallbackFunctions:
-        from fmpy import calloc, free
-        from fmpy.logging import addLoggerProxy
-
-        callbacks = fmi2CallbackFunctions()
-        callbacks.logger = _DISPATCH
-        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        callbacks.stepFinished = fmi2StepFinishedTYPE()
-        callbacks.componentEnvironment = ctypes.c_void_p(self._log_key)
-        # fmpy's proxy formats the printf-style message and calls the logger it was given
-        # last, for every FMU of the process; that is always _DISPATCH here.
-        addLoggerProxy(ctypes.byref(callbacks))
-        return callbacks
 
     def _fail(self, function: str, status: int) -> FmiCallError:
         return FmiCallError(self.name, function, status, self.time, self.log)
@@ -212,7 +232,7 @@ class SlaveAdapter:
         if self._component is not None:
             self._fmu.freeInstance()
             self._component = None
-        _LOGS.pop(self._log_key, None)
+        forget_log(self._log_key)
 
     # -- values --------------------------------------------------------------------------
     def set_values(self, values: dict[str, float | int | bool | str]) -> None:

@@ -77,6 +77,7 @@ class System:
     algorithm: str = "gauss-seidel"
     order: list[str] = field(default_factory=list)
     output_interval: float | None = None
+    retries: int = 0  # levels of half-step retries after fmi2Discard (orchestrator.retry)
     record: list[str] = field(default_factory=lambda: ["*"])
     manipulators: list[Manipulator] = field(default_factory=list)
     shared_parameters: dict[str, Any] = field(default_factory=dict)  # to every instance that has them
@@ -138,7 +139,7 @@ class System:
 
 _TOP_KEYS = ("name", "description", "simulation", "output", "fmus", "parameters", "inputs", "instances",
              "connections", "manipulators")
-_SIM_KEYS = ("start", "stop", "step", "algorithm", "order")
+_SIM_KEYS = ("start", "stop", "step", "algorithm", "order", "retries")
 
 
 def _split(ref: Any, key: str) -> tuple[str, str]:
@@ -146,6 +147,14 @@ def _split(ref: Any, key: str) -> tuple[str, str]:
         raise ConfigError(key, f"expected \"<instance>.<variable>\", got {ref!r}")
     inst, var = ref.split(".", 1)
     return inst, var
+
+
+def _retries(value: Any) -> int:
+    from .retry import MAX_RETRIES
+
+    if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= MAX_RETRIES:
+        raise ConfigError("simulation.retries", f"expected an integer from 0 to {MAX_RETRIES}, got {value!r}")
+    return value
 
 
 def resolve_fmu(ref: str, base: Path, aliases: dict[str, str], fmu_dir: Path | None) -> Path:
@@ -223,6 +232,7 @@ def system_from_dict(data: dict[str, Any], base: Path, fmu_dir: Path | None = No
         start=C.number(sim, "start", "simulation", 0.0, nonneg=True),
         algorithm=C.string(sim, "algorithm", "simulation", "gauss-seidel", ALGORITHMS),
         order=C.string_list(sim, "order", "simulation", []),
+        retries=_retries(sim.get("retries", 0)),
         output_interval=C.number(out, "interval", "output", positive=True) if "interval" in out else None,
         record=C.string_list(out, "variables", "output", ["*"]),
         manipulators=manipulators,

@@ -52,6 +52,7 @@ def summarize(sim: Simulation, result: RunResult, scenario: Scenario) -> dict[st
         "wall_time_s": result.wall_time_s,
         "setup_time_s": result.setup_time_s,
         "macro_steps": result.steps_done,
+        "retried_steps": result.retried_steps,
         "step_s": result.step,
         "stop_time_s": scenario.system.stop,
         "algorithm": result.algorithm,

@@ -105,6 +105,12 @@ def build_slave_source(name: str, source: str, out_dir: Path) -> Path:
 def _build(model: str, source: str, stem: str, tag: str, out_dir: Path, docs: Path | None) -> Path:
     from pythonfmu.builder import FmuBuilder
 
+    if not FmuBuilder.has_binary():
+        import pythonfmu
+
+        raise BuildError(f"pythonfmu was imported from {Path(pythonfmu.__file__).parent}, which has no binaries "
+                         "(an FMU's bundled copy, while that FMU is loaded); build in a fresh process")
+
     names = {v: f"_{v.replace('_', '')}_{tag}" for v in _VENDORED}
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)

@@ -393,6 +393,8 @@ class UnitSlave(Fmi2Slave):
                 self._unit = self.build_unit()
                 self._built_from = key
             self._unit.load_state(state["unit"])
+        else:  # saved before the unit was built: drop the one that may have advanced since
+            self._unit, self._built_from = None, None
 
     # -- model description ---------------------------------------------------------------------
     def to_xml(self, model_options: dict[str, str] | None = None) -> ET.Element:
