@@ -43,6 +43,19 @@ OPTIONS = {
 }
 
 
+#: The FMU's slave script. pythonfmu 0.7 (findClass) executes it again at every fmi2Instantiate with
+#: the module's globals, keeps every class it defines alive (a leaked MRO list) and then releases a
+#: reference to the globals that it never took (docs/reliability.md). So the class lives in the vendored
+#: package and is only imported here, and each execution takes back the reference findClass drops.
+SLAVE_SCRIPT = """\
+import sys
+
+from {package}.{module} import {cls}  # noqa: F401 - the slave class
+
+sys.modules[__name__].__dict__.setdefault("_findclass_refs", []).append(globals())
+"""
+
+
 @dataclass(frozen=True)
 class BuildError(RuntimeError):
     """An FMU could not be built."""
@@ -67,9 +80,9 @@ def _sources(directory: Path) -> list[Path]:
 
 def source_hash(model: str) -> str:
     """Hash (10 hex digits) of everything that goes into the FMU ``model``."""
-    pkg, script = FMUS[model]
+    pkg, _ = FMUS[model]
     digest = hashlib.sha256()
-    for path in [package_dir(pkg) / script, *(p for v in _VENDORED for p in _sources(package_dir(v))), SOURCE]:
+    for path in [*(p for v in (pkg, *_VENDORED) for p in _sources(package_dir(v))), SOURCE]:
         digest.update(path.name.encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()[:10]
@@ -87,8 +100,9 @@ def build_fmu(model: str, out_dir: Path) -> Path:
         raise BuildError(f"unknown FMU {model!r}; expected one of {', '.join(FMUS)}")
     pkg, script = FMUS[model]
     docs = package_dir(pkg) / "doc"
-    return _build(model, (package_dir(pkg) / script).read_text(), Path(script).stem, source_hash(model), out_dir,
-                  docs if docs.is_dir() else None)
+    source = SLAVE_SCRIPT.format(package=pkg, module=Path(script).stem, cls=model)
+    return _build(model, source, Path(script).stem, source_hash(model), out_dir, docs if docs.is_dir() else None,
+                  (pkg, *_VENDORED))
 
 
 def build_slave_source(name: str, source: str, out_dir: Path) -> Path:
@@ -102,7 +116,8 @@ def build_slave_source(name: str, source: str, out_dir: Path) -> Path:
     return _build(name, source, name.lower(), digest.hexdigest()[:10], out_dir, None)
 
 
-def _build(model: str, source: str, stem: str, tag: str, out_dir: Path, docs: Path | None) -> Path:
+def _build(model: str, source: str, stem: str, tag: str, out_dir: Path, docs: Path | None,
+           packages: tuple[str, ...] = _VENDORED) -> Path:
     from pythonfmu.builder import FmuBuilder
 
     if not FmuBuilder.has_binary():
@@ -111,7 +126,7 @@ def _build(model: str, source: str, stem: str, tag: str, out_dir: Path, docs: Pa
         raise BuildError(f"pythonfmu was imported from {Path(pythonfmu.__file__).parent}, which has no binaries "
                          "(an FMU's bundled copy, while that FMU is loaded); build in a fresh process")
 
-    names = {v: f"_{v.replace('_', '')}_{tag}" for v in _VENDORED}
+    names = {v: f"_{v.replace('_', '')}_{tag}" for v in packages}
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="bogie_fmu_") as tmp:

@@ -38,7 +38,7 @@ from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
 from bogie_core.errors import ParameterError
-from bogie_core.limits import state_violation
+from bogie_core.limits import body_violation
 
 from .unit_definitions import unit_definitions_xml
 
@@ -114,6 +114,8 @@ class UnitSlave(Fmi2Slave):
         self._start_time = 0.0
         self._real_vrs: set[int] = set()
         self._checked_reads: list[int] = []
+        self._checked_writes: list[int] = []
+        self._out_index: dict[str, int] = {}
         resources = kwargs.get("resources")
         marker = Path(resources) / SHIM_MARKER if resources else None
         self._status_via_log = bool(marker and marker.is_file()
@@ -183,6 +185,7 @@ class UnitSlave(Fmi2Slave):
                        initial=Fmi2Initial.calculated, description=doc, getter=lambda vr=vr: self._r[vr])
             self._register(var, _OUTPUT, unit)
         self._out = slice(first, len(self.vars))
+        self._out_index = {name: k for k, name in enumerate(names)}
 
     def value(self, name: str) -> Any:
         """Current value of a registered parameter."""
@@ -231,37 +234,49 @@ class UnitSlave(Fmi2Slave):
         self.log(text, Fmi2Status.error)
 
     # -- fast batched access -----------------------------------------------------------------
-    def _check_reals(self, vrs: list[int]) -> None:
-        if vrs == self._checked_reads:  # the master asks for the same list every step
-            return
+    # The three calls of every macro step catch inline (a decorator's frame costs ~0.6 us per call).
+    def get_real(self, vrs: list[int]) -> list[float]:
+        try:
+            if self._mode not in _READ_MODES:
+                self._check_readable(vrs)
+            if vrs != self._checked_reads:  # the master asks for the same list every step
+                self._check_types(vrs)
+                self._checked_reads = list(vrs)
+            if self._mode == INITIALIZATION:
+                self._refresh()
+            r = self._r
+            return [r[vr] for vr in vrs]
+        except Exception as e:
+            return self._refused("fmi2GetReal", e, [math.nan] * len(vrs))
+
+    def set_real(self, vrs: list[int], values: list[float]) -> None:
+        try:
+            if vrs != self._checked_writes:
+                self._check_types(vrs)
+                self._checked_writes = list(vrs)
+            r, kind = self._r, self._kind
+            fast = self._mode in _INPUT_MODES
+            for vr, x in zip(vrs, values):
+                if fast and kind[vr] == _INPUT and x - x == 0.0:
+                    r[vr] = x
+                elif self.vars[vr].setter is not None:
+                    self.vars[vr].setter(x)  # raises with the reason
+                else:
+                    self._check_settable(vr)
+        except Exception as e:
+            self._refused("fmi2SetReal", e, None)
+
+    def _check_types(self, vrs: list[int]) -> None:
         for vr in vrs:
             if vr not in self._real_vrs:
                 raise ValueError(f"value reference {vr} is not a Real variable")
-        self._checked_reads = list(vrs)
 
-    @fmi_call("fmi2GetReal", _values(math.nan))
-    def get_real(self, vrs: list[int]) -> list[float]:
-        if self._mode not in _READ_MODES:
-            self._check_readable(vrs)
-        self._check_reals(vrs)
-        if self._mode == INITIALIZATION:
-            self._refresh()
-        r = self._r
-        return [r[vr] for vr in vrs]
-
-    @fmi_call("fmi2SetReal")
-    def set_real(self, vrs: list[int], values: list[float]) -> None:
-        r, kind, real = self._r, self._kind, self._real_vrs
-        fast = self._mode in _INPUT_MODES
-        for vr, x in zip(vrs, values):
-            if vr not in real:
-                raise ValueError(f"value reference {vr} is not a Real variable")
-            if fast and kind[vr] == _INPUT and x - x == 0.0:
-                r[vr] = x
-            elif self.vars[vr].setter is not None:
-                self.vars[vr].setter(x)  # raises with the reason
-            else:
-                self._check_settable(vr)
+    def _refused(self, function: str, error: Exception, result: Any) -> Any:
+        """As :func:`fmi_call`, inline: log and return ``result`` with the shim, else re-raise."""
+        if not self._status_via_log:
+            raise error
+        self._refuse(function, error)
+        return result
 
     @fmi_call("fmi2GetInteger", _values(0))
     def get_integer(self, vrs: list[int]) -> list[int]:
@@ -299,6 +314,14 @@ class UnitSlave(Fmi2Slave):
                 raise RuntimeError(f"output {self.vars[vr].name} read in the {self._mode} state")
 
     # -- life cycle ---------------------------------------------------------------------------
+    def violation(self, out: list[float]) -> str | None:
+        """Why the outputs ``out`` (OUTPUTS order) show a state beyond :mod:`bogie_core.limits`, or None.
+
+        The unit's own body is the outputs ``y`` and ``psi``; subclasses add their own bounds.
+        """
+        index = self._out_index
+        return body_violation(out[index["y"]], out[index["psi"]])
+
     def build_unit(self) -> Any:  # pragma: no cover - abstract
         """The core unit for the current parameter values, with its initial state."""
         raise NotImplementedError
@@ -336,7 +359,7 @@ class UnitSlave(Fmi2Slave):
         if self._mode != INITIALIZATION:
             raise RuntimeError(f"called in the {self._mode} state")
         self._refresh()
-        violation = state_violation(self._unit)
+        violation = self.violation(self._r[self._out])
         if violation:
             raise ValueError(f"initial state out of bounds: {violation}")
         self._mode = STEPPING
@@ -347,27 +370,29 @@ class UnitSlave(Fmi2Slave):
             raise RuntimeError(f"called in the {self._mode} state")
         self._mode = TERMINATED
 
-    @fmi_call("fmi2DoStep", lambda self, *args: False)
     def do_step(self, current_time: float, step_size: float) -> bool:
-        if self._mode != STEPPING:
-            raise RuntimeError(f"called in the {self._mode} state")
-        if not (step_size > 0.0 and math.isfinite(step_size)):
-            raise ValueError(f"communication step size {step_size} must be positive and finite")
-        if not math.isfinite(current_time):
-            raise ValueError(f"communication point {current_time} must be finite")
         try:
-            out = self._unit.step(self._r[self._in], step_size)
-            violation = state_violation(self._unit)
-        except ParameterError:
-            raise  # a bad input (e.g. a speed below the minimum): fmi2Error
-        except (ArithmeticError, RuntimeError, ValueError) as e:
-            violation = str(e)
+            if self._mode != STEPPING:
+                raise RuntimeError(f"called in the {self._mode} state")
+            if not (step_size > 0.0 and math.isfinite(step_size)):
+                raise ValueError(f"communication step size {step_size} must be positive and finite")
+            if not math.isfinite(current_time):
+                raise ValueError(f"communication point {current_time} must be finite")
+            try:
+                out = self._unit.step(self._r[self._in], step_size).tolist()
+                violation = self.violation(out)
+            except ParameterError:
+                raise  # a bad input (e.g. a speed below the minimum): fmi2Error
+            except (ArithmeticError, RuntimeError, ValueError) as e:
+                violation = str(e)
+        except Exception as e:
+            return self._refused("fmi2DoStep", e, False)
         if violation:
             self._mode = STEP_FAILED
             self.log(f"fmi2DoStep: step from t = {current_time:.9g} s by {step_size:.9g} s discarded: "
                      f"{violation}".replace("%", "%%"), Fmi2Status.discard)
             return False
-        self._r[self._out] = out.tolist()
+        self._r[self._out] = out
         return True
 
     # -- FMU state ----------------------------------------------------------------------------------

@@ -7,6 +7,7 @@ port table and how to connect it.
 """
 
 from bogie_core import parameters, units
+from bogie_core.limits import derailment
 from bogie_core.track import Track, read_track_csv
 from bogie_fmu_base.slave import UnitSlave
 
@@ -49,4 +50,10 @@ class WheelRail(UnitSlave):
             raise parameters.ParameterError("track_file", path, f"a readable track CSV ({e})") from None
         unit = units.WheelsetUnit(p, self.value("x"), track)
         unit.initial_state(self.value("y0"), self.value("psi0"), self.value("vy0"), self.value("vpsi0"))
+        self._delta = p.delta
         return unit
+
+    def violation(self, out):
+        """Beyond the body bounds, or derailed (flange climbed: |y - y_track| > delta + flange height)."""
+        index = self._out_index
+        return super().violation(out) or derailment(out[index["y"]] - out[index["y_track"]], self._delta)

@@ -181,3 +181,19 @@ def test_bogie_fmu_without_its_port_set(fmu_copy, scenarios, tmp_path, capsys):
     code, err = run_with(fmu_copy, scenarios, tmp_path, capsys)
     assert_one_line_error(code, err, "instances.wheelset_front.fmu", "lacks the ports the bogie systems need")
     assert "no output 'F_creep'" in err
+
+
+@pytest.mark.parametrize("config, flags, key, fragment", [
+    ("[bogie]\nm_w = -1\n", [], "bogie.m_w", "m_w = -1.0: expected a value > 0 in kg"),
+    ("[bogie]\nk_pyy = 1\n", [], "bogie.k_pyy", "did you mean 'k_py'?"),
+    ("[drive]\nf_y = 0\n", [], "drive.f_y", "f_y = 0.0: expected a value > 0 in Hz"),
+    ("[drive_rear]\nxi_y = -0.1\n", [], "drive_rear.xi_y", "expected a value >= 0"),
+    ("", ["--fy", "-1"], "--fy", "f_y = -1.0: expected a value > 0 in Hz"),
+    ("", ["--xi", "nan"], "--xi", "expected a finite number"),
+    ("", ["--conicity", "-0.1"], "--conicity", "expected a value >= 0"),
+], ids=["mass", "unknown key", "frequency", "damping", "--fy", "--xi nan", "--conicity"])
+def test_stability_bad_input(config, flags, key, fragment, tmp_path, capsys):
+    args = ["stability", "--case", "flexible", *flags]
+    if config:
+        args += ["--config", str(write(tmp_path / "c.toml", config))]
+    assert_one_line_error(*run_cli(args, capsys), key, fragment)

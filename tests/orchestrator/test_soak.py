@@ -4,7 +4,7 @@ Each run loads the three FMUs (extracting them to a temporary directory),
 instantiates the five instances, runs 0.1 s and closes everything. After a
 warm-up run (imports, pythonfmu's first library), the open file descriptors,
 OS threads, temporary directories, mapped FMU libraries, live adapter objects,
-logger registrations and sys.path must all be back where they started. The
+classes, logger registrations and sys.path must all be back where they started. The
 recorder streams: its memory is one block of rows however long the run.
 """
 
@@ -40,6 +40,8 @@ def snapshot() -> dict:
         "mapped FMU libraries": len(mapped),
         "FMU models": sum(isinstance(o, FmuModel) for o in gc.get_objects()),
         "slave adapters": sum(isinstance(o, SlaveAdapter) for o in gc.get_objects()),
+        # pythonfmu 0.7 re-executes the slave script at every instantiation and leaks what it defines
+        "classes": sum(isinstance(o, type) for o in gc.get_objects()),
         "logger registrations": len(slave_module._LOGS),
         "sys.path": list(sys.path),
     }

@@ -3,14 +3,17 @@
 from __future__ import annotations
 
 import argparse
+from collections.abc import Callable
 from dataclasses import fields
 from typing import Any
 
-from orchestrator import config as C
+from orchestrator.errors import ConfigError
 
 from bogie_core.bogie import CASES, CONFIGURATIONS, Case, bogie_model
+from bogie_core.errors import ParameterError
 from bogie_core.multibody import Model
 from bogie_core.parameters import BogieParams, ModalDrive
+from orchestrator import config as C
 
 
 def add_model_arguments(p: argparse.ArgumentParser) -> None:
@@ -31,10 +34,19 @@ _BOGIE = [f.name for f in fields(BogieParams)]
 _DRIVE = [f.name for f in fields(ModalDrive)]
 
 
+def _keyed(build: Callable[[], Any], key: Callable[[str], str]) -> Any:
+    """``build()``, with a ParameterError turned into a ConfigError naming ``key(field)``."""
+    try:
+        return build()
+    except ParameterError as e:
+        raise ConfigError(key(e.field), str(e)) from None
+
+
 def _drive(table: dict[str, Any], where: str, base: ModalDrive) -> ModalDrive:
     C.check_keys(table, _DRIVE, where)
     values = {k: C.check_number(v, f"{where}.{k}") for k, v in table.items()}
-    return ModalDrive(**{**{k: getattr(base, k) for k in _DRIVE}, **values})
+    return _keyed(lambda: ModalDrive(**{**{k: getattr(base, k) for k in _DRIVE}, **values}),
+                  lambda f: f"{where}.{f}")
 
 
 def params_from_args(args: argparse.Namespace) -> tuple[BogieParams, ModalDrive, ModalDrive]:
@@ -52,14 +64,19 @@ def params_from_args(args: argparse.Namespace) -> tuple[BogieParams, ModalDrive,
             rear = _drive(C.table(data, "drive_rear", ""), "drive_rear", front)
     if args.conicity is not None:
         bogie["lambda_e"] = C.check_number(args.conicity, "--conicity", nonneg=True)
-    p = BogieParams(**bogie)
+    p = _keyed(lambda: BogieParams(**bogie), lambda f: "--conicity" if f == "lambda_e" and args.conicity is not None
+               else f"bogie.{f}")
+    flags = {"f_y": "--fy", "xi_y": "--xi"}
     if args.fy is not None or args.xi is not None:
-        front = ModalDrive(args.fy if args.fy is not None else front.f_y,
-                           args.xi if args.xi is not None else front.xi_y, front.m_d, front.I_d)
+        front = _keyed(lambda: ModalDrive(args.fy if args.fy is not None else front.f_y,
+                                          args.xi if args.xi is not None else front.xi_y, front.m_d, front.I_d),
+                       lambda f: flags.get(f, f"drive.{f}"))
     rear = rear or front
     if args.fy_rear is not None or args.xi_rear is not None:
-        rear = ModalDrive(args.fy_rear if args.fy_rear is not None else rear.f_y,
-                          args.xi_rear if args.xi_rear is not None else rear.xi_y, rear.m_d, rear.I_d)
+        rear = _keyed(lambda: ModalDrive(args.fy_rear if args.fy_rear is not None else rear.f_y,
+                                         args.xi_rear if args.xi_rear is not None else rear.xi_y, rear.m_d,
+                                         rear.I_d),
+                      lambda f: {"f_y": "--fy-rear", "xi_y": "--xi-rear"}.get(f, f"drive_rear.{f}"))
     return p, front, rear
 
 
