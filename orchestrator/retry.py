@@ -29,9 +29,16 @@ class RetryingStep:
         self.algorithm, self.slaves, self.signals, self.prev = algorithm, slaves, signals, prev
         self.depth = depth
         self.retried = 0
+        self._at_start = np.empty_like(signals)
 
     def __call__(self, t: float, h: float) -> None:
-        self._step(t, h, self.depth)
+        np.copyto(self._at_start, self.signals)
+        try:
+            self._step(t, h, self.depth)
+        except FmiCallError:
+            # the master ends the run at t with ``prev``: the values at t, not at a substep's start
+            np.copyto(self.prev, self._at_start)
+            raise
 
     def _step(self, t: float, h: float, depth: int) -> None:
         if depth == 0:

@@ -16,6 +16,8 @@ from collections.abc import Sequence
 from orchestrator.errors import FmiCallError
 from orchestrator.execution import SimulationFailed
 
+from bogie_fmu_base.build import BuildError
+
 from .commands import COMMANDS
 
 EXIT_FAILED, EXIT_USAGE = 1, 2
@@ -53,6 +55,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_FAILED
     except FmiCallError as e:
         print(f"bogie-cosim: error: {e}", file=sys.stderr)
+        return EXIT_FAILED
+    except BuildError as e:
+        print(f"bogie-cosim: build failed: {' '.join(str(e).split())}", file=sys.stderr)
         return EXIT_FAILED
     except (ValueError, OSError) as e:  # ConfigError, ParameterError, FmuLoadError are ValueErrors
         print(f"bogie-cosim: error: {e}", file=sys.stderr)

@@ -70,10 +70,7 @@ def fmi_call(function: str, on_error: Callable[..., Any] = lambda self, *args: N
             try:
                 return method(self, *args)
             except Exception as e:
-                if not self._status_via_log:
-                    raise
-                self._refuse(function, e)
-                return on_error(self, *args)
+                return self._refused(function, e, on_error(self, *args))
 
         return call
 
@@ -272,7 +269,7 @@ class UnitSlave(Fmi2Slave):
                 raise ValueError(f"value reference {vr} is not a Real variable")
 
     def _refused(self, function: str, error: Exception, result: Any) -> Any:
-        """As :func:`fmi_call`, inline: log and return ``result`` with the shim, else re-raise."""
+        """A refused FMI call: with the shim, log ``error`` (fmi2Error) and return ``result``; else re-raise."""
         if not self._status_via_log:
             raise error
         self._refuse(function, error)

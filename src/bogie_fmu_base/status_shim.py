@@ -50,7 +50,10 @@ def compile_shim(out: Path) -> Path:
         raise ShimError("building the FMUs needs a C compiler for the status shim (set CC)")
     cmd = [*cc.split(), "-std=c11", "-O2", "-fPIC", "-shared", "-Wall", f"-I{fmi_headers()}",
            "-o", str(out), str(SOURCE), "-ldl", "-pthread"]
-    done = subprocess.run(cmd, capture_output=True, text=True)
+    try:
+        done = subprocess.run(cmd, capture_output=True, text=True)
+    except OSError as e:
+        raise ShimError(f"cannot run the C compiler {cc!r} for the status shim ({e.strerror}); set CC") from None
     if done.returncode != 0:
         raise ShimError(f"compiling the status shim failed: {done.stderr.strip() or done.stdout.strip()}")
     return out

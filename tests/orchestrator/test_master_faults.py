@@ -113,13 +113,33 @@ def test_discarded_step_is_retried_from_the_state_of_every_instance(tmp_path, sc
     np.testing.assert_allclose(data[:, lateral], ref[:, lateral], rtol=0, atol=1e-7)  # of a 1 mm disturbance
 
 
-def test_retries_exhausted_fail_with_partial_results(tmp_path, scenarios, fmu_dir, faulty):
-    sc = faulty_scenario(scenarios, fmu_dir, faulty, FAULT_DISCARD)  # discards every step after t_fail
+T_OFF_GRID = 0.505  # a macro step start between two output points (every 10 ms): the end point is recorded
+
+
+@pytest.mark.parametrize("t_fail", [T_OFF_GRID, T_OFF_GRID + 0.0025], ids=["first half fails", "second half fails"])
+def test_retries_exhausted_fail_with_partial_results(tmp_path, scenarios, fmu_dir, faulty, reference, t_fail):
+    """Every step ending after t_fail is discarded: the retries cannot help. The partial results end at
+    the start of the failed macro step with the values of that time, also when the failing substep is the
+    second half, after the first half had succeeded."""
+    sc = faulty_scenario(scenarios, fmu_dir, faulty, FAULT_DISCARD)
+    sc.system.instances["wheelset_front"].parameters["t_fail"] = t_fail
     sc.system.retries = 2
     with pytest.raises(SimulationFailed) as info:
         run_scenario(sc, tmp_path, progress=False)
     result = info.value.result
     assert result.error["status"] == "discard" and result.error["instance"] == "wheelset_front"
-    assert result.retried_steps == 2  # the 5 ms step, then its first 2.5 ms half
+    assert result.error["time_s"] == pytest.approx(T_OFF_GRID)
+    assert result.retried_steps == 2  # the 5 ms step, then one of its 2.5 ms halves
     assert json.loads((tmp_path / "summary.json").read_text())["retried_steps"] == 2
-    assert read(tmp_path / "results.partial.csv")[1][-1, 0] == pytest.approx(T_FAIL)
+    _, partial = read(tmp_path / "results.partial.csv")
+    _, ref = reference  # recorded every 10 ms; the end point at 0.505 s is the state of a 5 ms run
+    ref5 = run_reference_to(tmp_path / "ref5", scenarios, fmu_dir, T_OFF_GRID)
+    assert partial[-1, 0] == pytest.approx(T_OFF_GRID)
+    np.testing.assert_array_equal(partial[:-1], ref[:len(partial) - 1])
+    np.testing.assert_array_equal(partial[-1], ref5[-1])
+
+
+def run_reference_to(out, scenarios, fmu_dir, stop):
+    sc = load_scenario(scenarios / "paper_bogie.toml", [f"simulation.stop={stop}"], fmu_dir=fmu_dir)
+    run_scenario(sc, out, progress=False)
+    return read(out / "results.csv")[1]
