@@ -81,15 +81,28 @@ class GaussSeidel:
     name = "gauss-seidel"
 
     def prepare(self, plans: list[InputPlan], signals: np.ndarray, prev: np.ndarray, h: float) -> None:
-        """Bind the plans (in stepping order) and build each plan's weight matrix for step h (s)."""
+        """Bind the plans (in stepping order); weight matrices are built for the step h (s) and,
+        when a retry subdivides a step, for the smaller steps on first use."""
         stacked = signals.base if signals.base is not None else None
         if stacked is None or prev.base is not stacked or signals.size + prev.size != stacked.size:
             raise ValueError("signals and prev must be the halves of one stacked array")
         self.plans, self.signals, self.prev, self.stacked = plans, signals, prev, stacked
-        n = signals.size
-        self._weights: list[np.ndarray] = []
+        self._stepped_before: list[set[str]] = []
         stepped: set[str] = set()
         for p in plans:
+            self._stepped_before.append(set(stepped))
+            stepped.add(p.slave.name)
+        self._by_step: dict[float, list[np.ndarray]] = {}
+        self._weights = self._weights_for(h)
+        self._h = h
+
+    def _weights_for(self, h: float) -> list[np.ndarray]:
+        hit = self._by_step.get(h)
+        if hit is not None:
+            return hit
+        n = self.signals.size
+        weights = []
+        for p, stepped in zip(self.plans, self._stepped_before):
             W = np.zeros((len(p.inputs), 2 * n))
             for j, b in enumerate(p.inputs):
                 if b.source not in stepped or b.order < b.top:
@@ -103,14 +116,16 @@ class GaussSeidel:
                     W[j, b.chain[0]] += 2.0 / (h * h)
                     W[j, n + b.chain[0]] -= 2.0 / (h * h)
                     W[j, n + b.chain[1]] -= 2.0 / h
-            self._weights.append(W)
-            stepped.add(p.slave.name)
+            weights.append(W)
+        self._by_step[h] = weights
+        return weights
 
     def step(self, t: float, h: float) -> None:
         """One macro step from t by h (s)."""
         np.copyto(self.prev, self.signals)
         stacked = self.stacked
-        for p, W in zip(self.plans, self._weights):
+        weights = self._weights if h == self._h else self._weights_for(h)
+        for p, W in zip(self.plans, weights):
             if p.inputs:
                 np.dot(W, stacked, out=p.buf)
                 p.slave.set_inputs()

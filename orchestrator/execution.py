@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import contextlib
 import fnmatch
+import re
 import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
@@ -20,14 +21,18 @@ import numpy as np
 
 from . import single_threaded_blas
 from .algorithms import BoundInput, InputPlan, make_algorithm
-from .errors import ConfigError, FmiCallError
+from .errors import ConfigError, FmiCallError, FmuLoadError
+from .interrupts import InterruptLatch, LatchedInterrupt
 from .observers import Observer, PeakObserver
+from .retry import RetryingStep
 from .slave import FmuModel, SlaveAdapter
 from .system import System
 from .wiring import expand_connections, start_values
 
 #: Fixed-point passes to propagate start values through the connections.
 INIT_PASSES = 8
+#: "<name> = <value>" in an FMU's refusal message (after an optional "<fmi function>: ").
+_REFUSED = re.compile(r"(?:^|: )([A-Za-z_][\w.(),]*) = ")
 
 
 class SimulationFailed(RuntimeError):
@@ -37,6 +42,26 @@ class SimulationFailed(RuntimeError):
         self.error = error
         self.result = result
         super().__init__(str(error))
+
+
+class NonFiniteOutput(FmiCallError):
+    """An instance returned fmi2OK but a NaN or infinite output (status reported as fmi2Error)."""
+
+    def __init__(self, instance: str, variable: str, value: float, t: float) -> None:
+        message = f"output {variable} = {value} after the step from t = {t:.6g} s is not finite"
+        super().__init__(instance, "fmi2GetReal", 3, t, [message])
+        self.variable = variable
+
+    def __str__(self) -> str:
+        return f"{self.instance}: {self.log[-1]}"
+
+
+class SimulationInterrupted(KeyboardInterrupt):
+    """The run was interrupted (Ctrl-C, SIGTERM); ``result`` holds what was done until then."""
+
+    def __init__(self, result: RunResult) -> None:
+        self.result = result
+        super().__init__(f"interrupted after {result.steps_done} of {result.steps} macro steps")
 
 
 @dataclass
@@ -53,6 +78,7 @@ class RunResult:
     status: str = "ok"
     error: dict | None = None
     peaks: dict[str, float] = field(default_factory=dict)
+    retried_steps: int = 0  # (sub)steps retried after an fmi2Discard, see orchestrator.retry
 
 
 class Simulation:
@@ -69,7 +95,10 @@ class Simulation:
             for name, inst in system.instances.items():
                 key = str(inst.fmu)
                 if key not in self.models:
-                    self.models[key] = FmuModel(inst.fmu)
+                    try:
+                        self.models[key] = FmuModel(inst.fmu)
+                    except FmuLoadError as e:
+                        raise ConfigError(f"instances.{name}.fmu", str(e)) from None
                 self.slaves[name] = SlaveAdapter(self.models[key], name)
             self._resolve()
             for slave in self.slaves.values():
@@ -141,36 +170,59 @@ class Simulation:
                     self.signals[b.src] = float(start or 0.0)
 
     # -- initialisation ---------------------------------------------------------------------
+    def _init_error(self, error: FmiCallError) -> ConfigError:
+        """An FMU's refusal during initialisation as a ConfigError keyed by the offending value.
+
+        The bogie FMUs log ``"<function>: <name> = <value>: expected ..."`` for a
+        bad parameter; if ``<name>`` is a variable the system sets, the key is its
+        dotted path (``instances.<i>.parameters.<name>`` or ``parameters.<name>``).
+        """
+        name = error.instance
+        inst = self.system.instances[name]
+        message = " ".join(error.log[-1].split()) if error.log else str(error)
+        if message.startswith("fmi2") and ": " in message:
+            message = message.split(": ", 1)[1]  # the FMI function is an implementation detail here
+        match = _REFUSED.search(message)
+        key = f"instances.{name}"
+        if match:
+            var = match.group(1)
+            if var in inst.parameters:
+                key = f"instances.{name}.parameters.{var}"
+            elif var in inst.inputs:
+                key = f"instances.{name}.inputs.{var}"
+            elif var in self.system.shared_parameters:
+                key = f"parameters.{var}"
+            elif var in self.system.shared_inputs:
+                key = f"inputs.{var}"
+        return ConfigError(key, f"refused by the FMU of {name}: {message}")
+
     def initialize(self) -> None:
-        """Set parameters and start values, propagate through the connections, exit init mode."""
+        """Set parameters and start values, propagate through the connections, exit init mode.
+
+        A value an FMU refuses becomes a :class:`ConfigError` naming its dotted key.
+        """
         sys_ = self.system
-        for name, slave in self.slaves.items():
-            slave.setup(sys_.start, sys_.stop)
-            try:
+        try:
+            for name, slave in self.slaves.items():
+                slave.setup(sys_.start, sys_.stop)
                 slave.set_values(self._start_values[name])
-            except FmiCallError as e:
-                raise ConfigError(f"instances.{name}", f"rejected a parameter value: {e.detail}") from None
-        for slave in self.slaves.values():
-            slave.enter_initialization()
-        plans = [self.plans[n] for n in sys_.execution_order()]
-        for _ in range(INIT_PASSES):
-            before = self.signals.copy()
-            for p in plans:
-                if p.inputs:
-                    np.take(self.signals, p.src, out=p.buf)
-                    p.slave.set_inputs()
-                try:
+            for slave in self.slaves.values():
+                slave.enter_initialization()
+            plans = [self.plans[n] for n in sys_.execution_order()]
+            for _ in range(INIT_PASSES):
+                before = self.signals.copy()
+                for p in plans:
+                    if p.inputs:
+                        np.take(self.signals, p.src, out=p.buf)
+                        p.slave.set_inputs()
                     p.slave.get_outputs()
-                except FmiCallError as e:
-                    raise ConfigError(f"instances.{p.slave.name}", f"initialisation failed: {e.detail}") from None
-            if np.array_equal(before, self.signals):
-                break
-        for p in plans:
-            try:
+                if np.array_equal(before, self.signals):
+                    break
+            for p in plans:
                 p.slave.exit_initialization()
-            except FmiCallError as e:
-                raise ConfigError(f"instances.{p.slave.name}", f"initialisation failed: {e.detail}") from None
-            p.slave.get_outputs()
+                p.slave.get_outputs()
+        except FmiCallError as e:
+            raise self._init_error(e) from None
 
     def start_value(self, instance: str, name: str) -> float | int | bool | str | None:
         """The value a parameter or input of ``instance`` starts with (set by the system or the FMU default)."""
@@ -190,25 +242,40 @@ class Simulation:
 
     def run(self, observers: Iterable[Observer] = (), progress: Callable[[int, int], None] | None = None,
             progress_every: int = 0) -> RunResult:
-        """Initialise and run to the stop time. Raises :class:`SimulationFailed` if a slave fails."""
+        """Initialise and run to the stop time.
+
+        Raises :class:`SimulationFailed` if a slave fails a step and
+        :class:`SimulationInterrupted` on KeyboardInterrupt; both carry the
+        :class:`RunResult` so far, and the observers have been finished with
+        the last completed macro step as their end point.
+        """
+        with InterruptLatch() as latch:
+            return self._run(list(observers), progress, progress_every, latch)
+
+    def _run(self, observers: list[Observer], progress: Callable[[int, int], None] | None, progress_every: int,
+             latch: InterruptLatch) -> RunResult:
         sys_ = self.system
-        observers = list(observers)
+        algorithm = make_algorithm(sys_.algorithm)
+        algorithm.prepare([self.plans[n] for n in sys_.execution_order()], self.signals, self.prev, sys_.step)
+        step = algorithm.step
+        if sys_.retries:
+            step = self._retrying = RetryingStep(algorithm, list(self.slaves.values()), self.signals, self.prev,
+                                                 sys_.retries)
+        self.initialize()
         names = self.recorded_names()
         indices = np.array([self.index[n] for n in names], dtype=np.intp)
         for obs in observers:
             if isinstance(obs, PeakObserver):
                 obs.bind(self.index)
             obs.start(names, indices, sys_.decimation)
-        algorithm = make_algorithm(sys_.algorithm)
-        algorithm.prepare([self.plans[n] for n in sys_.execution_order()], self.signals, self.prev, sys_.step)
-        self.initialize()
         t0, h, steps = sys_.start, sys_.step, sys_.steps
         for obs in observers:
             obs.observe(0, t0, self.signals)
         manipulated = self._manipulated
+        outputs = self.signals[:self._n_outputs]
         every = progress_every or max(1, steps // 100)
         wall0 = time.perf_counter()
-        n = 0
+        done = 0  # macro steps completed and observed
         try:
             for n in range(steps):
                 t = t0 + n * h
@@ -216,31 +283,67 @@ class Simulation:
                     value = m.value(t)
                     if value is not None:
                         self.signals[idx] = value
-                algorithm.step(t, h)
+                step(t, h)
+                if not np.isfinite(outputs).all():
+                    raise self._non_finite(t)
                 for obs in observers:
                     obs.observe(n + 1, t0 + (n + 1) * h, self.signals)
-                if progress is not None and (n + 1) % every == 0:
-                    progress(n + 1, steps)
+                done = n + 1
+                if progress is not None and done % every == 0:
+                    progress(done, steps)
+                latch.check()
         except FmiCallError as e:
-            wall = time.perf_counter() - wall0
-            self._finish(observers, n, t0 + n * h, ok=False)
-            result = RunResult(n, steps, h, sys_.algorithm, self.setup_time_s, wall, t0 + n * h, "failed",
-                               {"instance": e.instance, "function": e.function, "status": e.status_name,
-                                "time_s": e.time, "message": str(e)}, self._peaks(observers))
+            # Raised inside algorithm.step, after it copied the consistent values at t_n to ``prev``
+            # (mid-step, ``signals`` mixes t_n and t_n+1 values): that is the end point.
+            t = t0 + done * h  # the step that failed started here (fmi2SetReal/GetReal do not know it)
+            if not isinstance(e, NonFiniteOutput) and not np.isfinite(outputs).all():
+                e = self._non_finite(t)  # the cause: an earlier instance's non-finite output
+            elif e.time != t:
+                e = FmiCallError(e.instance, e.function, e.status, t, e.log)
+            result = self._stop(observers, done, wall0, "failed",
+                                {"instance": e.instance, "function": e.function, "status": e.status_name,
+                                 "time_s": e.time, "message": str(e)}, self.prev)
             raise SimulationFailed(e, result) from None
+        except KeyboardInterrupt as e:
+            # A latched signal is raised after step ``done`` completed: ``signals`` are consistent. Any
+            # other KeyboardInterrupt could come from anywhere: keep exactly what the observers recorded.
+            end = self.signals if isinstance(e, LatchedInterrupt) else None
+            result = self._stop(observers, done, wall0, "interrupted", {"message": f"interrupted ({e})"}, end)
+            raise SimulationInterrupted(result) from None
         except BaseException:
-            self._finish(observers, n, t0 + n * h, ok=False)
+            self._stop(observers, done, wall0, "failed", None, None)
             raise
         wall = time.perf_counter() - wall0
-        self._finish(observers, steps, t0 + steps * h, ok=True)
+        self._finish(observers, steps, t0 + steps * h, self.signals, ok=True)
         return RunResult(steps, steps, h, sys_.algorithm, self.setup_time_s, wall, t0 + steps * h,
-                         peaks=self._peaks(observers))
+                         peaks=self._peaks(observers), retried_steps=self._retried())
 
-    def _finish(self, observers: list[Observer], n: int, t: float, ok: bool) -> None:
+    def _retried(self) -> int:
+        retrying = getattr(self, "_retrying", None)
+        return retrying.retried if retrying is not None else 0
+
+    def _non_finite(self, t: float) -> NonFiniteOutput:
+        """The error for the first non-finite output: which instance, which variable, when."""
+        k = int(np.flatnonzero(~np.isfinite(self.signals[:self._n_outputs]))[0])
+        name = next(n for n, i in self.index.items() if i == k)
+        inst, var = name.split(".", 1)
+        return NonFiniteOutput(inst, var, float(self.signals[k]), t)
+
+    def _stop(self, observers: list[Observer], done: int, wall0: float, status: str,
+              error: dict | None, end_signals: np.ndarray | None) -> RunResult:
+        """Finish the observers of an aborted run (end point ``end_signals`` at step ``done``, if given)."""
+        sys_ = self.system
+        wall = time.perf_counter() - wall0
+        t_end = sys_.start + done * sys_.step
+        self._finish(observers, done, t_end, end_signals, ok=False)
+        return RunResult(done, sys_.steps, sys_.step, sys_.algorithm, self.setup_time_s, wall, t_end, status,
+                         error, self._peaks(observers), self._retried())
+
+    def _finish(self, observers: list[Observer], n: int, t: float, signals: np.ndarray | None, ok: bool) -> None:
         for obs in observers:
             end = getattr(obs, "end_point", None)
-            if end is not None:
-                end(n, t, self.signals)
+            if end is not None and signals is not None:
+                end(n, t, signals)
             obs.finish(ok)
         for slave in self.slaves.values():
             with contextlib.suppress(FmiCallError):

@@ -11,7 +11,9 @@ from the model description, never from code.
 from __future__ import annotations
 
 import ctypes
+import itertools
 import shutil
+import sys
 import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -30,48 +32,53 @@ from fmpy.fmi2 import (
 )
 
 from .errors import FmiCallError, FmuLoadError
-from .safezip import extract_fmu
+from .safezip import check_model_description, extract_fmu
 
 _WARNING, _FATAL = 1, 4
-
-#: componentEnvironment id -> the log of that instance. fmpy's logger proxy (which formats
-#: the variadic message) keeps a single global target, so one process-wide Python logger
-#: dispatches each message by the componentEnvironment of the instance's own callbacks.
+#: Messages per instance kept for error reports.
+LOG_LINES = 200
+#: componentEnvironment key -> the log list of its SlaveAdapter.
 _LOGS: dict[int, list[str]] = {}
-_PROXY: fmi2CallbackFunctions | None = None
-_NEXT_ENV = [1]
-MAX_LOG = 200
+_LOG_KEYS = itertools.count(1)
 
 
 def _dispatch(env, instance, status, category, message) -> None:
+    """The one logger of every instance: routes by componentEnvironment to the adapter's log."""
     log = _LOGS.get(env or 0)
     if log is not None:
         log.append(message.decode("utf-8", "replace") if message else "")
-        del log[:-MAX_LOG]
+        del log[:-LOG_LINES]
 
 
-def _callbacks_for(log: list[str]) -> tuple[fmi2CallbackFunctions, int]:
-    """Callbacks of one instance, whose messages go to ``log``; returns (callbacks, env id)."""
-    global _PROXY
+_DISPATCH = fmi2CallbackLoggerTYPE(_dispatch)
+
+
+def fmi2_callbacks(log: list[str]) -> tuple[fmi2CallbackFunctions, int]:
+    """Callbacks for fmi2Instantiate whose logger appends to ``log``; returns (callbacks, key).
+
+    fmpy's logger proxy (it formats the printf-style message) calls the logger it
+    was given last, for every FMU of the process, so there is one logger,
+    :func:`_dispatch`, and each instance's componentEnvironment is the key of its
+    log. Call :func:`forget_log` with the key after fmi2FreeInstance.
+    """
     from fmpy import calloc, free
+    from fmpy.logging import addLoggerProxy
 
-    if _PROXY is None:
-        from fmpy.logging import addLoggerProxy
-
-        first = fmi2CallbackFunctions()
-        first.logger = fmi2CallbackLoggerTYPE(_dispatch)
-        addLoggerProxy(ctypes.byref(first))  # first.logger is now the native proxy
-        _PROXY = first
-    env = _NEXT_ENV[0]
-    _NEXT_ENV[0] += 1
+    key = next(_LOG_KEYS)
+    _LOGS[key] = log
     callbacks = fmi2CallbackFunctions()
-    callbacks.logger = _PROXY.logger
+    callbacks.logger = _DISPATCH
     callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
     callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
     callbacks.stepFinished = fmi2StepFinishedTYPE()
-    callbacks.componentEnvironment = env
-    _LOGS[env] = log
-    return callbacks, env
+    callbacks.componentEnvironment = ctypes.c_void_p(key)
+    addLoggerProxy(ctypes.byref(callbacks))
+    return callbacks, key
+
+
+def forget_log(key: int) -> None:
+    """Stop routing messages to the log registered under ``key``."""
+    _LOGS.pop(key, None)
 
 
 @dataclass(frozen=True)
@@ -98,10 +105,11 @@ class FmuModel:
         self.path = Path(path)
         if not self.path.is_file():
             raise FmuLoadError(f"FMU not found: {self.path}")
+        check_model_description(self.path)  # size limit, no DTD/entities, before lxml sees it
         try:
             self.description = read_model_description(str(self.path))
         except Exception as e:  # fmpy raises plain exceptions for corrupt archives
-            raise FmuLoadError(f"{self.path}: not a readable FMU ({e})") from e
+            raise FmuLoadError(f"{self.path}: not a readable FMU ({' '.join(str(e).split())})") from e
         if self.description.fmiVersion != "2.0" or self.description.coSimulation is None:
             raise FmuLoadError(f"{self.path}: expected an FMI 2.0 co-simulation FMU")
         self.variables = {
@@ -139,7 +147,26 @@ class FmuModel:
         return [v.name for v in sorted(self.variables.values(), key=lambda v: v.vr) if v.causality == causality]
 
     def close(self) -> None:
-        """Remove the extracted files."""
+        """Remove the extracted files, and what a pythonfmu FMU left in the host's interpreter.
+
+        A pythonfmu FMU runs in the host's interpreter: it prepends its resources
+        directory to ``sys.path`` at every fmi2Instantiate and imports its slave
+        module and its bundled copy of pythonfmu from there. Without this, every
+        loaded FMU would leave ``sys.path`` entries of a deleted directory behind,
+        and the FMU's pythonfmu copy (which has no binaries) would shadow the
+        installed one for the rest of the process. The bogie FMUs' own modules
+        have content-hashed names and no lazy imports, so they stay loaded and
+        are reused by later instances (an FMU built from other sources has other
+        names).
+        """
+        root = self._dir.rstrip("/") + "/"
+        resources = root + "resources"
+        sys.path[:] = [p for p in sys.path if p.rstrip("/") != resources]
+        for key in [k for k in sys.path_importer_cache if k.startswith(root)]:
+            del sys.path_importer_cache[key]
+        for name in [n for n, m in sys.modules.items() if (n == "pythonfmu" or n.startswith("pythonfmu."))
+                     and (getattr(m, "__file__", None) or "").startswith(root)]:
+            del sys.modules[name]
         shutil.rmtree(self._dir, ignore_errors=True)
 
 
@@ -152,7 +179,7 @@ class SlaveAdapter:
         self.log: list[str] = []
         self._fmu = FMU2Slave(guid=model.description.guid, unzipDirectory=model.directory,
                               modelIdentifier=model.identifier, instanceName=name)
-        self._callbacks = self._make_callbacks()
+        self._callbacks, self._log_key = fmi2_callbacks(self.log)
         self._raw = self._fmu._functions
         self._component = None
         self._dead = False
@@ -161,11 +188,6 @@ class SlaveAdapter:
         self._in_buf: np.ndarray = np.zeros(0)
         self._out_buf: np.ndarray = np.zeros(0)
         self.time = 0.0
-
-    # -- logging -----------------------------------------------------------------------
-    def _make_callbacks(self) -> fmi2CallbackFunctions:
-        callbacks, self._env = _callbacks_for(self.log)
-        return callbacks
 
     def _fail(self, function: str, status: int) -> FmiCallError:
         if status >= _FATAL:
@@ -218,7 +240,7 @@ class SlaveAdapter:
         if self._component is not None and not self._dead:
             self._fmu.freeInstance()
         self._component = None
-        _LOGS.pop(self._env, None)
+        forget_log(self._log_key)
 
     # -- values --------------------------------------------------------------------------
     def set_values(self, values: dict[str, float | int | bool | str]) -> None:
@@ -233,7 +255,7 @@ class SlaveAdapter:
                    "Boolean": self._fmu.setBoolean, "String": self._fmu.setString}
         for typ, (refs, vals) in groups.items():
             if typ == "String":
-                vals = [str(v) for v in vals]  # fmpy encodes to UTF-8 itself
+                vals = [str(v) for v in vals]  # fmpy encodes
             self._checked(f"fmi2Set{typ}", setters[typ], refs, vals)
 
     def get_reals(self, names: Sequence[str]) -> list[float]:

@@ -52,6 +52,21 @@ class Link:
     index: int = 0
 
 
+_TYPES = {"Real": ((int, float), "a number"), "Integer": ((int,), "an integer"),
+          "Boolean": ((bool,), "true or false"), "String": ((str,), "a string")}
+
+
+def _a(word: str) -> str:
+    return f"an {word}" if word[:1] in "aeiou" else f"a {word}"
+
+
+def check_value_type(var: Any, value: object, key: str) -> None:
+    """Raise :class:`ConfigError` if ``value`` does not fit the FMU variable's type."""
+    types, expected = _TYPES.get(var.type, ((object,), var.type))
+    if not isinstance(value, types) or (isinstance(value, bool) and var.type != "Boolean"):
+        raise ConfigError(key, f"{var.name} is {var.type}: expected {expected}, got {value!r}")
+
+
 def check_variable(models: Mapping[str, ModelLike], inst: str, var: str, causality: str, key: str) -> Any:
     """The Real variable ``inst.var`` with ``causality``; raises :class:`ConfigError` naming ``key``."""
     try:
@@ -59,7 +74,7 @@ def check_variable(models: Mapping[str, ModelLike], inst: str, var: str, causali
     except FmuLoadError as e:
         raise ConfigError(key, str(e)) from None
     if v.causality != causality:
-        raise ConfigError(key, f"{inst}.{var} is a {v.causality}, expected an {causality}")
+        raise ConfigError(key, f"{inst}.{var} is {_a(v.causality)}, expected {_a(causality)}")
     if v.type != "Real":
         raise ConfigError(key, f"{inst}.{var} is {v.type}; only Real signals can be connected")
     return v
@@ -110,6 +125,7 @@ def start_values(system: System, models: Mapping[str, ModelLike],
         for pname, value in system.shared_parameters.items():
             v = model.variables.get(pname)
             if v is not None and v.causality == "parameter":
+                check_value_type(v, value, f"parameters.{pname}")
                 values[pname] = value
         for pname, value in inst.parameters.items():
             key = f"instances.{name}.parameters.{pname}"
@@ -118,7 +134,8 @@ def start_values(system: System, models: Mapping[str, ModelLike],
             except FmuLoadError as e:
                 raise ConfigError(key, str(e)) from None
             if v.causality != "parameter":
-                raise ConfigError(key, f"{pname} is a {v.causality}, not a parameter")
+                raise ConfigError(key, f"{pname} is {_a(v.causality)}, not a parameter")
+            check_value_type(v, value, key)
             values[pname] = value
         for iname, value in system.shared_inputs.items():
             v = model.variables.get(iname)

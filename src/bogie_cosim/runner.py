@@ -6,11 +6,12 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
-from orchestrator.execution import RunResult, Simulation, SimulationFailed
+from orchestrator.execution import RunResult, Simulation, SimulationFailed, SimulationInterrupted
 from orchestrator.observers import CsvRecorder, MemoryRecorder, Observer, PeakObserver
 
 from .assessment import TrackShiftObserver
 from .io import write_json
+from .ports import check_bogie_ports
 from .progress import ProgressBar
 from .scenario import Scenario
 
@@ -53,6 +54,7 @@ def summarize(sim: Simulation, result: RunResult, scenario: Scenario) -> dict[st
         "wall_time_s": result.wall_time_s,
         "setup_time_s": result.setup_time_s,
         "macro_steps": result.steps_done,
+        "retried_steps": result.retried_steps,
         "step_s": result.step,
         "stop_time_s": scenario.system.stop,
         "algorithm": result.algorithm,
@@ -65,15 +67,31 @@ def summarize(sim: Simulation, result: RunResult, scenario: Scenario) -> dict[st
     return summary
 
 
+#: Files a run writes into its output directory (removed when a new run starts there).
+RUN_OUTPUTS = ("results.csv", "results.partial.csv", "results.csv.part", "summary.json")
+
+
+def start_output(out: Path, scenario: Scenario) -> None:
+    """Remove earlier results from ``out`` and mark the run as going on in summary.json."""
+    out.mkdir(parents=True, exist_ok=True)
+    for name in RUN_OUTPUTS:
+        (out / name).unlink(missing_ok=True)
+    write_json(out / "summary.json", {"scenario": scenario.system.name, "status": "running"})
+
+
 def run_scenario(scenario: Scenario, out: Path | None, progress: bool = True,
                  extra: list[Observer] = (), memory: bool = False,
                  sim: Simulation | None = None,
                  models: dict | None = None) -> tuple[RunResult, dict[str, Any], MemoryRecorder | None]:
     """Simulate ``scenario``; with ``out``, stream results.csv and write summary.json there.
 
-    Raises :class:`SimulationFailed` after writing the partial results and a
-    summary with status "failed". Pass ``sim`` to reuse loaded FMUs (it is reset first),
-    or ``models`` (a dict shared between runs) to reuse extracted FMUs for a new simulation.
+    Raises :class:`SimulationFailed` (or :class:`SimulationInterrupted`) after
+    writing the partial results (``results.partial.csv``) and a summary with
+    status "failed" (or "interrupted"). While the run is going, summary.json
+    says "running" and earlier results in ``out`` are removed, so a run killed
+    outright never leaves a complete-looking result behind. Pass ``sim`` to
+    reuse loaded FMUs (it is reset first), or ``models`` (a dict shared between
+    runs) to reuse extracted FMUs for a new simulation.
     """
     own = sim is None
     if own:
@@ -81,6 +99,9 @@ def run_scenario(scenario: Scenario, out: Path | None, progress: bool = True,
     else:
         sim.reset()
     try:
+        check_bogie_ports(sim)
+        if out is not None:
+            start_output(out, scenario)
         peaks = PeakObserver(peak_names(sim))
         track_shift = TrackShiftObserver(sim, wheelsets(sim), scenario.speed_ms)
         observers: list[Observer] = [peaks, track_shift, *extra]
@@ -93,13 +114,19 @@ def run_scenario(scenario: Scenario, out: Path | None, progress: bool = True,
         bar = ProgressBar(scenario.system.steps, f"{scenario.system.name}", enabled=progress)
         try:
             result = sim.run(observers, progress=bar.update)
-        except SimulationFailed as e:
+        except (SimulationFailed, SimulationInterrupted) as e:
             bar.close()
             summary = summarize(sim, e.result, scenario)
             summary.update(track_shift.summary())
             if out is not None:
                 summary["results_csv"] = recorder.final_path.name if recorder.final_path else None
                 write_json(out / "summary.json", summary)
+            raise
+        except Exception as e:  # refused at initialisation: ConfigError
+            bar.close()
+            if out is not None:
+                write_json(out / "summary.json", {"scenario": scenario.system.name, "status": "failed",
+                                                  "error": {"message": str(e)}})
             raise
         bar.close()
         summary = summarize(sim, result, scenario)

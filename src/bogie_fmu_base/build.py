@@ -7,10 +7,11 @@ hashed module name too. FMUs built from the same sources share their modules
 harmlessly; FMUs from different versions, or a host that has its own
 ``bogie_core`` imported, never pick up the wrong copy.
 
-On Linux the FMU's ``binaries/linux64/<model>.so`` is a small loader compiled
-from ``loader.c`` (needs a C compiler and the Python headers) in front of
-pythonfmu's binary, so that the FMU also runs in hosts without Python; see
-``loader.c`` and fmus/README.md ("What a host needs").
+On Linux the FMU's binary is the status shim (:mod:`bogie_fmu_base.status_shim`)
+in front of pythonfmu's library: refused calls return fmi2Error, not fmi2Fatal,
+and the FMU also runs in hosts without Python (the shim loads libpython and
+starts the building interpreter if none runs). Building needs a C compiler and
+the Python headers.
 """
 
 from __future__ import annotations
@@ -19,15 +20,14 @@ import hashlib
 import importlib.util
 import os
 import re
-import shlex
 import shutil
-import subprocess
 import sys
-import sysconfig
 import tempfile
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
+
+from .status_shim import SOURCE, add_status_shim
 
 #: FMU model identifier -> (source package, slave script)
 FMUS: dict[str, tuple[str, str]] = {
@@ -40,11 +40,7 @@ FMUS: dict[str, tuple[str, str]] = {
 _VENDORED = ("bogie_core", "bogie_fmu_base")
 
 #: Build-time files of bogie_fmu_base that do not go into the FMUs.
-_NOT_VENDORED = ("build.py", "portdoc.py", "*.c")
-
-#: C source of the Linux loader and the name pythonfmu's binary keeps next to it (its soname).
-LOADER_SOURCE = Path(__file__).with_name("loader.c")
-PYTHONFMU_LIBRARY = "libpythonfmu-export.so"
+_NOT_VENDORED = ("__pycache__", "build.py", "portdoc.py", "status_shim.*")
 
 #: Capabilities declared in the CoSimulation element.
 OPTIONS = {
@@ -54,6 +50,19 @@ OPTIONS = {
     "canGetAndSetFMUstate": True,
     "canSerializeFMUstate": True,
 }
+
+
+#: The FMU's slave script. pythonfmu 0.7 (findClass) executes it again at every fmi2Instantiate with
+#: the module's globals, keeps every class it defines alive (a leaked MRO list) and then releases a
+#: reference to the globals that it never took (docs/reliability.md). So the class lives in the vendored
+#: package and is only imported here, and each execution takes back the reference findClass drops.
+SLAVE_SCRIPT = """\
+import sys
+
+from {package}.{module} import {cls}  # noqa: F401 - the slave class
+
+sys.modules[__name__].__dict__.setdefault("_findclass_refs", []).append(globals())
+"""
 
 
 @dataclass(frozen=True)
@@ -80,12 +89,9 @@ def _sources(directory: Path) -> list[Path]:
 
 def source_hash(model: str) -> str:
     """Hash (10 hex digits) of everything that goes into the FMU ``model``."""
-    pkg, script = FMUS[model]
+    pkg, _ = FMUS[model]
     digest = hashlib.sha256()
-    docs = package_dir(pkg) / "doc"
-    for path in [package_dir(pkg) / script, LOADER_SOURCE,
-                 *(p for v in _VENDORED for p in _sources(package_dir(v))),
-                 *(sorted(p for p in docs.rglob("*") if p.is_file()) if docs.is_dir() else [])]:
+    for path in [*(p for v in (pkg, *_VENDORED) for p in _sources(package_dir(v))), SOURCE]:
         digest.update(path.name.encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()[:10]
@@ -100,21 +106,44 @@ def _rewrite_imports(text: str, names: dict[str, str]) -> str:
 def build_fmu(model: str, out_dir: Path, extra_source: str = "", name: str | None = None) -> Path:
     """Build ``<model>.fmu`` into ``out_dir``; returns its path.
 
-    ``extra_source`` is appended to the slave script (e.g. a subclass for a
-    benchmark variant); ``name`` is then the FMU file name (the subclass name).
+    ``extra_source`` is appended to the slave script, which imports the class
+    ``model`` (e.g. a subclass for a benchmark variant); ``name`` is then the
+    variant's class, model identifier and file name.
     """
-    from fmpy import read_model_description
-    from pythonfmu.builder import FmuBuilder
-
-    from .portdoc import index_html
-
     if model not in FMUS:
         raise BuildError(f"unknown FMU {model!r}; expected one of {', '.join(FMUS)}")
     pkg, script = FMUS[model]
+    docs = package_dir(pkg) / "doc"
+    source = SLAVE_SCRIPT.format(package=pkg, module=Path(script).stem, cls=model) + extra_source
     tag = source_hash(model)
     if extra_source:
         tag = hashlib.sha256((tag + extra_source).encode()).hexdigest()[:10]
-    names = {v: f"_{v.replace('_', '')}_{tag}" for v in _VENDORED}
+    return _build(name or model, source, Path(script).stem, tag, out_dir, docs if docs.is_dir() else None,
+                  (pkg, *_VENDORED))
+
+
+def build_slave_source(name: str, source: str, out_dir: Path) -> Path:
+    """Build ``<name>.fmu`` from the text of a slave script that imports bogie_core/bogie_fmu_base.
+
+    For FMUs outside the three of :data:`FMUS`, e.g. the fault-injection FMUs of the tests.
+    """
+    digest = hashlib.sha256(source.encode())
+    for path in [*(p for v in _VENDORED for p in _sources(package_dir(v))), SOURCE]:
+        digest.update(path.read_bytes())
+    return _build(name, source, name.lower(), digest.hexdigest()[:10], out_dir, None)
+
+
+def _build(model: str, source: str, stem: str, tag: str, out_dir: Path, docs: Path | None,
+           packages: tuple[str, ...] = _VENDORED) -> Path:
+    from pythonfmu.builder import FmuBuilder
+
+    if not FmuBuilder.has_binary():
+        import pythonfmu
+
+        raise BuildError(f"pythonfmu was imported from {Path(pythonfmu.__file__).parent}, which has no binaries "
+                         "(an FMU's bundled copy, while that FMU is loaded); build in a fresh process")
+
+    names = {v: f"_{v.replace('_', '')}_{tag}" for v in packages}
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="bogie_fmu_") as tmp:
@@ -122,71 +151,37 @@ def build_fmu(model: str, out_dir: Path, extra_source: str = "", name: str | Non
         vendored = []
         for original, hashed in names.items():
             dest = tmp_dir / "vendor" / hashed
-            shutil.copytree(package_dir(original), dest,
-                            ignore=shutil.ignore_patterns("__pycache__", *_NOT_VENDORED))
+            shutil.copytree(package_dir(original), dest, ignore=shutil.ignore_patterns(*_NOT_VENDORED))
             for path in _sources(dest):
                 path.write_text(_rewrite_imports(path.read_text(), names))
             vendored.append(dest)
-        slave = tmp_dir / f"{Path(script).stem}_{tag}.py"
-        slave.write_text(_rewrite_imports((package_dir(pkg) / script).read_text() + extra_source, names))
-        docs = package_dir(pkg) / "doc"
+        slave = tmp_dir / f"{stem}_{tag}.py"
+        slave.write_text(_rewrite_imports(source, names))
         sys.path.insert(0, str(tmp_dir / "vendor"))
         try:
-            path = FmuBuilder.build_FMU(slave, dest=out_dir / f"{name or model}.fmu", project_files=vendored,
-                                        documentation_folder=docs if docs.is_dir() else None, **OPTIONS)
+            path = Path(FmuBuilder.build_FMU(slave, dest=out_dir / f"{model}.fmu", project_files=vendored,
+                                             documentation_folder=docs, **OPTIONS))
+            _add_documentation(path)
+            if sys.platform.startswith("linux"):
+                add_status_shim(path)
+        except BuildError:
+            raise
         except Exception as e:  # pythonfmu raises bare exceptions
             raise BuildError(f"building {model}: {e}") from e
         finally:
             sys.path.remove(str(tmp_dir / "vendor"))
             for mod in [m for m in sys.modules if m.startswith(tuple([*names.values(), slave.stem]))]:
                 del sys.modules[mod]
-    path = Path(path)
-    entries = {"documentation/index.html": index_html(read_model_description(str(path))).encode()}
-    if sys.platform.startswith("linux"):
-        entries.update(linux_loader(path, name or model))
-    update_archive(path, entries)
-    return path
+    return Path(path)
 
 
-def _compiler() -> list[str]:
-    return shlex.split(os.environ.get("CC") or sysconfig.get_config_var("CC") or "cc")
+def _add_documentation(fmu: Path) -> None:
+    """Put documentation/index.html (port tables from the model description) into ``fmu``."""
+    from fmpy import read_model_description
 
+    from .portdoc import index_html
 
-def linux_loader(fmu: Path, model: str) -> dict[str, bytes]:
-    """The loader (``loader.c``) to put in front of pythonfmu's Linux binary in ``fmu``.
-
-    Returns the new archive entries: ``binaries/linux64/<model>.so`` is the
-    loader, linked (RUNPATH ``$ORIGIN`` and the interpreter's LIBDIR) against
-    pythonfmu's binary, now ``binaries/linux64/libpythonfmu-export.so``, and
-    against the building interpreter's shared libpython, whose program name it records.
-    """
-    if not sysconfig.get_config_var("Py_ENABLE_SHARED"):
-        raise BuildError(f"building {model}: this Python has no shared libpython, which FMUs for hosts "
-                         "without Python need; use a Python built with --enable-shared")
-    libdir = sysconfig.get_config_var("LIBDIR")
-    binary = f"binaries/linux64/{model}.so"
-    with zipfile.ZipFile(fmu) as zf:
-        try:
-            original = zf.read(binary)
-        except KeyError:
-            raise BuildError(f"building {model}: the FMU has no {binary}") from None
-    with tempfile.TemporaryDirectory(prefix="bogie_loader_") as tmp:
-        lib = Path(tmp) / PYTHONFMU_LIBRARY
-        lib.write_bytes(original)
-        out = Path(tmp) / f"{model}.so"
-        command = [*_compiler(), "-shared", "-fPIC", "-O2", "-Wall", f"-I{sysconfig.get_paths()['include']}",
-                   f'-DBOGIE_PYTHON_EXECUTABLE="{sys.executable}"',
-                   f'-DBOGIE_LIBPYTHON="{sysconfig.get_config_var("INSTSONAME")}"',
-                   str(LOADER_SOURCE), "-o", str(out), "-Wl,--no-as-needed", str(lib), f"-L{libdir}",
-                   f"-lpython{sysconfig.get_config_var('LDVERSION')}", "-ldl",
-                   f"-Wl,--enable-new-dtags,-rpath,$ORIGIN:{libdir}"]
-        try:
-            subprocess.run(command, check=True, capture_output=True, text=True)
-        except (OSError, subprocess.CalledProcessError) as e:
-            detail = getattr(e, "stderr", "") or str(e)
-            raise BuildError(f"building {model}: compiling the Linux loader failed (a C compiler and the "
-                             f"Python headers are needed): {detail.strip()}") from e
-        return {binary: out.read_bytes(), f"binaries/linux64/{PYTHONFMU_LIBRARY}": original}
+    update_archive(fmu, {"documentation/index.html": index_html(read_model_description(str(fmu))).encode()})
 
 
 def update_archive(fmu: Path, entries: dict[str, bytes]) -> None:

@@ -9,6 +9,7 @@ See fmus/README.md for the port table and how to connect it.
 """
 
 from bogie_core import irregularity, parameters, saturation, units
+from bogie_core.limits import derailment
 from bogie_fmu_base.slave import UnitSlave
 
 #: BogieParams fields that belong to a wheelset on track and its primary suspension.
@@ -58,10 +59,21 @@ class WheelRail(UnitSlave):
 
     def build_unit(self):
         p = parameters.BogieParams(**{name: self.value(name) for name in WHEELSET_FIELDS})
-        track = irregularity.track_from_parameters(
-            self.value("irregularity"), self.value("track_file"), self.value("seed"), self.value("track_length_m"),
-            self.value("wavelength_min_m"), self.value("wavelength_max_m"), self.value("track_taper_m"))
+        try:
+            track = irregularity.track_from_parameters(
+                self.value("irregularity"), self.value("track_file"), self.value("seed"),
+                self.value("track_length_m"), self.value("wavelength_min_m"), self.value("wavelength_max_m"),
+                self.value("track_taper_m"))
+        except OSError as e:
+            raise parameters.ParameterError("track_file", self.value("track_file"),
+                                            f"a readable track CSV ({e.strerror})") from None
         law = saturation.creep_law(self.value("creep_model"), self.value("mu"), p.P_0)
         unit = units.WheelsetUnit(p, self.value("x"), track, law, self.value("rk4_step_s"))
         unit.initial_state(self.value("y0"), self.value("psi0"), self.value("vy0"), self.value("vpsi0"))
+        self._delta = p.delta
         return unit
+
+    def violation(self, out):
+        """Beyond the body bounds, or derailed (flange climbed: |y - y_track| > delta + flange height)."""
+        index = self._out_index
+        return super().violation(out) or derailment(out[index["y"]] - out[index["y_track"]], self._delta)
