@@ -41,6 +41,7 @@ class Noop{model}({model}):
     """{model} with the same ports and no physics (benchmark floor)."""
 
     def build_unit(self):
+        super().build_unit()  # same parameter checks and set-up; the unit itself is not used
         return _NoopUnit(self._out.stop - self._out.start)
 '''
 

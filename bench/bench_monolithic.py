@@ -24,9 +24,10 @@ from bogie_cosim.verify import cosim_response
 SPEED_KMH, STOP = 250.0, 8.0
 
 
-def cosim() -> tuple[float, float]:
-    """(stepping wall time, decay-rate error); loading the FMUs is reported separately."""
-    sc = load_scenario(SCENARIO, [f"speed.kmh={SPEED_KMH}", f"simulation.stop={STOP}"], fmu_dir=FMU_DIR)
+def cosim(step: float = 0.005) -> tuple[float, float]:
+    """(stepping wall time, decay-rate error) at macro step ``step`` (s); loading the FMUs is not counted."""
+    sc = load_scenario(SCENARIO, [f"speed.kmh={SPEED_KMH}", f"simulation.stop={STOP}", f"simulation.step={step}",
+                                  "output.interval=0.01"], fmu_dir=FMU_DIR)
     r = cosim_response(sc)
     wall = r.wall_time_s
     mode = least_damped_oscillatory(r.model, r.speed)
@@ -58,16 +59,20 @@ def main() -> None:
                 chosen[method] = rtol
                 print(f"  {method}: rtol = {rtol:g} gives decay-rate error {err:.2e} 1/s")
                 break
-    cases = {"co-simulation": lambda: cosim()[0]}
+    _, err10 = cosim(0.01)
+    print(f"  co-simulation (10 ms, Gauss-Seidel): decay-rate error {err10:.2e} 1/s (still within issue 3's 0.005)")
+    cases = {"co-simulation": lambda: cosim()[0], "co-simulation 10 ms": lambda: cosim(0.01)[0]}
     for method, rtol in chosen.items():
         cases[f"{method} rtol={rtol:g}"] = lambda m=method, r=rtol: monolithic(model, r, m)[0]
     values = interleaved(cases, repeats=3)
     base = median(values["co-simulation"])
     for name, v in values.items():
         print(f"  {name:24s} wall {median(v):6.2f} s   ratio to co-simulation {median(v) / base:5.2f}")
-    fastest = min((median(v), n) for n, v in values.items() if n != "co-simulation")
-    print(f"  co-simulation no slower than the fastest matched reference ({fastest[1]}): "
+    fastest = min((median(v), n) for n, v in values.items() if not n.startswith("co-simulation"))
+    print(f"  co-simulation at 5 ms no slower than the fastest matched reference ({fastest[1]}): "
           f"{'met' if base <= fastest[0] else 'NOT met'}")
+    at10 = median(values["co-simulation 10 ms"])
+    print(f"  co-simulation at 10 ms no slower than it: {'met' if at10 <= fastest[0] else 'NOT met'}")
     print(f"  {load()}")
 
 

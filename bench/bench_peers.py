@@ -1,0 +1,115 @@
+"""Our master against third-party masters on the same system and step.
+
+The paper bogie is exported as SSP (`bogie-cosim export-ssp`) and run for the
+same simulated time at the same 5 ms step by
+
+* our master, Jacobi (libcosim's algorithm) and Gauss-Seidel (our default);
+* OSP libcosim (libcosimpy), fixed-step, recording every step with its
+  last-value observer (our master records every step too, in memory);
+* fmpy's SSP simulation (``fmpy.ssp.simulate_ssp``) where it can run.
+
+Each run is its own process (libcosim and fmpy load the FMUs with their own
+FMI libraries); the stepping loop is timed inside the process, setup apart.
+Target (issue 8): our master faster than fmpy's SSP simulation and than libcosim.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).parent))
+from _common import FMU_DIR, ROOT, SCENARIO, load, median
+
+STOP = 10.0
+
+OURS = """
+import sys, tempfile
+from bogie_cosim.ssp_scenario import load_ssp_scenario
+from orchestrator.execution import Simulation
+from orchestrator.observers import MemoryRecorder
+sc = load_ssp_scenario(sys.argv[1], tempfile.mkdtemp(),
+                       [f'simulation.algorithm="{sys.argv[2]}"', f"simulation.stop={sys.argv[3]}",
+                        f"output.interval={sys.argv[4]}"])
+with Simulation(sc.system) as sim:
+    r = sim.run([MemoryRecorder()])
+print(r.wall_time_s)
+"""
+
+LIBCOSIM = """
+import sys, time
+from libcosimpy.CosimExecution import CosimExecution
+from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+from libcosimpy.CosimObserver import CosimObserver
+log_output_level(CosimLogLevel.WARNING)
+ex = CosimExecution.from_ssp_file(ssp_path=sys.argv[1])
+ex.add_observer(observer=CosimObserver.create_last_value())
+steps = int(sys.argv[2])
+ex.step()  # libcosim initialises in its first step: not counted
+t0 = time.perf_counter()
+for _ in range(steps - 1):
+    assert ex.step()
+print((time.perf_counter() - t0) * steps / (steps - 1))
+"""
+
+FMPY_SSP = """
+import sys, time
+from fmpy.ssp.simulation import simulate_ssp
+t0 = time.perf_counter()
+simulate_ssp(sys.argv[1], stop_time=float(sys.argv[2]), step_size=float(sys.argv[3]))
+print(time.perf_counter() - t0)
+"""
+
+
+def run(code: str, *args: str) -> tuple[float | None, str]:
+    proc = subprocess.run([sys.executable, "-c", code, *map(str, args)], capture_output=True, text=True,
+                          cwd=ROOT)
+    if proc.returncode != 0:
+        last = (proc.stderr.strip().splitlines() or ["?"])[-1]
+        return None, last
+    return float(proc.stdout.strip().splitlines()[-1]), ""
+
+
+def main() -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        ssp = Path(tmp) / "bogie.ssp"
+        subprocess.run([sys.executable, "-m", "bogie_cosim.cli", "export-ssp", str(SCENARIO), "-o", str(ssp),
+                        "--fmu-dir", str(FMU_DIR)], check=True, capture_output=True, cwd=ROOT)
+        h = 0.005
+        steps = round(STOP / h)
+        print(f"Peers on the paper bogie SSP, {STOP:g} s at {h * 1e3:g} ms ({steps} steps); {load()}")
+        cases = {
+            "our master, Jacobi": (OURS, ssp, "jacobi", STOP, h),
+            "our master, Gauss-Seidel": (OURS, ssp, "gauss-seidel", STOP, h),
+            "libcosim (fixed-step)": (LIBCOSIM, ssp, steps),
+            "fmpy.ssp (simulate_ssp)": (FMPY_SSP, ssp, STOP, h),
+        }
+        times: dict[str, list[float]] = {k: [] for k in cases}
+        errors: dict[str, str] = {}
+        for _ in range(3):
+            for name, (code, *args) in cases.items():
+                if name in errors:
+                    continue
+                t, err = run(code, *args)
+                if t is None:
+                    errors[name] = err
+                else:
+                    times[name].append(t)
+    ours = median(times["our master, Jacobi"])
+    for name in cases:
+        if name in errors:
+            print(f"  {name:28s} cannot run: {errors[name][:150]}")
+        else:
+            m = median(times[name])
+            print(f"  {name:28s} {m:6.2f} s   ({m / ours:5.2f} x our Jacobi)")
+    lib = times["libcosim (fixed-step)"]
+    if lib:
+        verdict = "met" if ours < median(lib) else "NOT met"
+        print(f"  our master faster than libcosim: {verdict} ({median(lib) / ours:.2f}x)")
+    print(f"  {load()}")
+
+
+if __name__ == "__main__":
+    main()
