@@ -147,9 +147,19 @@ class _Unit:
 
     def step(self, ports: Sequence[float], h: float) -> np.ndarray:
         """Advance by h (s) with the inputs ``ports`` (layout INPUTS); return the outputs (speed-free units)."""
-        self._set_ports(ports)
-        self._advance(1.0, h)
+        self._ports[:] = ports
+        self.out, events = self.stepper.step(1.0, h)
+        self.events += events
+        self.t += h
         return self.out
+
+    def speed(self) -> float:
+        """The speed (m/s) the unit's equations are evaluated at (1: speed-free)."""
+        return 1.0
+
+    def prepare(self, h: float) -> None:
+        """Compute the step matrix for steps of h (s) in the current region now, not in the first step."""
+        self.stepper.step_matrix(self.stepper.region, self.speed(), h)
 
     def state_dict(self) -> dict:
         """Complete internal state as JSON-serialisable values."""
@@ -282,6 +292,10 @@ class WheelsetUnit(_Unit):
 
     def _set_track(self, coefficients: tuple[float, float, float, float]) -> None:
         self.stepper.ext[self._track_at:self._track_at + 4] = coefficients
+
+    def speed(self) -> float:
+        """The running speed input v (m/s)."""
+        return float(self._ports[0])
 
     def _track_exact(self, v: float) -> None:
         """Rail inputs that reproduce the exact track, slope and curvature at the current s."""

@@ -359,6 +359,9 @@ class UnitSlave(Fmi2Slave):
         violation = self.violation(self._r[self._out])
         if violation:
             raise ValueError(f"initial state out of bounds: {violation}")
+        prepare = getattr(self._unit, "prepare", None)
+        if prepare is not None:  # the discretisation for the default step, before the first step
+            prepare(self.experiment[2])
         self._mode = STEPPING
 
     @fmi_call("fmi2Terminate")
