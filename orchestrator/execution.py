@@ -15,6 +15,7 @@ import fnmatch
 import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -184,9 +185,14 @@ class Simulation:
         for pname in sys_.shared_parameters:
             if not any(pname in vals for vals in self._start_values.values()):
                 raise ConfigError(f"parameters.{pname}", "no instance has a parameter of that name")
-        # constants start at the instance's start value
+        self._initial_signals()
+
+    def _initial_signals(self) -> None:
+        """Outputs zero, manipulated constants at their instance's start value (before every run)."""
+        self.signals[:] = 0.0
+        self.prev[:] = 0.0
         for name, slave in self.slaves.items():
-            for var, b in bound[name].items():
+            for var, b in self._bound[name].items():
                 if b.source is None:
                     start = self._start_values[name].get(var, slave.model.variables[var].start)
                     self.signals[b.src] = float(start or 0.0)
@@ -306,10 +312,23 @@ class Simulation:
         return peaks
 
     def reset(self) -> None:
-        """fmi2Reset every instance, ready for another :meth:`run` (parameters are set again)."""
+        """fmi2Reset every instance and restore the initial signals, so the next :meth:`run`
+        repeats a fresh simulation bit for bit (parameters are set again by :meth:`initialize`)."""
         for slave in self.slaves.values():
             slave.reset()
-        self.signals[:self._n_outputs] = 0.0
+        self._initial_signals()
+
+    def reconfigure(self, system: System) -> None:
+        """Reset and rewire the loaded instances for ``system``, which must have the same instances
+        (names and FMU files); parameters, connections, manipulators and timing may differ."""
+        same = [(n, Path(i.fmu).resolve()) for n, i in system.instances.items()] == \
+               [(n, Path(i.fmu).resolve()) for n, i in self.system.instances.items()]
+        if not same:
+            raise ValueError("reconfigure needs a system with the same instances and FMU files")
+        for slave in self.slaves.values():
+            slave.reset()
+        self.system = system
+        self._resolve()  # a ConfigError leaves the simulation unusable: close it
 
     def close(self) -> None:
         """Free the instances and remove extracted FMUs (idempotent)."""
