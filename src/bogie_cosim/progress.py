@@ -20,6 +20,18 @@ class ProgressBar:
             self._bar.n = done
             self._bar.refresh()
 
+    def postfix(self, text: str) -> None:
+        """Show ``text`` after the counts (e.g. 'ok 3, failed 1, remaining 12')."""
+        if self._bar is not None:
+            self._bar.set_postfix_str(text, refresh=True)
+
+    def write(self, text: str) -> None:
+        """Print a line above the bar (to stderr)."""
+        if self._bar is not None:
+            self._bar.write(text, file=sys.stderr)
+        else:
+            print(text, file=sys.stderr)
+
     def close(self) -> None:
         if self._bar is not None:
             self._bar.close()

@@ -1,0 +1,56 @@
+"""``bogie-cosim sweep``: a parameter sweep (TOML) on local processes or a dask cluster."""
+
+from __future__ import annotations
+
+import argparse
+import os
+from pathlib import Path
+
+from ..sweep_def import load_sweep
+from ..sweep_runner import SweepRunner
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("sweep", help="run a parameter sweep (TOML) and stream one row per point to results.csv")
+    p.add_argument("sweep", type=Path, help="sweep definition (TOML, see docs/sweeps.md)")
+    p.add_argument("--out", type=Path, default=None, help="output directory (results.csv, sweep.json, sweep.png)")
+    p.add_argument("--workers", type=int, default=None,
+                   help="local worker processes (default: the number of CPUs); with --scheduler local, "
+                        "the LocalCluster's workers")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="run on dask.distributed: a scheduler address (tcp://host:8786) or 'local' "
+                        "for a LocalCluster")
+    p.add_argument("--resume", action="store_true", help="continue DIR/results.csv: skip points already done")
+    p.add_argument("--retry-failed", action="store_true", help="with --resume: run failed points again")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="fix a scenario value for every point (added to the sweep's 'set'; repeatable)")
+    p.add_argument("--fmu-dir", type=Path, default=None,
+                   help="directory of the FMUs (default: the sweep's fmu_dir, else fmus/)")
+    p.add_argument("--dry-run", action="store_true", help="list the points and exit")
+    p.add_argument("--no-plot", action="store_true", help="skip sweep.png")
+    p.add_argument("--quiet", action="store_true", help="no progress bar or per-point messages")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    sweep = load_sweep(args.sweep, args.overrides)
+    if args.retry_failed and not args.resume:
+        raise ValueError("--retry-failed needs --resume")
+    if args.dry_run:
+        points = sweep.points()
+        print(f"sweep {sweep.name}: {len(points)} points over {', '.join(a.name for a in sweep.axes)}")
+        for p in points:
+            print(f"  {p.index:5d} {p.id}  {p.label()}")
+        return 0
+    if args.out is None:
+        raise ValueError("--out DIR is required (except with --dry-run)")
+    workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
+    fmu_dir = args.fmu_dir or sweep.fmu_dir or Path("fmus")
+    runner = SweepRunner(sweep, args.out, fmu_dir, workers=workers, scheduler=args.scheduler,
+                         progress=not args.quiet)
+    outcome = runner.run(resume=args.resume, retry_failed=args.retry_failed, plot=not args.no_plot)
+    print(f"sweep {sweep.name}: {outcome.total} points, {outcome.computed} computed ({outcome.ok} ok, "
+          f"{outcome.failed} failed), {outcome.skipped} done before, in {outcome.elapsed_s:.1f} s on "
+          f"{outcome.backend}")
+    print("wrote " + ", ".join(str(f) for f in outcome.files))
+    return 0

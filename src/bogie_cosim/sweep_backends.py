@@ -1,0 +1,137 @@
+"""Where sweep points run: local worker processes (the default) or a dask.distributed cluster.
+
+Both backends offer the same small interface (``submit``, ``wait_any``,
+``result``, ``close``) over futures, so the runner has one code path.
+
+* :class:`LocalProcesses`: a ``concurrent.futures.ProcessPoolExecutor`` with
+  spawned processes. No scheduler, no ports, no dashboard: nothing to collide
+  with on a shared machine, and it starts in the time of one Python import.
+* :class:`DaskCluster`: an existing scheduler (``tcp://host:8786``) or a
+  ``LocalCluster`` (``local``, one thread per worker process). The points run
+  :func:`bogie_cosim.sweep_worker.run_point`, so workers need this package
+  installed and the FMU and scenario paths (absolute) readable.
+"""
+
+from __future__ import annotations
+
+import logging
+import multiprocessing
+import signal
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor
+from concurrent.futures import wait as wait_futures
+from concurrent.futures.process import BrokenProcessPool
+from typing import Any
+
+from .sweep_worker import PointTask, run_point
+
+#: seconds to wait for the first dask worker
+DASK_WORKER_TIMEOUT_S = 60.0
+
+
+class WorkerLost(RuntimeError):
+    """The process running a point died (the point may be retried)."""
+
+
+class LocalProcesses:
+    """``workers`` local processes (spawned, so they start clean of the parent's state)."""
+
+    kind = "processes"
+
+    def __init__(self, workers: int) -> None:
+        if workers < 1:
+            raise ValueError(f"--workers = {workers}: expected at least 1")
+        self.slots = workers
+        self.description = f"{workers} local worker process{'es' if workers > 1 else ''}"
+        self._pool = self._new_pool()
+
+    def _new_pool(self) -> ProcessPoolExecutor:
+        return ProcessPoolExecutor(self.slots, mp_context=multiprocessing.get_context("spawn"),
+                                   initializer=_ignore_sigint)
+
+    def submit(self, task: PointTask) -> Any:
+        return self._pool.submit(run_point, task)
+
+    def wait_any(self, futures: list[Any]) -> set[Any]:
+        return wait_futures(futures, return_when=FIRST_COMPLETED).done
+
+    def result(self, future: Any) -> dict[str, Any]:
+        try:
+            return future.result()
+        except BrokenProcessPool as e:
+            raise WorkerLost(f"a worker process died ({e})") from None
+
+    def recover(self) -> None:
+        """Replace a broken pool (after a worker process died)."""
+        self._pool.shutdown(wait=False, cancel_futures=True)
+        self._pool = self._new_pool()
+
+    def close(self, abort: bool = False) -> None:
+        """Stop the workers; ``abort`` (Ctrl-C) terminates running points instead of waiting for them."""
+        if abort:
+            for proc in list(getattr(self._pool, "_processes", {}).values()):
+                proc.terminate()
+        self._pool.shutdown(wait=not abort, cancel_futures=True)
+
+
+def _ignore_sigint() -> None:
+    """Workers leave Ctrl-C to the runner, which stops them (no traceback from every process)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+class DaskCluster:
+    """A dask.distributed client: ``address`` of a running scheduler, or ``local`` for a LocalCluster."""
+
+    kind = "dask"
+
+    def __init__(self, address: str, workers: int) -> None:
+        from distributed import Client, LocalCluster
+
+        logging.getLogger("distributed").setLevel(logging.ERROR)
+        self.cluster = None
+        if address == "local":
+            if workers < 1:
+                raise ValueError(f"--workers = {workers}: expected at least 1")
+            self.cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                        dashboard_address=None, silence_logs=logging.ERROR)
+            self.client = Client(self.cluster)
+        else:
+            self.client = Client(address, timeout="20s")
+        try:
+            self.client.wait_for_workers(1, timeout=DASK_WORKER_TIMEOUT_S)
+        except TimeoutError:
+            self.close()
+            raise OSError(f"no dask worker joined {address} within {DASK_WORKER_TIMEOUT_S:g} s") from None
+        self.slots = max(1, sum(self.client.nthreads().values()))
+        self.address = self.client.scheduler.address
+        where = "a local dask cluster" if self.cluster else f"dask scheduler {self.address}"
+        self.description = f"{where} ({len(self.client.nthreads())} workers, {self.slots} threads)"
+
+    def submit(self, task: PointTask) -> Any:
+        return self.client.submit(run_point, task, pure=False)
+
+    def wait_any(self, futures: list[Any]) -> set[Any]:
+        from distributed import wait
+
+        return wait(futures, return_when="FIRST_COMPLETED").done
+
+    def result(self, future: Any) -> dict[str, Any]:
+        try:
+            return future.result()
+        except Exception as e:  # KilledWorker, CancelledError, lost connection: the point is lost
+            raise WorkerLost(f"{type(e).__name__}: {e}") from None
+
+    def recover(self) -> None:
+        """Nothing to do: the scheduler reschedules and restarts workers itself."""
+
+    def close(self, abort: bool = False) -> None:
+        """Disconnect (the tasks of this client are released); stop the LocalCluster if we started it."""
+        self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()
+
+
+def make_backend(scheduler: str | None, workers: int) -> LocalProcesses | DaskCluster:
+    """Local processes without ``scheduler``; otherwise dask (``local`` or an address)."""
+    if scheduler is None:
+        return LocalProcesses(workers)
+    return DaskCluster(scheduler, workers)

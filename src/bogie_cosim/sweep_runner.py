@@ -1,0 +1,282 @@
+"""Run a sweep: probe the first point, stream one row per point to results.csv, resume, plot.
+
+Before anything is computed, the first point is loaded on a worker and run for
+one macro step (the *probe*): a wrong path, instance or parameter name stops the
+sweep with one precise message, and the probe's summary tells which metrics are
+per axle (one column per axle). Points are then submitted in a window of twice
+the backend's worker slots and written as they finish, in completion order.
+A point the backend loses (its worker process died) is retried once.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import platform
+import time
+from collections import deque
+from dataclasses import dataclass, field
+from difflib import get_close_matches
+from pathlib import Path
+from typing import Any
+
+from orchestrator.errors import ConfigError
+
+from .io import write_json
+from .progress import ProgressBar
+from .sweep_backends import WorkerLost, make_backend
+from .sweep_def import LINEAR_METRICS, Point, Sweep
+from .sweep_plot import plot_sweep
+from .sweep_results import ERROR, FAILED, LEADING, OK, POINT_ID, STATUS, STATUS_COLUMNS, TRAILING, WORKER, ResultsFile
+from .sweep_worker import PointTask
+
+PROBE_TRIES = 3
+MAX_ATTEMPTS = 2
+
+
+@dataclass
+class Column:
+    """A metric column: ``metric`` from the point's record, element ``index`` of a per-axle list."""
+
+    name: str
+    metric: str
+    index: int | None = None
+
+
+@dataclass
+class SweepOutcome:
+    """What a sweep run did (this invocation; ``skipped`` were done before)."""
+
+    total: int
+    computed: int = 0
+    skipped: int = 0
+    ok: int = 0
+    failed: int = 0
+    elapsed_s: float = 0.0
+    backend: str = ""
+    files: list[Path] = field(default_factory=list)
+    stats: dict[str, Any] = field(default_factory=dict)
+
+
+def metric_columns(metrics: list[str], probe: dict[str, Any] | None) -> list[Column]:
+    """One column per scalar metric; ``name[axle]`` columns for a per-axle list in the probe's summary."""
+    cols = []
+    for m in metrics:
+        value = (probe or {}).get("metrics", {}).get(m)
+        if isinstance(value, list):
+            axles = probe.get("axles", [])
+            names = axles if len(axles) == len(value) else [str(i) for i in range(len(value))]
+            cols += [Column(f"{m}[{n}]", m, i) for i, n in enumerate(names)]
+        else:
+            cols.append(Column(m, m))
+    return cols
+
+
+def header_of(sweep: Sweep, columns: list[Column]) -> list[str]:
+    """results.csv columns: id, index, swept paths, status, error, metrics, timing, worker."""
+    return [*LEADING, *sweep.parameter_columns, *STATUS_COLUMNS, *(c.name for c in columns), *TRAILING]
+
+
+def row_of(point: Point, record: dict[str, Any], columns: list[Column]) -> dict[str, Any]:
+    """The results.csv row of a finished point."""
+    row: dict[str, Any] = {POINT_ID: point.id, "index": point.index, **point.values,
+                           STATUS: record["status"], ERROR: record.get("error", ""),
+                           "point_time_s": record.get("point_time_s"), "setup_s": record.get("setup_s"),
+                           WORKER: record.get("worker", "")}
+    metrics = record.get("metrics", {})
+    for c in columns:
+        value = metrics.get(c.metric)
+        if c.index is not None:
+            value = value[c.index] if isinstance(value, list) and c.index < len(value) else None
+        row[c.name] = value
+    return row
+
+
+class SweepRunner:
+    """Runs a :class:`Sweep` into ``out`` on a backend (local processes or dask)."""
+
+    def __init__(self, sweep: Sweep, out: Path, fmu_dir: Path, workers: int = 2, scheduler: str | None = None,
+                 progress: bool = True) -> None:
+        self.sweep, self.out = sweep, Path(out)
+        self.fmu_dir = Path(fmu_dir).resolve()
+        self.workers, self.scheduler, self.progress = workers, scheduler, progress
+        self.points = sweep.points()
+
+    def task(self, point: Point, probe: bool = False) -> PointTask:
+        return PointTask(point.id, str(self.sweep.scenario), str(self.fmu_dir),
+                         {**self.sweep.fixed, **point.values}, tuple(self.sweep.metrics),
+                         self.sweep.v_max_kmh, probe)
+
+    # -- the probe ---------------------------------------------------------------------------
+    def _probe(self, backend) -> dict[str, Any] | None:
+        for point in self.points[:PROBE_TRIES]:
+            future = backend.submit(self.task(point, probe=True))
+            backend.wait_any([future])
+            record = backend.result(future)
+            if record["status"] == OK:
+                return record
+            if record["phase"] == "load":
+                raise ConfigError(f"sweep point {point.index} ({point.label()})", record["error"])
+        return None
+
+    def _warn_unknown_metrics(self, probe: dict[str, Any] | None, say) -> None:
+        if probe is None:
+            return
+        known = [*probe["summary_keys"], *LINEAR_METRICS]
+        for m in self.sweep.metrics:
+            if m not in known:
+                hint = get_close_matches(m, known, n=1)
+                tip = f"; did you mean {hint[0]!r}?" if hint else ""
+                say(f"warning: metric {m!r} is not in the first point's summary{tip} "
+                    "(collected if points provide it)")
+
+    # -- sweep.json --------------------------------------------------------------------------
+    def _previous_runs(self, resume: bool) -> list[dict]:
+        path = self.out / "sweep.json"
+        if not (resume and path.is_file()):
+            return []
+        import json
+
+        try:
+            old = json.loads(path.read_text())
+        except ValueError:
+            return []
+        if old.get("base_digest") not in (None, self.sweep.base_digest()):
+            raise ConfigError(str(path), "the base scenario, its fixed changes or v_max_kmh changed since this "
+                                         "sweep was started; use another --out")
+        return list(old.get("runs", []))
+
+    def _write_json(self, status: str, runs: list[dict], header: list[str]) -> Path:
+        return write_json(self.out / "sweep.json", {
+            "status": status, "definition": self.sweep.as_dict(), "base_digest": self.sweep.base_digest(),
+            "columns": header, "results_csv": "results.csv", "runs": runs})
+
+    # -- the run -----------------------------------------------------------------------------
+    def run(self, resume: bool = False, retry_failed: bool = False, plot: bool = True) -> SweepOutcome:
+        """Compute every point without a row in results.csv, write sweep.json and (``plot``, 1-D and
+        2-D sweeps) sweep.png; returns what this run did. Raises :class:`ConfigError` at the end if a
+        metric was provided by no point."""
+        self.out.mkdir(parents=True, exist_ok=True)
+        if not resume:
+            ResultsFile.refuse_overwrite(self.out / "results.csv")
+        runs = self._previous_runs(resume)
+        bar = ProgressBar(len(self.points), f"sweep {self.sweep.name}", enabled=self.progress, unit="point")
+        warn = bar.write  # always (stderr)
+        say = bar.write if self.progress else (lambda text: None)  # per-point messages
+        started = dt.datetime.now(dt.UTC)
+        t0 = time.perf_counter()
+        outcome = SweepOutcome(len(self.points))
+        backend = make_backend(self.scheduler, self.workers)
+        outcome.backend = backend.description
+        records: list[dict[str, Any]] = []
+        try:
+            probe = self._probe(backend)
+            self._warn_unknown_metrics(probe, warn)
+            columns = metric_columns(self.sweep.metrics, probe)
+            header = header_of(self.sweep, columns)
+            with ResultsFile(self.out / "results.csv", header) as results:
+                done = results.open(resume, retry_failed)
+                if results.discarded:
+                    warn(f"discarded {results.discarded} incomplete last line(s) of results.csv")
+                todo = deque(p for p in self.points if p.id not in done)
+                outcome.skipped = len(self.points) - len(todo)
+                run = {"started": started.isoformat(timespec="seconds"), "backend": backend.description,
+                       "host": platform.node(), "skipped": outcome.skipped}
+                self._write_json("running", [*runs, run], header)
+                try:
+                    self._loop(backend, todo, results, columns, outcome, records, bar, say)
+                except KeyboardInterrupt:
+                    run.update(computed=outcome.computed, ok=outcome.ok, failed=outcome.failed)
+                    self._write_json("interrupted", [*runs, run], header)
+                    raise
+        except BaseException:
+            bar.close()
+            backend.close(abort=True)
+            raise
+        bar.close()
+        backend.close()
+        outcome.elapsed_s = time.perf_counter() - t0
+        outcome.stats = self._stats(records, outcome, backend.slots)
+        run.update(finished=dt.datetime.now(dt.UTC).isoformat(timespec="seconds"),
+                   elapsed_s=outcome.elapsed_s, computed=outcome.computed, ok=outcome.ok, failed=outcome.failed,
+                   **outcome.stats)
+        outcome.files = [self.out / "results.csv", self._write_json("complete", [*runs, run], header)]
+        if plot:
+            png = plot_sweep(self.sweep, self.out / "results.csv", self.out / "sweep.png")
+            outcome.files += [png] if png else []
+        self._check_metrics(records, done)
+        return outcome
+
+    def _loop(self, backend, todo: deque, results: ResultsFile, columns: list[Column], outcome: SweepOutcome,
+              records: list, bar: ProgressBar, say) -> None:
+        pending: dict[Any, Point] = {}
+        attempts: dict[str, int] = {}
+        window = 2 * backend.slots
+        by_id = {p.id: p for p in self.points}
+
+        def show() -> None:
+            done = outcome.skipped + outcome.computed
+            bar.update(done, outcome.total)
+            bar.postfix(f"ok {outcome.ok}, failed {outcome.failed}, remaining {outcome.total - done}")
+
+        show()
+        while todo or pending:
+            while todo and len(pending) < window:
+                point = todo.popleft()
+                pending[backend.submit(self.task(point))] = point
+            for future in backend.wait_any(list(pending)):
+                point = pending.pop(future)
+                try:
+                    record = backend.result(future)
+                except WorkerLost as e:
+                    attempts[point.id] = attempts.get(point.id, 0) + 1
+                    backend.recover()
+                    if attempts[point.id] < MAX_ATTEMPTS:
+                        todo.appendleft(point)
+                        continue
+                    record = {"point_id": point.id, "status": FAILED, "error": f"worker lost twice: {e}"}
+                results.append(row_of(by_id[record["point_id"]], record, columns))
+                records.append(record)
+                outcome.computed += 1
+                if record["status"] == OK:
+                    outcome.ok += 1
+                else:
+                    outcome.failed += 1
+                    say(f"point {point.index} ({point.label()}) failed: {record['error']}")
+                show()
+
+    @staticmethod
+    def _stats(records: list[dict[str, Any]], outcome: SweepOutcome, slots: int) -> dict[str, Any]:
+        """Timing per point: in the worker, of the time stepping, and the rest (overhead)."""
+        ok = [r for r in records if r.get("status") == OK and r.get("run_wall_s") is not None]
+        if not records:
+            return {"slots": slots}
+        mean = sum(r.get("point_time_s") or 0.0 for r in records) / len(records)
+        stats: dict[str, Any] = {"slots": slots, "mean_point_time_s": mean,
+                                 "throughput_points_per_s": len(records) / outcome.elapsed_s
+                                 if outcome.elapsed_s else None,
+                                 "dispatch_overhead_per_point_s": outcome.elapsed_s * slots / len(records) - mean}
+        loads: dict[str, int] = {}
+        for r in records:
+            if "loads" in r:
+                loads[r["worker"]] = max(loads.get(r["worker"], 0), r["loads"])
+        stats["fmu_loads_by_worker"] = loads  # since the worker process started (the probe included)
+        if ok:
+            stats["mean_run_wall_s"] = sum(r["run_wall_s"] for r in ok) / len(ok)
+            stats["worker_overhead_per_point_s"] = sum(r["point_time_s"] - r["run_wall_s"] for r in ok) / len(ok)
+        return stats
+
+    def _check_metrics(self, records: list[dict[str, Any]], done: dict[str, dict[str, str]]) -> None:
+        """An unknown metric is an error only if no point (now or before a resume) provided it."""
+        ok = [r for r in records if r["status"] == OK]
+        if not ok and not any(row[STATUS] == OK for row in done.values()):
+            return
+        keys = {k for r in ok for k in r.get("summary_keys", [])} | set(LINEAR_METRICS)
+        for m in self.sweep.metrics:
+            if any(m in r.get("metrics", {}) for r in ok):
+                continue
+            if any(v for row in done.values() for k, v in row.items() if k == m or k.startswith(f"{m}[")):
+                continue
+            hint = get_close_matches(m, sorted(keys), n=1)
+            tip = f"; did you mean {hint[0]!r}?" if hint else ""
+            raise ConfigError("metrics.collect", f"no point's summary has {m!r}{tip} (results are written)")
+

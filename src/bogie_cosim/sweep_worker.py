@@ -1,0 +1,159 @@
+"""One sweep point on a worker process, with the loaded FMUs reused between points.
+
+Every worker process (a local process-pool worker or a dask worker) keeps one
+:class:`~orchestrator.execution.Simulation` in a module global, keyed by the
+system's structure (instance names, FMU files and their size/mtime). A point
+of the same structure reconfigures it (fmi2Reset, rewiring, parameters set
+again by ``initialize``), which repeats a fresh simulation bit for bit; only a
+new structure, or a point that failed, loads the FMUs again. A lock makes the
+cache safe when a dask worker runs several task threads (they then take turns:
+start dask workers with ``--nthreads 1``).
+
+:func:`run_point` never raises for a bad point: it returns a record with
+``status`` "failed" and a one-line ``error``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import socket
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from bogie_core.linear import critical_speed
+from orchestrator.execution import Simulation, SimulationFailed
+from orchestrator.system import System
+
+from .runner import run_scenario
+from .scenario import load_scenario
+from .sweep_def import LINEAR_METRICS
+from .verify import bogie_of
+
+_LOCK = threading.Lock()
+_CACHE: dict[str, Any] = {"key": None, "sim": None}
+#: per process: FMU loads (new Simulation) and reuses (reconfigure) since the process started
+STATS = {"loads": 0, "reuses": 0}
+
+
+@dataclass(frozen=True)
+class PointTask:
+    """What a worker needs for one point; paths are absolute so they resolve on any worker."""
+
+    point_id: str
+    scenario: str
+    fmu_dir: str | None
+    changes: dict[str, Any] = field(default_factory=dict)
+    metrics: tuple[str, ...] = ()
+    v_max_kmh: float = 600.0
+    probe: bool = False  # one macro step only, no linear metrics: to learn the summary's shape
+
+
+def structure_key(system: System) -> tuple:
+    """What must be equal for loaded instances to be reused: names and FMU files (path, size, mtime)."""
+    key = []
+    for name, inst in system.instances.items():
+        path = Path(inst.fmu).resolve()
+        try:
+            st = path.stat()
+            key.append((name, str(path), st.st_size, st.st_mtime_ns))
+        except OSError:
+            key.append((name, str(path), None, None))  # Simulation() reports the missing file
+    return tuple(key)
+
+
+def cached_simulation(system: System) -> tuple[Simulation, bool]:
+    """(simulation ready for ``system``, reused?); loads the FMUs only for a new structure."""
+    key = structure_key(system)
+    sim = _CACHE["sim"]
+    if sim is not None and _CACHE["key"] == key:
+        try:
+            sim.reconfigure(system)
+        except BaseException:
+            drop_cached()
+            raise
+        STATS["reuses"] += 1
+        return sim, True
+    drop_cached()  # instance names are unique per process: free the old instances first
+    sim = Simulation(system)
+    _CACHE.update(key=key, sim=sim)
+    STATS["loads"] += 1
+    return sim, False
+
+
+def drop_cached() -> None:
+    """Free the cached simulation (after a failure, or at exit)."""
+    sim, _CACHE["sim"], _CACHE["key"] = _CACHE["sim"], None, None
+    if sim is not None:
+        with contextlib.suppress(Exception):  # best effort: an instance may be in an error state
+            sim.close()
+
+
+def _register_cleanup() -> None:
+    import atexit
+    from multiprocessing import util
+
+    atexit.register(drop_cached)
+    util.Finalize(None, drop_cached, exitpriority=10)  # process-pool children exit without atexit
+
+
+_register_cleanup()
+
+
+def linear_metrics(sim: Simulation, v_max_kmh: float) -> dict[str, float | None]:
+    """Linear critical speed (km/h, None: stable up to v_max) and the unstable mode's frequency (Hz)
+    of the core model built from the parameters the master sets (:func:`bogie_of`)."""
+    cs = critical_speed(bogie_of(sim), v_max_kmh / 3.6)
+    return {"linear_critical_speed_kmh": cs.speed_kmh,
+            "linear_hunting_frequency_hz": cs.mode.frequency_hz if cs.mode else None}
+
+
+def one_line(text: str) -> str:
+    """``text`` with line breaks folded (a CSV row must stay one line)."""
+    return " | ".join(part.strip() for part in str(text).splitlines() if part.strip())
+
+
+def worker_name() -> str:
+    """host:pid of this process."""
+    return f"{socket.gethostname()}:{os.getpid()}"
+
+
+def run_point(task: PointTask) -> dict[str, Any]:
+    """Simulate one point and collect its metrics; returns a plain record (never raises for the point)."""
+    with _LOCK:
+        t0 = time.perf_counter()
+        record: dict[str, Any] = {"point_id": task.point_id, "status": "failed", "error": "", "phase": "load",
+                                  "metrics": {}, "axles": [], "summary_keys": [], "reused": False,
+                                  "setup_s": None, "worker": worker_name()}
+        try:
+            scenario = load_scenario(task.scenario, fmu_dir=task.fmu_dir, changes=task.changes)
+            if task.probe:
+                scenario.system.stop = scenario.system.start + scenario.system.step
+            sim, record["reused"] = cached_simulation(scenario.system)
+            record["setup_s"] = time.perf_counter() - t0
+            record["phase"] = "run"
+            _, summary, _ = run_scenario(scenario, None, progress=False, sim=sim)
+            record["axles"] = list(summary.get("axles", []))
+            record["summary_keys"] = list(summary)
+            record["run_wall_s"] = summary.get("wall_time_s")
+            record["metrics"] = {m: summary[m] for m in task.metrics if m in summary}
+            if not task.probe and any(m in LINEAR_METRICS for m in task.metrics):
+                record["phase"] = "linear metrics"
+                linear = linear_metrics(sim, task.v_max_kmh)
+                record["metrics"].update({m: v for m, v in linear.items() if m in task.metrics})
+            record["status"] = "ok"
+        except SimulationFailed as e:
+            record["error"] = one_line(f"simulation failed: {e}")
+            drop_cached()
+        except Exception as e:  # a bad point must not stop the sweep
+            message = str(e) or type(e).__name__
+            if not isinstance(e, ValueError):
+                message = f"{type(e).__name__}: {message}"
+            record["error"] = one_line(message)
+            drop_cached()
+        record["point_time_s"] = time.perf_counter() - t0
+        record["loads"], record["reuses"] = STATS["loads"], STATS["reuses"]
+        return record

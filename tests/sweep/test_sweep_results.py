@@ -1,0 +1,86 @@
+"""results.csv: header once, one line per row, exact floats, torn last lines cut on resume."""
+
+import pytest
+
+from bogie_cosim.sweep_results import ResultsFile, decode, encode, read_results
+from orchestrator.errors import ConfigError
+
+HEADER = ["point_id", "index", "speed.kmh", "status", "error", "m", "worker"]
+
+
+def _row(i, status="ok", error=""):
+    return {"point_id": f"{i:016x}", "index": i, "speed.kmh": 100.0 + i / 3, "status": status, "error": error,
+            "m": 0.1 * i if status == "ok" else None, "worker": "host:1"}
+
+
+def test_rows_stream_with_one_header_and_exact_values(tmp_path):
+    path = tmp_path / "results.csv"
+    with ResultsFile(path, HEADER) as f:
+        assert f.open(resume=False) == {}
+        for i in range(3):
+            f.append(_row(i))
+        f.append(_row(3, "failed", "drive_front: f_y = -1.0: expected a value > 0\nsecond line"))
+    text = path.read_text()
+    assert text.count("\n") == 5 and text.startswith("point_id,index,")
+    header, rows = read_results(path)
+    assert header == HEADER
+    assert [r["speed.kmh"] for r in rows] == [100.0 + i / 3 for i in range(4)]  # repr round trip: bit-exact
+    assert rows[1]["m"] == 0.1 and rows[3]["m"] is None
+    assert rows[3]["error"] == "drive_front: f_y = -1.0: expected a value > 0 second line"
+    assert rows[0]["point_id"] == "0000000000000000"  # ids stay text even if all digits
+
+
+def test_an_existing_file_is_never_overwritten_without_resume(tmp_path):
+    path = tmp_path / "results.csv"
+    with ResultsFile(path, HEADER) as f:
+        f.open(resume=False)
+        f.append(_row(0))
+    with pytest.raises(ConfigError, match="exists; pass --resume"):
+        ResultsFile(path, HEADER).open(resume=False)
+
+
+@pytest.mark.parametrize("tail", ["00000000000000ff,9,1", "00000000000000ff,9,1,ok,,0.5,host:1,extra\n"],
+                         ids=["unterminated", "wrong field count"])
+def test_resume_cuts_a_torn_last_line_and_keeps_complete_rows(tmp_path, tail):
+    path = tmp_path / "results.csv"
+    with ResultsFile(path, HEADER) as f:
+        f.open(resume=False)
+        f.append(_row(0))
+        f.append(_row(1, "failed", "boom"))
+    with open(path, "a") as fh:
+        fh.write(tail)
+    f = ResultsFile(path, HEADER)
+    done = f.open(resume=True)
+    assert set(done) == {f"{0:016x}", f"{1:016x}"} and f.discarded == 1
+    f.append(_row(2))
+    f.close()
+    rows = read_results(path)[1]
+    assert [r["index"] for r in rows] == [0, 1, 2] and path.read_text().endswith("\n")
+
+
+def test_retry_failed_drops_failed_rows(tmp_path):
+    path = tmp_path / "results.csv"
+    with ResultsFile(path, HEADER) as f:
+        f.open(resume=False)
+        f.append(_row(0))
+        f.append(_row(1, "failed", "boom"))
+    with ResultsFile(path, HEADER) as f:
+        assert set(f.open(resume=True, retry_failed=True)) == {f"{0:016x}"}
+    assert len(read_results(path)[1]) == 1
+
+
+def test_resume_refuses_other_columns_and_damaged_rows(tmp_path):
+    path = tmp_path / "results.csv"
+    with ResultsFile(path, HEADER) as f:
+        f.open(resume=False)
+        f.append(_row(0))
+    with pytest.raises(ConfigError, match=r"columns differ .*missing: \['n'\]"):
+        ResultsFile(path, [*HEADER, "n"]).open(resume=True)
+    path.write_text(path.read_text().replace("ok,", "ok,,,", 1) + path.read_text().splitlines()[1] + "\n")
+    with pytest.raises(ConfigError, match="line 2 is not a complete row"):
+        ResultsFile(path, HEADER).open(resume=True)
+
+
+@pytest.mark.parametrize("value", [0.1 + 0.2, -1e-300, 3, True, "physical", {"kmh": 200.0}, [1.5, 2.5]])
+def test_cells_round_trip(value):
+    assert decode(encode(value)) == value
