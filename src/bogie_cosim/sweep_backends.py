@@ -7,7 +7,8 @@ Both backends offer the same small interface (``submit``, ``wait_any``,
   spawned processes. No scheduler, no ports, no dashboard: nothing to collide
   with on a shared machine, and it starts in the time of one Python import.
 * :class:`DaskCluster`: an existing scheduler (``tcp://host:8786``) or a
-  ``LocalCluster`` (``local``, one thread per worker process). The points run
+  ``LocalCluster`` (``local``, one thread per worker process); dask itself
+  reschedules the tasks of a worker that died. The points run
   :func:`bogie_cosim.sweep_worker.run_point`, so workers need this package
   installed and the FMU and scenario paths (absolute) readable.
 """
@@ -17,7 +18,8 @@ from __future__ import annotations
 import logging
 import multiprocessing
 import signal
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor
+from collections.abc import Callable
+from concurrent.futures import FIRST_COMPLETED, CancelledError, ProcessPoolExecutor
 from concurrent.futures import wait as wait_futures
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any
@@ -33,15 +35,20 @@ class WorkerLost(RuntimeError):
 
 
 class LocalProcesses:
-    """``workers`` local processes (spawned, so they start clean of the parent's state)."""
+    """``workers`` local processes (spawned, so they start clean of the parent's state).
+
+    ``fn`` is the task function (default :func:`run_point`; tests substitute one).
+    """
 
     kind = "processes"
 
-    def __init__(self, workers: int) -> None:
+    def __init__(self, workers: int, fn: Callable[[PointTask], dict[str, Any]] = run_point) -> None:
         if workers < 1:
             raise ValueError(f"--workers = {workers}: expected at least 1")
         self.slots = workers
         self.description = f"{workers} local worker process{'es' if workers > 1 else ''}"
+        self._fn = fn
+        self._generation = 0
         self._pool = self._new_pool()
 
     def _new_pool(self) -> ProcessPoolExecutor:
@@ -49,26 +56,29 @@ class LocalProcesses:
                                    initializer=_ignore_sigint)
 
     def submit(self, task: PointTask) -> Any:
-        return self._pool.submit(run_point, task)
+        future = self._pool.submit(self._fn, task)
+        future.generation = self._generation
+        return future
 
     def wait_any(self, futures: list[Any]) -> set[Any]:
         return wait_futures(futures, return_when=FIRST_COMPLETED).done
 
     def result(self, future: Any) -> dict[str, Any]:
+        """The point's record; :class:`WorkerLost` if its process died (the pool is then replaced once)."""
         try:
             return future.result()
-        except BrokenProcessPool as e:
-            raise WorkerLost(f"a worker process died ({e})") from None
-
-    def recover(self) -> None:
-        """Replace a broken pool (after a worker process died)."""
-        self._pool.shutdown(wait=False, cancel_futures=True)
-        self._pool = self._new_pool()
+        except (BrokenProcessPool, CancelledError) as e:
+            if future.generation == self._generation:  # the first casualty of this pool replaces it
+                self._pool.shutdown(wait=False, cancel_futures=True)
+                self._pool = self._new_pool()
+                self._generation += 1
+            raise WorkerLost(f"a worker process died ({e or type(e).__name__})") from None
 
     def close(self, abort: bool = False) -> None:
         """Stop the workers; ``abort`` (Ctrl-C) terminates running points instead of waiting for them."""
         if abort:
-            for proc in list(getattr(self._pool, "_processes", {}).values()):
+            processes = getattr(self._pool, "_processes", None) or {}  # no public API before Python 3.14
+            for proc in list(processes.values()):
                 proc.terminate()
         self._pool.shutdown(wait=not abort, cancel_futures=True)
 
@@ -120,9 +130,6 @@ class DaskCluster:
         except Exception as e:  # KilledWorker, CancelledError, lost connection: the point is lost
             raise WorkerLost(f"{type(e).__name__}: {e}") from None
 
-    def recover(self) -> None:
-        """Nothing to do: the scheduler reschedules and restarts workers itself."""
-
     def close(self, abort: bool = False) -> None:
         """Disconnect (the tasks of this client are released); stop the LocalCluster if we started it."""
         self.client.close()
@@ -130,7 +137,10 @@ class DaskCluster:
             self.cluster.close()
 
 
-def make_backend(scheduler: str | None, workers: int) -> LocalProcesses | DaskCluster:
+Backend = LocalProcesses | DaskCluster
+
+
+def make_backend(scheduler: str | None, workers: int) -> Backend:
     """Local processes without ``scheduler``; otherwise dask (``local`` or an address)."""
     if scheduler is None:
         return LocalProcesses(workers)

@@ -5,12 +5,13 @@ one macro step (the *probe*): a wrong path, instance or parameter name stops the
 sweep with one precise message, and the probe's summary tells which metrics are
 per axle (one column per axle). Points are then submitted in a window of twice
 the backend's worker slots and written as they finish, in completion order.
-A point the backend loses (its worker process died) is retried once.
+Points lost with a worker process that died run again, one at a time.
 """
 
 from __future__ import annotations
 
 import datetime as dt
+import json
 import platform
 import time
 from collections import deque
@@ -23,14 +24,13 @@ from orchestrator.errors import ConfigError
 
 from .io import write_json
 from .progress import ProgressBar
-from .sweep_backends import WorkerLost, make_backend
+from .sweep_backends import Backend, WorkerLost, make_backend
 from .sweep_def import LINEAR_METRICS, Point, Sweep
 from .sweep_plot import plot_sweep
 from .sweep_results import ERROR, FAILED, LEADING, OK, POINT_ID, STATUS, STATUS_COLUMNS, TRAILING, WORKER, ResultsFile
 from .sweep_worker import PointTask
 
 PROBE_TRIES = 3
-MAX_ATTEMPTS = 2
 
 
 @dataclass
@@ -111,7 +111,10 @@ class SweepRunner:
         for point in self.points[:PROBE_TRIES]:
             future = backend.submit(self.task(point, probe=True))
             backend.wait_any([future])
-            record = backend.result(future)
+            try:
+                record = backend.result(future)
+            except WorkerLost:
+                continue  # the point kills its worker: the sweep records that
             if record["status"] == OK:
                 return record
             if record["phase"] == "load":
@@ -134,8 +137,6 @@ class SweepRunner:
         path = self.out / "sweep.json"
         if not (resume and path.is_file()):
             return []
-        import json
-
         try:
             old = json.loads(path.read_text())
         except ValueError:
@@ -151,10 +152,14 @@ class SweepRunner:
             "columns": header, "results_csv": "results.csv", "runs": runs})
 
     # -- the run -----------------------------------------------------------------------------
-    def run(self, resume: bool = False, retry_failed: bool = False, plot: bool = True) -> SweepOutcome:
+    def run(self, resume: bool = False, retry_failed: bool = False, plot: bool = True,
+            backend: Backend | None = None) -> SweepOutcome:
         """Compute every point without a row in results.csv, write sweep.json and (``plot``, 1-D and
         2-D sweeps) sweep.png; returns what this run did. Raises :class:`ConfigError` at the end if a
-        metric was provided by no point."""
+        metric was provided by no point.
+
+        ``backend`` runs the points on workers started by the caller (e.g. several sweeps on one
+        cluster; it is not closed); by default one is made from ``workers`` and ``scheduler``."""
         self.out.mkdir(parents=True, exist_ok=True)
         if not resume:
             ResultsFile.refuse_overwrite(self.out / "results.csv")
@@ -165,7 +170,8 @@ class SweepRunner:
         started = dt.datetime.now(dt.UTC)
         t0 = time.perf_counter()
         outcome = SweepOutcome(len(self.points))
-        backend = make_backend(self.scheduler, self.workers)
+        own = backend is None
+        backend = make_backend(self.scheduler, self.workers) if own else backend
         outcome.backend = backend.description
         records: list[dict[str, Any]] = []
         try:
@@ -190,10 +196,12 @@ class SweepRunner:
                     raise
         except BaseException:
             bar.close()
-            backend.close(abort=True)
+            if own:
+                backend.close(abort=True)
             raise
         bar.close()
-        backend.close()
+        if own:
+            backend.close()
         outcome.elapsed_s = time.perf_counter() - t0
         outcome.stats = self._stats(records, outcome, backend.slots)
         run.update(finished=dt.datetime.now(dt.UTC).isoformat(timespec="seconds"),
@@ -208,10 +216,12 @@ class SweepRunner:
 
     def _loop(self, backend, todo: deque, results: ResultsFile, columns: list[Column], outcome: SweepOutcome,
               records: list, bar: ProgressBar, say) -> None:
+        """Submit in a window, write rows as points finish. Points whose worker died run again one at a
+        time (*suspects*), so a point that kills its worker is identified and only it fails."""
         pending: dict[Any, Point] = {}
-        attempts: dict[str, int] = {}
+        suspects: deque[Point] = deque()
+        alone: set[str] = set()
         window = 2 * backend.slots
-        by_id = {p.id: p for p in self.points}
 
         def show() -> None:
             done = outcome.skipped + outcome.computed
@@ -219,22 +229,27 @@ class SweepRunner:
             bar.postfix(f"ok {outcome.ok}, failed {outcome.failed}, remaining {outcome.total - done}")
 
         show()
-        while todo or pending:
-            while todo and len(pending) < window:
-                point = todo.popleft()
-                pending[backend.submit(self.task(point))] = point
+        while todo or pending or suspects:
+            if suspects:
+                if not pending:
+                    point = suspects.popleft()
+                    alone.add(point.id)
+                    pending[backend.submit(self.task(point))] = point
+            else:
+                while todo and len(pending) < window:
+                    point = todo.popleft()
+                    pending[backend.submit(self.task(point))] = point
             for future in backend.wait_any(list(pending)):
                 point = pending.pop(future)
                 try:
                     record = backend.result(future)
                 except WorkerLost as e:
-                    attempts[point.id] = attempts.get(point.id, 0) + 1
-                    backend.recover()
-                    if attempts[point.id] < MAX_ATTEMPTS:
-                        todo.appendleft(point)
+                    if point.id not in alone:
+                        suspects.append(point)
                         continue
-                    record = {"point_id": point.id, "status": FAILED, "error": f"worker lost twice: {e}"}
-                results.append(row_of(by_id[record["point_id"]], record, columns))
+                    record = {"point_id": point.id, "status": FAILED,
+                              "error": f"the worker process died running this point alone: {e}"}
+                results.append(row_of(point, record, columns))
                 records.append(record)
                 outcome.computed += 1
                 if record["status"] == OK:

@@ -106,7 +106,12 @@ _register_cleanup()
 def linear_metrics(sim: Simulation, v_max_kmh: float) -> dict[str, float | None]:
     """Linear critical speed (km/h, None: stable up to v_max) and the unstable mode's frequency (Hz)
     of the core model built from the parameters the master sets (:func:`bogie_of`)."""
-    cs = critical_speed(bogie_of(sim), v_max_kmh / 3.6)
+    try:
+        model = bogie_of(sim)
+    except KeyError as e:
+        raise ValueError(f"linear metrics need the instance names of scenarios/systems/bogie*.toml; "
+                         f"this system has no instance {e}") from None
+    cs = critical_speed(model, v_max_kmh / 3.6)
     return {"linear_critical_speed_kmh": cs.speed_kmh,
             "linear_hunting_frequency_hz": cs.mode.frequency_hz if cs.mode else None}
 
