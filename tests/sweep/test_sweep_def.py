@@ -87,3 +87,27 @@ def test_bad_definitions_name_the_key(scenarios, data, fragment):
 def test_missing_scenario_file_is_reported(tmp_path):
     with pytest.raises(ConfigError, match="cannot read the file"):
         parse_sweep({"scenario": "nope.toml", "axes": [{"path": "speed.kmh", "values": [1]}]}, tmp_path)
+
+
+def test_cli_dry_run_lists_the_points(write_sweep, capsys):
+    from bogie_cosim.cli import main
+
+    path = write_sweep([{"path": [FRONT, REAR], "values": [2.0, 3.0]}, {"path": "speed.kmh", "values": [180, 220]}])
+    assert main(["sweep", str(path), "--dry-run"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[0] == f"sweep tiny: 4 points over {FRONT} = {REAR}, speed.kmh" and len(out) == 5
+    assert f"{FRONT}=3.0, {REAR}=3.0, speed.kmh=220" in out[-1]
+
+
+@pytest.mark.parametrize("argv,fragment", [
+    (["--set", "simulation.stpo"], "simulation.stpo: expected dotted.key=VALUE"),
+    (["--out", "x", "--retry-failed"], "--retry-failed needs --resume"),
+    ([], "--out DIR is required"),
+])
+def test_cli_errors_are_one_line_with_exit_2(write_sweep, capsys, argv, fragment):
+    from bogie_cosim.cli import main
+
+    path = write_sweep([{"path": "speed.kmh", "values": [200]}])
+    assert main(["sweep", str(path), *argv]) == 2
+    err = capsys.readouterr().err
+    assert fragment in err and err.count("\n") == 1 and "Traceback" not in err
