@@ -186,6 +186,7 @@ class SweepRunner:
                 todo = deque(p for p in self.points if p.id not in done)
                 outcome.skipped = len(self.points) - len(todo)
                 run = {"started": started.isoformat(timespec="seconds"), "backend": backend.description,
+                       "backend_kind": backend.kind,
                        "host": platform.node(), "skipped": outcome.skipped}
                 self._write_json("running", [*runs, run], header)
                 try:
