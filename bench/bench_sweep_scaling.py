@@ -6,7 +6,7 @@ speed-up is elapsed(1 worker) / elapsed(2 workers). The machine load (1-minute l
 is printed before and after each measurement: on a shared machine a load above the number of
 cores depresses the ratio.
 
-    .venv/bin/python bench/bench_sweep_scaling.py [--stop 4] [--repeat 1] [--fmu-dir fmus]
+    .venv/bin/python bench/bench_sweep_scaling.py [--stop 10] [--repeat 1] [--fmu-dir fmus]
 """
 
 from __future__ import annotations
@@ -44,7 +44,7 @@ def measure(stop: float, workers: int, fmu_dir: Path, out: Path) -> tuple[float,
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--stop", type=float, default=4.0, help="simulated time per point, s (default 4)")
+    ap.add_argument("--stop", type=float, default=10.0, help="simulated time per point, s (default 10)")
     ap.add_argument("--repeat", type=int, default=1, help="measure 1 and 2 workers this many times")
     ap.add_argument("--fmu-dir", type=Path, default=ROOT / "fmus")
     args = ap.parse_args()

@@ -1,15 +1,17 @@
 """Run a sweep: probe the first point, stream one row per point to results.csv, resume, plot.
 
-Before anything is computed, the first point is loaded on a worker and run for
-one macro step (the *probe*): a wrong path, instance or parameter name stops the
-sweep with one precise message, and the probe's summary tells which metrics are
-per axle (one column per axle). Points are then submitted in a window of twice
+Before anything is computed, the first point is loaded on every worker and run
+for one macro step (the *probe*, which also starts the workers and loads their
+FMUs in parallel): a wrong path, instance or parameter name stops the sweep with
+one precise message, and the probe's summary tells which metrics are per axle
+(one column per axle). Points are then submitted in a window of twice
 the backend's worker slots and written as they finish, in completion order.
 Points lost with a worker process that died run again, one at a time.
 """
 
 from __future__ import annotations
 
+import contextlib
 import datetime as dt
 import json
 import platform
@@ -108,17 +110,22 @@ class SweepRunner:
 
     # -- the probe ---------------------------------------------------------------------------
     def _probe(self, backend) -> dict[str, Any] | None:
-        for point in self.points[:PROBE_TRIES]:
-            future = backend.submit(self.task(point, probe=True))
-            backend.wait_any([future])
-            try:
-                record = backend.result(future)
-            except WorkerLost:
-                continue  # the point kills its worker: the sweep records that
-            if record["status"] == OK:
-                return record
-            if record["phase"] == "load":
-                raise ConfigError(f"sweep point {point.index} ({point.label()})", record["error"])
+        """Run the first point for one macro step on every worker slot at once (so all workers start
+        and load their FMUs in parallel); the first good record gives the columns. A definition error
+        stops the sweep; a point that fails to run is not one: the next point is probed."""
+        for k, point in enumerate(self.points[:PROBE_TRIES]):
+            futures = [backend.submit(self.task(point, probe=True)) for _ in range(backend.slots if k == 0 else 1)]
+            records = []
+            for future in futures:
+                backend.wait_any([future])
+                with contextlib.suppress(WorkerLost):  # the point kills its worker: the sweep records that
+                    records.append(backend.result(future))
+            for record in records:
+                if record["status"] == OK:
+                    return record
+            for record in records:
+                if record["phase"] == "load":
+                    raise ConfigError(f"sweep point {point.index} ({point.label()})", record["error"])
         return None
 
     def _warn_unknown_metrics(self, probe: dict[str, Any] | None, say) -> None:
