@@ -17,20 +17,24 @@ def toml_value(v) -> str:
     return repr(v)
 
 
+def write_sweep_file(directory: Path, scenario: Path, axes: list[dict], stop: float = 0.2,
+                     metrics: list[str] | None = None, name: str = "tiny") -> Path:
+    """A sweep of ``scenario`` with ``axes`` and simulation.stop = ``stop``, written to ``directory``."""
+    lines = [f'name = "{name}"', f'scenario = "{scenario}"', f'set = ["simulation.stop = {stop}"]']
+    for axis in axes:
+        lines += ["[[axes]]", *(f"{k} = {toml_value(v)}" for k, v in axis.items())]
+    if metrics is not None:
+        lines += ["[metrics]", f"collect = {toml_value(metrics)}"]
+    path = directory / f"{name}.toml"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
 @pytest.fixture
 def write_sweep(tmp_path, scenarios):
-    """write_sweep(axes=[{path, values}], stop=0.2, metrics=None, name) -> path of a sweep file in tmp_path."""
+    """write_sweep(axes, stop=0.2, metrics=None, name="tiny") -> a sweep of paper_bogie.toml in tmp_path."""
 
-    def write(axes, stop=0.2, metrics=None, name="tiny", extra_set=()) -> Path:
-        lines = [f'name = "{name}"', f'scenario = "{scenarios / "paper_bogie.toml"}"',
-                 "set = " + toml_value([f"simulation.stop = {stop}", *extra_set])]
-        for axis in axes:
-            lines.append("[[axes]]")
-            lines += [f"{k} = {toml_value(v)}" for k, v in axis.items()]
-        if metrics is not None:
-            lines += ["[metrics]", f"collect = {toml_value(metrics)}"]
-        path = tmp_path / f"{name}.toml"
-        path.write_text("\n".join(lines) + "\n")
-        return path
+    def write(axes, **kwargs) -> Path:
+        return write_sweep_file(tmp_path, scenarios / "paper_bogie.toml", axes, **kwargs)
 
     return write

@@ -21,7 +21,7 @@ from bogie_cosim.runner import run_scenario
 from bogie_cosim.scenario import load_scenario
 from bogie_cosim.sweep_results import read_results
 
-from .conftest import FRONT, REAR
+from .conftest import FRONT, REAR, write_sweep_file
 
 #: f_y = -1 Hz is refused by the DriveUnit FMU (ParameterError at initialisation)
 AXES = [{"path": [FRONT, REAR], "values": [3.0, -1.0, 4.0]}, {"path": "speed.kmh", "values": [180.0, 220.0]}]
@@ -36,13 +36,7 @@ def _comparable(rows):
 def local_run(tmp_path_factory, scenarios, fmu_dir):
     """The tiny sweep on one local worker process: (sweep file, out dir, rows)."""
     base = tmp_path_factory.mktemp("local")
-    from .conftest import toml_value
-
-    sweep = base / "tiny.toml"
-    lines = ['name = "tiny"', f'scenario = "{scenarios / "paper_bogie.toml"}"', 'set = ["simulation.stop = 0.2"]']
-    for axis in AXES:
-        lines += ["[[axes]]", *(f"{k} = {toml_value(v)}" for k, v in axis.items())]
-    sweep.write_text("\n".join(lines) + "\n")
+    sweep = write_sweep_file(base, scenarios / "paper_bogie.toml", AXES, stop=0.2)
     out = base / "out"
     assert main(["sweep", str(sweep), "--out", str(out), "--workers", "1", "--fmu-dir", str(fmu_dir),
                  "--quiet"]) == 0
@@ -78,12 +72,11 @@ def test_linear_critical_speed_is_the_core_eigenvalue_analysis_of_the_point(loca
     assert speeds[3.0] != pytest.approx(speeds[4.0], abs=1.0)  # the swept value really reached the model
 
 
-def test_reused_fmus_give_the_metrics_of_a_fresh_run(local_run, fmu_dir):
-    sweep, _, rows = local_run
-    scenario_path = sweep.read_text().split('scenario = "')[1].split('"')[0]
+def test_reused_fmus_give_the_metrics_of_a_fresh_run(local_run, fmu_dir, scenarios):
+    _, _, rows = local_run
     for index in (1, 5):  # computed on reused instances (after the probe, after a reload)
         r = next(r for r in rows if r["index"] == index)
-        scenario = load_scenario(scenario_path, ["simulation.stop=0.2"], fmu_dir=fmu_dir,
+        scenario = load_scenario(scenarios / "paper_bogie.toml", ["simulation.stop=0.2"], fmu_dir=fmu_dir,
                                  changes={FRONT: r[FRONT], REAR: r[REAR], "speed.kmh": r["speed.kmh"]})
         _, summary, _ = run_scenario(scenario, None, progress=False)
         forces = summary["max_abs_track_shift_force_kN"]
