@@ -4,7 +4,9 @@ Each measurement is a complete sweep as the command runs it (worker start-up, th
 loading once per worker, 16 points of ``--stop`` s each, results.csv), without the plot. The
 speed-up is elapsed(1 worker) / elapsed(2 workers). The machine load (1-minute load average)
 is printed before and after each measurement: on a shared machine a load above the number of
-cores depresses the ratio.
+cores depresses the ratio. To tell the machine's share from the runner's overhead, the script
+also measures the *capacity* of the moment: the throughput of two independent CPU-bound processes
+relative to one (2.0 on two idle cores).
 
     .venv/bin/python bench/bench_sweep_scaling.py [--stop 10] [--repeat 1] [--fmu-dir fmus]
 """
@@ -42,6 +44,24 @@ def measure(stop: float, workers: int, fmu_dir: Path, out: Path) -> tuple[float,
     return outcome.elapsed_s, stats, rows
 
 
+BURN = ("import time\nt = time.perf_counter()\nx = 0\nfor i in range(6_000_000):\n    x += i\n"
+        "print(time.perf_counter() - t)")
+
+
+def capacity() -> float:
+    """Throughput of 2 concurrent CPU-bound processes relative to 1 (2.0: two free cores)."""
+    import subprocess
+    import sys
+
+    def burn(n: int) -> list[float]:
+        procs = [subprocess.Popen([sys.executable, "-c", BURN], stdout=subprocess.PIPE, text=True) for _ in range(n)]
+        return [float(p.communicate()[0]) for p in procs]
+
+    one = burn(1)[0]
+    two = max(burn(2))
+    return 2 * one / two
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--stop", type=float, default=10.0, help="simulated time per point, s (default 10)")
@@ -64,8 +84,10 @@ def main() -> int:
                 print(f"{workers:7d} {elapsed:10.2f} {s['mean_point_time_s']:8.3f} {s['mean_run_wall_s']:10.3f} "
                       f"{s['worker_overhead_per_point_s']:12.3f} {s['dispatch_overhead_per_point_s']:14.3f} "
                       f"{s['load_before']:8.2f} / {s['load_after']:5.2f}")
+        cap = capacity()
     best1, best2 = min(results[1]), min(results[2])
-    print(f"speed-up 1 -> 2 workers: {best1 / best2:.2f}x (best of {args.repeat}; target >= 1.7x on 2 idle cores)")
+    print(f"speed-up 1 -> 2 workers: {best1 / best2:.2f}x (best of {args.repeat}; target >= 1.7x on 2 idle cores); "
+          f"machine capacity now: {cap:.2f}x (2 independent processes vs 1)")
     return 0
 
 
