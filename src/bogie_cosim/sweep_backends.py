@@ -114,7 +114,7 @@ class DaskCluster:
         self.slots = max(1, sum(self.client.nthreads().values()))
         self.address = self.client.scheduler.address
         where = "a local dask cluster" if self.cluster else f"dask scheduler {self.address}"
-        self.description = f"{where} ({len(self.client.nthreads())} workers, {self.slots} threads)"
+        self.description = f"{where} ({_count(len(self.client.nthreads()), 'worker')}, {_count(self.slots, 'thread')})"
 
     def submit(self, task: PointTask) -> Any:
         return self.client.submit(run_point, task, pure=False)
@@ -135,6 +135,10 @@ class DaskCluster:
         self.client.close()
         if self.cluster is not None:
             self.cluster.close()
+
+
+def _count(n: int, noun: str) -> str:
+    return f"{n} {noun}{'s' if n != 1 else ''}"
 
 
 Backend = LocalProcesses | DaskCluster

@@ -147,3 +147,13 @@ def test_dask_cluster_gives_the_rows_of_the_local_runner(local_run, dask_schedul
     assert len({r["worker"] for r in rows}) == 2  # both dask workers computed points
     run = json.loads((out / "sweep.json").read_text())["runs"][-1]
     assert run["backend"].startswith(f"dask scheduler {dask_scheduler}") and run["computed"] == 6
+
+
+def test_local_dask_cluster_gives_the_rows_of_the_local_runner(local_run, fmu_dir, tmp_path):
+    sweep, _, local_rows = local_run
+    out = tmp_path / "local_cluster"
+    assert main(["sweep", str(sweep), "--out", str(out), "--scheduler", "local", "--workers", "1",
+                 "--fmu-dir", str(fmu_dir), "--quiet", "--no-plot"]) == 0
+    assert _comparable(read_results(out / "results.csv")[1]) == _comparable(local_rows)
+    run = json.loads((out / "sweep.json").read_text())["runs"][-1]
+    assert run["backend"] == "a local dask cluster (1 worker, 1 thread)"
