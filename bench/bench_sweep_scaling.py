@@ -85,9 +85,10 @@ def main() -> int:
                       f"{s['worker_overhead_per_point_s']:12.3f} {s['dispatch_overhead_per_point_s']:14.3f} "
                       f"{s['load_before']:8.2f} / {s['load_after']:5.2f}")
         cap = capacity()
+    pairs = ", ".join(f"{a / b:.2f}x" for a, b in zip(results[1], results[2]))
     best1, best2 = min(results[1]), min(results[2])
-    print(f"speed-up 1 -> 2 workers: {best1 / best2:.2f}x (best of {args.repeat}; target >= 1.7x on 2 idle cores); "
-          f"machine capacity now: {cap:.2f}x (2 independent processes vs 1)")
+    print(f"speed-up 1 -> 2 workers: {best1 / best2:.2f}x (best of {args.repeat}; per pair {pairs}; target >= 1.7x "
+          f"on 2 idle cores); machine capacity now: {cap:.2f}x (2 independent processes vs 1)")
     return 0
 
 

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import logging
 import multiprocessing
+import os
 import signal
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, CancelledError, ProcessPoolExecutor
@@ -28,6 +29,9 @@ from .sweep_worker import PointTask, run_point
 
 #: seconds to wait for the first dask worker
 DASK_WORKER_TIMEOUT_S = 60.0
+#: one BLAS thread per worker process: a point's matrices are small and the parallelism is across
+#: points (two processes with a thread pool each oversubscribe the cores; dask's nanny sets the same)
+SINGLE_THREADED_BLAS = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
 
 class WorkerLost(RuntimeError):
@@ -52,6 +56,8 @@ class LocalProcesses:
         self._pool = self._new_pool()
 
     def _new_pool(self) -> ProcessPoolExecutor:
+        for key, value in SINGLE_THREADED_BLAS.items():  # inherited by the spawned workers (unless set)
+            os.environ.setdefault(key, value)
         return ProcessPoolExecutor(self.slots, mp_context=multiprocessing.get_context("spawn"),
                                    initializer=_ignore_sigint)
 
