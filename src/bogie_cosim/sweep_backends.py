@@ -107,8 +107,9 @@ class DaskCluster:
         if address == "local":
             if workers < 1:
                 raise ValueError(f"--workers = {workers}: expected at least 1")
+            # the scheduler's HTTP server takes a free port (":0"): 8787 may belong to another cluster
             self.cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                        dashboard_address=None, silence_logs=logging.ERROR)
+                                        dashboard_address=":0", silence_logs=logging.ERROR)
             self.client = Client(self.cluster)
         else:
             self.client = Client(address, timeout="20s")

@@ -89,15 +89,18 @@ def test_reused_fmus_give_the_metrics_of_a_fresh_run(local_run, fmu_dir, scenari
 # -- a real dask cluster on loopback -------------------------------------------------------------------
 
 def _stop(procs: list[subprocess.Popen]) -> None:
-    for p in reversed(procs):
-        if p.poll() is None:
-            os.killpg(p.pid, signal.SIGTERM)
-    for p in procs:
-        try:
-            p.wait(timeout=15)
-        except subprocess.TimeoutExpired:
-            os.killpg(p.pid, signal.SIGKILL)
-            p.wait()
+    """SIGTERM (SIGKILL after 15 s) to each process group; the workers first, then the scheduler
+    (stopping both at once races the workers' shutdown against the scheduler's)."""
+    for group in (procs[1:], procs[:1]):
+        for p in group:
+            if p.poll() is None:
+                os.killpg(p.pid, signal.SIGTERM)
+        for p in group:
+            try:
+                p.wait(timeout=15)
+            except subprocess.TimeoutExpired:
+                os.killpg(p.pid, signal.SIGKILL)
+                p.wait()
 
 
 @pytest.fixture(scope="module")
