@@ -14,8 +14,9 @@ from . import (
     run,
     stability,
     study,
+    sweep,
     track,
 )
 
 COMMANDS = [build, run, stability, rootlocus, linear_study, convergence, track, study, drive_frequency, absorber,
-            drive_study, loco, export_ssp, fmu_docs]
+            drive_study, loco, sweep, export_ssp, fmu_docs]
