@@ -30,6 +30,7 @@ import math
 import sys
 import xml.etree.ElementTree as ET
 from collections.abc import Callable
+from dataclasses import fields
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -140,6 +141,31 @@ class UnitSlave(Fmi2Slave):
                    description=description,
                    getter=lambda: self._r[vr], setter=lambda value: self._set_parameter(vr, value))
         return self._register(var, _PARAMETER, unit, start, tunable)
+
+    def dataclass_parameters(self, cls: type, names: tuple[str, ...], note: str = "") -> None:
+        """Register the fields ``names`` of the parameter dataclass ``cls`` as Real parameters,
+        with its defaults, units and descriptions (plus ``note``)."""
+        defaults = cls()
+        meta = {f.name: f.metadata for f in fields(cls)}
+        for name in names:
+            self.parameter(name, getattr(defaults, name), meta[name].get("unit", ""),
+                           meta[name].get("doc", name) + note)
+
+    def values_of(self, names: tuple[str, ...]) -> dict[str, Any]:
+        """{name: current value} of registered parameters."""
+        return {name: self.value(name) for name in names}
+
+    def initial_state_parameters(self, body: str, rates: bool = True, at: str = "") -> None:
+        """y0, psi0 (and with ``rates`` vy0, vpsi0): the initial state of ``body`` (lateral motion ``at`` a point)."""
+        self.parameter("y0", 0.0, "m", f"initial lateral displacement of {body}{at}")
+        self.parameter("psi0", 0.0, "rad", f"initial yaw angle of {body}")
+        if rates:
+            self.parameter("vy0", 0.0, "m/s", f"initial lateral velocity of {body}{at}")
+            self.parameter("vpsi0", 0.0, "rad/s", f"initial yaw rate of {body}")
+
+    def initial_state(self) -> tuple[float, ...]:
+        """(y0, psi0[, vy0, vpsi0]) as registered by :meth:`initial_state_parameters`."""
+        return tuple(self.value(n) for n in ("y0", "psi0", "vy0", "vpsi0") if n in self._names)
 
     def string_parameter(self, name: str, start: str, description: str) -> int:
         """Register a String parameter (fixed); returns its value reference."""

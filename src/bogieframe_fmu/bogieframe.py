@@ -21,29 +21,23 @@ class BogieFrame(UnitSlave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        docs = parameters.describe(parameters.BogieParams)
         defaults = parameters.BogieParams()
-        for name in FRAME_FIELDS:
-            unit, doc = docs[name]
-            self.parameter(name, getattr(defaults, name), unit, doc)
+        self.dataclass_parameters(parameters.BogieParams, FRAME_FIELDS)
         self.parameter("x_cm", 0.0, "m", "longitudinal position of the frame's centre of mass ahead of the bogie "
                                         "centre (m_f, I_f refer to it; non-zero with drives lumped into the frame)")
         self.integer_parameter("n_axles", 2, "number of axles (2 or 3)")
         for k, x in enumerate((defaults.b, -defaults.b, 0.0), start=1):
             self.parameter(f"x_axle{k}", x, "m", f"longitudinal position of axle {k} ahead of the bogie centre")
-        self.parameter("y0", 0.0, "m", "initial lateral displacement of the frame at the bogie centre")
-        self.parameter("psi0", 0.0, "rad", "initial yaw angle of the frame")
-        self.parameter("vy0", 0.0, "m/s", "initial lateral velocity of the frame")
-        self.parameter("vpsi0", 0.0, "rad/s", "initial yaw rate of the frame")
+        self.initial_state_parameters("the frame", at=" at the bogie centre")
         docs_port = units.FrameUnit.DOCS
         self.inputs(units.FrameUnit.INPUTS, lambda n: units.describe_port(n, docs_port))
         self.outputs(units.FrameUnit.OUTPUTS, lambda n: units.describe_port(n, docs_port))
 
     def build_unit(self):
-        p = parameters.BogieParams(**{name: self.value(name) for name in FRAME_FIELDS})
+        p = parameters.BogieParams(**self.values_of(FRAME_FIELDS))
         n = self.value("n_axles")
         if n not in (2, 3):
             raise parameters.ParameterError("n_axles", n, "2 or 3")
         unit = units.FrameUnit(p, [self.value(f"x_axle{k}") for k in range(1, n + 1)], x_cm=self.value("x_cm"))
-        unit.initial_state(self.value("y0"), self.value("psi0"), self.value("vy0"), self.value("vpsi0"))
+        unit.initial_state(*self.initial_state())
         return unit

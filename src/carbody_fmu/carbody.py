@@ -6,7 +6,7 @@ at each pivot (``pivotk.y`` and ``psi`` as Taylor triples), which the frames
 take as ``carbody.y`` / ``carbody.psi``. See docs/locomotive.md.
 """
 
-from bogie_core import locomotive, parameters, units
+from bogie_core import locomotive, units
 from bogie_fmu_base.slave import UnitSlave
 
 #: CarBodyParams fields (all of them).
@@ -22,21 +22,14 @@ class CarBody(UnitSlave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        docs = parameters.describe(locomotive.CarBodyParams)
-        defaults = locomotive.CarBodyParams()
-        for name in CARBODY_FIELDS:
-            unit, doc = docs[name]
-            self.parameter(name, getattr(defaults, name), unit, doc)
-        self.parameter("y0", 0.0, "m", "initial lateral displacement of the car body's centre of mass")
-        self.parameter("psi0", 0.0, "rad", "initial yaw angle of the car body")
-        self.parameter("vy0", 0.0, "m/s", "initial lateral velocity of the car body")
-        self.parameter("vpsi0", 0.0, "rad/s", "initial yaw rate of the car body")
+        self.dataclass_parameters(locomotive.CarBodyParams, CARBODY_FIELDS)
+        self.initial_state_parameters("the car body's centre of mass")
         docs_port = units.CarBodyUnit.DOCS
         self.inputs(units.CarBodyUnit.INPUTS, lambda n: units.describe_port(n, docs_port))
         self.outputs(units.CarBodyUnit.OUTPUTS, lambda n: units.describe_port(n, docs_port))
 
     def build_unit(self):
-        p = locomotive.CarBodyParams(**{name: self.value(name) for name in CARBODY_FIELDS})
+        p = locomotive.CarBodyParams(**self.values_of(CARBODY_FIELDS))
         unit = units.CarBodyUnit(p.m_c, p.I_c, p.pivots)
-        unit.initial_state(self.value("y0"), self.value("psi0"), self.value("vy0"), self.value("vpsi0"))
+        unit.initial_state(*self.initial_state())
         return unit

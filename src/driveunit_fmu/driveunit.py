@@ -24,19 +24,10 @@ class DriveUnit(UnitSlave):
         super().__init__(**kwargs)
         self.string_parameter("parameterization", "modal", "'modal' (f_y, xi_y) or 'physical' (h, l, ..., k_c)")
         self.parameter("x", 1.25, "m", "longitudinal position of the drive's axle ahead of the bogie centre")
-        modal_docs = parameters.describe(parameters.ModalDrive)
-        modal = parameters.ModalDrive()
-        for name in MODAL_FIELDS:
-            unit, doc = modal_docs[name]
-            self.parameter(name, getattr(modal, name), unit, doc)
-        phys_docs = parameters.describe(parameters.PhysicalDrive)
-        phys = parameters.DRIVE_PRESETS["A"]
-        for name in PHYSICAL_FIELDS:
-            unit, doc = phys_docs[name]
-            self.parameter(name, getattr(phys, name), unit, f"{doc} (physical)")
+        self.dataclass_parameters(parameters.ModalDrive, MODAL_FIELDS)
+        self.dataclass_parameters(parameters.PhysicalDrive, PHYSICAL_FIELDS, " (physical; defaults: Table 2 drive A)")
         self.integer_parameter("sigma", 1, "+1: swing rods ahead of the rubber joint, -1: behind (physical)")
-        self.parameter("y0", 0.0, "m", "initial lateral displacement of the drive's centre of mass")
-        self.parameter("psi0", 0.0, "rad", "initial yaw angle of the drive")
+        self.initial_state_parameters("the drive's centre of mass", rates=False)
         docs_port = units.DriveUnitModel.DOCS
         self.inputs(units.DriveUnitModel.INPUTS, lambda n: units.describe_port(n, docs_port))
         self.outputs(units.DriveUnitModel.OUTPUTS, lambda n: units.describe_port(n, docs_port))
@@ -44,13 +35,13 @@ class DriveUnit(UnitSlave):
     def build_unit(self):
         kind = self.value("parameterization")
         if kind == "modal":
-            drive = parameters.ModalDrive(**{name: self.value(name) for name in MODAL_FIELDS})
+            drive = parameters.ModalDrive(**self.values_of(MODAL_FIELDS))
         elif kind == "physical":
-            drive = parameters.PhysicalDrive(**{name: self.value(name) for name in PHYSICAL_FIELDS},
+            drive = parameters.PhysicalDrive(**self.values_of(PHYSICAL_FIELDS),
                                              m_d=self.value("m_d"), I_d=self.value("I_d"),
                                              sigma=self.value("sigma"))
         else:
             raise parameters.ParameterError("parameterization", kind, "'modal' or 'physical'")
         unit = units.DriveUnitModel(drive, self.value("x"))
-        unit.initial_state(self.value("y0"), self.value("psi0"))
+        unit.initial_state(*self.initial_state())
         return unit

@@ -26,16 +26,9 @@ class WheelRail(UnitSlave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        docs = parameters.describe(parameters.BogieParams)
-        defaults = parameters.BogieParams()
         self.parameter("x", 1.25, "m", "longitudinal position of the axle ahead of the bogie centre")
-        for name in WHEELSET_FIELDS:
-            unit, doc = docs[name]
-            self.parameter(name, getattr(defaults, name), unit, doc)
-        self.parameter("y0", 0.0, "m", "initial lateral displacement of the wheelset")
-        self.parameter("psi0", 0.0, "rad", "initial yaw angle of the wheelset")
-        self.parameter("vy0", 0.0, "m/s", "initial lateral velocity of the wheelset")
-        self.parameter("vpsi0", 0.0, "rad/s", "initial yaw rate of the wheelset")
+        self.dataclass_parameters(parameters.BogieParams, WHEELSET_FIELDS)
+        self.initial_state_parameters("the wheelset")
         self.string_parameter("track_file", "", "CSV of track alignment (distance_m, alignment_m); "
                                                 "empty: ideal track or the generated irregularity")
         self.string_parameter("irregularity", "", "alignment spectrum of a generated track: FRA1..FRA6 (AAR1..AAR6), "
@@ -58,7 +51,7 @@ class WheelRail(UnitSlave):
         self.outputs(units.WheelsetUnit.OUTPUTS, lambda n: units.describe_port(n, docs_port))
 
     def build_unit(self):
-        p = parameters.BogieParams(**{name: self.value(name) for name in WHEELSET_FIELDS})
+        p = parameters.BogieParams(**self.values_of(WHEELSET_FIELDS))
         try:
             track = irregularity.track_from_parameters(
                 self.value("irregularity"), self.value("track_file"), self.value("seed"),
@@ -69,7 +62,7 @@ class WheelRail(UnitSlave):
                                             f"a readable track CSV ({e.strerror})") from None
         law = saturation.creep_law(self.value("creep_model"), self.value("mu"), p.P_0)
         unit = units.WheelsetUnit(p, self.value("x"), track, law, self.value("rk4_step_s"))
-        unit.initial_state(self.value("y0"), self.value("psi0"), self.value("vy0"), self.value("vpsi0"))
+        unit.initial_state(*self.initial_state())
         self._delta = p.delta
         return unit
 
