@@ -56,6 +56,14 @@ def build_noop_fmus(out_dir: Path) -> dict[str, Path]:
     return out
 
 
+def real_and_noop_fmus(directory: Path) -> Path:
+    """``directory`` holding the built FMUs and their no-op variants (Noop<model>.fmu)."""
+    build_noop_fmus(directory)
+    for f in FMU_DIR.glob("*.fmu"):
+        (directory / f.name).write_bytes(f.read_bytes())
+    return directory
+
+
 def load() -> str:
     """The machine's load averages, for the record."""
     one, five, fifteen = os.getloadavg()

@@ -13,7 +13,7 @@ import tempfile
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
-from _common import FMU_DIR, SCENARIO, build_noop_fmus, interleaved, load, median
+from _common import SCENARIO, interleaved, load, median, real_and_noop_fmus
 
 from bogie_cosim.scenario import load_scenario
 from orchestrator.execution import Simulation
@@ -32,10 +32,7 @@ def stepping_time(fmu_dir: Path, noop: bool, stop: float) -> float:
 def main() -> None:
     stop = float(sys.argv[1]) if len(sys.argv) > 1 else 10.0  # the shipped paper bogie runs 10 s
     with tempfile.TemporaryDirectory() as tmp:
-        noop_dir = Path(tmp)
-        build_noop_fmus(noop_dir)
-        for f in FMU_DIR.glob("*.fmu"):
-            (noop_dir / f.name).write_bytes(f.read_bytes())
+        noop_dir = real_and_noop_fmus(Path(tmp))
         print(f"FMI floor benchmark: paper bogie, 5 instances, {stop:g} s simulated; {load()}")
         values = interleaved({"real": lambda: stepping_time(noop_dir, False, stop),
                               "floor": lambda: stepping_time(noop_dir, True, stop)}, repeats=5)

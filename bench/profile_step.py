@@ -14,7 +14,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
-from _common import FMU_DIR, SCENARIO, build_noop_fmus, load
+from _common import SCENARIO, load, real_and_noop_fmus
 
 import orchestrator.slave as slave_module
 from bogie_cosim.scenario import load_scenario
@@ -62,10 +62,7 @@ def profile(fmu_dir: Path, noop: bool, out: Path) -> tuple[dict, float]:
 
 def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
-        tmp_dir = Path(tmp)
-        build_noop_fmus(tmp_dir)
-        for f in FMU_DIR.glob("*.fmu"):
-            (tmp_dir / f.name).write_bytes(f.read_bytes())
+        tmp_dir = real_and_noop_fmus(Path(tmp))
         print(f"Per-call profile, paper bogie, 10 s at 5 ms; {load()}")
         for noop in (False, True):
             samples, per_step = profile(tmp_dir, noop, tmp_dir)

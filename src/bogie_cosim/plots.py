@@ -27,30 +27,25 @@ def plot_run(results_csv: str | Path, out: str | Path, title: str = "") -> list[
 
     names, data = read_results(results_csv)
     t = data[:, 0]
+    lateral = [(k, inst, 1e3, "-") for k, (inst, var) in enumerate(n.partition(".")[::2] for n in names)
+               if var == "y" and not inst.startswith("drive")]
+    lateral += [(k, f"{inst} (relative to frame)", 1e3, "--")
+                for k, (inst, var) in enumerate(n.partition(".")[::2] for n in names) if var == "y_rel"]
+    forces = [(k, inst, 1e-3, "-") for k, (inst, var) in enumerate(n.partition(".")[::2] for n in names)
+              if var == "H"]
     out = Path(out)
     written = []
-    fig, ax = plt.subplots(figsize=(9, 4.5))
-    for k, name in enumerate(names):
-        inst, _, var = name.partition(".")
-        if var == "y" and not inst.startswith("drive"):
-            ax.plot(t, data[:, k] * 1e3, label=inst, lw=1)
-        elif var == "y_rel":
-            ax.plot(t, data[:, k] * 1e3, label=f"{inst} (relative to frame)", lw=1, ls="--")
-    ax.set_xlabel("time, s")
-    ax.set_ylabel("lateral displacement, mm")
-    ax.set_title(title or "Lateral displacements")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    written.append(savefig(fig, out / "lateral.png"))
-    fig, ax = plt.subplots(figsize=(9, 4.5))
-    for k, name in enumerate(names):
-        inst, _, var = name.partition(".")
-        if var == "H":
-            ax.plot(t, data[:, k] / 1e3, label=inst, lw=1)
-    ax.set_xlabel("time, s")
-    ax.set_ylabel("track shift force H, kN")
-    ax.set_title(title or "Track shift forces")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    written.append(savefig(fig, out / "track_shift_force.png"))
+    for curves, ylabel, default, file in ((lateral, "lateral displacement, mm", "Lateral displacements",
+                                           "lateral.png"),
+                                          (forces, "track shift force H, kN", "Track shift forces",
+                                           "track_shift_force.png")):
+        fig, ax = plt.subplots(figsize=(9, 4.5))
+        for k, label, scale, style in curves:
+            ax.plot(t, data[:, k] * scale, label=label, lw=1, ls=style)
+        ax.set_xlabel("time, s")
+        ax.set_ylabel(ylabel)
+        ax.set_title(title or default)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+        written.append(savefig(fig, out / file))
     return written
