@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from orchestrator.execution import SimulationFailed
 from orchestrator.observers import MemoryRecorder, Observer
 
 from ..runner import run_scenario
@@ -43,8 +44,9 @@ def run_case(scenario: str | Path, changes: dict[str, Any], fmu_dir: str | Path,
              memory: bool = False, guard: list[str] = ("frame.y",)) -> tuple[dict[str, Any], MemoryRecorder | None]:
     """Co-simulate ``scenario`` with ``changes``; returns (summary, recorder or None).
 
-    A run that diverges (see :class:`DivergenceGuard`) returns a summary with
-    status "diverged" instead of raising.
+    A run that diverges (see :class:`DivergenceGuard`) or that an FMU refuses
+    (e.g. a state beyond the physical bounds, fmi2Discard) returns a summary
+    with status "diverged" or "failed" instead of raising.
     """
     sc = load_scenario(scenario, fmu_dir=fmu_dir, changes=changes)
     try:
@@ -52,6 +54,9 @@ def run_case(scenario: str | Path, changes: dict[str, Any], fmu_dir: str | Path,
                                        extra=[DivergenceGuard(list(guard))])
     except Diverged as e:
         return {"status": "diverged", "error": str(e), "step_s": sc.system.step,
+                "algorithm": sc.system.algorithm}, None
+    except SimulationFailed as e:
+        return {"status": "failed", "error": str(e), "step_s": sc.system.step,
                 "algorithm": sc.system.algorithm}, None
     return summary, mem
 
