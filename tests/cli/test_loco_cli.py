@@ -1,14 +1,13 @@
-"""The locomotive commands: the 15-instance run, loco-verify, the study tables, the reduction
-arithmetic, the hunting verdict of the critical-speed trials, and one-line errors."""
+"""The locomotive commands: the 15-instance run, loco-verify, the study tables on ideal and
+DB-high track, the hunting verdict of the critical-speed trials, and one-line errors."""
 
 import csv
 import json
-import math
 
 import pytest
 
 from bogie_cosim.cli import main
-from bogie_cosim.studies.loco_sweep import h_points, reductions
+from bogie_cosim.studies.loco_sweep import h_points
 
 
 def test_run_locomotive_writes_six_axles(tmp_path, scenarios, fmu_dir, capsys):
@@ -34,8 +33,10 @@ def test_loco_verify_json(scenarios, fmu_dir, capsys):
 def test_loco_h_table_and_reduction(tmp_path, scenarios, fmu_dir, capsys):
     out = tmp_path / "h"
     assert main(["loco-h", str(scenarios / "locomotive1.toml"), "--out", str(out), "--h", "0", "0.2",
-                 "--kc", "340000", "--stop", "0.4", "--fmu-dir", str(fmu_dir)]) == 0
-    rows = list(csv.DictReader((out / "loco_h.csv").read_text().splitlines()))
+                 "--kc", "340000", "--stop", "0.4", "--ideal-track", "--fmu-dir", str(fmu_dir)]) == 0
+    rows = list(csv.DictReader((out / "loco_h_runs.csv").read_text().splitlines()))
+    (point, _) = csv.DictReader((out / "loco_h.csv").read_text().splitlines())
+    assert point["n_seeds"] == "1" and float(point["max_H_kN_sd"]) == 0.0
     assert [(float(r["h"]), float(r["k_c"])) for r in rows] == [(0.0, 340000.0), (0.2, 340000.0)]
     assert all(r["status"] == "ok" and float(r["max_H_kN"]) > 0 for r in rows)
     for r in rows:  # ideal track: displacements relative to the track are the absolute ones
@@ -43,18 +44,27 @@ def test_loco_h_table_and_reduction(tmp_path, scenarios, fmu_dir, capsys):
             assert float(r[f"frame_{j}_y_rel_mm"]) == pytest.approx(float(r[f"frame_{j}_y_mm"]), rel=1e-12)
         assert float(r["wheelset_1_y_rel_mm"]) == pytest.approx(1.0, rel=1e-9)  # the 1 mm disturbance
     red = json.loads((out / "reduction.json").read_text())["reductions"]
-    assert len(red) == 1 and red[0]["best_h"] == 0.2
+    assert [r["metric"] for r in red] == ["max_H_kN", "max_H2m_kN"] and all(r["best_h"] == 0.2 for r in red)
     assert (out / "loco_h.png").stat().st_size > 1000
 
 
-def test_reductions_pick_the_best_h_per_kc():
-    rows = [{"k_c": kc, "h": h, "status": "ok", "max_H_kN": v}
-            for kc, h, v in ((0.0, 0.0, 40.0), (0.0, 0.1, 22.0), (0.0, 0.3, 30.0),
-                             (1.0, 0.0, 50.0), (1.0, 0.1, 40.0), (1.0, 0.3, 25.0))]
-    rows.append({"k_c": 1.0, "h": 0.2, "status": "failed", "max_H_kN": math.nan})
-    got = reductions(rows)
-    assert [(r["k_c"], r["best_h"]) for r in got] == [(0.0, 0.1), (1.0, 0.3)]
-    assert [r["reduction_percent"] for r in got] == pytest.approx([45.0, 50.0])
+def test_loco_cy_on_db_high_over_two_seeds(tmp_path, scenarios, fmu_dir, capsys):
+    """The default track is DB-high; each point runs per seed, the leading wheelset starts centred."""
+    out = tmp_path / "cy"
+    assert main(["loco-cy", str(scenarios / "locomotive2.toml"), "--out", str(out), "--cy", "40000",
+                 "--seeds", "1", "2", "--stop", "0.6", "--fmu-dir", str(fmu_dir)]) == 0
+    runs = list(csv.DictReader((out / "loco_cy_runs.csv").read_text().splitlines()))
+    assert [(r["irregularity"], r["seed"]) for r in runs] == [("DB-high", "1"), ("DB-high", "2")]
+    assert all(r["status"] == "ok" and float(r["max_H2m_kN"]) < float(r["max_H_kN"]) for r in runs)
+    assert float(runs[0]["max_H_kN"]) != float(runs[1]["max_H_kN"])
+    for r in runs:  # on the track the frames follow it: relative and absolute displacements differ
+        assert float(r["frame_1_y_rel_mm"]) != pytest.approx(float(r["frame_1_y_mm"]), rel=1e-3)
+    (point,) = csv.DictReader((out / "loco_cy.csv").read_text().splitlines())
+    assert point["n_seeds"] == "2" and float(point["max_H_kN_sd"]) > 0
+    assert (out / "loco_cy.png").stat().st_size > 1000
+
+
+def test_h_points_cover_every_pair():
     assert len(h_points([0.0, 0.1], [0.0, 1.0])) == 4
 
 
@@ -62,6 +72,8 @@ def test_reductions_pick_the_best_h_per_kc():
     (["loco-h", "scenarios/locomotive1.toml", "--out", "x", "--h", "-0.1"], "--h"),
     (["loco-h", "scenarios/locomotive1.toml", "--out", "x", "--track-file", "nope.csv"], "nope.csv"),
     (["loco-reduction", "--out", "x", "--h", "0.1", "0.2"], "--h must include 0"),
+    (["loco-cy", "scenarios/locomotive1.toml", "--out", "x", "--set", "track.seed=4"], "track.seed=4"),
+    (["loco-h", "scenarios/locomotive1.toml", "--out", "x", "--seeds", "2", "2"], "--seeds 2 2"),
     (["loco-critical", "scenarios/locomotive1.toml", "--out", "x", "--vmin-kmh", "300", "--vmax-kmh", "200"],
      "--vmin-kmh"),
 ])

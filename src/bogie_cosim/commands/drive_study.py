@@ -3,20 +3,26 @@
 from __future__ import annotations
 
 import argparse
-import csv
-import io
 import math
 from pathlib import Path
-from typing import Any
 
 from bogie_core.parameters import DRIVE_PRESETS
 
-from ..io import atomic_write_text, savefig, write_json
+from ..io import savefig, write_json
 from ..progress import ProgressBar
+from ..studies.common import errorbar, plot_setup, write_csv
 from ..studies.drive_common import scenario_for
 from ..studies.drive_step import STEPS, joint_frequency_hz, step_study
-from ..studies.drive_sweeps import C_Y_VALUES, H_VALUES, K_C_VALUES, critical_speed_sweep, time_sweep
-from ..studies.drive_track import stand_in_track
+from ..studies.drive_sweeps import (
+    C_Y_VALUES,
+    H_VALUES,
+    K_C_VALUES,
+    critical_speed_sweep,
+    over_seeds,
+    time_sweep,
+)
+from ..studies.reduction import describe, reductions
+from ..studies.track_seeds import add_track_arguments, track_spec
 
 STUDIES = ("vcrit", "h", "cy", "step")
 
@@ -33,12 +39,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--speed-kmh", type=float, default=None,
                    help="running speed, km/h (default 200 for h/cy, 160 for step)")
     p.add_argument("--stop", type=float, default=10.0, help="simulated time per point, s (h/cy; default 10)")
-    p.add_argument("--track", type=Path, default=None, metavar="CSV",
-                   help="alignment CSV (distance_m, alignment_m) for h/cy (default: a DB-high-like stand-in, "
-                        "see docs/drive.md)")
-    p.add_argument("--ideal-track", action="store_true",
-                   help="h/cy on ideal track: the scenario's 1 mm initial disturbance only")
-    p.add_argument("--seed", type=int, default=1, help="seed of the stand-in track (default 1)")
+    add_track_arguments(p, "--track")
     p.add_argument("--values", type=float, nargs="+", default=None,
                    help="h (m) or c_y (N s/m) values (default: the study's grid)")
     p.add_argument("--kj", type=float, default=None, help="step study: joint stiffness k_j, N/m (default 1e8)")
@@ -48,31 +49,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def write_rows(path: Path, rows: list[dict[str, Any]]) -> Path:
-    """Rows of dicts as CSV (atomic), empty fields for None."""
-    buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=list(rows[0]))
-    w.writeheader()
-    for r in rows:
-        w.writerow({k: "" if v is None else (f"{v:.6g}" if isinstance(v, float) else v) for k, v in r.items()})
-    return atomic_write_text(path, buf.getvalue())
-
-
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
 def _nan(x):
     return math.nan if x is None else x
 
 
 def run_vcrit(args: argparse.Namespace) -> list[Path]:
-    plt = _plt()
+    plt = plot_setup()
     parameter = args.vs
     values = args.values or (H_VALUES if parameter == "h" else C_Y_VALUES)
     k_cs = K_C_VALUES if parameter == "h" else (DRIVE_PRESETS["A"].k_c,)
@@ -91,61 +73,59 @@ def run_vcrit(args: argparse.Namespace) -> list[Path]:
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     name = "drive_vcrit_" + ("" if parameter == "h" else "c_y_") + "".join(args.drive)
-    return [write_rows(args.out / f"{name}.csv", rows), savefig(fig, args.out / f"{name}.png")]
+    return [write_csv(args.out / f"{name}.csv", rows), savefig(fig, args.out / f"{name}.png")]
 
 
 def run_time(args: argparse.Namespace, parameter: str) -> list[Path]:
-    plt = _plt()
+    plt = plot_setup()
+    track = track_spec(args)
     speed = args.speed_kmh or 200.0
     values = args.values or (H_VALUES if parameter == "h" else C_Y_VALUES)
     k_cs = K_C_VALUES if parameter == "h" else (None,)
-    extra: dict[str, Any] = {}
-    track = args.track
-    if args.ideal_track:
-        track = None
-    else:
-        extra["instances.wheelset_front.parameters.y0"] = 0.0
-        if track is None:
-            track = stand_in_track(args.out / f"track_db_high_seed{args.seed}.csv", speed, args.stop, args.seed)
-    written = [track] if track is not None and track.parent == args.out else []
+    written = []
     for d in args.drive:
-        bar = ProgressBar(len(values) * len(k_cs), f"drive {d}: {parameter}", enabled=not args.quiet, unit="run")
-        rows = time_sweep(d, parameter, values, scenario_for(d, args.scenarios), args.fmu_dir, k_cs, speed,
-                          args.stop, track, extra, progress=bar.update)
+        bar = ProgressBar(len(values) * len(k_cs) * len(track.samples()), f"drive {d}: {parameter}",
+                          enabled=not args.quiet, unit="run")
+        runs = time_sweep(d, parameter, values, scenario_for(d, args.scenarios), args.fmu_dir, k_cs, speed,
+                          args.stop, track, progress=bar.update)
         bar.close()
         name = f"drive_{parameter}_{d}"
-        written.append(write_rows(args.out / f"{name}.csv", rows))
+        points = over_seeds(runs)
+        written += [write_csv(args.out / f"{name}_runs.csv", runs), write_csv(args.out / f"{name}.csv", points)]
+        if parameter == "h":
+            cuts = [r for m in ("H_max_kN", "H2m_max_kN")
+                    for r in reductions(runs, m, h_key="h_m", kc_key="k_c_N_per_m")]
+            written.append(write_json(args.out / f"{name}_reduction.json",
+                                      {"drive": d, "speed_kmh": speed, "track": track.describe(), "reductions": cuts}))
+            for r in cuts:
+                print(f"drive {d}, {describe(r)}")
         fig, axes = plt.subplots(1, 3 if parameter == "c_y" else 2, figsize=(13, 4.2))
         scale, unit = (1.0, "m") if parameter == "h" else (1e-3, "kN s/m")
         for i, k_c in enumerate(k_cs):
-            sel = [r for r in rows if k_c is None or r["k_c_N_per_m"] == k_c]
-            x = [r["value"] * scale for r in sel]
+            sel = sorted((r for r in points if k_c is None or r["k_c_N_per_m"] == k_c), key=lambda r: r["value"])
             tag, c = ("" if k_c is None else f", k_c = {k_c / 1e6:g} kN/mm"), f"C{i}"
-            axes[0].plot(x, [_nan(r["H_front_kN"]) for r in sel], "o-", color=c, label=f"front axle{tag}")
-            axes[0].plot(x, [_nan(r["H_rear_kN"]) for r in sel], "s--", color=c, label=f"rear axle{tag}")
-            axes[0].plot(x, [_nan(r["H_rms_rear_kN"]) for r in sel], "s:", color=c, alpha=0.6,
-                         label=f"rear axle, rms{tag}")
-            axes[1].plot(x, [_nan(r["frame_mm"]) for r in sel], "o-", color=c, label=f"frame{tag}")
-            axes[1].plot(x, [_nan(r["frame_rel_track_mm"]) for r in sel], "^:", color=c, label=f"frame - track{tag}")
+            errorbar(axes[0], sel, "value", "H_front_kN", "o-", f"max |H| front axle{tag}", scale, c)
+            errorbar(axes[0], sel, "value", "H_rear_kN", "s--", f"max |H| rear axle{tag}", scale, c)
+            errorbar(axes[0], sel, "value", "H2m_max_kN", "d:", f"2 m sliding mean, max{tag}", scale, c)
+            errorbar(axes[1], sel, "value", "frame_mm", "o-", f"frame{tag}", scale, c)
+            errorbar(axes[1], sel, "value", "frame_rel_track_mm", "^:", f"frame - track{tag}", scale, c)
             if parameter == "c_y":
-                axes[2].plot(x, [_nan(r["drive_rel_mm"]) for r in sel], "o-", color=c,
-                             label=f"drive relative to frame{tag}")
-        axes[0].set_ylabel("track shift force H: max |H| and rms, kN")
+                errorbar(axes[2], sel, "value", "drive_rel_mm", "o-", f"drive relative to frame{tag}", scale, c)
+        axes[0].set_ylabel("track shift force, kN")
         axes[1].set_ylabel("max |frame lateral displacement|, mm")
         if parameter == "c_y":
             axes[2].set_ylabel("max |drive - frame| at the drive's centre, mm")
-        where = "ideal track, 1 mm initial disturbance" if track is None else f"track {Path(track).name}"
         for ax in axes:
             ax.set_xlabel(f"{'swing-rod length h' if parameter == 'h' else 'lateral damper c_y'}, {unit}")
             ax.grid(alpha=0.3)
             ax.legend(fontsize=7)
-        fig.suptitle(f"Drive {d} on the Table 1 bogie, {speed:g} km/h, {where}", fontsize=10)
+        fig.suptitle(f"Drive {d} on the Table 1 bogie, {speed:g} km/h, {track.title()}", fontsize=10)
         written.append(savefig(fig, args.out / f"{name}.png"))
     return written
 
 
 def run_step(args: argparse.Namespace) -> list[Path]:
-    plt = _plt()
+    plt = plot_setup()
     speed = args.speed_kmh or 160.0
     steps = args.values or STEPS
     written = []
@@ -157,7 +137,7 @@ def run_step(args: argparse.Namespace) -> list[Path]:
                  "stable": c.stable, "accurate": c.accurate, "err_frame_y": c.err_frame_y,
                  "err_H_front": c.err_H_front} for c in cases]
         name = f"drive_step_{d}" + ("" if args.kj is None else f"_kj{args.kj:g}")
-        written.append(write_rows(args.out / f"{name}.csv", rows))
+        written.append(write_csv(args.out / f"{name}.csv", rows))
         fig, ax = plt.subplots(figsize=(7, 4.5))
         for alg, order in sorted({(c.algorithm, c.order) for c in cases}):
             sel = [c for c in cases if (c.algorithm, c.order) == (alg, order)]

@@ -3,15 +3,17 @@
 * ``loco-verify SCENARIO``: co-simulated hunting growth rate against the monolithic eigenvalue;
 * ``loco-h SCENARIO --out DIR``: max track shift force and frame displacement against h, per k_c;
 * ``loco-cy SCENARIO --out DIR``: the same against the drive's lateral damper c_y;
-* ``loco-critical SCENARIO --out DIR``: nonlinear (and linear) critical speed against h;
+* ``loco-critical SCENARIO --out DIR``: nonlinear (and linear) critical speed against h (ideal track);
 * ``loco-reduction --out DIR``: the cut of max track shift force at the best h against h = 0.
+
+loco-h, loco-cy and loco-reduction run on DB-high track over seeds 1–5 by default
+(:mod:`~bogie_cosim.studies.track_seeds`) and write every run (``*_runs.csv``) and
+the mean and spread over the seeds (``*.csv``).
 """
 
 from __future__ import annotations
 
 import argparse
-import csv
-import io
 import json
 import math
 from pathlib import Path
@@ -19,19 +21,21 @@ from typing import Any
 
 from bogie_core.linear import critical_speed
 
-from ..io import atomic_write_text, savefig, write_json
+from ..io import savefig, write_json
 from ..locomotive import decay_rate, locomotive_of
 from ..progress import ProgressBar
 from ..scenario import load_scenario
+from ..studies.common import errorbar, plot_setup, write_csv
 from ..studies.loco_critical import METHOD, critical_speed_vs_h
-from ..studies.loco_sweep import (
-    CY_VALUES,
-    H_VALUES,
-    cy_points,
-    h_points,
-    reductions,
-    run_points,
-    track_overrides,
+from ..studies.loco_sweep import CY_VALUES, H_VALUES, cy_points, h_points, over_seeds, run_points, with_track
+from ..studies.reduction import describe, reductions
+from ..studies.track_seeds import (
+    TrackSpec,
+    add_track_arguments,
+    as_overrides,
+    check_no_track_overrides,
+    leading_wheelset_at_rest,
+    track_spec,
 )
 
 #: The paper's §5 reductions of max track shift force, flexible against non-elastic, percent.
@@ -49,9 +53,7 @@ def _common(p: argparse.ArgumentParser, scenario: bool = True) -> None:
 
 
 def _study(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--track-file", type=Path, default=None,
-                   help="track alignment CSV (distance_m, alignment_m) for every wheelset (default: the "
-                        "scenario's track, ideal)")
+    add_track_arguments(p)
     p.add_argument("--out", type=Path, required=True, help="output directory")
 
 
@@ -90,29 +92,37 @@ def register(sub: argparse._SubParsersAction) -> None:
     r.set_defaults(func=run_reduction)
 
 
-def _overrides(args: argparse.Namespace) -> list[str]:
+def _overrides(args: argparse.Namespace, track: TrackSpec | None = None) -> list[str]:
+    """The user's --set overrides and --stop; for a study on ``track``, first the leading wheelset
+    starts centred on a track (a --set of its y0 still wins), and --set may not choose the track."""
     out = list(args.overrides)
     if args.stop is not None:
         if not args.stop > 0:
             raise ValueError(f"--stop = {args.stop:g}: expected a time > 0 s")
         out.append(f"simulation.stop={args.stop}")
-    return out + track_overrides(getattr(args, "track_file", None))
-
-
-def _write_rows(path: Path, rows: list[dict[str, Any]]) -> None:
-    keys: list[str] = []
-    for r in rows:
-        keys += [k for k in r if k not in keys]
-    buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=keys, restval="")
-    w.writeheader()
-    w.writerows(rows)
-    atomic_write_text(path, buf.getvalue())
+    if track is None:
+        return out
+    check_no_track_overrides(args.overrides)
+    return as_overrides(leading_wheelset_at_rest(track, "wheelset_1")) + out
 
 
 def _bar(total: int, desc: str) -> tuple[ProgressBar, Any]:
     bar = ProgressBar(total, desc, unit="run")
     return bar, bar.update
+
+
+def _cuts(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The reductions of max |H| and of the max 2 m sliding mean, per k_c."""
+    return [r for metric in ("max_H_kN", "max_H2m_kN") for r in reductions(rows, metric)]
+
+
+#: Track-shift-force curves of the study plots: row key, line style.
+CURVES = (("bogie1_front_H_kN", "o-"), ("bogie1_rear_H_kN", "s--"), ("bogie2_front_H_kN", "^-"),
+          ("bogie2_rear_H_kN", "v--"), ("max_H2m_kN", "d:"))
+
+
+def _curve_label(key: str) -> str:
+    return "2 m sliding mean, max" if key == "max_H2m_kN" else "max |H| " + key.split("_H")[0]
 
 
 def run_verify(args: argparse.Namespace) -> int:
@@ -138,86 +148,79 @@ def run_verify(args: argparse.Namespace) -> int:
     return 0
 
 
-def _plot_h(rows: list[dict[str, Any]], title: str, path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+def _plot_h(points: list[dict[str, Any]], title: str, path: Path) -> None:
+    plt = plot_setup()
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(12, 4.5))
-    for kc in sorted({r["k_c"] for r in rows}):
-        sel = sorted((r for r in rows if r["k_c"] == kc), key=lambda r: r["h"])
-        h = [r["h"] for r in sel]
+    for kc in sorted({r["k_c"] for r in points}):
+        sel = sorted((r for r in points if r["k_c"] == kc), key=lambda r: r["h"])
         label = f"k_c = {kc / 1e6:g} kN/mm"
-        for key, style in (("bogie1_front_H_kN", "o-"), ("bogie1_rear_H_kN", "s--"),
-                           ("bogie2_front_H_kN", "^-"), ("bogie2_rear_H_kN", "v--")):
-            ax1.plot(h, [r.get(key, math.nan) for r in sel], style, ms=4, label=f"{key.split('_H')[0]}, {label}")
-        ax2.plot(h, [r.get("max_frame_y_rel_mm", math.nan) for r in sel], "o-", ms=4, label=label)
+        for key, style in CURVES:
+            errorbar(ax1, sel, "h", key, style, f"{_curve_label(key)}, {label}")
+        errorbar(ax2, sel, "h", "max_frame_y_rel_mm", "o-", label)
     ax1.set_xlabel("swing-rod length h, m")
-    ax1.set_ylabel("max |track shift force|, kN")
+    ax1.set_ylabel("track shift force, kN")
     ax2.set_xlabel("swing-rod length h, m")
     ax2.set_ylabel("max |frame lateral rel. to track|, mm")
     for ax in (ax1, ax2):
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
-    fig.suptitle(title)
+    fig.suptitle(title, fontsize=10)
     savefig(fig, path)
 
 
 def run_h(args: argparse.Namespace) -> int:
     if any(h < 0 for h in args.hs) or any(k < 0 for k in args.kcs):
         raise ValueError("--h and --kc must be >= 0")
-    points = h_points(args.hs, args.kcs)
+    track = track_spec(args)
+    overrides = _overrides(args, track)
+    points = with_track(h_points(args.hs, args.kcs), track)
     bar, update = _bar(len(points), "loco-h")
-    rows = run_points(args.scenario, points, _overrides(args), args.fmu_dir, progress=update)
+    rows = run_points(args.scenario, points, overrides, args.fmu_dir, progress=update)
     bar.close()
-    _write_rows(args.out / "loco_h.csv", rows)
-    write_json(args.out / "reduction.json", {"scenario": str(args.scenario), "reductions": reductions(rows)})
-    _plot_h(rows, f"{args.scenario.stem}: against the swing-rod length", args.out / "loco_h.png")
-    for r in reductions(rows):
-        print(f"k_c = {r['k_c']:g} N/m: best h = {r['best_h']:g} m, max |H| {r['best_value']:.2f} kN against "
-              f"{r['h0_value']:.2f} kN at h = 0: cut {r['reduction_percent']:.1f} %")
+    write_csv(args.out / "loco_h_runs.csv", rows)
+    means = over_seeds(rows, ["k_c", "h"])
+    write_csv(args.out / "loco_h.csv", means)
+    write_json(args.out / "reduction.json", {"scenario": str(args.scenario), "track": track.describe(),
+                                             "overrides": overrides, "reductions": _cuts(rows)})
+    _plot_h(means, f"{args.scenario.stem}: against the swing-rod length, {track.title()}", args.out / "loco_h.png")
+    for r in _cuts(rows):
+        print(describe(r))
     print(args.out / "loco_h.csv")
     return 0
 
 
 def run_cy(args: argparse.Namespace) -> int:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = plot_setup()
     if any(c < 0 for c in args.cys):
         raise ValueError("--cy must be >= 0")
-    points = cy_points(args.cys)
+    track = track_spec(args)
+    overrides = _overrides(args, track)
+    points = with_track(cy_points(args.cys), track)
     bar, update = _bar(len(points), "loco-cy")
-    rows = run_points(args.scenario, points, _overrides(args), args.fmu_dir, progress=update)
+    rows = run_points(args.scenario, points, overrides, args.fmu_dir, progress=update)
     bar.close()
-    _write_rows(args.out / "loco_cy.csv", rows)
+    write_csv(args.out / "loco_cy_runs.csv", rows)
+    means = sorted(over_seeds(rows, ["c_y"]), key=lambda r: r["c_y"])
+    write_csv(args.out / "loco_cy.csv", means)
     fig, axes = plt.subplots(1, 3, figsize=(14, 4.2))
-    cy = [r["c_y"] / 1e3 for r in rows]
-    for key in ("bogie1_front_H_kN", "bogie1_rear_H_kN", "bogie2_front_H_kN", "bogie2_rear_H_kN"):
-        axes[0].plot(cy, [r.get(key, math.nan) for r in rows], "o-", ms=4, label=key.split("_H")[0])
-    axes[1].plot(cy, [r.get("max_frame_y_rel_mm", math.nan) for r in rows], "o-", ms=4)
-    axes[2].plot(cy, [r.get("max_drive_rel_mm", math.nan) for r in rows], "o-", ms=4)
-    for ax, label in zip(axes, ("max |track shift force|, kN", "max |frame lateral rel. to track|, mm",
+    for key, style in CURVES:
+        errorbar(axes[0], means, "c_y", key, style, _curve_label(key), 1e-3)
+    errorbar(axes[1], means, "c_y", "max_frame_y_rel_mm", "o-", "frame - track", 1e-3)
+    errorbar(axes[2], means, "c_y", "max_drive_rel_mm", "o-", "drive - frame", 1e-3)
+    for ax, label in zip(axes, ("track shift force, kN", "max |frame lateral rel. to track|, mm",
                                 "max |drive relative to frame|, mm")):
         ax.set_xlabel("lateral damper c_y, kN s/m")
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=7)
-    fig.suptitle(f"{args.scenario.stem}: against the drive's lateral damper")
+    fig.suptitle(f"{args.scenario.stem}: against the drive's lateral damper, {track.title()}", fontsize=10)
     savefig(fig, args.out / "loco_cy.png")
     print(args.out / "loco_cy.csv")
     return 0
 
 
 def run_critical(args: argparse.Namespace) -> int:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = plot_setup()
     if not 3.6 <= args.vmin_kmh < args.vmax_kmh or not args.tol_kmh > 0:
         raise ValueError("expected 3.6 <= --vmin-kmh < --vmax-kmh and --tol-kmh > 0")
     if any(h < 0 for h in args.hs):
@@ -226,7 +229,7 @@ def run_critical(args: argparse.Namespace) -> int:
     stop = {"stop": args.stop} if args.stop is not None else {}
     rows = critical_speed_vs_h(args.scenario, args.hs, args.vmin_kmh, args.vmax_kmh, args.tol_kmh, overrides,
                                args.fmu_dir, progress=print, y0=args.y0, **stop)
-    _write_rows(args.out / "loco_critical.csv", rows)
+    write_csv(args.out / "loco_critical.csv", rows)
     fig, ax = plt.subplots(figsize=(7, 4.5))
     h = [r["h"] for r in rows]
     ax.plot(h, [r["nonlinear_critical_speed_kmh"] or math.nan for r in rows], "o-", label="nonlinear (co-simulation)")
@@ -244,22 +247,21 @@ def run_critical(args: argparse.Namespace) -> int:
 def run_reduction(args: argparse.Namespace) -> int:
     if any(h < 0 for h in args.hs) or 0.0 not in args.hs or not any(h > 0 for h in args.hs):
         raise ValueError("--h must include 0 (the non-elastic reference) and at least one h > 0")
+    track = track_spec(args)
+    overrides = _overrides(args, track)
     table = []
-    overrides = _overrides(args)
     for path in args.scenarios:
         name = load_scenario(path, overrides, fmu_dir=args.fmu_dir).system.name
-        points = [{"parameters.h": float(h)} for h in args.hs]
+        points = with_track([{"parameters.h": float(h)} for h in args.hs], track)
         bar, update = _bar(len(points), name)
         rows = run_points(path, points, overrides, args.fmu_dir, progress=update)
         bar.close()
-        _write_rows(args.out / f"{name}_h.csv", rows)
-        for red in reductions(rows):
-            table.append({"scenario": name, **red, "paper_percent": PAPER_REDUCTION.get(name)})
-    write_json(args.out / "reduction.json", {"track_file": str(args.track_file) if args.track_file else None,
-                                             "overrides": overrides, "rows": table})
-    print(f"{'scenario':14s} {'best h m':>9s} {'H(h=0) kN':>10s} {'H(best) kN':>11s} {'cut %':>7s} {'paper %':>8s}")
+        write_csv(args.out / f"{name}_h_runs.csv", rows)
+        write_csv(args.out / f"{name}_h.csv", over_seeds(rows, ["h"]))
+        table += [{"scenario": name, **red, "paper_percent": PAPER_REDUCTION.get(name)} for red in _cuts(rows)]
+    write_json(args.out / "reduction.json", {"track": track.describe(), "overrides": overrides, "rows": table})
     for t in table:
-        print(f"{t['scenario']:14s} {t['best_h']:9.2f} {t['h0_value']:10.2f} {t['best_value']:11.2f} "
-              f"{t['reduction_percent']:7.1f} {t['paper_percent'] or float('nan'):8.1f}")
+        paper = t["paper_percent"]
+        print(f"{t['scenario']} (paper {'?' if paper is None else f'{paper:g}'} %): {describe(t)}")
     print(args.out / "reduction.json")
     return 0

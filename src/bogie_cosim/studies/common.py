@@ -262,8 +262,13 @@ def ok(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return [r for r in rows if r.get("status") == "ok"]
 
 
-def mean_over_seeds(rows: list[dict[str, Any]], keys: Sequence[str], by: Sequence[str]) -> list[dict[str, Any]]:
-    """Average ``keys`` over the runs that share the values of ``by`` (e.g. over track seeds)."""
+def mean_over_seeds(rows: list[dict[str, Any]], keys: Sequence[str], by: Sequence[str],
+                    spread: bool = False) -> list[dict[str, Any]]:
+    """Average ``keys`` over the runs that share the values of ``by`` (e.g. over track seeds).
+
+    With ``spread``, each key k also gets ``k_sd`` (sample standard deviation,
+    0 for one run), ``k_min`` and ``k_max`` over the runs.
+    """
     groups: dict[tuple, list[dict[str, Any]]] = {}
     for r in ok(rows):
         groups.setdefault(tuple(r[b] for b in by), []).append(r)
@@ -272,9 +277,23 @@ def mean_over_seeds(rows: list[dict[str, Any]], keys: Sequence[str], by: Sequenc
         row = dict(zip(by, key))
         row["n_seeds"] = len(rs)
         for k in keys:
-            row[k] = sum(r[k] for r in rs) / len(rs)
+            if spread:
+                stats = spread_of([r[k] for r in rs])
+                row |= {k: stats["mean"], **{f"{k}_{s}": stats[s] for s in ("sd", "min", "max")}}
+            else:
+                row[k] = sum(r[k] for r in rs) / len(rs)
         out.append(row)
     return out
+
+
+def spread_of(values: Sequence[float]) -> dict[str, float]:
+    """mean, sd (sample standard deviation; 0 for one value), min and max of ``values`` (NaN if none)."""
+    n = len(values)
+    if not n:
+        return dict.fromkeys(("mean", "sd", "min", "max"), math.nan)
+    mean = sum(values) / n
+    sd = math.sqrt(sum((v - mean) ** 2 for v in values) / (n - 1)) if n > 1 else 0.0
+    return {"mean": mean, "sd": sd, "min": min(values), "max": max(values)}
 
 
 def label_axes(ax, xlabel: str, ylabel: str, title: str | None = None, legend: bool = True) -> None:
@@ -286,6 +305,17 @@ def label_axes(ax, xlabel: str, ylabel: str, title: str | None = None, legend: b
     ax.grid(alpha=0.3)
     if legend:
         ax.legend(fontsize=8)
+
+
+def errorbar(ax, rows: Sequence[dict[str, Any]], x: str, key: str, fmt: str, label: str, scale: float = 1.0,
+             color: str | None = None) -> None:
+    """Plot :func:`mean_over_seeds` rows (``spread=True``): ``key`` against ``x`` × ``scale``, error bars ± one
+    standard deviation over the seeds; missing values are gaps."""
+    def nan(v):
+        return math.nan if v is None else v
+
+    ax.errorbar([r[x] * scale for r in rows], [nan(r.get(key)) for r in rows],
+                yerr=[nan(r.get(f"{key}_sd")) for r in rows], fmt=fmt, color=color, ms=4, capsize=2, label=label)
 
 
 def plot_setup():

@@ -9,7 +9,9 @@ partly specified. Both axles carry the same drive, σ = +1.
   drive into the frame);
 * :func:`time_sweep`: co-simulated max |H| per axle and max frame and drive
   displacements against h (Figs. 21, 22, 24, 25) or c_y (Figs. 23, 26) on a
-  track file (see :mod:`.drive_track`) or after an initial disturbance.
+  generated track over several seeds (default DB-high, :mod:`.track_seeds`), a
+  track file, or after an initial disturbance on ideal track;
+  :func:`over_seeds` gives the mean and spread over the seeds.
 
 Each point is the physical-drive scenario plus ``--set``-style changes, so a
 point can be rerun with ``bogie-cosim run``.
@@ -29,7 +31,9 @@ from bogie_core.drive_frequency import suspension_damping_ratio, suspension_freq
 from bogie_core.linear import critical_speed
 from bogie_core.parameters import DRIVE_PRESETS, BogieParams
 
+from .common import mean_over_seeds
 from .drive_common import run_case
+from .track_seeds import TrackSpec, leading_wheelset_at_rest
 
 H_VALUES = (0.0, 0.025, 0.05, 0.075, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5)
 K_C_VALUES = (0.0, 0.34e6)
@@ -64,28 +68,38 @@ def critical_speed_sweep(drive: str, values=H_VALUES, k_c_values=K_C_VALUES, p: 
     return rows
 
 
+#: Per-run numbers of :func:`time_sweep` that :func:`over_seeds` averages (kN, mm).
+TIME_METRICS = ("H_front_kN", "H_rear_kN", "H_max_kN", "H2m_front_kN", "H2m_rear_kN", "H2m_max_kN",
+                "H_rms_front_kN", "H_rms_rear_kN", "frame_mm", "frame_rel_track_mm", "drive_rel_mm")
+#: Columns that identify a study point (shared by its runs over the track seeds).
+POINT_KEYS = ("drive", "parameter", "value", "h_m", "k_c_N_per_m", "c_y_N_s_per_m", "f_y_hz", "xi_y",
+              "speed_kmh")
+
+
 def time_sweep(drive: str, parameter: str, values, scenario: str | Path, fmu_dir: str | Path,
                k_c_values=(None,), speed_kmh: float = 200.0, stop_s: float = 10.0,
-               track_file: str | Path | None = None, extra: dict[str, Any] | None = None,
-               progress=None) -> list[dict[str, Any]]:
+               track: TrackSpec | None = None, progress=None) -> list[dict[str, Any]]:
     """Co-simulate drive ``drive`` on both axles for each value of ``parameter`` ('h' or 'c_y').
 
     ``k_c_values``: hollow-shaft stiffnesses to repeat the sweep with (None:
-    Table 2). ``track_file``: alignment CSV fed to both wheelsets (None: ideal
-    track, only the scenario's initial disturbance). ``extra``: further dotted
-    changes (e.g. a ``[track]`` section once it exists). Rows carry the
-    summary numbers: max |H| per axle (kN, every macro step), its rms (kN, on
-    the 0.01 s output grid), max |y_frame| and max drive
-    displacement relative to the frame (mm), the frame's displacement relative
-    to the track under the bogie centre (mm, the mean alignment at the two axles),
+    Table 2). ``track``: the track of every point (None: DB-high, seeds 1–5,
+    see :mod:`.track_seeds`); on a track the front wheelset starts centred, on
+    ideal track the scenario's 1 mm disturbance is the only excitation. One row
+    per run (point × seed) with the summary numbers: max |H| per axle (kN, every
+    macro step), the max of the 2 m sliding mean per axle (kN, docs/track.md §7),
+    the rms of H (kN, on the 0.01 s output grid), max |y_frame| and max drive
+    displacement relative to the frame (mm), the frame's displacement relative to
+    the track under the bogie centre (mm, the mean alignment at the two axles),
     and the run status.
     """
     if parameter not in PARAMETERS:
         raise ValueError(f"parameter = {parameter!r}: expected one of {', '.join(PARAMETERS)}")
+    track = track or TrackSpec()
     rows = []
-    cases = [(k_c, v) for k_c in k_c_values for v in values]
-    for k, (k_c, value) in enumerate(cases):
-        changes: dict[str, Any] = {"speed.kmh": speed_kmh, "simulation.stop": stop_s, **(extra or {})}
+    cases = [(k_c, v, seed, tc) for k_c in k_c_values for v in values for seed, tc in track.samples()]
+    for k, (k_c, value, seed, track_changes) in enumerate(cases):
+        changes: dict[str, Any] = {"speed.kmh": speed_kmh, "simulation.stop": stop_s,
+                                   **leading_wheelset_at_rest(track, "wheelset_front"), **track_changes}
         d = replace(DRIVE_PRESETS[drive], **{parameter: float(value)})
         for inst in ("drive_front", "drive_rear"):
             changes[f"drives.{inst}.preset"] = drive
@@ -94,21 +108,22 @@ def time_sweep(drive: str, parameter: str, values, scenario: str | Path, fmu_dir
                 changes[f"drives.{inst}.k_c"] = float(k_c)
         if k_c is not None:
             d = replace(d, k_c=float(k_c))
-        if track_file is not None:
-            changes["parameters.track_file"] = str(Path(track_file).resolve())
         summary, mem = run_case(scenario, changes, fmu_dir, memory=True)
         ok = summary["status"] == "ok"
         rel, rms = None, [None, None]
         if ok:  # the frame relative to the track under the bogie centre (mean of the axles' alignments)
-            track = 0.5 * (mem["wheelset_front.y_track"] + mem["wheelset_rear.y_track"])
-            rel = float(np.abs(mem["frame.y"] - track).max()) * 1e3
+            track_y = 0.5 * (mem["wheelset_front.y_track"] + mem["wheelset_rear.y_track"])
+            rel = float(np.abs(mem["frame.y"] - track_y).max()) * 1e3
             rms = [float(np.sqrt(np.mean(mem[f"wheelset_{a}.H"] ** 2))) / 1e3 for a in ("front", "rear")]
-        h_max = summary.get("max_abs_track_shift_force_kN", [None, None]) if ok else [None, None]
+        h_max = summary["max_abs_track_shift_force_kN"] if ok else [None, None]
+        h_2m = summary["track_shift_force_2m_max_kN"] if ok else [None, None]
         rows.append({
             "drive": drive, "parameter": parameter, "value": float(value), "h_m": d.h, "k_c_N_per_m": d.k_c,
             "c_y_N_s_per_m": d.c_y, "f_y_hz": _finite(suspension_frequency(d)),
-            "xi_y": suspension_damping_ratio(d), "speed_kmh": speed_kmh, "status": summary["status"],
-            "H_front_kN": h_max[0], "H_rear_kN": h_max[1], "H_rms_front_kN": rms[0], "H_rms_rear_kN": rms[1],
+            "xi_y": suspension_damping_ratio(d), "speed_kmh": speed_kmh, "seed": seed, "status": summary["status"],
+            "H_front_kN": h_max[0], "H_rear_kN": h_max[1], "H_max_kN": max(h_max) if ok else None,
+            "H2m_front_kN": h_2m[0], "H2m_rear_kN": h_2m[1], "H2m_max_kN": max(h_2m) if ok else None,
+            "H_rms_front_kN": rms[0], "H_rms_rear_kN": rms[1],
             "frame_mm": summary.get("max_abs_frame_lateral_mm") if ok else None,
             "frame_rel_track_mm": rel,
             "drive_rel_mm": summary.get("max_abs_drive_relative_mm") if ok else None,
@@ -117,3 +132,12 @@ def time_sweep(drive: str, parameter: str, values, scenario: str | Path, fmu_dir
         if progress is not None:
             progress(k + 1, len(cases))
     return rows
+
+
+def over_seeds(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """:func:`time_sweep` rows reduced to one row per point: mean, sd, min and max over the seeds.
+
+    ``n_seeds`` counts the runs that completed; a point whose runs all
+    diverged has no row.
+    """
+    return mean_over_seeds(rows, TIME_METRICS, POINT_KEYS, spread=True)

@@ -6,17 +6,19 @@ returns one table row: max track shift force per axle, per bogie and overall
 (kN), max lateral displacement of each frame (absolute and relative to the
 track) and of each wheelset relative to the track, max drive displacement
 relative to the frame (mm), and any further assessment numbers the summary
-carries (e.g. the 2 m sliding mean of issue 4) under their summary keys.
+carries: the max of the 2 m sliding mean per axle and overall (docs/track.md §7)
+and the Prud'homme limit.
 
 * :func:`h_points`: swing-rod length h for several k_c (Figs. 21, 22, 24, 25);
 * :func:`cy_points`: lateral damper c_y (Figs. 23, 26);
-* :func:`reductions`: the cut of the max track shift force at the best h
-  against the non-elastic connection h = 0 (the paper's 45 % / 34 %).
+* :func:`with_track`: every point on every sample of a
+  :class:`~bogie_cosim.studies.track_seeds.TrackSpec` (default DB-high, seeds 1–5);
+* :func:`over_seeds`: mean and spread of the rows over the track seeds;
+* :func:`~bogie_cosim.studies.reduction.reductions`: the cut of the max track
+  shift force at the best h against the non-elastic connection h = 0 (the
+  paper's 45 % / 34 %).
 
 h = 0 lumps the drives into the frames (:func:`~bogie_cosim.locomotive.rigid_drive_changes`).
-The track is the scenario's (ideal, with its initial disturbance) unless a
-track file is given (``track_file`` of every WheelRail instance) or the
-overrides select one.
 """
 
 from __future__ import annotations
@@ -34,6 +36,8 @@ from orchestrator.observers import Observer
 from ..locomotive import rigid_drive_changes
 from ..runner import run_scenario
 from ..scenario import load_scenario
+from .common import mean_over_seeds
+from .track_seeds import TrackSpec
 
 #: Swing-rod lengths of Figs. 21–27, m (0 = non-elastic connection).
 H_VALUES = (0.0, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5)
@@ -41,8 +45,10 @@ H_VALUES = (0.0, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5)
 KC_VALUES = (0.0, 0.34e6)
 #: Lateral damper values of Figs. 23/26, N s/m.
 CY_VALUES = (0.0, 5e3, 10e3, 20e3, 40e3, 60e3, 80e3)
-#: Summary entries copied into the rows when present (scalars, kN or mm as named).
-EXTRA_SUMMARY_KEYS = ("track_shift_force_2m_max_kN", "prudhomme_limit_kN")
+#: Per-run numbers that :func:`over_seeds` averages (kN, mm).
+METRICS = ("max_H_kN", "max_H2m_kN", "bogie1_front_H_kN", "bogie1_rear_H_kN", "bogie2_front_H_kN",
+           "bogie2_rear_H_kN", "max_frame_y_mm", "frame_1_y_rel_mm", "frame_2_y_rel_mm", "max_frame_y_rel_mm",
+           "max_drive_rel_mm")
 
 Point = dict[str, Any]
 
@@ -91,14 +97,15 @@ def cy_points(cys: Sequence[float] = CY_VALUES) -> list[Point]:
     return [{"parameters.c_y": float(c)} for c in cys]
 
 
-def track_overrides(track_file: str | Path | None) -> list[str]:
-    """``--set`` overrides that put every wheelset on the track CSV ``track_file`` (none: as the scenario)."""
-    if track_file is None:
-        return []
-    path = Path(track_file)
-    if not path.is_file():
-        raise ValueError(f"track file {path}: no such file")
-    return [f'parameters.track_file="{path.resolve()}"']
+def with_track(points: Sequence[Point], track: TrackSpec) -> list[Point]:
+    """Every point on every track sample of ``track`` (seeds inner), as further dotted changes."""
+    return [{**point, **changes} for point in points for _, changes in track.samples()]
+
+
+def over_seeds(rows: Sequence[dict[str, Any]], by: Sequence[str]) -> list[dict[str, Any]]:
+    """Rows of the runs that completed, one per value of the ``by`` columns (e.g. k_c, h):
+    the mean of :data:`METRICS` with ``_sd``, ``_min``, ``_max`` over the seeds, and ``n_seeds``."""
+    return mean_over_seeds(list(rows), METRICS, by, spread=True)
 
 
 def run_point(path: str | Path, point: Point, overrides: Sequence[str] = (),
@@ -136,7 +143,9 @@ def run_point(path: str | Path, point: Point, overrides: Sequence[str] = (),
         "max_drive_rel_mm": summary["max_abs_drive_relative_mm"],
         "wall_time_s": summary["wall_time_s"],
     }
-    row |= {k: summary[k] for k in EXTRA_SUMMARY_KEYS if k in summary}
+    sliding = summary["track_shift_force_2m_max_kN"]
+    row |= {"max_H2m_kN": max(sliding), **{f"H2m_{k}_kN": f for k, f in enumerate(sliding, start=1)},
+            "prudhomme_limit_kN": summary["prudhomme_limit_kN"]}
     return row
 
 
@@ -150,24 +159,3 @@ def run_points(path: str | Path, points: Sequence[Point], overrides: Sequence[st
         if progress:
             progress(k, len(points))
     return rows
-
-
-def reductions(rows: Sequence[dict[str, Any]], metric: str = "max_H_kN") -> list[dict[str, Any]]:
-    """Per k_c: the best h > 0 (smallest ``metric``) and its cut against h = 0, percent.
-
-    ``rows`` are :func:`h_points` rows (rows without ``k_c``, the scenario's
-    value, form one group with k_c None). The paper's figures are 45 %
-    (locomotive 1) and 34 % (locomotive 2), at 200 km/h on DB-high track.
-    """
-    out = []
-    for kc in sorted({r.get("k_c") for r in rows}, key=lambda k: -1.0 if k is None else k):
-        sel = [r for r in rows if r.get("k_c") == kc and r.get("status") == "ok"]
-        rigid = [r for r in sel if r["h"] == 0.0]
-        flexible = [r for r in sel if r["h"] > 0.0]
-        if not rigid or not flexible:
-            continue
-        best = min(flexible, key=lambda r: r[metric])
-        ref = rigid[0][metric]
-        out.append({"k_c": kc, "metric": metric, "h0_value": ref, "best_h": best["h"], "best_value": best[metric],
-                    "reduction_percent": 100.0 * (1.0 - best[metric] / ref) if ref > 0 else math.nan})
-    return out

@@ -1,0 +1,122 @@
+"""Track and seed policy of the time-domain drive and locomotive studies (paper §5: DB-high track).
+
+A study point runs on every sample of a :class:`TrackSpec`:
+
+* generated track (default): ``[track] irregularity = "DB-high"`` (MODEL.md §9,
+  docs/track.md), one run per seed of ``seeds`` (default 1–5). Every point of a
+  study runs on the same seeds, so points are compared on the same track samples;
+  results are reported as the mean over the seeds with their spread
+  (:func:`~bogie_cosim.studies.common.mean_over_seeds` with ``spread=True``);
+* a track file (``[track] file``): one run per point, no seed;
+* ideal track: one run per point on the scenario's own track (its initial
+  disturbance only).
+
+On a track the leading wheelset starts centred: the scenario's initial
+disturbance is dropped (:func:`leading_wheelset_at_rest`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from bogie_core.irregularity import spectrum
+
+#: The paper's §5 track.
+DEFAULT_IRREGULARITY = "DB-high"
+#: Seeds of the generated track samples, the same for every study point.
+DEFAULT_SEEDS = (1, 2, 3, 4, 5)
+
+
+@dataclass(frozen=True)
+class TrackSpec:
+    """Where a study runs: a generated irregularity over ``seeds``, a track ``file``, or ideal track."""
+
+    irregularity: str = DEFAULT_IRREGULARITY
+    file: Path | None = None
+    seeds: tuple[int, ...] = DEFAULT_SEEDS
+
+    def __post_init__(self) -> None:
+        if self.irregularity and self.file is not None:
+            raise ValueError("give a track irregularity or a track file, not both")
+        if self.irregularity:
+            spectrum(self.irregularity)  # raises ValueError naming the spectrum
+            if not self.seeds:
+                raise ValueError("--seeds: expected at least one seed")
+            if any(not 0 <= s < 2**31 for s in self.seeds) or len(set(self.seeds)) != len(self.seeds):
+                raise ValueError(f"--seeds {' '.join(map(str, self.seeds))}: expected distinct integers "
+                                 "0 <= seed < 2**31")
+        if self.file is not None and not Path(self.file).is_file():
+            raise ValueError(f"track file {self.file}: no such file")
+
+    @property
+    def ideal(self) -> bool:
+        return not self.irregularity and self.file is None
+
+    def samples(self) -> list[tuple[int | None, dict[str, Any]]]:
+        """(seed or None, dotted scenario changes) of every track sample a point runs on."""
+        if self.irregularity:
+            return [(s, {"track.irregularity": self.irregularity, "track.seed": s}) for s in self.seeds]
+        if self.file is not None:
+            return [(None, {"track.file": str(Path(self.file).resolve())})]
+        return [(None, {})]
+
+    def describe(self) -> str:
+        """One line for plot titles and JSON: the track and its seeds."""
+        if self.irregularity:
+            return f"{self.irregularity} track, seeds {', '.join(map(str, self.seeds))}"
+        if self.file is not None:
+            return f"track file {Path(self.file).name}"
+        return "ideal track, initial disturbance"
+
+    def title(self) -> str:
+        """:meth:`describe`, saying when plotted values are seed-means ± sd."""
+        return self.describe() + (" (mean ± sd over the seeds)" if len(self.samples()) > 1 else "")
+
+
+def add_track_arguments(p: argparse.ArgumentParser, file_flag: str = "--track-file") -> None:
+    """The study options --irregularity, --seeds, ``file_flag`` and --ideal-track."""
+    p.add_argument("--irregularity", default=DEFAULT_IRREGULARITY, metavar="NAME",
+                   help=f"generated track spectrum (MODEL.md §9; default {DEFAULT_IRREGULARITY})")
+    p.add_argument("--seeds", type=int, nargs="+", default=list(DEFAULT_SEEDS),
+                   help="seeds of the generated track samples; every point runs on each "
+                        f"(default {' '.join(map(str, DEFAULT_SEEDS))})")
+    p.add_argument(file_flag, dest="track_file", type=Path, default=None, metavar="CSV",
+                   help="alignment CSV (distance_m, alignment_m) instead of a generated track")
+    p.add_argument("--ideal-track", action="store_true",
+                   help="ideal track: the scenario's initial disturbance only")
+
+
+def track_spec(args: argparse.Namespace) -> TrackSpec:
+    """The :class:`TrackSpec` of the options added by :func:`add_track_arguments`."""
+    if args.ideal_track and args.track_file is not None:
+        raise ValueError("--ideal-track and a track file exclude each other")
+    if args.ideal_track or args.track_file is not None:
+        return TrackSpec("", args.track_file, ())
+    return TrackSpec(args.irregularity, None, tuple(args.seeds))
+
+
+def leading_wheelset_at_rest(spec: TrackSpec, wheelset: str) -> dict[str, Any]:
+    """Changes that start ``wheelset`` centred when the study runs on a track (none on ideal track)."""
+    return {} if spec.ideal else {f"instances.{wheelset}.parameters.y0": 0.0}
+
+
+def as_overrides(changes: dict[str, Any]) -> list[str]:
+    """Dotted changes as ``--set`` strings (TOML values: numbers and strings)."""
+    return [f"{key}={json.dumps(value)}" for key, value in changes.items()]
+
+
+#: ``[track]`` keys that the study's track options own.
+OWNED_TRACK_KEYS = ("track.irregularity", "track.seed", "track.file")
+
+
+def check_no_track_overrides(overrides: Sequence[str]) -> None:
+    """Refuse ``--set`` of :data:`OWNED_TRACK_KEYS`: the study's track options choose the track."""
+    for text in overrides:
+        if text.split("=", 1)[0].strip() in OWNED_TRACK_KEYS:
+            raise ValueError(f"--set {text}: choose the track with --irregularity/--seeds/--track-file/"
+                             "--ideal-track")
