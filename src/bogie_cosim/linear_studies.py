@@ -1,8 +1,9 @@
 """Linear studies of the paper's §1.2 and §3 on the core model (no co-simulation needed).
 
 * :func:`fy_sweep`: linear critical speed against the drive suspension frequency
-  f_y for several damping ratios ξ_y (paper Fig. 2/4 style), with the no-drive
-  and rigid limits;
+  f_y for several damping ratios ξ_y (paper Fig. 2 style), with the no-drive
+  and rigid limits, and the drive's and frame's lateral amplitudes in the mode
+  that goes unstable (paper Fig. 4 style);
 * :func:`hunting_frequency_map`: the hunting frequency against speed for several
   conicities (paper Fig. 12), from the eigenvalues of the bogie without drive
   and from Klingel's kinematic formula.
@@ -15,21 +16,34 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from bogie_core.bogie import bogie_model
-from bogie_core.linear import critical_speed, klingel_frequency, least_damped_oscillatory
+from bogie_core.linear import Mode, critical_speed, klingel_frequency, least_damped_oscillatory
 from bogie_core.parameters import BogieParams, ModalDrive
+
+
+def mode_amplitudes(mode: Mode) -> dict[str, float]:
+    """Lateral amplitudes of the front drive, the frame and drive − frame in ``mode``, per unit
+    lateral amplitude of the front wheelset (the excitation of the absorber picture)."""
+    q = dict(zip(mode.dof_names, mode.shape))
+    w = abs(q["wheelset_front.y"])
+    return {"drive_lateral_ratio": abs(q["drive_front.y"]) / w, "frame_lateral_ratio": abs(q["frame.y"]) / w,
+            "drive_frame_relative_ratio": abs(q["drive_front.y"] - q["frame.y"]) / w}
 
 
 def fy_sweep(p: BogieParams, xis: Sequence[float], fys: Sequence[float], v_max: float = 200.0,
              progress: Callable[[int, int], None] | None = None) -> list[dict]:
-    """Rows {xi_y, f_y_hz, critical_speed_kmh, hunting_frequency_hz, unstable_mode} (None: stable)."""
+    """Rows {xi_y, f_y_hz, critical_speed_kmh, hunting_frequency_hz, unstable_mode, drive_lateral_ratio,
+    frame_lateral_ratio, drive_frame_relative_ratio} (None: stable up to v_max, m/s); the ratios are
+    :func:`mode_amplitudes` of the mode that goes unstable, at the critical speed."""
     rows = []
     total, done = len(xis) * len(fys), 0
+    none = dict.fromkeys(("drive_lateral_ratio", "frame_lateral_ratio", "drive_frame_relative_ratio"))
     for xi in xis:
         for fy in fys:
             cs = critical_speed(bogie_model(p, "flexible", ModalDrive(fy, xi)), v_max)
             rows.append({"xi_y": xi, "f_y_hz": fy, "critical_speed_kmh": cs.speed_kmh,
                          "hunting_frequency_hz": cs.mode.frequency_hz if cs.mode else None,
-                         "unstable_mode": cs.mode.label if cs.mode else None})
+                         "unstable_mode": cs.mode.label if cs.mode else None,
+                         **(mode_amplitudes(cs.mode) if cs.mode else none)})
             done += 1
             if progress:
                 progress(done, total)

@@ -10,6 +10,7 @@ from . import (
     fmu_docs,
     linear_study,
     loco,
+    reproduce,
     rootlocus,
     run,
     stability,
@@ -19,4 +20,4 @@ from . import (
 )
 
 COMMANDS = [build, run, stability, rootlocus, linear_study, convergence, track, study, drive_frequency, absorber,
-            drive_study, loco, sweep, export_ssp, fmu_docs]
+            drive_study, loco, sweep, reproduce, export_ssp, fmu_docs]

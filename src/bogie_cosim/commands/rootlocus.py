@@ -71,9 +71,9 @@ def run(args: argparse.Namespace) -> int:
         ax.grid(alpha=0.3)
     for ax in list(axes.flat)[len(models):]:
         ax.set_visible(False)
+    fig.subplots_adjust(hspace=0.35, wspace=0.3)  # before the colorbar, which takes its room from the axes
     fig.colorbar(sc, ax=axes, label="speed, km/h", shrink=0.8)
     fig.suptitle("Root locus (star: critical point)")
-    fig.subplots_adjust(hspace=0.35, wspace=0.3)
     out = args.out
     atomic_write_text(out / "rootlocus.csv", buf.getvalue())
     savefig(fig, out / "rootlocus.png")

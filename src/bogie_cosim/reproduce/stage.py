@@ -1,0 +1,151 @@
+"""What a stage of ``bogie-cosim reproduce`` is: its context, its output and its verdicts.
+
+A stage regenerates one figure (or a group) of the paper by calling the existing
+commands and study functions, writes its files into ``<DIR>/<stage>/`` and returns
+:class:`StageOutput`: the figures to show, the data files and the paper's claims
+with our verdicts (:class:`Verdict`).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ..studies.common import _jsonable
+
+
+@dataclass(frozen=True)
+class StageContext:
+    """Where a stage writes and how thorough it is (picklable: stages may run in worker processes).
+
+    ``root`` is the report directory; paths are absolute.
+    """
+
+    root: Path
+    name: str
+    quick: bool
+    scenarios: Path
+    fmu_dir: Path
+
+    @property
+    def out(self) -> Path:
+        """The stage's own directory, ``<root>/<name>``."""
+        return self.root / self.name
+
+    def rel(self, path: str | Path) -> str:
+        """``path`` relative to the report directory (POSIX form, for links)."""
+        return Path(path).resolve().relative_to(self.root.resolve()).as_posix()
+
+
+@dataclass
+class Verdict:
+    """One claim of the paper beside our number, with the criterion applied and a sentence why.
+
+    ``holds`` is None for numbers the paper only reports (no claim to test).
+    """
+
+    id: str
+    figure: str
+    paper: str
+    ours: str
+    criterion: str
+    holds: bool | None
+    explanation: str
+    numbers: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def verdict(self) -> str:
+        return "reported" if self.holds is None else ("holds" if self.holds else "does not hold")
+
+    def as_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["holds"] = None if self.holds is None else bool(self.holds)
+        d["verdict"] = self.verdict
+        d["numbers"] = _jsonable(self.numbers)
+        return d
+
+
+@dataclass
+class Figure:
+    """A PNG of the stage (``path`` relative to the report directory) with its caption."""
+
+    path: str
+    caption: str
+
+
+@dataclass
+class StageOutput:
+    """What a stage made: figures, data files (relative paths), verdicts and notes on its settings."""
+
+    figures: list[Figure] = field(default_factory=list)
+    data: list[str] = field(default_factory=list)
+    verdicts: list[Verdict] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+
+
+@dataclass(frozen=True)
+class Stage:
+    """A stage: its name (the directory), title, function and rough cost (s on this machine)."""
+
+    name: str
+    title: str
+    fn: Callable[[StageContext], StageOutput]
+    cost_quick: float
+    cost_full: float
+    full_only: bool = False
+
+
+def cli(*argv: Any) -> None:
+    """Run ``bogie-cosim ARGV...`` in this process (its output goes where sys.stdout points).
+
+    Raises RuntimeError when the command fails or rejects its arguments.
+    """
+    from ..cli import build_parser
+
+    args_list = [str(a) for a in argv]
+    try:
+        args = build_parser().parse_args(args_list)
+    except SystemExit as e:  # argparse already printed the reason (into the stage log)
+        raise RuntimeError(f"bogie-cosim {' '.join(args_list)}: rejected its arguments") from e
+    status = int(args.func(args) or 0)
+    if status:
+        raise RuntimeError(f"bogie-cosim {args_list[0]} exited with status {status}")
+
+
+def read_csv(path: str | Path) -> list[dict[str, Any]]:
+    """Rows of a CSV with numbers parsed (empty fields: None)."""
+    with open(path, newline="") as fh:
+        return [{k: _value(v) for k, v in row.items()} for row in csv.DictReader(fh)]
+
+
+def _value(text: str | None) -> Any:
+    if text is None or text == "":
+        return None
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+def finite(x: Any) -> bool:
+    """x is a finite number."""
+    return isinstance(x, (int, float)) and math.isfinite(x)
+
+
+def fmt(x: Any, unit: str = "", digits: int = 0) -> str:
+    """A number with its unit, or 'stable' / 'n/a'."""
+    if not finite(x):
+        return "n/a"
+    return f"{x:.{digits}f}{' ' + unit if unit else ''}"
+
+
+def argbest(rows: Sequence[dict[str, Any]], key: str, largest: bool = False) -> dict[str, Any] | None:
+    """The row with the smallest (``largest``: the largest) finite ``row[key]`` (None if there is none)."""
+    ok = [r for r in rows if finite(r.get(key))]
+    if not ok:
+        return None
+    return (max if largest else min)(ok, key=lambda r: r[key])

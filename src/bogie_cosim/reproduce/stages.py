@@ -1,0 +1,61 @@
+"""The stages of ``bogie-cosim reproduce``, in the paper's order, with their rough costs.
+
+Costs are wall seconds of one stage on this 2-core machine (quick / full), measured
+with the machine quiet; the runner starts the dearest first so that two workers
+finish together.
+"""
+
+from __future__ import annotations
+
+from functools import partial
+
+from . import cosim, drive, linear
+from .stage import Stage
+
+_ALL = [
+    Stage("fig2", "Figs. 2 and 4: linear critical speed of the six configurations and against f_y",
+          linear.fig2, 4, 8),
+    Stage("fig3-5", "Figs. 3 and 5: root loci", linear.fig3_5, 3, 3),
+    Stage("fig6", "Fig. 6: track shift force and frame displacement against f_y", partial(cosim.study, "fig6"),
+          6, 60),
+    Stage("fig7", "Fig. 7: the damping ratio ξ_y", partial(cosim.study, "fig7"), 8, 140),
+    Stage("fig9", "Fig. 9: front/rear balance and the frame's yaw–lateral phase", partial(cosim.study, "fig9"),
+          6, 55),
+    Stage("fig11", "Fig. 11: the drive as a dynamic vibration absorber", drive.fig11, 2, 2),
+    Stage("fig12", "Fig. 12: hunting frequency against speed and conicity", linear.fig12, 1, 1),
+    Stage("fig13-15", "Figs. 13–15: different f_y at the front and rear drive", partial(cosim.study, "fig13-15"),
+          17, 130),
+    Stage("critical-speed", "Nonlinear critical speed (MODEL.md §10)", partial(cosim.study, "critical-speed"),
+          17, 120),
+    Stage("fig18-19", "Figs. 18 and 19: suspension frequency of drives A and B (eq. 12)", drive.fig18_19, 2, 2),
+    Stage("s4-vcrit", "§4: linear critical speed with drives A and B against h and c_y", drive.s4_vcrit, 4, 4),
+    Stage("s4-h", "§4: co-simulated track shift force against the swing-rod length h", drive.s4_h, 30, 85),
+    Stage("s4-cy", "§4: co-simulated track shift force and drive displacement against c_y", drive.s4_cy, 16, 35),
+    Stage("loco1-h", "§5, Figs. 21 and 22: locomotive 1 against h", partial(cosim.loco_h, "locomotive1"),
+          25, 110, full_only=True),
+    Stage("loco2-h", "§5, Figs. 24 and 25: locomotive 2 against h", partial(cosim.loco_h, "locomotive2"),
+          25, 110, full_only=True),
+    Stage("loco-cy", "§5, Figs. 23 and 26: both locomotives against c_y", cosim.loco_cy, 30, 90, full_only=True),
+    Stage("loco-critical", "§5, Fig. 27: nonlinear critical speed of both locomotives against h",
+          cosim.loco_critical, 90, 400, full_only=True),
+]
+
+#: name -> stage, in the paper's order.
+STAGES: dict[str, Stage] = {s.name: s for s in _ALL}
+
+
+def select(names: list[str] | None, quick: bool) -> list[str]:
+    """The stages to run: ``names`` (validated; 'all' and 'loco' expand), or the default of the mode
+    (every stage; the quick run leaves out the locomotive stages)."""
+    if not names:
+        return [n for n, s in STAGES.items() if not (quick and s.full_only)]
+    out: list[str] = []
+    for name in names:
+        group = {"all": list(STAGES), "loco": [n for n, s in STAGES.items() if s.full_only]}.get(name, [name])
+        for n in group:
+            if n not in STAGES:
+                raise ValueError(f"--stages {name}: unknown stage; expected one of {', '.join(STAGES)}, "
+                                 "'loco' or 'all'")
+            if n not in out:
+                out.append(n)
+    return [n for n in STAGES if n in out]
