@@ -4,9 +4,9 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 FMUS   := fmus/DriveUnit.fmu fmus/WheelRail.fmu fmus/BogieFrame.fmu fmus/CarBody.fmu
-SOURCES := $(shell find src orchestrator -name '*.py' -o -name '*.c' 2>/dev/null)
+SOURCES := $(shell find src orchestrator -name '*.py' -o -name '*.c' -o -path '*_fmu/doc/*' 2>/dev/null)
 
-.PHONY: demo test test-slow lint bench fmus clean
+.PHONY: demo test test-slow lint bench fmus clean reproduce reproduce-quick
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -32,6 +32,13 @@ test: $(FMUS)
 ## Long studies, on demand.
 test-slow: $(FMUS)
 	$(BIN)/python -m pytest -q -m slow
+
+## The paper's analysis into one report.html (quick: minutes; full: a slow job).
+reproduce-quick: $(FMUS)
+	$(BIN)/bogie-cosim reproduce --quick --out runs/reproduce-quick
+
+reproduce: $(FMUS)
+	$(BIN)/bogie-cosim reproduce --out runs/reproduce
 
 lint: $(STAMP)
 	$(BIN)/ruff check src orchestrator tests bench

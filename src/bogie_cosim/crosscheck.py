@@ -33,9 +33,10 @@ from pathlib import Path
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from bogie_core.locomotive import CarBodyParams
 from bogie_core.multibody import Model
 from bogie_core.parameters import BogieParams, ModalDrive
-from bogie_core.units import DriveUnitModel, FrameUnit, WheelsetUnit
+from bogie_core.units import CarBodyUnit, DriveUnitModel, FrameUnit, WheelsetUnit
 
 #: Communication step, stop time (s) and ramp duration (s) of every case.
 STEP, STOP, RAMP = 0.005, 2.0, 0.5
@@ -80,6 +81,10 @@ CASES = [
     Case("DriveUnit", "driveunit_fmu", lambda: DriveUnitModel(ModalDrive(), 1.25), 1.0,
          prescribed={"frame.y": Ramp(2e-3), "frame.psi": Ramp(1e-3, RAMP / 2)},
          ports={"frame.y": "frame.y", "frame.psi": "frame.psi"}),
+    Case("CarBody", "carbody_fmu", lambda: CarBodyUnit(CarBodyParams().m_c, CarBodyParams().I_c,
+                                                       CarBodyParams().pivots), 1.0,
+         forces={"bogie1.F": Ramp(1e3), "bogie2.M": Ramp(4e3)},
+         ports={"bogie1.F": "bogie1.F", "bogie2.M": "bogie2.M"}),
 ]
 
 
@@ -156,6 +161,9 @@ def _outputs(case: Case, unit, model: Model, t: np.ndarray, z: np.ndarray) -> di
             F, M = model.reaction("carbody", q_all, qd_all, v)
             put("carbody.F", F)
             put("carbody.M", M)
+        elif case.fmu == "CarBody":
+            for k, x in enumerate(unit.x_pivots, start=1):
+                put(f"pivot{k}.y", q[0] + x * q[1])
         else:
             F, M = model.reaction("frame", q_all, qd_all, v)
             put("F_frame", F)

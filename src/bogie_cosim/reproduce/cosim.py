@@ -20,7 +20,7 @@ from bogie_core.parameters import BogieParams
 from ..studies import STUDIES, StudyOptions, conicity, critical
 from ..studies.loco_critical import linear_critical_speed_kmh
 from ..studies.loco_sweep import CY_VALUES, H_VALUES
-from .drive import CUT_TOL, db_high_track, hunting_context
+from .drive import CUT_TOL, hunting_context, track_args, track_note
 from .stage import Figure, StageContext, StageOutput, Verdict, argbest, cli, finite, fmt, read_csv
 
 CAPTIONS = {
@@ -187,21 +187,20 @@ NEAR_H = 0.05
 
 def loco_stop(quick: bool) -> float:
     """Simulated time per locomotive run, s (200 km/h)."""
-    return 6.0 if quick else 12.0
+    return 6.0 if quick else 10.0
 
 
-def _loco_args(ctx: StageContext, track) -> list[Any]:
-    return ["--track-file", track, "--set", "instances.wheelset_1.parameters.y0=0", "--stop", loco_stop(ctx.quick),
-            "--fmu-dir", ctx.fmu_dir]
+def _loco_args(ctx: StageContext) -> list[Any]:
+    return [*track_args(ctx), "--stop", loco_stop(ctx.quick), "--fmu-dir", ctx.fmu_dir]
 
 
 def loco_h(loco: str, ctx: StageContext) -> StageOutput:
     """Figs. 21/22 (locomotive 1) or 24/25 (locomotive 2): max |H| and frame against h for k_c = 0 and 0.34."""
     out = ctx.out
-    track = db_high_track(ctx, loco_stop(ctx.quick))
     hs = (0.0, 0.1, 0.2, 0.3, 0.5) if ctx.quick else H_VALUES
-    cli("loco-h", ctx.scenarios / f"{loco}.toml", "--out", out, *_loco_args(ctx, track), "--h", *hs)
-    rows = [r for r in read_csv(out / "loco_h.csv") if r["status"] == "ok"]
+    cli("loco-h", ctx.scenarios / f"{loco}.toml", "--out", out, *_loco_args(ctx), "--h", *hs)
+    rows = read_csv(out / "loco_h.csv")
+    runs = [r for r in read_csv(out / "loco_h_runs.csv") if r["status"] == "ok"]
     reds = {r["k_c"]: r for r in json.loads((out / "reduction.json").read_text())["reductions"]}
     drive, paper = LOCOS[loco]
     number = loco[-1]
@@ -244,8 +243,8 @@ def loco_h(loco: str, ctx: StageContext) -> StageOutput:
                   if b), crit, ok, "As the paper says." if ok else "The optimum lies elsewhere.",
         {str(kc): b for kc, b in best.items()}))
     if number == "1":
-        pairs = [(r["bogie1_rear_H_kN"] > r["bogie1_front_H_kN"]) for r in rows] + \
-                [(r["bogie2_rear_H_kN"] > r["bogie2_front_H_kN"]) for r in rows]
+        pairs = [(r["bogie1_rear_H_kN"] > r["bogie1_front_H_kN"]) for r in runs] + \
+                [(r["bogie2_rear_H_kN"] > r["bogie2_front_H_kN"]) for r in runs]
         share = sum(pairs) / max(1, len(pairs))
         verdicts.append(Verdict(
             f"{ctx.name}.3", "21, 22", "locomotive 1: the rear wheelset's track shift force is greater than the front "
@@ -256,20 +255,19 @@ def loco_h(loco: str, ctx: StageContext) -> StageOutput:
     return StageOutput(
         figures=[Figure(ctx.rel(out / "loco_h.png"), f"Figs. {'21, 22' if number == '1' else '24, 25'}: "
                         f"locomotive {number} against the swing-rod length, k_c = 0 and 0.34 kN/mm")],
-        data=[ctx.rel(out / "loco_h.csv"), ctx.rel(out / "reduction.json")], verdicts=verdicts,
-        notes=[f"15 FMU instances at 2 ms, 200 km/h, {loco_stop(ctx.quick):g} s per run on one DB-high sample "
-               "(seed 1); assumptions in docs/locomotive.md."])
+        data=[ctx.rel(out / "loco_h.csv"), ctx.rel(out / "loco_h_runs.csv"), ctx.rel(out / "reduction.json")],
+        verdicts=verdicts, notes=[f"15 FMU instances at 2 ms, 200 km/h, {loco_stop(ctx.quick):g} s per run on "
+                                  f"{track_note(ctx)}; assumptions in docs/locomotive.md."])
 
 
 def loco_cy(ctx: StageContext) -> StageOutput:
     """Figs. 23/26: both locomotives against the lateral damper c_y."""
     cys = (0.0, 5e3, 10e3, 20e3, 40e3, 80e3) if ctx.quick else CY_VALUES
-    track = db_high_track(ctx, loco_stop(ctx.quick))
     verdicts, figures, data = [], [], []
     for k, (loco, band) in enumerate((("locomotive1", (10e3, 20e3)), ("locomotive2", (5e3, 10e3))), start=1):
         out = ctx.out / loco
-        cli("loco-cy", ctx.scenarios / f"{loco}.toml", "--out", out, *_loco_args(ctx, track), "--cy", *cys)
-        rows = sorted((r for r in read_csv(out / "loco_cy.csv") if r["status"] == "ok"), key=lambda r: r["c_y"])
+        cli("loco-cy", ctx.scenarios / f"{loco}.toml", "--out", out, *_loco_args(ctx), "--cy", *cys)
+        rows = sorted(read_csv(out / "loco_cy.csv"), key=lambda r: r["c_y"])
         b = argbest(rows, "max_H_kN")
         f = argbest(rows, "max_frame_y_rel_mm")
         ok = band[0] <= b["c_y"] <= band[1]
@@ -293,7 +291,7 @@ def loco_cy(ctx: StageContext) -> StageOutput:
                                                                "the drive's lateral damper c_y"))
         data.append(ctx.rel(out / "loco_cy.csv"))
     return StageOutput(figures=figures, data=data, verdicts=verdicts,
-                       notes=[f"200 km/h, {loco_stop(ctx.quick):g} s per run on one DB-high sample (seed 1), "
+                       notes=[f"200 km/h, {loco_stop(ctx.quick):g} s per run on {track_note(ctx)}, "
                               "h = 0.47 / 0.485 m and k_c as Table 2."])
 
 

@@ -268,29 +268,24 @@ def stop_s(quick: bool) -> float:
     return 6.0 if quick else 10.0
 
 
-def db_high_track(ctx: StageContext, stop: float, speed_kmh: float = SPEED_KMH):
-    """A DB-high alignment sample (seed 1) long enough for ``stop`` s at ``speed_kmh``, in the stage directory."""
-    path = ctx.out / "track_db_high.csv"
-    cli("track", "--irregularity", "DB-high", "--seed", 1, "--length", round(speed_kmh / 3.6 * stop + 100.0),
-        "--out", path)
-    return path
+def track_args(ctx: StageContext) -> list[Any]:
+    """Track options of the time-domain stages: the studies' own policy (generated DB-high track,
+    seeds 1–5, docs/track.md) in the full run, one sample (seed 1) in the quick run."""
+    return ["--seeds", 1] if ctx.quick else []
 
 
-def _h_max(r: dict[str, Any]) -> float | None:
-    vals = [r[k] for k in ("H_front_kN", "H_rear_kN") if finite(r.get(k))]
-    return max(vals) if vals else None
+def track_note(ctx: StageContext) -> str:
+    """The track of the time-domain stages, for the notes."""
+    return ("one DB-high sample (seed 1), so differences of a few percent are noise" if ctx.quick else
+            "generated DB-high track, the mean over seeds 1–5 (the spread is in the CSVs and plots)")
 
 
 def s4_h(ctx: StageContext) -> StageOutput:
     """Co-simulated max |H| and frame displacement against h, drives A and B, k_c = 0 and Table 2."""
     out, stop = ctx.out, stop_s(ctx.quick)
-    track = db_high_track(ctx, stop)
-    cli("drive-study", "h", "--drive", "A", "B", "--out", out, "--track", track, "--stop", stop,
+    cli("drive-study", "h", "--drive", "A", "B", "--out", out, *track_args(ctx), "--stop", stop,
         "--speed-kmh", SPEED_KMH, "--quiet", *(["--values", *H_QUICK] if ctx.quick else []))
     rows = {d: read_csv(out / f"drive_h_{d}.csv") for d in ("A", "B")}
-    for rs in rows.values():
-        for r in rs:
-            r["H_max_kN"] = _h_max(r)
     verdicts = []
 
     def curve(d, kc):
@@ -325,9 +320,10 @@ def s4_h(ctx: StageContext) -> StageOutput:
         {"H_at_0.1_kN": at, "H_longest_kN": last}))
     for d, cid in (("A", "s4-h.3"), ("B", "s4-h.4")):
         c = curve(d, K_C)
-        h0 = next(r["H_max_kN"] for r in c if r["h_m"] == 0.0)
-        best = argbest([r for r in c if r["h_m"] > 0], "H_max_kN")
-        cut = 100 * (1 - best["H_max_kN"] / h0) if finite(h0) and best else float("nan")
+        red = next(r for r in json.loads((out / f"drive_h_{d}_reduction.json").read_text())["reductions"]
+                   if r["metric"] == "H_max_kN" and r["k_c"] == K_C)
+        h0, best = red["h0_value"], {"h_m": red["best_h"], "H_max_kN": red["best_value"]}
+        cut = red["reduction_percent"]
         vc = critical_speed_sweep(d, [0.0, best["h_m"]], [K_C])
         ok = finite(cut) and abs(cut - PAPER_CUT[d]) <= CUT_TOL
         v0, vb = vc[0]["critical_speed_kmh"], vc[1]["critical_speed_kmh"]
@@ -345,22 +341,20 @@ def s4_h(ctx: StageContext) -> StageOutput:
     return StageOutput(
         figures=[Figure(ctx.rel(out / f"drive_h_{d}.png"), f"§4: drive {d} on the Table 1 bogie against the "
                         f"swing-rod length, {SPEED_KMH:g} km/h, DB-high") for d in ("A", "B")],
-        data=[ctx.rel(out / f"drive_h_{d}.csv") for d in ("A", "B")] + [ctx.rel(track)], verdicts=verdicts,
-        notes=[f"Co-simulated (2 ms), {SPEED_KMH:g} km/h, {stop:g} s per point on one DB-high sample (seed 1): one "
-               "sample, so differences of a few percent are noise. max|H| is the larger of the two axles'."])
+        data=[ctx.rel(out / f"drive_h_{d}{suffix}") for d in ("A", "B")
+              for suffix in (".csv", "_runs.csv", "_reduction.json")], verdicts=verdicts,
+        notes=[f"Co-simulated (2 ms), {SPEED_KMH:g} km/h, {stop:g} s per point on {track_note(ctx)}. max|H| is "
+               "the larger of the two axles' in each run."])
 
 
 def s4_cy(ctx: StageContext) -> StageOutput:
     """Co-simulated max |H|, frame and drive displacements against the lateral damper c_y."""
     out, stop = ctx.out, stop_s(ctx.quick)
-    track = db_high_track(ctx, stop)
-    cli("drive-study", "cy", "--drive", "A", "B", "--out", out, "--track", track, "--stop", stop,
+    cli("drive-study", "cy", "--drive", "A", "B", "--out", out, *track_args(ctx), "--stop", stop,
         "--speed-kmh", SPEED_KMH, "--quiet", *(["--values", *CY_QUICK] if ctx.quick else []))
     rows = {d: sorted(read_csv(out / f"drive_c_y_{d}.csv"), key=lambda r: r["value"]) for d in ("A", "B")}
     verdicts = []
     for d, (lo, hi), cid in (("A", (10e3, 20e3), "s4-cy.1"), ("B", (5e3, 10e3), "s4-cy.2")):
-        for r in rows[d]:
-            r["H_max_kN"] = _h_max(r)
         b = argbest(rows[d], "H_max_kN")
         fr = argbest(rows[d], "frame_rel_track_mm")
         ok = lo <= b["value"] <= hi
@@ -370,8 +364,7 @@ def s4_cy(ctx: StageContext) -> StageOutput:
             f"lowest max|H| {b['H_max_kN']:.1f} kN at c_y = {b['value'] / 1e3:g} kN s/m; lowest frame − track "
             f"{fr['frame_rel_track_mm']:.1f} mm at {fr['value'] / 1e3:g} kN s/m",
             f"c_y of the lowest max|H| in {lo / 1e3:g}–{hi / 1e3:g} kN s/m", ok,
-            "In the paper's range." if ok else "Outside the paper's range: one track sample, and a bogie, not the "
-                                               "locomotive.",
+            "In the paper's range." if ok else "Outside the paper's range (a bogie, not the locomotive).",
             {"best_c_y_H": b["value"], "best_c_y_frame": fr["value"],
              "H_by_c_y_kN": {r["value"]: r["H_max_kN"] for r in rows[d]}}))
     mono = {}
@@ -389,5 +382,5 @@ def s4_cy(ctx: StageContext) -> StageOutput:
         figures=[Figure(ctx.rel(out / f"drive_c_y_{d}.png"), f"§4/Figs. 23, 26: drive {d} on the Table 1 bogie "
                         f"against c_y, {SPEED_KMH:g} km/h, DB-high") for d in ("A", "B")],
         data=[ctx.rel(out / f"drive_c_y_{d}.csv") for d in ("A", "B")], verdicts=verdicts,
-        notes=[f"Co-simulated (2 ms), {SPEED_KMH:g} km/h, {stop:g} s per point on one DB-high sample (seed 1); "
+        notes=[f"Co-simulated (2 ms), {SPEED_KMH:g} km/h, {stop:g} s per point on {track_note(ctx)}; "
                "Table 2 h and k_c."])
