@@ -121,7 +121,8 @@ def rigid_frame(m_f: float, I_f: float, drives: list[tuple[Drive, float]], x_f: 
 
 
 def bogie_model(p: BogieParams | None = None, case: Case = "flexible",
-                front: Drive | None = None, rear: Drive | None = None) -> Model:
+                front: Drive | None = None, rear: Drive | None = None, *,
+                frame: RigidFrame | None = None) -> Model:
     """The bogie of MODEL.md §6 as a model, car body fixed.
 
     ``case``: "none" (6 DOF), "rigid" (drives lumped into the frame, 6 DOF),
@@ -131,7 +132,10 @@ def bogie_model(p: BogieParams | None = None, case: Case = "flexible",
     A physical drive with h = 0 is lumped into the frame like "rigid" does; the
     frame body then sits at the assembly's centre of mass (:func:`rigid_frame`),
     which is off the bogie centre when the drives' centres are not symmetric,
-    so ``frame.y`` is the lateral displacement there.
+    so ``frame.y`` is the lateral displacement there. ``frame`` gives that
+    frame body directly when ``p.m_f``/``p.I_f`` already include the lumped
+    drives (a co-simulation scenario lumps them into the BogieFrame's
+    parameters, docs/drive.md §2); the hollow-shaft couplings are added either way.
     """
     p = p or BogieParams()
     if case not in CASES:
@@ -164,7 +168,7 @@ def bogie_model(p: BogieParams | None = None, case: Case = "flexible",
             b, e = drive_elements(d, a, x_axle[a])
             drive_bodies += b
             elements += e
-    frame = rigid_frame(p.m_f, p.I_f, lumped)
+    frame = frame or rigid_frame(p.m_f, p.I_f, lumped)
     bodies.append(Body("frame", frame.x_cm, frame.mass, frame.inertia))
     elements += secondary_elements(p)
     return Model(bodies + drive_bodies, elements, prescribed=rails)

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from bogie_core.bogie import bogie_model
+from bogie_core.bogie import RigidFrame, bogie_model
 from bogie_core.decay import modal_decay_rate
 from bogie_core.linear import least_damped_oscillatory
 from bogie_core.multibody import Model
@@ -59,7 +59,11 @@ def bogie_of(sim: Simulation) -> Model:
     b = float(frame["x_axle1"])
     p = BogieParams(**{k: float(v) for k, v in merged.items()}, b=b)
     if "drive_front" in names:
-        return bogie_model(p, "flexible", _drive(_values(sim, "drive_front")), _drive(_values(sim, "drive_rear")))
+        front, rear = _drive(_values(sim, "drive_front")), _drive(_values(sim, "drive_rear"))
+        # h = 0 drives are already lumped into the frame's parameters (bogie_cosim.drive_scenario)
+        lumped = any(isinstance(d, PhysicalDrive) and d.rigid for d in (front, rear))
+        body = RigidFrame(p.m_f, float(frame.get("x_cm", 0.0)), p.I_f) if lumped else None
+        return bogie_model(p, "flexible", front, rear, frame=body)
     return bogie_model(p, "none")
 
 

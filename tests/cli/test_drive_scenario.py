@@ -3,6 +3,7 @@ lumps the drive into the frame instance."""
 
 from dataclasses import fields, replace
 
+import numpy as np
 import pytest
 
 from bogie_core.bogie import bogie_model
@@ -73,3 +74,23 @@ def test_bad_drive_tables_name_the_key(scenarios, override, key):
     with pytest.raises(ConfigError) as e:
         load_scenario(scenarios / "physical_drive_A.toml", [override])
     assert e.value.key == key
+
+
+@pytest.mark.parametrize("h", [0.0, 0.1])
+def test_model_rebuilt_from_the_fmus_is_the_core_bogie(scenarios, fmu_dir, h):
+    """bogie_of (the sweeps' linear metrics) must not lump an h = 0 drive a second time: same M, C, K
+    and critical speed as the core model of the same drives."""
+    from bogie_core.linear import critical_speed
+    from bogie_cosim.verify import bogie_of
+    from orchestrator.execution import Simulation
+
+    sc = load_scenario(scenarios / "physical_drive_A.toml", [f"drives.drive_front.h={h}",
+                                                             f"drives.drive_rear.h={h}"], fmu_dir=fmu_dir)
+    with Simulation(sc.system) as sim:
+        rebuilt = bogie_of(sim)
+    d = replace(DRIVE_PRESETS["A"], h=h)
+    core = bogie_model(BogieParams(), "flexible", d, d)
+    v = 200 / 3.6
+    for a, b in ((rebuilt.M, core.M), (rebuilt.K, core.K), (rebuilt.C(v), core.C(v))):
+        np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-9 * np.abs(b).max())
+    assert critical_speed(rebuilt, 150.0).speed == pytest.approx(critical_speed(core, 150.0).speed, rel=1e-9)
