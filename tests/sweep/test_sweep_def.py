@@ -1,9 +1,12 @@
 """Sweep definitions: expansion of grid, list and zipped axes, stable point ids, precise errors."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
-from bogie_cosim.sweep_def import DEFAULT_METRICS, digest, parse_sweep
+from bogie_cosim.scenario import load_scenario
+from bogie_cosim.sweep_def import DEFAULT_METRICS, digest, load_sweep, parse_sweep
 from orchestrator.errors import ConfigError
 
 FRONT, REAR = "instances.drive_front.parameters.f_y", "instances.drive_rear.parameters.f_y"
@@ -111,3 +114,15 @@ def test_cli_errors_are_one_line_with_exit_2(write_sweep, capsys, argv, fragment
     assert main(["sweep", str(path), *argv]) == 2
     err = capsys.readouterr().err
     assert fragment in err and err.count("\n") == 1 and "Traceback" not in err
+
+
+@pytest.mark.parametrize("path", sorted((Path(__file__).resolve().parents[2] / "sweeps").glob("*.toml")),
+                         ids=lambda p: p.stem)
+def test_shipped_sweep_files_load_and_every_point_is_a_valid_scenario(path, fmu_dir):
+    """Every definition in sweeps/ parses and each of its points loads as a scenario against the FMUs."""
+    s = load_sweep(path)
+    points = s.points()
+    assert len(points) == s.size > 1
+    for p in points:
+        sc = load_scenario(s.scenario, fmu_dir=fmu_dir, changes={**s.fixed, **p.values})
+        assert sc.system.instances
