@@ -12,7 +12,6 @@ from __future__ import annotations
 from dataclasses import fields
 from typing import Any
 
-from bogie_core.decay import modal_decay_rate
 from bogie_core.linear import Mode, least_damped_oscillatory
 from bogie_core.locomotive import (
     CARBODY,
@@ -27,7 +26,7 @@ from bogie_core.parameters import BogieParams, PhysicalDrive
 from orchestrator.execution import Simulation
 
 from .scenario import Scenario
-from .verify import _drive, _values, cosim_response
+from .verify import _drive, _values, cosim_response, linear_growth_rate
 
 _BOGIE_FIELDS = {f.name for f in fields(BogieParams)}
 _CARBODY_FIELDS = [f.name for f in fields(CarBodyParams)]
@@ -118,9 +117,9 @@ def decay_rate(scenario: Scenario, t0: float = 1.0, model: Model | None = None) 
 
     Modal projection of the co-simulated states onto the left eigenvector of
     the hunting mode of ``model`` (default :func:`locomotive_of` the scenario;
-    :func:`bogie_core.decay.modal_decay_rate`), fitted from t0 (s). Use ideal
-    track and a disturbance small enough to stay clear of the flange.
+    :func:`bogie_core.decay.modal_decay_rate`), fitted from t0 (s) on ideal
+    track until a wheelset nears its flange (:func:`~bogie_cosim.verify.linear_growth_rate`).
     """
     r = cosim_response(scenario, model or locomotive_of)
     mode = hunting_mode(r.model, r.speed)
-    return modal_decay_rate(r.model, r.speed, r.t, r.states, t0=t0, mode=mode), mode
+    return linear_growth_rate(r, mode, t0), mode

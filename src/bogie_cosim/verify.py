@@ -19,7 +19,7 @@ import numpy as np
 
 from bogie_core.bogie import RigidFrame, bogie_model
 from bogie_core.decay import modal_decay_rate
-from bogie_core.linear import least_damped_oscillatory
+from bogie_core.linear import Mode, least_damped_oscillatory
 from bogie_core.multibody import Model
 from bogie_core.parameters import BogieParams, ModalDrive, PhysicalDrive
 from orchestrator.execution import Simulation
@@ -100,14 +100,44 @@ def cosim_response(scenario: Scenario, model: Model | Callable[[Simulation], Mod
                          result.wall_time_s, result.setup_time_s)
 
 
+#: Fraction of the flange clearance δ up to which a wheelset's response counts as linear (MODEL.md §3).
+LINEAR_FRACTION = 0.5
+#: Shortest fit window for a growth rate, s (about two hunting periods).
+MIN_FIT_WINDOW_S = 1.0
+
+
+def linear_end(r: CosimResponse) -> float:
+    """Time (s) at which a wheelset first comes within (1 − LINEAR_FRACTION)·δ of its flange, on ideal
+    track (|y| > LINEAR_FRACTION·δ); the end of the run if never."""
+    end = float(r.t[-1])
+    for c in r.model.contacts:
+        y = r.states[:, r.model.dof(c.body, "y")]
+        over = np.flatnonzero(np.abs(y) > LINEAR_FRACTION * c.law.delta)
+        if over.size:
+            end = min(end, float(r.t[over[0]]))
+    return end
+
+
+def linear_growth_rate(r: CosimResponse, mode: Mode, t0: float) -> float:
+    """Growth rate (1/s) of ``mode`` in the co-simulated response, fitted from t0 up to
+    :func:`linear_end`: an unstable vehicle reaches the flange, and from there its response is no
+    longer the linear mode's. Raises ValueError when less than MIN_FIT_WINDOW_S remains."""
+    t1 = linear_end(r)
+    if t1 - t0 < MIN_FIT_WINDOW_S:
+        raise ValueError(f"the response reaches {LINEAR_FRACTION:g} of the flange clearance at t = {t1:.2f} s, "
+                         f"less than {MIN_FIT_WINDOW_S:g} s after the fit start t0 = {t0:g} s: use a smaller "
+                         "initial disturbance (y0 of the leading wheelset) or a lower speed")
+    sel = r.t <= t1
+    return modal_decay_rate(r.model, r.speed, r.t[sel], r.states[sel], t0=t0, mode=mode)
+
+
 def cosim_decay_rate(path: str | Path, speed_kmh: float, overrides: list[str] = (), t0: float = 2.0,
                      fmu_dir: str | Path = "fmus", model: Model | None = None) -> tuple[float, float]:
     """(co-simulated, eigenvalue) growth rate of the hunting mode, 1/s, at ``speed_kmh``."""
     scenario = load_scenario(path, [*overrides, f"speed.kmh={speed_kmh}"], fmu_dir=fmu_dir)
     r = cosim_response(scenario, model)
     mode = least_damped_oscillatory(r.model, r.speed)
-    rate = modal_decay_rate(r.model, r.speed, r.t, r.states, t0=t0, mode=mode)
-    return rate, mode.eigenvalue.real
+    return linear_growth_rate(r, mode, t0), mode.eigenvalue.real
 
 
 def cosim_critical_speed(rate_at: Callable[[float], float], lo_kmh: float, hi_kmh: float,
@@ -147,7 +177,7 @@ def convergence_table(path: str | Path, speeds_kmh: list[float], steps: list[flo
                                                 f"output.interval={interval}"], fmu_dir=fmu_dir)
                 r = cosim_response(scenario)
                 mode = least_damped_oscillatory(r.model, r.speed)
-                rate = modal_decay_rate(r.model, r.speed, r.t, r.states, t0=2.0, mode=mode)
+                rate = linear_growth_rate(r, mode, 2.0)
                 rows.append({"speed_kmh": v, "algorithm": algorithm, "step_s": h,
                              "decay_rate_1_per_s": rate, "eigenvalue_real_1_per_s": mode.eigenvalue.real,
                              "decay_rate_error_1_per_s": rate - mode.eigenvalue.real,

@@ -4,17 +4,26 @@ monolithic assembly of the same vehicle (bogie_core.locomotive) on one parameter
 Tolerance (issue 10): hunting growth rate within 0.01 1/s of Re λ of the monolithic model
 (modal projection onto its left eigenvector), at the scenarios' 2 ms macro step; measured
 2e-4 (locomotive 1) and 4e-4 1/s (locomotive 2). The disturbance is 0.1 mm so that the
-unstable locomotive 2 stays clear of the flange over the 4 s run.
+unstable locomotive 2 stays clear of the flange over the 4 s run; the fit stops anyway where a
+wheelset passes half the flange clearance (bogie_cosim.verify.linear_growth_rate).
 """
 
 from dataclasses import replace
 
 import pytest
 
+from bogie_core.decay import modal_decay_rate
 from bogie_core.locomotive import locomotive_model
 from bogie_core.parameters import PhysicalDrive
-from bogie_cosim.locomotive import decay_rate, locomotive_params_of, rigid_drive_changes
+from bogie_cosim.locomotive import (
+    decay_rate,
+    hunting_mode,
+    locomotive_of,
+    locomotive_params_of,
+    rigid_drive_changes,
+)
 from bogie_cosim.scenario import load_scenario
+from bogie_cosim.verify import MIN_FIT_WINDOW_S, cosim_response, linear_end, linear_growth_rate
 from orchestrator.execution import Simulation
 from orchestrator.system import MAX_DER_ORDER, der_name
 
@@ -64,3 +73,23 @@ def test_rigid_drives_lumped_into_the_frames_match_the_core_lumping(scenarios, f
     assert model.n == 18
     rate, mode = decay_rate(sc, model=model)
     assert abs(rate - mode.eigenvalue.real) < DECAY_TOL
+
+
+def test_unstable_locomotive_is_fitted_only_while_its_response_is_linear(scenarios, fmu_dir):
+    """Locomotive 2 is beyond its critical speed at 200 km/h: from the scenario's 1 mm disturbance
+    its hunting grows into the flange within the 10 s run. The fit stops where a wheelset passes
+    half the flange clearance, so the rate still matches Re λ (over the whole run it is 0.16 1/s
+    low); a disturbance that reaches the flange at once is refused with a message."""
+    path = scenarios / "locomotive2.toml"
+    sc = load_scenario(path, fmu_dir=fmu_dir)
+    r = cosim_response(sc, locomotive_of)
+    mode = hunting_mode(r.model, r.speed)
+    assert mode.eigenvalue.real > 0.3
+    end = linear_end(r)
+    assert 1.0 + MIN_FIT_WINDOW_S < end < r.t[-1]  # the flange is reached inside the run
+    assert abs(linear_growth_rate(r, mode, 1.0) - mode.eigenvalue.real) < DECAY_TOL
+    whole = modal_decay_rate(r.model, r.speed, r.t, r.states, t0=1.0, mode=mode)
+    assert abs(whole - mode.eigenvalue.real) > 5 * DECAY_TOL  # what the cut protects against
+    with pytest.raises(ValueError, match="flange clearance"):
+        decay_rate(load_scenario(path, ["instances.wheelset_1.parameters.y0=0.0045", "simulation.stop=3.0"],
+                                 fmu_dir=fmu_dir))
