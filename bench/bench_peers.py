@@ -87,20 +87,23 @@ def main() -> None:
             "fmpy.ssp (simulate_ssp)": (FMPY_SSP, ssp, STOP, h),
         }
         times: dict[str, list[float]] = {k: [] for k in cases}
-        errors: dict[str, str] = {}
+        errors: dict[str, list[str]] = {k: [] for k in cases}
         for _ in range(3):
             for name, (code, *args) in cases.items():
-                if name in errors:
-                    continue
                 t, err = run(code, *args)
                 if t is None:
-                    errors[name] = err
+                    errors[name].append(err)
                 else:
                     times[name].append(t)
+    for name, errs in errors.items():
+        if errs and times[name]:  # an intermittent failure is reported, never hidden
+            print(f"  note: {name} failed in {len(errs)} of {len(errs) + len(times[name])} runs: {errs[0][:150]}")
+    if not times["our master, Jacobi"]:
+        raise SystemExit(f"  our master, Jacobi, failed: {errors['our master, Jacobi'][0]}")
     ours = median(times["our master, Jacobi"])
     for name in cases:
-        if name in errors:
-            print(f"  {name:28s} cannot run: {errors[name][:150]}")
+        if not times[name]:
+            print(f"  {name:28s} cannot run: {errors[name][0][:150]}")
         else:
             m = median(times[name])
             print(f"  {name:28s} {m:6.2f} s   ({m / ours:5.2f} x our Jacobi)")
