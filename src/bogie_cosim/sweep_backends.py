@@ -4,8 +4,9 @@ Both backends offer the same small interface (``submit``, ``wait_any``,
 ``result``, ``close``) over futures, so the runner has one code path.
 
 * :class:`LocalProcesses`: a ``concurrent.futures.ProcessPoolExecutor`` with
-  spawned processes. No scheduler, no ports, no dashboard: nothing to collide
-  with on a shared machine, and it starts in the time of one Python import.
+  forked processes (spawned where fork is not available). No scheduler, no ports,
+  no dashboard: nothing to collide with on a shared machine, and the workers start
+  with the runner's modules already imported.
 * :class:`DaskCluster`: an existing scheduler (``tcp://host:8786``) or a
   ``LocalCluster`` (``local``, one thread per worker process); dask itself
   reschedules the tasks of a worker that died. The points run
@@ -31,6 +32,10 @@ from .sweep_worker import PointTask, run_point
 DASK_WORKER_TIMEOUT_S = 60.0
 #: one BLAS thread per worker process: a point's matrices are small and the parallelism is across
 #: points (two processes with a thread pool each oversubscribe the cores; dask's nanny sets the same)
+#: How worker processes start: forked where the platform can (they inherit the runner's imported
+#: modules, so numpy/scipy/fmpy are not imported again: about 1.3 s less start-up per sweep, see
+#: docs/sweeps.md), else spawned.
+START_METHOD = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
 SINGLE_THREADED_BLAS = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
 
@@ -39,7 +44,7 @@ class WorkerLost(RuntimeError):
 
 
 class LocalProcesses:
-    """``workers`` local processes (spawned, so they start clean of the parent's state).
+    """``workers`` local processes (:data:`START_METHOD`; each runs BLAS on one thread).
 
     ``fn`` is the task function (default :func:`run_point`; tests substitute one).
     """
@@ -58,8 +63,8 @@ class LocalProcesses:
     def _new_pool(self) -> ProcessPoolExecutor:
         for key, value in SINGLE_THREADED_BLAS.items():  # inherited by the spawned workers (unless set)
             os.environ.setdefault(key, value)
-        return ProcessPoolExecutor(self.slots, mp_context=multiprocessing.get_context("spawn"),
-                                   initializer=_ignore_sigint)
+        return ProcessPoolExecutor(self.slots, mp_context=multiprocessing.get_context(START_METHOD),
+                                   initializer=_init_worker)
 
     def submit(self, task: PointTask) -> Any:
         future = self._pool.submit(self._fn, task)
@@ -89,9 +94,13 @@ class LocalProcesses:
         self._pool.shutdown(wait=not abort, cancel_futures=True)
 
 
-def _ignore_sigint() -> None:
-    """Workers leave Ctrl-C to the runner, which stops them (no traceback from every process)."""
+def _init_worker() -> None:
+    """Workers leave Ctrl-C to the runner, which stops them (no traceback from every process), and
+    run BLAS on one thread whatever the runner's BLAS was started with."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    from orchestrator import single_threaded_blas
+
+    single_threaded_blas()
 
 
 class DaskCluster:
