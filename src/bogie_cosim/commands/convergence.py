@@ -8,6 +8,7 @@ import io
 from pathlib import Path
 
 from ..io import atomic_write_text, savefig
+from ..studies.common import label_axes
 from ..verify import convergence_table
 
 
@@ -42,11 +43,8 @@ def run(args: argparse.Namespace) -> int:
             ax.loglog([r["step_s"] * 1e3 for r in sel], [abs(r["decay_rate_error_1_per_s"]) for r in sel], marker,
                       label=f"{algorithm}, {v:g} km/h")
     ax.axhline(0.005, color="r", lw=0.8, label="tolerance 0.005 1/s")
-    ax.set_xlabel("macro step, ms")
-    ax.set_ylabel("|decay rate error|, 1/s")
-    ax.set_title("Hunting decay rate: co-simulation against Re λ")
-    ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=8)
+    label_axes(ax, "macro step, ms", "|decay rate error|, 1/s", "Hunting decay rate: co-simulation against Re λ",
+               grid="both")
     savefig(fig, args.out / "convergence.png")
     print(args.out / "convergence.csv")
     return 0

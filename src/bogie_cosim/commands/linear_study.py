@@ -12,6 +12,7 @@ import numpy as np
 from ..io import atomic_write_text, savefig
 from ..linear_studies import default_fy_grid, fy_sweep, hunting_frequency_map, limits
 from ..progress import ProgressBar
+from ..studies.common import label_axes
 from ._model import params_from_args
 
 
@@ -66,11 +67,8 @@ def run_fy_sweep(args: argparse.Namespace) -> int:
         if lim[case] is not None:
             ax.axhline(lim[case], ls=style[1:], color="k", label=f"{case}: {lim[case]:.0f} km/h")
     ax.set_xscale("log")
-    ax.set_xlabel("drive suspension frequency f_y, Hz")
-    ax.set_ylabel("linear critical speed, km/h")
-    ax.set_title("Critical speed against the drive suspension frequency")
-    ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=8)
+    label_axes(ax, "drive suspension frequency f_y, Hz", "linear critical speed, km/h",
+               "Critical speed against the drive suspension frequency", grid="both")
     savefig(fig, args.out / "fy_sweep.png")
     print(args.out / "fy_sweep.csv")
     print(args.out / "fy_sweep.png")

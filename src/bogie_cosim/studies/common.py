@@ -296,13 +296,14 @@ def spread_of(values: Sequence[float]) -> dict[str, float]:
     return {"mean": mean, "sd": sd, "min": min(values), "max": max(values)}
 
 
-def label_axes(ax, xlabel: str, ylabel: str, title: str | None = None, legend: bool = True) -> None:
-    """Axis labels, title, grid and legend of a study plot."""
+def label_axes(ax, xlabel: str, ylabel: str, title: str | None = None, legend: bool = True,
+               grid: str = "major") -> None:
+    """Axis labels, title, grid (``grid``: "major" or "both" for log axes) and legend of a study plot."""
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     if title:
         ax.set_title(title)
-    ax.grid(alpha=0.3)
+    ax.grid(alpha=0.3, which=grid)
     if legend:
         ax.legend(fontsize=8)
 
