@@ -32,6 +32,14 @@ def one_line(message: str) -> str:
     return m.group(2) if m else text
 
 
+class VariableError(ValueError):
+    """A master-side problem with one variable (not the FMU's): names the instance, variable and type."""
+
+    def __init__(self, instance: str, variable: str, var_type: str, message: str) -> None:
+        self.instance, self.variable, self.type = instance, variable, var_type
+        super().__init__(f"{instance}.{variable} ({var_type}): {message}")
+
+
 class FmiCallError(RuntimeError):
     """An FMI function returned a status worse than fmi2Warning."""
 
@@ -42,17 +50,54 @@ class FmiCallError(RuntimeError):
         self.status = status
         self.time = time
         self.log = list(log or [])
-        label = STATUS_NAMES[status] if 0 <= status < len(STATUS_NAMES) else f"illegal status {status}"
         at = f" at t = {time:.6g} s" if time is not None else ""
         detail = f": {one_line(self.log[-1])}" if self.log else ""
-        super().__init__(f"{instance}: {function} returned fmi2{label.capitalize()}{at}{detail}")
+        super().__init__(f"{instance}: {function} returned {self.status_label}{at}{detail}")
+
+    @property
+    def status_label(self) -> str:
+        """'fmi2Error', 'fmi3Discard', ... (the FMI version of the function)."""
+        prefix = self.function[:4] if self.function.startswith(("fmi2", "fmi3")) else "fmi2"
+        label = STATUS_NAMES[self.status] if 0 <= self.status < len(STATUS_NAMES) else f"illegal status {self.status}"
+        return f"{prefix}{label.capitalize()}"
 
     @property
     def detail(self) -> str:
         """The FMU's last log message in one line, or the status if it logged nothing."""
-        return one_line(self.log[-1]) if self.log else f"{self.function} returned fmi2{self.status_name.capitalize()}"
+        return one_line(self.log[-1]) if self.log else f"{self.function} returned {self.status_label}"
 
     @property
     def status_name(self) -> str:
         """'discard', 'error', 'fatal', ..."""
         return STATUS_NAMES[self.status] if 0 <= self.status < len(STATUS_NAMES) else str(self.status)
+
+
+class FmuRefusal(ConfigError):
+    """An FMU returned an error status for the values the system gave it (during initialisation).
+
+    Structured fields: ``instance``, ``function``, ``status`` (name), ``time``, ``message`` (the
+    FMU's last log message in one line), ``log`` (all of them), ``variable`` (the system-set
+    variable the message is about, or None) and ``key`` (its dotted path, or ``instances.<i>``).
+    """
+
+    def __init__(self, error: FmiCallError, keys: dict[str, str]) -> None:
+        self.error = error
+        self.instance, self.function, self.status, self.time = error.instance, error.function, \
+            error.status_name, error.time
+        self.log = list(error.log)
+        message = " ".join(error.log[-1].split()) if error.log else f"{error.function} returned {error.status_label}"
+        head, sep, rest = message.partition(": ")
+        if sep and head.startswith(("fmi2", "fmi3")) and head.isidentifier():
+            message = rest  # the FMI function is an implementation detail here
+        self.message = message
+        self.variable = about_variable(message, keys)
+        super().__init__(keys[self.variable] if self.variable else f"instances.{self.instance}",
+                         f"refused by the FMU of {self.instance}: {message}")
+
+
+def about_variable(message: str, names) -> str | None:
+    """The one of ``names`` that an FMU message is about: it opens with "<name> = " or "<name>: "."""
+    for name in sorted(names, key=len, reverse=True):
+        if message.startswith((f"{name} = ", f"{name}: ")):
+            return name
+    return None

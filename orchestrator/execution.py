@@ -11,8 +11,6 @@ with which status.
 from __future__ import annotations
 
 import contextlib
-import fnmatch
-import re
 import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
@@ -21,19 +19,32 @@ from pathlib import Path
 import numpy as np
 
 from . import single_threaded_blas
-from .algorithms import BoundInput, InputPlan, make_algorithm
-from .errors import ConfigError, FmiCallError, FmuLoadError
+from .algorithms import InputPlan, make_algorithm
+from .errors import ConfigError, FmiCallError, FmuLoadError, FmuRefusal, VariableError
 from .interrupts import InterruptLatch, LatchedInterrupt
-from .observers import Observer, PeakObserver
+from .manipulators import Manipulator, ScheduledChange
+from .observers import Observer
 from .retry import RetryingStep
 from .slave import FmuModel, SlaveAdapter
+from .slave3 import Slave3Adapter
 from .system import System
-from .wiring import expand_connections, start_values
+from .vartypes import KINDS, encode
+from .wiring import layout_signals, start_values
 
 #: Fixed-point passes to propagate start values through the connections.
 INIT_PASSES = 8
-#: "<name> = <value>" in an FMU's refusal message (after an optional "<fmi function>: ").
-_REFUSED = re.compile(r"(?:^|: )([A-Za-z_][\w.(),]*) = ")
+
+
+def _parsed(var_type: str, start: object) -> float | int | bool | str:
+    """A start value from a model description (text) or a system (typed) as its Python value."""
+    k = KINDS.get(var_type, "float")
+    if not isinstance(start, str) or k == "string":
+        return "" if start is None and k == "string" else (start if start is not None else 0)
+    if k == "float":
+        return float(start)
+    if k == "boolean":
+        return start.strip() in ("true", "1")
+    return int(start)
 
 
 class SimulationFailed(RuntimeError):
@@ -83,12 +94,17 @@ class RunResult:
 
 
 class Simulation:
-    """A loaded, connected co-simulation of a :class:`System`."""
+    """A loaded, connected co-simulation of a :class:`System`.
 
-    def __init__(self, system: System, models: dict | None = None) -> None:
+    ``manipulators`` are added to the system's scheduled changes (any object
+    of the :class:`~orchestrator.manipulators.Manipulator` protocol).
+    """
+
+    def __init__(self, system: System, models: dict | None = None, manipulators: Iterable[Manipulator] = ()) -> None:
         single_threaded_blas()
         t0 = time.perf_counter()
         self.system = system
+        self._extra_manipulators = list(manipulators)
         self._own_models = models is None
         self.models: dict = {} if models is None else models
         self.slaves: dict[str, SlaveAdapter] = {}
@@ -100,7 +116,9 @@ class Simulation:
                         self.models[key] = FmuModel(inst.fmu)
                     except FmuLoadError as e:
                         raise ConfigError(f"instances.{name}.fmu", str(e)) from None
-                self.slaves[name] = SlaveAdapter(self.models[key], name)
+                model = self.models[key]
+                adapter = Slave3Adapter if model.fmi_version.startswith("3") else SlaveAdapter
+                self.slaves[name] = adapter(model, name)
             self._resolve()
             for slave in self.slaves.values():
                 slave.instantiate()
@@ -111,101 +129,71 @@ class Simulation:
 
     # -- wiring --------------------------------------------------------------------------
     def _resolve(self) -> None:
-        """Outputs → signal indices, connected inputs → bound inputs, parameters and start values."""
+        """Lay out the signals (:func:`~orchestrator.wiring.layout_signals`), bind every slave's
+        ports to its slices of the signal vector, and work out parameters and start values."""
         sys_ = self.system
         models = {n: s.model for n, s in self.slaves.items()}
-        self.outputs: dict[str, list[str]] = {n: s.model.names("output") for n, s in self.slaves.items()}
-        self.index: dict[str, int] = {}
-        offsets: dict[str, int] = {}
-        k = 0
-        for name, outs in self.outputs.items():
-            offsets[name] = k
-            for var in outs:
-                self.index[f"{name}.{var}"] = k
-                k += 1
-        n_outputs = k
-        # connections, with derivative chains
-        bound: dict[str, dict[str, BoundInput]] = {n: {} for n in self.slaves}
-        for link in expand_connections(sys_, models):
-            si = link.src[0]
-            chain = tuple(self.index[f"{si}.{v}"] for v in link.chain)
-            bound[link.dst[0]][link.dst[1]] = BoundInput(chain[link.order], link.order, link.top, chain, si)
-        # manipulated inputs: constants at the end of the signal vector
-        self._manipulated: list[tuple[int, object]] = []
-        for m_idx, m in enumerate(sys_.manipulators):
-            hits = 0
-            for name, slave in self.slaves.items():
-                for var in slave.model.names("input"):
-                    if fnmatch.fnmatchcase(f"{name}.{var}", m.target):
-                        if var in bound[name] and bound[name][var].source is not None:
-                            raise ConfigError(f"manipulators[{m_idx}].target",
-                                              f"{name}.{var} is connected; manipulate unconnected inputs only")
-                        if var not in bound[name]:
-                            bound[name][var] = BoundInput(k, source=None)
-                            self.index[f"{name}.{var}"] = k
-                            k += 1
-                        self._manipulated.append((bound[name][var].src, m))
-                        hits += 1
-            if not hits:
-                raise ConfigError(f"manipulators[{m_idx}].target", f"no input matches {m.target!r}")
+        self.manipulators: list[Manipulator] = [ScheduledChange(m, f"manipulators[{k}]")
+                                                for k, m in enumerate(sys_.manipulators)]
+        self.manipulators += self._extra_manipulators
+        self.layout = layout = layout_signals(sys_, models, [m.target for m in self.manipulators])
+        k = len(layout.names)
         self._stacked = np.zeros(2 * k)  # [signals at the current point, signals at t_n]
         self.signals = self._stacked[:k]
         self.prev = self._stacked[k:]
-        self._n_outputs = n_outputs
+        self._n_outputs = layout.n_outputs
         self.plans: dict[str, InputPlan] = {}
         for name, slave in self.slaves.items():
-            inputs = list(bound[name])
-            outs = self.outputs[name]
-            out_view = self.signals[offsets[name]:offsets[name] + len(outs)]
-            buf = slave.bind(inputs, outs, out_view)
-            self.plans[name] = InputPlan(slave, list(bound[name].values()), buf)
-        self._bound = bound
-        # parameter values and input start values
-        connected = {(n, var) for n, b in bound.items() for var, bi in b.items() if bi.source is not None}
+            outs = layout.outputs[name]
+            out_view = self.signals[layout.offsets[name]:layout.offsets[name] + len(outs)]
+            try:
+                buf = slave.bind(list(layout.inputs[name]), outs, out_view, layout.codes)
+            except VariableError as e:
+                raise ConfigError(f"instances.{name}", str(e)) from None
+            self.plans[name] = InputPlan(slave, list(layout.inputs[name].values()), buf)
+        connected = {(n, var) for n, b in layout.inputs.items() for var, bi in b.items() if bi.source is not None}
         self._start_values = start_values(sys_, models, connected)
         self._initial_signals()
 
+    @property
+    def index(self) -> dict[str, int]:
+        """Signal index of every "<instance>.<variable>" of the layout."""
+        return self.layout.index
+
+    @property
+    def outputs(self) -> dict[str, list[str]]:
+        """Output names per instance, in signal order."""
+        return self.layout.outputs
+
     def _initial_signals(self) -> None:
-        """Outputs zero, manipulated constants at their instance's start value (before every run)."""
+        """Outputs zero, manipulated inputs at their instance's start value (before every run)."""
         self.signals[:] = 0.0
         self.prev[:] = 0.0
+        layout = self.layout
         for name, slave in self.slaves.items():
-            for var, b in self._bound[name].items():
+            for var, b in layout.inputs[name].items():
                 if b.source is None:
-                    start = self._start_values[name].get(var, slave.model.variables[var].start)
-                    self.signals[b.src] = float(start or 0.0)
+                    v = slave.model.variables[var]
+                    start = self._start_values[name].get(var, v.start)
+                    self.signals[b.src] = encode(v.type, _parsed(v.type, start), layout.codes)
 
     # -- initialisation ---------------------------------------------------------------------
-    def _init_error(self, error: FmiCallError) -> ConfigError:
-        """An FMU's refusal during initialisation as a ConfigError keyed by the offending value.
-
-        The bogie FMUs log ``"<function>: <name> = <value>: expected ..."`` for a
-        bad parameter; if ``<name>`` is a variable the system sets, the key is its
-        dotted path (``instances.<i>.parameters.<name>`` or ``parameters.<name>``).
-        """
+    def _refusal(self, error: FmiCallError) -> FmuRefusal:
+        """An FMU's refusal during initialisation, keyed by the value the system set that it names."""
         name = error.instance
         inst = self.system.instances[name]
-        message = " ".join(error.log[-1].split()) if error.log else str(error)
-        if message.startswith("fmi2") and ": " in message:
-            message = message.split(": ", 1)[1]  # the FMI function is an implementation detail here
-        match = _REFUSED.search(message)
-        key = f"instances.{name}"
-        if match:
-            var = match.group(1)
-            if var in inst.parameters:
-                key = f"instances.{name}.parameters.{var}"
-            elif var in inst.inputs:
-                key = f"instances.{name}.inputs.{var}"
-            elif var in self.system.shared_parameters:
-                key = f"parameters.{var}"
-            elif var in self.system.shared_inputs:
-                key = f"inputs.{var}"
-        return ConfigError(key, f"refused by the FMU of {name}: {message}")
+        candidates = [(var, f"instances.{name}.parameters.{var}") for var in inst.parameters]
+        candidates += [(var, f"instances.{name}.inputs.{var}") for var in inst.inputs]
+        candidates += [(var, f"parameters.{var}") for var in self.system.shared_parameters]
+        candidates += [(var, f"inputs.{var}") for var in self.system.shared_inputs]
+        return FmuRefusal(error, dict(candidates[::-1]))
 
     def initialize(self) -> None:
         """Set parameters and start values, propagate through the connections, exit init mode.
 
-        A value an FMU refuses becomes a :class:`ConfigError` naming its dotted key.
+        A value an FMU refuses becomes a :class:`~orchestrator.errors.FmuRefusal` (a
+        :class:`ConfigError`) naming its dotted key; a value of the wrong type a
+        :class:`ConfigError` naming the variable and its type.
         """
         sys_ = self.system
         try:
@@ -228,23 +216,27 @@ class Simulation:
                 p.slave.exit_initialization()
                 p.slave.get_outputs()
         except FmiCallError as e:
-            raise self._init_error(e) from None
+            raise self._refusal(e) from None
+        except VariableError as e:
+            raise ConfigError(f"instances.{e.instance}", str(e)) from None
 
     def start_value(self, instance: str, name: str) -> float | int | bool | str | None:
         """The value a parameter or input of ``instance`` starts with (set by the system or the FMU default)."""
         values = self._start_values[instance]
         if name in values:
             return values[name]
-        start = self.slaves[instance].model.variable(name).start
+        var = self.slaves[instance].model.variable(name)
+        if var.start is None:
+            return None
         try:
-            return float(start) if start is not None else None
+            return _parsed(var.type, var.start)
         except ValueError:
-            return start
+            return var.start
 
     # -- running -------------------------------------------------------------------------------
     def recorded_names(self) -> list[str]:
         """'<instance>.<output>' names that match the system's record patterns."""
-        return [n for n in self.index if self.index[n] < self._n_outputs and self.system.recorded(n)]
+        return list(self.layout.recorded_names)
 
     def run(self, observers: Iterable[Observer] = (), progress: Callable[[int, int], None] | None = None,
             progress_every: int = 0) -> RunResult:
@@ -267,17 +259,16 @@ class Simulation:
         if sys_.retries:
             step = self._retrying = RetryingStep(algorithm, list(self.slaves.values()), self.signals, self.prev,
                                                  sys_.retries)
+        for m, indices in zip(self.manipulators, self.layout.manipulated):
+            m.start(self.layout, indices)
         self.initialize()
-        names = self.recorded_names()
-        indices = np.array([self.index[n] for n in names], dtype=np.intp)
         for obs in observers:
-            if isinstance(obs, PeakObserver):
-                obs.bind(self.index)
-            obs.start(names, indices, sys_.decimation)
+            obs.start(self.layout)
         t0, h, steps = sys_.start, sys_.step, sys_.steps
         for obs in observers:
             obs.observe(0, t0, self.signals)
-        manipulated = self._manipulated
+        manipulators = self.manipulators
+        signals = self.signals
         outputs = self.signals[:self._n_outputs]
         every = progress_every or max(1, steps // 100)
         wall0 = time.perf_counter()
@@ -285,10 +276,8 @@ class Simulation:
         try:
             for n in range(steps):
                 t = t0 + n * h
-                for idx, m in manipulated:
-                    value = m.value(t)
-                    if value is not None:
-                        self.signals[idx] = value
+                for m in manipulators:
+                    m.before_step(n, t, signals)
                 step(t, h)
                 if not np.isfinite(outputs).all():
                     raise self._non_finite(t)
@@ -322,7 +311,7 @@ class Simulation:
         wall = time.perf_counter() - wall0
         self._finish(observers, steps, t0 + steps * h, self.signals, ok=True)
         return RunResult(steps, steps, h, sys_.algorithm, self.setup_time_s, wall, t0 + steps * h,
-                         peaks=self._peaks(observers), retried_steps=self._retried())
+                         retried_steps=self._retried())
 
     def _retried(self) -> int:
         retrying = getattr(self, "_retrying", None)
@@ -343,25 +332,15 @@ class Simulation:
         t_end = sys_.start + done * sys_.step
         self._finish(observers, done, t_end, end_signals, ok=False)
         return RunResult(done, sys_.steps, sys_.step, sys_.algorithm, self.setup_time_s, wall, t_end, status,
-                         error, self._peaks(observers), self._retried())
+                         error, retried_steps=self._retried())
 
     def _finish(self, observers: list[Observer], n: int, t: float, signals: np.ndarray | None, ok: bool) -> None:
+        end = (n, t, signals) if signals is not None else None
         for obs in observers:
-            end = getattr(obs, "end_point", None)
-            if end is not None and signals is not None:
-                end(n, t, signals)
-            obs.finish(ok)
+            obs.finish(ok, end)
         for slave in self.slaves.values():
             with contextlib.suppress(FmiCallError):
                 slave.terminate()
-
-    @staticmethod
-    def _peaks(observers: list[Observer]) -> dict[str, float]:
-        peaks: dict[str, float] = {}
-        for obs in observers:
-            if isinstance(obs, PeakObserver):
-                peaks.update(obs.peak)
-        return peaks
 
     def reset(self) -> None:
         """fmi2Reset every instance and restore the initial signals, so the next :meth:`run`

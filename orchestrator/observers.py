@@ -5,7 +5,14 @@
 truncated CSV that looks complete; a run that fails is kept as
 ``<path stem>.partial.csv``. ``MemoryRecorder`` keeps decimated rows in memory
 (for the library and tests), ``PeakObserver`` tracks max |x| of chosen
-signals at every macro step, undecimated.
+signals at every macro step, undecimated, ``RangeObserver`` the min and max of
+every recorded output.
+
+The observer protocol: ``start(layout)`` once before the run with the
+:class:`~orchestrator.wiring.SignalLayout` (names, indices, types, recorded
+signals, decimation); ``observe(n, t, signals)`` after initialisation (n = 0)
+and after every macro step; ``finish(ok, end)`` once at the end, where ``end``
+is the last consistent point ``(n, t, signals)`` (None if there is none).
 """
 
 from __future__ import annotations
@@ -38,23 +45,29 @@ def signals_deferred():
         mask(signal.SIG_SETMASK, old)
 
 
-class Observer:
-    """Base observer: ``start`` once, ``observe`` after init and every step, ``finish`` at the end."""
+EndPoint = tuple  # (n, t, signals): the last consistent macro step of a run
 
-    def start(self, names: list[str], indices: np.ndarray, decimation: int) -> None:
-        """Called once before the run with the recorded names and their signal indices."""
+
+class Observer:
+    """Base observer: ``start(layout)`` once, ``observe`` after init and every step, ``finish`` at the end."""
+
+    def start(self, layout) -> None:
+        """Called once before the run with the :class:`~orchestrator.wiring.SignalLayout`."""
 
     def observe(self, n: int, t: float, signals: np.ndarray) -> None:
         """Called after step n (n = 0: after initialisation) at time t (s)."""
 
-    def finish(self, ok: bool) -> None:
-        """Called once at the end; ``ok`` is False if the run failed."""
+    def finish(self, ok: bool, end: EndPoint | None = None) -> None:
+        """Called once at the end; ``ok`` is False if the run failed; ``end`` = (n, t, signals)
+        is the last consistent point (None if unknown)."""
 
 
 class _Decimated(Observer):
-    def start(self, names: list[str], indices: np.ndarray, decimation: int) -> None:
-        self.names, self.indices, self.decimation = names, indices, decimation
-        self._block = np.empty((BLOCK_ROWS, len(indices) + 1))
+    def start(self, layout) -> None:
+        self.layout = layout
+        self.names, self.indices, self.decimation = layout.recorded_names, layout.recorded_indices, layout.decimation
+        self.types = [layout.types[k] for k in self.indices]
+        self._block = np.empty((BLOCK_ROWS, len(self.indices) + 1))
         self._rows = 0
         self._last_n = -1
 
@@ -73,10 +86,10 @@ class _Decimated(Observer):
             self._flush()
             self._rows = 0
 
-    def end_point(self, n: int, t: float, signals: np.ndarray) -> None:
+    def _end_point(self, end: EndPoint | None) -> None:
         """Record the final point even if it is not on the output grid."""
-        if self._last_n != n:
-            self._append(n, t, signals)
+        if end is not None and self._last_n != end[0]:
+            self._append(*end)
 
     def _flush(self) -> None:  # pragma: no cover - abstract
         raise NotImplementedError
@@ -90,13 +103,25 @@ class CsvRecorder(_Decimated):
         self.part = self.path.with_name(self.path.name + ".part")
         self.final_path: Path | None = None
 
-    def start(self, names: list[str], indices: np.ndarray, decimation: int) -> None:
-        super().start(names, indices, decimation)
+    def start(self, layout) -> None:
+        super().start(layout)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._fh = open(self.part, "w", newline="")  # noqa: SIM115 - closed in finish()
-        self._row_format = ",".join(["%.17g"] * (len(indices) + 1)) + "\n"  # as np.savetxt(fmt="%.17g")
+        # numbers as np.savetxt(fmt="%.17g") (integers and Booleans print as 3, 0, 1), strings quoted
+        self._strings = [j + 1 for j, t in enumerate(self.types) if t == "String"]
+        fields = ["%.17g"] * (len(self.indices) + 1)
+        for j in self._strings:
+            fields[j] = "%s"
+        self._row_format = ",".join(fields) + "\n"
         self._written = 0  # rows of the current block already in the file
-        csv.writer(self._fh, quoting=csv.QUOTE_ALL).writerow(["time", *names])
+        csv.writer(self._fh, quoting=csv.QUOTE_ALL).writerow(["time", *self.names])
+
+    def _text_rows(self, chunk: list[list]) -> list[list]:
+        codes = self.layout.codes
+        for row in chunk:
+            for j in self._strings:
+                row[j] = '"' + codes.text(row[j]).replace('"', '""') + '"'
+        return chunk
 
     def _flush(self) -> None:
         """Write the pending rows in chunks. Each chunk's write and its bookkeeping happen with
@@ -104,13 +129,16 @@ class CsvRecorder(_Decimated):
         fmt, rows = self._row_format, self._block[:self._rows]
         while self._written < self._rows:
             chunk = rows[self._written:self._written + WRITE_ROWS].tolist()
+            if self._strings:
+                chunk = self._text_rows(chunk)
             text = "".join([fmt % tuple(row) for row in chunk])
             with signals_deferred():
                 self._fh.write(text)
                 self._written += len(chunk)
         self._rows = self._written = 0
 
-    def finish(self, ok: bool) -> None:
+    def finish(self, ok: bool, end: EndPoint | None = None) -> None:
+        self._end_point(end)
         self._flush()
         self._fh.flush()
         os.fsync(self._fh.fileno())
@@ -120,23 +148,36 @@ class CsvRecorder(_Decimated):
 
 
 class MemoryRecorder(_Decimated):
-    """Keep the recorded rows in memory: ``time`` (N,) and ``values`` (N, k)."""
+    """Keep the recorded rows in memory: ``time`` (N,) and ``values`` (N, k) as float64 signals;
+    ``recorder[name]`` is one column with the dtype of its FMI type (int64, bool, str objects)."""
 
-    def start(self, names: list[str], indices: np.ndarray, decimation: int) -> None:
-        super().start(names, indices, decimation)
+    def start(self, layout) -> None:
+        super().start(layout)
         self._chunks: list[np.ndarray] = []
 
     def _flush(self) -> None:
         self._chunks.append(self._block[:self._rows].copy())
 
-    def finish(self, ok: bool) -> None:
+    def finish(self, ok: bool, end: EndPoint | None = None) -> None:
+        self._end_point(end)
         self._flush()
         self._rows = 0
         data = np.vstack(self._chunks) if self._chunks else np.empty((0, len(self.names) + 1))
         self.time, self.values = data[:, 0], data[:, 1:]
 
     def __getitem__(self, name: str) -> np.ndarray:
-        return self.values[:, self.names.index(name)]
+        return self.layout.column(name, self.values[:, self.names.index(name)])
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """``time`` and every recorded signal, each with the dtype of its type."""
+        return {"time": self.time, **{n: self[n] for n in self.names}}
+
+    def to_pandas(self):
+        """The recording as a pandas DataFrame indexed by time (needs pandas)."""
+        import pandas as pd
+
+        columns = self.columns()
+        return pd.DataFrame({n: c for n, c in columns.items() if n != "time"}, index=pd.Index(self.time, name="time"))
 
 
 class PeakObserver(Observer):
@@ -146,8 +187,8 @@ class PeakObserver(Observer):
         self.wanted = list(names)
         self.peak: dict[str, float] = {}
 
-    def bind(self, index_of: dict[str, int]) -> None:
-        """Resolve the wanted names to signal indices (called by the execution)."""
+    def start(self, layout) -> None:
+        index_of = layout.index
         self._names = [n for n in self.wanted if n in index_of]
         self._idx = np.array([index_of[n] for n in self._names], dtype=np.intp)
         self._max = np.zeros(len(self._idx))
@@ -155,5 +196,37 @@ class PeakObserver(Observer):
     def observe(self, n: int, t: float, signals: np.ndarray) -> None:
         np.maximum(self._max, np.abs(signals[self._idx]), out=self._max)
 
-    def finish(self, ok: bool) -> None:
+    def finish(self, ok: bool, end: EndPoint | None = None) -> None:
         self.peak = dict(zip(self._names, self._max.tolist()))
+
+
+class RangeObserver(Observer):
+    """Min, max and final value of every output over every macro step (undecimated), typed."""
+
+    def start(self, layout) -> None:
+        self.layout = layout
+        n = layout.n_outputs
+        self._lo = np.full(n, np.inf)
+        self._hi = np.full(n, -np.inf)
+        self._last = np.zeros(n)
+
+    def observe(self, n: int, t: float, signals: np.ndarray) -> None:
+        out = signals[:len(self._lo)]
+        np.minimum(self._lo, out, out=self._lo)
+        np.maximum(self._hi, out, out=self._hi)
+        self._last = out
+
+    def finish(self, ok: bool, end: EndPoint | None = None) -> None:
+        last = self._last if end is None else end[2][:len(self._lo)]
+        self.final = self._values(last, strings=True)
+        self.min = self._values(self._lo, strings=False)
+        self.max = self._values(self._hi, strings=False)
+
+    def _values(self, column: np.ndarray, strings: bool) -> dict[str, float | int | bool | str | None]:
+        """Typed values by name; None where there is none (no step observed, or a string's min/max)."""
+        layout = self.layout
+        out: dict[str, float | int | bool | str | None] = {}
+        for k, name in enumerate(layout.names[:layout.n_outputs]):
+            usable = np.isfinite(column[k]) and (strings or layout.types[k] != "String")
+            out[name] = layout.value(name, column) if usable else None
+        return out

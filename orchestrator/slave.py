@@ -31,8 +31,10 @@ from fmpy.fmi2 import (
     fmi2StepFinishedTYPE,
 )
 
-from .errors import FmiCallError, FmuLoadError
+from .errors import FmiCallError, FmuLoadError, VariableError
 from .safezip import check_model_description, extract_fmu
+from .typed_ports import FMI2_TYPES, make_groups
+from .vartypes import StringCodes, value_refusal
 
 _WARNING, _FATAL = 1, 4
 #: Messages per instance kept for error reports.
@@ -83,7 +85,11 @@ def forget_log(key: int) -> None:
 
 @dataclass(frozen=True)
 class Variable:
-    """A model variable: name, value reference, type, causality, variability, start, unit."""
+    """A model variable: name, value reference, type, causality, variability, start, unit.
+
+    ``type`` is the FMI type name (FMI 2.0: Real, Integer, ...; FMI 3.0: Float64, Int32, ...);
+    ``dimensions`` is the number of array dimensions (FMI 3.0; 0 for a scalar).
+    """
 
     name: str
     vr: int
@@ -93,6 +99,7 @@ class Variable:
     start: str | None
     unit: str | None
     description: str | None
+    dimensions: int = 0
 
 
 class FmuModel:
@@ -110,12 +117,13 @@ class FmuModel:
             self.description = read_model_description(str(self.path))
         except Exception as e:  # fmpy raises plain exceptions for corrupt archives
             raise FmuLoadError(f"{self.path}: not a readable FMU ({' '.join(str(e).split())})") from e
-        if self.description.fmiVersion != "2.0" or self.description.coSimulation is None:
-            raise FmuLoadError(f"{self.path}: expected an FMI 2.0 co-simulation FMU")
+        self.fmi_version = self.description.fmiVersion
+        if self.fmi_version not in ("2.0", "3.0") or self.description.coSimulation is None:
+            raise FmuLoadError(f"{self.path}: expected an FMI 2.0 or 3.0 co-simulation FMU")
         self.variables = {
             v.name: Variable(v.name, v.valueReference, v.type, v.causality, v.variability, v.start,
-                             v.unit or (v.declaredType.unit if v.declaredType is not None else None),
-                             v.description)
+                             v.unit or (getattr(v.declaredType, "unit", None) if v.declaredType is not None else None),
+                             v.description, len(getattr(v, "dimensions", None) or ()))
             for v in self.description.modelVariables
         }
         self.identifier = self.description.coSimulation.modelIdentifier
@@ -244,19 +252,42 @@ class SlaveAdapter:
 
     # -- values --------------------------------------------------------------------------
     def set_values(self, values: dict[str, float | int | bool | str]) -> None:
-        """Set variables by name (any type), batched per type."""
+        """Set variables by name (any type), batched per type; a value of the wrong type is refused
+        (:class:`VariableError`) before the FMU sees it."""
         groups: dict[str, tuple[list[int], list]] = {}
         for name, value in values.items():
             var = self.model.variable(name)
+            why = value_refusal(var.type, value)
+            if why is not None:
+                raise VariableError(self.name, name, var.type, why)
             refs, vals = groups.setdefault(var.type, ([], []))
             refs.append(var.vr)
             vals.append(value)
-        setters = {"Real": self._fmu.setReal, "Integer": self._fmu.setInteger,
-                   "Boolean": self._fmu.setBoolean, "String": self._fmu.setString}
         for typ, (refs, vals) in groups.items():
-            if typ == "String":
-                vals = [str(v) for v in vals]  # fmpy encodes
-            self._checked(f"fmi2Set{typ}", setters[typ], refs, vals)
+            self._set_typed(typ, refs, vals)
+
+    def _set_typed(self, typ: str, refs: list[int], vals: list) -> None:
+        suffix = FMI2_TYPES[typ][1]
+        setter = getattr(self._fmu, f"set{suffix}")
+        if typ == "String":
+            vals = [str(v) for v in vals]  # fmpy encodes
+        elif typ == "Real":
+            vals = [float(v) for v in vals]
+        self._checked(f"fmi2Set{suffix}", setter, refs, vals)
+
+    def get_values(self, names: Sequence[str]) -> list[float | int | bool | str]:
+        """Get variables by name (any type) with the matching get function (checked layer)."""
+        out: list = [None] * len(names)
+        by_type: dict[str, list[int]] = {}
+        for k, n in enumerate(names):
+            by_type.setdefault(self.model.variable(n).type, []).append(k)
+        for typ, ks in by_type.items():
+            suffix = FMI2_TYPES[typ][1]
+            refs = [self.model.variable(names[k]).vr for k in ks]
+            values = self._checked(f"fmi2Get{suffix}", getattr(self._fmu, f"get{suffix}"), refs)
+            for k, v in zip(ks, values):
+                out[k] = bool(v) if typ == "Boolean" else v
+        return out
 
     def get_reals(self, names: Sequence[str]) -> list[float]:
         """Get Real variables by name (checked layer)."""
@@ -264,23 +295,43 @@ class SlaveAdapter:
         return list(self._checked("fmi2GetReal", self._fmu.getReal, refs))
 
     # -- hot path ---------------------------------------------------------------------------
-    def bind(self, inputs: Sequence[str], outputs: Sequence[str], out_buffer: np.ndarray) -> np.ndarray:
+    def bind(self, inputs: Sequence[str], outputs: Sequence[str], out_buffer: np.ndarray,
+             codes: StringCodes | None = None) -> np.ndarray:
         """Precompute value references; outputs are written straight into ``out_buffer``.
 
-        Returns this instance's input buffer, which the master fills before each step.
+        ``inputs`` and ``outputs`` must be sorted by :func:`~orchestrator.typed_ports.port_order`
+        (Real first). Real ports are exchanged straight from and into the float64 buffers; the
+        others through one :class:`~orchestrator.typed_ports.TypedGroup` per type. Returns this
+        instance's input buffer, which the master fills before each step.
         """
-        self._in_refs = (ctypes.c_uint * len(inputs))(*[self.model.variable(n).vr for n in inputs])
-        self._out_refs = (ctypes.c_uint * len(outputs))(*[self.model.variable(n).vr for n in outputs])
-        self._in_buf = np.zeros(len(inputs))
         if out_buffer.dtype != np.float64 or not out_buffer.flags.c_contiguous or len(out_buffer) != len(outputs):
             raise ValueError("output buffer must be a contiguous float64 array of the output count")
+        codes = codes if codes is not None else StringCodes()
+        in_vars = [self.model.variable(n) for n in inputs]
+        out_vars = [self.model.variable(n) for n in outputs]
+        n_in, self._in_groups = make_groups(self.name, in_vars, 0, FMI2_TYPES, codes)
+        n_out, self._out_groups = make_groups(self.name, out_vars, 0, FMI2_TYPES, codes)
+        self._in_refs = (ctypes.c_uint * n_in)(*[v.vr for v in in_vars[:n_in]])
+        self._out_refs = (ctypes.c_uint * n_out)(*[v.vr for v in out_vars[:n_out]])
+        self._in_buf = np.zeros(len(inputs))
         self._out_buf = out_buffer
         self._in_ptr = self._in_buf.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
         self._out_ptr = out_buffer.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
-        self._n_in, self._n_out = len(inputs), len(outputs)
+        self._n_in, self._n_out = n_in, n_out
         self._set_real = self._raw["fmi2SetReal"]
         self._get_real = self._raw["fmi2GetReal"]
         self._do_step = self._raw["fmi2DoStep"]
+        for group in self._in_groups:
+            group.call = self._raw[f"fmi2Set{FMI2_TYPES[group.type][1]}"]
+        for group in self._out_groups:
+            group.call = self._raw[f"fmi2Get{FMI2_TYPES[group.type][1]}"]
+        # a Real-only instance keeps the plain methods; others get the typed ones
+        for attr in ("set_inputs", "get_outputs"):
+            self.__dict__.pop(attr, None)
+        if self._in_groups:
+            self.set_inputs = self._set_inputs_typed
+        if self._out_groups:
+            self.get_outputs = self._get_outputs_typed
         return self._in_buf
 
     def set_inputs(self) -> None:
@@ -296,6 +347,24 @@ class SlaveAdapter:
             status = self._get_real(self._component, self._out_refs, self._n_out, self._out_ptr)
             if status > _WARNING:
                 raise self._fail("fmi2GetReal", status)
+
+    def _set_inputs_typed(self) -> None:
+        """Real inputs, then one fmi2Set<Type> per other type."""
+        SlaveAdapter.set_inputs(self)
+        for g in self._in_groups:
+            g.from_signals(self._in_buf)
+            status = g.call(self._component, g.refs, g.n, g.native)
+            if status > _WARNING:
+                raise self._fail(f"fmi2Set{FMI2_TYPES[g.type][1]}", status)
+
+    def _get_outputs_typed(self) -> None:
+        """Real outputs, then one fmi2Get<Type> per other type."""
+        SlaveAdapter.get_outputs(self)
+        for g in self._out_groups:
+            status = g.call(self._component, g.refs, g.n, g.native)
+            if status > _WARNING:
+                raise self._fail(f"fmi2Get{FMI2_TYPES[g.type][1]}", status)
+            g.to_signals(self._out_buf)
 
     def do_step(self, t: float, h: float) -> None:
         """fmi2DoStep from t by h (s)."""

@@ -33,7 +33,7 @@ class Instance:
     name: str
     fmu: Path
     parameters: dict[str, Any] = field(default_factory=dict)
-    inputs: dict[str, float] = field(default_factory=dict)
+    inputs: dict[str, float | int | bool | str] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -47,16 +47,20 @@ class Connection:
 
 @dataclass
 class Manipulator:
-    """A scheduled change of unconnected inputs matching ``target`` ("instance.variable" glob)."""
+    """A scheduled change of unconnected inputs matching ``target`` ("instance.variable" glob).
+
+    A ramp needs numbers (and float targets); a step may set a value of any type
+    (an integer, true/false or a string for Integer, Boolean or String inputs).
+    """
 
     kind: str  # "ramp" or "step"
     target: str
     start: float  # s
     duration: float  # s (0 for a step)
-    from_value: float
-    to_value: float
+    from_value: float | int | bool | str
+    to_value: float | int | bool | str
 
-    def value(self, t: float) -> float | None:
+    def value(self, t: float) -> float | int | bool | str | None:
         """The commanded value at t (s), or None before ``start``."""
         if t < self.start:
             return None
@@ -81,7 +85,7 @@ class System:
     record: list[str] = field(default_factory=lambda: ["*"])
     manipulators: list[Manipulator] = field(default_factory=list)
     shared_parameters: dict[str, Any] = field(default_factory=dict)  # to every instance that has them
-    shared_inputs: dict[str, float] = field(default_factory=dict)  # start values of unconnected inputs
+    shared_inputs: dict[str, Any] = field(default_factory=dict)  # start values of unconnected inputs
     name: str = "system"
     description: str = ""
 
@@ -179,7 +183,7 @@ def system_from_dict(data: dict[str, Any], base: Path, fmu_dir: Path | None = No
     C.check_keys(out, ("interval", "variables"), "output")
     aliases = {k: C.string(C.table(data, "fmus", ""), k, "fmus") for k in C.table(data, "fmus", "")}
     shared = {k: C.scalar(v, f"parameters.{k}") for k, v in C.table(data, "parameters", "").items()}
-    shared_inputs = {k: C.check_number(v, f"inputs.{k}") for k, v in C.table(data, "inputs", "").items()}
+    shared_inputs = {k: C.scalar(v, f"inputs.{k}") for k, v in C.table(data, "inputs", "").items()}
 
     instances: dict[str, Instance] = {}
     for name, spec in C.table(data, "instances", "", required=True).items():
@@ -189,7 +193,7 @@ def system_from_dict(data: dict[str, Any], base: Path, fmu_dir: Path | None = No
         C.check_keys(spec, ("fmu", "parameters", "inputs"), where)
         fmu = resolve_fmu(C.string(spec, "fmu", where), base, aliases, fmu_dir)
         params = {k: C.scalar(v, f"{where}.parameters.{k}") for k, v in C.table(spec, "parameters", where).items()}
-        inputs = {k: C.check_number(v, f"{where}.inputs.{k}") for k, v in C.table(spec, "inputs", where).items()}
+        inputs = {k: C.scalar(v, f"{where}.inputs.{k}") for k, v in C.table(spec, "inputs", where).items()}
         instances[name] = Instance(name, fmu, params, inputs)
     if not instances:
         raise ConfigError("instances", "at least one instance is required")
@@ -219,10 +223,16 @@ def system_from_dict(data: dict[str, Any], base: Path, fmu_dir: Path | None = No
             raise ConfigError(where, "expected a table")
         C.check_keys(m, ("type", "target", "start", "duration", "from_value", "to_value"), where)
         kind = C.string(m, "type", where, choices=("ramp", "step"))
+        if kind == "ramp":
+            from_value, to_value = C.number(m, "from_value", where, 0.0), C.number(m, "to_value", where)
+        else:
+            if "to_value" not in m:
+                raise ConfigError(f"{where}.to_value", "missing required value")
+            from_value = C.scalar(m.get("from_value", 0.0), f"{where}.from_value")
+            to_value = C.scalar(m["to_value"], f"{where}.to_value")
         manipulators.append(Manipulator(
             kind, C.string(m, "target", where), C.number(m, "start", where, 0.0, nonneg=True),
-            C.number(m, "duration", where, 0.0, nonneg=True),
-            C.number(m, "from_value", where, 0.0), C.number(m, "to_value", where)))
+            C.number(m, "duration", where, 0.0, nonneg=True), from_value, to_value))
 
     system = System(
         instances=instances,

@@ -9,7 +9,9 @@ model descriptions of its FMUs:
   one (as far as both ends have them);
 * :func:`start_values`: per instance, the parameter values and input start
   values the master sets before initialisation (shared ``[parameters]`` and
-  ``[inputs]``, then the instance's own, which win).
+  ``[inputs]``, then the instance's own, which win);
+* :func:`layout_signals`: the :class:`SignalLayout`, where each output and
+  manipulated input lives in the master's signal vector, with its type.
 
 Nothing here instantiates an FMU: ``models`` maps each instance name to an
 object with ``variables`` (name -> :class:`~orchestrator.slave.Variable`) and
@@ -19,12 +21,18 @@ object with ``variables`` (name -> :class:`~orchestrator.slave.Variable`) and
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from dataclasses import dataclass
+import fnmatch
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
 from typing import Any, Protocol
 
+import numpy as np
+
+from .algorithms import BoundInput
 from .errors import ConfigError, FmuLoadError
 from .system import MAX_DER_ORDER, System, der_name
+from .typed_ports import port_order
+from .vartypes import StringCodes, connection_refusal, decode, kind, value_refusal
 
 
 class ModelLike(Protocol):
@@ -52,31 +60,37 @@ class Link:
     index: int = 0
 
 
-_TYPES = {"Real": ((int, float), "a number"), "Integer": ((int,), "an integer"),
-          "Boolean": ((bool,), "true or false"), "String": ((str,), "a string")}
-
-
 def _a(word: str) -> str:
     return f"an {word}" if word[:1] in "aeiou" else f"a {word}"
 
 
 def check_value_type(var: Any, value: object, key: str) -> None:
     """Raise :class:`ConfigError` if ``value`` does not fit the FMU variable's type."""
-    types, expected = _TYPES.get(var.type, ((object,), var.type))
-    if not isinstance(value, types) or (isinstance(value, bool) and var.type != "Boolean"):
-        raise ConfigError(key, f"{var.name} is {var.type}: expected {expected}, got {value!r}")
+    why = value_refusal(var.type, value)
+    if why is not None:
+        raise ConfigError(key, f"{var.name} is {var.type}: {why}")
+
+
+def check_exchangeable(var: Any, inst: str, key: str) -> None:
+    """Raise :class:`ConfigError` for a variable the master cannot exchange (array, Clock, Binary)."""
+    if getattr(var, "dimensions", 0):
+        raise ConfigError(key, f"{inst}.{var.name} is an array ({var.type}); array variables are not "
+                               "supported by this master")
+    try:
+        kind(var.type)
+    except ValueError as e:
+        raise ConfigError(key, f"{inst}.{var.name} is {var.type}: {e}") from None
 
 
 def check_variable(models: Mapping[str, ModelLike], inst: str, var: str, causality: str, key: str) -> Any:
-    """The Real variable ``inst.var`` with ``causality``; raises :class:`ConfigError` naming ``key``."""
+    """The exchangeable variable ``inst.var`` with ``causality``; raises :class:`ConfigError` naming ``key``."""
     try:
         v = models[inst].variable(var)
     except FmuLoadError as e:
         raise ConfigError(key, str(e)) from None
     if v.causality != causality:
         raise ConfigError(key, f"{inst}.{var} is {_a(v.causality)}, expected {_a(causality)}")
-    if v.type != "Real":
-        raise ConfigError(key, f"{inst}.{var} is {v.type}; only Real signals can be connected")
+    check_exchangeable(v, inst, key)
     return v
 
 
@@ -98,8 +112,11 @@ def expand_connections(system: System, models: Mapping[str, ModelLike]) -> list[
     fed: set[tuple[str, str]] = set()
     for c_idx, c in enumerate(system.connections):
         key = f"connections[{c_idx}]"
-        check_variable(models, *c.src, "output", f"{key}.from")
-        check_variable(models, *c.dst, "input", f"{key}.to")
+        src = check_variable(models, *c.src, "output", f"{key}.from")
+        dst = check_variable(models, *c.dst, "input", f"{key}.to")
+        why = connection_refusal(src.type, dst.type)
+        if why is not None:
+            raise ConfigError(key, f"{c.src[0]}.{c.src[1]} -> {c.dst[0]}.{c.dst[1]}: {why}")
         orders = chain_orders(models, c.src, c.dst) if c.chain else [0]
         chain = tuple(der_name(c.src[1], o) for o in orders)
         for order in orders:
@@ -140,15 +157,133 @@ def start_values(system: System, models: Mapping[str, ModelLike],
         for iname, value in system.shared_inputs.items():
             v = model.variables.get(iname)
             if v is not None and v.causality == "input" and (name, iname) not in connected:
-                values[iname] = value
+                check_value_type(v, value, f"inputs.{iname}")
+                values[iname] = float(value) if kind(v.type) == "float" else value
         for iname, value in inst.inputs.items():
             key = f"instances.{name}.inputs.{iname}"
-            check_variable(models, name, iname, "input", key)
+            v = check_variable(models, name, iname, "input", key)
+            check_value_type(v, value, key)
             if (name, iname) in connected:
                 raise ConfigError(key, f"{name}.{iname} is connected; its start value comes from the source")
-            values[iname] = value
+            values[iname] = float(value) if kind(v.type) == "float" else value
         values_of[name] = values
     for pname in system.shared_parameters:
         if not any(pname in vals for vals in values_of.values()):
             raise ConfigError(f"parameters.{pname}", "no instance has a parameter of that name")
     return values_of
+
+
+@dataclass
+class SignalLayout:
+    """Where every signal lives in the master's float64 signal vector, and what it is.
+
+    ``names[k]`` ("<instance>.<variable>") is signal ``k``, of FMI type ``types[k]``.
+    The outputs of every instance come first (``n_outputs`` of them, instance by
+    instance from ``offsets[instance]``, float64 ports first), then the inputs that
+    manipulators drive. ``inputs[instance]`` maps each bound input to its
+    :class:`~orchestrator.algorithms.BoundInput` (float64 inputs first);
+    ``manipulated[j]`` lists the signals manipulator ``j`` drives. ``recorded_names``
+    and ``recorded_indices`` are the outputs the system records every
+    ``decimation``-th step. Strings travel as codes of ``codes``.
+    """
+
+    names: list[str]
+    index: dict[str, int]
+    types: list[str]
+    n_outputs: int
+    outputs: dict[str, list[str]]
+    offsets: dict[str, int]
+    inputs: dict[str, dict[str, BoundInput]]
+    manipulated: list[list[int]]
+    recorded_names: list[str]
+    recorded_indices: np.ndarray
+    decimation: int
+    codes: StringCodes = field(default_factory=StringCodes)
+
+    @classmethod
+    def of_reals(cls, names: Sequence[str], decimation: int = 1) -> SignalLayout:
+        """A layout of Real outputs ``names``, all recorded (to drive observers by hand)."""
+        names = list(names)
+        return cls(names, {n: k for k, n in enumerate(names)}, ["Real"] * len(names), len(names), {}, {}, {}, [],
+                   names, np.arange(len(names), dtype=np.intp), decimation)
+
+    def type_of(self, name: str) -> str:
+        """FMI type of the signal ``name``."""
+        return self.types[self.index[name]]
+
+    def value(self, name: str, signals: np.ndarray) -> float | int | bool | str:
+        """The typed value of signal ``name`` in the signal vector ``signals``."""
+        k = self.index[name]
+        return decode(self.types[k], float(signals[k]), self.codes)
+
+    def column(self, name: str, values: np.ndarray) -> np.ndarray:
+        """Recorded float64 values of signal ``name`` as an array of its type's dtype
+        (float64, int64, bool, or object holding str)."""
+        return typed_column(self.type_of(name), values, self.codes)
+
+
+def typed_column(var_type: str, values: np.ndarray, codes: StringCodes) -> np.ndarray:
+    """Signal-vector floats of ``var_type`` as an array of the matching dtype."""
+    k = kind(var_type)
+    if k == "float":
+        return values
+    if k == "boolean":
+        return values != 0.0
+    if k == "string":
+        return np.array([codes.text(v) for v in values], dtype=object)
+    return values.astype(np.uint64 if var_type == "UInt64" else np.int64)
+
+
+def layout_signals(system: System, models: Mapping[str, ModelLike], targets: Sequence[str] = ()) -> SignalLayout:
+    """Lay out the signals of ``system``: outputs, connections and the inputs matching the
+    manipulator ``targets`` (globs of "<instance>.<input>", one per manipulator)."""
+    outputs: dict[str, list[str]] = {}
+    for name, model in models.items():
+        outs = sorted((v for v in model.variables.values() if v.causality == "output"), key=lambda v: v.vr)
+        for v in outs:
+            check_exchangeable(v, name, f"instances.{name}")
+        outputs[name] = [v.name for v in sorted(outs, key=lambda v: port_order(v.type))]
+    names: list[str] = []
+    types: list[str] = []
+    offsets: dict[str, int] = {}
+    for name, outs in outputs.items():
+        offsets[name] = len(names)
+        names += [f"{name}.{var}" for var in outs]
+        types += [models[name].variables[var].type for var in outs]
+    index = {n: k for k, n in enumerate(names)}
+    n_outputs = len(names)
+    bound: dict[str, dict[str, BoundInput]] = {n: {} for n in models}
+    for link in expand_connections(system, models):
+        si = link.src[0]
+        chain = tuple(index[f"{si}.{v}"] for v in link.chain)
+        bound[link.dst[0]][link.dst[1]] = BoundInput(chain[link.order], link.order, link.top, chain, si)
+    manipulated: list[list[int]] = []
+    for m_idx, target in enumerate(targets):
+        hits: list[int] = []
+        for name, model in models.items():
+            for var in model_inputs(model):
+                if fnmatch.fnmatchcase(f"{name}.{var}", target):
+                    key = f"manipulators[{m_idx}].target"
+                    if var in bound[name] and bound[name][var].source is not None:
+                        raise ConfigError(key, f"{name}.{var} is connected; manipulate unconnected inputs only")
+                    if var not in bound[name]:
+                        check_exchangeable(model.variables[var], name, key)
+                        bound[name][var] = BoundInput(len(names), source=None)
+                        index[f"{name}.{var}"] = len(names)
+                        names.append(f"{name}.{var}")
+                        types.append(model.variables[var].type)
+                    hits.append(bound[name][var].src)
+        if not hits:
+            raise ConfigError(f"manipulators[{m_idx}].target", f"no input matches {target!r}")
+        manipulated.append(hits)
+    for name, model in models.items():  # float64 inputs first, as the slave adapters bind them
+        order = sorted(bound[name], key=lambda var: port_order(model.variables[var].type))
+        bound[name] = {var: bound[name][var] for var in order}
+    recorded = [n for n in names[:n_outputs] if system.recorded(n)]
+    return SignalLayout(names, index, types, n_outputs, outputs, offsets, bound, manipulated, recorded,
+                        np.array([index[n] for n in recorded], dtype=np.intp), system.decimation)
+
+
+def model_inputs(model: ModelLike) -> list[str]:
+    """Input names of ``model`` in value-reference order."""
+    return [v.name for v in sorted(model.variables.values(), key=lambda v: v.vr) if v.causality == "input"]

@@ -63,11 +63,13 @@ class TrackShiftObserver(Observer):
             a.push(self._buf[:self._k, j], self._vbuf[:self._k])
         self._k = 0
 
-    def finish(self, ok: bool) -> None:
+    def finish(self, ok: bool, end=None) -> None:
         self._flush()
 
     def summary(self) -> dict[str, Any]:
         """The summary.json entries of the assessment (kN)."""
+        if not self.axles:
+            return {}  # no wheelset: no track shift force to assess
         res = [a.result() for a in self._assessors]
         limit = prudhomme_limit(self.P_0)
         out: dict[str, Any] = {

@@ -7,7 +7,8 @@ from pathlib import Path
 from typing import Any
 
 from orchestrator.execution import RunResult, Simulation, SimulationFailed, SimulationInterrupted
-from orchestrator.observers import CsvRecorder, MemoryRecorder, Observer, PeakObserver
+from orchestrator.observers import CsvRecorder, MemoryRecorder, Observer, PeakObserver, RangeObserver
+from orchestrator.summary import run_facts
 
 from .assessment import TrackShiftObserver
 from .io import write_json
@@ -35,35 +36,29 @@ def peak_names(sim: Simulation) -> list[str]:
     return names
 
 
-def summarize(sim: Simulation, result: RunResult, scenario: Scenario) -> dict[str, Any]:
-    """summary.json content: the assessment numbers (kN, mm) and the run's timing."""
+def summarize(sim: Simulation, result: RunResult, scenario: Scenario,
+              ranges: RangeObserver | None = None) -> dict[str, Any]:
+    """summary.json content: the run facts of any system (:func:`orchestrator.summary.run_facts`),
+    plus the bogie assessment numbers (kN, mm) for the units the system has."""
     peaks = result.peaks
     ws = wheelsets(sim)
     frames = instances_of(sim, "BogieFrame")
     drives = instances_of(sim, "DriveUnit")
-    summary: dict[str, Any] = {
-        "scenario": scenario.system.name,
-        "status": result.status,
-        "max_abs_track_shift_force_kN": [peaks.get(f"{w}.H", 0.0) / 1e3 for w in ws],
-        "axles": ws,
-        "max_abs_wheelset_lateral_mm": [peaks.get(f"{w}.y", 0.0) * 1e3 for w in ws],
-        "max_abs_frame_lateral_mm": max((peaks.get(f"{f}.y", 0.0) for f in frames), default=0.0) * 1e3,
-        "max_abs_frame_yaw_mrad": max((peaks.get(f"{f}.psi", 0.0) for f in frames), default=0.0) * 1e3,
-        "max_abs_drive_relative_mm": max((peaks.get(f"{d}.y_rel", 0.0) for d in drives), default=0.0) * 1e3,
-        "speed_kmh": None if scenario.speed_ms is None else scenario.speed_ms * 3.6,
-        "wall_time_s": result.wall_time_s,
-        "setup_time_s": result.setup_time_s,
-        "macro_steps": result.steps_done,
-        "retried_steps": result.retried_steps,
-        "step_s": result.step,
-        "stop_time_s": scenario.system.stop,
-        "algorithm": result.algorithm,
-        "real_time_factor": (result.steps_done * result.step / result.wall_time_s) if result.wall_time_s else None,
-    }
+    summary: dict[str, Any] = {"scenario": scenario.system.name, **run_facts(result, ranges)}
+    if ws:
+        summary["max_abs_track_shift_force_kN"] = [peaks.get(f"{w}.H", 0.0) / 1e3 for w in ws]
+        summary["axles"] = ws
+        summary["max_abs_wheelset_lateral_mm"] = [peaks.get(f"{w}.y", 0.0) * 1e3 for w in ws]
+    if frames:
+        summary["max_abs_frame_lateral_mm"] = max(peaks.get(f"{f}.y", 0.0) for f in frames) * 1e3
+        summary["max_abs_frame_yaw_mrad"] = max(peaks.get(f"{f}.psi", 0.0) for f in frames) * 1e3
+    if drives:
+        summary["max_abs_drive_relative_mm"] = max(peaks.get(f"{d}.y_rel", 0.0) for d in drives) * 1e3
+    if ws or scenario.speed_ms is not None:
+        summary["speed_kmh"] = None if scenario.speed_ms is None else scenario.speed_ms * 3.6
+    summary["stop_time_s"] = scenario.system.stop
     if scenario.notes:
         summary["notes"] = list(scenario.notes)
-    if result.error:
-        summary["error"] = result.error
     return summary
 
 
@@ -104,7 +99,8 @@ def run_scenario(scenario: Scenario, out: Path | None, progress: bool = True,
             start_output(out, scenario)
         peaks = PeakObserver(peak_names(sim))
         track_shift = TrackShiftObserver(sim, wheelsets(sim), scenario.speed_ms)
-        observers: list[Observer] = [peaks, track_shift, *extra]
+        ranges = RangeObserver()
+        observers: list[Observer] = [peaks, track_shift, ranges, *extra]
         recorder = CsvRecorder(out / "results.csv") if out is not None else None
         if recorder:
             observers.append(recorder)
@@ -116,7 +112,8 @@ def run_scenario(scenario: Scenario, out: Path | None, progress: bool = True,
             result = sim.run(observers, progress=bar.update)
         except (SimulationFailed, SimulationInterrupted) as e:
             bar.close()
-            summary = summarize(sim, e.result, scenario)
+            e.result.peaks = peaks.peak
+            summary = summarize(sim, e.result, scenario, ranges)
             summary.update(track_shift.summary())
             if out is not None:
                 summary["results_csv"] = recorder.final_path.name if recorder.final_path else None
@@ -129,7 +126,8 @@ def run_scenario(scenario: Scenario, out: Path | None, progress: bool = True,
                                                   "error": {"message": str(e)}})
             raise
         bar.close()
-        summary = summarize(sim, result, scenario)
+        result.peaks = peaks.peak
+        summary = summarize(sim, result, scenario, ranges)
         summary.update(track_shift.summary())
         if out is not None:
             summary["results_csv"] = "results.csv"

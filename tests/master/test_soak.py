@@ -25,6 +25,7 @@ from bogie_cosim.scenario import load_scenario
 from orchestrator import slave as slave_module
 from orchestrator.observers import BLOCK_ROWS, CsvRecorder
 from orchestrator.slave import FmuModel, SlaveAdapter
+from orchestrator.wiring import SignalLayout
 
 
 def snapshot() -> dict:
@@ -91,7 +92,7 @@ def test_recorder_streams_with_bounded_memory(tmp_path):
 
     def record(n_rows):
         recorder = CsvRecorder(tmp_path / f"{n_rows}.csv")
-        recorder.start([f"s{k}" for k in range(n_signals)], np.arange(n_signals), 1)
+        recorder.start(SignalLayout.of_reals([f"s{k}" for k in range(n_signals)]))
         for n in range(n_rows):
             recorder.observe(n, n * 0.005, signals)
         recorder.finish(True)

@@ -31,7 +31,8 @@ class DivergenceGuard(Observer):
     def __init__(self, names: list[str], limit: float = DIVERGED_M) -> None:
         self.wanted, self.limit = names, limit
 
-    def start(self, names: list[str], indices: np.ndarray, decimation: int) -> None:
+    def start(self, layout) -> None:
+        names, indices = layout.recorded_names, layout.recorded_indices
         self._idx = np.array([indices[names.index(n)] for n in self.wanted if n in names], dtype=np.intp)
 
     def observe(self, n: int, t: float, signals: np.ndarray) -> None:

@@ -42,7 +42,8 @@ class WindowPeaks(Observer):
         self.select, self.windows = select, windows
         self.peaks = [0.0] * len(windows)
 
-    def start(self, names: list[str], indices: np.ndarray, decimation: int) -> None:
+    def start(self, layout) -> None:
+        names, indices = layout.recorded_names, layout.recorded_indices
         self._idx = np.array([i for n, i in zip(names, indices) if self.select(n)], dtype=np.intp)
 
     def observe(self, n: int, t: float, signals: np.ndarray) -> None:

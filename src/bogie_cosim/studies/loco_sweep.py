@@ -65,8 +65,8 @@ class TrackRelativePeaks(Observer):
         self.pairs = pairs
         self.peak = dict.fromkeys(pairs, 0.0)
 
-    def start(self, names: list[str], indices: np.ndarray, decimation: int) -> None:
-        where = dict(zip(names, indices))
+    def start(self, layout) -> None:
+        where = dict(zip(layout.recorded_names, layout.recorded_indices))
         self._idx = [(key, where[sig], np.array([where[r] for r in refs], dtype=np.intp))
                      for key, (sig, refs) in self.pairs.items()]
 

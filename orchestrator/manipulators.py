@@ -1,0 +1,67 @@
+"""Manipulators: what changes inputs during a run, as libcosim's manipulators do.
+
+A manipulator names the unconnected inputs it drives with a glob ``target``
+("<instance>.<input>"); the wiring reserves a signal for each matching input.
+Before the run :meth:`Manipulator.start` gets the :class:`~orchestrator.wiring.SignalLayout`
+and the indices of its signals; before every macro step from t_n,
+:meth:`Manipulator.before_step` may write new values into them (typed values
+encoded as the layout says: :func:`orchestrator.vartypes.encode`).
+"""
+
+from __future__ import annotations
+
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from .errors import ConfigError
+from .system import Manipulator as ScheduledSpec
+from .vartypes import encode, kind, value_refusal
+
+
+@runtime_checkable
+class Manipulator(Protocol):
+    """The manipulator protocol: a ``target`` glob, ``start(layout, indices)``, ``before_step(n, t, signals)``."""
+
+    target: str
+
+    def start(self, layout, indices: list[int]) -> None:
+        """Called once before initialisation with the layout and the signal indices of the targets."""
+
+    def before_step(self, n: int, t: float, signals: np.ndarray) -> None:
+        """Called before macro step n from t (s); writes into ``signals`` at its indices."""
+
+
+class ScheduledChange:
+    """A ramp or step of the system file (:class:`orchestrator.system.Manipulator`) as a manipulator."""
+
+    def __init__(self, spec: ScheduledSpec, key: str = "manipulators") -> None:
+        self.spec, self.key = spec, key
+        self.target = spec.target
+
+    def start(self, layout, indices: list[int]) -> None:
+        """Check the values against every target's type and encode a step's value once."""
+        self._idx = np.array(indices, dtype=np.intp)
+        spec = self.spec
+        for k in indices:
+            var_type = layout.types[k]
+            if spec.kind == "ramp" and kind(var_type) != "float":
+                raise ConfigError(f"{self.key}.type", f"{layout.names[k]} is {var_type}: a ramp needs a "
+                                                      "Real (float) input; use a step")
+            for field in ("from_value", "to_value"):
+                value = getattr(spec, field)
+                why = value_refusal(var_type, value)
+                if why is not None and not (field == "from_value" and spec.kind == "step"):
+                    raise ConfigError(f"{self.key}.{field}", f"{layout.names[k]} is {var_type}: {why}")
+        self._ramp = spec.kind == "ramp" and spec.duration > 0
+        if not self._ramp:
+            self._encoded = np.array([encode(layout.types[k], spec.to_value, layout.codes) for k in indices])
+
+    def before_step(self, n: int, t: float, signals: np.ndarray) -> None:
+        spec = self.spec
+        if t < spec.start:
+            return
+        if self._ramp:
+            signals[self._idx] = spec.value(t)
+        else:
+            signals[self._idx] = self._encoded

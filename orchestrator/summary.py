@@ -1,0 +1,32 @@
+"""The facts of a run that hold for any system: steps, timing, algorithm, and per output the
+final value, minimum and maximum over every macro step (typed: integers stay integers)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from .execution import RunResult
+from .observers import RangeObserver
+
+
+def run_facts(result: RunResult, ranges: RangeObserver | None = None) -> dict[str, Any]:
+    """summary.json's generic part: ``status``, ``macro_steps``, ``wall_time_s``, ..., ``outputs``
+    (name -> {"final", "min", "max"}; min/max None for strings) if ``ranges`` observed the run."""
+    facts: dict[str, Any] = {
+        "status": result.status,
+        "macro_steps": result.steps_done,
+        "steps_planned": result.steps,
+        "retried_steps": result.retried_steps,
+        "step_s": result.step,
+        "end_time_s": result.end_time,
+        "algorithm": result.algorithm,
+        "wall_time_s": result.wall_time_s,
+        "setup_time_s": result.setup_time_s,
+        "real_time_factor": (result.steps_done * result.step / result.wall_time_s) if result.wall_time_s else None,
+    }
+    if ranges is not None and hasattr(ranges, "final"):
+        facts["outputs"] = {name: {"final": ranges.final[name], "min": ranges.min[name], "max": ranges.max[name]}
+                            for name in ranges.final}
+    if result.error:
+        facts["error"] = result.error
+    return facts
