@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import contextlib
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -97,19 +97,26 @@ class Simulation:
     """A loaded, connected co-simulation of a :class:`System`.
 
     ``manipulators`` are added to the system's scheduled changes (any object
-    of the :class:`~orchestrator.manipulators.Manipulator` protocol).
+    of the :class:`~orchestrator.manipulators.Manipulator` protocol). ``slaves``
+    supplies instances by name instead of loading their FMUs: any object with
+    the interface of :class:`~orchestrator.slave.SlaveAdapter` (``model`` with
+    ``variables``/``variable()``, life cycle, ``bind``, ``set_inputs``,
+    ``do_step``, ``get_outputs``), such as the tests' mock slaves.
     """
 
-    def __init__(self, system: System, models: dict | None = None, manipulators: Iterable[Manipulator] = ()) -> None:
+    def __init__(self, system: System, models: dict | None = None, manipulators: Iterable[Manipulator] = (),
+                 slaves: Mapping[str, SlaveAdapter] | None = None) -> None:
         single_threaded_blas()
         t0 = time.perf_counter()
         self.system = system
         self._extra_manipulators = list(manipulators)
         self._own_models = models is None
         self.models: dict = {} if models is None else models
-        self.slaves: dict[str, SlaveAdapter] = {}
+        self.slaves: dict[str, SlaveAdapter] = dict(slaves or {})
         try:
             for name, inst in system.instances.items():
+                if name in self.slaves:
+                    continue  # given (e.g. a mock slave): anything with the SlaveAdapter interface
                 key = str(inst.fmu)
                 if key not in self.models:
                     try:
@@ -203,6 +210,8 @@ class Simulation:
             for slave in self.slaves.values():
                 slave.enter_initialization()
             plans = [self.plans[n] for n in sys_.execution_order()]
+            for p in plans:  # every input starts from its source's initial output, never from a zero
+                p.slave.get_outputs()
             for _ in range(INIT_PASSES):
                 before = self.signals.copy()
                 for p in plans:

@@ -222,16 +222,20 @@ class SignalLayout:
         return typed_column(self.type_of(name), values, self.codes)
 
 
+#: numpy dtype of each numeric FMI type in recordings (Enumeration as int64 in FMI 2.0 and 3.0).
+DTYPES = {"Float32": np.float32, "Integer": np.int32, "Enumeration": np.int64, "Int8": np.int8, "UInt8": np.uint8,
+          "Int16": np.int16, "UInt16": np.uint16, "Int32": np.int32, "UInt32": np.uint32, "Int64": np.int64,
+          "UInt64": np.uint64}
+
+
 def typed_column(var_type: str, values: np.ndarray, codes: StringCodes) -> np.ndarray:
     """Signal-vector floats of ``var_type`` as an array of the matching dtype."""
     k = kind(var_type)
-    if k == "float":
-        return values
     if k == "boolean":
         return values != 0.0
     if k == "string":
         return np.array([codes.text(v) for v in values], dtype=object)
-    return values.astype(np.uint64 if var_type == "UInt64" else np.int64)
+    return values if var_type in ("Real", "Float64") else values.astype(DTYPES[var_type])
 
 
 def layout_signals(system: System, models: Mapping[str, ModelLike], targets: Sequence[str] = ()) -> SignalLayout:
