@@ -48,9 +48,11 @@ def _parsed(var_type: str, start: object) -> float | int | bool | str:
 
 
 class SimulationFailed(RuntimeError):
-    """A slave failed during the run; ``result`` holds what was done until then."""
+    """A slave failed during the run (``error``: an :class:`FmiCallError` if the FMU returned an
+    error status, a :class:`VariableError` for the master's own limits); ``result`` holds what was
+    done until then."""
 
-    def __init__(self, error: FmiCallError, result: RunResult) -> None:
+    def __init__(self, error: FmiCallError | VariableError, result: RunResult) -> None:
         self.error = error
         self.result = result
         super().__init__(str(error))
@@ -307,6 +309,11 @@ class Simulation:
             result = self._stop(observers, done, wall0, "failed",
                                 {"instance": e.instance, "function": e.function, "status": e.status_name,
                                  "time_s": e.time, "message": str(e)}, self.prev)
+            raise SimulationFailed(e, result) from None
+        except VariableError as e:  # the master's own limit (e.g. an integer beyond 2**53), mid-step
+            result = self._stop(observers, done, wall0, "failed",
+                                {"instance": e.instance, "variable": e.variable, "type": e.type,
+                                 "time_s": t0 + done * h, "message": str(e)}, self.prev)
             raise SimulationFailed(e, result) from None
         except KeyboardInterrupt as e:
             # A latched signal is raised after step ``done`` completed: ``signals`` are consistent. Any

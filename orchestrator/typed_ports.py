@@ -58,12 +58,17 @@ class TypedGroup:
             for i, raw in enumerate(self.native):
                 out[self.lo + i] = self.codes.code((raw or b"").decode("utf-8", "replace"))
             return
-        if self.wide and np.any(np.abs(self.array.astype(np.float64)) > EXACT_INT):
-            i = int(np.flatnonzero(np.abs(self.array.astype(np.float64)) > EXACT_INT)[0])
-            raise VariableError(self.instance, self.names[i], self.type,
+        if self.wide:
+            a = self.array
+            beyond = (a > EXACT_INT) if a.dtype.kind == "u" else ((a > EXACT_INT) | (a < -EXACT_INT))
+            if beyond.any():
+                self._beyond(int(np.flatnonzero(beyond)[0]))
+        out[self.lo:self.hi] = self.array
+
+    def _beyond(self, i: int) -> None:
+        raise VariableError(self.instance, self.names[i], self.type,
                                 f"value {int(self.array[i])} is beyond ±2**53, which the master's float64 "
                                 "signals do not hold exactly")
-        out[self.lo:self.hi] = self.array
 
     def from_signals(self, buf: np.ndarray) -> None:
         """Fill the C buffer from ``buf[lo:hi]`` (before setting it in the FMU)."""
