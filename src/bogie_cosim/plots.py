@@ -10,12 +10,26 @@ import numpy as np
 from .io import savefig
 
 
-def read_results(path: str | Path) -> tuple[list[str], np.ndarray]:
-    """(column names, data) of a results CSV written by the recorder."""
+def read_results(path: str | Path, numeric_only: bool = False) -> tuple[list[str], np.ndarray]:
+    """(column names, data) of a results CSV written by the recorder; with ``numeric_only``, the
+    String columns a general system may have are left out (of both)."""
     with open(path, newline="") as fh:
-        names = next(csv.reader(fh))
-    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-    return names, data
+        reader = csv.reader(fh)
+        names = next(reader)
+        first = next(reader, None)
+    cols = list(range(len(names)))
+    if numeric_only and first is not None:
+        cols = [k for k, cell in enumerate(first) if _is_number(cell)]
+    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2, usecols=cols, quotechar='"')
+    return [names[k] for k in cols], data
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
 
 
 def plot_run(results_csv: str | Path, out: str | Path, title: str = "") -> list[Path]:
@@ -25,7 +39,7 @@ def plot_run(results_csv: str | Path, out: str | Path, title: str = "") -> list[
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    names, data = read_results(results_csv)
+    names, data = read_results(results_csv, numeric_only=True)
     t = data[:, 0]
     lateral = [(k, inst, 1e3, "-") for k, (inst, var) in enumerate(n.partition(".")[::2] for n in names)
                if var == "y" and not inst.startswith("drive")]
@@ -39,6 +53,8 @@ def plot_run(results_csv: str | Path, out: str | Path, title: str = "") -> list[
                                            "lateral.png"),
                                           (forces, "track shift force H, kN", "Track shift forces",
                                            "track_shift_force.png")):
+        if not curves:
+            continue  # a system without wheelsets (or frames) has nothing to draw here
         fig, ax = plt.subplots(figsize=(9, 4.5))
         for k, label, scale, style in curves:
             ax.plot(t, data[:, k] * scale, label=label, lw=1, ls=style)

@@ -42,9 +42,13 @@ def run(args: argparse.Namespace) -> int:
         result, summary, _ = run_scenario(scenario, args.out, progress=not args.quiet)
     if not args.no_plots:
         plot_run(args.out / "results.csv", args.out, scenario.system.description or scenario.system.name)
-    forces = ", ".join(f"{f:.2f}" for f in summary["max_abs_track_shift_force_kN"])
+    metrics = ""
+    if "max_abs_track_shift_force_kN" in summary:  # bogie metrics only for systems with wheelsets
+        forces = ", ".join(f"{f:.2f}" for f in summary["max_abs_track_shift_force_kN"])
+        metrics += f"; max |H| per axle = [{forces}] kN"
+    if "max_abs_frame_lateral_mm" in summary:
+        metrics += f"; max |y_frame| = {summary['max_abs_frame_lateral_mm']:.3f} mm"
     print(f"{scenario.system.name}: {result.steps_done} steps of {result.step:g} s in {result.wall_time_s:.2f} s "
-          f"(real-time factor {summary['real_time_factor']:.1f}); max |H| per axle = [{forces}] kN; "
-          f"max |y_frame| = {summary['max_abs_frame_lateral_mm']:.3f} mm")
+          f"(real-time factor {summary['real_time_factor']:.1f}){metrics}")
     print(f"wrote {args.out / 'results.csv'}, {args.out / 'summary.json'}")
     return 0
