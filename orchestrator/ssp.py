@@ -42,6 +42,7 @@ from .errors import ConfigError, FmuLoadError
 from .safezip import extract_fmu
 from .slave import FmuModel
 from .system import System, der_name
+from .vartypes import KINDS
 from .wiring import chain_orders, expand_connections, start_values
 
 SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
@@ -71,17 +72,22 @@ def _real(value: float) -> str:
     return repr(float(value))
 
 
+#: SSP 1.0 type of each kind of FMI type (FMI 3.0 Float32/Int8/... map to Real/Integer).
+SSC_TYPES = {"float": "Real", "integer": "Integer", "enumeration": "Integer", "boolean": "Boolean", "string": "String"}
+
+
 def _typed_value(parent: ET.Element, ns: str, var_type: str, value: Any, key: str) -> None:
     """Append <ns:Real value=...> (or Integer, Boolean, String) for ``value`` of an FMU variable type."""
-    if var_type == "Real":
+    ssc = SSC_TYPES.get(KINDS.get(var_type, ""))
+    if ssc == "Real":
         ET.SubElement(parent, _q(ns, "Real"), value=_real(value))
-    elif var_type in ("Integer", "Enumeration"):
+    elif ssc == "Integer":
         if isinstance(value, bool) or float(value) != int(value):
             raise ConfigError(key, f"expected an integer, got {value!r}")
         ET.SubElement(parent, _q(ns, "Integer"), value=str(int(value)))
-    elif var_type == "Boolean":
+    elif ssc == "Boolean":
         ET.SubElement(parent, _q(ns, "Boolean"), value="true" if value else "false")
-    elif var_type == "String":
+    elif ssc == "String":
         ET.SubElement(parent, _q(ns, "String"), value=str(value))
     else:
         raise ConfigError(key, f"variables of type {var_type} cannot be bound")
@@ -155,9 +161,12 @@ def system_structure(system: System, models: Mapping[str, FmuModel], sources: Ma
             kind = _CAUSALITY_KIND.get(var.causality)
             if kind is None:
                 continue
+            ssc = SSC_TYPES.get(KINDS.get(var.type, ""))
+            if ssc is None or var.dimensions:
+                continue  # Binary, Clock, arrays: not exchanged by this master
             con = ET.SubElement(connectors, _q("ssd", "Connector"), name=var.name, kind=kind)
-            typ = ET.SubElement(con, _q("ssc", var.type if var.type != "Enumeration" else "Integer"))
-            if var.type == "Real" and var.unit:
+            typ = ET.SubElement(con, _q("ssc", ssc))
+            if ssc == "Real" and var.unit:
                 typ.set("unit", var.unit)
         if values[name]:
             bindings = ET.SubElement(comp, _q("ssd", "ParameterBindings"))
