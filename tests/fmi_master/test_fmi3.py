@@ -117,8 +117,8 @@ def test_an_integer_beyond_2_53_is_the_masters_limit_not_the_fmus(typed3_fmu):
     ('<Clock name="tick" valueReference="112" causality="output" intervalVariability="triggered"/>', 112,
      "c.tick is Clock: clocks (FMI 3.0 scheduled execution) are not supported"),
 ])
-def test_arrays_binaries_and_clocks_are_refused_clearly(fmu_dir, extra, vr, what):
-    fmu = fmu_builder.typed3(fmu_dir, extra, (vr,), identifier=f"Typed3_{vr}")
+def test_arrays_binaries_and_clocks_are_refused_clearly(third_party_dir, extra, vr, what):
+    fmu = fmu_builder.typed3(third_party_dir, extra, (vr,), identifier=f"Typed3_{vr}")
     system = System({"c": Instance("c", fmu)}, [], step=H, stop=STOP)
     with pytest.raises(ConfigError, match=re.escape(f"instances.c: {what}")):
         Simulation(system)
