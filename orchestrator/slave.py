@@ -34,7 +34,7 @@ from fmpy.fmi2 import (
 from .errors import FmiCallError, FmuLoadError, VariableError
 from .safezip import check_model_description, extract_fmu
 from .typed_ports import FMI2_TYPES, make_groups
-from .vartypes import StringCodes, value_refusal
+from .vartypes import KINDS, StringCodes, value_refusal
 
 _WARNING, _FATAL = 1, 4
 #: Messages per instance kept for error reports.
@@ -179,7 +179,10 @@ class FmuModel:
 
 
 class SlaveAdapter:
-    """One instance of an FMU, stepped by the master."""
+    """One instance of an FMI 2.0 FMU, stepped by the master."""
+
+    #: FMI function prefix, the C types of the FMI types, and the type exchanged without conversion.
+    FMI, TYPES, DIRECT = "fmi2", FMI2_TYPES, "Real"
 
     def __init__(self, model: FmuModel, name: str) -> None:
         self.model = model
@@ -231,17 +234,17 @@ class SlaveAdapter:
         self._checked("fmi2EnterInitializationMode", self._fmu.enterInitializationMode)
 
     def exit_initialization(self) -> None:
-        """fmi2ExitInitializationMode."""
-        self._checked("fmi2ExitInitializationMode", self._fmu.exitInitializationMode)
+        """fmi2ExitInitializationMode (fmi3... for FMI 3.0)."""
+        self._checked(f"{self.FMI}ExitInitializationMode", self._fmu.exitInitializationMode)
 
     def terminate(self) -> None:
         """fmi2Terminate (skipped for an instance that returned fmi2Fatal)."""
         if not self._dead:
-            self._checked("fmi2Terminate", self._fmu.terminate)
+            self._checked(f"{self.FMI}Terminate", self._fmu.terminate)
 
     def reset(self) -> None:
         """fmi2Reset: back to the state after instantiation."""
-        self._checked("fmi2Reset", self._fmu.reset)
+        self._checked(f"{self.FMI}Reset", self._fmu.reset)
 
     def free(self) -> None:
         """fmi2FreeInstance (idempotent)."""
@@ -251,11 +254,15 @@ class SlaveAdapter:
         forget_log(self._log_key)
 
     # -- values --------------------------------------------------------------------------
+    def _check_port(self, name: str) -> None:
+        """Raise :class:`VariableError` for a variable this adapter cannot exchange (FMI 3.0 arrays...)."""
+
     def set_values(self, values: dict[str, float | int | bool | str]) -> None:
         """Set variables by name (any type), batched per type; a value of the wrong type is refused
         (:class:`VariableError`) before the FMU sees it."""
         groups: dict[str, tuple[list[int], list]] = {}
         for name, value in values.items():
+            self._check_port(name)
             var = self.model.variable(name)
             why = value_refusal(var.type, value)
             if why is not None:
@@ -264,35 +271,31 @@ class SlaveAdapter:
             refs.append(var.vr)
             vals.append(value)
         for typ, (refs, vals) in groups.items():
-            self._set_typed(typ, refs, vals)
-
-    def _set_typed(self, typ: str, refs: list[int], vals: list) -> None:
-        suffix = FMI2_TYPES[typ][1]
-        setter = getattr(self._fmu, f"set{suffix}")
-        if typ == "String":
-            vals = [str(v) for v in vals]  # fmpy encodes
-        elif typ == "Real":
-            vals = [float(v) for v in vals]
-        self._checked(f"fmi2Set{suffix}", setter, refs, vals)
+            suffix = self.TYPES[typ][1]
+            if KINDS[typ] == "string":
+                vals = [str(v) for v in vals]  # fmpy encodes
+            elif KINDS[typ] == "float":
+                vals = [float(v) for v in vals]
+            self._checked(f"{self.FMI}Set{suffix}", getattr(self._fmu, f"set{suffix}"), refs, vals)
 
     def get_values(self, names: Sequence[str]) -> list[float | int | bool | str]:
         """Get variables by name (any type) with the matching get function (checked layer)."""
         out: list = [None] * len(names)
         by_type: dict[str, list[int]] = {}
         for k, n in enumerate(names):
+            self._check_port(n)
             by_type.setdefault(self.model.variable(n).type, []).append(k)
         for typ, ks in by_type.items():
-            suffix = FMI2_TYPES[typ][1]
+            suffix = self.TYPES[typ][1]
             refs = [self.model.variable(names[k]).vr for k in ks]
-            values = self._checked(f"fmi2Get{suffix}", getattr(self._fmu, f"get{suffix}"), refs)
+            values = self._checked(f"{self.FMI}Get{suffix}", getattr(self._fmu, f"get{suffix}"), refs)
             for k, v in zip(ks, values):
-                out[k] = bool(v) if typ == "Boolean" else v
+                out[k] = bool(v) if typ == "Boolean" else (v.decode("utf-8") if isinstance(v, bytes) else v)
         return out
 
     def get_reals(self, names: Sequence[str]) -> list[float]:
-        """Get Real variables by name (checked layer)."""
-        refs = [self.model.variable(n).vr for n in names]
-        return list(self._checked("fmi2GetReal", self._fmu.getReal, refs))
+        """Get Real (Float64) variables by name (checked layer)."""
+        return [float(v) for v in self.get_values(names)]
 
     # -- hot path ---------------------------------------------------------------------------
     def bind(self, inputs: Sequence[str], outputs: Sequence[str], out_buffer: np.ndarray,
@@ -300,17 +303,19 @@ class SlaveAdapter:
         """Precompute value references; outputs are written straight into ``out_buffer``.
 
         ``inputs`` and ``outputs`` must be sorted by :func:`~orchestrator.typed_ports.port_order`
-        (Real first). Real ports are exchanged straight from and into the float64 buffers; the
+        (Real/Float64 first). Those are exchanged straight from and into the float64 buffers; the
         others through one :class:`~orchestrator.typed_ports.TypedGroup` per type. Returns this
         instance's input buffer, which the master fills before each step.
         """
         if out_buffer.dtype != np.float64 or not out_buffer.flags.c_contiguous or len(out_buffer) != len(outputs):
             raise ValueError("output buffer must be a contiguous float64 array of the output count")
+        for n in (*inputs, *outputs):
+            self._check_port(n)
         codes = codes if codes is not None else StringCodes()
         in_vars = [self.model.variable(n) for n in inputs]
         out_vars = [self.model.variable(n) for n in outputs]
-        n_in, self._in_groups = make_groups(self.name, in_vars, 0, FMI2_TYPES, codes)
-        n_out, self._out_groups = make_groups(self.name, out_vars, 0, FMI2_TYPES, codes)
+        n_in, self._in_groups = make_groups(self.name, in_vars, 0, self.TYPES, codes)
+        n_out, self._out_groups = make_groups(self.name, out_vars, 0, self.TYPES, codes)
         self._in_refs = (ctypes.c_uint * n_in)(*[v.vr for v in in_vars[:n_in]])
         self._out_refs = (ctypes.c_uint * n_out)(*[v.vr for v in out_vars[:n_out]])
         self._in_buf = np.zeros(len(inputs))
@@ -318,14 +323,15 @@ class SlaveAdapter:
         self._in_ptr = self._in_buf.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
         self._out_ptr = out_buffer.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
         self._n_in, self._n_out = n_in, n_out
-        self._set_real = self._raw["fmi2SetReal"]
-        self._get_real = self._raw["fmi2GetReal"]
-        self._do_step = self._raw["fmi2DoStep"]
+        direct = self.TYPES[self.DIRECT][1]
+        self._set_real = self._raw[f"{self.FMI}Set{direct}"]
+        self._get_real = self._raw[f"{self.FMI}Get{direct}"]
+        self._do_step = self._raw[f"{self.FMI}DoStep"]
         for group in self._in_groups:
-            group.call = self._raw[f"fmi2Set{FMI2_TYPES[group.type][1]}"]
+            group.call = self._raw[f"{self.FMI}Set{self.TYPES[group.type][1]}"]
         for group in self._out_groups:
-            group.call = self._raw[f"fmi2Get{FMI2_TYPES[group.type][1]}"]
-        # a Real-only instance keeps the plain methods; others get the typed ones
+            group.call = self._raw[f"{self.FMI}Get{self.TYPES[group.type][1]}"]
+        # a Real-only FMI 2.0 instance keeps the plain methods; others get the typed ones
         for attr in ("set_inputs", "get_outputs"):
             self.__dict__.pop(attr, None)
         if self._in_groups:

@@ -39,23 +39,23 @@ def peak_names(sim: Simulation) -> list[str]:
 def summarize(sim: Simulation, result: RunResult, scenario: Scenario,
               ranges: RangeObserver | None = None) -> dict[str, Any]:
     """summary.json content: the run facts of any system (:func:`orchestrator.summary.run_facts`),
-    plus the bogie assessment numbers (kN, mm) for the units the system has."""
+    plus the bogie assessment numbers (kN, mm) for a system with bogie units (WheelRail, BogieFrame,
+    DriveUnit instances); a system of other FMUs gets the run facts only."""
     peaks = result.peaks
     ws = wheelsets(sim)
     frames = instances_of(sim, "BogieFrame")
     drives = instances_of(sim, "DriveUnit")
     summary: dict[str, Any] = {"scenario": scenario.system.name, **run_facts(result, ranges)}
-    if ws:
-        summary["max_abs_track_shift_force_kN"] = [peaks.get(f"{w}.H", 0.0) / 1e3 for w in ws]
-        summary["axles"] = ws
-        summary["max_abs_wheelset_lateral_mm"] = [peaks.get(f"{w}.y", 0.0) * 1e3 for w in ws]
-    if frames:
-        summary["max_abs_frame_lateral_mm"] = max(peaks.get(f"{f}.y", 0.0) for f in frames) * 1e3
-        summary["max_abs_frame_yaw_mrad"] = max(peaks.get(f"{f}.psi", 0.0) for f in frames) * 1e3
-    if drives:
-        summary["max_abs_drive_relative_mm"] = max(peaks.get(f"{d}.y_rel", 0.0) for d in drives) * 1e3
-    if ws or scenario.speed_ms is not None:
-        summary["speed_kmh"] = None if scenario.speed_ms is None else scenario.speed_ms * 3.6
+    if ws or frames or drives:  # a bogie system: its metrics, 0 for a unit kind it lacks (as before)
+        summary.update({
+            "max_abs_track_shift_force_kN": [peaks.get(f"{w}.H", 0.0) / 1e3 for w in ws],
+            "axles": ws,
+            "max_abs_wheelset_lateral_mm": [peaks.get(f"{w}.y", 0.0) * 1e3 for w in ws],
+            "max_abs_frame_lateral_mm": max((peaks.get(f"{f}.y", 0.0) for f in frames), default=0.0) * 1e3,
+            "max_abs_frame_yaw_mrad": max((peaks.get(f"{f}.psi", 0.0) for f in frames), default=0.0) * 1e3,
+            "max_abs_drive_relative_mm": max((peaks.get(f"{d}.y_rel", 0.0) for d in drives), default=0.0) * 1e3,
+            "speed_kmh": None if scenario.speed_ms is None else scenario.speed_ms * 3.6,
+        })
     summary["stop_time_s"] = scenario.system.stop
     if scenario.notes:
         summary["notes"] = list(scenario.notes)

@@ -40,10 +40,11 @@ class MockModel:
         return [v.name for v in sorted(self.variables.values(), key=lambda v: v.vr) if v.causality == causality]
 
 
-def ports(inputs: dict[str, str] = {}, outputs: dict[str, str] = {}, parameters: dict[str, str] = {}) -> MockModel:
+def ports(inputs: dict[str, str] | None = None, outputs: dict[str, str] | None = None,
+          parameters: dict[str, str] | None = None) -> MockModel:
     """A model with the given {name: FMI type} ports."""
     variables, vr = [], 0
-    for causality, group in (("input", inputs), ("output", outputs), ("parameter", parameters)):
+    for causality, group in (("input", inputs or {}), ("output", outputs or {}), ("parameter", parameters or {})):
         for name, typ in group.items():
             variables.append(Variable(name, vr, typ, causality, "discrete", None, None, None))
             vr += 1
@@ -73,12 +74,24 @@ class MockSlave:
                 raise FmiCallError(self.name, function, status, self.time, self.log)
 
     # life cycle
-    def instantiate(self) -> None: self._call("fmi2Instantiate")
-    def setup(self, start: float, stop: float | None = None) -> None: self.time = start; self._call("fmi2SetupExperiment")
-    def enter_initialization(self) -> None: self._call("fmi2EnterInitializationMode")
-    def exit_initialization(self) -> None: self._call("fmi2ExitInitializationMode")
-    def terminate(self) -> None: self._call("fmi2Terminate")
-    def free(self) -> None: self.calls.append("fmi2FreeInstance")
+    def instantiate(self) -> None:
+        self._call("fmi2Instantiate")
+
+    def setup(self, start: float, stop: float | None = None) -> None:
+        self.time = start
+        self._call("fmi2SetupExperiment")
+
+    def enter_initialization(self) -> None:
+        self._call("fmi2EnterInitializationMode")
+
+    def exit_initialization(self) -> None:
+        self._call("fmi2ExitInitializationMode")
+
+    def terminate(self) -> None:
+        self._call("fmi2Terminate")
+
+    def free(self) -> None:
+        self.calls.append("fmi2FreeInstance")
 
     def reset(self) -> None:
         self._call("fmi2Reset")
