@@ -91,7 +91,7 @@ class RunResult:
     end_time: float
     status: str = "ok"
     error: dict | None = None
-    peaks: dict[str, float] = field(default_factory=dict)
+    peaks: dict[str, float] = field(default_factory=dict)  # filled by the caller from its PeakObserver
     retried_steps: int = 0  # (sub)steps retried after an fmi2Discard, see orchestrator.retry
 
 
