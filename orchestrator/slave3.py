@@ -27,6 +27,16 @@ def check_scalar(model: FmuModel, instance: str, name: str) -> None:
         raise VariableError(instance, name, var.type, f"{var.type} variables are not supported by this master")
 
 
+class TerminationRequested(FmiCallError):
+    """fmi3DoStep returned fmi3OK but set terminateSimulation: the run ends there (status 'failed')."""
+
+    def __init__(self, instance: str, t: float, log: list[str]) -> None:
+        super().__init__(instance, "fmi3DoStep", 0, t, log)
+
+    def __str__(self) -> str:
+        return f"{self.instance}: fmi3DoStep from t = {self.time:.6g} s asked to terminate the simulation"
+
+
 class Slave3Adapter(SlaveAdapter):
     """One instance of an FMI 3.0 co-simulation FMU, stepped by the master."""
 
@@ -108,8 +118,7 @@ class Slave3Adapter(SlaveAdapter):
         if status > _WARNING:
             raise self._fail("fmi3DoStep", status)
         if self._flags[1].value:
-            self.log.append(f"fmi3DoStep from t = {t:.9g} s asked to terminate the simulation")
-            raise FmiCallError(self.name, "fmi3DoStep", 3, t, self.log)
+            raise TerminationRequested(self.name, t, self.log)
 
     # -- FMU state ------------------------------------------------------------------------------
     def save_state(self):

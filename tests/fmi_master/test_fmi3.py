@@ -122,3 +122,12 @@ def test_arrays_binaries_and_clocks_are_refused_clearly(third_party_dir, extra, 
     system = System({"c": Instance("c", fmu)}, [], step=H, stop=STOP)
     with pytest.raises(ConfigError, match=re.escape(f"instances.c: {what}")):
         Simulation(system)
+
+
+def test_an_fmu_asking_to_terminate_ends_the_run_there(typed3_fmu):
+    system = System({"c": Instance("c", typed3_fmu, {"terminate_at": 3})}, [], step=H, stop=STOP)
+    rec = MemoryRecorder()
+    with Simulation(system) as sim, pytest.raises(SimulationFailed) as info:
+        sim.run([rec])
+    assert str(info.value) == "c: fmi3DoStep from t = 0.25 s asked to terminate the simulation"
+    assert info.value.result.steps_done == 2 and len(rec.time) == 3
