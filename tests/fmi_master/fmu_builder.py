@@ -87,7 +87,8 @@ def typed3_description(extra: str = "", extra_outputs: tuple[int, ...] = ()) -> 
                  '<Float64 name="k" valueReference="100" causality="parameter" variability="fixed" start="1"/>',
                  '<String name="label" valueReference="101" causality="parameter" variability="fixed">'
                  '<Start value="A"/></String>',
-                 '<Int32 name="terminate_at" valueReference="102" causality="parameter" variability="fixed" start="0"/>']
+                 '<Int32 name="terminate_at" valueReference="102" causality="parameter" variability="fixed" '
+                 'start="0"/>']
     outputs = []
     for j, t in enumerate(FMI3_TYPES):
         variables.append(_fmi3_variable(t, f"u_{t}", 2 * j + 1, "input", starts.get(t, "0")))
