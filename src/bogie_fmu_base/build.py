@@ -9,9 +9,10 @@ harmlessly; FMUs from different versions, or a host that has its own
 
 On Linux the FMU's binary is the status shim (:mod:`bogie_fmu_base.status_shim`)
 in front of pythonfmu's library: refused calls return fmi2Error, not fmi2Fatal,
-and the FMU also runs in hosts without Python (the shim loads libpython and
-starts the building interpreter if none runs). Building needs a C compiler and
-the Python headers.
+and the FMU runs in any host with any CPython >= 3.10 that has a shared
+libpython and the FMU's ``resources/requirements.txt`` (the shim's loader picks
+the interpreter at instantiation). Building needs a C compiler, no Python
+headers. The FMUs carry no path of the building machine.
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from .status_shim import SOURCE, add_status_shim
+from .status_shim import SOURCES, add_status_shim
 
 #: FMU model identifier -> (source package, slave script)
 FMUS: dict[str, tuple[str, str]] = {
@@ -40,7 +41,8 @@ FMUS: dict[str, tuple[str, str]] = {
 _VENDORED = ("bogie_core", "bogie_fmu_base")
 
 #: Build-time files of bogie_fmu_base that do not go into the FMUs.
-_NOT_VENDORED = ("__pycache__", "build.py", "portdoc.py", "status_shim.*")
+_NOT_VENDORED = ("__pycache__", "build.py", "portdoc.py", "status_shim.*", "python_loader.*", "probe.py",
+                 "check.py")
 
 #: Capabilities declared in the CoSimulation element.
 OPTIONS = {
@@ -91,7 +93,7 @@ def source_hash(model: str) -> str:
     """Hash (10 hex digits) of everything that goes into the FMU ``model``."""
     pkg, _ = FMUS[model]
     digest = hashlib.sha256()
-    for path in [*(p for v in (pkg, *_VENDORED) for p in _sources(package_dir(v))), SOURCE]:
+    for path in [*(p for v in (pkg, *_VENDORED) for p in _sources(package_dir(v))), *SOURCES]:
         digest.update(path.name.encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()[:10]
@@ -128,7 +130,7 @@ def build_slave_source(name: str, source: str, out_dir: Path) -> Path:
     For FMUs outside the three of :data:`FMUS`, e.g. the fault-injection FMUs of the tests.
     """
     digest = hashlib.sha256(source.encode())
-    for path in [*(p for v in _VENDORED for p in _sources(package_dir(v))), SOURCE]:
+    for path in [*(p for v in _VENDORED for p in _sources(package_dir(v))), *SOURCES]:
         digest.update(path.read_bytes())
     return _build(name, source, name.lower(), digest.hexdigest()[:10], out_dir, None)
 

@@ -21,28 +21,11 @@
  *
  * No state machine lives here: the Python slave enforces the FMI rules.
  *
- * It also lets the FMU run in a process without Python (built with
- * BOGIE_PYTHON_EXECUTABLE and BOGIE_LIBPYTHON, linked against libpython). Its
- * constructor runs when the host loads the FMU, before any fmi2 call:
- *
- *   1. it makes libpython's symbols global: hosts dlopen() FMUs with
- *      RTLD_LOCAL, which hides libpython from pythonfmu's library and from the
- *      extension modules (math, numpy, scipy) the interpreter loads later;
- *   2. if no interpreter runs yet (a C host), it starts one whose program name
- *      is the building interpreter (e.g. a venv's bin/python): Python then finds
- *      its standard library and, through the venv's pyvenv.cfg, numpy and scipy,
- *      exactly as that python would. PYTHONHOME/PYTHONPATH still apply. Signal
- *      handlers are left to the host; nobody finalises the interpreter (FMI does
- *      not ask for it, and finalising with numpy loaded is unsafe).
- *
- * In a Python host (fmpy, libcosimpy) the interpreter runs already and only
- * step 1 happens, which is then a no-op.
+ * It also chooses and, if needed, starts the Python the FMU runs in (see
+ * python_loader.h): nothing here links libpython or includes Python.h, so
+ * the binary works with every CPython >= 3.10 that has a shared libpython.
  */
 #define _GNU_SOURCE
-#ifdef BOGIE_PYTHON_EXECUTABLE
-#define PY_SSIZE_T_CLEAN
-#include <Python.h>
-#endif
 #include <dlfcn.h>
 #include <pthread.h>
 #include <stdarg.h>
@@ -51,6 +34,7 @@
 #include <string.h>
 
 #include "fmi2Functions.h"
+#include "python_loader.h"
 
 #define INNER_LIBRARY "libpythonfmu-export.so"
 #define MESSAGE_MAX 4096
@@ -102,28 +86,6 @@ typedef struct {
     int dead;                     /* the inner library returned fmi2Fatal */
 } Shim;
 
-#ifdef BOGIE_PYTHON_EXECUTABLE
-__attribute__((constructor)) static void bogie_fmu_start_python(void)
-{
-    if (!dlopen(BOGIE_LIBPYTHON, RTLD_NOW | RTLD_GLOBAL | RTLD_NOLOAD)) {
-        fprintf(stderr, "bogie FMU: cannot make %s global: %s\n", BOGIE_LIBPYTHON, dlerror());
-        return;
-    }
-    if (Py_IsInitialized()) return;
-    PyConfig config;
-    PyConfig_InitPythonConfig(&config);
-    config.install_signal_handlers = 0;
-    PyStatus status = PyConfig_SetBytesString(&config, &config.program_name, BOGIE_PYTHON_EXECUTABLE);
-    if (!PyStatus_Exception(status)) status = Py_InitializeFromConfig(&config);
-    PyConfig_Clear(&config);
-    if (PyStatus_Exception(status)) {
-        fprintf(stderr, "bogie FMU: starting Python (%s) failed: %s\n", BOGIE_PYTHON_EXECUTABLE,
-                status.err_msg ? status.err_msg : "unknown error");
-        return;
-    }
-    PyEval_SaveThread(); /* release the GIL: pythonfmu takes it per call with PyGILState_Ensure */
-}
-#endif
 
 static Inner inner;
 static int inner_ok;
@@ -251,6 +213,12 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                               fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
                               fmi2Boolean visible, fmi2Boolean loggingOn) {
     if (!functions || !functions->logger) return NULL;
+    char python_error[MESSAGE_MAX];
+    if (!bogie_python_ready(python_error, sizeof python_error)) {
+        functions->logger(functions->componentEnvironment, instanceName, fmi2Error, "logStatusError", "%s",
+                          python_error);
+        return NULL;
+    }
     pthread_once(&inner_once, load_inner);
     if (!inner_ok) {
         functions->logger(functions->componentEnvironment, instanceName, fmi2Fatal, "logStatusFatal", "%s",

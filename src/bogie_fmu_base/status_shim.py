@@ -1,13 +1,20 @@
-"""Put the FMI status shim (``status_shim.c``) in front of pythonfmu's binary in a built FMU.
+"""Put the FMI status shim and Python loader in front of pythonfmu's binary in a built FMU.
 
 pythonfmu 0.7 reports every Python exception as fmi2Fatal and may crash on the
 next call into that instance (see docs/reliability.md). The bogie slaves instead
-log the reason with status fmi2Error/fmi2Discard and return normally; the shim,
-compiled here with the system C compiler against fmpy's FMI 2.0 headers, becomes
-``binaries/linux64/<model>.so``, loads the original pythonfmu library renamed to
-``libpythonfmu-export.so`` next to it, and returns the logged status. The
-resource file ``status_shim.txt`` tells the slave on which platforms the shim
-is present (elsewhere it keeps pythonfmu's behaviour: exceptions raise).
+log the reason with status fmi2Error/fmi2Discard and return normally; the shim
+(``status_shim.c``) returns the logged status. Its loader (``python_loader.c``)
+chooses the Python the FMU runs in when it is instantiated and loads that
+interpreter's libpython itself (docs/interop.md), so the binary depends on no
+particular Python. Both are compiled here with the system C compiler against
+fmpy's FMI 2.0 headers (no Python headers, no libpython) into
+``binaries/linux64/<model>.so``, which loads the original pythonfmu library
+renamed to ``libpythonfmu-export.so`` next to it. The FMU also gets
+``resources/requirements.txt`` (what its Python must import) and the loader's
+probe ``resources/bogie_fmu_probe.py`` (:mod:`bogie_fmu_base.probe`).
+pythonfmu's win64 DLL has neither shim nor loader and is untested, so it is
+removed: the FMUs claim linux64 only. The resource file ``status_shim.txt``
+tells the slave on which platforms the shim is present.
 """
 
 from __future__ import annotations
@@ -15,13 +22,19 @@ from __future__ import annotations
 import os
 import shutil
 import subprocess
-import sys
-import sysconfig
 import tempfile
 import zipfile
 from pathlib import Path
 
 SOURCE = Path(__file__).with_name("status_shim.c")
+#: Every file of the loader that goes into the binary or the FMU's resources.
+SOURCES = (SOURCE, SOURCE.with_name("python_loader.c"), SOURCE.with_name("python_loader.h"),
+           SOURCE.with_name("probe.py"))
+#: Name of the loader's probe in the FMU's resources.
+PROBE = "bogie_fmu_probe.py"
+#: What the FMU's Python must import (pip requirement lines with lower bounds): numpy for the arrays,
+#: scipy for the matrix exponential and the track spline of bogie_core (see fmus/README.md).
+REQUIREMENTS = ("numpy>=1.26", "scipy>=1.11")
 #: Name of the original pythonfmu library inside binaries/linux64/.
 INNER_LIBRARY = "libpythonfmu-export.so"
 #: Resource file listing the platforms whose binary is the shim.
@@ -45,25 +58,14 @@ def fmi_headers() -> Path:
     return Path(fmpy.__file__).parent / "c-code"
 
 
-def python_flags() -> list[str]:
-    """Compiler flags that let the shim load libpython and start this interpreter in a C host."""
-    if not sysconfig.get_config_var("Py_ENABLE_SHARED"):
-        raise ShimError("this Python has no shared libpython, which FMUs for hosts without Python need; "
-                        "use a Python built with --enable-shared")
-    libdir = sysconfig.get_config_var("LIBDIR")
-    return [f"-I{sysconfig.get_paths()['include']}", f'-DBOGIE_PYTHON_EXECUTABLE="{sys.executable}"',
-            f'-DBOGIE_LIBPYTHON="{sysconfig.get_config_var("INSTSONAME")}"', f"-L{libdir}",
-            f"-Wl,--no-as-needed,-lpython{sysconfig.get_config_var('LDVERSION')}",
-            f"-Wl,--enable-new-dtags,-rpath,{libdir}"]
-
-
 def compile_shim(out: Path) -> Path:
-    """Compile ``status_shim.c`` to the shared library ``out``."""
+    """Compile ``status_shim.c`` and ``python_loader.c`` to the shared library ``out``."""
     cc = compiler()
     if cc is None:
         raise ShimError("building the FMUs needs a C compiler for the status shim (set CC)")
-    cmd = [*cc.split(), "-std=gnu11", "-O2", "-fPIC", "-shared", "-Wall", f"-I{fmi_headers()}",
-           "-o", str(out), str(SOURCE), *python_flags(), "-ldl", "-pthread"]
+    cmd = [*cc.split(), "-std=gnu11", "-O2", "-fPIC", "-shared", "-Wall", "-Wno-format-truncation",
+           f"-I{fmi_headers()}", "-o", str(out), str(SOURCE), str(SOURCE.with_name("python_loader.c")),
+           "-ldl", "-pthread"]
     try:
         done = subprocess.run(cmd, capture_output=True, text=True)
     except OSError as e:
@@ -74,7 +76,7 @@ def compile_shim(out: Path) -> Path:
 
 
 def add_status_shim(fmu: Path, shim: Path | None = None) -> Path:
-    """Rewrite ``fmu`` in place with the shim as its linux64 binary; returns ``fmu``."""
+    """Rewrite ``fmu`` in place with the shim as its linux64 binary and no other platform; returns ``fmu``."""
     fmu = Path(fmu)
     with tempfile.TemporaryDirectory(prefix="bogie_shim_") as tmp:
         tmp_dir = Path(tmp)
@@ -88,6 +90,8 @@ def add_status_shim(fmu: Path, shim: Path | None = None) -> Path:
             new = fmu.with_name(f".{fmu.name}.shim")
             with zipfile.ZipFile(new, "w", zipfile.ZIP_DEFLATED) as out:
                 for info in infos:
+                    if info.filename.startswith("binaries/") and not info.filename.startswith(f"binaries/{PLATFORM}/"):
+                        continue  # pythonfmu's other binaries have no shim and no loader
                     data = zf.read(info)
                     if info.filename == binary[0]:
                         out.writestr(f"binaries/{PLATFORM}/{INNER_LIBRARY}", data)
@@ -95,6 +99,8 @@ def add_status_shim(fmu: Path, shim: Path | None = None) -> Path:
                     else:
                         out.writestr(info, data)
                 out.writestr(f"resources/{MARKER}", f"{PLATFORM}\n")
+                out.writestr("resources/requirements.txt", "".join(f"{r}\n" for r in REQUIREMENTS))
+                out.write(SOURCE.with_name("probe.py"), f"resources/{PROBE}")
         try:
             os.replace(new, fmu)
         finally:

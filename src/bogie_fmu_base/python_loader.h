@@ -1,0 +1,12 @@
+/* Choose, load and start the Python an FMU runs in; see python_loader.c. */
+#ifndef BOGIE_PYTHON_LOADER_H
+#define BOGIE_PYTHON_LOADER_H
+
+#include <stddef.h>
+
+/* 1 if an interpreter that can run this FMU is running in the process (found or
+ * started now); else 0 with one line in ``error`` naming every candidate, why it
+ * failed and the fix. Only the first call does the work; later calls return its result. */
+int bogie_python_ready(char *error, size_t size);
+
+#endif
