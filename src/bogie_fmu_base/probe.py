@@ -70,6 +70,9 @@ def unmet(path: str) -> list:
             problems.append("%s (%s)" % (spec, "not installed" if isinstance(e, ImportError) and
                                          getattr(e, "name", None) == name else "%s: %s" % (type(e).__name__, e)))
             continue
+        if getattr(module, "__file__", None) is None:  # an empty folder of that name: a namespace package
+            problems.append("%s (not installed)" % spec)
+            continue
         have = str(getattr(module, "__version__", ""))
         if low and _numbers(have) < _numbers(low):
             problems.append("%s (found %s)" % (spec, have or "no version"))

@@ -449,7 +449,12 @@ static void choose(void) {
     }
     if (result_ok) return;
     char fix[TEXT_MAX];
-    if (fix_python[0])
+    if (running >= 0 && fix_python[0])
+        snprintf(fix, sizeof fix, "%s -m pip install %s", fix_python, fix_specs);
+    else if (running >= 0)
+        snprintf(fix, sizeof fix, "run the host with a CPython >= %d.%d that has %s (the FMU runs in the host's "
+                 "Python when one runs)", MIN_MAJOR, MIN_MINOR, requirement_specs());
+    else if (fix_python[0])
         snprintf(fix, sizeof fix, "%s -m pip install %s (or set BOGIE_FMU_PYTHON to a Python that has them)",
                  fix_python, fix_specs);
     else

@@ -99,6 +99,20 @@ static __thread Shim *current;
         return;                                                                      \
     }
 
+/* pythonfmu 0.7 keeps its interpreter state in a namespace-scope std::shared_ptr and resets it
+ * again from its ELF destructor. At exit() the C++ static destructors (__cxa_atexit) run before the
+ * ELF destructors (_dl_fini), so the reset touches the freed control block and corrupts the heap
+ * (glibc then aborts in a later free, e.g. libgfortran's close_units). Resetting it first, from a
+ * handler registered after the library's statics (atexit is last-in first-out), empties the pointer,
+ * and the two later destructions are no-ops. Also run on our unload. */
+static void (*inner_finalize)(void);
+
+static void finalize_inner_early(void) {
+    void (*f)(void) = inner_finalize;
+    inner_finalize = NULL;
+    if (f) f();
+}
+
 static void load_inner(void) {
     Dl_info info;
     char path[MESSAGE_MAX / 2];
@@ -146,10 +160,13 @@ static void load_inner(void) {
     LOAD(GetIntegerStatus, fmi2GetIntegerStatus)
     LOAD(GetBooleanStatus, fmi2GetBooleanStatus)
     LOAD(GetStringStatus, fmi2GetStringStatus)
+    inner_finalize = (void (*)(void))dlsym(inner.handle, "finalizePythonInterpreter");
+    if (inner_finalize) atexit(finalize_inner_early);
     inner_ok = 1;
 }
 
 __attribute__((destructor)) static void unload_inner(void) {
+    finalize_inner_early();
     if (inner.handle) dlclose(inner.handle);
 }
 
@@ -215,8 +232,15 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     if (!functions || !functions->logger) return NULL;
     char python_error[MESSAGE_MAX];
     if (!bogie_python_ready(python_error, sizeof python_error)) {
-        functions->logger(functions->componentEnvironment, instanceName, fmi2Error, "logStatusError", "%s",
-                          python_error);
+        /* the line itself as the format (% doubled): also readable by hosts that do not format messages */
+        char format[2 * MESSAGE_MAX];
+        size_t k = 0;
+        for (const char *c = python_error; *c && k + 2 < sizeof format; ++c) {
+            if (*c == '%') format[k++] = '%';
+            format[k++] = *c;
+        }
+        format[k] = '\0';
+        functions->logger(functions->componentEnvironment, instanceName, fmi2Error, "logStatusError", format);
         return NULL;
     }
     pthread_once(&inner_once, load_inner);

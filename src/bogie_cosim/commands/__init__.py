@@ -7,6 +7,7 @@ from . import (
     drive_frequency,
     drive_study,
     export_ssp,
+    fmu_check,
     fmu_docs,
     linear_study,
     loco,
@@ -20,4 +21,5 @@ from . import (
 )
 
 COMMANDS = [build, run, stability, rootlocus, linear_study, convergence, track, study, drive_frequency, absorber,
-            drive_study, loco, sweep, reproduce, export_ssp, fmu_docs]
+            drive_study, loco, sweep, reproduce, export_ssp, fmu_docs,
+            fmu_check]

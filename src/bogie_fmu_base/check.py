@@ -1,0 +1,130 @@
+"""Can a given Python run a bogie FMU? The logic of ``bogie-cosim fmu-check``.
+
+Runs the FMU's own probe (``resources/bogie_fmu_probe.py``, the one its loader
+runs) with that Python against the FMU's ``resources/requirements.txt`` and
+turns the report into one line per problem plus the one ``pip install`` line
+that fixes the missing packages. Without ``--python`` it checks the Python a
+host without Python would use: ``$BOGIE_FMU_PYTHON``, else ``python3`` on PATH.
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import shutil
+import subprocess
+import sys
+import tempfile
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .probe import MIN_VERSION
+from .status_shim import PLATFORM, PROBE
+
+#: Seconds the probe may take (it imports numpy and scipy).
+PROBE_TIMEOUT = 120.0
+
+
+@dataclass
+class CheckResult:
+    """What :func:`check_fmu` found: ``problems`` (one line each; empty: it runs) and the fix."""
+
+    python: str
+    version: str = ""
+    problems: list[str] = field(default_factory=list)
+    pip_line: str = ""
+
+    @property
+    def ok(self) -> bool:
+        return not self.problems
+
+
+def default_python() -> str | None:
+    """The Python a host without Python would try: $BOGIE_FMU_PYTHON, else python3 on PATH."""
+    return os.environ.get("BOGIE_FMU_PYTHON") or shutil.which("python3")
+
+
+def _parse(text: str) -> dict[str, list[str]]:
+    report: dict[str, list[str]] = {}
+    for line in text.splitlines():
+        key, sep, value = line.partition("=")
+        if sep and key.isidentifier():
+            report.setdefault(key, []).append(value)
+    return report
+
+
+def check_fmu(fmu: Path, python: str | None = None) -> CheckResult:
+    """Check whether ``python`` (default :func:`default_python`) can run ``fmu``."""
+    fmu = Path(fmu)
+    python = python or default_python()
+    result = CheckResult(python or "python3")
+    try:
+        zf = zipfile.ZipFile(fmu)
+    except (OSError, zipfile.BadZipFile) as e:
+        raise ValueError(f"{fmu}: not an FMU ({getattr(e, 'strerror', None) or e})") from None
+    with zf, tempfile.TemporaryDirectory(prefix="bogie_fmu_check_") as tmp:
+        names = zf.namelist()
+        if f"resources/{PROBE}" not in names or "resources/requirements.txt" not in names:
+            raise ValueError(f"{fmu}: has no resources/{PROBE} and requirements.txt (not a bogie FMU, "
+                             "or built before they existed)")
+        if not any(n.startswith(f"binaries/{PLATFORM}/") for n in names):
+            result.problems.append(f"{fmu.name} has no binaries/{PLATFORM}: it runs on Linux x86-64 only")
+        if not (sys.platform.startswith("linux") and platform.machine() in ("x86_64", "AMD64")):
+            result.problems.append(f"this machine is {sys.platform}/{platform.machine()}; "
+                                   f"{fmu.name} runs on Linux x86-64 only")
+        probe, requirements = Path(tmp) / PROBE, Path(tmp) / "requirements.txt"
+        probe.write_bytes(zf.read(f"resources/{PROBE}"))
+        requirements.write_bytes(zf.read("resources/requirements.txt"))
+        specs = [line.split("#")[0].strip() for line in requirements.read_text().splitlines()]
+        specs = [s for s in specs if s]
+        if python is None:
+            result.problems.append("no Python found: BOGIE_FMU_PYTHON is not set and there is no python3 on PATH")
+            result.pip_line = _pip("python3", specs)
+            return result
+        try:
+            done = subprocess.run([python, str(probe), str(requirements)], capture_output=True, text=True,
+                                  timeout=PROBE_TIMEOUT)
+        except OSError as e:
+            result.problems.append(f"cannot run {python}: {e.strerror}")
+            return result
+        except subprocess.TimeoutExpired:
+            result.problems.append(f"{python} did not answer within {PROBE_TIMEOUT:.0f} s")
+            return result
+    report = _parse(done.stdout)
+    result.version = (report.get("version") or [""])[0]
+    if not result.version:
+        last = (done.stderr.strip().splitlines() or ["no output"])[-1]
+        result.problems.append(f"{python} failed to run the probe: {last}")
+        return result
+    if tuple(int(x) for x in result.version.split(".")[:2]) < MIN_VERSION:
+        result.problems.append(f"{python} is Python {result.version}; the FMU needs CPython >= "
+                               f"{'.'.join(map(str, MIN_VERSION))}")
+        return result
+    if done.returncode != 0:
+        last = (done.stderr.strip().splitlines() or ["no output"])[-1]
+        result.problems.append(f"{python} failed to run the probe: {last}")
+        return result
+    if not (report.get("libpython") or [""])[0]:
+        result.problems.append(f"{python} (Python {result.version}) has no shared libpython: hosts without Python "
+                               "(C hosts) cannot load it; Python hosts that run it can")
+    missing = report.get("missing", [])
+    result.problems += [f"{python} (Python {result.version}) lacks {m}" for m in missing]
+    if missing:
+        executable = (report.get("executable") or [python])[0] or python
+        result.pip_line = _pip(executable, [m.split(" ")[0] for m in missing])
+    return result
+
+
+def _pip(python: str, specs: list[str]) -> str:
+    return f"{python} -m pip install " + " ".join(f'"{s}"' for s in specs)
+
+
+def report_lines(fmu: Path, result: CheckResult) -> list[str]:
+    """The lines ``bogie-cosim fmu-check`` prints."""
+    if result.ok:
+        return [f"{Path(fmu).name}: {result.python} (Python {result.version}) can run it"]
+    lines = [f"{Path(fmu).name}: {p}" for p in result.problems]
+    if result.pip_line:
+        lines.append(f"fix: {result.pip_line}")
+    return lines
