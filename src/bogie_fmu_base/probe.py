@@ -67,21 +67,21 @@ def unmet(path: str) -> list:
         try:
             module = importlib.import_module(name.lower().replace("-", "_"))
         except Exception as e:  # any failure to import counts, e.g. a broken build
-            problems.append("%s (%s)" % (spec, "not installed" if isinstance(e, ImportError) and
-                                         getattr(e, "name", None) == name else "%s: %s" % (type(e).__name__, e)))
+            problems.append("{} ({})".format(spec, "not installed" if isinstance(e, ImportError) and
+                                         getattr(e, "name", None) == name else f"{type(e).__name__}: {e}"))
             continue
         if getattr(module, "__file__", None) is None:  # an empty folder of that name: a namespace package
-            problems.append("%s (not installed)" % spec)
+            problems.append(f"{spec} (not installed)")
             continue
         have = str(getattr(module, "__version__", ""))
         if low and _numbers(have) < _numbers(low):
-            problems.append("%s (found %s)" % (spec, have or "no version"))
+            problems.append("{} (found {})".format(spec, have or "no version"))
     return problems
 
 
 def probe(path: str) -> str:
     """The report (``key=value`` lines) for this interpreter and the requirements file ``path``."""
-    lines = ["version=%d.%d.%d" % sys.version_info[:3], "executable=" + (sys.executable or ""),
+    lines = ["version={}.{}.{}".format(*sys.version_info[:3]), "executable=" + (sys.executable or ""),
              "libpython=" + libpython()]
     if sys.version_info[:2] >= MIN_VERSION:
         lines += ["missing=" + p for p in unmet(path)]
@@ -89,6 +89,6 @@ def probe(path: str) -> str:
 
 
 if __name__ == "__main__":
-    sys.stdout.write("version=%d.%d.%d\n" % sys.version_info[:3])
+    sys.stdout.write("version={}.{}.{}\n".format(*sys.version_info[:3]))
     sys.stdout.flush()
     sys.stdout.write(probe(sys.argv[1]).split("\n", 1)[1])

@@ -34,7 +34,7 @@ def _host_args(host, root, model, md, values, outputs, step, steps):
     args = [host, str(root / "binaries/linux64" / f"{model}.so"), str(root / "resources"), md.guid, repr(step),
             str(steps)]
     for name, value in values.items():
-        args += ["-i" if by_name[name].type == "Integer" else "-r", "%d=%r" % (by_name[name].valueReference, value)]
+        args += ["-i" if by_name[name].type == "Integer" else "-r", f"{by_name[name].valueReference}={value!r}"]
     for name in outputs:
         args += ["-o", str(by_name[name].valueReference)]
     return args
@@ -99,7 +99,7 @@ def refusals(spec, work):
 def main(spec_path):
     spec = json.loads(Path(spec_path).read_text())
     out = Path(spec["out"])
-    result = {"python": "%d.%d.%d" % sys.version_info[:3], "hidden": hidden(spec["hidden"]), "hosts": {}}
+    result = {"python": "{}.{}.{}".format(*sys.version_info[:3]), "hidden": hidden(spec["hidden"]), "hosts": {}}
     try:
         import ctypes
 
@@ -120,7 +120,7 @@ def fmpy_refusal(fmu):
     try:
         simulate_fmu(fmu, stop_time=0.01)
     except Exception as e:  # fmpy raises a bare Exception when fmi2Instantiate returns NULL
-        print("EXCEPTION %s: %s" % (type(e).__name__, e))
+        print(f"EXCEPTION {type(e).__name__}: {e}")
         return 4
     return 0
 

@@ -28,8 +28,7 @@ def main(binary, resources, guid):
     libc.free.argtypes = [ctypes.c_void_p]
 
     def log(env, instance, status, category, message):  # the message is a printf format; shown as is
-        sys.stderr.write("[%s] %s (status %d): %s\n" % (instance.decode(), category.decode(), status,
-                                                        message.decode()))
+        sys.stderr.write(f"[{instance.decode()}] {category.decode()} (status {status}): {message.decode()}\n")
 
     callbacks = Callbacks(LOGGER(log), ALLOCATE(lambda n, size: libc.calloc(n, size)),
                           FREE(lambda p: libc.free(p)), None, None)
