@@ -28,6 +28,15 @@ RECIPIENT_MINORS = ("3.12", "3.13")
 RECIPIENT_PACKAGES = ("fmpy>=0.3.20", "numpy>=1.26", "scipy>=1.11")
 
 
+#: start values per FMU for host comparisons: an initial displacement of the unit's body (and the speed)
+START_VALUES = {
+    "WheelRail": {"y0": 1e-3, "psi0": 2e-4, "v": 50.0},
+    "BogieFrame": {"y0": 1e-3, "vpsi0": 1e-3},
+    "DriveUnit": {"y0": 1e-3, "f_y": 2.5},
+    "CarBody": {"y0": 1e-3, "vpsi0": 1e-3},
+}
+
+
 class HostUnavailable(RuntimeError):
     """A host cannot be built or found here (the reason is the message)."""
 
@@ -75,6 +84,21 @@ def run_c_host(host: Path, root: Path, binary: str, md, values: dict, outputs: l
     """Run the C host (environment exactly ``env``)."""
     return subprocess.run(host_args(host, root, binary, md, values, outputs, step, steps), capture_output=True,
                           text=True, env=env, timeout=120)
+
+
+def assert_host_matches(csv_text: str, ref, outputs: list[str], steps: int) -> None:
+    """The C host's CSV equals fmpy's result ``ref`` within 1e-12 of each signal's range; the unit moved."""
+    import numpy as np
+
+    rows = np.array([[float(x) for x in line.split(",")] for line in csv_text.splitlines()[1:]])
+    assert rows.shape == (steps + 1, 1 + len(outputs)) and len(ref) == steps + 1
+    np.testing.assert_allclose(rows[:, 0], ref["time"], rtol=0, atol=1e-12)
+    moved = 0
+    for k, name in enumerate(outputs, start=1):
+        scale = np.abs(ref[name]).max()
+        np.testing.assert_allclose(rows[:, k], ref[name], rtol=0, atol=1e-12 * scale, err_msg=name)
+        moved += scale > 0
+    assert moved >= 4  # the start values excite the unit
 
 
 def pyenv_python(minor: str) -> Path | None:

@@ -16,19 +16,13 @@ from __future__ import annotations
 
 import sys
 
-import numpy as np
 import pytest
 from fmpy import read_model_description, simulate_fmu
 
-from .hosts import extract, run_c_host
+from .hosts import START_VALUES, assert_host_matches, extract, run_c_host
 
 STEP, STEPS = 0.005, 300
-#: start values per FMU: an initial displacement of the unit's body and, for the wheelset, the speed
-CASES = {
-    "WheelRail": {"y0": 1e-3, "psi0": 2e-4, "v": 50.0},
-    "BogieFrame": {"y0": 1e-3, "vpsi0": 1e-3},
-    "DriveUnit": {"y0": 1e-3, "f_y": 2.5},
-}
+CASES = START_VALUES
 CLEAN_ENV = {"PATH": "/usr/bin:/bin", "BOGIE_FMU_PYTHON": sys.executable}
 
 
@@ -44,19 +38,9 @@ def test_c_host_matches_fmpy(c_host, fmu_dir, tmp_path, model):
     root = extract(fmu, tmp_path / model)
     proc = _host_run(c_host, root, f"{model}.so", md, CASES[model], outputs)
     assert proc.returncode == 0, proc.stderr[-2000:]
-    rows = np.array([[float(x) for x in line.split(",")] for line in proc.stdout.splitlines()[1:]])
-    assert rows.shape == (STEPS + 1, 1 + len(outputs))
-
     ref = simulate_fmu(str(fmu), start_values=CASES[model], stop_time=STEPS * STEP, output_interval=STEP,
                        output=outputs)
-    assert len(ref) == STEPS + 1
-    np.testing.assert_allclose(rows[:, 0], ref["time"], rtol=0, atol=1e-12)
-    moved = 0
-    for k, name in enumerate(outputs, start=1):
-        scale = np.abs(ref[name]).max()
-        np.testing.assert_allclose(rows[:, k], ref[name], rtol=0, atol=1e-12 * scale, err_msg=name)
-        moved += scale > 0
-    assert moved >= 4  # the initial displacement excites the unit
+    assert_host_matches(proc.stdout, ref, outputs, STEPS)
 
 
 def test_pythonfmu_binary_alone_does_not_load_without_python(c_host, fmu_dir, tmp_path):

@@ -107,4 +107,4 @@ def test_fmu_check_refuses_an_old_python(fmu_dir):
     proc = _fmu_check(fmu_dir / "DriveUnit.fmu", str(old))
     assert proc.returncode == 2
     assert proc.stdout.splitlines() == [f"DriveUnit.fmu: {old} is Python 3.7.16; the FMU needs CPython >= 3.10"] \
-        or "is Python 3.7." in proc.stdout and len(proc.stdout.splitlines()) == 1
+        or ("is Python 3.7." in proc.stdout and len(proc.stdout.splitlines()) == 1)

@@ -38,12 +38,6 @@ from bogie_fmu_base.build import FMUS, package_dir
 from . import hosts
 
 STEP, STEPS = 0.005, 300
-START_VALUES = {
-    "WheelRail": {"y0": 1e-3, "psi0": 2e-4, "v": 50.0},
-    "BogieFrame": {"y0": 1e-3, "vpsi0": 1e-3},
-    "DriveUnit": {"y0": 1e-3, "f_y": 2.5},
-    "CarBody": {"y0": 1e-3, "vpsi0": 1e-3},
-}
 LIBPYTHON_DIRS = ("/usr/lib/x86_64-linux-gnu", "/usr/lib", "/usr/local/lib", "/lib/x86_64-linux-gnu", "/lib64")
 
 
@@ -98,7 +92,7 @@ def recipient(tmp_path_factory, fmu_dir, c_host, recipient_python):
     path = "/usr/bin:/bin"
     spec = {
         "fmus": str(fmus), "out": str(out), "host": str(host), "ctypes_host": str(ctypes_host), "path": path,
-        "models": list(FMUS), "start_values": START_VALUES, "step": STEP, "steps": STEPS,
+        "models": list(FMUS), "start_values": hosts.START_VALUES, "step": STEP, "steps": STEPS,
         "hidden": hidden_dirs + hidden_files, "refusal_fmu": "WheelRail",
         "refusals": {
             "c host, no Python found": {"host": "c", "env": {"PATH": str(no_python)}},
@@ -155,17 +149,8 @@ def test_recipient_c_host_matches_fmpy(recipient, model):
     out, result = recipient
     run = result["hosts"][model]
     assert run["returncode"] == 0, run["stderr"]
-    rows = np.array([[float(x) for x in line.split(",")] for line in (out / f"{model}_host.csv").read_text()
-                     .splitlines()[1:]])
     ref = np.load(out / f"{model}_fmpy.npy", allow_pickle=False)
-    assert rows.shape == (STEPS + 1, 1 + len(run["outputs"])) and len(ref) == STEPS + 1
-    np.testing.assert_allclose(rows[:, 0], ref["time"], rtol=0, atol=1e-12)
-    moved = 0
-    for k, name in enumerate(run["outputs"], start=1):
-        scale = np.abs(ref[name]).max()
-        np.testing.assert_allclose(rows[:, k], ref[name], rtol=0, atol=1e-12 * scale, err_msg=name)
-        moved += scale > 0
-    assert moved >= 4  # the start values excite the unit
+    hosts.assert_host_matches((out / f"{model}_host.csv").read_text(), ref, run["outputs"], STEPS)
 
 
 #: refusal case -> what its one line must say
