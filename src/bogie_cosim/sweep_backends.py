@@ -109,7 +109,10 @@ class DaskCluster:
     kind = "dask"
 
     def __init__(self, address: str, workers: int) -> None:
-        from distributed import Client, LocalCluster
+        try:
+            from distributed import Client, LocalCluster
+        except ImportError:  # dask is the optional extra bogie-cosim[dask]
+            raise OSError("--scheduler needs dask.distributed: pip install 'bogie-cosim[dask]'") from None
 
         logging.getLogger("distributed").setLevel(logging.ERROR)
         self.cluster = None

@@ -1,0 +1,74 @@
+"""A wheel built from the repo installs into a fresh venv and its CLI works from an empty folder.
+
+The wheel is installed with ``--no-deps``; its dependencies (numpy, scipy, fmpy, ...) come from
+the test interpreter's site-packages through a ``.pth`` line, so the test runs offline. That
+line adds a path only: the editable install of the test venv (its ``__editable__`` finder,
+started by a ``.pth`` file there) stays inactive, so every ``bogie_*`` / ``orchestrator`` module
+must come from the wheel. The test checks that it does.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import sysconfig
+import venv
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+#: Our top-level packages: each must be imported from the fresh venv.
+PACKAGES = ("bogie_cosim", "bogie_core", "bogie_fmu_base", "orchestrator", "driveunit_fmu", "wheelrail_fmu",
+            "bogieframe_fmu", "carbody_fmu")
+
+
+@pytest.fixture(scope="module")
+def wheel_venv(tmp_path_factory) -> Path:
+    """A fresh venv with the wheel of this checkout installed; returns its bin/ directory."""
+    tmp = tmp_path_factory.mktemp("wheel")
+    dist = tmp / "dist"
+    subprocess.run([sys.executable, "-m", "build", "--wheel", "--no-isolation", "--outdir", str(dist), str(ROOT)],
+                   check=True, capture_output=True, cwd=tmp)
+    (wheel,) = dist.glob("bogie_cosim-*.whl")
+    env_dir = tmp / "venv"
+    venv.EnvBuilder(with_pip=False).create(env_dir)
+    bin_dir = env_dir / "bin"
+    purelib = Path(subprocess.run([str(bin_dir / "python"), "-c", "import sysconfig; print(sysconfig.get_path("
+                                   "'purelib'))"], check=True, capture_output=True, text=True).stdout.strip())
+    (purelib / "_test_deps.pth").write_text(sysconfig.get_path("purelib") + "\n")
+    subprocess.run([sys.executable, "-m", "pip", "--python", str(bin_dir / "python"), "install", "--quiet",
+                    "--no-deps", "--no-index", str(wheel)], check=True, capture_output=True, cwd=tmp)
+    return bin_dir
+
+
+def _cli(bin_dir: Path, cwd: Path, *args: str) -> subprocess.CompletedProcess:
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
+    proc = subprocess.run([str(bin_dir / "bogie-cosim"), *args], cwd=cwd, capture_output=True, text=True, env=env)
+    assert proc.returncode == 0, f"bogie-cosim {' '.join(args)}: {proc.stderr[-2000:]}"
+    return proc
+
+
+def test_wheel_installs_and_runs_from_an_empty_folder(wheel_venv, tmp_path):
+    code = ("import importlib, json; print(json.dumps({m: importlib.import_module(m).__file__ for m in "
+            + repr(PACKAGES) + "}))")
+    files = json.loads(subprocess.run([str(wheel_venv / "python"), "-c", code], cwd=tmp_path, check=True,
+                                      capture_output=True, text=True).stdout)
+    venv_root = wheel_venv.parent.resolve()
+    for module, file in files.items():
+        assert Path(file).resolve().is_relative_to(venv_root), f"{module} imported from {file}, not from the wheel"
+
+    assert "stability" in _cli(wheel_venv, tmp_path, "--help").stdout
+    stability = json.loads(_cli(wheel_venv, tmp_path, "stability", "--case", "none", "--json").stdout)
+    assert stability, "stability --json printed no result"
+    _cli(wheel_venv, tmp_path, "build", "--out", "fmus")
+    assert sorted(p.name for p in (tmp_path / "fmus").glob("*.fmu")) == [
+        "BogieFrame.fmu", "CarBody.fmu", "DriveUnit.fmu", "WheelRail.fmu"]
+    _cli(wheel_venv, tmp_path, "run", str(ROOT / "scenarios" / "paper_bogie.toml"), "--fmu-dir", "fmus",
+         "--out", "run")
+    assert (tmp_path / "run" / "results.csv").stat().st_size > 0
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert summary
