@@ -3,18 +3,24 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
+# the demo needs the package and its run-time dependencies only; tests and lint add the extras
+DEMO_STAMP := $(VENV)/.demo-stamp
 FMUS   := fmus/DriveUnit.fmu fmus/WheelRail.fmu fmus/BogieFrame.fmu fmus/CarBody.fmu
 SOURCES := $(shell find src orchestrator -name '*.py' -o -name '*.c' -o -path '*_fmu/doc/*' 2>/dev/null)
 
 .PHONY: demo test test-slow lint bench fmus clean reproduce reproduce-quick
 
-$(STAMP): pyproject.toml
+$(DEMO_STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e .
+	touch $(DEMO_STAMP)
+
+$(STAMP): $(DEMO_STAMP)
 	$(BIN)/python -m pip install --quiet -e ".[test,dev]"
 	touch $(STAMP)
 
-$(FMUS) &: $(STAMP) $(SOURCES)
+$(FMUS) &: $(DEMO_STAMP) $(SOURCES)
 	$(BIN)/bogie-cosim build --out fmus
 
 fmus: $(FMUS)
@@ -26,11 +32,11 @@ demo: $(FMUS)
 	$(BIN)/bogie-cosim rootlocus --case all --out runs/demo
 
 ## Tests (the default, fast set; CI runs this).
-test: $(FMUS)
+test: $(STAMP) $(FMUS)
 	$(BIN)/python -m pytest -q
 
 ## Long studies, on demand.
-test-slow: $(FMUS)
+test-slow: $(STAMP) $(FMUS)
 	$(BIN)/python -m pytest -q -m slow
 
 ## The paper's analysis into one report.html (quick: minutes; full: a slow job).
@@ -43,7 +49,7 @@ reproduce: $(FMUS)
 lint: $(STAMP)
 	$(BIN)/ruff check src orchestrator tests bench
 
-bench: $(FMUS)
+bench: $(STAMP) $(FMUS)
 	@for b in bench/bench_*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done
 
 clean:
