@@ -16,11 +16,11 @@ import numpy as np
 
 from bogie_core.bogie import CONFIGURATIONS
 
-from ..commands._model import models_from_args
-from ..commands.stability import stability_record
+from ..cli._model import models_from_args
+from ..cli.stability import stability_record
 from ..io import savefig
 from ..studies.common import label_axes, plot_setup, write_csv
-from .stage import Figure, StageContext, StageOutput, Verdict, argbest, cli, finite, fmt, read_csv
+from .stage import Figure, StageContext, StageOutput, Verdict, argbest, cli, command_args, finite, fmt, read_csv
 
 XIS = {True: (0.1, 0.3, 1.0), False: (0.1, 0.2, 0.3, 0.6, 1.0)}
 #: tolerance of "f_y close to the hunting frequency", Hz (as in the time-domain studies)
@@ -45,10 +45,8 @@ def _speed(v: float | None, v_max: float) -> str:
 # -- Figs. 2 and 4 ------------------------------------------------------------------------
 def fig2(ctx: StageContext) -> StageOutput:
     """The six configurations of §1.2 and the critical speed against f_y, with Fig. 4 from the eigenvectors."""
-    from ..cli import build_parser
-
     out = ctx.out
-    args = build_parser().parse_args(["stability", "--case", "all"])
+    args = command_args(["stability", "--case", "all"])
     v_max = args.vmax_kmh
     conf: dict[int, dict[str, Any]] = {}
     for case, label, model in models_from_args(args):
@@ -256,12 +254,10 @@ def fig3_5(ctx: StageContext) -> StageOutput:
     """Root loci of the six configurations; the frequency bands of §1.2."""
     from bogie_core.linear import critical_speed
 
-    from ..cli import build_parser
-
     out = ctx.out
     cli("rootlocus", "--case", "all", "--out", out)
     rows = read_csv(out / "rootlocus.csv")
-    args = build_parser().parse_args(["rootlocus", "--case", "all", "--out", str(out)])
+    args = command_args(["rootlocus", "--case", "all", "--out", str(out)])
     vcrit = {}
     for _, label, model in models_from_args(args):
         cs = critical_speed(model, args.vmax_kmh / 3.6, v_min=args.vmin_kmh / 3.6)

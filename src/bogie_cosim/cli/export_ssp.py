@@ -8,10 +8,11 @@ from pathlib import Path
 from orchestrator.ssp import export_ssp
 
 from ..scenario import load_scenario
+from .commands import add_command
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("export-ssp", help="export a scenario as an SSP 1.0 archive (for libcosim and other tools)")
+    p = add_command(sub, "export-ssp")
     p.add_argument("scenario", type=Path, help="scenario file (TOML)")
     p.add_argument("-o", "--out", type=Path, required=True, help="archive to write (.ssp)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",

@@ -10,10 +10,11 @@ from pathlib import Path
 from ..io import atomic_write_text, savefig
 from ..studies.common import label_axes
 from ..verify import convergence_table
+from .commands import add_command
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("convergence", help="decay-rate and time-history error against the macro step")
+    p = add_command(sub, "convergence")
     p.add_argument("scenario", type=Path, nargs="?", default=Path("scenarios/paper_bogie.toml"))
     p.add_argument("--speeds-kmh", type=float, nargs="+", default=[180.0, 250.0])
     p.add_argument("--steps", type=float, nargs="+", default=[0.001, 0.002, 0.005, 0.01, 0.02])

@@ -13,10 +13,11 @@ from bogie_core.linear import critical_speed, modes
 
 from ..io import atomic_write_text, savefig
 from ._model import add_model_arguments, models_from_args
+from .commands import add_command
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("rootlocus", help="root locus over a speed range (CSV + PNG)")
+    p = add_command(sub, "rootlocus")
     add_model_arguments(p)
     p.add_argument("--vmin-kmh", type=float, default=20.0, help="lowest speed, km/h (default 20)")
     p.add_argument("--vmax-kmh", type=float, default=500.0, help="highest speed, km/h (default 500)")

@@ -7,9 +7,11 @@ from pathlib import Path
 
 from bogie_fmu_base.build import FMUS, build_fmu
 
+from .commands import add_command
+
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("build", help="build the FMUs with pythonfmu")
+    p = add_command(sub, "build")
     p.add_argument("--out", type=Path, default=Path("fmus"), help="output directory (default: fmus/)")
     p.add_argument("models", nargs="*", default=[], metavar="MODEL",
                    help=f"FMUs to build (default: all of {', '.join(FMUS)})")

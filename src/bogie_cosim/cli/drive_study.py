@@ -23,13 +23,13 @@ from ..studies.drive_sweeps import (
 )
 from ..studies.reduction import describe, reductions
 from ..studies.track_seeds import add_track_arguments, track_spec
+from .commands import add_command
 
 STUDIES = ("vcrit", "h", "cy", "step")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("drive-study", help="physical drive units A/B on the Table 1 bogie: critical speed, "
-                                           "h and c_y sweeps, co-simulation step size (CSV + PNG)")
+    p = add_command(sub, "drive-study")
     p.add_argument("study", choices=STUDIES, help="vcrit: linear critical speed against h; h / cy: co-simulated "
                                                   "max track shift force and displacements against h / c_y; "
                                                   "step: co-simulation error against the macro step")

@@ -7,10 +7,11 @@ from pathlib import Path
 
 from ..io import atomic_write_text
 from ..studies import STUDIES, StudyOptions, claims_table
+from .commands import add_command
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("study", help="run a study of the paper (Figs. 6, 7, 9, 13-15, nonlinear critical speed)")
+    p = add_command(sub, "study")
     p.add_argument("name", choices=[*STUDIES, "all"], help="which study ('all': every one)")
     p.add_argument("--out", type=Path, required=True, help="output directory")
     p.add_argument("--quick", action="store_true", help="fewer points, one track seed, shorter runs")

@@ -18,10 +18,11 @@ from bogie_fmu_base.portdoc import update_readme
 
 from ..crosscheck import CASES, files
 from ..io import atomic_write_text
+from .commands import add_command
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("fmu-docs", help="regenerate the port tables of fmus/README.md (and the cross-check files)")
+    p = add_command(sub, "fmu-docs")
     p.add_argument("--fmu-dir", type=Path, default=Path("fmus"), help="directory of the built FMUs (default fmus/)")
     p.add_argument("--readme", type=Path, default=None, help="README to update (default: FMU_DIR/README.md)")
     p.add_argument("--crosscheck", action="store_true",

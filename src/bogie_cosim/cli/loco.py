@@ -37,6 +37,7 @@ from ..studies.track_seeds import (
     leading_wheelset_at_rest,
     track_spec,
 )
+from .commands import add_command
 
 #: The paper's §5 reductions of max track shift force, flexible against non-elastic, percent.
 PAPER_REDUCTION = {"locomotive1": 45.0, "locomotive2": 34.0}
@@ -58,24 +59,24 @@ def _study(p: argparse.ArgumentParser) -> None:
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    v = sub.add_parser("loco-verify", help="locomotive co-simulation against the monolithic eigenvalues")
+    v = add_command(sub, "loco-verify")
     _common(v)
     v.add_argument("--json", action="store_true", help="print JSON")
     v.set_defaults(func=run_verify)
-    h = sub.add_parser("loco-h", help="track shift force and frame displacement against h (Figs. 21/22/24/25)")
+    h = add_command(sub, "loco-h")
     _common(h)
     _study(h)
     h.add_argument("--h", dest="hs", type=float, nargs="+", default=list(H_VALUES), help="swing-rod lengths, m")
     h.add_argument("--kc", dest="kcs", type=float, nargs="+", default=[0.0, 0.34e6],
                    help="hollow-shaft coupling stiffnesses, N/m (default 0 and 0.34e6)")
     h.set_defaults(func=run_h)
-    c = sub.add_parser("loco-cy", help="track shift force and displacements against c_y (Figs. 23/26)")
+    c = add_command(sub, "loco-cy")
     _common(c)
     _study(c)
     c.add_argument("--cy", dest="cys", type=float, nargs="+", default=list(CY_VALUES),
                    help="lateral damper values, N s/m")
     c.set_defaults(func=run_cy)
-    k = sub.add_parser("loco-critical", help="nonlinear critical speed against h (Fig. 27)")
+    k = add_command(sub, "loco-critical")
     _common(k)
     k.add_argument("--out", type=Path, required=True, help="output directory")
     k.add_argument("--h", dest="hs", type=float, nargs="+", default=list(H_VALUES), help="swing-rod lengths, m")
@@ -84,7 +85,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     k.add_argument("--tol-kmh", type=float, default=5.0)
     k.add_argument("--y0", type=float, default=5e-3, help="initial lateral displacement of wheelset 1, m")
     k.set_defaults(func=run_critical)
-    r = sub.add_parser("loco-reduction", help="cut of max track shift force at the best h against h = 0")
+    r = add_command(sub, "loco-reduction")
     _common(r, scenario=False)
     _study(r)
     r.add_argument("--scenarios", type=Path, nargs="+", default=DEFAULT_SCENARIOS)

@@ -11,10 +11,11 @@ from bogie_core import irregularity as irr
 from bogie_core.track import track_csv_text
 
 from ..io import atomic_write_text, savefig
+from .commands import add_command
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("track", help="generate a track alignment sample (MODEL.md §9): CSV, plot and PSD plot")
+    p = add_command(sub, "track")
     p.add_argument("--irregularity", required=True,
                    help=f"spectrum: {', '.join(irr.SPECTRA)} (AAR1..AAR6 = FRA1..FRA6)")
     p.add_argument("--seed", type=int, default=1, help="seed of the random phases (default 1)")

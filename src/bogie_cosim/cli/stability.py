@@ -8,10 +8,11 @@ import json
 from bogie_core.linear import critical_speed
 
 from ._model import add_model_arguments, models_from_args
+from .commands import add_command
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("stability", help="linear critical speed (eigenvalues, MODEL.md §7)")
+    p = add_command(sub, "stability")
     add_model_arguments(p)
     p.add_argument("--vmax-kmh", type=float, default=600.0, help="upper end of the search, km/h (default 600)")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")

@@ -23,6 +23,7 @@ from bogie_core.absorber import (
 from bogie_core.parameters import BogieParams
 
 from ..io import atomic_write_text, savefig, write_json
+from .commands import add_command
 
 #: f_y / f_hunting grid of the plot.
 RATIOS = np.round(np.linspace(0.2, 2.0, 1801), 6)
@@ -30,8 +31,7 @@ DEFAULT_XI = (0.0, 0.05, 0.1, 0.2, 0.3)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("absorber", help="frame/wheelset amplitude ratio of the vibration-absorber model "
-                                        "against f_y / f_hunting (CSV + PNG)")
+    p = add_command(sub, "absorber")
     p.add_argument("--xi", type=float, nargs="+", default=list(DEFAULT_XI), metavar="XI",
                    help=f"drive damping ratios xi_y (default {' '.join(map(str, DEFAULT_XI))})")
     p.add_argument("--f-hunting", type=float, default=2.0, metavar="HZ",

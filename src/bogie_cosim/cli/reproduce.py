@@ -5,12 +5,13 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from .commands import add_command
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     from ..reproduce.stages import STAGES  # here: the stages import the commands package
 
-    p = sub.add_parser("reproduce", help="regenerate the paper's analysis: PNG + CSV per figure, report.html with "
-                                         "the claims table, claims.json, reproduce.json")
+    p = add_command(sub, "reproduce")
     p.add_argument("--out", type=Path, required=True, help="output directory")
     p.add_argument("--quick", action="store_true",
                    help="coarse grids, one track seed, short runs, no locomotive stages (a few minutes)")

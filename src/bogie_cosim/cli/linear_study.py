@@ -14,10 +14,11 @@ from ..linear_studies import default_fy_grid, fy_sweep, hunting_frequency_map, l
 from ..progress import ProgressBar
 from ..studies.common import label_axes
 from ._model import params_from_args
+from .commands import add_command
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("fy-sweep", help="linear critical speed against f_y for several xi_y (paper Fig. 2)")
+    p = add_command(sub, "fy-sweep")
     p.add_argument("--xi", dest="xis", type=float, nargs="+", default=[0.1, 0.3, 1.0],
                    help="damping ratios (default 0.1 0.3 1)")
     p.add_argument("--fy", dest="fys", type=float, nargs="+", default=None, help="frequencies, Hz (default 0.5-15)")
@@ -26,7 +27,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--vmax-kmh", type=float, default=720.0)
     p.add_argument("--out", type=Path, required=True)
     p.set_defaults(func=run_fy_sweep, fy=None, xi=None, fy_rear=None, xi_rear=None, case="flexible")
-    q = sub.add_parser("hunting-frequency", help="hunting frequency against speed and conicity (paper Fig. 12)")
+    q = add_command(sub, "hunting-frequency")
     q.add_argument("--conicities", type=float, nargs="+", default=[0.05, 0.1, 0.15, 0.25, 0.35])
     q.add_argument("--vmax-kmh", type=float, default=300.0)
     q.add_argument("--config", default=None, metavar="FILE.toml")

@@ -8,10 +8,11 @@ from pathlib import Path
 
 from ..sweep_def import load_sweep
 from ..sweep_runner import SweepRunner
+from .commands import add_command
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("sweep", help="run a parameter sweep (TOML) and stream one row per point to results.csv")
+    p = add_command(sub, "sweep")
     p.add_argument("sweep", type=Path, help="sweep definition (TOML, see docs/sweeps.md)")
     p.add_argument("--out", type=Path, default=None, help="output directory (results.csv, sweep.json, sweep.png)")
     p.add_argument("--workers", type=int, default=None,

@@ -21,13 +21,14 @@ from bogie_core.drive_frequency import (
 from bogie_core.parameters import DRIVE_PRESETS, PhysicalDrive
 
 from ..io import atomic_write_text, savefig
+from .commands import add_command
 
 #: Swing-rod lengths of the --out sweep, m (paper Figs. 18/19: 0 to 0.5 m).
 H_SWEEP = np.round(np.linspace(0.0, 0.5, 101), 6)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("drive-frequency", help="suspension frequency f_y of a physical drive unit (eq. 12)")
+    p = add_command(sub, "drive-frequency")
     p.add_argument("--drive", choices=sorted(DRIVE_PRESETS), required=True, help="Table 2 drive unit")
     p.add_argument("--h", type=float, default=None, metavar="M", help="swing-rod length h, m (default: Table 2)")
     p.add_argument("--kc", type=float, default=None, metavar="N_PER_M",

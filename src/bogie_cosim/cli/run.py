@@ -10,10 +10,11 @@ from ..plots import plot_run
 from ..runner import run_scenario
 from ..scenario import load_scenario
 from ..ssp_scenario import load_ssp_scenario
+from .commands import add_command
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("run", help="co-simulate a scenario (TOML) and write results, summary and plots")
+    p = add_command(sub, "run")
     p.add_argument("scenario", type=Path, help="scenario file (TOML) or SSP archive (.ssp)")
     p.add_argument("--out", type=Path, required=True, help="output directory")
     p.add_argument("--algorithm", choices=["jacobi", "gauss-seidel"], default=None)
