@@ -37,19 +37,17 @@ def test_stability_front_and_rear_drives_may_differ(capsys):
     (["stability", "--case", "bogus"], "invalid choice"),
 ])
 def test_bad_options_give_one_line_and_exit_2(capsys, argv, fragment):
-    with pytest.raises(SystemExit) if "bogus" in argv else _no_raise():
-        code = main(argv)
-        assert code == 2
+    assert _status(argv) == 2
     err = capsys.readouterr().err
     assert fragment in err and err.count("\n") == 1 and "Traceback" not in err
 
 
-class _no_raise:
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        return False
+def _status(argv: list[str]) -> int:
+    """The exit status of ``bogie-cosim ARGV``: main's return value, or argparse's SystemExit code."""
+    try:
+        return main(argv)
+    except SystemExit as e:
+        return e.code
 
 
 def test_run_writes_results_summary_and_plots(tmp_path, scenarios, fmu_dir, capsys):

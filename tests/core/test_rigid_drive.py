@@ -55,6 +55,16 @@ def test_rigid_case_with_physical_drives_keeps_the_coupling():
     assert not np.allclose(no_kc.K, m_rigid.K)
 
 
-def test_no_drive_case_ignores_physical_drives():
-    a = replace(DRIVE_PRESETS["A"], h=0.0)
-    np.testing.assert_array_equal(bogie_model(P, "none", a, a).M, bogie_model(P, "none").M)
+#: Every assembled matrix of a Model (mass, stiffness, damping, their input parts, force inputs).
+MATRICES = ("M", "K", "K_in", "C0", "C0_in", "C1", "C1_in", "B_force")
+
+
+@pytest.mark.parametrize("drive", [DRIVE_PRESETS["A"], replace(DRIVE_PRESETS["A"], h=0.0), DRIVE_PRESETS["B"]],
+                         ids=["A", "A-h0", "B"])
+def test_no_drive_case_ignores_physical_drives(drive):
+    """Case 'none' (no drive units, MODEL.md §6 configuration 1) is the same model whatever drives are passed."""
+    with_drives, without = bogie_model(P, "none", drive, drive), bogie_model(P, "none")
+    assert (with_drives.bodies, with_drives.elements, with_drives.prescribed, with_drives.forces) == (
+        without.bodies, without.elements, without.prescribed, without.forces)
+    for name in MATRICES:
+        np.testing.assert_array_equal(getattr(with_drives, name), getattr(without, name), err_msg=name)

@@ -93,9 +93,11 @@ def test_interpolated_step_matrix_is_close_to_the_exact_one():
     unit.start(ports)
     st.v_last = 50.0
     for v in (50.013, 61.77, 20.5):
-        exact = st.step_matrix(st.region, v, H).T @ st.vec
         st.v_last = v * 1.01  # the speed changed since the previous step: interpolate
+        assert (st.region, v, H) not in st._cache  # else _fast returns the cached exact matrix
         interp, _ = st._fast(v, H)
+        exact = st.step_matrix(st.region, v, H).T @ st.vec  # computed after: caching it cannot help _fast
+        assert not np.array_equal(interp, exact)  # the interpolation branch ran
         assert np.abs(interp - exact).max() <= 1e-6 * np.abs(exact).max()
 
 
