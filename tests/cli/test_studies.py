@@ -3,6 +3,7 @@ against the linear critical speed (eigenvalues), which they must reproduce for a
 only nonlinearity is the flange (its hunting bifurcation is supercritical: the limit cycle
 exists only above the linear critical speed)."""
 
+import csv
 import json
 
 import pytest
@@ -49,8 +50,20 @@ def test_fig6_machinery_on_a_tiny_sweep(tmp_path, scenarios, fmu_dir, monkeypatc
     assert len(rows) == 1 + 4  # none, rigid, two f_y
     assert (tmp_path / "fig6.png").stat().st_size > 0
     data = json.loads((tmp_path / "fig6_claims.json").read_text())
-    assert len(data) == len(claims) and all(isinstance(c["holds"], bool) for c in data)
+    assert len(claims) == 4 and len(data) == 4 and all(isinstance(c["holds"], bool) for c in data)
     assert len(list((tmp_path / "scenarios").glob("fig6_*.toml"))) == 4
+    # the claims' numbers are the CSV's: the minimum over f_y, the references, the criteria
+    table = list(csv.DictReader((tmp_path / "fig6.csv").read_text().splitlines()))
+    refs = {r["case"]: float(r["H_max_kN"]) for r in table if r["case"] in ("none", "rigid")}
+    flex = [(float(r["H_max_kN"]), float(r["f_y_Hz"])) for r in table if r["case"] == "flexible"]
+    h_min, f_min = min(flex)
+    force, reduction = data[0]["numbers"], data[3]["numbers"]
+    assert force["f_y_at_min_Hz"] == f_min and force["H_min_kN"] == pytest.approx(h_min, rel=1e-6)
+    assert (force["H_none_kN"], force["H_rigid_kN"]) == pytest.approx((refs["none"], refs["rigid"]), rel=1e-6)
+    assert data[0]["holds"] == (abs(f_min - force["hunting_Hz"]) <= 0.5 and h_min < refs["none"])
+    # the CSV holds 6 significant digits: 1e-3 percentage points
+    assert reduction["reduction_percent"] == pytest.approx(100 * (1 - h_min / refs["rigid"]), abs=1e-3)
+    assert data[3]["holds"] == (h_min < refs["rigid"])
 
 
 def test_fig13_15_machinery_on_a_tiny_sweep(tmp_path, scenarios, fmu_dir, monkeypatch):

@@ -193,6 +193,14 @@ TABLE3 = {  # paper Table 3: wheel bases (m), bogie base (m), k_px, k_py, k_sy (
 }
 
 
+def _start_values(fmu) -> dict[str, float]:
+    """The start values of an FMU's parameters, from its model description."""
+    from fmpy import read_model_description
+
+    return {v.name: float(v.start) for v in read_model_description(str(fmu)).modelVariables
+            if v.causality == "parameter" and v.start is not None and v.type in ("Real", "Integer")}
+
+
 def _scenario(scenarios, n):
     data = read_with_includes(scenarios / f"locomotive{n}.toml")
     shared = data["parameters"]
@@ -201,8 +209,9 @@ def _scenario(scenarios, n):
 
 
 @pytest.mark.parametrize("n", [1, 2])
-def test_scenario_values_follow_the_documented_assumptions(scenarios, n):
+def test_scenario_values_follow_the_documented_assumptions(scenarios, fmu_dir, n):
     shared, inst = _scenario(scenarios, n)
+    defaults = _start_values(fmu_dir / "DriveUnit.fmu")  # what a field the scenario leaves unset takes
     wheel_bases, bogie_base, k_px, k_py, k_sy, preset = TABLE3[n]
     drive = DRIVE_PRESETS[preset]
     x_axles = (shared["x_axle1"], shared["x_axle2"], shared["x_axle3"])
@@ -215,9 +224,8 @@ def test_scenario_values_follow_the_documented_assumptions(scenarios, n):
     assert (shared["k_px"], shared["k_py"], shared["k_sy"], shared["k_sx"]) == (k_px, k_py, k_sy, k_sy)
     # Table 2 drive on every axle, sigma = +1
     for f in fields(PhysicalDrive):
-        value = shared.get(f.name, inst["drive_1"].get(f.name))
-        if value is not None:
-            assert value == pytest.approx(getattr(drive, f.name)), f.name
+        value = shared.get(f.name, inst["drive_1"].get(f.name, defaults[f.name]))
+        assert value == pytest.approx(getattr(drive, f.name)), f.name
     assert shared["sigma"] == 1 and shared["parameterization"] == "physical"
     # axle positions = pivots + wheel base, for the track delay of every wheelset
     x_all = [xb + xi for xb in (cb["x_pivot1"], cb["x_pivot2"]) for xi in x_axles]
