@@ -1,6 +1,6 @@
-"""The port set the bogie systems need from each of the three bogie FMUs.
+"""The port set the bogie systems need from each of the four bogie FMUs.
 
-An FMU whose model identifier is WheelRail, BogieFrame or DriveUnit must have
+An FMU whose model identifier is WheelRail, BogieFrame, DriveUnit or CarBody must have
 every port of the corresponding core unit (:mod:`bogie_core.units`) as a Real
 with the right causality; the runner also reads the axle position ``x`` of a
 WheelRail. A stale or foreign FMU under one of these names is refused before
@@ -9,7 +9,7 @@ the run instead of failing (or silently mis-wiring) later.
 
 from __future__ import annotations
 
-from bogie_core.units import DriveUnitModel, FrameUnit, WheelsetUnit
+from bogie_core.units import CarBodyUnit, DriveUnitModel, FrameUnit, WheelsetUnit
 from orchestrator.errors import ConfigError
 from orchestrator.execution import Simulation
 
@@ -18,6 +18,7 @@ REQUIRED_PORTS: dict[str, tuple[list[str], list[str], list[str]]] = {
     "WheelRail": (WheelsetUnit.INPUTS, WheelsetUnit.OUTPUTS, ["x"]),
     "BogieFrame": (FrameUnit.INPUTS, FrameUnit.OUTPUTS, []),
     "DriveUnit": (DriveUnitModel.INPUTS, DriveUnitModel.OUTPUTS, []),
+    "CarBody": (CarBodyUnit.INPUTS, CarBodyUnit.OUTPUTS, []),
 }
 
 

@@ -197,3 +197,18 @@ def test_stability_bad_input(config, flags, key, fragment, tmp_path, capsys):
     if config:
         args += ["--config", str(write(tmp_path / "c.toml", config))]
     assert_one_line_error(*run_cli(args, capsys), key, fragment)
+
+
+def test_every_fmu_has_its_required_ports(fmu_dir):
+    """Each built FMU provides the ports REQUIRED_PORTS lists for it, and every FMU is listed."""
+    from bogie_cosim.ports import REQUIRED_PORTS, missing_ports
+    from bogie_fmu_base.build import FMUS
+    from orchestrator.slave import FmuModel
+
+    assert set(REQUIRED_PORTS) == set(FMUS)
+    for name in FMUS:
+        model = FmuModel(fmu_dir / f"{name}.fmu")
+        try:
+            assert missing_ports(model.variables, model.identifier) == [], name
+        finally:
+            model.close()

@@ -18,6 +18,7 @@ import pytest
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
+from bogie_fmu_base.build import FMUS
 from orchestrator.slave import FmuModel
 
 from .raw_fmi import DISCARD, ERROR, OK, RawInstance
@@ -124,7 +125,7 @@ class Oracle:
             self.v = op[2]
 
 
-@pytest.fixture(scope="module", params=["WheelRail", "BogieFrame", "DriveUnit"])
+@pytest.fixture(scope="module", params=list(FMUS))
 def model(request, fmu_dir):
     m = FmuModel(fmu_dir / f"{request.param}.fmu")
     yield m

@@ -16,6 +16,7 @@ import zipfile
 
 import pytest
 
+from bogie_fmu_base.build import FMUS
 from orchestrator.slave import FmuModel
 
 from .raw_fmi import DISCARD, ERROR, FATAL, OK, RawInstance
@@ -25,6 +26,7 @@ PORTS = {
     "WheelRail": ("m_w", "frame.y", "y"),
     "BogieFrame": ("m_f", "wheelset1.y", "y"),
     "DriveUnit": ("m_d", "frame.y", "y"),
+    "CarBody": ("m_c", "bogie1.F", "y"),
 }
 H = 0.005
 
@@ -108,7 +110,12 @@ DIVERGE = {
     "WheelRail": ({"vy0": 20.0}, {}),  # flange contact cannot stop 20 m/s within 38 mm
     "BogieFrame": ({"vy0": 50.0}, {}),  # 0.25 m in one step: beyond Y_MAX = 0.1 m
     "DriveUnit": ({"y0": 0.09}, {"frame.y": 1.0}),  # dragged beyond 0.1 m within a few steps
+    "CarBody": ({"vy0": 50.0}, {}),  # 0.25 m in one step: beyond Y_MAX = 0.1 m
 }
+
+
+def test_every_fmu_is_covered():
+    assert set(PORTS) == set(DIVERGE) == set(FMUS)
 
 
 def test_diverging_state_is_discarded(model, inst):
@@ -210,6 +217,7 @@ def test_stock_pythonfmu_reports_a_refusal_as_fatal(fmu_dir, tmp_path):
     script = f"""
 import sys
 sys.path.insert(0, {str(__file__.rsplit('/', 1)[0])!r})
+from bogie_fmu_base.build import FMUS
 from orchestrator.slave import FmuModel
 from raw_fmi import RawInstance
 m = FmuModel({str(stock)!r})

@@ -1,15 +1,11 @@
-"""FMI quality of the built FMUs: fmpy validate, units, descriptions, capabilities."""
+"""FMI quality of the built FMUs: units, descriptions, capabilities (fmpy validate: test_fmu_files.py)."""
 
 import pytest
 from fmpy import read_model_description
-from fmpy.validation import validate_fmu
 
-MODELS = ["DriveUnit", "WheelRail", "BogieFrame", "CarBody"]
+from bogie_fmu_base.build import FMUS
 
-
-@pytest.mark.parametrize("model", MODELS)
-def test_fmpy_validate_is_clean(fmu_dir, model):
-    assert validate_fmu(str(fmu_dir / f"{model}.fmu")) == []
+MODELS = list(FMUS)
 
 
 @pytest.mark.parametrize("model", MODELS)

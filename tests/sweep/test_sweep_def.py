@@ -1,5 +1,6 @@
 """Sweep definitions: expansion of grid, list and zipped axes, stable point ids, precise errors."""
 
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -126,3 +127,15 @@ def test_shipped_sweep_files_load_and_every_point_is_a_valid_scenario(path, fmu_
     for p in points:
         sc = load_scenario(s.scenario, fmu_dir=fmu_dir, changes={**s.fixed, **p.values})
         assert sc.system.instances
+
+
+def test_scheduler_without_dask_is_one_line_exit_2(write_sweep, tmp_path, fmu_dir, capsys, monkeypatch):
+    """dask is the optional extra bogie-cosim[dask]: without it --scheduler names the extra."""
+    from bogie_cosim.cli import main
+
+    monkeypatch.setitem(sys.modules, "distributed", None)  # import distributed -> ImportError
+    sweep = write_sweep([{"path": FRONT, "values": [2.0]}])
+    code = main(["sweep", str(sweep), "--out", str(tmp_path / "out"), "--fmu-dir", str(fmu_dir),
+                 "--scheduler", "local", "--workers", "1"])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and "bogie-cosim[dask]" in err and "Traceback" not in err
