@@ -18,8 +18,8 @@ from _common import FMU_DIR, SCENARIO, interleaved, load, median
 from bogie_core.decay import modal_decay_rate
 from bogie_core.linear import least_damped_oscillatory
 from bogie_core.monolithic import simulate
+from bogie_cosim.analysis.verify import cosim_response
 from bogie_cosim.scenario import load_scenario
-from bogie_cosim.verify import cosim_response
 
 SPEED_KMH, STOP = 250.0, 8.0
 

@@ -27,7 +27,7 @@ STOP = 10.0
 
 OURS = """
 import sys, tempfile
-from bogie_cosim.ssp_scenario import load_ssp_scenario
+from bogie_cosim.scenario.ssp import load_ssp_scenario
 from orchestrator.execution import Simulation
 from orchestrator.observers import MemoryRecorder
 sc = load_ssp_scenario(sys.argv[1], tempfile.mkdtemp(),

@@ -18,9 +18,9 @@ import os
 import tempfile
 from pathlib import Path
 
-from bogie_cosim.sweep_def import parse_sweep
-from bogie_cosim.sweep_results import read_results
-from bogie_cosim.sweep_runner import SweepRunner
+from bogie_cosim.sweep.definition import parse_sweep
+from bogie_cosim.sweep.engine import SweepRunner
+from bogie_cosim.sweep.results import read_results
 
 ROOT = Path(__file__).resolve().parents[1]
 FRONT, REAR = "instances.drive_front.parameters.f_y", "instances.drive_rear.parameters.f_y"

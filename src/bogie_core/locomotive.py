@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 from .bogie import RigidFrame, drive_elements, rigid_frame, secondary_elements, wheelset_elements
 from .errors import ParameterError
@@ -54,6 +54,10 @@ class CarBodyParams:
     def pivots(self) -> tuple[float, float]:
         """(x_pivot1, x_pivot2), m."""
         return self.x_pivot1, self.x_pivot2
+
+
+#: CarBodyParams fields (all of them): the CarBody FMU's parameters.
+CARBODY_FIELDS = tuple(f.name for f in fields(CarBodyParams))
 
 
 @dataclass(frozen=True)

@@ -9,6 +9,7 @@ wheel base (2b = 2.5 m), ``l_0``, ``l_1``, ``l_2`` are half the lateral spacings
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field, fields, replace
 from typing import Any, Literal
 
@@ -195,3 +196,29 @@ DRIVE_PRESETS: dict[str, PhysicalDrive] = {
 }
 
 Drive = ModalDrive | PhysicalDrive
+
+#: BogieParams fields that belong to a wheelset on track and its primary suspension (the WheelRail FMU's).
+WHEELSET_FIELDS = ("m_w", "I_w", "k_px", "k_py", "c_px", "c_py", "l_1", "l_0", "r_0", "lambda_e",
+                   "f_xi", "f_eta", "k_gy", "k_gpsi", "k_r", "delta", "c_r", "P_0")
+#: BogieParams fields of the frame and its suspensions (the BogieFrame FMU's).
+FRAME_FIELDS = ("m_f", "I_f", "k_px", "k_py", "c_px", "c_py", "l_1", "k_sx", "k_sy", "c_sx", "c_sy", "l_2")
+
+#: The DriveUnit's parameters per parameterisation (the FMU registers them; the application reads them
+#: back): the modal fields, and the physical fields beside m_d, I_d (shared with the modal set) and sigma.
+MODAL_DRIVE_FIELDS = ("f_y", "xi_y", "m_d", "I_d")
+PHYSICAL_DRIVE_FIELDS = ("h", "l", "l_1", "l_2", "l_3", "k_c", "c_y", "k_j")
+PARAMETERIZATIONS = ("modal", "physical")
+
+
+def drive_from_values(parameterization: str, values: Mapping[str, Any]) -> Drive:
+    """The drive of a DriveUnit from its parameter values (SI; name -> value), in either parameterisation.
+
+    ``values`` holds :data:`MODAL_DRIVE_FIELDS` ("modal"), or :data:`PHYSICAL_DRIVE_FIELDS`,
+    ``m_d``, ``I_d`` and optionally ``sigma`` (default +1; "physical").
+    """
+    if parameterization == "modal":
+        return ModalDrive(**{k: float(values[k]) for k in MODAL_DRIVE_FIELDS})
+    if parameterization == "physical":
+        return PhysicalDrive(**{k: float(values[k]) for k in PHYSICAL_DRIVE_FIELDS}, m_d=float(values["m_d"]),
+                             I_d=float(values["I_d"]), sigma=int(values.get("sigma", 1)))
+    raise ParameterError("parameterization", parameterization, "'modal' or 'physical'")

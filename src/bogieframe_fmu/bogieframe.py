@@ -8,8 +8,8 @@ fmus/README.md for the port table.
 from bogie_core import parameters, units
 from bogie_fmu_base.slave import UnitSlave
 
-#: BogieParams fields of the frame and its suspensions.
-FRAME_FIELDS = ("m_f", "I_f", "k_px", "k_py", "c_px", "c_py", "l_1", "k_sx", "k_sy", "c_sx", "c_sy", "l_2")
+#: BogieParams fields of the frame and its suspensions (the core's tuple).
+FRAME_FIELDS = parameters.FRAME_FIELDS
 
 
 class BogieFrame(UnitSlave):

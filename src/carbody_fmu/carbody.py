@@ -9,8 +9,8 @@ take as ``carbody.y`` / ``carbody.psi``. See docs/locomotive.md.
 from bogie_core import locomotive, units
 from bogie_fmu_base.slave import UnitSlave
 
-#: CarBodyParams fields (all of them).
-CARBODY_FIELDS = ("m_c", "I_c", "x_pivot1", "x_pivot2")
+#: CarBodyParams fields (all of them; the core's tuple).
+CARBODY_FIELDS = locomotive.CARBODY_FIELDS
 
 
 class CarBody(UnitSlave):

@@ -9,8 +9,8 @@ on its wheelset. See fmus/README.md for the port table.
 from bogie_core import parameters, units
 from bogie_fmu_base.slave import UnitSlave
 
-MODAL_FIELDS = ("f_y", "xi_y", "m_d", "I_d")
-PHYSICAL_FIELDS = ("h", "l", "l_1", "l_2", "l_3", "k_c", "c_y", "k_j")
+#: The drive's parameters per parameterisation (the core's tuples, shared with the application).
+MODAL_FIELDS, PHYSICAL_FIELDS = parameters.MODAL_DRIVE_FIELDS, parameters.PHYSICAL_DRIVE_FIELDS
 
 
 class DriveUnit(UnitSlave):
@@ -33,15 +33,8 @@ class DriveUnit(UnitSlave):
         self.outputs(units.DriveUnitModel.OUTPUTS, lambda n: units.describe_port(n, docs_port))
 
     def build_unit(self):
-        kind = self.value("parameterization")
-        if kind == "modal":
-            drive = parameters.ModalDrive(**self.values_of(MODAL_FIELDS))
-        elif kind == "physical":
-            drive = parameters.PhysicalDrive(**self.values_of(PHYSICAL_FIELDS),
-                                             m_d=self.value("m_d"), I_d=self.value("I_d"),
-                                             sigma=self.value("sigma"))
-        else:
-            raise parameters.ParameterError("parameterization", kind, "'modal' or 'physical'")
+        values = self.values_of((*MODAL_FIELDS, *PHYSICAL_FIELDS, "sigma"))
+        drive = parameters.drive_from_values(self.value("parameterization"), values)
         unit = units.DriveUnitModel(drive, self.value("x"))
         unit.initial_state(*self.initial_state())
         return unit

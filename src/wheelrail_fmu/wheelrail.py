@@ -12,9 +12,8 @@ from bogie_core import irregularity, parameters, saturation, units
 from bogie_core.limits import derailment
 from bogie_fmu_base.slave import UnitSlave
 
-#: BogieParams fields that belong to a wheelset on track and its primary suspension.
-WHEELSET_FIELDS = ("m_w", "I_w", "k_px", "k_py", "c_px", "c_py", "l_1", "l_0", "r_0", "lambda_e",
-                   "f_xi", "f_eta", "k_gy", "k_gpsi", "k_r", "delta", "c_r", "P_0")
+#: BogieParams fields that belong to a wheelset on track and its primary suspension (the core's tuple).
+WHEELSET_FIELDS = parameters.WHEELSET_FIELDS
 
 
 class WheelRail(UnitSlave):

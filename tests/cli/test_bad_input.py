@@ -201,7 +201,7 @@ def test_stability_bad_input(config, flags, key, fragment, tmp_path, capsys):
 
 def test_every_fmu_has_its_required_ports(fmu_dir):
     """Each built FMU provides the ports REQUIRED_PORTS lists for it, and every FMU is listed."""
-    from bogie_cosim.ports import REQUIRED_PORTS, missing_ports
+    from bogie_cosim.scenario.ports import REQUIRED_PORTS, missing_ports
     from bogie_fmu_base.build import FMUS
     from orchestrator.slave import FmuModel
 

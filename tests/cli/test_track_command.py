@@ -9,7 +9,7 @@ from bogie_core.assessment import prudhomme_limit
 from bogie_core.irregularity import spectrum
 from bogie_core.track import read_track_csv
 from bogie_cosim.cli import main
-from bogie_cosim.runner import run_scenario
+from bogie_cosim.run.runner import run_scenario
 from bogie_cosim.scenario import load_scenario
 from orchestrator.errors import ConfigError
 

@@ -8,7 +8,7 @@
   ``_ref.opt``, also in ``src/<pkg>/doc/``) replay with the ``fmpy simulate``
   command within the stated tolerance RelTol of ``_ref.opt``: max |FMU - ref|
   <= RelTol · max |ref| per signal. The reference was computed without the
-  FMU's stepper (bogie_cosim.crosscheck: DOP853 on the unit's equations).
+  FMU's stepper (bogie_cosim.analysis.crosscheck: DOP853 on the unit's equations).
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ from fmpy import read_model_description
 from fmpy.util import read_csv
 from fmpy.validation import validate_fmu
 
-from bogie_cosim.crosscheck import CASES, read_opt
+from bogie_cosim.analysis.crosscheck import CASES, read_opt
 from bogie_fmu_base.build import FMUS, package_dir
 from bogie_fmu_base.portdoc import index_html, update_readme
 

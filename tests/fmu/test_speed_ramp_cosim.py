@@ -11,7 +11,7 @@ from bogie_core.bogie import bogie_model
 from bogie_core.irregularity import generated_track
 from bogie_core.monolithic import simulate
 from bogie_core.parameters import BogieParams, ModalDrive
-from bogie_cosim.runner import run_scenario
+from bogie_cosim.run.runner import run_scenario
 from bogie_cosim.scenario import load_scenario
 
 

@@ -25,7 +25,7 @@ import numpy as np
 import pytest
 
 from bogie_cosim.scenario import load_scenario
-from bogie_cosim.ssp_scenario import load_ssp_scenario
+from bogie_cosim.scenario.ssp import load_ssp_scenario
 from orchestrator.execution import Simulation
 from orchestrator.observers import MemoryRecorder
 from orchestrator.ssp import export_ssp

@@ -10,8 +10,8 @@ import pytest
 from bogie_core.bogie import bogie_model, rigid_frame
 from bogie_core.linear import critical_speed
 from bogie_core.parameters import BogieParams, ModalDrive
+from bogie_cosim.analysis.verify import cosim_critical_speed, cosim_decay_rate, cosim_response, normalised_error
 from bogie_cosim.scenario import load_scenario
-from bogie_cosim.verify import cosim_critical_speed, cosim_decay_rate, cosim_response, normalised_error
 
 DECAY_TOL = 0.005  # 1/s
 

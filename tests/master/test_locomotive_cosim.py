@@ -5,7 +5,7 @@ Tolerance (issue 10): hunting growth rate within 0.01 1/s of Re λ of the monoli
 (modal projection onto its left eigenvector), at the scenarios' 2 ms macro step; measured
 2e-4 (locomotive 1) and 4e-4 1/s (locomotive 2). The disturbance is 0.1 mm so that the
 unstable locomotive 2 stays clear of the flange over the 4 s run; the fit stops anyway where a
-wheelset passes half the flange clearance (bogie_cosim.verify.linear_growth_rate).
+wheelset passes half the flange clearance (bogie_cosim.analysis.verify.linear_growth_rate).
 """
 
 from dataclasses import replace
@@ -15,15 +15,15 @@ import pytest
 from bogie_core.decay import modal_decay_rate
 from bogie_core.locomotive import locomotive_model
 from bogie_core.parameters import PhysicalDrive
-from bogie_cosim.locomotive import (
+from bogie_cosim.analysis.locomotive import (
     decay_rate,
     hunting_mode,
     locomotive_of,
     locomotive_params_of,
     rigid_drive_changes,
 )
+from bogie_cosim.analysis.verify import MIN_FIT_WINDOW_S, cosim_response, linear_end, linear_growth_rate
 from bogie_cosim.scenario import load_scenario
-from bogie_cosim.verify import MIN_FIT_WINDOW_S, cosim_response, linear_end, linear_growth_rate
 from orchestrator.execution import Simulation
 from orchestrator.system import MAX_DER_ORDER, der_name
 

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from bogie_cosim.cli import main
-from bogie_cosim.runner import run_scenario
+from bogie_cosim.run.runner import run_scenario
 from bogie_cosim.scenario import load_scenario
 from orchestrator.execution import SimulationFailed
 

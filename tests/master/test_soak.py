@@ -20,7 +20,7 @@ import numpy as np
 import psutil
 import pytest
 
-from bogie_cosim.runner import run_scenario
+from bogie_cosim.run.runner import run_scenario
 from bogie_cosim.scenario import load_scenario
 from orchestrator import slave as slave_module
 from orchestrator.observers import BLOCK_ROWS, CsvRecorder

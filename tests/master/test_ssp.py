@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from bogie_cosim.scenario import load_scenario
-from bogie_cosim.ssp_scenario import load_ssp_scenario
+from bogie_cosim.scenario.ssp import load_ssp_scenario
 from orchestrator.errors import ConfigError
 from orchestrator.execution import Simulation
 from orchestrator.observers import MemoryRecorder

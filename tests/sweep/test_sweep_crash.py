@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import os
 
-from bogie_cosim.sweep_backends import LocalProcesses
-from bogie_cosim.sweep_def import load_sweep
-from bogie_cosim.sweep_results import read_results
-from bogie_cosim.sweep_runner import SweepRunner
-from bogie_cosim.sweep_worker import PointTask, run_point
+from bogie_cosim.sweep.backends import LocalProcesses
+from bogie_cosim.sweep.definition import load_sweep
+from bogie_cosim.sweep.engine import SweepRunner
+from bogie_cosim.sweep.results import read_results
+from bogie_cosim.sweep.worker import PointTask, run_point
 
 from .conftest import FRONT
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from bogie_cosim.scenario import load_scenario
-from bogie_cosim.sweep_def import DEFAULT_METRICS, digest, load_sweep, parse_sweep
+from bogie_cosim.sweep.definition import DEFAULT_METRICS, digest, load_sweep, parse_sweep
 from orchestrator.errors import ConfigError
 
 FRONT, REAR = "instances.drive_front.parameters.f_y", "instances.drive_rear.parameters.f_y"

@@ -2,7 +2,7 @@
 
 import pytest
 
-from bogie_cosim.sweep_results import ResultsFile, decode, encode, read_results
+from bogie_cosim.sweep.results import ResultsFile, decode, encode, read_results
 from orchestrator.errors import ConfigError
 
 HEADER = ["point_id", "index", "speed.kmh", "status", "error", "m", "worker"]

@@ -11,8 +11,8 @@ import sys
 import time
 
 from bogie_cosim.cli import main
-from bogie_cosim.sweep_def import load_sweep
-from bogie_cosim.sweep_results import read_results
+from bogie_cosim.sweep.definition import load_sweep
+from bogie_cosim.sweep.results import read_results
 
 from .conftest import FRONT
 

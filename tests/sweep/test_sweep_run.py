@@ -17,9 +17,9 @@ from bogie_core.bogie import bogie_model
 from bogie_core.linear import critical_speed
 from bogie_core.parameters import BogieParams, ModalDrive
 from bogie_cosim.cli import main
-from bogie_cosim.runner import run_scenario
+from bogie_cosim.run.runner import run_scenario
 from bogie_cosim.scenario import load_scenario
-from bogie_cosim.sweep_results import read_results
+from bogie_cosim.sweep.results import read_results
 
 from .conftest import FRONT, REAR, write_sweep_file
 

@@ -22,7 +22,7 @@ from bogie_core.absorber import (
 )
 from bogie_core.parameters import BogieParams
 
-from ..io import atomic_write_text, savefig, write_json
+from ..output.files import atomic_write_text, savefig, write_json
 from .commands import add_command
 
 #: f_y / f_hunting grid of the plot.

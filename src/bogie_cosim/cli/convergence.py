@@ -7,9 +7,9 @@ import csv
 import io
 from pathlib import Path
 
-from ..io import atomic_write_text, savefig
+from ..analysis.verify import convergence_table
+from ..output.files import atomic_write_text, savefig
 from ..studies.common import label_axes
-from ..verify import convergence_table
 from .commands import add_command
 
 

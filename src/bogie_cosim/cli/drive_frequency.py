@@ -20,7 +20,7 @@ from bogie_core.drive_frequency import (
 )
 from bogie_core.parameters import DRIVE_PRESETS, PhysicalDrive
 
-from ..io import atomic_write_text, savefig
+from ..output.files import atomic_write_text, savefig
 from .commands import add_command
 
 #: Swing-rod lengths of the --out sweep, m (paper Figs. 18/19: 0 to 0.5 m).

@@ -7,7 +7,7 @@ from pathlib import Path
 
 from orchestrator.ssp import export_ssp
 
-from ..scenario import load_scenario
+from ..scenario.load import load_scenario
 from .commands import add_command
 
 

@@ -5,7 +5,7 @@
 * with ``--crosscheck``, the cross-check files ``<FMU>_in.csv``,
   ``<FMU>_ref.csv``, ``<FMU>_ref.opt`` in ``src/<pkg>/doc/`` (bundled into the
   FMUs by the next build), from the independent reference of
-  :mod:`bogie_cosim.crosscheck`.
+  :mod:`bogie_cosim.analysis.crosscheck`.
 """
 
 from __future__ import annotations
@@ -16,8 +16,8 @@ from pathlib import Path
 from bogie_fmu_base.build import FMUS, package_dir
 from bogie_fmu_base.portdoc import update_readme
 
-from ..crosscheck import CASES, files
-from ..io import atomic_write_text
+from ..analysis.crosscheck import CASES, files
+from ..output.files import atomic_write_text
 from .commands import add_command
 
 

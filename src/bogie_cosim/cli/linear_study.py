@@ -9,9 +9,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..io import atomic_write_text, savefig
-from ..linear_studies import default_fy_grid, fy_sweep, hunting_frequency_map, limits
-from ..progress import ProgressBar
+from ..analysis.linear import default_fy_grid, fy_sweep, hunting_frequency_map, limits
+from ..output.files import atomic_write_text, savefig
+from ..output.progress import ProgressBar
 from ..studies.common import label_axes
 from ._model import params_from_args
 from .commands import add_command

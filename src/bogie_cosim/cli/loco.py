@@ -21,10 +21,11 @@ from typing import Any
 
 from bogie_core.linear import critical_speed
 
-from ..io import savefig, write_json
-from ..locomotive import decay_rate, locomotive_of
-from ..progress import ProgressBar
-from ..scenario import load_scenario
+from ..analysis.locomotive import decay_rate
+from ..output.files import savefig, write_json
+from ..output.progress import ProgressBar
+from ..scenario.core_model import locomotive_of
+from ..scenario.load import load_scenario
 from ..studies.common import errorbar, plot_setup, write_csv
 from ..studies.loco_critical import METHOD, critical_speed_vs_h
 from ..studies.loco_sweep import CY_VALUES, H_VALUES, cy_points, h_points, over_seeds, run_points, with_track

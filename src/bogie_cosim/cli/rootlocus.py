@@ -11,7 +11,7 @@ import numpy as np
 
 from bogie_core.linear import critical_speed, modes
 
-from ..io import atomic_write_text, savefig
+from ..output.files import atomic_write_text, savefig
 from ._model import add_model_arguments, models_from_args
 from .commands import add_command
 

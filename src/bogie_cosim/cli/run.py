@@ -6,10 +6,10 @@ import argparse
 import tempfile
 from pathlib import Path
 
-from ..plots import plot_run
-from ..runner import run_scenario
-from ..scenario import load_scenario
-from ..ssp_scenario import load_ssp_scenario
+from ..run.plots import plot_run
+from ..run.runner import run_scenario
+from ..scenario.load import load_scenario
+from ..scenario.ssp import load_ssp_scenario
 from .commands import add_command
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ..io import atomic_write_text
+from ..output.files import atomic_write_text
 from ..studies import STUDIES, StudyOptions, claims_table
 from .commands import add_command
 

@@ -6,8 +6,8 @@ import argparse
 import os
 from pathlib import Path
 
-from ..sweep_def import load_sweep
-from ..sweep_runner import SweepRunner
+from ..sweep.definition import load_sweep
+from ..sweep.engine import SweepRunner
 from .commands import add_command
 
 

@@ -10,7 +10,7 @@ import numpy as np
 from bogie_core import irregularity as irr
 from bogie_core.track import track_csv_text
 
-from ..io import atomic_write_text, savefig
+from ..output.files import atomic_write_text, savefig
 from .commands import add_command
 
 

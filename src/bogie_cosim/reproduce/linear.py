@@ -18,7 +18,7 @@ from bogie_core.bogie import CONFIGURATIONS
 
 from ..cli._model import models_from_args
 from ..cli.stability import stability_record
-from ..io import savefig
+from ..output.files import savefig
 from ..studies.common import label_axes, plot_setup, write_csv
 from .stage import Figure, StageContext, StageOutput, Verdict, argbest, cli, command_args, finite, fmt, read_csv
 

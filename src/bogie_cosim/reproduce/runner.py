@@ -3,7 +3,7 @@ write ``claims.json``, ``reproduce.json`` and ``report.html``.
 
 A stage that fails is recorded with its error (the traceback goes to its log) and the
 others go on; the caller exits non-zero at the end. Worker processes are the sweep
-runner's :class:`~bogie_cosim.sweep_backends.LocalProcesses` (spawned, one BLAS
+runner's :class:`~bogie_cosim.sweep.backends.LocalProcesses` (spawned, one BLAS
 thread each); a stage whose process dies is recorded as failed.
 """
 
@@ -21,8 +21,8 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
-from ..io import atomic_write_text, write_json
-from ..progress import ProgressBar
+from ..output.files import atomic_write_text, write_json
+from ..output.progress import ProgressBar
 from .stage import StageContext
 from .stages import STAGES, select
 
@@ -129,7 +129,7 @@ def reproduce(out: Path, quick: bool = False, stages: list[str] | None = None, w
 
 
 def _run_parallel(order: list[str], tasks: dict[str, StageTask], slots: int, done, bar: ProgressBar) -> None:
-    from ..sweep_backends import LocalProcesses, WorkerLost
+    from ..sweep.backends import LocalProcesses, WorkerLost
 
     backend = LocalProcesses(slots, fn=run_stage)
     pending, running = list(order), {}

@@ -25,10 +25,10 @@ from bogie_core.parameters import BogieParams, ModalDrive
 from orchestrator.execution import SimulationFailed
 from orchestrator.observers import MemoryRecorder
 
-from ..io import atomic_write_text
-from ..progress import ProgressBar
-from ..runner import run_scenario
-from ..scenario import load_scenario
+from ..output.files import atomic_write_text
+from ..output.progress import ProgressBar
+from ..run.runner import run_scenario
+from ..scenario.load import load_scenario
 
 #: System file of each bogie case, relative to the scenarios directory.
 SYSTEMS = {"flexible": "systems/bogie.toml", "none": "systems/bogie_no_drive.toml",

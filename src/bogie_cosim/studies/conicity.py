@@ -6,7 +6,7 @@ from __future__ import annotations
 import itertools
 from typing import Any
 
-from ..io import savefig
+from ..output.files import savefig
 from .common import (
     NO_DRIVE,
     TRACK,

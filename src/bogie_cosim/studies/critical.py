@@ -25,7 +25,7 @@ from bogie_core.assessment import bisect_speed, is_decaying, ramp_down_critical_
 from bogie_core.linear import critical_speed
 from bogie_core.parameters import BogieParams
 
-from ..io import savefig
+from ..output.files import savefig
 from .common import (
     NO_DRIVE,
     Claim,

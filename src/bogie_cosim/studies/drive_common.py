@@ -14,8 +14,8 @@ import numpy as np
 from orchestrator.execution import SimulationFailed
 from orchestrator.observers import MemoryRecorder, Observer
 
-from ..runner import run_scenario
-from ..scenario import load_scenario
+from ..run.runner import run_scenario
+from ..scenario.load import load_scenario
 
 #: Lateral frame displacement (m) beyond which a co-simulation counts as diverged and is stopped.
 DIVERGED_M = 0.05

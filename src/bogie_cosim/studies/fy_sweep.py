@@ -16,7 +16,7 @@ from scipy import stats
 
 from bogie_core.assessment import cross_phase
 
-from ..io import savefig
+from ..output.files import savefig
 from .common import (
     NO_DRIVE,
     RIGID,

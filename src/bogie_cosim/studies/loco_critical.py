@@ -23,9 +23,9 @@ from bogie_core.linear import critical_speed
 from orchestrator.execution import Simulation, SimulationFailed
 from orchestrator.observers import Observer
 
-from ..locomotive import locomotive_of
-from ..runner import run_scenario
-from ..scenario import load_scenario
+from ..run.runner import run_scenario
+from ..scenario.core_model import locomotive_of
+from ..scenario.load import load_scenario
 from .loco_sweep import H_VALUES, Point, rigid_drive_changes
 
 METHOD = "bisection on constant-speed runs after an initial disturbance (ideal track)"

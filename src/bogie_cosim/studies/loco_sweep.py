@@ -18,7 +18,7 @@ and the Prud'homme limit.
   shift force at the best h against the non-elastic connection h = 0 (the
   paper's 45 % / 34 %).
 
-h = 0 lumps the drives into the frames (:func:`~bogie_cosim.locomotive.rigid_drive_changes`).
+h = 0 lumps the drives into the frames (:func:`~bogie_cosim.scenario.core_model.rigid_drive_changes`).
 """
 
 from __future__ import annotations
@@ -33,9 +33,9 @@ import numpy as np
 from orchestrator.execution import SimulationFailed
 from orchestrator.observers import Observer
 
-from ..locomotive import rigid_drive_changes
-from ..runner import run_scenario
-from ..scenario import load_scenario
+from ..run.runner import run_scenario
+from ..scenario.core_model import rigid_drive_changes
+from ..scenario.load import load_scenario
 from .common import mean_over_seeds
 from .track_seeds import TrackSpec
 

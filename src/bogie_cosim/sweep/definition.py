@@ -24,8 +24,8 @@ import numpy as np
 from orchestrator import config as C
 from orchestrator.errors import ConfigError
 
-from .scenario import read_with_includes
-from .sweep_results import RESERVED_COLUMNS
+from ..scenario.load import read_with_includes
+from .results import RESERVED_COLUMNS
 
 #: computed by the sweep worker from the point's core model (not in summary.json)
 LINEAR_METRICS = ("linear_critical_speed_kmh", "linear_hunting_frequency_hz")

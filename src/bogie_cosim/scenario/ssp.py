@@ -8,7 +8,7 @@ from orchestrator import config as C
 from orchestrator.ssp import read_ssp
 from orchestrator.system import system_from_dict
 
-from .scenario import Scenario
+from .load import Scenario
 
 
 def load_ssp_scenario(path: str | Path, workdir: str | Path, overrides: list[str] = ()) -> Scenario:

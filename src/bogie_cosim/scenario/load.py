@@ -12,7 +12,7 @@ tables merge, arrays of tables concatenate, values override) and adds:
   distance run plus a margin) and ``taper_m``, set on every wheel–rail instance.
 * ``[drives.<instance>]``: a Table 2 drive unit by preset (``preset = "A"``
   plus overrides), turned into that instance's parameters
-  (:mod:`bogie_cosim.drive_scenario`).
+  (:mod:`bogie_cosim.scenario.drives`).
 
 ``--set dotted.key=VALUE`` overrides are applied to the merged table before it
 is validated, exactly like values in the file.
@@ -31,7 +31,7 @@ from orchestrator import config as C
 from orchestrator.errors import ConfigError
 from orchestrator.system import System, system_from_dict
 
-from .drive_scenario import apply_drives
+from .drives import apply_drives
 
 MAX_INCLUDE_DEPTH = 8
 BOGIE_SECTIONS = ("speed", "track", "drives", "include")

@@ -24,13 +24,13 @@ from typing import Any
 
 from orchestrator.errors import ConfigError
 
-from .io import write_json
-from .progress import ProgressBar
-from .sweep_backends import Backend, WorkerLost, make_backend
-from .sweep_def import LINEAR_METRICS, Point, Sweep
-from .sweep_plot import plot_sweep
-from .sweep_results import ERROR, FAILED, LEADING, OK, POINT_ID, STATUS, STATUS_COLUMNS, TRAILING, WORKER, ResultsFile
-from .sweep_worker import PointTask
+from ..output.files import write_json
+from ..output.progress import ProgressBar
+from .backends import Backend, WorkerLost, make_backend
+from .definition import LINEAR_METRICS, Point, Sweep
+from .plot import plot_sweep
+from .results import ERROR, FAILED, LEADING, OK, POINT_ID, STATUS, STATUS_COLUMNS, TRAILING, WORKER, ResultsFile
+from .worker import PointTask
 
 PROBE_TRIES = 3
 

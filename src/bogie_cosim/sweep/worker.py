@@ -28,10 +28,10 @@ from bogie_core.linear import critical_speed
 from orchestrator.execution import Simulation, SimulationFailed
 from orchestrator.system import System
 
-from .runner import run_scenario
-from .scenario import load_scenario
-from .sweep_def import LINEAR_METRICS
-from .verify import bogie_of
+from ..run.runner import run_scenario
+from ..scenario.core_model import bogie_of
+from ..scenario.load import load_scenario
+from .definition import LINEAR_METRICS
 
 _LOCK = threading.Lock()
 _CACHE: dict[str, Any] = {"key": None, "sim": None}

@@ -1,8 +1,8 @@
 """Verification of the co-simulation against the core: same parameters, three ways.
 
-``bogie_of`` rebuilds the monolithic core model of a bogie scenario from the
-parameter values the master sets on its FMUs (so the comparison uses one
-parameter object), ``cosim_response`` runs the scenario and returns the state
+The monolithic core model of a bogie scenario is rebuilt from the parameter values
+the master sets on its FMUs (:func:`~bogie_cosim.scenario.core_model.bogie_of`, so the
+comparison uses one parameter object); ``cosim_response`` runs the scenario and returns the state
 history in the core model's coordinate order, and ``cosim_decay_rate`` /
 ``cosim_critical_speed`` measure the hunting growth rate and the linear
 critical speed from co-simulations.
@@ -11,60 +11,19 @@ critical speed from co-simulations.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
-from bogie_core.bogie import RigidFrame, bogie_model
 from bogie_core.decay import modal_decay_rate
 from bogie_core.linear import Mode, least_damped_oscillatory
 from bogie_core.multibody import Model
-from bogie_core.parameters import BogieParams, ModalDrive, PhysicalDrive
 from orchestrator.execution import Simulation
 from orchestrator.observers import MemoryRecorder
 
-from .scenario import Scenario, load_scenario
-
-_BOGIE_FIELDS = {f.name for f in fields(BogieParams)}
-
-
-def _values(sim: Simulation, instance: str) -> dict[str, Any]:
-    model = sim.slaves[instance].model
-    return {name: sim.start_value(instance, name) for name in model.names("parameter")}
-
-
-def _drive(values: dict[str, Any]) -> ModalDrive | PhysicalDrive:
-    if values.get("parameterization", "modal") == "physical":
-        return PhysicalDrive(**{k: float(values[k]) for k in ("h", "l", "l_1", "l_2", "l_3", "k_c", "c_y",
-                                                              "m_d", "I_d", "k_j")},
-                             sigma=int(values.get("sigma", 1)))
-    return ModalDrive(**{k: float(values[k]) for k in ("f_y", "xi_y", "m_d", "I_d")})
-
-
-def bogie_of(sim: Simulation) -> Model:
-    """The monolithic core model with the parameters the master sets on the scenario's FMUs.
-
-    Expects the instance names of ``scenarios/systems/bogie*.toml``.
-    """
-    names = set(sim.slaves)
-    wheel = _values(sim, "wheelset_front")
-    frame = _values(sim, "frame")
-    merged = {**{k: v for k, v in wheel.items() if k in _BOGIE_FIELDS},
-              **{k: v for k, v in frame.items() if k in _BOGIE_FIELDS}}
-    for key in _BOGIE_FIELDS & set(wheel) & set(frame):
-        if float(wheel[key]) != float(frame[key]):
-            raise ValueError(f"{key} differs between frame ({frame[key]}) and wheelset ({wheel[key]})")
-    b = float(frame["x_axle1"])
-    p = BogieParams(**{k: float(v) for k, v in merged.items()}, b=b)
-    if "drive_front" in names:
-        front, rear = _drive(_values(sim, "drive_front")), _drive(_values(sim, "drive_rear"))
-        # h = 0 drives are already lumped into the frame's parameters (bogie_cosim.drive_scenario)
-        lumped = any(isinstance(d, PhysicalDrive) and d.rigid for d in (front, rear))
-        body = RigidFrame(p.m_f, float(frame.get("x_cm", 0.0)), p.I_f) if lumped else None
-        return bogie_model(p, "flexible", front, rear, frame=body)
-    return bogie_model(p, "none")
+from ..scenario.core_model import bogie_of
+from ..scenario.load import Scenario, load_scenario
 
 
 #: core coordinate "<body>.<y|psi>" -> co-simulation output (the bodies share the names)

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .io import savefig
+from ..output.files import savefig
 
 
 def read_results(path: str | Path) -> tuple[list[str], np.ndarray]:

@@ -10,7 +10,7 @@ Both backends offer the same small interface (``submit``, ``wait_any``,
 * :class:`DaskCluster`: an existing scheduler (``tcp://host:8786``) or a
   ``LocalCluster`` (``local``, one thread per worker process); dask itself
   reschedules the tasks of a worker that died. The points run
-  :func:`bogie_cosim.sweep_worker.run_point`, so workers need this package
+  :func:`bogie_cosim.sweep.worker.run_point`, so workers need this package
   installed and the FMU and scenario paths (absolute) readable.
 """
 
@@ -26,7 +26,7 @@ from concurrent.futures import wait as wait_futures
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
-from .sweep_worker import PointTask, run_point
+from .worker import PointTask, run_point
 
 #: seconds to wait for the first dask worker
 DASK_WORKER_TIMEOUT_S = 60.0

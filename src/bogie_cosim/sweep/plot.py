@@ -13,9 +13,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .io import savefig
-from .sweep_def import Axis, Sweep
-from .sweep_results import OK, STATUS, read_results
+from ..output.files import savefig
+from .definition import Axis, Sweep
+from .results import OK, STATUS, read_results
 
 MAX_TICKS = 12  # up to this many axis values get a tick each
 

@@ -9,11 +9,11 @@ from typing import Any
 from orchestrator.execution import RunResult, Simulation, SimulationFailed, SimulationInterrupted
 from orchestrator.observers import CsvRecorder, MemoryRecorder, Observer, PeakObserver
 
-from .assessment import TrackShiftObserver
-from .io import write_json
-from .ports import check_bogie_ports
-from .progress import ProgressBar
-from .scenario import Scenario
+from ..output.files import write_json
+from ..output.progress import ProgressBar
+from ..scenario.load import Scenario
+from ..scenario.ports import check_bogie_ports
+from .observers import TrackShiftObserver
 
 
 def wheelsets(sim: Simulation) -> list[str]:

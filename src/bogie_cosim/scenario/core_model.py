@@ -1,10 +1,9 @@
-"""The locomotive scenarios (``scenarios/locomotive*.toml``) against the core's monolithic assembly.
+"""The core model of a scenario, rebuilt from the parameter values the master sets on its FMUs.
 
-:func:`locomotive_of` rebuilds :func:`bogie_core.locomotive.locomotive_model`
-from the parameter values the master sets on the 15 FMUs, so the co-simulation
-and the eigenvalues use one parameter object; :func:`hunting_mode` is the mode
-whose decay rate the verification compares (the least-damped oscillatory mode
-below 5 Hz: the drives' rubber-joint modes near 60 Hz are lightly damped too).
+:func:`bogie_of` (a bogie scenario) and :func:`locomotive_of` (a locomotive scenario) build
+the monolithic :mod:`bogie_core` model from the FMUs' start values, so a co-simulation and
+its eigenvalues use one parameter object. The drives are read back with the core's own
+constructor (:func:`bogie_core.parameters.drive_from_values`, the one the DriveUnit uses).
 """
 
 from __future__ import annotations
@@ -12,9 +11,10 @@ from __future__ import annotations
 from dataclasses import fields
 from typing import Any
 
-from bogie_core.linear import Mode, least_damped_oscillatory
+from bogie_core.bogie import RigidFrame, bogie_model
 from bogie_core.locomotive import (
     CARBODY,
+    CARBODY_FIELDS,
     CarBodyParams,
     Locomotive,
     frame_name,
@@ -22,16 +22,47 @@ from bogie_core.locomotive import (
     lumped_frame,
 )
 from bogie_core.multibody import Model
-from bogie_core.parameters import BogieParams, PhysicalDrive
+from bogie_core.parameters import BogieParams, ModalDrive, PhysicalDrive, drive_from_values
 from orchestrator.execution import Simulation
 
-from .scenario import Scenario
-from .verify import _drive, _values, cosim_response, linear_growth_rate
+from .load import Scenario
 
 _BOGIE_FIELDS = {f.name for f in fields(BogieParams)}
-_CARBODY_FIELDS = [f.name for f in fields(CarBodyParams)]
-#: Hunting is looked for below this frequency, Hz.
-HUNTING_MAX_HZ = 5.0
+
+
+def instance_values(sim: Simulation, instance: str) -> dict[str, Any]:
+    """Every parameter of an instance at the value the master sets on it (name -> value)."""
+    model = sim.slaves[instance].model
+    return {name: sim.start_value(instance, name) for name in model.names("parameter")}
+
+
+def instance_drive(values: dict[str, Any]) -> ModalDrive | PhysicalDrive:
+    """The drive of a DriveUnit instance from its parameter values (:func:`instance_values`)."""
+    return drive_from_values(values.get("parameterization", "modal"), values)
+
+
+def bogie_of(sim: Simulation) -> Model:
+    """The monolithic core model with the parameters the master sets on the scenario's FMUs.
+
+    Expects the instance names of ``scenarios/systems/bogie*.toml``.
+    """
+    names = set(sim.slaves)
+    wheel = instance_values(sim, "wheelset_front")
+    frame = instance_values(sim, "frame")
+    merged = {**{k: v for k, v in wheel.items() if k in _BOGIE_FIELDS},
+              **{k: v for k, v in frame.items() if k in _BOGIE_FIELDS}}
+    for key in _BOGIE_FIELDS & set(wheel) & set(frame):
+        if float(wheel[key]) != float(frame[key]):
+            raise ValueError(f"{key} differs between frame ({frame[key]}) and wheelset ({wheel[key]})")
+    b = float(frame["x_axle1"])
+    p = BogieParams(**{k: float(v) for k, v in merged.items()}, b=b)
+    if "drive_front" in names:
+        front, rear = (instance_drive(instance_values(sim, f"drive_{a}")) for a in ("front", "rear"))
+        # h = 0 drives are already lumped into the frame's parameters (bogie_cosim.scenario.drives)
+        lumped = any(isinstance(d, PhysicalDrive) and d.rigid for d in (front, rear))
+        body = RigidFrame(p.m_f, float(frame.get("x_cm", 0.0)), p.I_f) if lumped else None
+        return bogie_model(p, "flexible", front, rear, frame=body)
+    return bogie_model(p, "none")
 
 
 def _common(values: dict[str, dict[str, Any]], names: list[str]) -> dict[str, float]:
@@ -56,7 +87,7 @@ def locomotive_params_of(sim: Simulation) -> Locomotive:
     two frames on their axle positions, and the wheelsets' positions must equal
     the pivots plus the frames' axle positions (the track delay).
     """
-    values = {name: _values(sim, name) for name in sim.slaves}
+    values = {name: instance_values(sim, name) for name in sim.slaves}
     frames = [frame_name(j) for j in (1, 2)]
     n = int(values[frames[0]]["n_axles"])
     x_axles = tuple(float(values[frames[0]][f"x_axle{i}"]) for i in range(1, n + 1))
@@ -66,9 +97,9 @@ def locomotive_params_of(sim: Simulation) -> Locomotive:
             raise ValueError(f"{f} has axles at {other} m, {frames[0]} at {x_axles} m: the bogies must be equal")
     wheelsets = [f"wheelset_{k}" for k in range(1, 2 * n + 1)]
     p = BogieParams(**_common(values, [*wheelsets, *frames]))
-    carbody = CarBodyParams(**{k: float(values[CARBODY][k]) for k in _CARBODY_FIELDS})
+    carbody = CarBodyParams(**{k: float(values[CARBODY][k]) for k in CARBODY_FIELDS})
     loco = Locomotive(p, x_axles, carbody,
-                      tuple(_drive(values[f"drive_{k}"]) if f"drive_{k}" in values else None
+                      tuple(instance_drive(values[f"drive_{k}"]) if f"drive_{k}" in values else None
                             for k in range(1, 2 * n + 1)),
                       tuple(float(values[f].get("x_cm", 0.0)) for f in frames))
     for name, x in zip(wheelsets, loco.axle_positions()):
@@ -105,21 +136,3 @@ def rigid_drive_changes(scenario: Scenario) -> dict[str, float]:
                         f"instances.{frame_name(j)}.parameters.I_f": rf.inertia,
                         f"instances.{frame_name(j)}.parameters.x_cm": rf.x_cm}
     return changes
-
-
-def hunting_mode(model: Model, v: float) -> Mode:
-    """The least-damped oscillatory mode below :data:`HUNTING_MAX_HZ` at v (m/s)."""
-    return least_damped_oscillatory(model, v, f_max_hz=HUNTING_MAX_HZ)
-
-
-def decay_rate(scenario: Scenario, t0: float = 1.0, model: Model | None = None) -> tuple[float, Mode]:
-    """(co-simulated growth rate of the hunting mode, 1/s; the monolithic model's hunting mode).
-
-    Modal projection of the co-simulated states onto the left eigenvector of
-    the hunting mode of ``model`` (default :func:`locomotive_of` the scenario;
-    :func:`bogie_core.decay.modal_decay_rate`), fitted from t0 (s) on ideal
-    track until a wheelset nears its flange (:func:`~bogie_cosim.verify.linear_growth_rate`).
-    """
-    r = cosim_response(scenario, model or locomotive_of)
-    mode = hunting_mode(r.model, r.speed)
-    return linear_growth_rate(r, mode, t0), mode

@@ -20,7 +20,7 @@ from typing import Any
 
 from orchestrator.errors import ConfigError
 
-from .io import atomic_write_text
+from ..output.files import atomic_write_text
 
 POINT_ID, STATUS, ERROR, WORKER = "point_id", "status", "error", "worker"
 OK, FAILED = "ok", "failed"

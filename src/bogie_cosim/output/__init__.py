@@ -1,0 +1,1 @@
+"""Output shared by every layer: files written atomically, figures, JSON, progress bars."""

@@ -1,0 +1,1 @@
+"""Many runs: sweep definitions, the parallel resumable engine, its workers and backends, results, plot."""
