@@ -81,7 +81,7 @@ def test_model_rebuilt_from_the_fmus_is_the_core_bogie(scenarios, fmu_dir, h):
     """bogie_of (the sweeps' linear metrics) must not lump an h = 0 drive a second time: same M, C, K
     and critical speed as the core model of the same drives."""
     from bogie_core.linear import critical_speed
-    from bogie_cosim.analysis.verify import bogie_of
+    from bogie_cosim.scenario.core_model import bogie_of
     from orchestrator.execution import Simulation
 
     sc = load_scenario(scenarios / "physical_drive_A.toml", [f"drives.drive_front.h={h}",

@@ -15,15 +15,10 @@ import pytest
 from bogie_core.decay import modal_decay_rate
 from bogie_core.locomotive import locomotive_model
 from bogie_core.parameters import PhysicalDrive
-from bogie_cosim.analysis.locomotive import (
-    decay_rate,
-    hunting_mode,
-    locomotive_of,
-    locomotive_params_of,
-    rigid_drive_changes,
-)
+from bogie_cosim.analysis.locomotive import decay_rate, hunting_mode
 from bogie_cosim.analysis.verify import MIN_FIT_WINDOW_S, cosim_response, linear_end, linear_growth_rate
 from bogie_cosim.scenario import load_scenario
+from bogie_cosim.scenario.core_model import locomotive_of, locomotive_params_of, rigid_drive_changes
 from orchestrator.execution import Simulation
 from orchestrator.system import MAX_DER_ORDER, der_name
 
