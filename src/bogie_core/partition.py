@@ -243,6 +243,8 @@ class BlockStepper:
         K, C = m.K.copy(), m.C(v)
         K_in, C_in = m.K_in.copy(), m.C_in(v)
         b = np.zeros(self.n)
+        # inlines ContactLaw.flange (contact.py) in contact: F = -k_r (y_r - side δ) - c_r ẏ_r, written into
+        # K, C, K_in, C_in and b (tests/core/test_inlined_laws.py checks it against the law)
         for side, (iy, ir, law) in zip(region, self._contacts):
             if side:
                 K[iy, iy] += law.k_r
@@ -384,6 +386,7 @@ class BlockStepper:
     def _classify(self, rel, stride: int = 2) -> Region:
         """Region from (y_r, ẏ_r, ...) per contact: -1 flange at y_r < -δ, 0 free, +1 flange at y_r > δ."""
         out = []
+        # inlines the activity condition of ContactLaw.flange (contact.py; tests/core/test_inlined_laws.py)
         for k, (_, _, law) in enumerate(self._contacts):
             y_r, yd_r = rel[stride * k], rel[stride * k + 1]
             if y_r > law.delta and law.k_r * (y_r - law.delta) + law.c_r * yd_r > 0:

@@ -280,6 +280,8 @@ class WheelsetUnit(_Unit):
         y_r = b.e("q", 0) - b.e("u", 0)
         yd_r = b.e("qd", 0) - b.e("ud", 0)
         psi, psid = b.e("q", 1), b.e("qd", 1)
+        # inlines ContactLaw.creep, .gravity, .flange and .track_shift_force (contact.py) as output rows
+        # (tests/core/test_inlined_laws.py checks them against the law)
         F_c = -2 * law.f_eta / v * yd_r + 2 * law.f_eta * psi
         M_c = -2 * law.f_xi * law.l_0 * (law.lambda_e / law.r_0 * y_r + law.l_0 / v * psid)
         F_g, M_g = -law.k_gy * y_r, -law.k_gpsi * psi
