@@ -15,8 +15,9 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from bogie_core.bogie import bogie_model
+from bogie_core.bogie import CONFIGURATIONS, bogie_model
 from bogie_core.linear import Mode, critical_speed, klingel_frequency, least_damped_oscillatory
+from bogie_core.multibody import Model
 from bogie_core.parameters import BogieParams, ModalDrive
 
 
@@ -76,3 +77,32 @@ def hunting_frequency_map(p: BogieParams, speeds_kmh: Sequence[float], conicitie
 def default_fy_grid() -> np.ndarray:
     """f_y from 0.5 to 15 Hz, dense around the hunting frequency, Hz."""
     return np.unique(np.concatenate([np.arange(0.5, 5.0, 0.25), np.arange(5.0, 15.01, 1.0)]))
+
+
+#: Default upper end of the critical-speed search of ``bogie-cosim stability``, km/h.
+STABILITY_VMAX_KMH = 600.0
+#: Default speed range of ``bogie-cosim rootlocus``, km/h.
+ROOTLOCUS_VMIN_KMH, ROOTLOCUS_VMAX_KMH = 20.0, 500.0
+
+
+def configuration_models(p: BogieParams, front: ModalDrive, rear: ModalDrive) -> list[tuple[str, str, Model]]:
+    """[(case, label, model)] of the six configurations of MODEL.md §6 (their own drives where they fix one)."""
+    return [(c.case, f"{n}: {c.label}", bogie_model(p, c.case, c.front or front, c.rear or rear))
+            for n, c in CONFIGURATIONS.items()]
+
+
+def stability_record(case: str, label: str, model: Model, v_max: float) -> dict:
+    """The JSON record of one model: critical speed (search up to v_max, m/s) and the mode that goes unstable."""
+    cs = critical_speed(model, v_max)
+    mode = cs.mode
+    return {
+        "case": case,
+        "label": label,
+        "critical_speed_kmh": cs.speed_kmh,
+        "critical_speed_ms": cs.speed,
+        "hunting_frequency_hz": mode.frequency_hz if mode else None,
+        "unstable_mode": mode.label if mode else None,
+        "dominant_body": mode.dominant_body if mode else None,
+        "body_shares": {k: round(v, 4) for k, v in mode.shares.items()} if mode else None,
+        "vmax_kmh": v_max * 3.6,
+    }

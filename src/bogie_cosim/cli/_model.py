@@ -7,12 +7,14 @@ from collections.abc import Callable
 from dataclasses import fields
 from typing import Any
 
-from bogie_core.bogie import CASES, CONFIGURATIONS, Case, bogie_model
+from bogie_core.bogie import CASES, Case, bogie_model
 from bogie_core.errors import ParameterError
 from bogie_core.multibody import Model
 from bogie_core.parameters import BogieParams, ModalDrive
 from orchestrator import config as C
 from orchestrator.errors import ConfigError
+
+from ..analysis.linear import configuration_models
 
 
 def add_model_arguments(p: argparse.ArgumentParser) -> None:
@@ -83,10 +85,7 @@ def models_from_args(args: argparse.Namespace) -> list[tuple[str, str, Model]]:
     """[(case, label, model)]: one model, or the six configurations for --case all."""
     p, front, rear = params_from_args(args)
     if args.case == "all":
-        out = []
-        for n, c in CONFIGURATIONS.items():
-            out.append((c.case, f"{n}: {c.label}", bogie_model(p, c.case, c.front or front, c.rear or rear)))
-        return out
+        return configuration_models(p, front, rear)
     case: Case = args.case
     label = case if case != "flexible" else (
         f"flexible, f_y = {front.f_y:g}/{rear.f_y:g} Hz, xi_y = {front.xi_y:g}/{rear.xi_y:g}")

@@ -11,6 +11,7 @@ import numpy as np
 
 from bogie_core.linear import critical_speed, modes
 
+from ..analysis.linear import ROOTLOCUS_VMAX_KMH, ROOTLOCUS_VMIN_KMH
 from ..output.files import atomic_write_text, savefig
 from ._model import add_model_arguments, models_from_args
 from .commands import add_command
@@ -19,8 +20,10 @@ from .commands import add_command
 def register(sub: argparse._SubParsersAction) -> None:
     p = add_command(sub, "rootlocus")
     add_model_arguments(p)
-    p.add_argument("--vmin-kmh", type=float, default=20.0, help="lowest speed, km/h (default 20)")
-    p.add_argument("--vmax-kmh", type=float, default=500.0, help="highest speed, km/h (default 500)")
+    p.add_argument("--vmin-kmh", type=float, default=ROOTLOCUS_VMIN_KMH,
+                   help=f"lowest speed, km/h (default {ROOTLOCUS_VMIN_KMH:g})")
+    p.add_argument("--vmax-kmh", type=float, default=ROOTLOCUS_VMAX_KMH,
+                   help=f"highest speed, km/h (default {ROOTLOCUS_VMAX_KMH:g})")
     p.add_argument("--points", type=int, default=60, help="number of speeds (default 60)")
     p.add_argument("--out", type=Path, required=True, help="output directory")
     p.set_defaults(func=run)

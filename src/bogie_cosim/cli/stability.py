@@ -5,8 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from bogie_core.linear import critical_speed
-
+from ..analysis.linear import STABILITY_VMAX_KMH, stability_record
 from ._model import add_model_arguments, models_from_args
 from .commands import add_command
 
@@ -14,26 +13,10 @@ from .commands import add_command
 def register(sub: argparse._SubParsersAction) -> None:
     p = add_command(sub, "stability")
     add_model_arguments(p)
-    p.add_argument("--vmax-kmh", type=float, default=600.0, help="upper end of the search, km/h (default 600)")
+    p.add_argument("--vmax-kmh", type=float, default=STABILITY_VMAX_KMH,
+                   help=f"upper end of the search, km/h (default {STABILITY_VMAX_KMH:g})")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     p.set_defaults(func=run)
-
-
-def stability_record(case: str, label: str, model, v_max: float) -> dict:
-    """The JSON record of one model."""
-    cs = critical_speed(model, v_max)
-    mode = cs.mode
-    return {
-        "case": case,
-        "label": label,
-        "critical_speed_kmh": cs.speed_kmh,
-        "critical_speed_ms": cs.speed,
-        "hunting_frequency_hz": mode.frequency_hz if mode else None,
-        "unstable_mode": mode.label if mode else None,
-        "dominant_body": mode.dominant_body if mode else None,
-        "body_shares": {k: round(v, 4) for k, v in mode.shares.items()} if mode else None,
-        "vmax_kmh": v_max * 3.6,
-    }
 
 
 def run(args: argparse.Namespace) -> int:

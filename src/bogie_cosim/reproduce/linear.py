@@ -15,12 +15,18 @@ from typing import Any
 import numpy as np
 
 from bogie_core.bogie import CONFIGURATIONS
+from bogie_core.parameters import BogieParams, ModalDrive
 
-from ..cli._model import models_from_args
-from ..cli.stability import stability_record
+from ..analysis.linear import (
+    ROOTLOCUS_VMAX_KMH,
+    ROOTLOCUS_VMIN_KMH,
+    STABILITY_VMAX_KMH,
+    configuration_models,
+    stability_record,
+)
 from ..output.files import savefig
 from ..studies.common import label_axes, plot_setup, write_csv
-from .stage import Figure, StageContext, StageOutput, Verdict, argbest, cli, command_args, finite, fmt, read_csv
+from .stage import Figure, StageContext, StageOutput, Verdict, argbest, cli, finite, fmt, read_csv
 
 XIS = {True: (0.1, 0.3, 1.0), False: (0.1, 0.2, 0.3, 0.6, 1.0)}
 #: tolerance of "f_y close to the hunting frequency", Hz (as in the time-domain studies)
@@ -46,10 +52,9 @@ def _speed(v: float | None, v_max: float) -> str:
 def fig2(ctx: StageContext) -> StageOutput:
     """The six configurations of §1.2 and the critical speed against f_y, with Fig. 4 from the eigenvectors."""
     out = ctx.out
-    args = command_args(["stability", "--case", "all"])
-    v_max = args.vmax_kmh
+    v_max = STABILITY_VMAX_KMH
     conf: dict[int, dict[str, Any]] = {}
-    for case, label, model in models_from_args(args):
+    for case, label, model in configuration_models(BogieParams(), ModalDrive(), ModalDrive()):
         rec = stability_record(case, label, model, v_max / 3.6)
         n = int(label.split(":")[0])
         drive = CONFIGURATIONS[n].front
@@ -257,15 +262,15 @@ def fig3_5(ctx: StageContext) -> StageOutput:
     out = ctx.out
     cli("rootlocus", "--case", "all", "--out", out)
     rows = read_csv(out / "rootlocus.csv")
-    args = command_args(["rootlocus", "--case", "all", "--out", str(out)])
+    vmin_kmh, vmax_kmh = ROOTLOCUS_VMIN_KMH, ROOTLOCUS_VMAX_KMH
     vcrit = {}
-    for _, label, model in models_from_args(args):
-        cs = critical_speed(model, args.vmax_kmh / 3.6, v_min=args.vmin_kmh / 3.6)
+    for _, label, model in configuration_models(BogieParams(), ModalDrive(), ModalDrive()):
+        cs = critical_speed(model, vmax_kmh / 3.6, v_min=vmin_kmh / 3.6)
         vcrit[label] = cs.speed_kmh
     framed = [label for label in vcrit if not label.startswith("3:")]
     hunting, frame = [], []
     for label in framed:
-        top = vcrit[label] or args.vmax_kmh
+        top = vcrit[label] or vmax_kmh
         branch: dict[float, tuple[float, float]] = {}  # speed -> (real part, frequency) of the hunting branch
         for r in rows:
             if r["configuration"] != label or r["imag_rad_per_s"] <= 0:
@@ -283,7 +288,7 @@ def fig3_5(ctx: StageContext) -> StageOutput:
         "fig3-5.1", "3, 5", "in the bogie models the lower frequencies are the hunting (1–4 Hz), the higher the "
                             "frame's lateral vibration (5–10 Hz)",
         f"hunting branch {h_lo:.2f}–{h_hi:.2f} Hz (100 km/h to each critical speed), frame lateral "
-        f"{f_lo:.2f}–{f_hi:.2f} Hz ({args.vmin_kmh:g}–{args.vmax_kmh:g} km/h), configurations 1, 2, 4–6",
+        f"{f_lo:.2f}–{f_hi:.2f} Hz ({vmin_kmh:g}–{vmax_kmh:g} km/h), configurations 1, 2, 4–6",
         "hunting branch within 1–4 Hz and frame-lateral modes within 5–10 Hz", holds,
         "Both bands hold on the root loci." if holds else
         "At least one band is left: the hunting frequency grows with speed (Fig. 12) and the frame's lateral mode "
@@ -291,7 +296,7 @@ def fig3_5(ctx: StageContext) -> StageOutput:
         {"hunting_hz": [h_lo, h_hi], "frame_lateral_hz": [f_lo, f_hi], "critical_speed_kmh": vcrit})
     return StageOutput(
         figures=[Figure(ctx.rel(out / "rootlocus.png"), "Figs. 3 and 5: root loci of the six configurations, "
-                                                          f"{args.vmin_kmh:g}–{args.vmax_kmh:g} km/h")],
+                                                          f"{vmin_kmh:g}–{vmax_kmh:g} km/h")],
         data=[ctx.rel(out / "rootlocus.csv")], verdicts=[verdict],
         notes=["The hunting branch is, at each speed, the hunting-labelled eigenvalue with the largest real part "
                "(mode labels of MODEL.md §7)."])

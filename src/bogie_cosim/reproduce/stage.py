@@ -8,7 +8,6 @@ with our verdicts (:class:`Verdict`).
 
 from __future__ import annotations
 
-import argparse
 import csv
 import math
 from collections.abc import Callable, Sequence
@@ -100,21 +99,16 @@ class Stage:
     full_only: bool = False
 
 
-def command_args(argv: list[str]) -> argparse.Namespace:
-    """The parsed options of ``bogie-cosim ARGV...`` (the command's defaults filled in)."""
-    from ..cli import build_parser
-
-    return build_parser(argv).parse_args(argv)
-
-
 def cli(*argv: Any) -> None:
     """Run ``bogie-cosim ARGV...`` in this process (its output goes where sys.stdout points).
 
     Raises RuntimeError when the command fails or rejects its arguments.
     """
+    from ..cli import build_parser  # the one remaining upward import (tests/test_layering.py: KNOWN)
+
     args_list = [str(a) for a in argv]
     try:
-        args = command_args(args_list)
+        args = build_parser(args_list).parse_args(args_list)
     except SystemExit as e:  # argparse already printed the reason (into the stage log)
         raise RuntimeError(f"bogie-cosim {' '.join(args_list)}: rejected its arguments") from e
     status = int(args.func(args) or 0)

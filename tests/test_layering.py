@@ -1,0 +1,121 @@
+"""The application's layers import only downwards, and the core and the master never import it.
+
+``cli → reproduce → studies → {sweep, analysis} → run → scenario → output``, all above
+``orchestrator`` / ``bogie_core``. A module may import its own layer and any layer below;
+the two peers ``sweep`` and ``analysis`` do not import each other; nothing imports ``cli``.
+Every import counts, also one inside a function (a lazy import is still a dependency).
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+APP = ROOT / "src" / "bogie_cosim"
+
+#: Layers from the top; a tuple is a group of peers.
+LAYERS: list[tuple[str, ...]] = [("cli",), ("reproduce",), ("studies",), ("sweep", "analysis"), ("run",),
+                                 ("scenario",), ("output",)]
+RANK = {name: rank for rank, group in enumerate(LAYERS) for name in group}
+
+#: Upward imports still there, (importing module, imported module) -> why. Each must exist (the list stays
+#: accurate) and no other may appear. reproduce.stage.cli() runs the commands whose bodies are not yet
+#: library functions (absorber, drive-frequency, drive-study, fy-sweep, hunting-frequency, rootlocus, loco-*).
+KNOWN = {("bogie_cosim.reproduce.stage", "bogie_cosim.cli"): "stage.cli() runs commands through the parser"}
+
+
+def _module(path: Path, base: Path) -> tuple[str, bool]:
+    parts = list(path.relative_to(base.parent).with_suffix("").parts)
+    is_package = parts[-1] == "__init__"
+    return ".".join(parts[:-1] if is_package else parts), is_package
+
+
+def imports(path: Path, base: Path) -> list[tuple[int, str]]:
+    """(line, absolute module name) of every import in ``path`` (relative imports resolved)."""
+    name, is_package = _module(path, base)
+    package = name.split(".") if is_package else name.split(".")[:-1]
+    found = []
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.Import):
+            found += [(node.lineno, a.name) for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                anchor = package[:len(package) - node.level + 1]
+                target = ".".join(anchor + ([node.module] if node.module else []))
+            else:
+                target = node.module
+            # "from . import x" / "from pkg import module": the imported names may be modules
+            found += [(node.lineno, target)] + [(node.lineno, f"{target}.{a.name}") for a in node.names]
+    return found
+
+
+def layer(module: str) -> str | None:
+    """The layer of a ``bogie_cosim`` module (None for the package root or another package)."""
+    parts = module.split(".")
+    return parts[1] if parts[0] == "bogie_cosim" and len(parts) > 1 and parts[1] in RANK else None
+
+
+def app_violations(known: dict[tuple[str, str], str] = KNOWN) -> tuple[list[str], set[tuple[str, str]]]:
+    """(descriptions of the imports against the layers, the known ones that were seen)."""
+    bad, seen = [], set()
+    for path in sorted(APP.rglob("*.py")):
+        source, _ = _module(path, APP)
+        here = layer(source)
+        for line, target in sorted(set(imports(path, APP))):
+            there = layer(target)
+            if there is None or there == here:
+                continue
+            if (source, target) in known:
+                seen.add((source, target))
+                continue
+            if any(target.startswith(f"{t}.") and s == source for s, t in known):
+                continue  # a name imported from the known module
+            where = f"{path.relative_to(ROOT)}:{line}: {source} imports {target}"
+            if there == "cli":
+                bad.append(f"{where} (nothing imports cli)")
+            elif here is None:
+                bad.append(f"{where} (the package root imports no layer)")
+            elif RANK[there] < RANK[here]:
+                bad.append(f"{where} (upwards: {here} is below {there})")
+            elif RANK[there] == RANK[here]:
+                bad.append(f"{where} (peers {here} and {there} do not import each other)")
+    return bad, seen
+
+
+def test_application_layers_point_one_way():
+    bad, seen = app_violations()
+    assert not bad, "\n".join(bad)
+    assert seen == set(KNOWN), f"no longer imported, remove from KNOWN: {set(KNOWN) - seen}"
+
+
+def test_the_checker_bites_without_the_known_list():
+    bad, _ = app_violations(known={})
+    assert bad and all("nothing imports cli" in b for b in bad)
+
+
+@pytest.mark.parametrize("package", ["bogie_core", "orchestrator", "bogie_fmu_base"])
+def test_core_and_master_do_not_import_the_application(package):
+    base = ROOT / ("orchestrator" if package == "orchestrator" else f"src/{package}")
+    bad = [f"{path.relative_to(ROOT)}:{line}: {target}" for path in sorted(base.rglob("*.py"))
+           for line, target in imports(path, base) if target.split(".")[0] == "bogie_cosim"]
+    assert not bad, "\n".join(bad)
+
+
+def test_the_core_imports_no_fmu_or_master_code():
+    base = ROOT / "src" / "bogie_core"
+    bad = [f"{path.relative_to(ROOT)}:{line}: {target}" for path in sorted(base.rglob("*.py"))
+           for line, target in imports(path, base)
+           if target.split(".")[0] in ("orchestrator", "bogie_fmu_base", "fmpy", "pythonfmu")]
+    assert not bad, "\n".join(bad)
+
+
+def test_the_checker_sees_an_upward_import(tmp_path):
+    """The AST walk resolves relative and lazy imports (what the checks above rely on)."""
+    pkg = tmp_path / "bogie_cosim" / "run"
+    pkg.mkdir(parents=True)
+    (pkg / "x.py").write_text("def f():\n    from ..cli.main import main\n    from . import y\n")
+    found = [t for _, t in imports(pkg / "x.py", tmp_path / "bogie_cosim")]
+    assert "bogie_cosim.cli.main" in found and "bogie_cosim.run.y" in found
