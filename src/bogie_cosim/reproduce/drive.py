@@ -284,6 +284,7 @@ def s4_h(ctx: StageContext) -> StageOutput:
     """Co-simulated max |H| and frame displacement against h, drives A and B, k_c = 0 and Table 2."""
     out, stop = ctx.out, stop_s(ctx.quick)
     cli("drive-study", "h", "--drive", "A", "B", "--out", out, *track_args(ctx), "--stop", stop,
+        "--scenarios", ctx.scenarios, "--fmu-dir", ctx.fmu_dir,
         "--speed-kmh", SPEED_KMH, "--quiet", *(["--values", *H_QUICK] if ctx.quick else []))
     rows = {d: read_csv(out / f"drive_h_{d}.csv") for d in ("A", "B")}
     verdicts = []
@@ -351,6 +352,7 @@ def s4_cy(ctx: StageContext) -> StageOutput:
     """Co-simulated max |H|, frame and drive displacements against the lateral damper c_y."""
     out, stop = ctx.out, stop_s(ctx.quick)
     cli("drive-study", "cy", "--drive", "A", "B", "--out", out, *track_args(ctx), "--stop", stop,
+        "--scenarios", ctx.scenarios, "--fmu-dir", ctx.fmu_dir,
         "--speed-kmh", SPEED_KMH, "--quiet", *(["--values", *CY_QUICK] if ctx.quick else []))
     rows = {d: sorted(read_csv(out / f"drive_c_y_{d}.csv"), key=lambda r: r["value"]) for d in ("A", "B")}
     verdicts = []
