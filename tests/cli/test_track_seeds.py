@@ -5,15 +5,14 @@ import math
 
 import pytest
 
+from bogie_cosim.cli._track import add_track_arguments, track_spec
 from bogie_cosim.studies.common import mean_over_seeds, spread_of
 from bogie_cosim.studies.reduction import reductions
 from bogie_cosim.studies.track_seeds import (
     DEFAULT_SEEDS,
-    add_track_arguments,
     as_overrides,
     check_no_track_overrides,
     leading_wheelset_at_rest,
-    track_spec,
 )
 
 

@@ -15,14 +15,14 @@ from ..studies.drive_common import scenario_for
 from ..studies.drive_step import STEPS, joint_frequency_hz, step_study
 from ..studies.drive_sweeps import (
     C_Y_VALUES,
-    H_VALUES,
+    DRIVE_H_VALUES,
     K_C_VALUES,
     critical_speed_sweep,
-    over_seeds,
+    drive_seed_means,
     time_sweep,
 )
 from ..studies.reduction import describe, reductions
-from ..studies.track_seeds import add_track_arguments, track_spec
+from ._track import add_track_arguments, track_spec
 from .commands import add_command
 
 STUDIES = ("vcrit", "h", "cy", "step")
@@ -56,7 +56,7 @@ def _nan(x):
 def run_vcrit(args: argparse.Namespace) -> list[Path]:
     plt = plot_setup()
     parameter = args.vs
-    values = args.values or (H_VALUES if parameter == "h" else C_Y_VALUES)
+    values = args.values or (DRIVE_H_VALUES if parameter == "h" else C_Y_VALUES)
     k_cs = K_C_VALUES if parameter == "h" else (DRIVE_PRESETS["A"].k_c,)
     rows = [r for d in args.drive for r in critical_speed_sweep(d, values, k_cs, parameter=parameter)]
     key, scale, label = (("h_m", 1.0, "swing-rod length h, m (h = 0: drive lumped into the frame)")
@@ -80,7 +80,7 @@ def run_time(args: argparse.Namespace, parameter: str) -> list[Path]:
     plt = plot_setup()
     track = track_spec(args)
     speed = args.speed_kmh or 200.0
-    values = args.values or (H_VALUES if parameter == "h" else C_Y_VALUES)
+    values = args.values or (DRIVE_H_VALUES if parameter == "h" else C_Y_VALUES)
     k_cs = K_C_VALUES if parameter == "h" else (None,)
     written = []
     for d in args.drive:
@@ -90,7 +90,7 @@ def run_time(args: argparse.Namespace, parameter: str) -> list[Path]:
                           args.stop, track, progress=bar.update)
         bar.close()
         name = f"drive_{parameter}_{d}"
-        points = over_seeds(runs)
+        points = drive_seed_means(runs)
         written += [write_csv(args.out / f"{name}_runs.csv", runs), write_csv(args.out / f"{name}.csv", points)]
         if parameter == "h":
             cuts = [r for m in ("H_max_kN", "H2m_max_kN")

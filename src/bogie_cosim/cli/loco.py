@@ -28,16 +28,18 @@ from ..scenario.core_model import locomotive_of
 from ..scenario.load import load_scenario
 from ..studies.common import errorbar, plot_setup, write_csv
 from ..studies.loco_critical import METHOD, critical_speed_vs_h
-from ..studies.loco_sweep import CY_VALUES, H_VALUES, cy_points, h_points, over_seeds, run_points, with_track
-from ..studies.reduction import describe, reductions
-from ..studies.track_seeds import (
-    TrackSpec,
-    add_track_arguments,
-    as_overrides,
-    check_no_track_overrides,
-    leading_wheelset_at_rest,
-    track_spec,
+from ..studies.loco_sweep import (
+    CY_VALUES,
+    LOCO_H_VALUES,
+    cy_points,
+    h_points,
+    loco_seed_means,
+    run_loco_points,
+    with_track,
 )
+from ..studies.reduction import describe, reductions
+from ..studies.track_seeds import TrackSpec, as_overrides, check_no_track_overrides, leading_wheelset_at_rest
+from ._track import add_track_arguments, track_spec
 from .commands import add_command
 
 #: The paper's §5 reductions of max track shift force, flexible against non-elastic, percent.
@@ -67,7 +69,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     h = add_command(sub, "loco-h")
     _common(h)
     _study(h)
-    h.add_argument("--h", dest="hs", type=float, nargs="+", default=list(H_VALUES), help="swing-rod lengths, m")
+    h.add_argument("--h", dest="hs", type=float, nargs="+", default=list(LOCO_H_VALUES), help="swing-rod lengths, m")
     h.add_argument("--kc", dest="kcs", type=float, nargs="+", default=[0.0, 0.34e6],
                    help="hollow-shaft coupling stiffnesses, N/m (default 0 and 0.34e6)")
     h.set_defaults(func=run_h)
@@ -80,7 +82,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     k = add_command(sub, "loco-critical")
     _common(k)
     k.add_argument("--out", type=Path, required=True, help="output directory")
-    k.add_argument("--h", dest="hs", type=float, nargs="+", default=list(H_VALUES), help="swing-rod lengths, m")
+    k.add_argument("--h", dest="hs", type=float, nargs="+", default=list(LOCO_H_VALUES), help="swing-rod lengths, m")
     k.add_argument("--vmin-kmh", type=float, default=100.0)
     k.add_argument("--vmax-kmh", type=float, default=400.0)
     k.add_argument("--tol-kmh", type=float, default=5.0)
@@ -90,7 +92,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     _common(r, scenario=False)
     _study(r)
     r.add_argument("--scenarios", type=Path, nargs="+", default=DEFAULT_SCENARIOS)
-    r.add_argument("--h", dest="hs", type=float, nargs="+", default=list(H_VALUES), help="swing-rod lengths, m")
+    r.add_argument("--h", dest="hs", type=float, nargs="+", default=list(LOCO_H_VALUES), help="swing-rod lengths, m")
     r.set_defaults(func=run_reduction)
 
 
@@ -177,10 +179,10 @@ def run_h(args: argparse.Namespace) -> int:
     overrides = _overrides(args, track)
     points = with_track(h_points(args.hs, args.kcs), track)
     bar, update = _bar(len(points), "loco-h")
-    rows = run_points(args.scenario, points, overrides, args.fmu_dir, progress=update)
+    rows = run_loco_points(args.scenario, points, overrides, args.fmu_dir, progress=update)
     bar.close()
     write_csv(args.out / "loco_h_runs.csv", rows)
-    means = over_seeds(rows, ["k_c", "h"])
+    means = loco_seed_means(rows, ["k_c", "h"])
     write_csv(args.out / "loco_h.csv", means)
     write_json(args.out / "reduction.json", {"scenario": str(args.scenario), "track": track.describe(),
                                              "overrides": overrides, "reductions": _cuts(rows)})
@@ -199,10 +201,10 @@ def run_cy(args: argparse.Namespace) -> int:
     overrides = _overrides(args, track)
     points = with_track(cy_points(args.cys), track)
     bar, update = _bar(len(points), "loco-cy")
-    rows = run_points(args.scenario, points, overrides, args.fmu_dir, progress=update)
+    rows = run_loco_points(args.scenario, points, overrides, args.fmu_dir, progress=update)
     bar.close()
     write_csv(args.out / "loco_cy_runs.csv", rows)
-    means = sorted(over_seeds(rows, ["c_y"]), key=lambda r: r["c_y"])
+    means = sorted(loco_seed_means(rows, ["c_y"]), key=lambda r: r["c_y"])
     write_csv(args.out / "loco_cy.csv", means)
     fig, axes = plt.subplots(1, 3, figsize=(14, 4.2))
     for key, style in CURVES:
@@ -256,10 +258,10 @@ def run_reduction(args: argparse.Namespace) -> int:
         name = load_scenario(path, overrides, fmu_dir=args.fmu_dir).system.name
         points = with_track([{"parameters.h": float(h)} for h in args.hs], track)
         bar, update = _bar(len(points), name)
-        rows = run_points(path, points, overrides, args.fmu_dir, progress=update)
+        rows = run_loco_points(path, points, overrides, args.fmu_dir, progress=update)
         bar.close()
         write_csv(args.out / f"{name}_h_runs.csv", rows)
-        write_csv(args.out / f"{name}_h.csv", over_seeds(rows, ["h"]))
+        write_csv(args.out / f"{name}_h.csv", loco_seed_means(rows, ["h"]))
         table += [{"scenario": name, **red, "paper_percent": PAPER_REDUCTION.get(name)} for red in _cuts(rows)]
     write_json(args.out / "reduction.json", {"track": track.describe(), "overrides": overrides, "rows": table})
     for t in table:

@@ -19,7 +19,7 @@ from bogie_core.parameters import BogieParams
 
 from ..studies import STUDIES, StudyOptions, conicity, critical
 from ..studies.loco_critical import linear_critical_speed_kmh
-from ..studies.loco_sweep import CY_VALUES, H_VALUES
+from ..studies.loco_sweep import CY_VALUES, LOCO_H_VALUES
 from .drive import CUT_TOL, hunting_context, track_args, track_note
 from .stage import Figure, StageContext, StageOutput, Verdict, argbest, cli, finite, fmt, read_csv
 
@@ -197,7 +197,7 @@ def _loco_args(ctx: StageContext) -> list[Any]:
 def loco_h(loco: str, ctx: StageContext) -> StageOutput:
     """Figs. 21/22 (locomotive 1) or 24/25 (locomotive 2): max |H| and frame against h for k_c = 0 and 0.34."""
     out = ctx.out
-    hs = (0.0, 0.1, 0.2, 0.3, 0.5) if ctx.quick else H_VALUES
+    hs = (0.0, 0.1, 0.2, 0.3, 0.5) if ctx.quick else LOCO_H_VALUES
     cli("loco-h", ctx.scenarios / f"{loco}.toml", "--out", out, *_loco_args(ctx), "--h", *hs)
     rows = read_csv(out / "loco_h.csv")
     runs = [r for r in read_csv(out / "loco_h_runs.csv") if r["status"] == "ok"]

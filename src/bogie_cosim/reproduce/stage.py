@@ -15,7 +15,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..studies.common import _jsonable
+from ..output.files import jsonable
 
 
 @dataclass(frozen=True)
@@ -65,7 +65,7 @@ class Verdict:
         d = asdict(self)
         d["holds"] = None if self.holds is None else bool(self.holds)
         d["verdict"] = self.verdict
-        d["numbers"] = _jsonable(self.numbers)
+        d["numbers"] = jsonable(self.numbers)
         return d
 
 

@@ -10,7 +10,7 @@ import numpy as np
 from ..output.files import savefig
 
 
-def read_results(path: str | Path) -> tuple[list[str], np.ndarray]:
+def read_run_csv(path: str | Path) -> tuple[list[str], np.ndarray]:
     """(column names, data) of a results CSV written by the recorder."""
     with open(path, newline="") as fh:
         names = next(csv.reader(fh))
@@ -25,7 +25,7 @@ def plot_run(results_csv: str | Path, out: str | Path, title: str = "") -> list[
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    names, data = read_results(results_csv)
+    names, data = read_run_csv(results_csv)
     t = data[:, 0]
     lateral = [(k, inst, 1e3, "-") for k, (inst, var) in enumerate(n.partition(".")[::2] for n in names)
                if var == "y" and not inst.startswith("drive")]

@@ -25,7 +25,7 @@ from bogie_core.parameters import BogieParams, ModalDrive
 from orchestrator.execution import SimulationFailed
 from orchestrator.observers import MemoryRecorder
 
-from ..output.files import atomic_write_text
+from ..output.files import atomic_write_text, jsonable
 from ..output.progress import ProgressBar
 from ..run.runner import run_scenario
 from ..scenario.load import load_scenario
@@ -227,7 +227,7 @@ class Claim:
 def write_claims(path: Path, claims: list[Claim]) -> Path:
     """claims.json with every claim and its numbers."""
     data = [{"figure": c.figure, "paper": c.paper, "ours": c.ours, "criterion": c.criterion,
-             "holds": None if c.holds is None else bool(c.holds), "numbers": _jsonable(c.numbers)} for c in claims]
+             "holds": None if c.holds is None else bool(c.holds), "numbers": jsonable(c.numbers)} for c in claims]
     return atomic_write_text(path, json.dumps(data, indent=2) + "\n")
 
 
@@ -238,18 +238,6 @@ def claims_table(claims: list[Claim]) -> str:
         verdict = "n/a" if c.holds is None else ("yes" if c.holds else "no")
         lines.append(f"| {c.figure} | {c.paper} | {c.ours} | {c.criterion} | {verdict} |")
     return "\n".join(lines) + "\n"
-
-
-def _jsonable(x: Any) -> Any:
-    if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
-    if hasattr(x, "item"):
-        return x.item()
-    return x
 
 
 def slug(text: str) -> str:

@@ -11,7 +11,7 @@ partly specified. Both axles carry the same drive, σ = +1.
   displacements against h (Figs. 21, 22, 24, 25) or c_y (Figs. 23, 26) on a
   generated track over several seeds (default DB-high, :mod:`.track_seeds`), a
   track file, or after an initial disturbance on ideal track;
-  :func:`over_seeds` gives the mean and spread over the seeds.
+  :func:`drive_seed_means` gives the mean and spread over the seeds.
 
 Each point is the physical-drive scenario plus ``--set``-style changes, so a
 point can be rerun with ``bogie-cosim run``.
@@ -35,7 +35,7 @@ from .common import mean_over_seeds
 from .drive_common import run_case
 from .track_seeds import TrackSpec, leading_wheelset_at_rest
 
-H_VALUES = (0.0, 0.025, 0.05, 0.075, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5)
+DRIVE_H_VALUES = (0.0, 0.025, 0.05, 0.075, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5)
 K_C_VALUES = (0.0, 0.34e6)
 C_Y_VALUES = (0.0, 5e3, 10e3, 20e3, 40e3, 60e3, 80e3)
 PARAMETERS = ("h", "c_y")
@@ -45,7 +45,7 @@ def _finite(x: float) -> float | None:
     return x if math.isfinite(x) else None
 
 
-def critical_speed_sweep(drive: str, values=H_VALUES, k_c_values=K_C_VALUES, p: BogieParams | None = None,
+def critical_speed_sweep(drive: str, values=DRIVE_H_VALUES, k_c_values=K_C_VALUES, p: BogieParams | None = None,
                          v_max_kmh: float = 600.0, parameter: str = "h") -> list[dict[str, Any]]:
     """Linear critical speed against ``parameter`` ('h' in m or 'c_y' in N s/m), for each k_c.
 
@@ -68,7 +68,7 @@ def critical_speed_sweep(drive: str, values=H_VALUES, k_c_values=K_C_VALUES, p: 
     return rows
 
 
-#: Per-run numbers of :func:`time_sweep` that :func:`over_seeds` averages (kN, mm).
+#: Per-run numbers of :func:`time_sweep` that :func:`drive_seed_means` averages (kN, mm).
 TIME_METRICS = ("H_front_kN", "H_rear_kN", "H_max_kN", "H2m_front_kN", "H2m_rear_kN", "H2m_max_kN",
                 "H_rms_front_kN", "H_rms_rear_kN", "frame_mm", "frame_rel_track_mm", "drive_rel_mm")
 #: Columns that identify a study point (shared by its runs over the track seeds).
@@ -134,7 +134,7 @@ def time_sweep(drive: str, parameter: str, values, scenario: str | Path, fmu_dir
     return rows
 
 
-def over_seeds(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+def drive_seed_means(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """:func:`time_sweep` rows reduced to one row per point: mean, sd, min and max over the seeds.
 
     ``n_seeds`` counts the runs that completed; a point whose runs all

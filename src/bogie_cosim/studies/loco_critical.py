@@ -26,7 +26,7 @@ from orchestrator.observers import Observer
 from ..run.runner import run_scenario
 from ..scenario.core_model import locomotive_of
 from ..scenario.load import load_scenario
-from .loco_sweep import H_VALUES, Point, rigid_drive_changes
+from .loco_sweep import LOCO_H_VALUES, Point, rigid_drive_changes
 
 METHOD = "bisection on constant-speed runs after an initial disturbance (ideal track)"
 #: Hunting: the last window keeps this share of the amplitude of the window before ...
@@ -126,7 +126,7 @@ def linear_critical_speed_kmh(path: str | Path, point: Point, overrides: Sequenc
     return critical_speed(model, v_max_kmh / 3.6).speed_kmh
 
 
-def critical_speed_vs_h(path: str | Path, hs: Sequence[float] = H_VALUES, lo_kmh: float = 100.0,
+def critical_speed_vs_h(path: str | Path, hs: Sequence[float] = LOCO_H_VALUES, lo_kmh: float = 100.0,
                         hi_kmh: float = 400.0, tol_kmh: float = 5.0, overrides: Sequence[str] = (),
                         fmu_dir: str | Path = "fmus", progress: Callable[[str], None] | None = None,
                         **trial_kw: Any) -> list[dict[str, Any]]:

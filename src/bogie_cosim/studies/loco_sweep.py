@@ -1,7 +1,7 @@
 """Locomotive studies of the paper's §5 (Figs. 21–26) as plain co-simulation runs.
 
 Each study is a list of *points* (dotted-key changes of a locomotive scenario,
-the form a sweep runner takes) and :func:`run_point` runs one of them and
+the form a sweep runner takes) and :func:`run_loco_point` runs one of them and
 returns one table row: max track shift force per axle, per bogie and overall
 (kN), max lateral displacement of each frame (absolute and relative to the
 track) and of each wheelset relative to the track, max drive displacement
@@ -13,7 +13,7 @@ and the Prud'homme limit.
 * :func:`cy_points`: lateral damper c_y (Figs. 23, 26);
 * :func:`with_track`: every point on every sample of a
   :class:`~bogie_cosim.studies.track_seeds.TrackSpec` (default DB-high, seeds 1–5);
-* :func:`over_seeds`: mean and spread of the rows over the track seeds;
+* :func:`loco_seed_means`: mean and spread of the rows over the track seeds;
 * :func:`~bogie_cosim.studies.reduction.reductions`: the cut of the max track
   shift force at the best h against the non-elastic connection h = 0 (the
   paper's 45 % / 34 %).
@@ -40,12 +40,12 @@ from .common import mean_over_seeds
 from .track_seeds import TrackSpec
 
 #: Swing-rod lengths of Figs. 21–27, m (0 = non-elastic connection).
-H_VALUES = (0.0, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5)
+LOCO_H_VALUES = (0.0, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5)
 #: Hollow-shaft coupling stiffnesses of Figs. 21/22 and 24/25, N/m.
 KC_VALUES = (0.0, 0.34e6)
 #: Lateral damper values of Figs. 23/26, N s/m.
 CY_VALUES = (0.0, 5e3, 10e3, 20e3, 40e3, 60e3, 80e3)
-#: Per-run numbers that :func:`over_seeds` averages (kN, mm).
+#: Per-run numbers that :func:`loco_seed_means` averages (kN, mm).
 METRICS = ("max_H_kN", "max_H2m_kN", "bogie1_front_H_kN", "bogie1_rear_H_kN", "bogie2_front_H_kN",
            "bogie2_rear_H_kN", "max_frame_y_mm", "frame_1_y_rel_mm", "frame_2_y_rel_mm", "max_frame_y_rel_mm",
            "max_drive_rel_mm")
@@ -87,7 +87,7 @@ def _relative_pairs(n_wheelsets: int) -> dict[str, tuple[str, list[str]]]:
     return pairs
 
 
-def h_points(hs: Sequence[float] = H_VALUES, kcs: Sequence[float] = KC_VALUES) -> list[Point]:
+def h_points(hs: Sequence[float] = LOCO_H_VALUES, kcs: Sequence[float] = KC_VALUES) -> list[Point]:
     """Changes for every (k_c, h) pair, k_c outer."""
     return [{"parameters.k_c": float(kc), "parameters.h": float(h)} for kc in kcs for h in hs]
 
@@ -102,13 +102,13 @@ def with_track(points: Sequence[Point], track: TrackSpec) -> list[Point]:
     return [{**point, **changes} for point in points for _, changes in track.samples()]
 
 
-def over_seeds(rows: Sequence[dict[str, Any]], by: Sequence[str]) -> list[dict[str, Any]]:
+def loco_seed_means(rows: Sequence[dict[str, Any]], by: Sequence[str]) -> list[dict[str, Any]]:
     """Rows of the runs that completed, one per value of the ``by`` columns (e.g. k_c, h):
     the mean of :data:`METRICS` with ``_sd``, ``_min``, ``_max`` over the seeds, and ``n_seeds``."""
     return mean_over_seeds(list(rows), METRICS, by, spread=True)
 
 
-def run_point(path: str | Path, point: Point, overrides: Sequence[str] = (),
+def run_loco_point(path: str | Path, point: Point, overrides: Sequence[str] = (),
               fmu_dir: str | Path = "fmus") -> dict[str, Any]:
     """Co-simulate the scenario ``path`` with ``point``'s changes; one row of the study table.
 
@@ -149,13 +149,13 @@ def run_point(path: str | Path, point: Point, overrides: Sequence[str] = (),
     return row
 
 
-def run_points(path: str | Path, points: Sequence[Point], overrides: Sequence[str] = (),
+def run_loco_points(path: str | Path, points: Sequence[Point], overrides: Sequence[str] = (),
                fmu_dir: str | Path = "fmus",
                progress: Callable[[int, int], None] | None = None) -> list[dict[str, Any]]:
-    """:func:`run_point` for every point, in order (one process; a sweep runner may map instead)."""
+    """:func:`run_loco_point` for every point, in order (one process; a sweep runner may map instead)."""
     rows = []
     for k, point in enumerate(points, start=1):
-        rows.append(run_point(path, point, overrides, fmu_dir))
+        rows.append(run_loco_point(path, point, overrides, fmu_dir))
         if progress:
             progress(k, len(points))
     return rows
