@@ -8,8 +8,8 @@ import io
 from pathlib import Path
 
 from ..analysis.verify import convergence_table
+from ..output.figures import label_axes
 from ..output.files import atomic_write_text, savefig
-from ..studies.common import label_axes
 from .commands import add_command
 
 

@@ -8,9 +8,10 @@ from pathlib import Path
 
 from bogie_core.parameters import DRIVE_PRESETS
 
+from ..output.figures import plot_setup
 from ..output.files import savefig, write_json
 from ..output.progress import ProgressBar
-from ..studies.common import errorbar, plot_setup, write_csv
+from ..studies.common import errorbar, write_csv
 from ..studies.drive_common import scenario_for
 from ..studies.drive_step import STEPS, joint_frequency_hz, step_study
 from ..studies.drive_sweeps import (

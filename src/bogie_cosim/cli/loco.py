@@ -22,11 +22,12 @@ from typing import Any
 from bogie_core.linear import critical_speed
 
 from ..analysis.locomotive import decay_rate
+from ..output.figures import plot_setup
 from ..output.files import savefig, write_json
 from ..output.progress import ProgressBar
 from ..scenario.core_model import locomotive_of
 from ..scenario.load import load_scenario
-from ..studies.common import errorbar, plot_setup, write_csv
+from ..studies.common import errorbar, write_csv
 from ..studies.loco_critical import METHOD, critical_speed_vs_h
 from ..studies.loco_sweep import (
     CY_VALUES,

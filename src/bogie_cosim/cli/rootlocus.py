@@ -3,16 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import csv
-import io
 from pathlib import Path
 
-import numpy as np
-
-from bogie_core.linear import critical_speed, modes
-
 from ..analysis.linear import ROOTLOCUS_VMAX_KMH, ROOTLOCUS_VMIN_KMH
-from ..output.files import atomic_write_text, savefig
+from ..analysis.root_locus import write_root_locus
 from ._model import add_model_arguments, models_from_args
 from .commands import add_command
 
@@ -30,57 +24,6 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    if not 3.6 <= args.vmin_kmh < args.vmax_kmh:
-        raise ValueError(f"--vmin-kmh/--vmax-kmh = {args.vmin_kmh:g}/{args.vmax_kmh:g}: expected "
-                         "3.6 <= vmin < vmax")
-    if args.points < 2:
-        raise ValueError(f"--points = {args.points}: expected at least 2")
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    speeds = np.linspace(args.vmin_kmh, args.vmax_kmh, args.points) / 3.6
-    models = models_from_args(args)
-    cols = min(3, len(models))
-    rows_n = -(-len(models) // cols)
-    fig, axes = plt.subplots(rows_n, cols, figsize=(5.2 * cols, 4.2 * rows_n), squeeze=False)
-    buf = io.StringIO()
-    writer = csv.writer(buf)
-    writer.writerow(["configuration", "speed_kmh", "real_1_per_s", "imag_rad_per_s", "frequency_hz",
-                     "damping_ratio", "mode", "dominant_body"])
-    for ax, (_case, label, model) in zip(axes.flat, models):
-        pts = []
-        for v in speeds:
-            for m in modes(model, v):
-                lam = m.eigenvalue
-                for ev in ((lam, lam.conjugate()) if lam.imag > 0 else (lam,)):  # every eigenvalue
-                    writer.writerow([label, f"{v * 3.6:.3f}", f"{ev.real:.9g}", f"{ev.imag:.9g}",
-                                     f"{m.frequency_hz:.6g}", f"{m.damping_ratio:.6g}", m.label, m.dominant_body])
-                pts.append((v * 3.6, lam.real, m.frequency_hz))
-        pts = np.array(pts)
-        sc = ax.scatter(pts[:, 1], pts[:, 2], c=pts[:, 0], s=6, cmap="viridis",
-                        vmin=args.vmin_kmh, vmax=args.vmax_kmh)
-        cs = critical_speed(model, speeds[-1], v_min=speeds[0])
-        if cs.speed is not None:
-            ax.plot([0.0], [cs.mode.frequency_hz], "r*", ms=12)
-            ax.annotate(f" {cs.speed_kmh:.0f} km/h, {cs.mode.frequency_hz:.2f} Hz\n {cs.mode.label}",
-                        (0.0, cs.mode.frequency_hz), color="r", fontsize=8)
-        ax.axvline(0.0, color="k", lw=0.8)
-        ax.set_xlim(-30.0, 6.0)
-        ax.set_ylim(0.0, 11.0)
-        ax.set_title(label, fontsize=9)
-        ax.set_xlabel("real part, 1/s")
-        ax.set_ylabel("frequency, Hz")
-        ax.grid(alpha=0.3)
-    for ax in list(axes.flat)[len(models):]:
-        ax.set_visible(False)
-    fig.subplots_adjust(hspace=0.35, wspace=0.3)  # before the colorbar, which takes its room from the axes
-    fig.colorbar(sc, ax=axes, label="speed, km/h", shrink=0.8)
-    fig.suptitle("Root locus (star: critical point)")
-    out = args.out
-    atomic_write_text(out / "rootlocus.csv", buf.getvalue())
-    savefig(fig, out / "rootlocus.png")
-    print(out / "rootlocus.csv")
-    print(out / "rootlocus.png")
+    for path in write_root_locus(models_from_args(args), args.out, args.vmin_kmh, args.vmax_kmh, args.points):
+        print(path)
     return 0

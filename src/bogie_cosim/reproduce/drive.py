@@ -18,6 +18,7 @@ from bogie_core.bogie import bogie_model
 from bogie_core.linear import critical_speed
 from bogie_core.parameters import DRIVE_PRESETS, BogieParams
 
+from ..analysis.drive_frequency import write_sweep
 from ..studies.drive_sweeps import critical_speed_sweep
 from .stage import Figure, StageContext, StageOutput, Verdict, argbest, cli, finite, fmt, read_csv
 
@@ -98,7 +99,7 @@ def fig18_19(ctx: StageContext) -> StageOutput:
     out = ctx.out
     data = {}
     for d in ("A", "B"):
-        cli("drive-frequency", "--drive", d, "--out", out)
+        write_sweep(d, DRIVE_PRESETS[d], out)
         data[d] = _frequencies(out / f"drive_frequency_{d}.csv")
     return StageOutput(
         figures=[Figure(ctx.rel(out / f"drive_frequency_{d}.png"), f"Fig. {18 if d == 'A' else 19}: suspension "

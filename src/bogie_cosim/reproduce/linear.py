@@ -24,9 +24,12 @@ from ..analysis.linear import (
     configuration_models,
     stability_record,
 )
+from ..analysis.linear_figures import write_fy_sweep, write_hunting_frequency
+from ..analysis.root_locus import write_root_locus
+from ..output.figures import label_axes, plot_setup
 from ..output.files import savefig
-from ..studies.common import label_axes, plot_setup, write_csv
-from .stage import Figure, StageContext, StageOutput, Verdict, argbest, cli, finite, fmt, read_csv
+from ..studies.common import write_csv
+from .stage import Figure, StageContext, StageOutput, Verdict, argbest, finite, fmt, read_csv
 
 XIS = {True: (0.1, 0.3, 1.0), False: (0.1, 0.2, 0.3, 0.6, 1.0)}
 #: tolerance of "f_y close to the hunting frequency", Hz (as in the time-domain studies)
@@ -65,7 +68,7 @@ def fig2(ctx: StageContext) -> StageOutput:
     _plot_configurations(conf, v_max, out / "fig2_configurations.png")
     xis = XIS[ctx.quick]
     grid = fy_grid(ctx.quick)
-    cli("fy-sweep", "--out", out, "--xi", *xis, *(["--fy", *grid] if grid else []))
+    write_fy_sweep(BogieParams(), out, xis, grid)
     rows = read_csv(out / "fy_sweep.csv")
     by_xi = {xi: sorted((r for r in rows if r["xi_y"] == xi), key=lambda r: r["f_y_hz"]) for xi in xis}
     _plot_fig4(by_xi, out / "fig4_drive_displacement.png")
@@ -260,11 +263,12 @@ def fig3_5(ctx: StageContext) -> StageOutput:
     from bogie_core.linear import critical_speed
 
     out = ctx.out
-    cli("rootlocus", "--case", "all", "--out", out)
-    rows = read_csv(out / "rootlocus.csv")
     vmin_kmh, vmax_kmh = ROOTLOCUS_VMIN_KMH, ROOTLOCUS_VMAX_KMH
+    models = configuration_models(BogieParams(), ModalDrive(), ModalDrive())
+    write_root_locus(models, out, vmin_kmh, vmax_kmh)
+    rows = read_csv(out / "rootlocus.csv")
     vcrit = {}
-    for _, label, model in configuration_models(BogieParams(), ModalDrive(), ModalDrive()):
+    for _, label, model in models:
         cs = critical_speed(model, vmax_kmh / 3.6, v_min=vmin_kmh / 3.6)
         vcrit[label] = cs.speed_kmh
     framed = [label for label in vcrit if not label.startswith("3:")]
@@ -306,7 +310,7 @@ def fig3_5(ctx: StageContext) -> StageOutput:
 def fig12(ctx: StageContext) -> StageOutput:
     """The hunting frequency against speed and conicity."""
     out = ctx.out
-    cli("hunting-frequency", "--out", out)
+    write_hunting_frequency(BogieParams(), out)
     rows = read_csv(out / "hunting_frequency.csv")
     lams = sorted({r["lambda_e"] for r in rows})
     speeds = sorted({r["speed_kmh"] for r in rows})

@@ -284,18 +284,6 @@ def spread_of(values: Sequence[float]) -> dict[str, float]:
     return {"mean": mean, "sd": sd, "min": min(values), "max": max(values)}
 
 
-def label_axes(ax, xlabel: str, ylabel: str, title: str | None = None, legend: bool = True,
-               grid: str = "major") -> None:
-    """Axis labels, title, grid (``grid``: "major" or "both" for log axes) and legend of a study plot."""
-    ax.set_xlabel(xlabel)
-    ax.set_ylabel(ylabel)
-    if title:
-        ax.set_title(title)
-    ax.grid(alpha=0.3, which=grid)
-    if legend:
-        ax.legend(fontsize=8)
-
-
 def errorbar(ax, rows: Sequence[dict[str, Any]], x: str, key: str, fmt: str, label: str, scale: float = 1.0,
              color: str | None = None) -> None:
     """Plot :func:`mean_over_seeds` rows (``spread=True``): ``key`` against ``x`` × ``scale``, error bars ± one
@@ -305,13 +293,3 @@ def errorbar(ax, rows: Sequence[dict[str, Any]], x: str, key: str, fmt: str, lab
 
     ax.errorbar([r[x] * scale for r in rows], [nan(r.get(key)) for r in rows],
                 yerr=[nan(r.get(f"{key}_sd")) for r in rows], fmt=fmt, color=color, ms=4, capsize=2, label=label)
-
-
-def plot_setup():
-    """matplotlib.pyplot with the Agg backend."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt

@@ -6,6 +6,7 @@ from __future__ import annotations
 import itertools
 from typing import Any
 
+from ..output.figures import label_axes, plot_setup
 from ..output.files import savefig
 from .common import (
     NO_DRIVE,
@@ -16,9 +17,7 @@ from .common import (
     assessment_row,
     flexible,
     hunting_frequency,
-    label_axes,
     mean_over_seeds,
-    plot_setup,
     run_all,
     write_claims,
     write_csv,

@@ -25,6 +25,7 @@ from bogie_core.assessment import bisect_speed, is_decaying, ramp_down_critical_
 from bogie_core.linear import critical_speed
 from bogie_core.parameters import BogieParams
 
+from ..output.figures import label_axes, plot_setup
 from ..output.files import savefig
 from .common import (
     NO_DRIVE,
@@ -33,8 +34,6 @@ from .common import (
     Run,
     StudyOptions,
     flexible,
-    label_axes,
-    plot_setup,
     run_all,
     slug,
     write_claims,

@@ -16,6 +16,7 @@ from scipy import stats
 
 from bogie_core.assessment import cross_phase
 
+from ..output.figures import label_axes, plot_setup
 from ..output.files import savefig
 from .common import (
     NO_DRIVE,
@@ -27,10 +28,8 @@ from .common import (
     assessment_row,
     flexible,
     hunting_frequency,
-    label_axes,
     mean_over_seeds,
     ok,
-    plot_setup,
     run_all,
     write_claims,
     write_csv,
