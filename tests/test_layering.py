@@ -23,7 +23,7 @@ RANK = {name: rank for rank, group in enumerate(LAYERS) for name in group}
 
 #: Upward imports still there, (importing module, imported module) -> why. Each must exist (the list stays
 #: accurate) and no other may appear. reproduce.stage.cli() runs the commands whose bodies are not yet
-#: library functions (absorber, drive-study, loco-h, loco-cy, loco-critical).
+#: library functions (drive-study, loco-h, loco-cy, loco-critical).
 KNOWN = {("bogie_cosim.reproduce.stage", "bogie_cosim.cli"): "stage.cli() runs commands through the parser"}
 
 

@@ -18,6 +18,7 @@ from bogie_core.bogie import bogie_model
 from bogie_core.linear import critical_speed
 from bogie_core.parameters import DRIVE_PRESETS, BogieParams
 
+from ..analysis.absorber import write_absorber
 from ..analysis.drive_frequency import write_sweep
 from ..studies.drive_sweeps import critical_speed_sweep
 from .stage import Figure, StageContext, StageOutput, Verdict, argbest, cli, finite, fmt, read_csv
@@ -36,8 +37,8 @@ K_C = DRIVE_PRESETS["A"].k_c  # Table 2, both drives
 def fig11(ctx: StageContext) -> StageOutput:
     """|y_f / y_w| against f_y / f_hunting (eqs. 7–10), for three readings of the equivalent parameters."""
     out = ctx.out
-    cli("absorber", "--out", out)
-    cli("absorber", "--mde", 4000, "--fy-definition", "natural", "--kce", K_C, "--out", out / "table2_mass")
+    write_absorber(out)
+    write_absorber(out / "table2_mass", m_de=4000.0, definition="natural", kces=(K_C,))
     panels = (json.loads((out / "absorber_summary.json").read_text())["panels"]
               + json.loads((out / "table2_mass" / "absorber_summary.json").read_text())["panels"])
     names = ["MODEL.md equivalent parameters (m_de = 1765 kg, k_ce = 0.34 MN/m)",
