@@ -18,6 +18,8 @@ from bogie_core.bogie import bogie_model
 from bogie_core.linear import critical_speed
 from bogie_core.parameters import DRIVE_PRESETS, BogieParams
 
+from ..analysis.absorber import write_absorber
+from ..analysis.drive_frequency import write_sweep
 from ..studies.drive_sweeps import critical_speed_sweep
 from .stage import Figure, StageContext, StageOutput, Verdict, argbest, cli, finite, fmt, read_csv
 
@@ -35,8 +37,8 @@ K_C = DRIVE_PRESETS["A"].k_c  # Table 2, both drives
 def fig11(ctx: StageContext) -> StageOutput:
     """|y_f / y_w| against f_y / f_hunting (eqs. 7–10), for three readings of the equivalent parameters."""
     out = ctx.out
-    cli("absorber", "--out", out)
-    cli("absorber", "--mde", 4000, "--fy-definition", "natural", "--kce", K_C, "--out", out / "table2_mass")
+    write_absorber(out)
+    write_absorber(out / "table2_mass", m_de=4000.0, definition="natural", kces=(K_C,))
     panels = (json.loads((out / "absorber_summary.json").read_text())["panels"]
               + json.loads((out / "table2_mass" / "absorber_summary.json").read_text())["panels"])
     names = ["MODEL.md equivalent parameters (m_de = 1765 kg, k_ce = 0.34 MN/m)",
@@ -98,7 +100,7 @@ def fig18_19(ctx: StageContext) -> StageOutput:
     out = ctx.out
     data = {}
     for d in ("A", "B"):
-        cli("drive-frequency", "--drive", d, "--out", out)
+        write_sweep(d, DRIVE_PRESETS[d], out)
         data[d] = _frequencies(out / f"drive_frequency_{d}.csv")
     return StageOutput(
         figures=[Figure(ctx.rel(out / f"drive_frequency_{d}.png"), f"Fig. {18 if d == 'A' else 19}: suspension "
@@ -284,6 +286,7 @@ def s4_h(ctx: StageContext) -> StageOutput:
     """Co-simulated max |H| and frame displacement against h, drives A and B, k_c = 0 and Table 2."""
     out, stop = ctx.out, stop_s(ctx.quick)
     cli("drive-study", "h", "--drive", "A", "B", "--out", out, *track_args(ctx), "--stop", stop,
+        "--scenarios", ctx.scenarios, "--fmu-dir", ctx.fmu_dir,
         "--speed-kmh", SPEED_KMH, "--quiet", *(["--values", *H_QUICK] if ctx.quick else []))
     rows = {d: read_csv(out / f"drive_h_{d}.csv") for d in ("A", "B")}
     verdicts = []
@@ -351,6 +354,7 @@ def s4_cy(ctx: StageContext) -> StageOutput:
     """Co-simulated max |H|, frame and drive displacements against the lateral damper c_y."""
     out, stop = ctx.out, stop_s(ctx.quick)
     cli("drive-study", "cy", "--drive", "A", "B", "--out", out, *track_args(ctx), "--stop", stop,
+        "--scenarios", ctx.scenarios, "--fmu-dir", ctx.fmu_dir,
         "--speed-kmh", SPEED_KMH, "--quiet", *(["--values", *CY_QUICK] if ctx.quick else []))
     rows = {d: sorted(read_csv(out / f"drive_c_y_{d}.csv"), key=lambda r: r["value"]) for d in ("A", "B")}
     verdicts = []

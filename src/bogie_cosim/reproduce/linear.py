@@ -15,12 +15,21 @@ from typing import Any
 import numpy as np
 
 from bogie_core.bogie import CONFIGURATIONS
+from bogie_core.parameters import BogieParams, ModalDrive
 
-from ..commands._model import models_from_args
-from ..commands.stability import stability_record
-from ..io import savefig
-from ..studies.common import label_axes, plot_setup, write_csv
-from .stage import Figure, StageContext, StageOutput, Verdict, argbest, cli, finite, fmt, read_csv
+from ..analysis.linear import (
+    ROOTLOCUS_VMAX_KMH,
+    ROOTLOCUS_VMIN_KMH,
+    STABILITY_VMAX_KMH,
+    configuration_models,
+    stability_record,
+)
+from ..analysis.linear_figures import write_fy_sweep, write_hunting_frequency
+from ..analysis.root_locus import write_root_locus
+from ..output.figures import label_axes, plot_setup
+from ..output.files import savefig
+from ..studies.common import write_csv
+from .stage import Figure, StageContext, StageOutput, Verdict, argbest, finite, fmt, read_csv
 
 XIS = {True: (0.1, 0.3, 1.0), False: (0.1, 0.2, 0.3, 0.6, 1.0)}
 #: tolerance of "f_y close to the hunting frequency", Hz (as in the time-domain studies)
@@ -45,13 +54,10 @@ def _speed(v: float | None, v_max: float) -> str:
 # -- Figs. 2 and 4 ------------------------------------------------------------------------
 def fig2(ctx: StageContext) -> StageOutput:
     """The six configurations of §1.2 and the critical speed against f_y, with Fig. 4 from the eigenvectors."""
-    from ..cli import build_parser
-
     out = ctx.out
-    args = build_parser().parse_args(["stability", "--case", "all"])
-    v_max = args.vmax_kmh
+    v_max = STABILITY_VMAX_KMH
     conf: dict[int, dict[str, Any]] = {}
-    for case, label, model in models_from_args(args):
+    for case, label, model in configuration_models(BogieParams(), ModalDrive(), ModalDrive()):
         rec = stability_record(case, label, model, v_max / 3.6)
         n = int(label.split(":")[0])
         drive = CONFIGURATIONS[n].front
@@ -62,7 +68,7 @@ def fig2(ctx: StageContext) -> StageOutput:
     _plot_configurations(conf, v_max, out / "fig2_configurations.png")
     xis = XIS[ctx.quick]
     grid = fy_grid(ctx.quick)
-    cli("fy-sweep", "--out", out, "--xi", *xis, *(["--fy", *grid] if grid else []))
+    write_fy_sweep(BogieParams(), out, xis, grid)
     rows = read_csv(out / "fy_sweep.csv")
     by_xi = {xi: sorted((r for r in rows if r["xi_y"] == xi), key=lambda r: r["f_y_hz"]) for xi in xis}
     _plot_fig4(by_xi, out / "fig4_drive_displacement.png")
@@ -256,20 +262,19 @@ def fig3_5(ctx: StageContext) -> StageOutput:
     """Root loci of the six configurations; the frequency bands of §1.2."""
     from bogie_core.linear import critical_speed
 
-    from ..cli import build_parser
-
     out = ctx.out
-    cli("rootlocus", "--case", "all", "--out", out)
+    vmin_kmh, vmax_kmh = ROOTLOCUS_VMIN_KMH, ROOTLOCUS_VMAX_KMH
+    models = configuration_models(BogieParams(), ModalDrive(), ModalDrive())
+    write_root_locus(models, out, vmin_kmh, vmax_kmh)
     rows = read_csv(out / "rootlocus.csv")
-    args = build_parser().parse_args(["rootlocus", "--case", "all", "--out", str(out)])
     vcrit = {}
-    for _, label, model in models_from_args(args):
-        cs = critical_speed(model, args.vmax_kmh / 3.6, v_min=args.vmin_kmh / 3.6)
+    for _, label, model in models:
+        cs = critical_speed(model, vmax_kmh / 3.6, v_min=vmin_kmh / 3.6)
         vcrit[label] = cs.speed_kmh
     framed = [label for label in vcrit if not label.startswith("3:")]
     hunting, frame = [], []
     for label in framed:
-        top = vcrit[label] or args.vmax_kmh
+        top = vcrit[label] or vmax_kmh
         branch: dict[float, tuple[float, float]] = {}  # speed -> (real part, frequency) of the hunting branch
         for r in rows:
             if r["configuration"] != label or r["imag_rad_per_s"] <= 0:
@@ -287,7 +292,7 @@ def fig3_5(ctx: StageContext) -> StageOutput:
         "fig3-5.1", "3, 5", "in the bogie models the lower frequencies are the hunting (1–4 Hz), the higher the "
                             "frame's lateral vibration (5–10 Hz)",
         f"hunting branch {h_lo:.2f}–{h_hi:.2f} Hz (100 km/h to each critical speed), frame lateral "
-        f"{f_lo:.2f}–{f_hi:.2f} Hz ({args.vmin_kmh:g}–{args.vmax_kmh:g} km/h), configurations 1, 2, 4–6",
+        f"{f_lo:.2f}–{f_hi:.2f} Hz ({vmin_kmh:g}–{vmax_kmh:g} km/h), configurations 1, 2, 4–6",
         "hunting branch within 1–4 Hz and frame-lateral modes within 5–10 Hz", holds,
         "Both bands hold on the root loci." if holds else
         "At least one band is left: the hunting frequency grows with speed (Fig. 12) and the frame's lateral mode "
@@ -295,7 +300,7 @@ def fig3_5(ctx: StageContext) -> StageOutput:
         {"hunting_hz": [h_lo, h_hi], "frame_lateral_hz": [f_lo, f_hi], "critical_speed_kmh": vcrit})
     return StageOutput(
         figures=[Figure(ctx.rel(out / "rootlocus.png"), "Figs. 3 and 5: root loci of the six configurations, "
-                                                          f"{args.vmin_kmh:g}–{args.vmax_kmh:g} km/h")],
+                                                          f"{vmin_kmh:g}–{vmax_kmh:g} km/h")],
         data=[ctx.rel(out / "rootlocus.csv")], verdicts=[verdict],
         notes=["The hunting branch is, at each speed, the hunting-labelled eigenvalue with the largest real part "
                "(mode labels of MODEL.md §7)."])
@@ -305,7 +310,7 @@ def fig3_5(ctx: StageContext) -> StageOutput:
 def fig12(ctx: StageContext) -> StageOutput:
     """The hunting frequency against speed and conicity."""
     out = ctx.out
-    cli("hunting-frequency", "--out", out)
+    write_hunting_frequency(BogieParams(), out)
     rows = read_csv(out / "hunting_frequency.csv")
     lams = sorted({r["lambda_e"] for r in rows})
     speeds = sorted({r["speed_kmh"] for r in rows})

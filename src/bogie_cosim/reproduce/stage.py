@@ -15,7 +15,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..studies.common import _jsonable
+from ..output.files import jsonable
 
 
 @dataclass(frozen=True)
@@ -65,7 +65,7 @@ class Verdict:
         d = asdict(self)
         d["holds"] = None if self.holds is None else bool(self.holds)
         d["verdict"] = self.verdict
-        d["numbers"] = _jsonable(self.numbers)
+        d["numbers"] = jsonable(self.numbers)
         return d
 
 
@@ -104,11 +104,11 @@ def cli(*argv: Any) -> None:
 
     Raises RuntimeError when the command fails or rejects its arguments.
     """
-    from ..cli import build_parser
+    from ..cli import build_parser  # the one remaining upward import (tests/test_layering.py: KNOWN)
 
     args_list = [str(a) for a in argv]
     try:
-        args = build_parser().parse_args(args_list)
+        args = build_parser(args_list).parse_args(args_list)
     except SystemExit as e:  # argparse already printed the reason (into the stage log)
         raise RuntimeError(f"bogie-cosim {' '.join(args_list)}: rejected its arguments") from e
     status = int(args.func(args) or 0)

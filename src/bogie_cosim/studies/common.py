@@ -25,10 +25,10 @@ from bogie_core.parameters import BogieParams, ModalDrive
 from orchestrator.execution import SimulationFailed
 from orchestrator.observers import MemoryRecorder
 
-from ..io import atomic_write_text
-from ..progress import ProgressBar
-from ..runner import run_scenario
-from ..scenario import load_scenario
+from ..output.files import atomic_write_text, jsonable
+from ..output.progress import ProgressBar
+from ..run.runner import run_scenario
+from ..scenario.load import load_scenario
 
 #: System file of each bogie case, relative to the scenarios directory.
 SYSTEMS = {"flexible": "systems/bogie.toml", "none": "systems/bogie_no_drive.toml",
@@ -227,7 +227,7 @@ class Claim:
 def write_claims(path: Path, claims: list[Claim]) -> Path:
     """claims.json with every claim and its numbers."""
     data = [{"figure": c.figure, "paper": c.paper, "ours": c.ours, "criterion": c.criterion,
-             "holds": None if c.holds is None else bool(c.holds), "numbers": _jsonable(c.numbers)} for c in claims]
+             "holds": None if c.holds is None else bool(c.holds), "numbers": jsonable(c.numbers)} for c in claims]
     return atomic_write_text(path, json.dumps(data, indent=2) + "\n")
 
 
@@ -238,18 +238,6 @@ def claims_table(claims: list[Claim]) -> str:
         verdict = "n/a" if c.holds is None else ("yes" if c.holds else "no")
         lines.append(f"| {c.figure} | {c.paper} | {c.ours} | {c.criterion} | {verdict} |")
     return "\n".join(lines) + "\n"
-
-
-def _jsonable(x: Any) -> Any:
-    if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
-    if hasattr(x, "item"):
-        return x.item()
-    return x
 
 
 def slug(text: str) -> str:
@@ -296,18 +284,6 @@ def spread_of(values: Sequence[float]) -> dict[str, float]:
     return {"mean": mean, "sd": sd, "min": min(values), "max": max(values)}
 
 
-def label_axes(ax, xlabel: str, ylabel: str, title: str | None = None, legend: bool = True,
-               grid: str = "major") -> None:
-    """Axis labels, title, grid (``grid``: "major" or "both" for log axes) and legend of a study plot."""
-    ax.set_xlabel(xlabel)
-    ax.set_ylabel(ylabel)
-    if title:
-        ax.set_title(title)
-    ax.grid(alpha=0.3, which=grid)
-    if legend:
-        ax.legend(fontsize=8)
-
-
 def errorbar(ax, rows: Sequence[dict[str, Any]], x: str, key: str, fmt: str, label: str, scale: float = 1.0,
              color: str | None = None) -> None:
     """Plot :func:`mean_over_seeds` rows (``spread=True``): ``key`` against ``x`` × ``scale``, error bars ± one
@@ -317,13 +293,3 @@ def errorbar(ax, rows: Sequence[dict[str, Any]], x: str, key: str, fmt: str, lab
 
     ax.errorbar([r[x] * scale for r in rows], [nan(r.get(key)) for r in rows],
                 yerr=[nan(r.get(f"{key}_sd")) for r in rows], fmt=fmt, color=color, ms=4, capsize=2, label=label)
-
-
-def plot_setup():
-    """matplotlib.pyplot with the Agg backend."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt

@@ -1,0 +1,29 @@
+"""``bogie-cosim rootlocus``: all eigenvalues against speed, as CSV and a picture."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from ..analysis.linear import ROOTLOCUS_VMAX_KMH, ROOTLOCUS_VMIN_KMH
+from ..analysis.root_locus import write_root_locus
+from ._model import add_model_arguments, models_from_args
+from .commands import add_command
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = add_command(sub, "rootlocus")
+    add_model_arguments(p)
+    p.add_argument("--vmin-kmh", type=float, default=ROOTLOCUS_VMIN_KMH,
+                   help=f"lowest speed, km/h (default {ROOTLOCUS_VMIN_KMH:g})")
+    p.add_argument("--vmax-kmh", type=float, default=ROOTLOCUS_VMAX_KMH,
+                   help=f"highest speed, km/h (default {ROOTLOCUS_VMAX_KMH:g})")
+    p.add_argument("--points", type=int, default=60, help="number of speeds (default 60)")
+    p.add_argument("--out", type=Path, required=True, help="output directory")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    for path in write_root_locus(models_from_args(args), args.out, args.vmin_kmh, args.vmax_kmh, args.points):
+        print(path)
+    return 0

@@ -1,0 +1,143 @@
+"""Run a scenario: simulate, record to CSV, summarise, plot. Shared by ``run`` and the studies."""
+
+from __future__ import annotations
+
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any
+
+from orchestrator.execution import RunResult, Simulation, SimulationFailed, SimulationInterrupted
+from orchestrator.observers import CsvRecorder, MemoryRecorder, Observer, PeakObserver, RangeObserver
+from orchestrator.summary import run_facts
+
+from ..output.files import write_json
+from ..output.progress import ProgressBar
+from ..scenario.load import Scenario
+from ..scenario.ports import check_bogie_ports
+from .observers import TrackShiftObserver
+
+
+def wheelsets(sim: Simulation) -> list[str]:
+    """WheelRail instances, front first (largest axle position x)."""
+    names = [n for n, s in sim.slaves.items() if s.model.identifier == "WheelRail"]
+    return sorted(names, key=lambda n: -float(sim.start_value(n, "x")))
+
+
+def instances_of(sim: Simulation, identifier: str) -> list[str]:
+    """Instances of the FMU with model identifier ``identifier``, in declaration order."""
+    return [n for n, s in sim.slaves.items() if s.model.identifier == identifier]
+
+
+def peak_names(sim: Simulation) -> list[str]:
+    """Signals whose max |x| the summary reports."""
+    names = [f"{w}.H" for w in wheelsets(sim)] + [f"{w}.y" for w in wheelsets(sim)]
+    names += [f"{f}.{c}" for f in instances_of(sim, "BogieFrame") for c in ("y", "psi")]
+    names += [f"{d}.y_rel" for d in instances_of(sim, "DriveUnit")]
+    return names
+
+
+def summarize(sim: Simulation, result: RunResult, scenario: Scenario,
+              ranges: RangeObserver | None = None) -> dict[str, Any]:
+    """summary.json content: the run facts of any system (:func:`orchestrator.summary.run_facts`),
+    plus the bogie assessment numbers (kN, mm) for a system with bogie units (WheelRail, BogieFrame,
+    DriveUnit instances); a system of other FMUs gets the run facts only."""
+    peaks = result.peaks
+    ws = wheelsets(sim)
+    frames = instances_of(sim, "BogieFrame")
+    drives = instances_of(sim, "DriveUnit")
+    summary: dict[str, Any] = {"scenario": scenario.system.name, **run_facts(result, ranges)}
+    if ws or frames or drives:  # a bogie system: its metrics, 0 for a unit kind it lacks (as before)
+        summary.update({
+            "max_abs_track_shift_force_kN": [peaks.get(f"{w}.H", 0.0) / 1e3 for w in ws],
+            "axles": ws,
+            "max_abs_wheelset_lateral_mm": [peaks.get(f"{w}.y", 0.0) * 1e3 for w in ws],
+            "max_abs_frame_lateral_mm": max((peaks.get(f"{f}.y", 0.0) for f in frames), default=0.0) * 1e3,
+            "max_abs_frame_yaw_mrad": max((peaks.get(f"{f}.psi", 0.0) for f in frames), default=0.0) * 1e3,
+            "max_abs_drive_relative_mm": max((peaks.get(f"{d}.y_rel", 0.0) for d in drives), default=0.0) * 1e3,
+            "speed_kmh": None if scenario.speed_ms is None else scenario.speed_ms * 3.6,
+        })
+    summary["stop_time_s"] = scenario.system.stop
+    if scenario.notes:
+        summary["notes"] = list(scenario.notes)
+    return summary
+
+
+#: Files a run writes into its output directory (removed when a new run starts there).
+RUN_OUTPUTS = ("results.csv", "results.partial.csv", "results.csv.part", "summary.json")
+
+
+def start_output(out: Path, scenario: Scenario) -> None:
+    """Remove earlier results from ``out`` and mark the run as going on in summary.json."""
+    out.mkdir(parents=True, exist_ok=True)
+    for name in RUN_OUTPUTS:
+        (out / name).unlink(missing_ok=True)
+    write_json(out / "summary.json", {"scenario": scenario.system.name, "status": "running"})
+
+
+def run_scenario(scenario: Scenario, out: Path | None, progress: bool = True,
+                 extra: list[Observer] = (), memory: bool = False,
+                 sim: Simulation | None = None,
+                 models: dict | None = None) -> tuple[RunResult, dict[str, Any], MemoryRecorder | None]:
+    """Simulate ``scenario``; with ``out``, stream results.csv and write summary.json there.
+
+    Raises :class:`SimulationFailed` (or :class:`SimulationInterrupted`) after
+    writing the partial results (``results.partial.csv``) and a summary with
+    status "failed" (or "interrupted"). While the run is going, summary.json
+    says "running" and earlier results in ``out`` are removed, so a run killed
+    outright never leaves a complete-looking result behind. Pass ``sim`` to
+    reuse loaded FMUs (it is reset first), or ``models`` (a dict shared between
+    runs) to reuse extracted FMUs for a new simulation.
+    """
+    own = sim is None
+    if own:
+        sim = Simulation(scenario.system, models)
+    else:
+        sim.reset()
+    try:
+        check_bogie_ports(sim)
+        if out is not None:
+            start_output(out, scenario)
+        peaks = PeakObserver(peak_names(sim))
+        track_shift = TrackShiftObserver(sim, wheelsets(sim), scenario.speed_ms)
+        ranges = RangeObserver()
+        observers: list[Observer] = [peaks, track_shift, ranges, *extra]
+        recorder = CsvRecorder(out / "results.csv") if out is not None else None
+        if recorder:
+            observers.append(recorder)
+        mem = MemoryRecorder() if memory else None
+        if mem:
+            observers.append(mem)
+        bar = ProgressBar(scenario.system.steps, f"{scenario.system.name}", enabled=progress)
+        try:
+            result = sim.run(observers, progress=bar.update)
+        except (SimulationFailed, SimulationInterrupted) as e:
+            bar.close()
+            e.result.peaks = peaks.peak
+            summary = summarize(sim, e.result, scenario, ranges)
+            summary.update(track_shift.summary())
+            if out is not None:
+                summary["results_csv"] = recorder.final_path.name if recorder.final_path else None
+                write_json(out / "summary.json", summary)
+            raise
+        except Exception as e:  # refused at initialisation: ConfigError
+            bar.close()
+            if out is not None:
+                write_json(out / "summary.json", {"scenario": scenario.system.name, "status": "failed",
+                                                  "error": {"message": str(e)}})
+            raise
+        bar.close()
+        result.peaks = peaks.peak
+        summary = summarize(sim, result, scenario, ranges)
+        summary.update(track_shift.summary())
+        if out is not None:
+            summary["results_csv"] = "results.csv"
+            write_json(out / "summary.json", summary)
+        return result, summary, mem
+    finally:
+        if own:
+            sim.close()
+
+
+def result_dict(result: RunResult) -> dict[str, Any]:
+    """A RunResult as plain data."""
+    return asdict(result)
