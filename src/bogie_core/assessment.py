@@ -17,11 +17,14 @@ feed them once.
 from __future__ import annotations
 
 import math
+from collections import OrderedDict, deque
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 from scipy import signal
+
+from .discrete import augmented_matrix, step_maps
 
 #: EN 14363: low-pass of the track shift force before the 2 m sliding mean, Hz.
 LOWPASS_HZ = 20.0
@@ -32,6 +35,119 @@ RMS_WINDOW_M = 100.0
 #: Half width of the band-pass of the instability indicator, Hz.
 BAND_HALF_WIDTH_HZ = 2.0
 FILTER_ORDER = 4
+
+
+#: Coefficients of the normalised 4th-order Butterworth polynomial s⁴ + a₁s³ + a₂s² + a₁s + 1.
+BUTTER4_A1 = math.sqrt(4.0 + 2.0 * math.sqrt(2.0))
+BUTTER4_A2 = 2.0 + math.sqrt(2.0)
+#: Filter maps kept per piece length (least recently used dropped first).
+_MAPS_CACHE = 16
+
+
+class ExactLowPass:
+    """The analog 4th-order Butterworth low-pass at ``cutoff`` (Hz) of a signal given piecewise as cubic Hermites.
+
+    State [w, ẇ, ẅ, w⃛, I]: w⁗ = ω_c⁴ (x − w) − a₁ω_c³ẇ − a₂ω_c²ẅ − a₁ω_c w⃛, İ = w, with w the
+    filtered signal and I its time integral. Each piece advances by the exact map of the
+    linear filter for the cubic input through (x, ẋ) at both ends (:mod:`bogie_core.discrete`),
+    so the result does not depend on how the signal is cut into pieces beyond the cubic's
+    own interpolation error. This is the EN 14363 low-pass of the track shift force computed
+    inside the WheelRail unit (fmus/README.md, "In-step extrema").
+    """
+
+    def __init__(self, cutoff: float = LOWPASS_HZ) -> None:
+        wc = 2.0 * math.pi * cutoff
+        A = np.zeros((5, 5))
+        A[0, 1] = A[1, 2] = A[2, 3] = 1.0
+        A[3, :4] = (-wc**4, -BUTTER4_A1 * wc**3, -BUTTER4_A2 * wc**2, -BUTTER4_A1 * wc)
+        A[4, 0] = 1.0
+        E = np.zeros((5, 1))
+        E[3, 0] = wc**4
+        self._aug = augmented_matrix(A, E)
+        self._maps: OrderedDict[float, tuple[np.ndarray, np.ndarray]] = OrderedDict()
+        self.x = np.zeros(5)
+
+    def reset(self, x0: float) -> None:
+        """Steady state for the constant input x0."""
+        self.x = np.array([x0, 0.0, 0.0, 0.0, 0.0])
+
+    @property
+    def value(self) -> float:
+        """The filtered signal w."""
+        return float(self.x[0])
+
+    @property
+    def integral(self) -> float:
+        """∫ w dt since the start (signal unit · s)."""
+        return float(self.x[4])
+
+    def advance(self, tau: float, x0: float, d0: float, x1: float, d1: float) -> None:
+        """Advance by τ (s) with the input the cubic through value x0, rate d0 at the start, x1, d1 at the end."""
+        if not tau > 0.0:
+            return
+        maps = self._maps.get(tau)
+        if maps is None:
+            maps = step_maps(self._aug, 5, tau)
+            self._maps[tau] = maps
+            if len(self._maps) > _MAPS_CACHE:
+                self._maps.popitem(last=False)
+        Phi, Gam = maps
+        f = np.array((x0, d0, 2.0 * (3.0 * (x1 - x0) / tau - 2.0 * d0 - d1) / tau,
+                      6.0 * (2.0 * (x0 - x1) / tau + d0 + d1) / (tau * tau)))
+        self.x = Phi @ self.x + Gam @ f
+
+
+class DistanceWindowMean:
+    """Mean over the last ``window`` m of a signal given per interval as (length d, integral ∫x ds).
+
+    The oldest interval in the window counts with the fraction of its length inside it; while
+    less than ``window`` has been run, the mean is over the distance run.
+    """
+
+    def __init__(self, window: float = WINDOW_M) -> None:
+        if not window > 0:
+            raise ValueError(f"window = {window!r}: expected a length > 0 m")
+        self.window = window
+        self._items: deque[tuple[float, float]] = deque()
+        self._d = 0.0
+        self._J = 0.0
+        self.distance = 0.0
+
+    @property
+    def full(self) -> bool:
+        """True once ``window`` m have been run."""
+        return self.distance >= self.window * (1.0 - 1e-12)
+
+    def push(self, d: float, J: float) -> None:
+        """Add an interval of length d (m) with the integral J of the signal over it."""
+        if not d > 0.0:
+            return
+        self._items.append((d, J))
+        self._d += d
+        self._J += J
+        self.distance += d
+        while len(self._items) > 1 and self._d - self._items[0][0] >= self.window:
+            d0, J0 = self._items.popleft()
+            self._d -= d0
+            self._J -= J0
+
+    def mean(self, fallback: float) -> float:
+        """The windowed mean (``fallback`` before anything was run)."""
+        if not self._items:
+            return fallback
+        if self._d <= self.window:
+            return self._J / self._d
+        d0, J0 = self._items[0]
+        return (self._J - J0 * (self._d - self.window) / d0) / self.window
+
+    def state(self) -> dict:
+        """JSON-serialisable state."""
+        return {"items": [list(i) for i in self._items], "d": self._d, "J": self._J, "distance": self.distance}
+
+    def load(self, state: dict) -> None:
+        """Restore :meth:`state`."""
+        self._items = deque((float(a), float(b)) for a, b in state["items"])
+        self._d, self._J, self.distance = float(state["d"]), float(state["J"]), float(state["distance"])
 
 
 def prudhomme_limit(P_0: float, alpha: float = 1.0) -> float:

@@ -173,7 +173,7 @@ def generated_track(irregularity: str, seed: int, length: float, wavelength_min:
     s, y = sample(spectrum(irregularity), length, seed, wavelength_min, wavelength_max)
     if 2 * taper_length > s[-1]:
         raise ValueError(f"track_taper_m = {taper_length:g}: longer than half the track ({s[-1]:g} m)")
-    return SampledTrack(s, taper(s, y, taper_length))
+    return SampledTrack(s, taper(s, y, taper_length), wavelength_min)
 
 
 def track_from_parameters(irregularity: str = "", file: str = "", seed: int = 1, length: float = 1000.0,

@@ -106,20 +106,24 @@ class Layout:
 
 @dataclass
 class StepMatrix:
-    """One cached step: ``res = T @ vec`` gives [z(h), outputs, switch values at 0, h/2, h].
+    """One cached step: ``res = T @ vec`` gives [z(h), outputs, switch values at 0, h/2, h,
+    tracked values and rates at 0, tracked values and rates at h].
 
-    ``res`` is a preallocated result buffer with the views ``z1``, ``out`` and ``chk``.
+    ``res`` is a preallocated result buffer with the views ``z1``, ``out``, ``chk`` and ``trk``.
     """
 
     T: np.ndarray
     n_z: int
     n_out: int
+    n_trk: int = 0
 
     def __post_init__(self) -> None:
         self.res = np.empty(self.T.shape[0])
         self.z1 = self.res[:self.n_z]
         self.out = self.res[self.n_z:self.n_z + self.n_out]
-        self.chk = self.res[self.n_z + self.n_out:]
+        end = self.T.shape[0] - 4 * self.n_trk
+        self.chk = self.res[self.n_z + self.n_out:end]
+        self.trk = self.res[end:]
 
 
 def shift_inputs(x_in: np.ndarray, tau: float, lay: Layout) -> np.ndarray:
@@ -164,6 +168,11 @@ def hermite_max(p0: float, m0: float, p1: float, m1: float, tau: float) -> float
     return best
 
 
+def hermite_extrema(p0: float, m0: float, p1: float, m1: float, tau: float) -> tuple[float, float]:
+    """(min, max) over [0, τ] of the cubic with values p0, p1 and slopes m0, m1 at the ends."""
+    return -hermite_max(-p0, -m0, -p1, -m1, tau), hermite_max(p0, m0, p1, m1, tau)
+
+
 @dataclass
 class _RegionData:
     """Per (region, speed): augmented matrix, forcing map, basis and switch rows."""
@@ -172,6 +181,7 @@ class _RegionData:
     L: np.ndarray  # stacked forcing maps [L0; L1; L2; L3] (N_POLY·n × n_in)
     B: np.ndarray  # basis over [z; x_in]
     SW: np.ndarray  # (y_r, ẏ_r, ÿ_r) per contact over [z; x_in]
+    TR: np.ndarray  # tracked outputs' values, then their rates, over [z; x_in]
 
 
 @dataclass
@@ -196,8 +206,17 @@ class BlockStepper:
     persistent vector ``vec = [z, ext]``.
     """
 
-    def __init__(self, model: Model, outputs: OutputMatrix, input_map: np.ndarray | None = None) -> None:
+    def __init__(self, model: Model, outputs: OutputMatrix, input_map: np.ndarray | None = None,
+                 tracked: tuple[int, ...] = ()) -> None:
         self.model = model
+        #: indices of the outputs whose extrema over each step are found (see :meth:`step`)
+        self.tracked = tuple(tracked)
+        n_t = len(self.tracked)
+        #: extrema of the tracked outputs over the last step (min, max), and the pieces of one
+        #: contact region it consisted of: (length τ, values and rates at the start, at the end)
+        self.trk_min = np.zeros(n_t)
+        self.trk_max = np.zeros(n_t)
+        self.pieces: list[tuple[float, np.ndarray, np.ndarray]] = []
         self.lay = Layout(model.n, model.n_prescribed, 2 * len(model.forces))
         self.n = model.n
         self._outputs = outputs
@@ -286,8 +305,10 @@ class BlockStepper:
         E[n:, :] = np.eye(n)
         L = self._forcing(region, v)
         B = self.basis_matrix(region, v)
-        rd = _RegionData(augmented_matrix(self._state_matrix(region, v), E), np.vstack(L), B,
-                         self._switch_rows() @ B)
+        A = self._state_matrix(region, v)
+        R = self._outputs(region, v)[list(self.tracked)] @ B if self.tracked else np.zeros((0, B.shape[1]))
+        rd = _RegionData(augmented_matrix(A, E), np.vstack(L), B, self._switch_rows() @ B,
+                         np.vstack([R, R @ self.generator(region, v, A, L[0])]))
         self._regions[key] = rd
         if len(self._regions) > CACHE_SIZE:
             self._regions.popitem(last=False)
@@ -301,6 +322,21 @@ class BlockStepper:
         rd = self._region_data(region, v)
         Phi, Gam = step_maps(rd.aug, 2 * n, h)
         return Phi, Gam @ rd.L
+
+    def generator(self, region: Region, v: float, A: np.ndarray | None = None,
+                  L0: np.ndarray | None = None) -> np.ndarray:
+        """G with d/dτ [z; x_in] = G [z; x_in] inside one region: [[A, E L0], [0, D]].
+
+        The rate of any output r·[z; x_in] is (r G)·[z; x_in].
+        """
+        n2, n_in = 2 * self.n, self.lay.n_in
+        A = self._state_matrix(region, v) if A is None else A
+        L0 = self._forcing(region, v)[0] if L0 is None else L0
+        G = np.zeros((n2 + n_in, n2 + n_in))
+        G[:n2, :n2] = A
+        G[self.n:n2, n2:] = L0
+        G[n2:, n2:] = self._D
+        return G
 
     def basis_matrix(self, region: Region, v: float) -> np.ndarray:
         """B with b = B @ [z; x_in]: the output basis at τ = 0 of the inputs."""
@@ -350,10 +386,11 @@ class BlockStepper:
         O = self._outputs(region, v)
         B = self.basis_matrix(region, v)
         rows = [to_end[:2 * n], O @ B @ to_end]
+        rd = self._region_data(region, v)
         if self._contacts:
-            SW = self._region_data(region, v).SW
-            rows += [SW, SW @ self._flow_matrix(region, v, 0.5 * h), SW @ to_end]
-        sm = StepMatrix(np.vstack(rows) @ self._E, 2 * n, O.shape[0])
+            rows += [rd.SW, rd.SW @ self._flow_matrix(region, v, 0.5 * h), rd.SW @ to_end]
+        rows += [rd.TR, rd.TR @ to_end]
+        sm = StepMatrix(np.vstack(rows) @ self._E, 2 * n, O.shape[0], len(self.tracked))
         self._cache[key] = sm
         if len(self._cache) > CACHE_SIZE:
             self._cache.popitem(last=False)
@@ -506,7 +543,7 @@ class BlockStepper:
             raise StepError("non-finite state or output")
         n_z, n_out = sm.n_z, sm.n_out
         if self._contacts:
-            chk = res[n_z + n_out:].tolist()
+            chk = res[n_z + n_out:len(res) - 4 * sm.n_trk].tolist()
             region = self.region
             if not (self._free_clear(chk, h) if self._single and not region[0] else self._clear(region, chk, 0.5 * h)):
                 k3 = 3 * len(self._contacts)
@@ -516,12 +553,34 @@ class BlockStepper:
                     z1, out, events, self.region = self._step_with_events(
                         self.z.copy(), self.x_in(), region, v, h)
                     self.z[:] = z1
+                    self._extrema()
                     return out, events
+        if self.tracked:
+            k2 = 2 * len(self.tracked)
+            trk = res[len(res) - 2 * k2:]
+            self.pieces = [(h, trk[:k2].copy(), trk[k2:].copy())]
+            self._extrema()
         if res is sm.res:
             np.copyto(self.z, sm.z1)
             return sm.out, 0
         self.z[:] = res[:n_z]
         return res[n_z:n_z + n_out], 0
+
+    def _extrema(self) -> None:
+        """trk_min, trk_max of the tracked outputs from the cubic Hermite of each piece of the last step."""
+        k = len(self.tracked)
+        lo, hi = self.trk_min, self.trk_max
+        for j in range(k):
+            best_lo, best_hi = math.inf, -math.inf
+            for tau, a, b in self.pieces:
+                p_lo, p_hi = hermite_extrema(a[j], a[k + j], b[j], b[k + j], tau)
+                best_lo, best_hi = min(best_lo, p_lo), max(best_hi, p_hi)
+            lo[j], hi[j] = best_lo, best_hi
+
+    def tracked_now(self, v: float) -> np.ndarray:
+        """Values, then rates, of the tracked outputs for the current state and inputs, at τ = 0."""
+        self.region = self.region_now()
+        return self._region_data(self.region, v).TR @ np.concatenate([self.z, self.x_in()])
 
     def _free_clear(self, chk: list[float], h: float) -> bool:
         """:meth:`_clear` for one contact in the free region (the common case), inlined."""
@@ -621,12 +680,19 @@ class BlockStepper:
     def _step_with_events(self, z, x_in, region, v, h):
         t_done, events = 0.0, 0
         tol = EVENT_RTOL * h
+        self.pieces = []
         while True:
             rest = h - t_done
             probe = self._prober(z, x_in, region, v)
-            event, end = self._first_event(probe, region, probe(0.0), probe(rest), tol)
+            start = probe(0.0)
+            event, end = self._first_event(probe, region, start, probe(rest), tol)
+            rd = self._region_data(region, v)
+            if self.tracked:  # one-sided values and rates of this piece, in its own region
+                stop = end if event is None else event
+                self.pieces.append((stop.tau, rd.TR @ np.concatenate([z, x_in]),
+                                    rd.TR @ np.concatenate([stop.z, stop.x])))
             if event is None:
-                out = self._outputs(region, v) @ self._region_data(region, v).B @ np.concatenate([end.z, end.x])
+                out = self._outputs(region, v) @ rd.B @ np.concatenate([end.z, end.x])
                 return end.z, out, events, region
             events += 1
             if events > MAX_EVENTS_PER_STEP:

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import bisect
 import csv
+import math
 from array import array
 from dataclasses import dataclass
 
@@ -41,16 +42,24 @@ class Track:
         """True if the track is ideal everywhere."""
         return True
 
+    @property
+    def shortest_wavelength(self) -> float:
+        """Shortest wavelength (m) of the alignment: what the wheelsets' sub-steps resolve (inf: ideal)."""
+        return math.inf
+
 
 @dataclass
 class SampledTrack(Track):
     """Alignment given at distances ``s`` (m, increasing) with values ``y`` (m).
 
     Interpolated by a cubic spline (not-a-knot); zero outside [s[0], s[-1]].
+    ``wavelength_min`` (m) is the shortest wavelength of its content; 0: twice the
+    largest sample spacing (the Nyquist wavelength of the data).
     """
 
     s: np.ndarray
     y: np.ndarray
+    wavelength_min: float = 0.0
 
     def __post_init__(self) -> None:
         self.s = np.asarray(self.s, dtype=float)
@@ -92,6 +101,12 @@ class SampledTrack(Track):
     @property
     def is_ideal(self) -> bool:
         return False
+
+    @property
+    def shortest_wavelength(self) -> float:
+        if self.wavelength_min > 0:
+            return float(self.wavelength_min)
+        return 2.0 * float(np.diff(self.s).max())
 
 
 def read_track_csv(path: str) -> SampledTrack:

@@ -23,9 +23,15 @@ import numpy as np
 from .bogie import drive_elements, primary_elements, secondary_elements, wheelset_elements
 from .multibody import Body, ForceInput, Model
 from .parameters import V_MIN, BogieParams, Drive, check_speed
+from .assessment import DistanceWindowMean, ExactLowPass
 from .partition import BlockStepper, Layout, Region, shift_inputs
 from .saturation import CreepSaturation
 from .track import Track
+
+
+def extrema(names: Sequence[str]) -> list[str]:
+    """Port names of the extremes over a step of each output in ``names``: ``x_max``, ``x_min``."""
+    return [f"{n}_{e}" for n in names for e in ("max", "min")]
 
 
 def kin(name: str) -> list[str]:
@@ -53,6 +59,10 @@ def split_der(name: str) -> tuple[str, int]:
 def describe_port(name: str, docs: dict[str, tuple[str, str]]) -> tuple[str, str]:
     """(unit, description) of a port, deriving both for ``der(...)`` names from ``docs``."""
     base, k = split_der(name)
+    for end, word in (("_max", "largest"), ("_min", "smallest")):
+        if base.endswith(end) and base not in docs and base[:-4] in docs:
+            unit, doc = docs[base[:-4]]
+            return unit, f"{word} value over the last communication step of the {doc}"
     unit, doc = docs[base]
     if k == 0:
         return unit, doc
@@ -101,6 +111,10 @@ class _Unit:
     """
 
     INPUTS: list[str] = []
+    #: outputs of the output matrix (linear in the state and inputs)
+    LINEAR: list[str] = []
+    #: linear outputs whose extremes over each step are outputs too (``x_max``, ``x_min``)
+    TRACKED: tuple[str, ...] = ()
     OUTPUTS: list[str] = []
     DOCS: dict[str, tuple[str, str]] = {}
 
@@ -108,7 +122,8 @@ class _Unit:
         self.model = model
         self.lay = Layout(model.n, model.n_prescribed, 2 * len(model.forces))
         self.basis = _Basis(model, self.lay)
-        self.stepper = BlockStepper(model, self.output_matrix, input_map)
+        self._tracked = tuple(self.LINEAR.index(n) for n in self.TRACKED)
+        self.stepper = BlockStepper(model, self.output_matrix, input_map, self._tracked)
         self._ports = self.stepper.ext[:len(self.INPUTS)]
         self.out = np.zeros(len(self.OUTPUTS))
         self.t = 0.0
@@ -131,10 +146,13 @@ class _Unit:
     def _set_ports(self, ports: Sequence[float]) -> None:
         self._ports[:] = ports
 
-    def _advance(self, v: float, h: float) -> None:
-        self.out, events = self.stepper.step(v, h)
-        self.events += events
-        self.t += h
+    def _compose(self, linear: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        """All outputs (OUTPUTS order) from the linear ones and the tracked extremes over the step."""
+        if not self._tracked:
+            return linear
+        ext = np.empty(2 * len(self._tracked))
+        ext[0::2], ext[1::2] = hi, lo
+        return np.concatenate([linear, ext])
 
     def start(self, ports: Sequence[float]) -> np.ndarray:
         """Outputs at the initial time for the inputs ``ports`` (layout INPUTS).
@@ -142,13 +160,16 @@ class _Unit:
         This default serves the units whose equations do not depend on the speed.
         """
         self._set_ports(ports)
-        self.out = self.stepper.outputs_now(1.0)
+        lin = self.stepper.outputs_now(1.0)
+        now = lin[list(self._tracked)]
+        self.out = self._compose(lin, now, now)
         return self.out
 
     def step(self, ports: Sequence[float], h: float) -> np.ndarray:
         """Advance by h (s) with the inputs ``ports`` (layout INPUTS); return the outputs (speed-free units)."""
         self._ports[:] = ports
-        self.out, events = self.stepper.step(1.0, h)
+        lin, events = self.stepper.step(1.0, h)
+        self.out = self._compose(lin, self.stepper.trk_min, self.stepper.trk_max)
         self.events += events
         self.t += h
         return self.out
@@ -196,8 +217,10 @@ class WheelsetUnit(_Unit):
     """
 
     INPUTS = ["v", *kin("frame.y"), *kin("frame.psi"), *rate("F_drive")]
-    OUTPUTS = [*kin("y"), *kin("psi"), "H", "F_creep", "M_creep", "F_gravity", "M_gravity",
-               "F_flange", "y_track", "F_primary", "M_primary"]
+    LINEAR = [*kin("y"), *kin("psi"), "H", "F_creep", "M_creep", "F_gravity", "M_gravity",
+              "F_flange", "y_track", "F_primary", "M_primary", "y_r"]
+    TRACKED = ("H", "y", "y_r")
+    OUTPUTS = [*LINEAR, "H_lp", "H_2m", *extrema(TRACKED), *extrema(["H_2m"])]
     DOCS = {
         "v": ("m/s", "running speed"),
         "frame.y": ("m", "lateral displacement of the frame at this axle"),
@@ -214,13 +237,23 @@ class WheelsetUnit(_Unit):
         "y_track": ("m", "track alignment at the axle"),
         "F_primary": ("N", "primary suspension lateral force on the frame at this axle"),
         "M_primary": ("N.m", "primary suspension yaw moment on the frame"),
+        "y_r": ("m", "lateral displacement of the wheelset relative to the track, y - y_track"),
+        "H_lp": ("N", "track shift force low-passed at 20 Hz (analog 4th-order Butterworth, EN 14363), "
+                      "integrated on the sub-steps"),
+        "H_2m": ("N", "mean of H_lp over the last 2 m run (EN 14363 sliding mean; over the distance run "
+                      "while shorter)"),
     }
 
     #: Longest Runge–Kutta substep of the nonlinear path (creep saturation), s.
     RK4_STEP = 0.5e-3
+    #: Sub-steps per shortest wavelength of the track input (fmus/README.md, "In-step extrema").
+    SAMPLES_PER_WAVELENGTH = 8
+    #: Longest sub-step, s: resolves the wheelset's own fastest motion (about 25 Hz).
+    SAMPLE_STEP_MAX = 2.5e-3
 
     def __init__(self, p: BogieParams, x: float = 0.0, track: Track | None = None,
-                 saturation: CreepSaturation | None = None, rk4_step: float | None = None) -> None:
+                 saturation: CreepSaturation | None = None, rk4_step: float | None = None,
+                 samples_per_wavelength: int | None = None, sample_step_max: float | None = None) -> None:
         bodies, elements = wheelset_elements(p, "unit", x, "frame")
         model = Model(bodies, elements, prescribed=[Body("rail_unit", x, 1, 1), Body("frame", x, 1, 1)],
                       forces=[ForceInput("wheelset_unit", x, "drive")])
@@ -242,6 +275,28 @@ class WheelsetUnit(_Unit):
         self.rk4_step = self.RK4_STEP if rk4_step is None else float(rk4_step)
         if not self.rk4_step > 0:
             raise ValueError(f"rk4_step = {rk4_step!r}: expected a substep > 0 s")
+        self.samples_per_wavelength = (self.SAMPLES_PER_WAVELENGTH if samples_per_wavelength is None
+                                       else int(samples_per_wavelength))
+        if not self.samples_per_wavelength >= 1:
+            raise ValueError(f"samples_per_wavelength = {samples_per_wavelength!r}: expected an integer >= 1")
+        self.sample_step_max = self.SAMPLE_STEP_MAX if sample_step_max is None else float(sample_step_max)
+        if not (self.sample_step_max > 0 and math.isfinite(self.sample_step_max)):
+            raise ValueError(f"sample_step_max = {sample_step_max!r}: expected a sub-step > 0 s")
+        self._lambda_min = self.track.shortest_wavelength
+        self._lowpass = ExactLowPass()
+        self._mean = DistanceWindowMean()
+        self._h2m = 0.0
+        self._sat_prev = np.zeros(len(self.TRACKED))
+
+    def substeps(self, v: float, h: float) -> int:
+        """Sub-steps of a step h (s) at speed v (m/s): m = ⌈h/Δ⌉, Δ = min(λ_min/(N_λ v), Δ_max)."""
+        dt = min(self._lambda_min / (self.samples_per_wavelength * v), self.sample_step_max)
+        return max(1, math.ceil(h / dt - 1e-9))
+
+    def prepare(self, h: float) -> None:
+        """Compute the step matrix for the sub-steps of a step h (s) in the current region now."""
+        v = self.speed()
+        self.stepper.step_matrix(self.stepper.region, v, h / self.substeps(v, h))
 
     # -- optional creep saturation: nonlinear path ------------------------------------------
     def _creep_correction(self, z: np.ndarray, x: np.ndarray, v: float) -> tuple[float, float]:
@@ -262,18 +317,38 @@ class WheelsetUnit(_Unit):
         out[at("M_creep")] += dM
         return out
 
-    def _advance(self, v: float, h: float) -> None:
+    def _advance(self, v: float, h: float) -> np.ndarray:
+        """One exact (sub-)step of h (s) with the current inputs; the linear outputs at its end.
+
+        Leaves the stepper's ``pieces`` and ``trk_min``/``trk_max`` for the step (with creep
+        saturation: one piece between the end values, with their secant as the rates).
+        """
         if self.saturation is None:
-            _Unit._advance(self, v, h)
-            return
+            lin, events = self.stepper.step(v, h)
+            self.events += events
+            return lin
         substeps = max(1, math.ceil(h / self.rk4_step - 1e-9))
 
         def extra(z: np.ndarray, x: np.ndarray) -> np.ndarray:
             return np.array(self._creep_correction(z, x, v))
 
+        idx = list(self._tracked)
+        before = self._sat_prev
         out, x_end = self.stepper.step_nonlinear(v, h, extra, substeps)
-        self.out = self._saturate_outputs(out, self.stepper.z, x_end, v)
-        self.t += h
+        lin = self._saturate_outputs(out, self.stepper.z, x_end, v)
+        after = self._sat_prev = lin[idx]
+        slope = (after - before) / h
+        st = self.stepper
+        st.pieces = [(h, np.concatenate([before, slope]), np.concatenate([after, slope]))]
+        np.minimum(before, after, out=st.trk_min)
+        np.maximum(before, after, out=st.trk_max)
+        return lin
+
+    def _compose(self, linear: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+                 h2m_lo: float | None = None, h2m_hi: float | None = None) -> np.ndarray:
+        out = _Unit._compose(self, np.concatenate([linear, (self._lowpass.value, self._h2m)]), lo, hi)
+        return np.concatenate([out, (self._h2m if h2m_hi is None else h2m_hi,
+                                     self._h2m if h2m_lo is None else h2m_lo)])
 
     def output_matrix(self, region: Region, v: float) -> np.ndarray:
         b, law = self.basis, self.law
@@ -288,7 +363,7 @@ class WheelsetUnit(_Unit):
                 if side else np.zeros_like(y_r))
         F_p, _ = b.reaction("frame", v)
         return np.vstack([b.e("q", 0), b.e("qd", 0), b.e("qdd", 0), psi, psid, b.e("qdd", 1),
-                          -(F_c + F_g + F_fl), F_c, M_c, F_g, M_g, F_fl, b.e("u", 0), F_p[0], F_p[1]])
+                          -(F_c + F_g + F_fl), F_c, M_c, F_g, M_g, F_fl, b.e("u", 0), F_p[0], F_p[1], y_r])
 
     def _set_track(self, coefficients: tuple[float, float, float, float]) -> None:
         self.stepper.ext[self._track_at:self._track_at + 4] = coefficients
@@ -307,38 +382,92 @@ class WheelsetUnit(_Unit):
         v = check_speed(float(ports[0]))
         self._set_ports(ports)
         self._track_exact(v)
-        self.out = self.stepper.outputs_now(v)
+        lin = self.stepper.outputs_now(v)
         if self.saturation is not None:
-            self.out = self._saturate_outputs(self.out, self.stepper.z, self.stepper.x_in(), v)
+            lin = self._saturate_outputs(lin, self.stepper.z, self.stepper.x_in(), v)
+        H0 = float(lin[self._tracked[0]])
+        self._lowpass.reset(H0)
+        self._mean = DistanceWindowMean()
+        self._h2m = H0
+        now = self._sat_prev = lin[list(self._tracked)]
+        self.out = self._compose(lin, now, now)
         return self.out
 
+    def _shift_ports(self, ports: Sequence[float], tau: float) -> None:
+        """The ports re-expanded about τ (s) into the step: frame.y, frame.psi triples, F_drive pair."""
+        P = self._ports
+        for i in (1, 4):
+            y, d, dd = ports[i], ports[i + 1], ports[i + 2]
+            P[i] = y + tau * (d + 0.5 * tau * dd)
+            P[i + 1] = d + tau * dd
+            P[i + 2] = dd
+        P[7] = ports[7] + tau * ports[8]
+        P[8] = ports[8]
+
     def step(self, ports: Sequence[float], h: float) -> np.ndarray:
-        """Advance by h (s) with the inputs ``ports`` (layout INPUTS); return the outputs."""
+        """Advance by h (s) with the inputs ``ports`` (layout INPUTS); return the outputs.
+
+        The step is done as :meth:`substeps` equal sub-steps, each with the track as the cubic
+        Hermite through its exact values and slopes at the sub-step ends, and the ports
+        re-expanded about the sub-step start (fmus/README.md, "In-step extrema").
+        """
         v = ports[0]
         if not v >= V_MIN:
             check_speed(float(v))
+        m = self.substeps(v, h)
+        hs = h / m
+        ports = list(ports)
         self._ports[:] = ports
-        track_next = None
-        if self._irregular:
-            y0, d0, _ = self._track_now
-            track_next = self.track.derivatives(self.s + v * h)
-            y1, d1, _ = track_next
-            yd0, yd1 = v * d0, v * d1
-            self._set_track((y0, yd0, 2 * (3 * (y1 - y0) / h - 2 * yd0 - yd1) / h,
-                             6 * (2 * (y0 - y1) / h + yd0 + yd1) / (h * h)))
-        self._advance(v, h)
-        self.s += v * h
-        if track_next is not None:
-            self._track_now = track_next
+        st, k = self.stepper, len(self._tracked)
+        lo, hi = np.full(k, math.inf), np.full(k, -math.inf)
+        h2_lo, h2_hi = math.inf, -math.inf
+        I0 = self._lowpass.integral
+        v_prev = st.v_last
+        for j in range(m):
+            if j:
+                self._shift_ports(ports, j * hs)
+                st.v_last = v_prev  # every sub-step takes the path of a speed change since the last step
+            track_next = None
+            if self._irregular:
+                y0, d0, _ = self._track_now
+                track_next = self.track.derivatives(self.s + v * hs)
+                y1, d1, _ = track_next
+                yd0, yd1 = v * d0, v * d1
+                self._set_track((y0, yd0, 2 * (3 * (y1 - y0) / hs - 2 * yd0 - yd1) / hs,
+                                 6 * (2 * (y0 - y1) / hs + yd0 + yd1) / (hs * hs)))
+            lin = self._advance(v, hs)
+            self.s += v * hs
+            if track_next is not None:
+                self._track_now = track_next
+            np.minimum(lo, st.trk_min, out=lo)
+            np.maximum(hi, st.trk_max, out=hi)
+            for tau, a, b in st.pieces:
+                self._lowpass.advance(tau, a[0], a[k], b[0], b[k])
+            I1 = self._lowpass.integral
+            self._mean.push(v * hs, v * (I1 - I0))
+            I0 = I1
+            self._h2m = self._mean.mean(self._lowpass.value)
+            if self._mean.full:
+                h2_lo, h2_hi = min(h2_lo, self._h2m), max(h2_hi, self._h2m)
+        self.t += h
+        if h2_lo > h2_hi:
+            h2_lo = h2_hi = self._h2m
+        self.out = self._compose(lin, lo, hi, h2_lo, h2_hi)
         return self.out
 
     def state_dict(self) -> dict:
-        return {**super().state_dict(), "s": self.s}
+        return {**super().state_dict(), "s": self.s, "lowpass": self._lowpass.x.tolist(),
+                "mean": self._mean.state(), "h2m": self._h2m}
 
     def load_state(self, state: dict) -> None:
         super().load_state(state)
         self.s = float(state["s"])
         self._track_now = self.track.derivatives(self.s)
+        self._sat_prev = self.out[list(self._tracked)]
+        if "lowpass" in state:
+            self._lowpass.x = np.array(state["lowpass"], dtype=float)
+            self._mean.load(state["mean"])
+            self._h2m = float(state["h2m"])
 
 
 #: Axle slots of the frame unit (2 or 3 of them are used).
@@ -360,8 +489,10 @@ class FrameUnit(_Unit):
         *[n for k in range(1, MAX_AXLES + 1) for n in (*rate(f"drive{k}.F"), *rate(f"drive{k}.M"))],
         *kin("carbody.y"), *kin("carbody.psi"),
     ]
-    OUTPUTS = [*kin("y"), *kin("psi"), *[n for k in range(1, MAX_AXLES + 1) for n in kin(f"axle{k}.y")],
-               *rate("carbody.F"), *rate("carbody.M")]
+    LINEAR = [*kin("y"), *kin("psi"), *[n for k in range(1, MAX_AXLES + 1) for n in kin(f"axle{k}.y")],
+              *rate("carbody.F"), *rate("carbody.M")]
+    TRACKED = ("y", "psi")
+    OUTPUTS = [*LINEAR, *extrema(TRACKED)]
     DOCS = {
         **{f"wheelset{k}.y": ("m", f"lateral displacement of wheelset {k}") for k in range(1, MAX_AXLES + 1)},
         **{f"wheelset{k}.psi": ("rad", f"yaw angle of wheelset {k}") for k in range(1, MAX_AXLES + 1)},
@@ -430,7 +561,9 @@ class DriveUnitModel(_Unit):
     """
 
     INPUTS = [*kin("frame.y"), *kin("frame.psi"), *kin("wheelset.y")]
-    OUTPUTS = [*kin("y"), *kin("psi"), *rate("F_frame"), *rate("M_frame"), *rate("F_wheelset"), "y_rel"]
+    LINEAR = [*kin("y"), *kin("psi"), *rate("F_frame"), *rate("M_frame"), *rate("F_wheelset"), "y_rel"]
+    TRACKED = ("y_rel",)
+    OUTPUTS = [*LINEAR, *extrema(TRACKED)]
     DOCS = {
         "frame.y": ("m", "lateral displacement of the frame at the drive's axle"),
         "frame.psi": ("rad", "yaw angle of the frame"),
@@ -484,7 +617,7 @@ class CarBodyUnit(_Unit):
     """
 
     INPUTS = [n for k in (1, 2) for n in (*rate(f"bogie{k}.F"), *rate(f"bogie{k}.M"))]
-    OUTPUTS = [*kin("y"), *kin("psi"), *kin("pivot1.y"), *kin("pivot2.y")]
+    LINEAR = OUTPUTS = [*kin("y"), *kin("psi"), *kin("pivot1.y"), *kin("pivot2.y")]
     DOCS = {
         **{f"bogie{k}.F": ("N", f"secondary suspension lateral force of bogie {k} on the car body at its pivot")
            for k in (1, 2)},
@@ -512,5 +645,6 @@ class CarBodyUnit(_Unit):
         return np.vstack(rows)
 
 
-__all__ = ["MAX_AXLES", "CarBodyUnit", "DriveUnitModel", "FrameUnit", "WheelsetUnit", "describe_port", "kin", "rate",
+__all__ = ["MAX_AXLES", "CarBodyUnit", "DriveUnitModel", "FrameUnit", "WheelsetUnit", "describe_port", "extrema",
+           "kin", "rate",
            "shift_inputs", "split_der"]

@@ -1,24 +1,48 @@
 """Streaming assessment of a co-simulation run (MODEL.md §10) for summary.json.
 
-:class:`TrackShiftObserver` sees the track shift force H of every axle at
-every macro step (undecimated) and feeds the core's causal, bounded-memory
-:class:`~bogie_core.assessment.TrackShiftAssessor` in blocks, so a run of any
-length is assessed in constant memory.
+The maxima are those of the signals, not of their macro-step samples: the units
+report the extremes of each assessed output over every step (``x_max``,
+``x_min``) and the WheelRail unit filters H on its own sub-steps (``H_lp``,
+``H_2m``; fmus/README.md, "In-step extrema"), so no number here moves with the
+macro step. :class:`TrackShiftObserver` sees every axle at every macro step
+(undecimated): max |H| from ``H_max``/``H_min``, the 2 m sliding mean from
+``H_2m_max``/``H_2m_min`` of the steps after the first 2 m, and the instability
+indicator from the core's causal, bounded-memory
+:class:`~bogie_core.assessment.TrackShiftAssessor` fed with the macro samples of
+``H_lp`` in blocks. An FMU without these outputs is assessed from the samples of
+``H`` as before.
 """
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
 
-from bogie_core.assessment import TrackShiftAssessor, band, prudhomme_limit
+from bogie_core.assessment import WINDOW_M, TrackShiftAssessor, band, prudhomme_limit
 from bogie_core.linear import klingel_frequency
 from bogie_core.parameters import BogieParams
 from orchestrator.execution import Simulation
 from orchestrator.observers import Observer
 
 BLOCK = 2048
+#: Suffixes of the in-step extremes of an output.
+EXTREMA = ("_max", "_min")
+
+
+def with_extrema(names: list[str]) -> list[str]:
+    """``names`` each followed by its in-step extremes ``x_max``, ``x_min``."""
+    return [m for n in names for m in (n, *(n + e for e in EXTREMA))]
+
+
+def signal_peaks(peaks: dict[str, float]) -> dict[str, float]:
+    """max |x| per signal x from the peaks of x and of its in-step extremes (where recorded)."""
+    out: dict[str, float] = {}
+    for name, value in peaks.items():
+        base = next((name[:-len(e)] for e in EXTREMA if name.endswith(e) and name[:-len(e)] in peaks), name)
+        out[base] = max(out.get(base, 0.0), value)
+    return out
 
 
 def hunting_frequency_estimate(sim: Simulation, wheelset: str, v: float, b: float) -> float | None:
@@ -36,7 +60,18 @@ class TrackShiftObserver(Observer):
     def __init__(self, sim: Simulation, axles: list[str], speed: float | None) -> None:
         self.axles = axles
         self.dt = sim.system.step
+        #: True if the WheelRail FMUs report the in-step extremes and the fine-sampled H_lp, H_2m
+        self.fine = bool(axles) and all(f"{a}.{n}" in sim.index for a in axles
+                                        for n in ("H_max", "H_min", "H_lp", "H_2m_max", "H_2m_min"))
         self._h = np.array([sim.index[f"{a}.H"] for a in axles], dtype=np.intp)
+        if self.fine:
+            self._lp = np.array([sim.index[f"{a}.H_lp"] for a in axles], dtype=np.intp)
+            self._ext = np.array([[sim.index[f"{a}.{n}"] for n in ("H_max", "H_min", "H_2m_max", "H_2m_min")]
+                                  for a in axles], dtype=np.intp)
+            self._abs_max = np.zeros(len(axles))
+            self._2m_full = np.zeros(len(axles))
+            self._2m_partial = np.zeros(len(axles))
+            self._run = 0.0
         v_name = f"{axles[0]}.v" if axles else None
         self._v_index = sim.index.get(v_name) if v_name else None
         self._v0 = speed if speed is not None else (float(sim.start_value(axles[0], "v")) if axles else 0.0)
@@ -52,8 +87,19 @@ class TrackShiftObserver(Observer):
     def observe(self, n: int, t: float, signals: np.ndarray) -> None:
         if not len(self._h):
             return
-        self._buf[self._k] = signals[self._h]
-        self._vbuf[self._k] = signals[self._v_index] if self._v_index is not None else self._v0
+        v = signals[self._v_index] if self._v_index is not None else self._v0
+        if self.fine:
+            e = np.abs(signals[self._ext])
+            np.maximum(self._abs_max, e[:, :2].max(axis=1), out=self._abs_max)
+            m2 = e[:, 2:].max(axis=1)
+            if n:
+                self._run += v * self.dt
+            full = self._run >= WINDOW_M * (1.0 - 1e-12)
+            np.maximum(self._2m_full if full else self._2m_partial, m2, out=self._2m_full if full else self._2m_partial)
+            self._buf[self._k] = signals[self._lp]
+        else:
+            self._buf[self._k] = signals[self._h]
+        self._vbuf[self._k] = v
         self._k += 1
         if self._k == BLOCK:
             self._flush()
@@ -69,6 +115,10 @@ class TrackShiftObserver(Observer):
     def summary(self) -> dict[str, Any]:
         """The summary.json entries of the assessment (kN)."""
         res = [a.result() for a in self._assessors]
+        if self.fine:
+            sliding = self._2m_full if self._run >= WINDOW_M * (1.0 - 1e-12) else self._2m_partial
+            res = [replace(r, max_abs=float(a), sliding_2m_max=float(s))
+                   for r, a, s in zip(res, self._abs_max, sliding)]
         limit = prudhomme_limit(self.P_0)
         out: dict[str, Any] = {
             "track_shift_force_2m_max_kN": [r.sliding_2m_max / 1e3 for r in res],

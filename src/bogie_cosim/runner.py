@@ -9,7 +9,7 @@ from typing import Any
 from orchestrator.execution import RunResult, Simulation, SimulationFailed, SimulationInterrupted
 from orchestrator.observers import CsvRecorder, MemoryRecorder, Observer, PeakObserver
 
-from .assessment import TrackShiftObserver
+from .assessment import TrackShiftObserver, signal_peaks, with_extrema
 from .io import write_json
 from .ports import check_bogie_ports
 from .progress import ProgressBar
@@ -28,16 +28,21 @@ def instances_of(sim: Simulation, identifier: str) -> list[str]:
 
 
 def peak_names(sim: Simulation) -> list[str]:
-    """Signals whose max |x| the summary reports."""
+    """Signals whose max |x| the summary reports, each with its in-step extremes ``x_max``, ``x_min``."""
     names = [f"{w}.H" for w in wheelsets(sim)] + [f"{w}.y" for w in wheelsets(sim)]
+    names += [f"{w}.y_r" for w in wheelsets(sim)]
     names += [f"{f}.{c}" for f in instances_of(sim, "BogieFrame") for c in ("y", "psi")]
     names += [f"{d}.y_rel" for d in instances_of(sim, "DriveUnit")]
-    return names
+    return with_extrema(names)
 
 
 def summarize(sim: Simulation, result: RunResult, scenario: Scenario) -> dict[str, Any]:
-    """summary.json content: the assessment numbers (kN, mm) and the run's timing."""
-    peaks = result.peaks
+    """summary.json content: the assessment numbers (kN, mm) and the run's timing.
+
+    The maxima are of the signals, not of their macro-step samples: from the in-step
+    extremes ``x_max``, ``x_min`` of the units (fmus/README.md, "In-step extrema").
+    """
+    peaks = signal_peaks(result.peaks)
     ws = wheelsets(sim)
     frames = instances_of(sim, "BogieFrame")
     drives = instances_of(sim, "DriveUnit")
@@ -47,6 +52,7 @@ def summarize(sim: Simulation, result: RunResult, scenario: Scenario) -> dict[st
         "max_abs_track_shift_force_kN": [peaks.get(f"{w}.H", 0.0) / 1e3 for w in ws],
         "axles": ws,
         "max_abs_wheelset_lateral_mm": [peaks.get(f"{w}.y", 0.0) * 1e3 for w in ws],
+        "max_abs_wheelset_rel_track_mm": [peaks.get(f"{w}.y_r", 0.0) * 1e3 for w in ws],
         "max_abs_frame_lateral_mm": max((peaks.get(f"{f}.y", 0.0) for f in frames), default=0.0) * 1e3,
         "max_abs_frame_yaw_mrad": max((peaks.get(f"{f}.psi", 0.0) for f in frames), default=0.0) * 1e3,
         "max_abs_drive_relative_mm": max((peaks.get(f"{d}.y_rel", 0.0) for d in drives), default=0.0) * 1e3,

@@ -17,7 +17,7 @@ class BogieFrame(UnitSlave):
 
     description = "Bogie frame in lateral and yaw with primary and secondary suspension"
     author = "bogie-cosim"
-    version = "0.1.0"
+    version = "0.2.0"
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)

@@ -18,7 +18,7 @@ class DriveUnit(UnitSlave):
 
     description = "Flexibly suspended drive unit: swing rods, rubber joint, lateral damper, hollow-shaft coupling"
     author = "bogie-cosim"
-    version = "0.1.0"
+    version = "0.2.0"
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)

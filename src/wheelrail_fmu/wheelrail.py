@@ -22,7 +22,7 @@ class WheelRail(UnitSlave):
 
     description = "Wheelset on track: creep, gravitational stiffness, flange contact, primary suspension"
     author = "bogie-cosim"
-    version = "0.2.0"
+    version = "0.3.0"
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -46,6 +46,12 @@ class WheelRail(UnitSlave):
         self.parameter("mu", saturation.MU, "1", "friction coefficient of the saturated creep model")
         self.parameter("rk4_step_s", units.WheelsetUnit.RK4_STEP, "s",
                        "longest Runge-Kutta substep of the saturated creep model")
+        self.integer_parameter("samples_per_wavelength", units.WheelsetUnit.SAMPLES_PER_WAVELENGTH,
+                               "sub-steps per shortest track wavelength: a step is done as ceil(h/D) sub-steps, "
+                               "D = min(wavelength_min/(samples_per_wavelength v), sample_step_max_s)")
+        self.parameter("sample_step_max_s", units.WheelsetUnit.SAMPLE_STEP_MAX, "s",
+                       "longest sub-step (the extremes of H, y, y_r and the 20 Hz low-pass of H are "
+                       "computed on the sub-steps; fmus/README.md)")
         docs_port = units.WheelsetUnit.DOCS
         self.inputs(units.WheelsetUnit.INPUTS, lambda n: units.describe_port(n, docs_port), start={"v": 55.0})
         self.outputs(units.WheelsetUnit.OUTPUTS, lambda n: units.describe_port(n, docs_port))
@@ -61,7 +67,8 @@ class WheelRail(UnitSlave):
             raise parameters.ParameterError("track_file", self.value("track_file"),
                                             f"a readable track CSV ({e.strerror})") from None
         law = saturation.creep_law(self.value("creep_model"), self.value("mu"), p.P_0)
-        unit = units.WheelsetUnit(p, self.value("x"), track, law, self.value("rk4_step_s"))
+        unit = units.WheelsetUnit(p, self.value("x"), track, law, self.value("rk4_step_s"),
+                                  self.value("samples_per_wavelength"), self.value("sample_step_max_s"))
         unit.initial_state(*self.initial_state())
         self._delta = p.delta
         return unit
