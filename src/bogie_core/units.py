@@ -20,10 +20,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from .assessment import DistanceWindowMean, ExactLowPass
 from .bogie import drive_elements, primary_elements, secondary_elements, wheelset_elements
 from .multibody import Body, ForceInput, Model
 from .parameters import V_MIN, BogieParams, Drive, check_speed
-from .assessment import DistanceWindowMean, ExactLowPass
 from .partition import BlockStepper, Layout, Region, shift_inputs
 from .saturation import CreepSaturation
 from .track import Track
