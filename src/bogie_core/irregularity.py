@@ -176,14 +176,47 @@ def generated_track(irregularity: str, seed: int, length: float, wavelength_min:
     return SampledTrack(s, taper(s, y, taper_length), wavelength_min)
 
 
+#: A track file whose first or last alignment is off zero by more than this fraction of its rms
+#: puts a step into the alignment at the file's ends (each axle runs onto it as an impulse).
+END_OFFSET_FRACTION = 0.1
+
+
+def end_offset_warning(track: SampledTrack, fade_in: float = 0.0) -> str | None:
+    """Why the ends of a track file (without a fade-in) make a step in the alignment, or None."""
+    if fade_in > 0:
+        return None
+    y = track.y
+    rms = float(np.sqrt(np.mean(y**2)))
+    limit = END_OFFSET_FRACTION * rms
+    ends = [(where, float(value)) for where, value in (("starts", y[0]), ("ends", y[-1])) if abs(value) > limit]
+    if not ends:
+        return None
+    text = " and ".join(f"{where} at {1e3 * value:+.3g} mm" for where, value in ends)
+    return (f"the track alignment {text}, more than {END_OFFSET_FRACTION:g} of its rms ({1e3 * rms:.3g} mm): a step "
+            f"that each axle runs onto as an impulse; set track.fade_in_m (e.g. 10) to fade it in")
+
+
+def faded(track: SampledTrack, length: float) -> SampledTrack:
+    """``track`` faded in and out with raised cosines over ``length`` m at both ends (0: unchanged)."""
+    if not (math.isfinite(length) and length >= 0):
+        raise ValueError(f"track_fade_in_m = {length!r}: expected a length >= 0 m")
+    if length == 0:
+        return track
+    if 2 * length > track.s[-1] - track.s[0]:
+        raise ValueError(f"track_fade_in_m = {length:g}: longer than half the track "
+                         f"({track.s[-1] - track.s[0]:g} m)")
+    return SampledTrack(track.s, taper(track.s, track.y, length), track.wavelength_min)
+
+
 def track_from_parameters(irregularity: str = "", file: str = "", seed: int = 1, length: float = 1000.0,
                           wavelength_min: float = WAVELENGTH_MIN, wavelength_max: float = WAVELENGTH_MAX,
-                          taper_length: float = TAPER) -> Track:
-    """The track described by the WheelRail parameters: ideal, generated or read from a CSV file."""
+                          taper_length: float = TAPER, fade_in: float = 0.0) -> Track:
+    """The track described by the WheelRail parameters: ideal, generated or read from a CSV file
+    (faded in and out over ``fade_in`` m; 0, the default, reads it as it is)."""
     if irregularity and file:
         raise ValueError(f"irregularity = {irregularity!r} and track_file = {file!r}: give one of them, not both")
     if file:
-        return read_track_csv(file)
+        return faded(read_track_csv(file), fade_in)
     if irregularity:
         return generated_track(irregularity, seed, length, wavelength_min, wavelength_max, taper_length)
     return Track()

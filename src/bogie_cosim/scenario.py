@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import copy
 import math
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -35,7 +36,8 @@ from .drive_scenario import apply_drives
 
 MAX_INCLUDE_DEPTH = 8
 BOGIE_SECTIONS = ("speed", "track", "drives", "include")
-TRACK_KEYS = ("irregularity", "file", "seed", "wavelength_min_m", "wavelength_max_m", "length", "taper_m")
+TRACK_KEYS = ("irregularity", "file", "seed", "wavelength_min_m", "wavelength_max_m", "length", "taper_m",
+              "fade_in_m")
 #: Generated track beyond the distance the front axle runs (m), when ``[track] length`` is not given.
 TRACK_MARGIN = 50.0
 
@@ -137,7 +139,7 @@ def default_track_length(data: dict[str, Any]) -> float:
 
 def apply_track(data: dict[str, Any], base: Path) -> dict[str, Any] | None:
     """Turn ``[track]`` into WheelRail parameters (shared: every instance that has them); returns them."""
-    from bogie_core.irregularity import check_band, spectrum
+    from bogie_core.irregularity import check_band, end_offset_warning, faded, spectrum
     from bogie_core.track import read_track_csv
 
     track = data.pop("track", None)
@@ -155,13 +157,17 @@ def apply_track(data: dict[str, Any], base: Path) -> dict[str, Any] | None:
             name = spectrum(name).name
         except ValueError as e:
             raise ConfigError("track.irregularity", str(e).split(": ", 1)[-1]) from None
+    fade_in = C.number(track, "fade_in_m", "track", 0.0, nonneg=True)
+    warning = None
     if file:
         path = Path(file) if Path(file).is_absolute() else (base / file)
         path = path.resolve()
         try:
-            read_track_csv(str(path))
+            sampled = read_track_csv(str(path))
+            faded(sampled, fade_in)
         except (OSError, ValueError) as e:
-            raise ConfigError("track.file", str(e)) from None
+            raise ConfigError("track.fade_in_m" if "fade_in" in str(e) else "track.file", str(e)) from None
+        warning = end_offset_warning(sampled, fade_in)
         file = str(path)
     seed = track.get("seed", 1)
     if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**31:
@@ -177,8 +183,10 @@ def apply_track(data: dict[str, Any], base: Path) -> dict[str, Any] | None:
     if name and 2 * taper > length:
         raise ConfigError("track.taper_m", f"{taper:g} m is longer than half the track ({length:g} m)")
     params = {"irregularity": name, "track_file": file, "seed": seed, "wavelength_min_m": wl_min,
-              "wavelength_max_m": wl_max, "track_length_m": length, "track_taper_m": taper}
+              "wavelength_max_m": wl_max, "track_length_m": length, "track_taper_m": taper, "track_fade_in_m": fade_in}
     data.setdefault("parameters", {}).update(params)
+    if warning:
+        params["warning"] = f"track.file {Path(file).name}: {warning}"
     return params
 
 
@@ -199,5 +207,9 @@ def load_scenario(path: str | Path, overrides: list[str] = (), fmu_dir: str | Pa
     track = apply_track(data, path.parent)
     speed = apply_speed(data)
     notes = apply_drives(data)
+    if track and track.get("warning"):
+        warning = track.pop("warning")
+        notes.append(f"warning: {warning}")
+        print(f"warning: {warning}", file=sys.stderr)
     system = system_from_dict(data, path.parent, Path(fmu_dir) if fmu_dir is not None else None)
     return Scenario(system, data, path, speed, notes, track=track)

@@ -8,6 +8,8 @@ file; the axle at x sees it at s = x + ∫v dt. Creep saturation is optional.
 See fmus/README.md for the port table and how to connect it.
 """
 
+from pythonfmu.enums import Fmi2Status
+
 from bogie_core import irregularity, parameters, saturation, units
 from bogie_core.limits import derailment
 from bogie_fmu_base.slave import UnitSlave
@@ -41,6 +43,8 @@ class WheelRail(UnitSlave):
         self.parameter("track_length_m", 1000.0, "m", "length of the generated track from s = 0 (ideal beyond)")
         self.parameter("track_taper_m", irregularity.TAPER, "m",
                        "raised-cosine fade-in and fade-out at both ends of the generated track")
+        self.parameter("track_fade_in_m", 0.0, "m",
+                       "raised-cosine fade-in and fade-out at both ends of a track file (0: the file as it is)")
         self.string_parameter("creep_model", "linear", "'linear' (MODEL.md §3, default) or 'shen-hedrick-elkins' "
                                                        "(saturated creep, integrated by Runge-Kutta substeps)")
         self.parameter("mu", saturation.MU, "1", "friction coefficient of the saturated creep model")
@@ -62,10 +66,14 @@ class WheelRail(UnitSlave):
             track = irregularity.track_from_parameters(
                 self.value("irregularity"), self.value("track_file"), self.value("seed"),
                 self.value("track_length_m"), self.value("wavelength_min_m"), self.value("wavelength_max_m"),
-                self.value("track_taper_m"))
+                self.value("track_taper_m"), self.value("track_fade_in_m"))
         except OSError as e:
             raise parameters.ParameterError("track_file", self.value("track_file"),
                                             f"a readable track CSV ({e.strerror})") from None
+        if self.value("track_file"):
+            warning = irregularity.end_offset_warning(track, self.value("track_fade_in_m"))
+            if warning:
+                self.log(f"{self.value('track_file')}: {warning}".replace("%", "%%"), Fmi2Status.warning)
         law = saturation.creep_law(self.value("creep_model"), self.value("mu"), p.P_0)
         unit = units.WheelsetUnit(p, self.value("x"), track, law, self.value("rk4_step_s"),
                                   self.value("samples_per_wavelength"), self.value("sample_step_max_s"))
