@@ -171,3 +171,37 @@ def klingel_wavelength(p: BogieParams, bogie: bool = False) -> float:
 def klingel_frequency(p: BogieParams, v: float, bogie: bool = False) -> float:
     """Kinematic hunting frequency v/λ (Hz) at speed v (m/s)."""
     return v / klingel_wavelength(p, bogie)
+
+
+@dataclass(frozen=True)
+class OperatingPoint:
+    """Where a run's speed sits against the vehicle's linear critical speed.
+
+    ``damping_ratio`` is that of the least-damped mode at the speed (negative: growing).
+    """
+
+    speed_kmh: float
+    critical_speed_kmh: float | None  # None: stable up to ``v_max_kmh``
+    damping_ratio: float
+    v_max_kmh: float
+
+    @property
+    def ratio(self) -> float | None:
+        """speed / linear critical speed (≥ 1: the linear model hunts); None without a critical speed."""
+        return None if self.critical_speed_kmh is None else self.speed_kmh / self.critical_speed_kmh
+
+    def describe(self, label: str) -> str:
+        """One clause, e.g. 'h = 0: 0.98 of its linear critical speed 204 km/h (least damping ratio 0.5 %)'."""
+        zeta = f"least damping ratio {100 * self.damping_ratio:.1f} %"
+        if self.ratio is None:
+            return f"{label}: stable up to {self.v_max_kmh:g} km/h ({zeta} at {self.speed_kmh:g} km/h)"
+        state = "hunts" if self.ratio >= 1 else "stable"
+        return (f"{label}: {self.ratio:.2f} of its linear critical speed {self.critical_speed_kmh:.0f} km/h, "
+                f"{state} ({zeta})")
+
+
+def operating_point(model: Model, v: float, v_max: float = 600.0 / 3.6) -> OperatingPoint:
+    """The operating point of ``model`` at speed v (m/s): critical speed up to v_max and the least damping there."""
+    cs = critical_speed(model, v_max)
+    zeta = least_damped_oscillatory(model, v).damping_ratio
+    return OperatingPoint(v * 3.6, cs.speed_kmh, float(zeta), v_max * 3.6)

@@ -8,17 +8,19 @@ result instead of presuming it).
 
 from __future__ import annotations
 
+import functools
 import itertools
 import json
 import math
 from collections.abc import Callable
 from typing import Any
 
-from bogie_core.linear import critical_speed
+from bogie_core.linear import OperatingPoint, critical_speed, operating_point
 from bogie_core.parameters import BogieParams
 
-from ..studies import STUDIES, StudyOptions, conicity, critical
-from ..studies.loco_critical import linear_critical_speed_kmh
+from ..studies import STUDIES, StudyOptions, conicity, critical, fy_sweep
+from ..studies.common import NO_DRIVE, RIGID, flexible
+from ..studies.loco_critical import linear_operating_point
 from ..studies.loco_sweep import CY_VALUES, H_VALUES
 from .drive import CUT_TOL, hunting_context, track_args, track_note
 from .stage import Figure, StageContext, StageOutput, Verdict, argbest, cli, finite, fmt, read_csv
@@ -40,8 +42,10 @@ def study(name: str, ctx: StageContext) -> StageOutput:
     stem = name.replace("-", "_")
     claims = json.loads((ctx.out / f"{stem}_claims.json").read_text())
     why = EXPLAIN.get(name, {})
+    point = OPERATING.get(name)
     verdicts = [Verdict(f"{name}.{k}", c["figure"], c["paper"], c["ours"], c["criterion"], c["holds"],
-                        why.get(k, _generic)(c, ctx), c["numbers"]) for k, c in enumerate(claims, start=1)]
+                        why.get(k, _generic)(c, ctx), c["numbers"], point(c, ctx) if point else "")
+                for k, c in enumerate(claims, start=1)]
     data = [ctx.rel(p) for p in sorted(ctx.out.glob(f"{stem}*.csv"))]
     return StageOutput(figures=[Figure(ctx.rel(ctx.out / f"{stem}.png"), CAPTIONS.get(name, name))], data=data,
                        verdicts=verdicts,
@@ -170,6 +174,31 @@ def _critical(c: dict[str, Any], ctx: StageContext) -> str:
             "methods should meet the linear critical speed.")
 
 
+@functools.cache
+def _op(cfg, lam: float, speed_kmh: float) -> OperatingPoint:
+    return operating_point(cfg.model(BogieParams(lambda_e=lam)), speed_kmh / 3.6)
+
+
+def _fy_operating(c: dict[str, Any], ctx: StageContext) -> str:
+    """The f_y studies (200 km/h, λ_e 0.15): no drive, rigid and the claim's flexible drive against v_crit."""
+    n = c["numbers"]
+    f = n.get("f_y_at_min_Hz", n.get("f_y_Hz"))
+    cfgs = [("no drive", NO_DRIVE), ("rigid", RIGID)] + ([(f"f_y = {f:g} Hz", flexible(f, 0.3))] if finite(f) else [])
+    return "; ".join(_op(cfg, 0.15, fy_sweep.SPEED_KMH).describe(label) for label, cfg in cfgs) + \
+        f"; only {fy_sweep.SPEED_KMH:g} km/h run (robustness to the speed not checked)"
+
+
+def _conicity_operating(c: dict[str, Any], ctx: StageContext) -> str:
+    """Figs. 13–15 sweep the speed: each configuration's linear critical speed per λ_e."""
+    return "speed swept (the claim is about the speed); linear critical speeds " + "; ".join(
+        f"λ_e {lam:g}: " + ", ".join(f"{name} {fmt(_op(cfg, lam, 200.0).critical_speed_kmh, 'km/h')}"
+                                     for name, cfg in conicity.CONFIGS.items()) for lam in conicity.CONICITIES)
+
+
+OPERATING: dict[str, Callable[[dict[str, Any], StageContext], str]] = {
+    "fig6": _fy_operating, "fig7": _fy_operating, "fig9": _fy_operating, "fig13-15": _conicity_operating}
+
+
 EXPLAIN: dict[str, dict[int, Callable[[dict[str, Any], StageContext], str]]] = {
     "fig6": {1: _fig6_min, 2: _fig6_frame, 3: _fig6_rel, 4: _fig6_cut},
     "fig7": {1: _fig7_at, 2: _fig7_tuned},
@@ -208,8 +237,10 @@ def loco_h(loco: str, ctx: StageContext) -> StageOutput:
     red = reds.get(K_C)
     cut = red["reduction_percent"] if red else math.nan
     path = ctx.scenarios / f"{loco}.toml"
-    v0, vb = (linear_critical_speed_kmh(path, {"parameters.h": h, "parameters.k_c": K_C}, fmu_dir=ctx.fmu_dir)
-              for h in (0.0, red["best_h"] if red else 0.1))
+    h_best = red["best_h"] if red else 0.1
+    ops = [linear_operating_point(path, {"parameters.h": h, "parameters.k_c": K_C}, 200.0, fmu_dir=ctx.fmu_dir)
+           for h in (0.0, h_best)]
+    v0, vb = (op.critical_speed_kmh for op in ops)
     verdicts.append(Verdict(
         f"{ctx.name}.1", "§5", f"locomotive {number} (drive {drive}): the flexible suspension cuts the track shift "
                                f"force by {paper:g} % against the non-elastic connection",
@@ -220,7 +251,10 @@ def loco_h(loco: str, ctx: StageContext) -> StageOutput:
         f"Linear critical speed {fmt(v0, 'km/h')} at h = 0 and {fmt(vb, 'km/h')} at the best h (Table 2 k_c): "
         + hunting_context(v0, vb, 200.0) + " Our locomotive is rebuilt from the paper's partial data "
         "(docs/locomotive.md).",
-        {"reductions": list(reds.values()), "critical_speed_h0_kmh": v0, "critical_speed_best_kmh": vb}))
+        {"reductions": list(reds.values()), "critical_speed_h0_kmh": v0, "critical_speed_best_kmh": vb,
+         "speed_ratio_h0": ops[0].ratio, "speed_ratio_best": ops[1].ratio,
+         "damping_ratio_h0": ops[0].damping_ratio, "damping_ratio_best": ops[1].damping_ratio},
+        f"{ops[0].describe('h = 0')}; {ops[1].describe(f'h = {h_best:g} m')}; not checked at another speed"))
 
     def curve(kc):
         return sorted((r for r in rows if r["k_c"] == kc and r["h"] > 0), key=lambda r: r["h"])
@@ -271,6 +305,10 @@ def loco_cy(ctx: StageContext) -> StageOutput:
         b = argbest(rows, "max_H_kN")
         f = argbest(rows, "max_frame_y_rel_mm")
         ok = band[0] <= b["c_y"] <= band[1]
+        ends = (rows[0]["c_y"], b["c_y"], rows[-1]["c_y"])
+        point = "; ".join(linear_operating_point(ctx.scenarios / f"{loco}.toml", {"parameters.c_y": cy}, 200.0,
+                                                 fmu_dir=ctx.fmu_dir).describe(f"c_y = {cy / 1e3:g} kN s/m")
+                          for cy in ends) + "; only 200 km/h run (robustness to the speed not checked)"
         verdicts.append(Verdict(
             f"loco-cy.{k}", "23" if k == 1 else "26", f"locomotive {k}: track shift force and frame displacement are "
                                                       f"lowest at c_y = {band[0] / 1e3:g}–{band[1] / 1e3:g} kN s/m",
@@ -278,7 +316,7 @@ def loco_cy(ctx: StageContext) -> StageOutput:
             f"{f['max_frame_y_rel_mm']:.1f} mm at {f['c_y'] / 1e3:g} kN s/m",
             f"c_y of the lowest max|H| in {band[0] / 1e3:g}–{band[1] / 1e3:g} kN s/m", ok,
             "In the paper's range." if ok else "Outside the paper's range.",
-            {"H_by_c_y_kN": {r["c_y"]: r["max_H_kN"] for r in rows}}))
+            {"H_by_c_y_kN": {r["c_y"]: r["max_H_kN"] for r in rows}}, point))
         rel = [r["max_drive_rel_mm"] for r in rows]
         mono = all(y <= 1.02 * x for x, y in itertools.pairwise(rel))
         verdicts.append(Verdict(

@@ -10,15 +10,15 @@ from __future__ import annotations
 
 import itertools
 import json
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
 
 from bogie_core.bogie import bogie_model
-from bogie_core.linear import critical_speed
+from bogie_core.linear import OperatingPoint, critical_speed, operating_point
 from bogie_core.parameters import DRIVE_PRESETS, BogieParams
 
-from ..studies.drive_sweeps import critical_speed_sweep
 from .stage import Figure, StageContext, StageOutput, Verdict, argbest, cli, finite, fmt, read_csv
 
 #: The paper's cut of the max track shift force, flexible against h = 0 (§5), percent.
@@ -244,9 +244,16 @@ def s4_vcrit(ctx: StageContext) -> StageOutput:
                "(docs/drive.md §6)."])
 
 
+#: Fraction of the linear critical speed above which a stable vehicle counts as close to hunting.
+NEAR_CRITICAL = 0.9
+#: Second running speed at which a cut is checked for robustness, km/h.
+CHECK_KMH = 160.0
+
+
 def hunting_context(v_rigid: float | None, v_flex: float | None, speed_kmh: float) -> str:
-    """A sentence on whether the h = 0 and the flexible vehicle hunt at the running speed (km/h)."""
+    """A sentence on where the h = 0 and the flexible vehicle run against their linear critical speeds (km/h)."""
     hunts = [v is not None and v < speed_kmh for v in (v_rigid, v_flex)]
+    near = [v is not None and not h and speed_kmh >= NEAR_CRITICAL * v for v, h in zip((v_rigid, v_flex), hunts)]
     if all(hunts):
         return (f"both are below the {speed_kmh:g} km/h of the runs, so the vehicle hunts into flange contact "
                 "whatever h; the cut compares two limit cycles.")
@@ -255,7 +262,35 @@ def hunting_context(v_rigid: float | None, v_flex: float | None, speed_kmh: floa
                 "a flange limit cycle).")
     if hunts[1]:
         return f"the flexible vehicle hunts at {speed_kmh:g} km/h and the h = 0 one does not."
-    return f"both are stable at {speed_kmh:g} km/h, so the cut is the suspension's own effect on the track response."
+    if near[0] and not near[1]:
+        return (f"both are stable at {speed_kmh:g} km/h, but the h = 0 vehicle runs at "
+                f"{speed_kmh / v_rigid:.2f} of its critical speed (lightly damped), the flexible one well below "
+                "its own: part of the cut is the distance from hunting, not the suspension's effect alone.")
+    if any(near):
+        return (f"both are stable at {speed_kmh:g} km/h, and both within {100 * (1 - NEAR_CRITICAL):.0f} % of their "
+                "critical speeds.")
+    return (f"both are stable at {speed_kmh:g} km/h and at most {NEAR_CRITICAL:g} of their critical speeds, so the "
+            "cut is the suspension's own effect on the track response.")
+
+
+def operating_points(drive: str, hs: list[float], speed_kmh: float, k_c: float = K_C,
+                     parameter: str = "h") -> list[OperatingPoint]:
+    """The Table 1 bogie with two drives ``drive`` at each value of ``parameter`` (h in m, or c_y):
+    its operating point at ``speed_kmh``."""
+    out = []
+    for value in hs:
+        d = replace(DRIVE_PRESETS[drive], **{parameter: float(value)}, k_c=float(k_c))
+        out.append(operating_point(bogie_model(BogieParams(), "flexible", d, d), speed_kmh / 3.6))
+    return out
+
+
+def robustness(cut: float, cut_check: float, speed_kmh: float = CHECK_KMH) -> str:
+    """Whether a cut (percent) at the study speed holds at ``speed_kmh`` (within :data:`CUT_TOL` points)."""
+    if not (finite(cut) and finite(cut_check)):
+        return f"not checked at {speed_kmh:g} km/h"
+    same = abs(cut_check - cut) <= CUT_TOL
+    return (f"cut {cut_check:.0f} % at {speed_kmh:g} km/h: " + ("robust to the speed" if same else
+                                                               "not robust to the speed"))
 
 
 # -- §4 swing-rod studies: co-simulated -----------------------------------------------------
@@ -324,9 +359,17 @@ def s4_h(ctx: StageContext) -> StageOutput:
                    if r["metric"] == "H_max_kN" and r["k_c"] == K_C)
         h0, best = red["h0_value"], {"h_m": red["best_h"], "H_max_kN": red["best_value"]}
         cut = red["reduction_percent"]
-        vc = critical_speed_sweep(d, [0.0, best["h_m"]], [K_C])
+        ops = operating_points(d, [0.0, best["h_m"]], SPEED_KMH)
         ok = finite(cut) and abs(cut - PAPER_CUT[d]) <= CUT_TOL
-        v0, vb = vc[0]["critical_speed_kmh"], vc[1]["critical_speed_kmh"]
+        v0, vb = ops[0].critical_speed_kmh, ops[1].critical_speed_kmh
+        check_dir = out / f"at_{CHECK_KMH:g}kmh"
+        cli("drive-study", "h", "--drive", d, "--out", check_dir, *track_args(ctx), "--stop", stop,
+            "--speed-kmh", CHECK_KMH, "--quiet", "--values", 0.0, best["h_m"])
+        red_check = next(r for r in json.loads((check_dir / f"drive_h_{d}_reduction.json").read_text())["reductions"]
+                         if r["metric"] == "H_max_kN" and r["k_c"] == K_C)
+        cut_check = red_check["reduction_percent"]
+        best_label = f"h = {best['h_m']:g} m"
+        point = f"{ops[0].describe('h = 0')}; {ops[1].describe(best_label)}; {robustness(cut, cut_check)}"
         verdicts.append(Verdict(
             cid, "§5 (bogie)", f"the flexible suspension cuts the track shift force by {PAPER_CUT[d]:g} % against the "
                                f"non-elastic connection (drive {d}, locomotive {1 if d == 'A' else 2})",
@@ -334,10 +377,14 @@ def s4_h(ctx: StageContext) -> StageOutput:
             f"{best['h_m']:g} m; Table 2 k_c, {SPEED_KMH:g} km/h)", f"within ±{CUT_TOL:g} points of "
                                                                    f"{PAPER_CUT[d]:g} %", ok,
             f"Linear critical speed {fmt(v0, 'km/h')} at h = 0 and {fmt(vb, 'km/h')} at the best h: "
-            + hunting_context(v0, vb, SPEED_KMH) + " This is a bogie with the Table 2 drives, not the paper's "
-            "locomotive.",
+            + hunting_context(v0, vb, SPEED_KMH) + f" At {CHECK_KMH:g} km/h the cut is {fmt(cut_check, '%')} ("
+            + ("robust to the speed" if abs(cut_check - cut) <= CUT_TOL else "not robust to the speed")
+            + "). This is a bogie with the Table 2 drives, not the paper's locomotive.",
             {"cut_percent": cut, "H_h0_kN": h0, "H_best_kN": best["H_max_kN"], "best_h_m": best["h_m"],
-             "critical_speed_h0_kmh": v0, "critical_speed_best_kmh": vb}))
+             "critical_speed_h0_kmh": v0, "critical_speed_best_kmh": vb, "speed_ratio_h0": ops[0].ratio,
+             "speed_ratio_best": ops[1].ratio, "damping_ratio_h0": ops[0].damping_ratio,
+             "damping_ratio_best": ops[1].damping_ratio, f"cut_at_{CHECK_KMH:g}kmh_percent": cut_check},
+            point))
     return StageOutput(
         figures=[Figure(ctx.rel(out / f"drive_h_{d}.png"), f"§4: drive {d} on the Table 1 bogie against the "
                         f"swing-rod length, {SPEED_KMH:g} km/h, DB-high") for d in ("A", "B")],
@@ -358,6 +405,10 @@ def s4_cy(ctx: StageContext) -> StageOutput:
         b = argbest(rows[d], "H_max_kN")
         fr = argbest(rows[d], "frame_rel_track_mm")
         ok = lo <= b["value"] <= hi
+        ends = (rows[d][0]["value"], b["value"], rows[d][-1]["value"])
+        ops = operating_points(d, list(ends), SPEED_KMH, parameter="c_y")
+        point = "; ".join(op.describe(f"c_y = {v / 1e3:g} kN s/m") for v, op in zip(ends, ops)) + \
+            f"; only {SPEED_KMH:g} km/h run (robustness to the speed not checked)"
         verdicts.append(Verdict(
             cid, "23, 26 (bogie)", f"drive {d} (locomotive {1 if d == 'A' else 2}): the track shift force and frame "
                                    f"displacement are lowest at c_y = {lo / 1e3:g}–{hi / 1e3:g} kN s/m",
@@ -366,7 +417,8 @@ def s4_cy(ctx: StageContext) -> StageOutput:
             f"c_y of the lowest max|H| in {lo / 1e3:g}–{hi / 1e3:g} kN s/m", ok,
             "In the paper's range." if ok else "Outside the paper's range (a bogie, not the locomotive).",
             {"best_c_y_H": b["value"], "best_c_y_frame": fr["value"],
-             "H_by_c_y_kN": {r["value"]: r["H_max_kN"] for r in rows[d]}}))
+             "H_by_c_y_kN": {r["value"]: r["H_max_kN"] for r in rows[d]},
+             "speed_ratio_by_c_y": {v: op.ratio for v, op in zip(ends, ops)}}, point))
     mono = {}
     for d, rs in rows.items():
         rel = [r["drive_rel_mm"] for r in rs]

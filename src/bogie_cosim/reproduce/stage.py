@@ -56,6 +56,9 @@ class Verdict:
     holds: bool | None
     explanation: str
     numbers: dict[str, Any] = field(default_factory=dict)
+    #: for a comparison of configurations at a running speed: each one's speed against its linear
+    #: critical speed (margin) and whether the result holds at another speed
+    operating_point: str = ""
 
     @property
     def verdict(self) -> str:

@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from bogie_core.linear import critical_speed
+from bogie_core.linear import OperatingPoint, critical_speed, operating_point
 from orchestrator.execution import Simulation, SimulationFailed
 from orchestrator.observers import Observer
 
@@ -124,6 +124,18 @@ def linear_critical_speed_kmh(path: str | Path, point: Point, overrides: Sequenc
     with Simulation(scenario.system) as sim:
         model = locomotive_of(sim)
     return critical_speed(model, v_max_kmh / 3.6).speed_kmh
+
+
+def linear_operating_point(path: str | Path, point: Point, speed_kmh: float, overrides: Sequence[str] = (),
+                           fmu_dir: str | Path = "fmus", v_max_kmh: float = 600.0) -> OperatingPoint:
+    """The monolithic model's operating point at ``speed_kmh``: linear critical speed and least damping."""
+    scenario = load_scenario(path, list(overrides), fmu_dir=fmu_dir, changes=point)
+    extra = rigid_drive_changes(scenario)
+    if extra:
+        scenario = load_scenario(path, list(overrides), fmu_dir=fmu_dir, changes={**point, **extra})
+    with Simulation(scenario.system) as sim:
+        model = locomotive_of(sim)
+    return operating_point(model, speed_kmh / 3.6, v_max_kmh / 3.6)
 
 
 def critical_speed_vs_h(path: str | Path, hs: Sequence[float] = H_VALUES, lo_kmh: float = 100.0,
