@@ -1,7 +1,8 @@
 """The co-simulation on irregular track against the monolithic reference (MODEL.md §3, §9).
 
-Acceptance: with the same track file, the co-simulated max |H| per axle matches the
-monolithic reference (DOP853, rtol 1e-8) within 2 % for a run at 200 km/h on DB-high,
+Acceptance: with the same track file, the co-simulated max |H| per axle (of the signal:
+the in-step extremes) matches the monolithic reference (DOP853, rtol 1e-8, sampled every
+0.25 ms) within 2 % for a run at 200 km/h on DB-high,
 for the no-drive, f_y = 2 Hz and f_y = 3 Hz configurations (ξ_y = 0.3). The slow test
 runs the 10 s of the acceptance (MODEL.md parameters; flange contact on the front axle
 after 7.4 s). The default suite runs 1.5 s with the flange clearance reduced to 3 mm, so
@@ -45,6 +46,8 @@ def write_track(tmp_path):
 
 
 DELTA = BogieParams().delta
+#: Output interval of the monolithic reference, s.
+REF_SAMPLE = 2.5e-4
 
 
 def compare(tmp_path, scenarios, fmu_dir, f_y, stop, delta=DELTA):
@@ -53,7 +56,8 @@ def compare(tmp_path, scenarios, fmu_dir, f_y, stop, delta=DELTA):
     assert scen.track["track_file"] == str((tmp_path / "track.csv").resolve())
     _, summary, _ = run_scenario(scen, tmp_path / "out", progress=False)
     model = bogie_model(BogieParams(delta=delta), "none" if f_y is None else "flexible", ModalDrive(f_y or 3.0, 0.3))
-    ref = simulate(model, V, stop, 0.005, track=track, rtol=1e-8, atol=1e-11)
+    # the reference sampled at 0.25 ms: the peaks of H (about 10 ms wide), not its samples at the macro step
+    ref = simulate(model, V, stop, REF_SAMPLE, track=track, rtol=1e-8, atol=1e-11)
     mono = np.abs(ref.H).max(axis=0) / 1e3
     cosim = np.array(summary["max_abs_track_shift_force_kN"])
     assert json.loads((tmp_path / "out" / "summary.json").read_text())["status"] == "ok"
