@@ -169,8 +169,33 @@ def hermite_max(p0: float, m0: float, p1: float, m1: float, tau: float) -> float
 
 
 def hermite_extrema(p0: float, m0: float, p1: float, m1: float, tau: float) -> tuple[float, float]:
-    """(min, max) over [0, τ] of the cubic with values p0, p1 and slopes m0, m1 at the ends."""
-    return -hermite_max(-p0, -m0, -p1, -m1, tau), hermite_max(p0, m0, p1, m1, tau)
+    """(min, max) over [0, τ] of the cubic with values p0, p1 and slopes m0, m1 at the ends.
+
+    The ends and the roots in (0, 1) of the derivative (a quadratic in u = t/τ), found once for both.
+    """
+    lo, hi = (p0, p1) if p0 < p1 else (p1, p0)
+    a0, a1, d = tau * m0, tau * m1, p0 - p1
+    qa, qb = 6.0 * d + 3.0 * (a0 + a1), -6.0 * d - 4.0 * a0 - 2.0 * a1
+    if abs(qa) < 1e-300:
+        if qb == 0.0:
+            return lo, hi
+        roots = (-a0 / qb,)
+    else:
+        disc = qb * qb - 4.0 * qa * a0
+        if disc < 0.0:
+            return lo, hi
+        r = math.sqrt(disc)
+        roots = ((-qb - r) / (2.0 * qa), (-qb + r) / (2.0 * qa))
+    for u in roots:
+        if 0.0 < u < 1.0:
+            u2 = u * u
+            u3 = u2 * u
+            p = (2 * u3 - 3 * u2 + 1) * p0 + (u3 - 2 * u2 + u) * a0 + (3 * u2 - 2 * u3) * p1 + (u3 - u2) * a1
+            if p < lo:
+                lo = p
+            elif p > hi:
+                hi = p
+    return lo, hi
 
 
 @dataclass
