@@ -40,8 +40,9 @@ def test_loco_h_table_and_reduction(tmp_path, scenarios, fmu_dir, capsys):
     assert [(float(r["h"]), float(r["k_c"])) for r in rows] == [(0.0, 340000.0), (0.2, 340000.0)]
     assert all(r["status"] == "ok" and float(r["max_H_kN"]) > 0 for r in rows)
     for r in rows:  # ideal track: displacements relative to the track are the absolute ones
-        for j in (1, 2):
-            assert float(r[f"frame_{j}_y_rel_mm"]) == pytest.approx(float(r[f"frame_{j}_y_mm"]), rel=1e-12)
+        for j in (1, 2):  # (frame - track over the macro samples, the frame's own peak from its in-step extremes)
+            rel, own = float(r[f"frame_{j}_y_rel_mm"]), float(r[f"frame_{j}_y_mm"])
+            assert rel <= own * (1 + 1e-12) and rel == pytest.approx(own, rel=1e-3)
         assert float(r["wheelset_1_y_rel_mm"]) == pytest.approx(1.0, rel=1e-9)  # the 1 mm disturbance
     red = json.loads((out / "reduction.json").read_text())["reductions"]
     assert [r["metric"] for r in red] == ["max_H_kN", "max_H2m_kN"] and all(r["best_h"] == 0.2 for r in red)

@@ -33,6 +33,7 @@ import numpy as np
 from orchestrator.execution import SimulationFailed
 from orchestrator.observers import Observer
 
+from ..assessment import signal_peaks
 from ..locomotive import rigid_drive_changes
 from ..runner import run_scenario
 from ..scenario import load_scenario
@@ -135,10 +136,13 @@ def run_point(path: str | Path, point: Point, overrides: Sequence[str] = (),
         **{f"H_{k}_kN": f for k, f in enumerate(forces, start=1)},
         "bogie1_front_H_kN": forces[0], "bogie1_rear_H_kN": forces[per_bogie - 1],
         "bogie2_front_H_kN": forces[per_bogie], "bogie2_rear_H_kN": forces[-1],
-        "frame_1_y_mm": result.peaks.get("frame_1.y", math.nan) * 1e3,
-        "frame_2_y_mm": result.peaks.get("frame_2.y", math.nan) * 1e3,
+        "frame_1_y_mm": signal_peaks(result.peaks).get("frame_1.y", math.nan) * 1e3,
+        "frame_2_y_mm": signal_peaks(result.peaks).get("frame_2.y", math.nan) * 1e3,
         "max_frame_y_mm": summary["max_abs_frame_lateral_mm"],
         **{k: v * 1e3 for k, v in relative.peak.items()},
+        # a wheelset against the track under it: from its in-step extremes of y - y_track where it has them
+        **{f"wheelset_{k}_y_rel_mm": signal_peaks(result.peaks)[f"wheelset_{k}.y_r"] * 1e3
+           for k in range(1, n_wheelsets + 1) if f"wheelset_{k}.y_r" in signal_peaks(result.peaks)},
         "max_frame_y_rel_mm": 1e3 * max(relative.peak["frame_1_y_rel_mm"], relative.peak["frame_2_y_rel_mm"]),
         "max_drive_rel_mm": summary["max_abs_drive_relative_mm"],
         "wall_time_s": summary["wall_time_s"],
