@@ -117,25 +117,23 @@ def nonlinear_critical_speed(path: str | Path, point: Point, lo_kmh: float, hi_k
 def linear_critical_speed_kmh(path: str | Path, point: Point, overrides: Sequence[str] = (),
                               fmu_dir: str | Path = "fmus", v_max_kmh: float = 600.0) -> float | None:
     """Linear critical speed (km/h) of the monolithic model with the scenario's parameters."""
+    return critical_speed(_linear_model(path, point, overrides, fmu_dir), v_max_kmh / 3.6).speed_kmh
+
+
+def _linear_model(path: str | Path, point: Point, overrides: Sequence[str], fmu_dir: str | Path):
+    """The monolithic model of the scenario ``path`` with ``point``'s changes (a rigid drive lumped)."""
     scenario = load_scenario(path, list(overrides), fmu_dir=fmu_dir, changes=point)
     extra = rigid_drive_changes(scenario)
     if extra:
         scenario = load_scenario(path, list(overrides), fmu_dir=fmu_dir, changes={**point, **extra})
     with Simulation(scenario.system) as sim:
-        model = locomotive_of(sim)
-    return critical_speed(model, v_max_kmh / 3.6).speed_kmh
+        return locomotive_of(sim)
 
 
 def linear_operating_point(path: str | Path, point: Point, speed_kmh: float, overrides: Sequence[str] = (),
                            fmu_dir: str | Path = "fmus", v_max_kmh: float = 600.0) -> OperatingPoint:
     """The monolithic model's operating point at ``speed_kmh``: linear critical speed and least damping."""
-    scenario = load_scenario(path, list(overrides), fmu_dir=fmu_dir, changes=point)
-    extra = rigid_drive_changes(scenario)
-    if extra:
-        scenario = load_scenario(path, list(overrides), fmu_dir=fmu_dir, changes={**point, **extra})
-    with Simulation(scenario.system) as sim:
-        model = locomotive_of(sim)
-    return operating_point(model, speed_kmh / 3.6, v_max_kmh / 3.6)
+    return operating_point(_linear_model(path, point, overrides, fmu_dir), speed_kmh / 3.6, v_max_kmh / 3.6)
 
 
 def critical_speed_vs_h(path: str | Path, hs: Sequence[float] = H_VALUES, lo_kmh: float = 100.0,
