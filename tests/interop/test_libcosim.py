@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from bogie_core.units import DriveUnitModel, FrameUnit, WheelsetUnit
 from bogie_cosim.scenario import load_scenario
 from bogie_cosim.ssp_scenario import load_ssp_scenario
 from orchestrator.execution import Simulation
@@ -73,7 +74,8 @@ def _relative(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def test_libcosim_records_every_output_of_every_instance(runs):
     header, libcosim, jacobi, _ = runs
-    assert libcosim.shape == jacobi.shape == (STEPS, 1 + 5 * 15)
+    n_out = 2 * len(WheelsetUnit.OUTPUTS) + len(FrameUnit.OUTPUTS) + 2 * len(DriveUnitModel.OUTPUTS)
+    assert libcosim.shape == jacobi.shape == (STEPS, 1 + n_out)
     assert {n.split(".", 1)[0] for n in header[1:]} == {"wheelset_front", "wheelset_rear", "frame",
                                                         "drive_front", "drive_rear"}
     np.testing.assert_allclose(libcosim[:, 0], STEP * np.arange(1, STEPS + 1), rtol=0, atol=1e-12)
