@@ -173,11 +173,17 @@ def klingel_frequency(p: BogieParams, v: float, bogie: bool = False) -> float:
     return v / klingel_wavelength(p, bogie)
 
 
+#: Upper frequency (Hz) of the modes whose damping describes an operating point (hunting, body modes).
+RUNNING_MODES_HZ = 10.0
+
+
 @dataclass(frozen=True)
 class OperatingPoint:
     """Where a run's speed sits against the vehicle's linear critical speed.
 
-    ``damping_ratio`` is that of the least-damped mode at the speed (negative: growing).
+    ``damping_ratio`` is that of the least-damped oscillatory mode below :data:`RUNNING_MODES_HZ`
+    at the speed (negative: growing): hunting and the suspension modes, not a local drive
+    mode at tens of Hz.
     """
 
     speed_kmh: float
@@ -191,8 +197,8 @@ class OperatingPoint:
         return None if self.critical_speed_kmh is None else self.speed_kmh / self.critical_speed_kmh
 
     def describe(self, label: str) -> str:
-        """One clause, e.g. 'h = 0: 0.98 of its linear critical speed 204 km/h (least damping ratio 0.5 %)'."""
-        zeta = f"least damping ratio {100 * self.damping_ratio:.1f} %"
+        """One clause, e.g. 'h = 0: 0.98 of its linear critical speed 204 km/h, stable (least damping ratio 0.5 %)'."""
+        zeta = f"least damping ratio {100 * self.damping_ratio:.1f} % below {RUNNING_MODES_HZ:g} Hz"
         if self.ratio is None:
             return f"{label}: stable up to {self.v_max_kmh:g} km/h ({zeta} at {self.speed_kmh:g} km/h)"
         state = "hunts" if self.ratio >= 1 else "stable"
@@ -203,5 +209,5 @@ class OperatingPoint:
 def operating_point(model: Model, v: float, v_max: float = 600.0 / 3.6) -> OperatingPoint:
     """The operating point of ``model`` at speed v (m/s): critical speed up to v_max and the least damping there."""
     cs = critical_speed(model, v_max)
-    zeta = least_damped_oscillatory(model, v).damping_ratio
+    zeta = least_damped_oscillatory(model, v, RUNNING_MODES_HZ).damping_ratio
     return OperatingPoint(v * 3.6, cs.speed_kmh, float(zeta), v_max * 3.6)
