@@ -32,7 +32,7 @@ import numpy as np
 import pytest
 from fmpy.util import read_csv
 
-from bogie_cosim.crosscheck import CASES, read_opt
+from bogie_cosim.analysis.crosscheck import CASES, read_opt
 from bogie_fmu_base.build import FMUS, package_dir
 
 from . import hosts

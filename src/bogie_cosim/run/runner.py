@@ -14,7 +14,7 @@ from ..output.files import write_json
 from ..output.progress import ProgressBar
 from ..scenario.load import Scenario
 from ..scenario.ports import check_bogie_ports
-from .observers import TrackShiftObserver
+from .observers import TrackShiftObserver, signal_peaks, with_extrema
 
 
 def wheelsets(sim: Simulation) -> list[str]:
@@ -29,19 +29,24 @@ def instances_of(sim: Simulation, identifier: str) -> list[str]:
 
 
 def peak_names(sim: Simulation) -> list[str]:
-    """Signals whose max |x| the summary reports."""
+    """Signals whose max |x| the summary reports, each with its in-step extremes ``x_max``, ``x_min``."""
     names = [f"{w}.H" for w in wheelsets(sim)] + [f"{w}.y" for w in wheelsets(sim)]
+    names += [f"{w}.y_r" for w in wheelsets(sim)]
     names += [f"{f}.{c}" for f in instances_of(sim, "BogieFrame") for c in ("y", "psi")]
     names += [f"{d}.y_rel" for d in instances_of(sim, "DriveUnit")]
-    return names
+    return with_extrema(names)
 
 
 def summarize(sim: Simulation, result: RunResult, scenario: Scenario,
               ranges: RangeObserver | None = None) -> dict[str, Any]:
     """summary.json content: the run facts of any system (:func:`orchestrator.summary.run_facts`),
     plus the bogie assessment numbers (kN, mm) for a system with bogie units (WheelRail, BogieFrame,
-    DriveUnit instances); a system of other FMUs gets the run facts only."""
-    peaks = result.peaks
+    DriveUnit instances); a system of other FMUs gets the run facts only.
+
+    The maxima are of the signals, not of their macro-step samples: from the in-step
+    extremes ``x_max``, ``x_min`` of the units (fmus/README.md, "In-step extrema").
+    """
+    peaks = signal_peaks(result.peaks)
     ws = wheelsets(sim)
     frames = instances_of(sim, "BogieFrame")
     drives = instances_of(sim, "DriveUnit")
@@ -51,6 +56,7 @@ def summarize(sim: Simulation, result: RunResult, scenario: Scenario,
             "max_abs_track_shift_force_kN": [peaks.get(f"{w}.H", 0.0) / 1e3 for w in ws],
             "axles": ws,
             "max_abs_wheelset_lateral_mm": [peaks.get(f"{w}.y", 0.0) * 1e3 for w in ws],
+            "max_abs_wheelset_rel_track_mm": [peaks.get(f"{w}.y_r", 0.0) * 1e3 for w in ws],
             "max_abs_frame_lateral_mm": max((peaks.get(f"{f}.y", 0.0) for f in frames), default=0.0) * 1e3,
             "max_abs_frame_yaw_mrad": max((peaks.get(f"{f}.psi", 0.0) for f in frames), default=0.0) * 1e3,
             "max_abs_drive_relative_mm": max((peaks.get(f"{d}.y_rel", 0.0) for d in drives), default=0.0) * 1e3,
