@@ -176,6 +176,11 @@ class _Unit:
         self.stepper.v_last = state.get("v_last")
 
 
+def _real(x: float) -> float:
+    """x as a float; a float subclass passes unchanged (bogie_native traces the units with one)."""
+    return x if isinstance(x, float) else float(x)
+
+
 def _input_map(lay: Layout, n_ext: int, pairs: list[tuple[int, int]]) -> np.ndarray:
     """Selection matrix x_in[i] = ext[j] for (i, j) in pairs; the last entries (1) are joined."""
     P = np.zeros((lay.n_in, n_ext))
@@ -239,7 +244,7 @@ class WheelsetUnit(_Unit):
         self.s = x
         self._track_now = self.track.derivatives(self.s)
         self.saturation = saturation
-        self.rk4_step = self.RK4_STEP if rk4_step is None else float(rk4_step)
+        self.rk4_step = self.RK4_STEP if rk4_step is None else _real(rk4_step)
         if not self.rk4_step > 0:
             raise ValueError(f"rk4_step = {rk4_step!r}: expected a substep > 0 s")
 
@@ -386,7 +391,7 @@ class FrameUnit(_Unit):
         self.x_axles = x_axles
         # The body sits at its centre of mass x_cm (m ahead of the bogie centre; m_f, I_f about it):
         # non-zero when drives are lumped into the frame (bogie.rigid_frame). Outputs refer to the bogie centre.
-        self.x_cm = float(x_cm)
+        self.x_cm = _real(x_cm)
         frame = Body("frame", self.x_cm, p.m_f if m_f is None else m_f, p.I_f if I_f is None else I_f)
         wheelsets = [Body(f"wheelset{k}", x, 1, 1) for k, x in enumerate(x_axles, start=1)]
         elements = [e for k, x in enumerate(x_axles, start=1)
@@ -496,7 +501,7 @@ class CarBodyUnit(_Unit):
     }
 
     def __init__(self, m_c: float, I_c: float, x_pivots: Sequence[float]) -> None:
-        self.x_pivots = tuple(float(x) for x in x_pivots)
+        self.x_pivots = tuple(_real(x) for x in x_pivots)
         if len(self.x_pivots) != 2:
             raise ValueError(f"x_pivots = {x_pivots}: expected two pivot positions")
         model = Model([Body("carbody", 0.0, m_c, I_c)], [],

@@ -1,0 +1,63 @@
+/*
+ * bogie_native: the C runtime of the native bogie FMUs (see docs/native.md).
+ *
+ * A unit is described by one generated file (bogie_native.export): its
+ * variables, and per traced variant and contact region the matrices of the
+ * core's assembly as straight-line code of the parameters p[] and the speed v.
+ * runtime.c turns them into exact step matrices (matrix exponential of Van
+ * Loan's augmented matrix) and steps them as bogie_core.partition does.
+ */
+#ifndef BOGIE_NATIVE_H
+#define BOGIE_NATIVE_H
+
+#include <stddef.h>
+
+typedef struct {
+    unsigned vr;
+    char type;  /* 'R' Real, 'I' Integer, 'S' String */
+    char kind;  /* 'p' parameter, 'i' input, 'o' output */
+    int index;  /* in p[] / s[], ports[] or out[] */
+    const char *name;
+} bn_var;
+
+typedef struct {
+    int n, n_e, n_F, n_in, n_ext, nc, iy, ir, n_regions;
+    const double *P;   /* n_in x n_ext: x_in = P ext */
+    const double *D;   /* n_in x n_in: shift generator of the input polynomials */
+    const double *REL; /* 2 nc x (2n + n_ext): (y_r, dy_r) of the contact from vec */
+} bn_layout;
+
+typedef struct bn_unit_def {
+    const char *name, *guid;
+    int n_vars;
+    const bn_var *vars;
+    int n_p;
+    const double *p_start;
+    int n_s;
+    const char *const *s_start;
+    int n_ports;
+    const double *in_start;
+    int n_out;
+    int v_port, track, s_track_file, p_x;
+    int out_y, out_psi, out_y_track;
+    int n_variants;
+    const bn_layout *layouts;
+    int (*select)(const double *p, const char *const *s, char *msg, size_t len);
+    /* A (2n x 2n), L (4n x n_in), OB (n_out x (2n+n_in)), SW (3nc x (2n+n_in)), law (k_r, c_r, delta) */
+    void (*matrices)(int variant, int region, const double *p, double v, double *A, double *L, double *OB,
+                     double *SW, double *law);
+    void (*initial)(int variant, const double *p, double *z);
+    double v_min, y_max, psi_max, flange_height;
+    double speed_grid, graze_margin, event_rtol;
+    int max_events, max_refine;
+    double default_step, uniform_rtol;
+} bn_unit_def;
+
+extern const bn_unit_def BN_UNIT;
+
+/* Exposed for the tests (tests/native) that compare the formulas living in C with the core. */
+double bn_hermite_max(double p0, double m0, double p1, double m1, double tau);
+int bn_classify(double y_r, double yd_r, double k_r, double c_r, double delta);
+int bn_expm(int n, const double *A, double *out);
+
+#endif

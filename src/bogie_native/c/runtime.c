@@ -1,0 +1,675 @@
+/*
+ * FMI 2.0 co-simulation interface of a native bogie unit.
+ *
+ * The same variables, state machine and refusals as the pythonfmu slaves
+ * (bogie_fmu_base.slave): calls out of order, fixed parameters set after
+ * initialisation, non-finite inputs or steps and invalid parameters give
+ * fmi2Error with a log message naming the variable or call; a step beyond the
+ * model's bounds (bogie_core.limits) or with a non-finite result gives
+ * fmi2Discard. The unit's physics is the generated file's (BN_UNIT).
+ */
+#include <math.h>
+#include <stdarg.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fmi2Functions.h"
+#include "stepper.h"
+#include "track.h"
+
+#define MAX_P 64
+#define MAX_S 8
+#define MAX_STR 1024
+#define STATE_MAGIC 0x53464e42u /* "BNFS" */
+#define STATE_VERSION 1u
+
+enum { INSTANTIATED, INITIALIZATION, STEPPING, TERMINATED, ERROR_STATE, STEP_FAILED };
+static const char *const MODE_NAMES[] = {"instantiated", "initialization", "stepping", "terminated", "error",
+                                         "step failed"};
+
+/* Everything an FMU state holds (plain data: it is copied and serialised as bytes). */
+typedef struct {
+    int mode, built, variant, region, has_v_last;
+    double p[MAX_P];
+    char s[MAX_S][MAX_STR];
+    double in[BN_MAX_EXT];
+    double out[BN_MAX_OUT];
+    double vec[BN_MAX_VEC];
+    double t, start_time, events, v_last, s_pos, track_now[3];
+} bn_state;
+
+typedef struct {
+    bn_state st;
+    const bn_unit_def *u;
+    bn_stepper stepper;
+    bn_track track;
+    char track_loaded[MAX_STR];
+    fmi2CallbackFunctions cb;
+    char name[256];
+    int logging;
+} inst;
+
+typedef struct {
+    uint32_t magic, version;
+    char guid[64];
+    uint64_t length, checksum;
+} state_header;
+
+static void logf_(inst *c, fmi2Status status, const char *fmt, ...)
+{
+    char msg[2048];
+    va_list args;
+    va_start(args, fmt);
+    vsnprintf(msg, sizeof msg, fmt, args);
+    va_end(args);
+    if (c->cb.logger) {
+        /* the message is passed as an argument: a '%' in it is not a format directive */
+        c->cb.logger(c->cb.componentEnvironment, c->name, status, status == fmi2Error ? "logStatusError" :
+                     status == fmi2Discard ? "logStatusDiscard" : "logAll", "%s", msg);
+    }
+}
+
+static fmi2Status refuse(inst *c, const char *function, const char *fmt, ...)
+{
+    char msg[1800];
+    va_list args;
+    va_start(args, fmt);
+    vsnprintf(msg, sizeof msg, fmt, args);
+    va_end(args);
+    c->st.mode = ERROR_STATE;
+    logf_(c, fmi2Error, "%s: %s", function, msg);
+    return fmi2Error;
+}
+
+static const bn_var *var_of(const inst *c, fmi2ValueReference vr)
+{
+    const bn_unit_def *u = c->u;
+    if (vr < (fmi2ValueReference)u->n_vars && u->vars[vr].vr == vr) return &u->vars[vr];
+    for (int k = 0; k < u->n_vars; k++)
+        if (u->vars[k].vr == vr) return &u->vars[k];
+    return NULL;
+}
+
+static const char *const *strings(const inst *c, const char **buf)
+{
+    for (int k = 0; k < c->u->n_s && k < MAX_S; k++) buf[k] = c->st.s[k];
+    return buf;
+}
+
+static void reset_values(inst *c)
+{
+    const bn_unit_def *u = c->u;
+    memset(&c->st, 0, sizeof c->st);
+    memcpy(c->st.p, u->p_start, sizeof(double) * u->n_p);
+    for (int k = 0; k < u->n_s; k++) snprintf(c->st.s[k], MAX_STR, "%s", u->s_start[k]);
+    memcpy(c->st.in, u->in_start, sizeof(double) * u->n_ports);
+    c->st.mode = INSTANTIATED;
+}
+
+static double speed(const inst *c)
+{
+    return c->u->v_port >= 0 ? c->st.in[c->u->v_port] : 1.0;
+}
+
+static void set_ports(inst *c)
+{
+    double *ext = c->st.vec + 2 * c->stepper.lay->n;
+    memcpy(ext, c->st.in, sizeof(double) * c->u->n_ports);
+    ext[c->stepper.lay->n_ext - 1] = 1.0;
+}
+
+/* Select the variant, load the track, set the initial state (the slave's build_unit). */
+static int build(inst *c, const char *function)
+{
+    const bn_unit_def *u = c->u;
+    const char *sbuf[MAX_S];
+    char msg[1024] = "";
+    int variant = u->select(c->st.p, strings(c, sbuf), msg, sizeof msg);
+    if (variant < 0) {
+        refuse(c, function, "%s", msg);
+        return -1;
+    }
+    if (u->track && u->s_track_file >= 0) {
+        const char *file = c->st.s[u->s_track_file];
+        if (strcmp(file, c->track_loaded) != 0 || (file[0] && !c->track.n)) {
+            bn_track_free(&c->track);
+            c->track_loaded[0] = '\0';
+            if (file[0]) {
+                if (bn_track_load(&c->track, file, u->uniform_rtol, msg, sizeof msg)) {
+                    refuse(c, function, "%s", msg);
+                    return -1;
+                }
+                snprintf(c->track_loaded, MAX_STR, "%s", file);
+            }
+        }
+    }
+    bn_stepper_clear(&c->stepper); /* the step matrices belong to the parameters */
+    c->st.variant = variant;
+    c->stepper.variant = variant;
+    c->stepper.lay = &u->layouts[variant];
+    c->stepper.p = c->st.p;
+    c->stepper.has_v_last = 0;
+    bn_stepper_law(&c->stepper);
+    memset(c->st.vec, 0, sizeof c->st.vec);
+    u->initial(variant, c->st.p, c->st.vec);
+    set_ports(c);
+    c->st.region = bn_region_now(&c->stepper, c->st.vec);
+    c->st.t = 0.0;
+    c->st.events = 0.0;
+    c->st.has_v_last = 0;
+    c->st.s_pos = u->p_x >= 0 && u->track ? c->st.p[u->p_x] : 0.0;
+    bn_track_derivatives(&c->track, c->st.s_pos, c->st.track_now);
+    c->st.built = 1;
+    return 0;
+}
+
+static int check_speed(inst *c, const char *function, double v)
+{
+    if (c->u->v_port >= 0 && !(v >= c->u->v_min && isfinite(v))) {
+        refuse(c, function, "v = %.17g: expected a speed >= %g m/s (linear creep is meaningless below)", v,
+               c->u->v_min);
+        return -1;
+    }
+    return 0;
+}
+
+/* Outputs at the initial time for the current inputs (the slave's _refresh). */
+static int refresh(inst *c, const char *function)
+{
+    if (build(c, function)) return -1;
+    double v = speed(c);
+    if (check_speed(c, function, v)) return -1;
+    set_ports(c);
+    if (c->u->track) {
+        double *coef = c->st.vec + 2 * c->stepper.lay->n + c->u->n_ports;
+        coef[0] = c->st.track_now[0];
+        coef[1] = v * c->st.track_now[1];
+        coef[2] = v * v * c->st.track_now[2];
+        coef[3] = 0.0;
+    }
+    c->st.region = bn_region_now(&c->stepper, c->st.vec);
+    bn_outputs_now(&c->stepper, c->st.vec, c->st.region, v, c->st.out);
+    return 0;
+}
+
+/* Why the outputs show a state beyond bogie_core.limits, or NULL. */
+static const char *violation(inst *c, const double *out, char *buf, size_t len)
+{
+    const bn_unit_def *u = c->u;
+    double y = out[u->out_y], psi = out[u->out_psi];
+    if (!(-u->y_max <= y && y <= u->y_max)) {
+        snprintf(buf, len, "|y| = %.4g m exceeds the bound %g m", fabs(y), u->y_max);
+        return buf;
+    }
+    if (!(-u->psi_max <= psi && psi <= u->psi_max)) {
+        snprintf(buf, len, "|psi| = %.4g rad exceeds the bound %g rad", fabs(psi), u->psi_max);
+        return buf;
+    }
+    if (u->out_y_track >= 0) {
+        double y_r = y - out[u->out_y_track], limit = c->stepper.law[2] + u->flange_height;
+        if (!(-limit <= y_r && y_r <= limit)) {
+            snprintf(buf, len, "wheelset derailed: |y - y_track| = %.4g mm exceeds flange clearance + flange height "
+                     "= %.4g mm", fabs(y_r) * 1e3, limit * 1e3);
+            return buf;
+        }
+    }
+    return NULL;
+}
+
+/* ---- life cycle -------------------------------------------------------------------------------------- */
+const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
+const char *fmi2GetVersion(void) { return fmi2Version; }
+
+fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, fmi2String resources,
+                              const fmi2CallbackFunctions *functions, fmi2Boolean visible, fmi2Boolean logging)
+{
+    (void)resources;
+    (void)visible;
+    if (!functions || type != fmi2CoSimulation || !guid || strcmp(guid, BN_UNIT.guid) != 0) {
+        if (functions && functions->logger)
+            functions->logger(functions->componentEnvironment, name ? name : "?", fmi2Error, "logStatusError",
+                              "fmi2Instantiate: %s", type != fmi2CoSimulation ? "only co-simulation is supported"
+                              : "GUID does not match this FMU's modelDescription.xml");
+        return NULL;
+    }
+    const bn_unit_def *u = &BN_UNIT;
+    if (u->n_p > MAX_P || u->n_s > MAX_S || u->n_out > BN_MAX_OUT || u->n_ports > BN_MAX_EXT) return NULL;
+    for (int k = 0; k < u->n_variants; k++) {
+        const bn_layout *L = &u->layouts[k];
+        if (2 * L->n > BN_MAX_NZ || L->n_in > BN_MAX_IN || L->n_ext > BN_MAX_EXT || L->nc > 1) return NULL;
+    }
+    inst *c = calloc(1, sizeof(inst));
+    if (!c) return NULL;
+    c->u = u;
+    c->cb = *functions;
+    c->logging = logging;
+    snprintf(c->name, sizeof c->name, "%s", name ? name : "");
+    c->stepper.def = u;
+    reset_values(c);
+    return c;
+}
+
+void fmi2FreeInstance(fmi2Component comp)
+{
+    inst *c = comp;
+    if (!c) return;
+    bn_track_free(&c->track);
+    free(c);
+}
+
+fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const fmi2String cats[])
+{
+    (void)n;
+    (void)cats;
+    if (!c) return fmi2Error;
+    ((inst *)c)->logging = on;
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetupExperiment(fmi2Component comp, fmi2Boolean tol_defined, fmi2Real tol, fmi2Real start,
+                               fmi2Boolean stop_defined, fmi2Real stop)
+{
+    inst *c = comp;
+    (void)tol_defined;
+    (void)tol;
+    (void)stop_defined;
+    (void)stop;
+    if (!c) return fmi2Error;
+    if (c->st.mode != INSTANTIATED)
+        return refuse(c, "fmi2SetupExperiment", "called in the %s state", MODE_NAMES[c->st.mode]);
+    if (!isfinite(start)) return refuse(c, "fmi2SetupExperiment", "start time %g must be finite", start);
+    c->st.start_time = start;
+    return fmi2OK;
+}
+
+fmi2Status fmi2EnterInitializationMode(fmi2Component comp)
+{
+    inst *c = comp;
+    if (!c) return fmi2Error;
+    if (c->st.mode != INSTANTIATED)
+        return refuse(c, "fmi2EnterInitializationMode", "called in the %s state", MODE_NAMES[c->st.mode]);
+    c->st.mode = INITIALIZATION;
+    return fmi2OK;
+}
+
+fmi2Status fmi2ExitInitializationMode(fmi2Component comp)
+{
+    inst *c = comp;
+    char buf[256];
+    if (!c) return fmi2Error;
+    if (c->st.mode != INITIALIZATION)
+        return refuse(c, "fmi2ExitInitializationMode", "called in the %s state", MODE_NAMES[c->st.mode]);
+    if (refresh(c, "fmi2ExitInitializationMode")) return fmi2Error;
+    const char *why = violation(c, c->st.out, buf, sizeof buf);
+    if (why) return refuse(c, "fmi2ExitInitializationMode", "initial state out of bounds: %s", why);
+    c->st.mode = STEPPING;
+    return fmi2OK;
+}
+
+fmi2Status fmi2Terminate(fmi2Component comp)
+{
+    inst *c = comp;
+    if (!c) return fmi2Error;
+    if (c->st.mode != STEPPING && c->st.mode != STEP_FAILED)
+        return refuse(c, "fmi2Terminate", "called in the %s state", MODE_NAMES[c->st.mode]);
+    c->st.mode = TERMINATED;
+    return fmi2OK;
+}
+
+fmi2Status fmi2Reset(fmi2Component comp)
+{
+    inst *c = comp;
+    if (!c) return fmi2Error;
+    reset_values(c);
+    bn_stepper_clear(&c->stepper);
+    return fmi2OK;
+}
+
+/* ---- values --------------------------------------------------------------------------------------------- */
+static int readable(inst *c, const bn_var *v)
+{
+    return v->kind != 'o' || (c->st.mode != INSTANTIATED);
+}
+
+static fmi2Status check_get(inst *c, const char *function, const fmi2ValueReference vr[], size_t n, char type)
+{
+    if (!c) return fmi2Error;
+    if (n && !vr) return refuse(c, function, "null value reference array");
+    for (size_t k = 0; k < n; k++) {
+        const bn_var *v = var_of(c, vr[k]);
+        if (!v || v->type != type) return refuse(c, function, "value reference %u is not a%s variable", vr[k],
+                                                 type == 'R' ? " Real" : type == 'I' ? "n Integer" : " String");
+        if (!readable(c, v)) return refuse(c, function, "output %s read in the %s state", v->name,
+                                           MODE_NAMES[c->st.mode]);
+    }
+    if (c->st.mode == INITIALIZATION && refresh(c, function)) return fmi2Error;
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t n, fmi2Real value[])
+{
+    inst *c = comp;
+    fmi2Status s = check_get(c, "fmi2GetReal", vr, n, 'R');
+    if (s != fmi2OK) {
+        for (size_t k = 0; value && k < n; k++) value[k] = NAN;
+        return s;
+    }
+    for (size_t k = 0; k < n; k++) {
+        const bn_var *v = var_of(c, vr[k]);
+        value[k] = v->kind == 'p' ? c->st.p[v->index] : v->kind == 'i' ? c->st.in[v->index] : c->st.out[v->index];
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetInteger(fmi2Component comp, const fmi2ValueReference vr[], size_t n, fmi2Integer value[])
+{
+    inst *c = comp;
+    fmi2Status s = check_get(c, "fmi2GetInteger", vr, n, 'I');
+    if (s != fmi2OK) return s;
+    for (size_t k = 0; k < n; k++) value[k] = (fmi2Integer)c->st.p[var_of(c, vr[k])->index];
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetBoolean(fmi2Component comp, const fmi2ValueReference vr[], size_t n, fmi2Boolean value[])
+{
+    (void)value;
+    return n ? check_get(comp, "fmi2GetBoolean", vr, n, 'B') : (comp ? fmi2OK : fmi2Error);
+}
+
+fmi2Status fmi2GetString(fmi2Component comp, const fmi2ValueReference vr[], size_t n, fmi2String value[])
+{
+    inst *c = comp;
+    fmi2Status s = check_get(c, "fmi2GetString", vr, n, 'S');
+    if (s != fmi2OK) return s;
+    for (size_t k = 0; k < n; k++) value[k] = c->st.s[var_of(c, vr[k])->index];
+    return fmi2OK;
+}
+
+static fmi2Status check_set(inst *c, const char *function, const bn_var *v, fmi2ValueReference vr, char type)
+{
+    if (!v || v->type != type)
+        return refuse(c, function, "value reference %u is not a%s variable", vr,
+                      type == 'R' ? " Real" : type == 'I' ? "n Integer" : type == 'S' ? " String" : " Boolean");
+    if (v->kind == 'o') return refuse(c, function, "%s is an output and cannot be set", v->name);
+    if (c->st.mode != INSTANTIATED && c->st.mode != INITIALIZATION && c->st.mode != STEPPING)
+        return refuse(c, function, "cannot set %s in the %s state", v->name, MODE_NAMES[c->st.mode]);
+    if (v->kind == 'p' && c->st.mode == STEPPING)
+        return refuse(c, function, "%s is a fixed parameter and cannot be set after initialisation", v->name);
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t n, const fmi2Real value[])
+{
+    inst *c = comp;
+    if (!c) return fmi2Error;
+    if (n && (!vr || !value)) return refuse(c, "fmi2SetReal", "null array");
+    for (size_t k = 0; k < n; k++) {
+        const bn_var *v = var_of(c, vr[k]);
+        if (check_set(c, "fmi2SetReal", v, vr[k], 'R') != fmi2OK) return fmi2Error;
+        if (!isfinite(value[k]))
+            return refuse(c, "fmi2SetReal", v->kind == 'i' ? "input %s = %g: must be finite" : "%s = %g: must be finite",
+                          v->name, value[k]);
+        if (v->kind == 'p') c->st.p[v->index] = value[k]; else c->st.in[v->index] = value[k];
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetInteger(fmi2Component comp, const fmi2ValueReference vr[], size_t n, const fmi2Integer value[])
+{
+    inst *c = comp;
+    if (!c) return fmi2Error;
+    if (n && (!vr || !value)) return refuse(c, "fmi2SetInteger", "null array");
+    for (size_t k = 0; k < n; k++) {
+        const bn_var *v = var_of(c, vr[k]);
+        if (check_set(c, "fmi2SetInteger", v, vr[k], 'I') != fmi2OK) return fmi2Error;
+        c->st.p[v->index] = (double)value[k];
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetBoolean(fmi2Component comp, const fmi2ValueReference vr[], size_t n, const fmi2Boolean value[])
+{
+    inst *c = comp;
+    (void)value;
+    if (!c) return fmi2Error;
+    for (size_t k = 0; k < n; k++)
+        if (check_set(c, "fmi2SetBoolean", var_of(c, vr[k]), vr[k], 'B') != fmi2OK) return fmi2Error;
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetString(fmi2Component comp, const fmi2ValueReference vr[], size_t n, const fmi2String value[])
+{
+    inst *c = comp;
+    if (!c) return fmi2Error;
+    if (n && (!vr || !value)) return refuse(c, "fmi2SetString", "null array");
+    for (size_t k = 0; k < n; k++) {
+        const bn_var *v = var_of(c, vr[k]);
+        if (check_set(c, "fmi2SetString", v, vr[k], 'S') != fmi2OK) return fmi2Error;
+        if (!value[k] || strlen(value[k]) >= MAX_STR)
+            return refuse(c, "fmi2SetString", "%s: expected a string shorter than %d bytes", v->name, MAX_STR);
+        snprintf(c->st.s[v->index], MAX_STR, "%s", value[k]);
+    }
+    return fmi2OK;
+}
+
+/* ---- stepping -------------------------------------------------------------------------------------------------- */
+fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean no_prior)
+{
+    inst *c = comp;
+    char buf[512];
+    double out[BN_MAX_OUT];
+    int events = 0;
+    (void)no_prior;
+    if (!c) return fmi2Error;
+    if (c->st.mode != STEPPING) return refuse(c, "fmi2DoStep", "called in the %s state", MODE_NAMES[c->st.mode]);
+    if (!(h > 0.0 && isfinite(h)))
+        return refuse(c, "fmi2DoStep", "communication step size %g must be positive and finite", h);
+    if (!isfinite(t)) return refuse(c, "fmi2DoStep", "communication point %g must be finite", t);
+    double v = speed(c);
+    if (check_speed(c, "fmi2DoStep", v)) return fmi2Error;
+    set_ports(c);
+    int n_ports = c->u->n_ports, irregular = c->u->track && c->track.n;
+    double next[3];
+    if (irregular) {
+        bn_track_derivatives(&c->track, c->st.s_pos + v * h, next);
+        bn_track_hermite(c->st.track_now, next, v, h, c->st.vec + 2 * c->stepper.lay->n + n_ports);
+    }
+    c->stepper.v_last = c->st.v_last;
+    c->stepper.has_v_last = c->st.has_v_last;
+    int rc = bn_step(&c->stepper, c->st.vec, &c->st.region, v, h, out, &events);
+    c->st.v_last = c->stepper.v_last;
+    c->st.has_v_last = c->stepper.has_v_last;
+    const char *why = NULL;
+    if (rc == BN_STEP_FAILED) why = "non-finite state or output";
+    else if (rc == BN_STEP_TOO_MANY_EVENTS) {
+        snprintf(buf, sizeof buf, "more than %d contact events in one step of %g s", c->u->max_events, h);
+        why = buf;
+    }
+    if (!why) {
+        c->st.events += events;
+        c->st.t += h;
+        if (c->u->track) {
+            c->st.s_pos += v * h;
+            if (irregular) memcpy(c->st.track_now, next, sizeof next);
+        }
+        why = violation(c, out, buf, sizeof buf);
+    }
+    if (why) {
+        c->st.mode = STEP_FAILED;
+        logf_(c, fmi2Discard, "fmi2DoStep: step from t = %.9g s by %.9g s discarded: %s", t, h, why);
+        return fmi2Discard;
+    }
+    memcpy(c->st.out, out, sizeof(double) * c->u->n_out);
+    return fmi2OK;
+}
+
+fmi2Status fmi2CancelStep(fmi2Component c) { return c ? refuse(c, "fmi2CancelStep", "steps are synchronous") : fmi2Error; }
+
+fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value)
+{
+    (void)s;
+    (void)value;
+    return c ? refuse(c, "fmi2GetStatus", "steps are synchronous: no status to report") : fmi2Error;
+}
+
+fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value)
+{
+    inst *i = c;
+    if (!c) return fmi2Error;
+    if (s == fmi2LastSuccessfulTime && value) {
+        *value = i->st.start_time + i->st.t;
+        return fmi2OK;
+    }
+    return refuse(c, "fmi2GetRealStatus", "status kind %d not available", (int)s);
+}
+
+fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value)
+{
+    (void)s;
+    (void)value;
+    return c ? refuse(c, "fmi2GetIntegerStatus", "not available") : fmi2Error;
+}
+
+fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value)
+{
+    (void)s;
+    (void)value;
+    return c ? refuse(c, "fmi2GetBooleanStatus", "not available") : fmi2Error;
+}
+
+fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value)
+{
+    (void)s;
+    (void)value;
+    return c ? refuse(c, "fmi2GetStringStatus", "not available") : fmi2Error;
+}
+
+fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,
+                                       const fmi2Integer order[], const fmi2Real value[])
+{
+    (void)vr; (void)n; (void)order; (void)value;
+    return c ? refuse(c, "fmi2SetRealInputDerivatives", "not supported (canInterpolateInputs = false)") : fmi2Error;
+}
+
+fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,
+                                        const fmi2Integer order[], fmi2Real value[])
+{
+    (void)vr; (void)n; (void)order; (void)value;
+    return c ? refuse(c, "fmi2GetRealOutputDerivatives", "not supported (maxOutputDerivativeOrder = 0)") : fmi2Error;
+}
+
+fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference u[], size_t nu,
+                                        const fmi2ValueReference z[], size_t nz, const fmi2Real dv[], fmi2Real dz[])
+{
+    (void)u; (void)nu; (void)z; (void)nz; (void)dv; (void)dz;
+    return c ? refuse(c, "fmi2GetDirectionalDerivative", "not supported") : fmi2Error;
+}
+
+/* ---- FMU state ------------------------------------------------------------------------------------------------------ */
+/* After restoring a state: the derived data (variant tables, flange law, track spline) of its parameters. */
+static fmi2Status restored(inst *c, const char *function)
+{
+    bn_stepper_clear(&c->stepper);
+    if (!c->st.built) return fmi2OK;
+    bn_state keep = c->st;
+    if (build(c, function)) return fmi2Error;
+    c->st = keep;
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetFMUstate(fmi2Component comp, fmi2FMUstate *state)
+{
+    inst *c = comp;
+    if (!c || !state) return fmi2Error;
+    if (c->st.mode == ERROR_STATE) return refuse(c, "fmi2GetFMUstate", "called in the error state");
+    bn_state *s = *state ? (bn_state *)*state : malloc(sizeof(bn_state));
+    if (!s) return refuse(c, "fmi2GetFMUstate", "out of memory");
+    *s = c->st;
+    *state = s;
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetFMUstate(fmi2Component comp, fmi2FMUstate state)
+{
+    inst *c = comp;
+    if (!c) return fmi2Error;
+    if (!state) return refuse(c, "fmi2SetFMUstate", "null state");
+    c->st = *(const bn_state *)state;
+    return restored(c, "fmi2SetFMUstate");
+}
+
+fmi2Status fmi2FreeFMUstate(fmi2Component comp, fmi2FMUstate *state)
+{
+    if (!comp) return fmi2Error;
+    if (state) {
+        free(*state);
+        *state = NULL;
+    }
+    return fmi2OK;
+}
+
+static uint64_t checksum(const unsigned char *p, size_t n)
+{
+    uint64_t h = 1469598103934665603ull; /* FNV-1a */
+    for (size_t k = 0; k < n; k++) h = (h ^ p[k]) * 1099511628211ull;
+    return h;
+}
+
+fmi2Status fmi2SerializedFMUstateSize(fmi2Component comp, fmi2FMUstate state, size_t *size)
+{
+    if (!comp || !state || !size) return fmi2Error;
+    *size = sizeof(state_header) + sizeof(bn_state);
+    return fmi2OK;
+}
+
+fmi2Status fmi2SerializeFMUstate(fmi2Component comp, fmi2FMUstate state, fmi2Byte bytes[], size_t size)
+{
+    inst *c = comp;
+    state_header h;
+    if (!c) return fmi2Error;
+    if (!state || !bytes || size < sizeof h + sizeof(bn_state))
+        return refuse(c, "fmi2SerializeFMUstate", "buffer of %lu bytes, expected %lu", (unsigned long)size,
+                      (unsigned long)(sizeof h + sizeof(bn_state)));
+    memset(&h, 0, sizeof h);
+    h.magic = STATE_MAGIC;
+    h.version = STATE_VERSION;
+    snprintf(h.guid, sizeof h.guid, "%s", c->u->guid);
+    h.length = sizeof(bn_state);
+    h.checksum = checksum((const unsigned char *)state, sizeof(bn_state));
+    memcpy(bytes, &h, sizeof h);
+    memcpy(bytes + sizeof h, state, sizeof(bn_state));
+    return fmi2OK;
+}
+
+fmi2Status fmi2DeSerializeFMUstate(fmi2Component comp, const fmi2Byte bytes[], size_t size, fmi2FMUstate *state)
+{
+    inst *c = comp;
+    state_header h;
+    if (!c) return fmi2Error;
+    if (!bytes || !state || size < sizeof h) return refuse(c, "fmi2DeSerializeFMUstate", "%lu bytes: too short",
+                                                          (unsigned long)size);
+    memcpy(&h, bytes, sizeof h);
+    if (h.magic != STATE_MAGIC) return refuse(c, "fmi2DeSerializeFMUstate", "not a serialised state of this FMU");
+    if (h.version != STATE_VERSION)
+        return refuse(c, "fmi2DeSerializeFMUstate", "state format version %u, expected %u", h.version, STATE_VERSION);
+    if (strncmp(h.guid, c->u->guid, sizeof h.guid) != 0)
+        return refuse(c, "fmi2DeSerializeFMUstate", "state of another FMU (GUID %.40s)", h.guid);
+    if (h.length != sizeof(bn_state) || size != sizeof h + sizeof(bn_state))
+        return refuse(c, "fmi2DeSerializeFMUstate", "state of %lu bytes, expected %lu", (unsigned long)size,
+                      (unsigned long)(sizeof h + sizeof(bn_state)));
+    if (checksum((const unsigned char *)bytes + sizeof h, sizeof(bn_state)) != h.checksum)
+        return refuse(c, "fmi2DeSerializeFMUstate", "checksum mismatch: the state bytes are corrupted");
+    bn_state *s = malloc(sizeof(bn_state));
+    if (!s) return refuse(c, "fmi2DeSerializeFMUstate", "out of memory");
+    memcpy(s, bytes + sizeof h, sizeof(bn_state));
+    if (s->mode < INSTANTIATED || s->mode > STEP_FAILED || s->variant < 0 || s->variant >= c->u->n_variants ||
+        s->region < -1 || s->region > 1) {
+        free(s);
+        return refuse(c, "fmi2DeSerializeFMUstate", "state fields out of range");
+    }
+    for (int k = 0; k < MAX_S; k++) s->s[k][MAX_STR - 1] = '\0';
+    *state = s;
+    return fmi2OK;
+}

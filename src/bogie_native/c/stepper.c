@@ -1,0 +1,549 @@
+/*
+ * Exact stepping of one unit: the C twin of bogie_core.partition.BlockStepper.
+ *
+ * The matrices come from the generated unit file (the core's own assembly);
+ * this file holds only numerical algorithms: the matrix exponential, the step
+ * matrix composition, speed interpolation, and the location of flange contact
+ * events (region classification and switching functions of the piecewise
+ * linear flange law, tested against the core in tests/native).
+ */
+#include "stepper.h"
+
+#include <math.h>
+#include <string.h>
+
+/* ---- small dense linear algebra (row-major) ---------------------------------------------------- */
+static void matmul(int n, int k, int m, const double *A, const double *B, double *C)
+{
+    for (int i = 0; i < n; i++)
+        for (int j = 0; j < m; j++) {
+            double s = 0.0;
+            for (int l = 0; l < k; l++) s += A[i * k + l] * B[l * m + j];
+            C[i * m + j] = s;
+        }
+}
+
+static void matvec(int n, int m, const double *A, const double *x, double *y)
+{
+    for (int i = 0; i < n; i++) {
+        double s = 0.0;
+        for (int j = 0; j < m; j++) s += A[i * m + j] * x[j];
+        y[i] = s;
+    }
+}
+
+/* Solve Q X = P in place (X into P), n x n, partial pivoting; Q is destroyed. */
+static int solve(int n, double *Q, double *P)
+{
+    for (int c = 0; c < n; c++) {
+        int piv = c;
+        for (int r = c + 1; r < n; r++)
+            if (fabs(Q[r * n + c]) > fabs(Q[piv * n + c])) piv = r;
+        if (Q[piv * n + c] == 0.0) return -1;
+        if (piv != c)
+            for (int j = 0; j < n; j++) {
+                double t = Q[c * n + j]; Q[c * n + j] = Q[piv * n + j]; Q[piv * n + j] = t;
+                t = P[c * n + j]; P[c * n + j] = P[piv * n + j]; P[piv * n + j] = t;
+            }
+        for (int r = c + 1; r < n; r++) {
+            double f = Q[r * n + c] / Q[c * n + c];
+            if (f == 0.0) continue;
+            for (int j = c; j < n; j++) Q[r * n + j] -= f * Q[c * n + j];
+            for (int j = 0; j < n; j++) P[r * n + j] -= f * P[c * n + j];
+        }
+    }
+    for (int c = n - 1; c >= 0; c--)
+        for (int j = 0; j < n; j++) {
+            double s = P[c * n + j];
+            for (int l = c + 1; l < n; l++) s -= Q[c * n + l] * P[l * n + j];
+            P[c * n + j] = s / Q[c * n + c];
+        }
+    return 0;
+}
+
+/* e^A by scaling and squaring with the degree-13 Pade approximant (Higham 2005), n <= BN_MAX_AUG. */
+int bn_expm(int n, const double *A, double *out)
+{
+    static const double b[14] = {64764752532480000.0, 32382376266240000.0, 7771770303897600.0,
+                                 1187353796428800.0, 129060195264000.0, 10559470521600.0, 670442572800.0,
+                                 33522128640.0, 1323241920.0, 40840800.0, 960960.0, 16380.0, 182.0, 1.0};
+    double S[BN_MAX_AUG * BN_MAX_AUG], A2[BN_MAX_AUG * BN_MAX_AUG], A4[BN_MAX_AUG * BN_MAX_AUG],
+        A6[BN_MAX_AUG * BN_MAX_AUG], U[BN_MAX_AUG * BN_MAX_AUG], V[BN_MAX_AUG * BN_MAX_AUG],
+        T[BN_MAX_AUG * BN_MAX_AUG];
+    int nn = n * n, s = 0;
+    if (n <= 0) return 0;
+    if (n > BN_MAX_AUG) return -1;
+    double norm = 0.0;
+    for (int j = 0; j < n; j++) {
+        double c = 0.0;
+        for (int i = 0; i < n; i++) c += fabs(A[i * n + j]);
+        if (c > norm) norm = c;
+    }
+    if (!(norm <= 1e300)) return -1;
+    if (norm > 5.371920351148152) s = (int)ceil(log2(norm / 5.371920351148152));
+    if (s < 0) s = 0;
+    double scale = ldexp(1.0, -s);
+    for (int k = 0; k < nn; k++) S[k] = A[k] * scale;
+    matmul(n, n, n, S, S, A2);
+    matmul(n, n, n, A2, A2, A4);
+    matmul(n, n, n, A4, A2, A6);
+    for (int k = 0; k < nn; k++) T[k] = b[13] * A6[k] + b[11] * A4[k] + b[9] * A2[k];
+    matmul(n, n, n, A6, T, U);
+    for (int k = 0; k < nn; k++) U[k] += b[7] * A6[k] + b[5] * A4[k] + b[3] * A2[k];
+    for (int i = 0; i < n; i++) U[i * n + i] += b[1];
+    matmul(n, n, n, S, U, T); /* T = U (odd part) */
+    for (int k = 0; k < nn; k++) U[k] = b[12] * A6[k] + b[10] * A4[k] + b[8] * A2[k];
+    matmul(n, n, n, A6, U, V);
+    for (int k = 0; k < nn; k++) V[k] += b[6] * A6[k] + b[4] * A4[k] + b[2] * A2[k];
+    for (int i = 0; i < n; i++) V[i * n + i] += b[0];
+    /* (V - U)^-1 (V + U) */
+    for (int k = 0; k < nn; k++) {
+        A2[k] = V[k] - T[k];
+        out[k] = V[k] + T[k];
+    }
+    if (solve(n, A2, out)) return -1;
+    for (int q = 0; q < s; q++) {
+        matmul(n, n, n, out, out, A4);
+        memcpy(out, A4, sizeof(double) * nn);
+    }
+    return 0;
+}
+
+/* ---- the flange law's regions and the Hermite bounds (bogie_core.partition) ------------------------ */
+double bn_hermite_max(double p0, double m0, double p1, double m1, double tau)
+{
+    double a0 = tau * m0, a1 = tau * m1, d = p0 - p1;
+    double qa = 6.0 * d + 3.0 * (a0 + a1), qb = -6.0 * d - 4.0 * a0 - 2.0 * a1, qc = a0;
+    double best = p0 > p1 ? p0 : p1, roots[2];
+    int nr = 0;
+    if (fabs(qa) < 1e-300) {
+        if (qb != 0.0) roots[nr++] = -qc / qb;
+    } else {
+        double disc = qb * qb - 4.0 * qa * qc;
+        if (disc < 0.0) return best;
+        double r = sqrt(disc);
+        roots[nr++] = (-qb - r) / (2.0 * qa);
+        roots[nr++] = (-qb + r) / (2.0 * qa);
+    }
+    for (int k = 0; k < nr; k++) {
+        double u = roots[k];
+        if (0.0 < u && u < 1.0) {
+            double u2 = u * u, u3 = u * u * u;
+            double p = (2 * u3 - 3 * u2 + 1) * p0 + (u3 - 2 * u2 + u) * a0 + (3 * u2 - 2 * u3) * p1 + (u3 - u2) * a1;
+            if (p > best) best = p;
+        }
+    }
+    return best;
+}
+
+int bn_classify(double y_r, double yd_r, double k_r, double c_r, double delta)
+{
+    if (y_r > delta && k_r * (y_r - delta) + c_r * yd_r > 0) return 1;
+    if (y_r < -delta && k_r * (y_r + delta) + c_r * yd_r < 0) return -1;
+    return 0;
+}
+
+static int classify3(const bn_stepper *s, const double *sw)
+{
+    return bn_classify(sw[0], sw[1], s->law[0], s->law[1], s->law[2]);
+}
+
+static int suspect(const bn_stepper *s, int side, const double *a, const double *b, double tau)
+{
+    double kr = s->law[0], cr = s->law[1], delta = s->law[2], gm = s->def->graze_margin;
+    double y0 = a[0], v0 = a[1], c0 = a[2], y1 = b[0], v1 = b[1], c1 = b[2];
+    if (side == 0) {
+        double reach = fmax(fabs(y0), fabs(y1)) + (4.0 / 27.0) * tau * (fabs(v0) + fabs(v1));
+        if (reach <= delta + gm) return 0;
+        for (int k = 0; k < 2; k++) {
+            double sg = k == 0 ? 1.0 : -1.0;
+            if (bn_hermite_max(sg * y0, sg * v0, sg * y1, sg * v1, tau) > delta + gm &&
+                (cr == 0.0 ||
+                 bn_hermite_max(kr * (sg * y0 - delta) + cr * sg * v0, sg * (kr * v0 + cr * c0),
+                                kr * (sg * y1 - delta) + cr * sg * v1, sg * (kr * v1 + cr * c1), tau) > kr * gm))
+                return 1;
+        }
+        return 0;
+    }
+    double sg = (double)side;
+    double f0 = kr * (sg * y0 - delta) + cr * sg * v0, f1 = kr * (sg * y1 - delta) + cr * sg * v1;
+    double d0 = sg * (kr * v0 + cr * c0), d1 = sg * (kr * v1 + cr * c1);
+    if (fmin(f0, f1) - (4.0 / 27.0) * tau * (fabs(d0) + fabs(d1)) >= -kr * gm) return 0;
+    return -bn_hermite_max(-f0, -d0, -f1, -d1, tau) < -kr * gm;
+}
+
+static int clear(const bn_stepper *s, int side, const double *chk, double h)
+{
+    double y0 = chk[0], v0 = chk[1], a0 = chk[2], ym = chk[3], vm = chk[4], am = chk[5];
+    double y1 = chk[6], v1 = chk[7], a1 = chk[8];
+    double kr = s->law[0], cr = s->law[1], d = s->law[2];
+    if (side == 0) /* BlockStepper._free_clear */
+        return fmax(fmax(fabs(y0), fabs(ym)), fabs(y1)) + (2.0 / 27.0) * h * (fabs(v0) + 2.0 * fabs(vm) + fabs(v1)) <= d;
+    double c = (4.0 / 27.0) * (0.5 * h), sg = (double)side;
+    double f0 = kr * (sg * y0 - d) + cr * sg * v0, fm = kr * (sg * ym - d) + cr * sg * vm;
+    double f1 = kr * (sg * y1 - d) + cr * sg * v1;
+    double slope = fabs(kr * v0 + cr * a0) + 2.0 * fabs(kr * vm + cr * am) + fabs(kr * v1 + cr * a1);
+    if (fmin(fmin(f0, fm), f1) - c * slope < 0.0 || sg * ym <= d || sg * y1 <= d) return 0;
+    return 1;
+}
+
+/* ---- region matrices, flows and step matrices --------------------------------------------------- */
+static void region_mats(bn_stepper *s, int region, double v)
+{
+    const bn_layout *L = s->lay;
+    int nz = 2 * L->n, cols = nz + L->n_in;
+    memset(s->A, 0, sizeof(double) * nz * nz);
+    memset(s->L, 0, sizeof(double) * 2 * nz * L->n_in);
+    memset(s->OB, 0, sizeof(double) * s->def->n_out * cols);
+    memset(s->SW, 0, sizeof(double) * 3 * L->nc * cols);
+    s->def->matrices(s->variant, L->nc ? region + 1 : 0, s->p, v, s->A, s->L, s->OB, s->SW, s->law);
+}
+
+/* Phi (nz x nz) and Gam (nz x 4n) of e^{aug tau}, aug from s->A (Van Loan, bogie_core.discrete). */
+static int phi_gamma(bn_stepper *s, double tau, double *Phi, double *Gam)
+{
+    int n = s->lay->n, nz = 2 * n, d = nz + 4 * n;
+    double aug[BN_MAX_AUG * BN_MAX_AUG], ex[BN_MAX_AUG * BN_MAX_AUG];
+    memset(aug, 0, sizeof(double) * d * d);
+    for (int i = 0; i < nz; i++)
+        for (int j = 0; j < nz; j++) aug[i * d + j] = s->A[i * nz + j] * tau;
+    for (int i = 0; i < n; i++) aug[(n + i) * d + nz + i] = tau;
+    for (int k = 0; k < 3; k++)
+        for (int i = 0; i < n; i++) aug[(nz + k * n + i) * d + nz + (k + 1) * n + i] = tau;
+    if (bn_expm(d, aug, ex)) return -1;
+    for (int i = 0; i < nz; i++) {
+        memcpy(Phi + i * nz, ex + i * d, sizeof(double) * nz);
+        memcpy(Gam + i * 4 * n, ex + i * d + nz, sizeof(double) * 4 * n);
+    }
+    return 0;
+}
+
+/* F = [[Phi, Gam L], [0, S(tau)]]: [z; x_in] at tau from [z; x_in] at 0, (nz + n_in)^2. */
+static int flow(bn_stepper *s, double tau, double *F)
+{
+    const bn_layout *L = s->lay;
+    int n = L->n, nz = 2 * n, ni = L->n_in, m = nz + ni;
+    double Phi[BN_MAX_NZ * BN_MAX_NZ], Gam[BN_MAX_NZ * 2 * BN_MAX_NZ], G[BN_MAX_NZ * BN_MAX_IN];
+    memset(F, 0, sizeof(double) * m * m);
+    if (nz) {
+        if (phi_gamma(s, tau, Phi, Gam)) return -1;
+        matmul(nz, 4 * n, ni, Gam, s->L, G);
+        for (int i = 0; i < nz; i++) {
+            memcpy(F + i * m, Phi + i * nz, sizeof(double) * nz);
+            memcpy(F + i * m + nz, G + i * ni, sizeof(double) * ni);
+        }
+    }
+    /* S = I + tau D + tau^2/2 D^2 + tau^3/6 D^2 D */
+    const double *D = L->D;
+    double *D2 = s->work1, *D3 = s->work2;
+    matmul(ni, ni, ni, D, D, D2);
+    matmul(ni, ni, ni, D2, D, D3);
+    double c2 = tau * tau / 2, c3 = tau * tau * tau / 6;
+    for (int i = 0; i < ni; i++)
+        for (int j = 0; j < ni; j++)
+            F[(nz + i) * m + nz + j] = (i == j ? 1.0 : 0.0) + tau * D[i * ni + j] + c2 * D2[i * ni + j] + c3 * D3[i * ni + j];
+    return 0;
+}
+
+static int rows_of(const bn_stepper *s)
+{
+    return 2 * s->lay->n + s->def->n_out + 9 * s->lay->nc;
+}
+
+static bn_entry *step_matrix(bn_stepper *s, int region, double v, double h)
+{
+    const bn_layout *L = s->lay;
+    int nz = 2 * L->n, ni = L->n_in, m = nz + ni, ne = L->n_ext, cols = nz + ne, rows = rows_of(s);
+    int no = s->def->n_out;
+    for (int k = 0; k < BN_CACHE; k++) {
+        bn_entry *e = &s->cache[k];
+        if (e->valid && e->region == region && e->v == v && e->h == h) {
+            e->used = ++s->tick;
+            return e;
+        }
+    }
+    bn_entry *e = &s->cache[0];
+    for (int k = 1; k < BN_CACHE; k++)
+        if (!s->cache[k].valid || s->cache[k].used < e->used) e = &s->cache[k];
+    region_mats(s, region, v);
+    double *F = s->F, *Fh = s->Fh, *R = s->R;
+    if (flow(s, h, F)) return NULL;
+    /* R = [F[:nz]; OB F; SW; SW F(h/2); SW F] over [z; x_in] */
+    memcpy(R, F, sizeof(double) * nz * m);
+    matmul(no, m, m, s->OB, F, R + nz * m);
+    if (L->nc) {
+        double *sw = R + (nz + no) * m;
+        memcpy(sw, s->SW, sizeof(double) * 3 * m);
+        if (flow(s, 0.5 * h, Fh)) return NULL;
+        matmul(3, m, m, s->SW, Fh, sw + 3 * m);
+        matmul(3, m, m, s->SW, F, sw + 6 * m);
+    }
+    /* T = R E, E = blockdiag(I, P): over vec = [z, ext] */
+    for (int i = 0; i < rows; i++) {
+        for (int j = 0; j < nz; j++) e->T[i * cols + j] = R[i * m + j];
+        for (int j = 0; j < ne; j++) {
+            double acc = 0.0;
+            for (int l = 0; l < ni; l++) acc += R[i * m + nz + l] * L->P[l * ne + j];
+            e->T[i * cols + nz + j] = acc;
+        }
+    }
+    e->region = region;
+    e->v = v;
+    e->h = h;
+    e->valid = 1;
+    e->used = ++s->tick;
+    return e;
+}
+
+void bn_stepper_clear(bn_stepper *s)
+{
+    for (int k = 0; k < BN_CACHE; k++) s->cache[k].valid = 0;
+}
+
+void bn_stepper_law(bn_stepper *s)
+{
+    region_mats(s, 0, s->def->v_port >= 0 ? 55.0 : 1.0); /* the law does not depend on v */
+}
+
+void bn_x_in(const bn_stepper *s, const double *vec, double *x)
+{
+    matvec(s->lay->n_in, s->lay->n_ext, s->lay->P, vec + 2 * s->lay->n, x);
+}
+
+int bn_region_now(const bn_stepper *s, const double *vec)
+{
+    const bn_layout *L = s->lay;
+    if (!L->nc) return 0;
+    double rel[2];
+    matvec(2, 2 * L->n + L->n_ext, L->REL, vec, rel);
+    return bn_classify(rel[0], rel[1], s->law[0], s->law[1], s->law[2]);
+}
+
+void bn_outputs_now(bn_stepper *s, const double *vec, int region, double v, double *out)
+{
+    const bn_layout *L = s->lay;
+    int nz = 2 * L->n, m = nz + L->n_in;
+    double zx[BN_MAX_COLS];
+    memcpy(zx, vec, sizeof(double) * nz);
+    bn_x_in(s, vec, zx + nz);
+    region_mats(s, region, v);
+    matvec(s->def->n_out, m, s->OB, zx, out);
+}
+
+/* ---- slow path: flange events inside a step ------------------------------------------------------ */
+typedef struct {
+    double tau, z[BN_MAX_NZ], x[BN_MAX_IN], sw[3];
+    int region;
+} probe_t;
+
+typedef struct {
+    bn_stepper *s;
+    int region;
+    double z0[BN_MAX_NZ], x0[BN_MAX_IN], d1[BN_MAX_IN], d2[BN_MAX_IN], d3[BN_MAX_IN], lx[2 * BN_MAX_NZ];
+    double A[BN_MAX_NZ * BN_MAX_NZ], SW[3 * BN_MAX_COLS];
+    int fail;
+} prober_t;
+
+static void prober_init(prober_t *pr, bn_stepper *s, const double *z, const double *x, int region, double v)
+{
+    const bn_layout *L = s->lay;
+    int nz = 2 * L->n, ni = L->n_in;
+    pr->s = s;
+    pr->region = region;
+    pr->fail = 0;
+    memcpy(pr->z0, z, sizeof(double) * nz);
+    memcpy(pr->x0, x, sizeof(double) * ni);
+    region_mats(s, region, v);
+    memcpy(pr->A, s->A, sizeof(double) * nz * nz);
+    memcpy(pr->SW, s->SW, sizeof(double) * 3 * (nz + ni));
+    matvec(ni, ni, L->D, pr->x0, pr->d1);
+    matvec(ni, ni, L->D, pr->d1, pr->d2);
+    matvec(ni, ni, L->D, pr->d2, pr->d3);
+    matvec(2 * nz, ni, s->L, pr->x0, pr->lx);
+}
+
+static void probe(prober_t *pr, double tau, probe_t *p)
+{
+    bn_stepper *s = pr->s;
+    const bn_layout *L = s->lay;
+    int n = L->n, nz = 2 * n, ni = L->n_in;
+    double zx[BN_MAX_COLS];
+    p->tau = tau;
+    if (tau == 0.0) {
+        memcpy(p->z, pr->z0, sizeof(double) * nz);
+        memcpy(p->x, pr->x0, sizeof(double) * ni);
+    } else {
+        double Phi[BN_MAX_NZ * BN_MAX_NZ], Gam[BN_MAX_NZ * 2 * BN_MAX_NZ], a[BN_MAX_NZ], b[BN_MAX_NZ];
+        memcpy(s->A, pr->A, sizeof(double) * nz * nz);
+        if (phi_gamma(s, tau, Phi, Gam)) pr->fail = 1;
+        matvec(nz, nz, Phi, pr->z0, a);
+        matvec(nz, 4 * n, Gam, pr->lx, b);
+        for (int i = 0; i < nz; i++) p->z[i] = a[i] + b[i];
+        for (int i = 0; i < ni; i++)
+            p->x[i] = pr->x0[i] + tau * (pr->d1[i] + tau * (0.5 * pr->d2[i] + (tau / 6.0) * pr->d3[i]));
+    }
+    memcpy(zx, p->z, sizeof(double) * nz);
+    memcpy(zx + nz, p->x, sizeof(double) * ni);
+    matvec(3, nz + ni, pr->SW, zx, p->sw);
+    p->region = classify3(s, p->sw);
+}
+
+/* switching function g (< 0 in region) and dg/dtau for the change lo -> hi */
+static void switching(const bn_stepper *s, int region, const probe_t *lo, const probe_t *hi, const probe_t *p,
+                      double *g, double *dg)
+{
+    double kr = s->law[0], cr = s->law[1], delta = s->law[2];
+    if (region == 0) {
+        double sg = (double)hi->region;
+        if (sg * lo->sw[0] - delta <= 0.0) {
+            *g = sg * p->sw[0] - delta;
+            *dg = sg * p->sw[1];
+        } else {
+            *g = kr * (sg * p->sw[0] - delta) + cr * sg * p->sw[1];
+            *dg = sg * (kr * p->sw[1] + cr * p->sw[2]);
+        }
+        return;
+    }
+    double sg = (double)region;
+    *g = -(kr * (sg * p->sw[0] - delta) + cr * sg * p->sw[1]);
+    *dg = -sg * (kr * p->sw[1] + cr * p->sw[2]);
+}
+
+static void locate(prober_t *pr, probe_t lo, probe_t hi, double tol, probe_t *out)
+{
+    const bn_stepper *s = pr->s;
+    int region = pr->region;
+    probe_t lo0 = lo, hi0 = hi, p;
+    double g_lo, g_hi, d;
+    switching(s, region, &lo0, &hi0, &lo, &g_lo, &d);
+    switching(s, region, &lo0, &hi0, &hi, &g_hi, &d);
+    double tau = g_hi > g_lo ? lo.tau + (hi.tau - lo.tau) * (-g_lo) / (g_hi - g_lo) : 0.5 * (lo.tau + hi.tau);
+    double width_prev = hi.tau - lo.tau;
+    int stall = 0;
+    for (int it = 0; it < 200; it++) {
+        double a = lo.tau + 0.25 * tol, b = hi.tau - 0.25 * tol;
+        if (!(tau >= a)) tau = a;
+        if (!(tau <= b)) tau = b;
+        probe(pr, tau, &p);
+        if (p.region == region) lo = p; else hi = p;
+        double width = hi.tau - lo.tau;
+        if (width <= tol) break;
+        stall = width > 0.5 * width_prev ? stall + 1 : 0;
+        width_prev = width;
+        double gv, gd;
+        switching(s, region, &lo0, &hi0, &p, &gv, &gd);
+        double newton = gd != 0.0 ? tau - gv / gd : NAN;
+        if (stall < 3 && lo.tau < newton && newton < hi.tau)
+            tau = newton + (newton > tau ? 0.5 * tol : -0.5 * tol);
+        else {
+            tau = 0.5 * (lo.tau + hi.tau);
+            stall = 0;
+        }
+    }
+    *out = hi;
+}
+
+static int examine(prober_t *pr, const probe_t *a, const probe_t *b, int depth, double tol, probe_t *event)
+{
+    if (b->region != pr->region) {
+        locate(pr, *a, *b, tol, event);
+        return 1;
+    }
+    if (depth >= pr->s->def->max_refine || !suspect(pr->s, pr->region, a->sw, b->sw, b->tau - a->tau)) return 0;
+    probe_t m;
+    probe(pr, 0.5 * (a->tau + b->tau), &m);
+    return examine(pr, a, &m, depth + 1, tol, event) || examine(pr, &m, b, depth + 1, tol, event);
+}
+
+static int step_with_events(bn_stepper *s, double *z, double *x, int *region, double v, double h, double *out,
+                            int *events)
+{
+    const bn_layout *L = s->lay;
+    int nz = 2 * L->n, ni = L->n_in;
+    double t_done = 0.0, tol = s->def->event_rtol * h;
+    prober_t pr;
+    probe_t start, end, mid, event;
+    *events = 0;
+    for (;;) {
+        double rest = h - t_done;
+        prober_init(&pr, s, z, x, *region, v);
+        probe(&pr, 0.0, &start);
+        probe(&pr, rest, &end);
+        probe(&pr, 0.5 * end.tau, &mid);
+        int found = examine(&pr, &start, &mid, 0, tol, &event) || examine(&pr, &mid, &end, 0, tol, &event);
+        if (pr.fail) return BN_STEP_FAILED;
+        if (!found) {
+            double zx[BN_MAX_COLS];
+            memcpy(zx, end.z, sizeof(double) * nz);
+            memcpy(zx + nz, end.x, sizeof(double) * ni);
+            region_mats(s, *region, v);
+            matvec(s->def->n_out, nz + ni, s->OB, zx, out);
+            memcpy(z, end.z, sizeof(double) * nz);
+            return BN_STEP_OK;
+        }
+        if (++*events > s->def->max_events) return BN_STEP_TOO_MANY_EVENTS;
+        memcpy(z, event.z, sizeof(double) * nz);
+        memcpy(x, event.x, sizeof(double) * ni);
+        *region = event.region;
+        t_done += event.tau;
+    }
+}
+
+/* ---- one step ------------------------------------------------------------------------------------ */
+static int product(bn_stepper *s, bn_entry *e, const double *vec, double *res)
+{
+    if (!e) return -1;
+    int cols = 2 * s->lay->n + s->lay->n_ext;
+    matvec(rows_of(s), cols, e->T, vec, res);
+    return 0;
+}
+
+int bn_step(bn_stepper *s, double *vec, int *region, double v, double h, double *out, int *events)
+{
+    const bn_layout *L = s->lay;
+    int nz = 2 * L->n, no = s->def->n_out, rows = rows_of(s);
+    double res[BN_MAX_ROWS];
+    *events = 0;
+    if (!s->has_v_last || v == s->v_last || s->def->v_port < 0) {
+        if (product(s, step_matrix(s, *region, v, h), vec, res)) return BN_STEP_FAILED;
+    } else {
+        bn_entry *hit = NULL;
+        for (int k = 0; k < BN_CACHE; k++)
+            if (s->cache[k].valid && s->cache[k].region == *region && s->cache[k].v == v && s->cache[k].h == h)
+                hit = &s->cache[k];
+        if (hit) {
+            if (product(s, hit, vec, res)) return BN_STEP_FAILED;
+        } else { /* interpolation in 1/v between grid nodes (BlockStepper._fast) */
+            double g = log1p(s->def->speed_grid), rb[BN_MAX_ROWS];
+            double j = floor(log(v) / g), va = exp(j * g), vb = exp((j + 1) * g);
+            if (product(s, step_matrix(s, *region, va, h), vec, res)) return BN_STEP_FAILED;
+            if (product(s, step_matrix(s, *region, vb, h), vec, rb)) return BN_STEP_FAILED;
+            double w = (1.0 / v - 1.0 / va) / (1.0 / vb - 1.0 / va);
+            for (int i = 0; i < rows; i++) res[i] = res[i] + w * (rb[i] - res[i]);
+        }
+    }
+    s->v_last = v;
+    s->has_v_last = 1;
+    for (int i = 0; i < rows; i++)
+        if (!isfinite(res[i])) return BN_STEP_FAILED;
+    if (L->nc) {
+        const double *chk = res + nz + no;
+        if (!clear(s, *region, chk, h)) {
+            if (classify3(s, chk + 6) != *region || classify3(s, chk + 3) != *region ||
+                suspect(s, *region, chk, chk + 3, 0.5 * h) || suspect(s, *region, chk + 3, chk + 6, 0.5 * h)) {
+                double z[BN_MAX_NZ], x[BN_MAX_IN];
+                memcpy(z, vec, sizeof(double) * nz);
+                bn_x_in(s, vec, x);
+                int rc = step_with_events(s, z, x, region, v, h, out, events);
+                if (rc != BN_STEP_OK) return rc;
+                for (int i = 0; i < nz; i++)
+                    if (!isfinite(z[i])) return BN_STEP_FAILED;
+                memcpy(vec, z, sizeof(double) * nz);
+                return BN_STEP_OK;
+            }
+        }
+    }
+    memcpy(vec, res, sizeof(double) * nz);
+    memcpy(out, res + nz, sizeof(double) * no);
+    return BN_STEP_OK;
+}

@@ -1,0 +1,50 @@
+/* Exact stepper of one unit (stepper.c): bogie_core.partition.BlockStepper in C. */
+#ifndef BN_STEPPER_H
+#define BN_STEPPER_H
+
+#include "bogie_native.h"
+
+#define BN_MAX_NZ 8                            /* 2n: state size */
+#define BN_MAX_IN 64                           /* n_in */
+#define BN_MAX_EXT 64                          /* n_ext */
+#define BN_MAX_OUT 32                          /* outputs */
+#define BN_MAX_COLS (BN_MAX_NZ + BN_MAX_IN)    /* [z; x_in] */
+#define BN_MAX_VEC (BN_MAX_NZ + BN_MAX_EXT)    /* [z; ext] */
+#define BN_MAX_AUG (3 * BN_MAX_NZ)             /* Van Loan's augmented matrix: 2n + 4n */
+#define BN_MAX_ROWS (BN_MAX_NZ + BN_MAX_OUT + 9)
+#define BN_CACHE 8
+
+enum { BN_STEP_OK = 0, BN_STEP_FAILED = 1, BN_STEP_TOO_MANY_EVENTS = 2 };
+
+typedef struct {
+    double T[BN_MAX_ROWS * BN_MAX_VEC];
+    double v, h;
+    unsigned long used;
+    int region, valid;
+} bn_entry;
+
+typedef struct {
+    const bn_unit_def *def;
+    const bn_layout *lay;
+    int variant;
+    const double *p;
+    double law[3];
+    double v_last;
+    int has_v_last;
+    unsigned long tick;
+    bn_entry cache[BN_CACHE];
+    /* workspace */
+    double A[BN_MAX_NZ * BN_MAX_NZ], L[2 * BN_MAX_NZ * BN_MAX_IN];
+    double OB[BN_MAX_OUT * BN_MAX_COLS], SW[3 * BN_MAX_COLS];
+    double F[BN_MAX_COLS * BN_MAX_COLS], Fh[BN_MAX_COLS * BN_MAX_COLS], R[BN_MAX_ROWS * BN_MAX_COLS];
+    double work1[BN_MAX_IN * BN_MAX_IN], work2[BN_MAX_IN * BN_MAX_IN];
+} bn_stepper;
+
+void bn_stepper_clear(bn_stepper *s);
+void bn_stepper_law(bn_stepper *s);
+void bn_x_in(const bn_stepper *s, const double *vec, double *x);
+int bn_region_now(const bn_stepper *s, const double *vec);
+void bn_outputs_now(bn_stepper *s, const double *vec, int region, double v, double *out);
+int bn_step(bn_stepper *s, double *vec, int *region, double v, double h, double *out, int *events);
+
+#endif

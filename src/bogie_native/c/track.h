@@ -1,0 +1,20 @@
+/* Track alignment from a CSV file (track.c): bogie_core.track.SampledTrack in C. */
+#ifndef BN_TRACK_H
+#define BN_TRACK_H
+
+#include <stddef.h>
+
+typedef struct {
+    long n;          /* number of spline pieces (0: ideal track) */
+    double *x, *c;   /* piece starts; coefficients (a, b, c, e) per piece */
+    double lo, hi, inv_ds;
+} bn_track;
+
+int bn_track_load(bn_track *t, const char *path, double uniform_rtol, char *msg, size_t len);
+void bn_track_free(bn_track *t);
+/* (y_t, dy_t/ds, d2y_t/ds2) at s, zero outside the data */
+void bn_track_derivatives(const bn_track *t, double s, double *out);
+/* rail input Taylor coefficients over a step h at speed v from the track at both ends */
+void bn_track_hermite(const double *now, const double *next, double v, double h, double *coef);
+
+#endif

@@ -1,0 +1,137 @@
+"""Pack native FMUs: generated unit C + the runtime in sources/, binaries for linux64 and win64.
+
+``build_native_fmus(out)`` writes ``out/<Name>.fmu`` for the four units. Each FMU has
+
+* ``modelDescription.xml``: the pythonfmu slave's own (same variables, units,
+  starts, ModelStructure), with this FMU's GUID and ``SourceFiles``;
+* ``sources/``: the runtime (runtime.c, stepper.c, track.c and headers), the
+  FMI 2.0 headers, the generated ``<Name>_model.c`` and ``buildDescription.xml``;
+* ``binaries/linux64/<Name>.so`` (system C compiler) and, if mingw-w64 is
+  installed, ``binaries/win64/<Name>.dll``. Only libc and libm are used.
+"""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import tempfile
+import xml.etree.ElementTree as ET
+import zipfile
+from datetime import datetime, timezone
+from pathlib import Path
+
+from bogie_fmu_base.build import OPTIONS
+
+from .export import export, slave_instance
+from .specs import SPECS
+
+C_DIR = Path(__file__).with_name("c")
+RUNTIME_SOURCES = ("runtime.c", "stepper.c", "track.c")
+HEADERS = ("bogie_native.h", "stepper.h", "track.h", "fmi2Functions.h", "fmi2FunctionTypes.h",
+           "fmi2TypesPlatform.h")
+#: Warnings are errors: the runtime and the generated code stay -Wall -Wextra clean.
+CFLAGS = ("-std=c99", "-O2", "-Wall", "-Wextra", "-Werror")
+MINGW = "x86_64-w64-mingw32-gcc"
+
+
+class NativeBuildError(RuntimeError):
+    """A native FMU could not be compiled (the compiler's message)."""
+
+
+def sources_of(name: str) -> list[str]:
+    """The C files compiled into the FMU ``name``."""
+    return [*RUNTIME_SOURCES, f"{name}_model.c"]
+
+
+def model_description(name: str, guid: str) -> bytes:
+    """modelDescription.xml: the pythonfmu slave's, with the native GUID and source files."""
+    slave = slave_instance(SPECS[name].slave)
+    root = slave.to_xml({k: str(v).lower() for k, v in OPTIONS.items()})
+    root.set("guid", guid)
+    root.set("generationTool", "bogie_native (generated from bogie_core)")
+    root.set("generationDateAndTime", datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"))
+    cosim = root.find("CoSimulation")
+    cosim.set("modelIdentifier", name)
+    cosim.set("canNotUseMemoryManagementFunctions", "true")
+    for child in list(cosim):
+        cosim.remove(child)
+    files = ET.SubElement(cosim, "SourceFiles")
+    for f in sources_of(name):
+        ET.SubElement(files, "File", name=f)
+    ET.indent(root, "\t")
+    return b'<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="utf-8")
+
+
+def build_description(name: str) -> bytes:
+    """sources/buildDescription.xml (FMI 3.0 style; fmpy reads it for FMI 2.0 FMUs too)."""
+    root = ET.Element("fmiBuildDescription", fmiVersion="3.0")
+    config = ET.SubElement(root, "BuildConfiguration", modelIdentifier=name,
+                           description="C99, libc and libm only; link with -lm where libm is separate")
+    files = ET.SubElement(config, "SourceFileSet", language="C99")
+    for f in sources_of(name):
+        ET.SubElement(files, "SourceFile", name=f)
+    ET.SubElement(config, "Library", name="m", description="the C math library (POSIX)")
+    ET.indent(root, "\t")
+    return b'<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="utf-8")
+
+
+def write_sources(name: str, dest: Path) -> str:
+    """Write the FMU's sources/ into ``dest``; returns the GUID."""
+    c_text, _, _ = export(SPECS[name])
+    guid = c_text.split("BN_UNIT = {", 1)[1].split(",")[1].strip().strip('"')
+    dest.mkdir(parents=True, exist_ok=True)
+    for f in (*RUNTIME_SOURCES, *HEADERS):
+        shutil.copyfile(C_DIR / f, dest / f)
+    (dest / f"{name}_model.c").write_text(c_text)
+    (dest / "buildDescription.xml").write_bytes(build_description(name))
+    return guid
+
+
+def compile_binary(sources: Path, name: str, out: Path, compiler: str = "cc", windows: bool = False) -> None:
+    """Compile ``sources/`` into the shared library ``out`` with ``compiler``."""
+    files = [str(sources / f) for f in sources_of(name)]
+    if windows:
+        cmd = [compiler, *CFLAGS, "-shared", "-static-libgcc", f"-I{sources}", *files, "-o", str(out)]
+    else:
+        cmd = [compiler, *CFLAGS, "-fPIC", "-shared", "-fvisibility=hidden", f"-I{sources}", *files, "-o",
+               str(out), "-lm"]
+    out.parent.mkdir(parents=True, exist_ok=True)
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0 or proc.stderr.strip():
+        raise NativeBuildError(f"{compiler} failed for {name}:\n{proc.stderr[-4000:]}")
+
+
+def have_mingw() -> bool:
+    """True if the mingw-w64 cross compiler is installed."""
+    return shutil.which(MINGW) is not None
+
+
+def build_native_fmu(name: str, out_dir: Path, win64: bool | None = None) -> Path:
+    """Build ``out_dir/<name>.fmu``; win64 if mingw-w64 is found (``win64=True`` insists on it)."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    cc = shutil.which("cc") or shutil.which("gcc")
+    if cc is None:
+        raise NativeBuildError("no C compiler (cc or gcc) found for binaries/linux64")
+    if win64 and not have_mingw():
+        raise NativeBuildError(f"{MINGW} not found: apt-get install mingw-w64")
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp)
+        guid = write_sources(name, root / "sources")
+        (root / "modelDescription.xml").write_bytes(model_description(name, guid))
+        compile_binary(root / "sources", name, root / "binaries/linux64" / f"{name}.so", cc)
+        if win64 or (win64 is None and have_mingw()):
+            compile_binary(root / "sources", name, root / "binaries/win64" / f"{name}.dll", MINGW, windows=True)
+        target = out_dir / f"{name}.fmu"
+        partial = target.with_suffix(".fmu.part")
+        with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as zf:
+            for path in sorted(root.rglob("*")):
+                if path.is_file():
+                    zf.write(path, path.relative_to(root).as_posix())
+        partial.replace(target)
+    return target
+
+
+def build_native_fmus(out_dir: Path, win64: bool | None = None) -> list[Path]:
+    """All four native FMUs into ``out_dir``."""
+    return [build_native_fmu(name, out_dir, win64) for name in SPECS]

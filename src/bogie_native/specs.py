@@ -1,0 +1,29 @@
+"""The four native units: their slaves, traced variants and refused features."""
+
+from __future__ import annotations
+
+from bogieframe_fmu.bogieframe import BogieFrame
+from carbody_fmu.carbody import CarBody
+from driveunit_fmu.driveunit import DriveUnit
+from wheelrail_fmu.wheelrail import WheelRail
+
+from .export import NativeSpec, Refusal
+
+#: Physical drive variants: swing rods ahead of or behind the joint, with or without the hollow-shaft
+#: coupling, elastic (h > 0) or fixed to the frame (h = 0).
+_PHYSICAL = [{"parameterization": "physical", "sigma": sigma, **kc, **h}
+             for sigma in (1, -1) for kc in ({}, {"k_c": 0.0}) for h in ({}, {"h": 0.0})]
+
+SPECS: dict[str, NativeSpec] = {
+    "WheelRail": NativeSpec(
+        "WheelRail", WheelRail, speed_port="v", track=True,
+        refusals=[
+            Refusal("irregularity", "", "a generated irregularity is not computed by the native WheelRail; write "
+                                        "the track with `bogie-cosim track` and give its CSV as track_file"),
+            Refusal("creep_model", "linear", "the native WheelRail has linear creep only; use the pythonfmu "
+                                             "WheelRail (fmus/WheelRail.fmu) for saturated creep"),
+        ]),
+    "BogieFrame": NativeSpec("BogieFrame", BogieFrame, variants=[{"n_axles": 2}, {"n_axles": 3}]),
+    "DriveUnit": NativeSpec("DriveUnit", DriveUnit, variants=[{"parameterization": "modal"}, *_PHYSICAL]),
+    "CarBody": NativeSpec("CarBody", CarBody),
+}
