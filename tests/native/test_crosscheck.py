@@ -1,0 +1,50 @@
+"""Each native FMU replays its unit's cross-check files and equals the pythonfmu FMU.
+
+The cross-check files (src/<pkg>/doc/<FMU>_in.csv, _ref.csv, _ref.opt) are the
+pythonfmu FMUs' own: the reference is an independent DOP853 solution of the
+unit's equations (bogie_cosim.crosscheck). The replay is checked as the
+pythonfmu FMUs' is (max |FMU - ref| <= RelTol · max |ref| per signal, RelTol
+from _ref.opt) and, tighter, at 1e-9: both the native and the pythonfmu FMU
+step the same exact discretisation, so their difference is rounding only and
+must stay below 1e-9 of each signal's range.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from fmpy import simulate_fmu
+from fmpy.util import read_csv
+
+from bogie_cosim.crosscheck import CASES, read_opt
+from bogie_fmu_base.build import package_dir
+
+#: Agreement of the replay with the DOP853 reference, relative to max |ref| (tighter than the files' RelTol).
+REF_TOL = 1e-8
+#: Native against pythonfmu, relative to each signal's range.
+SAME_TOL = 1e-9
+
+
+def replay(fmu, case):
+    doc = package_dir(case.package) / "doc"
+    opt = read_opt(doc / f"{case.fmu}_ref.opt")
+    ref = read_csv(doc / f"{case.fmu}_ref.csv")
+    names = list(ref.dtype.names[1:])
+    res = simulate_fmu(str(fmu), start_time=opt["StartTime"], stop_time=opt["StopTime"],
+                       output_interval=opt["StepSize"], input=read_csv(doc / f"{case.fmu}_in.csv"), output=names)
+    return res, ref, names, opt
+
+
+@pytest.mark.parametrize("case", CASES, ids=lambda c: c.fmu)
+def test_native_replays_cross_check_and_equals_pythonfmu(native_dir, fmu_dir, case):
+    nat, ref, names, opt = replay(native_dir / f"{case.fmu}.fmu", case)
+    py, _, _, _ = replay(fmu_dir / f"{case.fmu}.fmu", case)
+    np.testing.assert_allclose(nat["time"], ref["time"], rtol=0, atol=1e-12)
+    for name in names:
+        scale = np.abs(ref[name]).max()
+        err = np.abs(nat[name] - ref[name]).max() / scale
+        assert err <= min(opt["RelTol"], REF_TOL), f"{case.fmu}.{name}: {err:.3g} against the reference"
+        span = np.ptp(py[name])
+        assert span > 0, name
+        same = np.abs(nat[name] - py[name]).max() / span
+        assert same <= SAME_TOL, f"{case.fmu}.{name}: native - pythonfmu = {same:.3g} of the range"
