@@ -262,7 +262,8 @@ def emit_unit(spec: NativeSpec, variants: list[Variant], vars_: list[Var], guid:
             if "%s" in msg:
                 first = p_names.index(names[0]) if names and names[0] in p_names else 0
                 fmt = msg.replace("%s", "= %.17g")
-                checks.append(f"    if (!{cond}) {{ snprintf(msg, len, {_c_string(fmt)}, p[{first}]); return 0; }}")
+                checks.append(f"    if (!{cond}) {{ snprintf(msg, len, {_c_string(fmt)}, p[{first}]); "
+                              "return 0; }")
             else:
                 checks.append(f"    if (!{cond}) {{ snprintf(msg, len, \"%s\", {_c_string(msg)}); return 0; }}")
         conds = []
@@ -271,7 +272,8 @@ def emit_unit(spec: NativeSpec, variants: list[Variant], vars_: list[Var], guid:
                 conds.append(f"strcmp(s[{s_names.index(name)}], {_c_string(value)}) == 0")
             elif name in p_names and isinstance(value, int):
                 conds.append(f"p[{p_names.index(name)}] == {float(value)!r}")
-        L += [f"static int guards{k}(const double *p, char *msg, size_t len)", "{", "    (void)p; (void)msg; (void)len;",
+        L += [f"static int guards{k}(const double *p, char *msg, size_t len)", "{",
+              "    (void)p; (void)msg; (void)len;",
               *em.lines, *checks, "    return 1;", "}", "",
               f"static int fixed{k}(const double *p, const char *const *s)", "{", "    (void)p; (void)s;",
               f"    return {' && '.join(conds) if conds else '1'};", "}", ""]
@@ -287,7 +289,8 @@ def emit_unit(spec: NativeSpec, variants: list[Variant], vars_: list[Var], guid:
               f"        if (guards{k}(p, first ? msg : scratch, first ? len : sizeof scratch)) return {k};",
               "        first = 0;", "    }"]
     labels = "; ".join(", ".join(f"{k} = {v!r}" for k, v in var.fixed.items()) for var in variants)
-    L += [f"    if (first) snprintf(msg, len, \"%s\", {_c_string('no native variant for these values; supported: ' + labels)});",
+    none = _c_string("no native variant for these values; supported: " + labels)
+    L += [f"    if (first) snprintf(msg, len, \"%s\", {none});",
           "    return -1;", "}", ""]
     # layouts
     L.append("static const bn_layout LAYOUTS[] = {")

@@ -17,7 +17,7 @@ import subprocess
 import tempfile
 import xml.etree.ElementTree as ET
 import zipfile
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 from bogie_fmu_base.build import OPTIONS
@@ -49,7 +49,7 @@ def model_description(name: str, guid: str) -> bytes:
     root = slave.to_xml({k: str(v).lower() for k, v in OPTIONS.items()})
     root.set("guid", guid)
     root.set("generationTool", "bogie_native (generated from bogie_core)")
-    root.set("generationDateAndTime", datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"))
+    root.set("generationDateAndTime", datetime.now(UTC).strftime("%Y-%m-%dT%H:%M:%SZ"))
     cosim = root.find("CoSimulation")
     cosim.set("modelIdentifier", name)
     cosim.set("canNotUseMemoryManagementFunctions", "true")

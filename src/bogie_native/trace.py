@@ -140,6 +140,19 @@ def _binary(op: str, a: Any, b: Any, value: float) -> Any:
 _NUMBER = (int, float)
 
 
+def _apply(op: str, a: float, b: float) -> float:
+    """The float result of a binary node (division by zero as IEEE arithmetic gives it)."""
+    if op == "add":
+        return a + b
+    if op == "sub":
+        return a - b
+    if op == "mul":
+        return a * b
+    if op == "div":
+        return a / b if b else math.copysign(math.inf, a) if a else math.nan
+    return a ** b
+
+
 class Sym(float):
     """A float that records the arithmetic done with it (see the module docstring)."""
 
@@ -166,9 +179,7 @@ class Sym(float):
         a, b = (other, self) if reflected else (self, other)
         va, vb = float.__float__(float(a) if not isinstance(a, Sym) else a), float.__float__(
             float(b) if not isinstance(b, Sym) else b)
-        value = {"add": va + vb, "sub": va - vb, "mul": va * vb,
-                 "div": va / vb if vb != 0 else math.copysign(math.inf, va) if va else math.nan}[op]
-        return _binary(op, a, b, value)
+        return _binary(op, a, b, _apply(op, va, vb))
 
     def __add__(self, o):
         return self._op(o, "add", False)
@@ -344,7 +355,7 @@ def evaluate(graph: Graph, roots: Sequence[Any], values: Sequence[float]) -> lis
     def ev(k: int) -> float:
         if k in memo:
             return memo[k]
-        order, stack = [], [k]
+        stack = [k]
         while stack:  # iterative post-order
             j = stack[-1]
             key = graph.nodes[j]
@@ -363,11 +374,7 @@ def evaluate(graph: Graph, roots: Sequence[Any], values: Sequence[float]) -> lis
             elif op == "neg":
                 memo[j] = -memo[key[1]]
             else:
-                a, b = memo[key[1]], memo[key[2]]
-                memo[j] = {"add": lambda: a + b, "sub": lambda: a - b, "mul": lambda: a * b,
-                           "div": lambda: a / b if b else math.copysign(math.inf, a) if a else math.nan,
-                           "pow": lambda: a ** b}[op]()
-            order.append(j)
+                memo[j] = _apply(op, memo[key[1]], memo[key[2]])
         return memo[k]
 
     return [ev(x.node) if isinstance(x, Sym) else float(x) for x in roots]
@@ -449,18 +456,6 @@ class Emitter:
         """C condition that is true when the guard holds."""
         cond = f"{self._name(g.a)} {_C_CMP[g.op]} {self._name(g.b)}"
         return f"({cond})" if g.outcome else f"!({cond})"
-
-    def guard_text(self, g: Guard) -> str:
-        """Readable form of a guard for messages: the parameters involved and the condition."""
-        names = sorted(set(self.graph.depends(g.a)) | set(self.graph.depends(g.b)))
-        op = _C_CMP[g.op] if g.outcome else {"lt": ">=", "le": ">", "gt": "<=", "ge": "<", "eq": "!=",
-                                             "ne": "=="}[g.op]
-        return f"{', '.join(names)}: a condition ({op}) the core's branch depends on"
-
-
-def depends_any(graph: Graph, roots: Sequence[Any]) -> bool:
-    """True if any root depends on a symbol."""
-    return any(isinstance(x, Sym) and graph.depends(x.node) for x in roots)
 
 
 __all__ = ["OBJECT_NUMPY", "Emitter", "Graph", "Guard", "Sym", "TraceLost", "c_literal", "evaluate",

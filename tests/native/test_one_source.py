@@ -20,8 +20,8 @@ import pytest
 
 from bogie_native import export, trace
 from bogie_native.specs import SPECS
-from tests.fmu.raw_fmi import OK, RawInstance
 from orchestrator.slave import FmuModel
+from tests.fmu.raw_fmi import OK, RawInstance
 
 RNG_SEED = 20261216
 
