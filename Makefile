@@ -3,8 +3,9 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
-FMUS   := fmus/DriveUnit.fmu fmus/WheelRail.fmu fmus/BogieFrame.fmu fmus/CarBody.fmu
-SOURCES := $(shell find src orchestrator -name '*.py' -o -name '*.c' -o -path '*_fmu/doc/*' 2>/dev/null)
+FMUS   := fmus/DriveUnit.fmu fmus/WheelRail.fmu fmus/BogieFrame.fmu fmus/CarBody.fmu \
+          fmus/native/DriveUnit.fmu fmus/native/WheelRail.fmu fmus/native/BogieFrame.fmu fmus/native/CarBody.fmu
+SOURCES := $(shell find src orchestrator -name '*.py' -o -name '*.c' -o -name '*.h' -o -path '*_fmu/doc/*' 2>/dev/null)
 
 .PHONY: demo test test-slow lint bench fmus clean reproduce reproduce-quick
 
@@ -47,4 +48,4 @@ bench: $(FMUS)
 	@for b in bench/bench_*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done
 
 clean:
-	rm -rf runs fmus/*.fmu .pytest_cache
+	rm -rf runs fmus/*.fmu fmus/native .pytest_cache

@@ -20,7 +20,7 @@ import zipfile
 from datetime import UTC, datetime
 from pathlib import Path
 
-from bogie_fmu_base.build import OPTIONS
+from bogie_fmu_base.build import OPTIONS, BuildError
 
 from .export import export, slave_instance
 from .specs import SPECS
@@ -34,7 +34,7 @@ CFLAGS = ("-std=c99", "-O2", "-Wall", "-Wextra", "-Werror")
 MINGW = "x86_64-w64-mingw32-gcc"
 
 
-class NativeBuildError(RuntimeError):
+class NativeBuildError(BuildError):
     """A native FMU could not be compiled (the compiler's message)."""
 
 
@@ -108,6 +108,8 @@ def have_mingw() -> bool:
 
 def build_native_fmu(name: str, out_dir: Path, win64: bool | None = None) -> Path:
     """Build ``out_dir/<name>.fmu``; win64 if mingw-w64 is found (``win64=True`` insists on it)."""
+    if name not in SPECS:
+        raise NativeBuildError(f"no native FMU {name!r}: expected one of {', '.join(SPECS)}")
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     cc = shutil.which("cc") or shutil.which("gcc")
