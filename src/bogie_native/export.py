@@ -188,6 +188,10 @@ def trace_variant(spec: NativeSpec, fixed: dict[str, Any]) -> Variant:
             SW = st._switch_rows() @ B if contacts else np.zeros((0, B.shape[1]))
             mats[region] = {"A": A, "L": L, "OB": OB, "SW": SW}
         z0 = list(st.z)
+        outputs = list(type(unit).OUTPUTS)
+        if OB.shape[0] != len(outputs):  # outputs beyond the output matrix (e.g. in-step extrema)
+            raise NotImplementedError(f"{spec.name}: outputs {outputs[OB.shape[0]:]} are not rows of the output "
+                                      "matrix; the native runtime does not compute them (docs/native.md)")
     return Variant(fixed, graph, n, lay.n_e, lay.n_F, lay.n_in, st.P.shape[1], contacts,
                    _as_float_table(st.P, "input map"), _as_float_table(st._D, "shift generator"),
                    _as_float_table(st._rel, "relative rows"), regions, mats, z0,
