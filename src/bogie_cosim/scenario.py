@@ -197,6 +197,10 @@ def load_scenario(path: str | Path, overrides: list[str] = (), fmu_dir: str | Pa
     for key, value in (changes or {}).items():
         C.apply_override(data, key.split("."), value)
     track = apply_track(data, path.parent)
+    if track and fmu_dir is not None:  # native FMUs take a generated irregularity as its track file
+        from .native_tracks import as_track_file
+
+        track = as_track_file(data, track, Path(fmu_dir))
     speed = apply_speed(data)
     notes = apply_drives(data)
     system = system_from_dict(data, path.parent, Path(fmu_dir) if fmu_dir is not None else None)

@@ -62,6 +62,8 @@ class NativeSpec:
     variants: list[dict[str, Any]] = field(default_factory=lambda: [{}])
     refusals: list[Refusal] = field(default_factory=list)
     speed_port: str | None = None  # the input that is the running speed v (WheelRail)
+    #: parameters without effect here by design (their feature is refused through ``refusals``)
+    ignored: tuple[str, ...] = ()
     track: bool = False  # samples a track_file along s = x + ∫v dt (WheelRail)
 
 
@@ -230,6 +232,19 @@ def _guard_message(graph: Graph, g: trace.Guard, var_names: list[str]) -> str:
     return f"{', '.join(names)}: outside the structure the native FMU was generated for"
 
 
+def unused_parameters(spec: NativeSpec, variants: list[Variant], p_names: list[str]) -> list[str]:
+    """Parameters that no traced matrix, initial state, guard or variant condition depends on."""
+    used = {name for var in variants for name in var.fixed}
+    for var in variants:
+        roots = [x for m in var.mats.values() for a in m.values() for x in np.ravel(a)] + var.law + var.z0
+        for x in roots:
+            if isinstance(x, Sym):
+                used.update(var.graph.depends(x.node))
+        for g in var.guards:
+            used.update(var.graph.depends(g.a) + var.graph.depends(g.b))
+    return [n for n in p_names if n not in used and n not in spec.ignored]
+
+
 def emit_unit(spec: NativeSpec, variants: list[Variant], vars_: list[Var], guid: str, experiment) -> str:
     """The generated C file of one unit (tables, matrix functions, variant selection, variables)."""
     p_names = [v.name for v in vars_ if v.kind == "p" and v.type != "S"]
@@ -288,6 +303,12 @@ def emit_unit(spec: NativeSpec, variants: list[Variant], vars_: list[Var], guid:
         i = s_names.index(ref.parameter)
         L.append(f"    if (strcmp(s[{i}], {_c_string(ref.supported)}) != 0) {{ snprintf(msg, len, "
                  f"\"{ref.parameter} = '%s': %s\", s[{i}], {_c_string(ref.message)}); return -1; }}")
+    # a parameter the pythonfmu FMU has and the traced core does not use: only its start value is the same model
+    p_start = {v.name: float(v.start) for v in vars_ if v.kind == "p" and v.type != "S"}
+    for name in unused_parameters(spec, variants, p_names):
+        i, start = p_names.index(name), trace.c_literal(p_start[name])
+        L.append(f"    if (p[{i}] != {start}) {{ snprintf(msg, len, \"{name} = %.17g: has no effect in the native "
+                 f"{spec.name}; only its default {p_start[name]:g} is accepted\", p[{i}]); return -1; }}")
     for k in range(len(variants)):
         L += [f"    if (fixed{k}(p, s)) {{",
               f"        if (guards{k}(p, first ? msg : scratch, first ? len : sizeof scratch)) return {k};",

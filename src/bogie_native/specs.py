@@ -17,6 +17,8 @@ _PHYSICAL = [{"parameterization": "physical", "sigma": sigma, **kc, **h}
 SPECS: dict[str, NativeSpec] = {
     "WheelRail": NativeSpec(
         "WheelRail", WheelRail, speed_port="v", track=True,
+        # the generated track's and the saturated creep's parameters: those features are refused below
+        ignored=("seed", "wavelength_min_m", "wavelength_max_m", "track_length_m", "track_taper_m", "mu"),
         refusals=[
             Refusal("irregularity", "", "a generated irregularity is not computed by the native WheelRail; write "
                                         "the track with `bogie-cosim track` and give its CSV as track_file"),

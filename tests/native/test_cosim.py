@@ -37,7 +37,7 @@ def run(scenario, fmu_dir, track_file, out, stop):
 
 @pytest.mark.parametrize(("scenario", "stop"), [("paper_bogie.toml", 1.5), ("locomotive1.toml", 1.0)])
 def test_native_cosimulation_equals_pythonfmu(scenarios, fmu_dir, native_dir, track_file, tmp_path, scenario, stop):
-    nat, summary = run(scenarios / scenario, native_dir, track_file, tmp_path / "native", stop)
+    nat, _ = run(scenarios / scenario, native_dir, track_file, tmp_path / "native", stop)
     py, _ = run(scenarios / scenario, fmu_dir, track_file, tmp_path / "pythonfmu", stop)
     assert len(nat) == (2 if scenario.startswith("paper") else 6)  # axles
     assert np.all(nat > 0)

@@ -110,9 +110,11 @@ def test_a_frozen_parameter_is_caught(traced):
 
 # -- the compiled FMUs against the core unit ---------------------------------------------------------------
 CASES = {
-    "WheelRail": {"ports": {"frame.y": 2e-3, "der(frame.y)": 0.02, "F_drive": 500.0, "der(F_drive)": 1e4},
+    "WheelRail": {"ports": {"frame.y": 2e-3, "der(frame.y)": 0.02, "der(frame.y,2)": 0.1, "F_drive": 500.0,
+                            "der(F_drive)": 1e4},
                   "init": {"y0": 0.0095, "vy0": 0.05}},
-    "BogieFrame": {"ports": {"wheelset1.y": 1e-3, "der(wheelset1.y)": 0.01, "drive2.M": 50.0, "carbody.psi": 1e-4},
+    "BogieFrame": {"ports": {"wheelset1.y": 1e-3, "der(wheelset1.y)": 0.01, "der(wheelset2.psi,2)": 0.01,
+                             "drive2.M": 50.0, "carbody.psi": 1e-4},
                    "init": {"y0": 1e-3, "vpsi0": 1e-3}},
     "DriveUnit": {"ports": {"frame.y": 2e-3, "der(frame.psi)": 1e-3, "wheelset.y": 3e-3}, "init": {"y0": 1e-3}},
     "CarBody": {"ports": {"bogie1.F": 300.0, "der(bogie2.M)": 1e3}, "init": {"y0": 1e-3}},
@@ -196,3 +198,12 @@ def test_native_fmu_steps_like_the_core_at_random_parameters(native_dir, name, s
         assert err <= 1e-9 * span + 1e-14 * size + 1e-300, f"{name}.{out}: {err:.3g} (range {span:.3g})"
         moved += span > 1e-6 * size
     assert moved >= 4  # the inputs and initial state excite the unit
+
+
+def test_parameters_without_effect_are_found(traced):
+    """A parameter the traced core never uses is refused unless declared (here WheelRail's generated-track ones)."""
+    spec = SPECS["WheelRail"]
+    names = [v.name for v in export.variables(export.slave_instance(spec.slave)) if v.kind == "p" and v.type != "S"]
+    assert export.unused_parameters(spec, traced["WheelRail"], names) == []
+    bare = export.NativeSpec(spec.name, spec.slave, speed_port="v", track=True)
+    assert export.unused_parameters(bare, traced["WheelRail"], names) == list(spec.ignored)

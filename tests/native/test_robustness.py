@@ -112,10 +112,12 @@ def test_step_beyond_the_bounds_is_discarded(wheelrail):
 
 
 # -- FMU state --------------------------------------------------------------------------------------------
-def _run(inst, steps, t0=0.0):
+def _run(inst, steps, first=0, ramp=False):
     rows = []
-    for k in range(steps):
-        assert inst.do_step(t0 + k * 0.005, 0.005) == OK, inst.log
+    for k in range(first, first + steps):
+        if ramp:  # a changing speed: the step matrices are interpolated, depending on the last step's speed
+            assert inst.set_real(["v"], [50.0 + 0.1 * k]) == OK
+        assert inst.do_step(k * 0.005, 0.005) == OK, inst.log
         rows.append(inst.get_real(["y", "psi", "H", "F_flange"])[1])
     return rows
 
@@ -138,19 +140,19 @@ def test_state_restores_bit_for_bit_through_serialisation(models):
     inst = RawInstance(models["WheelRail"])
     try:
         inst.setup()
-        inst.set_real(["y0", "vy0", "delta"], [0.0028, 0.1, 0.003])
+        inst.set_real(["y0", "vy0", "delta"], [0.0, 0.5, 0.003])
         inst.enter()
         inst.exit()
-        _run(inst, 1)
-        status, state = inst.get_state()
+        _run(inst, 1, ramp=True)
+        status, state = inst.get_state()  # mid-ramp: the next step interpolates from the last step's speed
         assert status == OK
         data = _serialize(inst, state)
         inst.free_state(state)
-        first = _run(inst, 60, 0.1)
+        first = _run(inst, 60, 1, ramp=True)
         status, restored = _deserialize(inst, data)
         assert status == OK, inst.log
         assert inst.set_state(restored) == OK
-        assert _run(inst, 60, 0.1) == first
+        assert _run(inst, 60, 1, ramp=True) == first
         assert any(row[3] != 0.0 for row in first)  # the replayed steps include flange contact
         inst.free_state(restored)
     finally:
