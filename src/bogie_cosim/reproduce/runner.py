@@ -71,6 +71,10 @@ def _check_inputs(scenarios: Path, fmu_dir: Path, echo) -> str:
             raise ValueError(f"--scenarios {scenarios}: {system} not found")
     from bogie_fmu_base.build import FMUS, build_fmu, up_to_date
 
+    from ..native_tracks import is_native
+
+    if is_native(fmu_dir):  # native FMUs (docs/native.md) are built by `bogie-cosim build`, never replaced here
+        return "native"
     if up_to_date(fmu_dir):
         return "up to date"
     echo(f"reproduce: building the FMUs into {fmu_dir} (missing or older than the sources)")
