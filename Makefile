@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed-stamp
 # the demo needs the package and its run-time dependencies only; tests and lint add the extras
 DEMO_STAMP := $(VENV)/.demo-stamp
 FMUS   := fmus/DriveUnit.fmu fmus/WheelRail.fmu fmus/BogieFrame.fmu fmus/CarBody.fmu
-SOURCES := $(shell find src orchestrator -name '*.py' -o -name '*.c' -o -path '*_fmu/doc/*' 2>/dev/null)
+SOURCES := $(shell find src orchestrator -name '*.py' -o -name '*.c' -o -name '*.h' -o -path '*_fmu/doc/*' 2>/dev/null)
 
 .PHONY: demo test test-slow lint bench fmus clean reproduce reproduce-quick
 
@@ -53,4 +53,4 @@ bench: $(STAMP) $(FMUS)
 	@for b in bench/bench_*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done
 
 clean:
-	rm -rf runs fmus/*.fmu .pytest_cache
+	rm -rf runs fmus/*.fmu fmus/native .pytest_cache
