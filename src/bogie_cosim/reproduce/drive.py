@@ -286,13 +286,16 @@ def operating_points(drive: str, hs: list[float], speed_kmh: float, k_c: float =
     return out
 
 
+def _speed_verdict(cut: float, cut_check: float) -> str:
+    """'robust to the speed' if the cut (percent) at the check speed is within :data:`CUT_TOL` points."""
+    return "robust to the speed" if abs(cut_check - cut) <= CUT_TOL else "not robust to the speed"
+
+
 def robustness(cut: float, cut_check: float, speed_kmh: float = CHECK_KMH) -> str:
     """Whether a cut (percent) at the study speed holds at ``speed_kmh`` (within :data:`CUT_TOL` points)."""
     if not (finite(cut) and finite(cut_check)):
         return f"not checked at {speed_kmh:g} km/h"
-    same = abs(cut_check - cut) <= CUT_TOL
-    return (f"cut {cut_check:.0f} % at {speed_kmh:g} km/h: " + ("robust to the speed" if same else
-                                                               "not robust to the speed"))
+    return f"cut {cut_check:.0f} % at {speed_kmh:g} km/h: " + _speed_verdict(cut, cut_check)
 
 
 # -- §4 swing-rod studies: co-simulated -----------------------------------------------------
@@ -381,7 +384,7 @@ def s4_h(ctx: StageContext) -> StageOutput:
                                                                    f"{PAPER_CUT[d]:g} %", ok,
             f"Linear critical speed {fmt(v0, 'km/h')} at h = 0 and {fmt(vb, 'km/h')} at the best h: "
             + hunting_context(v0, vb, SPEED_KMH) + f" At {CHECK_KMH:g} km/h the cut is {fmt(cut_check, '%')} ("
-            + ("robust to the speed" if abs(cut_check - cut) <= CUT_TOL else "not robust to the speed")
+            + _speed_verdict(cut, cut_check)
             + "). This is a bogie with the Table 2 drives, not the paper's locomotive.",
             {"cut_percent": cut, "H_h0_kN": h0, "H_best_kN": best["H_max_kN"], "best_h_m": best["h_m"],
              "critical_speed_h0_kmh": v0, "critical_speed_best_kmh": vb, "speed_ratio_h0": ops[0].ratio,
