@@ -30,6 +30,7 @@ from fmpy.validation import validate_fmu
 
 from bogie_native.pack import MINGW
 from bogie_native.specs import SPECS
+from tests.fmu.hosts import HostUnavailable, build_c_host
 
 HERE = Path(__file__).parent
 HOST = HERE.parent / "fmu" / "c_host" / "host.c"
@@ -114,13 +115,10 @@ def test_fmpy_builds_the_sources_to_the_same_numbers(native_dir, tmp_path, monke
 # -- the plain C host, Linux and win64 ---------------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def linux_host(tmp_path_factory) -> Path:
-    cc = shutil.which("cc") or shutil.which("gcc")
-    if cc is None:
-        pytest.skip("no C compiler")
-    exe = tmp_path_factory.mktemp("host") / "host"
-    subprocess.run([cc, "-std=c99", "-Wall", "-Wextra", "-Werror", "-O1", f"-I{HEADERS}", str(HOST), "-o", str(exe),
-                    "-ldl"], check=True)
-    return exe
+    try:
+        return build_c_host(tmp_path_factory.mktemp("host"))
+    except HostUnavailable as e:
+        pytest.skip(str(e))
 
 
 @pytest.fixture(scope="module")
