@@ -42,10 +42,32 @@ class InputPlan:
     slave: SlaveAdapter
     inputs: list[BoundInput]
     buf: np.ndarray
+    outputs: slice | None = None  # the instance's outputs in the signal vector
     src: np.ndarray = field(init=False)
 
     def __post_init__(self) -> None:
         self.src = np.array([b.src for b in self.inputs], dtype=np.intp)
+
+
+def interpolation_weights(inputs: list[BoundInput], stepped: set[str], n: int, h: float) -> np.ndarray:
+    """Weights W (len(inputs) x 2n) of the inputs over ``[signals, prev]`` for a step h (s): an input
+    whose source is in ``stepped`` interpolates to the source's new value (the highest member of a
+    derivative chain is chosen so that the polynomial reaches it at the step end), any other input
+    takes its value at t_n."""
+    W = np.zeros((len(inputs), 2 * n))
+    for j, b in enumerate(inputs):
+        if b.source not in stepped or b.order < b.top:
+            W[j, n + b.src] = 1.0  # value at t_n
+        elif b.top == 0:
+            W[j, b.src] = 1.0  # plain Gauss-Seidel: the new value
+        elif b.top == 1:
+            W[j, b.chain[0]] += 1.0 / h
+            W[j, n + b.chain[0]] -= 1.0 / h
+        else:  # 2 (x1 - x0 - h v0) / h^2
+            W[j, b.chain[0]] += 2.0 / (h * h)
+            W[j, n + b.chain[0]] -= 2.0 / (h * h)
+            W[j, n + b.chain[1]] -= 2.0 / h
+    return W
 
 
 class Jacobi:
@@ -101,22 +123,8 @@ class GaussSeidel:
         if hit is not None:
             return hit
         n = self.signals.size
-        weights = []
-        for p, stepped in zip(self.plans, self._stepped_before):
-            W = np.zeros((len(p.inputs), 2 * n))
-            for j, b in enumerate(p.inputs):
-                if b.source not in stepped or b.order < b.top:
-                    W[j, n + b.src] = 1.0  # value at t_n
-                elif b.top == 0:
-                    W[j, b.src] = 1.0  # plain Gauss-Seidel: the new value
-                elif b.top == 1:
-                    W[j, b.chain[0]] += 1.0 / h
-                    W[j, n + b.chain[0]] -= 1.0 / h
-                else:  # 2 (x1 - x0 - h v0) / h^2
-                    W[j, b.chain[0]] += 2.0 / (h * h)
-                    W[j, n + b.chain[0]] -= 2.0 / (h * h)
-                    W[j, n + b.chain[1]] -= 2.0 / h
-            weights.append(W)
+        weights = [interpolation_weights(p.inputs, stepped, n, h)
+                   for p, stepped in zip(self.plans, self._stepped_before)]
         self._by_step[h] = weights
         return weights
 
@@ -133,6 +141,13 @@ class GaussSeidel:
             p.slave.get_outputs()
 
 
-def make_algorithm(name: str) -> Jacobi | GaussSeidel:
-    """The algorithm called ``name`` ('jacobi' or 'gauss-seidel')."""
+def make_algorithm(name: str, plans: list[InputPlan] | None = None, block: list[str] | None = None):
+    """The algorithm called ``name`` ('jacobi', 'gauss-seidel', 'implicit' or 'implicit-hermite'); the
+    implicit ones (orchestrator.implicit, ``block``: glob patterns of the instances solved implicitly)
+    fall back to Gauss–Seidel with one warning if an instance of the block cannot save its state."""
+    if name.startswith("implicit"):
+        from .implicit import implicit_or_fallback
+
+        interface = "hermite" if name == "implicit-hermite" else "end-state"
+        return implicit_or_fallback(plans or [], interface=interface, block=block or ())
     return {"jacobi": Jacobi, "gauss-seidel": GaussSeidel}[name]()

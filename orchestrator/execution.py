@@ -159,7 +159,8 @@ class Simulation:
                 buf = slave.bind(list(layout.inputs[name]), outs, out_view, layout.codes)
             except VariableError as e:
                 raise ConfigError(f"instances.{name}", str(e)) from None
-            self.plans[name] = InputPlan(slave, list(layout.inputs[name].values()), buf)
+            self.plans[name] = InputPlan(slave, list(layout.inputs[name].values()), buf,
+                                         slice(layout.offsets[name], layout.offsets[name] + len(outs)))
         connected = {(n, var) for n, b in layout.inputs.items() for var, bi in b.items() if bi.source is not None}
         self._start_values = start_values(sys_, models, connected)
         self._initial_signals()
@@ -264,8 +265,10 @@ class Simulation:
     def _run(self, observers: list[Observer], progress: Callable[[int, int], None] | None, progress_every: int,
              latch: InterruptLatch) -> RunResult:
         sys_ = self.system
-        algorithm = make_algorithm(sys_.algorithm)
-        algorithm.prepare([self.plans[n] for n in sys_.execution_order()], self.signals, self.prev, sys_.step)
+        plans = [self.plans[n] for n in sys_.execution_order()]
+        # an implicit algorithm falls back to Gauss–Seidel (one warning) if the FMUs cannot save their state
+        self.algorithm = algorithm = make_algorithm(sys_.algorithm, plans, sys_.implicit_block)
+        algorithm.prepare(plans, self.signals, self.prev, sys_.step)
         step = algorithm.step
         if sys_.retries:
             step = self._retrying = RetryingStep(algorithm, list(self.slaves.values()), self.signals, self.prev,
@@ -326,7 +329,7 @@ class Simulation:
             raise
         wall = time.perf_counter() - wall0
         self._finish(observers, steps, t0 + steps * h, self.signals, ok=True)
-        return RunResult(steps, steps, h, sys_.algorithm, self.setup_time_s, wall, t0 + steps * h,
+        return RunResult(steps, steps, h, algorithm.name, self.setup_time_s, wall, t0 + steps * h,
                          retried_steps=self._retried())
 
     def _retried(self) -> int:

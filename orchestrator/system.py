@@ -17,7 +17,7 @@ from typing import Any
 from . import config as C
 from .errors import ConfigError
 
-ALGORITHMS = ("jacobi", "gauss-seidel")
+ALGORITHMS = ("jacobi", "gauss-seidel", "implicit", "implicit-hermite")
 MAX_DER_ORDER = 2
 
 
@@ -81,6 +81,7 @@ class System:
     algorithm: str = "gauss-seidel"
     order: list[str] = field(default_factory=list)
     output_interval: float | None = None
+    implicit_block: list[str] = field(default_factory=list)  # instances (globs) solved implicitly; [] = all
     retries: int = 0  # levels of half-step retries after fmi2Discard (orchestrator.retry)
     record: list[str] = field(default_factory=lambda: ["*"])
     manipulators: list[Manipulator] = field(default_factory=list)
@@ -143,7 +144,7 @@ class System:
 
 _TOP_KEYS = ("name", "description", "simulation", "output", "fmus", "parameters", "inputs", "instances",
              "connections", "manipulators")
-_SIM_KEYS = ("start", "stop", "step", "algorithm", "order", "retries")
+_SIM_KEYS = ("start", "stop", "step", "algorithm", "order", "retries", "implicit_block")
 
 
 def _split(ref: Any, key: str) -> tuple[str, str]:
@@ -243,6 +244,7 @@ def system_from_dict(data: dict[str, Any], base: Path, fmu_dir: Path | None = No
         algorithm=C.string(sim, "algorithm", "simulation", "gauss-seidel", ALGORITHMS),
         order=C.string_list(sim, "order", "simulation", []),
         retries=_retries(sim.get("retries", 0)),
+        implicit_block=C.string_list(sim, "implicit_block", "simulation", []),
         output_interval=C.number(out, "interval", "output", positive=True) if "interval" in out else None,
         record=C.string_list(out, "variables", "output", ["*"]),
         manipulators=manipulators,

@@ -6,6 +6,8 @@ import argparse
 import tempfile
 from pathlib import Path
 
+from orchestrator.system import ALGORITHMS
+
 from ..run.plots import plot_run
 from ..run.runner import run_scenario
 from ..scenario.load import load_scenario
@@ -17,7 +19,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = add_command(sub, "run")
     p.add_argument("scenario", type=Path, help="scenario file (TOML) or SSP archive (.ssp)")
     p.add_argument("--out", type=Path, required=True, help="output directory")
-    p.add_argument("--algorithm", choices=["jacobi", "gauss-seidel"], default=None)
+    p.add_argument("--algorithm", choices=list(ALGORITHMS), default=None)
     p.add_argument("--step", type=float, default=None, help="macro step, s")
     p.add_argument("--stop", type=float, default=None, help="stop time, s")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
