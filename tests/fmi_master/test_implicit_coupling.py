@@ -1,0 +1,68 @@
+"""The implicit coupling (orchestrator.implicit) on a stiff two-mass pair with an exact solution.
+
+The pair (tests/fmi_master/stiff_pair.py) has a 54 Hz joint mode across the interface, as the
+physical drives on their 1e8 N/m rubber joint. Stepping the frame before the drive (the bogie's
+default order), Gauss–Seidel is unstable at 5 ms; the implicit coupling stays within 0.5 % of the
+monolithic solution there and within 3 % at 10 ms, and its error falls faster than h².
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+from orchestrator.execution import Simulation
+from orchestrator.implicit import CouplingFallback
+from orchestrator.observers import MemoryRecorder
+
+from . import stiff_pair as sp
+
+
+def frame_error(algorithm: str, h: float, stop: float = 2.0, can_save_state: bool = True):
+    """Largest |x2 − x2_exact| over the run relative to max |x2_exact|, and the run's algorithm."""
+    system = sp.system(algorithm, h, stop)
+    system.order = ["frame", "drive"]
+    rec = MemoryRecorder()
+    with Simulation(system, slaves=sp.slaves(can_save_state)) as sim:
+        result = sim.run([rec])
+        stats = getattr(sim.algorithm, "stats", None)
+    exact = sp.exact(rec.time)[:, 2]
+    return float(np.max(np.abs(rec["frame.x"] - exact)) / np.max(np.abs(exact))), result.algorithm, stats
+
+
+def test_gauss_seidel_is_unstable_where_the_implicit_coupling_is_accurate():
+    gs, _, _ = frame_error("gauss-seidel", 0.005)
+    implicit, name, _ = frame_error("implicit", 0.005)
+    assert gs > 1.0  # grown beyond the signal itself: unstable
+    assert name == "implicit"
+    assert implicit < 0.005
+
+
+@pytest.mark.parametrize("algorithm", ["implicit", "implicit-hermite"])
+def test_implicit_error_is_small_and_falls_with_the_step(algorithm):
+    errors = {h: frame_error(algorithm, h)[0] for h in (0.002, 0.005, 0.01)}
+    assert errors[0.01] < 0.03
+    assert errors[0.002] < errors[0.005] / 4.0 < errors[0.01] / 4.0  # faster than h^1.5
+
+
+def test_one_jacobian_and_no_correction_for_linear_units():
+    _, _, stats = frame_error("implicit", 0.01)
+    assert stats["jacobians"] == 1
+    assert stats["corrections"] == 0 and stats["unconverged_steps"] == 0
+
+
+def test_long_run_decays_as_the_exact_solution():
+    err, _, _ = frame_error("implicit", 0.01, stop=10.0)
+    assert err < 0.03
+
+
+def test_without_state_saving_it_falls_back_to_gauss_seidel_with_one_warning():
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        err, name, _ = frame_error("implicit", 0.002, can_save_state=False)
+    fallback = [w for w in caught if issubclass(w.category, CouplingFallback)]
+    assert len(fallback) == 1 and "frame, drive lack" in str(fallback[0].message)
+    assert name == "gauss-seidel"
+    assert err == frame_error("gauss-seidel", 0.002)[0]
