@@ -93,6 +93,7 @@ class RunResult:
     error: dict | None = None
     peaks: dict[str, float] = field(default_factory=dict)  # filled by the caller from its PeakObserver
     retried_steps: int = 0  # (sub)steps retried after an fmi2Discard, see orchestrator.retry
+    coupling: dict | None = None  # the implicit coupling's counts (orchestrator.implicit), else None
 
 
 class Simulation:
@@ -330,7 +331,11 @@ class Simulation:
         wall = time.perf_counter() - wall0
         self._finish(observers, steps, t0 + steps * h, self.signals, ok=True)
         return RunResult(steps, steps, h, algorithm.name, self.setup_time_s, wall, t0 + steps * h,
-                         retried_steps=self._retried())
+                         retried_steps=self._retried(), coupling=self._coupling())
+
+    def _coupling(self) -> dict | None:
+        stats = getattr(getattr(self, "algorithm", None), "stats", None)
+        return dict(stats) if stats is not None else None
 
     def _retried(self) -> int:
         retrying = getattr(self, "_retrying", None)
@@ -351,7 +356,7 @@ class Simulation:
         t_end = sys_.start + done * sys_.step
         self._finish(observers, done, t_end, end_signals, ok=False)
         return RunResult(done, sys_.steps, sys_.step, sys_.algorithm, self.setup_time_s, wall, t_end, status,
-                         error, retried_steps=self._retried())
+                         error, retried_steps=self._retried(), coupling=self._coupling())
 
     def _finish(self, observers: list[Observer], n: int, t: float, signals: np.ndarray | None, ok: bool) -> None:
         end = (n, t, signals) if signals is not None else None

@@ -24,6 +24,8 @@ def run_facts(result: RunResult, ranges: RangeObserver | None = None) -> dict[st
         "setup_time_s": result.setup_time_s,
         "real_time_factor": (result.steps_done * result.step / result.wall_time_s) if result.wall_time_s else None,
     }
+    if result.coupling is not None:
+        facts["coupling"] = result.coupling
     if ranges is not None and hasattr(ranges, "final"):
         facts["outputs"] = {name: {"final": ranges.final[name], "min": ranges.min[name], "max": ranges.max[name]}
                             for name in ranges.final}

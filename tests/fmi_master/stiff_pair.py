@@ -47,15 +47,19 @@ def _frame_step(t: float, h: float, v: dict) -> dict:
     return {"x": x2, "der(x)": v2, "der(x,2)": (f - K2 * x2 - C2 * v2) / M2}
 
 
-def slaves(can_save_state: bool = True) -> dict[str, MockSlave]:
-    """The two mock slaves, at the initial state (x1 = 1 mm, everything else at rest)."""
-    f0 = K * (X1_0 - X2_0)
+def slaves(can_save_state: bool = True, state: tuple[float, float, float, float] | None = None
+           ) -> dict[str, MockSlave]:
+    """The two mock slaves at ``state`` = (x1, v1, x2, v2) (default: both displaced by 1 mm, at rest)."""
+    x1, v1, x2, v2 = state if state is not None else (X1_0, 0.0, X2_0, 0.0)
+    f0 = K * (x1 - x2) + C * (v1 - v2)
+    a2 = (f0 - K2 * x2 - C2 * v2) / M2
     drive = MockSlave("drive", ports(inputs={"x2": "Real", "der(x2)": "Real", "der(x2,2)": "Real"},
                                      outputs={"F": "Real", "der(F)": "Real", "x1": "Real", "der(x1)": "Real"}),
-                      _drive_step, start={"x1": X1_0, "F": f0, "der(F)": 0.0})
+                      _drive_step, start={"x1": x1, "der(x1)": v1, "F": f0,
+                                          "der(F)": K * (v1 - v2) + C * (-f0 / M1 - a2)})
     frame = MockSlave("frame", ports(inputs={"F": "Real", "der(F)": "Real"},
                                      outputs={"x": "Real", "der(x)": "Real", "der(x,2)": "Real"}),
-                      _frame_step, start={"x": X2_0, "der(x,2)": (f0 - K2 * X2_0) / M2})
+                      _frame_step, start={"x": x2, "der(x)": v2, "der(x,2)": a2})
     for s in (drive, frame):
         s.can_save_state = can_save_state
     return {"drive": drive, "frame": frame}
@@ -70,9 +74,14 @@ def system(algorithm: str, h: float, stop: float = 2.0) -> System:
 
 def exact(t: np.ndarray) -> np.ndarray:
     """Monolithic solution [x1, v1, x2, v2] at the times t (s)."""
-    A = np.array([[0.0, 1.0, 0.0, 0.0],
-                  [-K / M1, -C / M1, K / M1, C / M1],
-                  [0.0, 0.0, 0.0, 1.0],
-                  [K / M2, C / M2, -(K + K2) / M2, -(C + C2) / M2]])
+    A = system_matrix()
     z0 = np.array([X1_0, 0.0, X2_0, 0.0])
     return np.array([expm(A * ti) @ z0 for ti in t])
+
+
+def system_matrix() -> np.ndarray:
+    """A of dz/dt = A z, z = [x1, v1, x2, v2] (the monolithic model)."""
+    return np.array([[0.0, 1.0, 0.0, 0.0],
+                     [-K / M1, -C / M1, K / M1, C / M1],
+                     [0.0, 0.0, 0.0, 1.0],
+                     [K / M2, C / M2, -(K + K2) / M2, -(C + C2) / M2]])

@@ -124,11 +124,12 @@ def normalised_error(r: CosimResponse) -> float:
 
 
 def convergence_table(path: str | Path, speeds_kmh: list[float], steps: list[float], stop: float = 8.0,
-                      fmu_dir: str | Path = "fmus", progress: Callable[[str], None] | None = None) -> list[dict]:
+                      fmu_dir: str | Path = "fmus", progress: Callable[[str], None] | None = None,
+                      algorithms: tuple[str, ...] = ("jacobi", "gauss-seidel")) -> list[dict]:
     """Decay-rate error (1/s) and normalised time-history error against the macro step, per algorithm."""
     rows = []
     for v in speeds_kmh:
-        for algorithm in ("jacobi", "gauss-seidel"):
+        for algorithm in algorithms:
             for h in steps:
                 interval = max(h, 0.01) if abs(round(max(h, 0.01) / h) * h - max(h, 0.01)) < 1e-12 else h
                 scenario = load_scenario(path, [f"speed.kmh={v}", f'simulation.algorithm="{algorithm}"',
