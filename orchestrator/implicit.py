@@ -34,9 +34,11 @@ speed) moved by more than 1 % since, and every ``refresh_every`` steps if set.
 Needs ``canGetAndSetFMUstate`` of every instance; :func:`implicit_or_fallback`
 falls back to Gauss–Seidel with one warning otherwise.
 
-The predictor–corrector difference ``|s − y0|`` on the interface is a local error
-estimate of the explicit coupling; its running maximum (relative to the signal
-magnitudes) is kept in :attr:`LinearlyImplicit.stats`.
+The largest difference between the explicit predictor's interface outputs and the implicit
+solution, relative to each signal's running magnitude, is kept in
+:attr:`LinearlyImplicit.stats` (``max_explicit_difference``): how far an explicit coupling
+would have been off in one step. It is not an error estimate of the implicit step itself and
+does not control the step.
 """
 
 from __future__ import annotations
@@ -128,7 +130,7 @@ class LinearlyImplicit:
             raise ValueError(f"interface must be one of {INTERFACES}, got {interface!r}")
         self.rtol, self.max_corrections, self.refresh_every = rtol, max_corrections, refresh_every
         self.interface, self.patterns = interface, list(block)
-        self.stats = {"jacobians": 0, "corrections": 0, "unconverged_steps": 0, "max_estimate": 0.0}
+        self.stats = {"jacobians": 0, "corrections": 0, "unconverged_steps": 0, "max_explicit_difference": 0.0}
 
     # -- set-up ----------------------------------------------------------------------------------
     def prepare(self, plans: list[InputPlan], signals: np.ndarray, prev: np.ndarray, h: float) -> None:
@@ -285,8 +287,8 @@ class LinearlyImplicit:
             s = M @ rhs[C]
             self._scale[C] = np.maximum(self._scale[C], np.abs(s))
             floor = np.maximum(self._scale[C], 1e-300)
-            self.stats["max_estimate"] = max(self.stats["max_estimate"], float(np.max(np.abs(s - y0) / floor,
-                                                                                   initial=0.0)))
+            difference = float(np.max(np.abs(s - y0) / floor, initial=0.0))
+            self.stats["max_explicit_difference"] = max(self.stats["max_explicit_difference"], difference)
             for k in range(self.max_corrections + 1):
                 z[C] = s
                 inputs = [W[:, :n] @ z + W[:, n:] @ prev for W in implicit]
