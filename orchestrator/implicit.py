@@ -152,10 +152,8 @@ class LinearlyImplicit:
         self.plans, self.signals, self.prev, self.stacked = plans, signals, prev, stacked
         self._n = signals.size
         self._block_names = {p.slave.name for p in self.block}
-        self._pre_names = {p.slave.name for p in self.pre}
-        self._conn = [np.array([j for j, b in enumerate(p.inputs) if b.source in self._block_names
-                                or b.source in self._pre_names or b.source is not None], dtype=np.intp)
-                      for p in self.block]
+        self._conn = [np.array([j for j, b in enumerate(p.inputs) if b.source is not None], dtype=np.intp)
+                      for p in self.block]  # connected inputs: the columns of each Jacobian
         self._manipulated = np.array(sorted({b.src for p in plans for b in p.inputs if b.source is None}),
                                      dtype=np.intp)
         self._by_step: dict[float, tuple] = {}

@@ -9,6 +9,7 @@ monolithic solution there and within 3 % at 10 ms, and its error falls faster th
 from __future__ import annotations
 
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,8 +17,10 @@ import pytest
 from orchestrator.execution import Simulation
 from orchestrator.implicit import CouplingFallback
 from orchestrator.observers import MemoryRecorder
+from orchestrator.system import Connection, Instance
 
 from . import stiff_pair as sp
+from .mock_slave import MockSlave, ports
 
 
 def frame_error(algorithm: str, h: float, stop: float = 2.0, can_save_state: bool = True):
@@ -66,3 +69,30 @@ def test_without_state_saving_it_falls_back_to_gauss_seidel_with_one_warning():
     assert len(fallback) == 1 and "frame, drive lack" in str(fallback[0].message)
     assert name == "gauss-seidel"
     assert err == frame_error("gauss-seidel", 0.002)[0]
+
+
+def test_instances_outside_the_block_step_once_before_or_after_it():
+    """A counter before the block and a probe of the frame after it: each steps once per macro step,
+    the probe sees the frame's new position (Gauss–Seidel after the block), and the pair moves as
+    when it is alone."""
+    pair = sp.slaves()
+    counter = MockSlave("counter", ports(outputs={"n": "Real"}), lambda t, h, v: {"n": v["n"] + 1.0})
+    probe = MockSlave("probe", ports(inputs={"u": "Real"}, outputs={"z": "Real"}), lambda t, h, v: {"z": v["u"]})
+    slaves = {**pair, "counter": counter, "probe": probe}
+    system = sp.system("implicit", 0.005, stop=0.5)
+    system.instances.update({n: Instance(n, Path(f"{n}.fmu")) for n in ("counter", "probe")})
+    system.connections.append(Connection(("frame", "x"), ("probe", "u")))
+    system.order = ["counter", "frame", "drive", "probe"]
+    system.implicit_block = ["drive", "fr*"]
+    rec = MemoryRecorder()
+    with Simulation(system, slaves=slaves) as sim:
+        sim.run([rec])
+    steps = 100
+    assert counter.calls.count("fmi2DoStep") == steps and probe.calls.count("fmi2DoStep") == steps
+    assert np.array_equal(rec["probe.z"][1:], rec["frame.x"][1:])
+    alone = MemoryRecorder()
+    system = sp.system("implicit", 0.005, stop=0.5)
+    system.order = ["frame", "drive"]
+    with Simulation(system, slaves=sp.slaves()) as sim:
+        sim.run([alone])
+    assert np.allclose(rec["frame.x"], alone["frame.x"], rtol=1e-9, atol=1e-15)
