@@ -96,3 +96,18 @@ def test_instances_outside_the_block_step_once_before_or_after_it():
     with Simulation(system, slaves=sp.slaves()) as sim:
         sim.run([alone])
     assert np.allclose(rec["frame.x"], alone["frame.x"], rtol=1e-9, atol=1e-15)
+
+
+def test_a_discarded_step_is_retried_in_halves_with_their_own_jacobian():
+    slaves = sp.slaves()
+    slaves["frame"].fail = {"fmi2DoStep": (60, 2, "too many events")}  # fmi2Discard once, mid-run
+    system = sp.system("implicit", 0.005)
+    system.order, system.retries = ["frame", "drive"], 1
+    rec = MemoryRecorder()
+    with Simulation(system, slaves=slaves) as sim:
+        result = sim.run([rec])
+        stats = sim.algorithm.stats
+    assert result.status == "ok" and result.retried_steps == 1
+    assert stats["jacobians"] == 2  # one for 5 ms, one for the 2.5 ms halves
+    exact = sp.exact(rec.time)[:, 2]
+    assert np.max(np.abs(rec["frame.x"] - exact)) / np.max(np.abs(exact)) < 0.005
