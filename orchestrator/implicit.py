@@ -185,7 +185,8 @@ class LinearlyImplicit:
         for p in self.post:
             post.append(interpolation_weights(p.inputs, stepped, n, h))
             stepped.add(p.slave.name)
-        return pre, predictor, implicit, post, np.flatnonzero(used)
+        connected = [W[conn] for W, conn in zip(implicit, self._conn)]  # the Jacobians' rows, copied once
+        return pre, predictor, implicit, post, np.flatnonzero(used), connected
 
     def _jacobians(self, t: float, h: float, states: list) -> list[np.ndarray]:
         """d outputs / d connected inputs of each block instance over one step h, by central
@@ -263,11 +264,11 @@ class LinearlyImplicit:
 
     def step(self, t: float, h: float) -> None:
         """One macro step from t by h (s)."""
-        prev, signals, n = self.prev, self.signals, self._n
+        prev, signals = self.prev, self.signals
         np.copyto(prev, signals)
         hit = self._by_step.get(h)
         weights = hit[0] if hit is not None else self._weights(h)
-        pre, predictor, implicit, post, C = weights
+        pre, predictor, implicit, post, C, connected = weights
         self._gauss_seidel(self.pre, pre, t, h)
         for u0, W in zip(self._u0, predictor):
             np.dot(W, self.stacked, out=u0)
@@ -276,12 +277,12 @@ class LinearlyImplicit:
             _, Js, M = self._system(t, h, states)
             self._step_block(t, h, self._u0)  # predictor
             y0 = signals[C].copy()
-            z = signals.copy()
+            z = np.concatenate([signals, prev])  # [new values, values at t_n] as the weights expect
             z[C] = 0.0
             rhs = signals.copy()
-            for p, W, J, conn, u0 in zip(self.block, implicit, Js, self._conn, self._u0):
+            for p, Wc, J, conn, u0 in zip(self.block, connected, Js, self._conn, self._u0):
                 if conn.size:
-                    rhs[p.outputs] += J @ (W[conn, :n] @ z + W[conn, n:] @ prev - u0[conn])
+                    rhs[p.outputs] += J @ (Wc @ z - u0[conn])
             s = M @ rhs[C]
             self._scale[C] = np.maximum(self._scale[C], np.abs(s))
             floor = np.maximum(self._scale[C], 1e-300)
@@ -289,7 +290,7 @@ class LinearlyImplicit:
             self.stats["max_explicit_difference"] = max(self.stats["max_explicit_difference"], difference)
             for k in range(self.max_corrections + 1):
                 z[C] = s
-                inputs = [W[:, :n] @ z + W[:, n:] @ prev for W in implicit]
+                inputs = [W @ z for W in implicit]
                 for p, state in zip(self.block, states):
                     p.slave.restore_state(state)
                 self._step_block(t, h, inputs)
