@@ -93,6 +93,7 @@ class RunResult:
     error: dict | None = None
     peaks: dict[str, float] = field(default_factory=dict)  # filled by the caller from its PeakObserver
     retried_steps: int = 0  # (sub)steps retried after an fmi2Discard, see orchestrator.retry
+    coupling: dict | None = None  # the implicit coupling's counts (orchestrator.implicit), else None
 
 
 class Simulation:
@@ -159,7 +160,8 @@ class Simulation:
                 buf = slave.bind(list(layout.inputs[name]), outs, out_view, layout.codes)
             except VariableError as e:
                 raise ConfigError(f"instances.{name}", str(e)) from None
-            self.plans[name] = InputPlan(slave, list(layout.inputs[name].values()), buf)
+            self.plans[name] = InputPlan(slave, list(layout.inputs[name].values()), buf,
+                                         slice(layout.offsets[name], layout.offsets[name] + len(outs)))
         connected = {(n, var) for n, b in layout.inputs.items() for var, bi in b.items() if bi.source is not None}
         self._start_values = start_values(sys_, models, connected)
         self._initial_signals()
@@ -264,8 +266,10 @@ class Simulation:
     def _run(self, observers: list[Observer], progress: Callable[[int, int], None] | None, progress_every: int,
              latch: InterruptLatch) -> RunResult:
         sys_ = self.system
-        algorithm = make_algorithm(sys_.algorithm)
-        algorithm.prepare([self.plans[n] for n in sys_.execution_order()], self.signals, self.prev, sys_.step)
+        plans = [self.plans[n] for n in sys_.execution_order()]
+        # an implicit algorithm falls back to Gauss–Seidel (one warning) if the FMUs cannot save their state
+        self.algorithm = algorithm = make_algorithm(sys_.algorithm, plans, sys_.implicit_block)
+        algorithm.prepare(plans, self.signals, self.prev, sys_.step)
         step = algorithm.step
         if sys_.retries:
             step = self._retrying = RetryingStep(algorithm, list(self.slaves.values()), self.signals, self.prev,
@@ -326,8 +330,12 @@ class Simulation:
             raise
         wall = time.perf_counter() - wall0
         self._finish(observers, steps, t0 + steps * h, self.signals, ok=True)
-        return RunResult(steps, steps, h, sys_.algorithm, self.setup_time_s, wall, t0 + steps * h,
-                         retried_steps=self._retried())
+        return RunResult(steps, steps, h, algorithm.name, self.setup_time_s, wall, t0 + steps * h,
+                         retried_steps=self._retried(), coupling=self._coupling())
+
+    def _coupling(self) -> dict | None:
+        stats = getattr(getattr(self, "algorithm", None), "stats", None)
+        return dict(stats) if stats is not None else None
 
     def _retried(self) -> int:
         retrying = getattr(self, "_retrying", None)
@@ -348,7 +356,7 @@ class Simulation:
         t_end = sys_.start + done * sys_.step
         self._finish(observers, done, t_end, end_signals, ok=False)
         return RunResult(done, sys_.steps, sys_.step, sys_.algorithm, self.setup_time_s, wall, t_end, status,
-                         error, retried_steps=self._retried())
+                         error, retried_steps=self._retried(), coupling=self._coupling())
 
     def _finish(self, observers: list[Observer], n: int, t: float, signals: np.ndarray | None, ok: bool) -> None:
         end = (n, t, signals) if signals is not None else None
