@@ -10,7 +10,6 @@ from bogie_core.parameters import DRIVE_PRESETS
 
 from ..output.figures import plot_setup
 from ..output.files import savefig, write_json
-from ..output.progress import ProgressBar
 from ..studies.common import errorbar, write_csv
 from ..studies.drive_common import scenario_for
 from ..studies.drive_step import STEPS, joint_frequency_hz, step_study
@@ -85,11 +84,8 @@ def run_time(args: argparse.Namespace, parameter: str) -> list[Path]:
     k_cs = K_C_VALUES if parameter == "h" else (None,)
     written = []
     for d in args.drive:
-        bar = ProgressBar(len(values) * len(k_cs) * len(track.samples()), f"drive {d}: {parameter}",
-                          enabled=not args.quiet, unit="run")
         runs = time_sweep(d, parameter, values, scenario_for(d, args.scenarios), args.fmu_dir, k_cs, speed,
-                          args.stop, track, progress=bar.update)
-        bar.close()
+                          args.stop, track, out=args.out, progress=not args.quiet)
         name = f"drive_{parameter}_{d}"
         points = drive_seed_means(runs)
         written += [write_csv(args.out / f"{name}_runs.csv", runs), write_csv(args.out / f"{name}.csv", points)]

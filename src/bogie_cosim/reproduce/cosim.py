@@ -23,7 +23,7 @@ from ..studies.common import NO_DRIVE, RIGID, flexible
 from ..studies.loco_critical import linear_operating_point
 from ..studies.loco_sweep import CY_VALUES, LOCO_H_VALUES
 from .drive import CUT_TOL, hunting_context, track_args, track_note
-from .stage import Figure, StageContext, StageOutput, Verdict, argbest, cli, finite, fmt, read_csv
+from .stage import Figure, StageContext, StageOutput, argbest, cli, finite, fmt, read_csv, verdict
 
 CAPTIONS = {
     "fig6": "Fig. 6: max track shift force, frame displacement and yaw against f_y (ξ_y = 0.3), FRA5 track, "
@@ -43,7 +43,7 @@ def study(name: str, ctx: StageContext) -> StageOutput:
     claims = json.loads((ctx.out / f"{stem}_claims.json").read_text())
     why = EXPLAIN.get(name, {})
     point = OPERATING.get(name)
-    verdicts = [Verdict(f"{name}.{k}", c["figure"], c["paper"], c["ours"], c["criterion"], c["holds"],
+    verdicts = [verdict(f"{name}.{k}", c["figure"], c["paper"], c["ours"], c["criterion"], c["holds"],
                         why.get(k, _generic)(c, ctx), c["numbers"], point(c, ctx) if point else "")
                 for k, c in enumerate(claims, start=1)]
     data = [ctx.rel(p) for p in sorted(ctx.out.glob(f"{stem}*.csv"))]
@@ -241,7 +241,7 @@ def loco_h(loco: str, ctx: StageContext) -> StageOutput:
     ops = [linear_operating_point(path, {"parameters.h": h, "parameters.k_c": K_C}, 200.0, fmu_dir=ctx.fmu_dir)
            for h in (0.0, h_best)]
     v0, vb = (op.critical_speed_kmh for op in ops)
-    verdicts.append(Verdict(
+    verdicts.append(verdict(
         f"{ctx.name}.1", "§5", f"locomotive {number} (drive {drive}): the flexible suspension cuts the track shift "
                                f"force by {paper:g} % against the non-elastic connection",
         "; ".join(f"k_c {kc / 1e6:g} kN/mm: {r['reduction_percent']:.0f} % ({r['h0_value']:.1f} → "
@@ -271,7 +271,7 @@ def loco_h(loco: str, ctx: StageContext) -> StageOutput:
         claim, crit = ("the track shift force is lowest at h = 0.1 m with k_c = 0; with k_c = 0.34 longer rods are "
                        "better"), (f"k_c = 0: lowest within {NEAR_H:g} m of 0.1 m; k_c = 0.34: max|H| at the "
                                    "longest rod ≤ 0.95 × at 0.1 m")
-    verdicts.append(Verdict(
+    verdicts.append(verdict(
         f"{ctx.name}.2", "§5", f"locomotive {number}: {claim}",
         "; ".join(f"k_c {kc / 1e6:g}: lowest {b['max_H_kN']:.1f} kN at h = {b['h']:g} m" for kc, b in best.items()
                   if b), crit, ok, "As the paper says." if ok else "The optimum lies elsewhere.",
@@ -280,7 +280,7 @@ def loco_h(loco: str, ctx: StageContext) -> StageOutput:
         pairs = [(r["bogie1_rear_H_kN"] > r["bogie1_front_H_kN"]) for r in runs] + \
                 [(r["bogie2_rear_H_kN"] > r["bogie2_front_H_kN"]) for r in runs]
         share = sum(pairs) / max(1, len(pairs))
-        verdicts.append(Verdict(
+        verdicts.append(verdict(
             f"{ctx.name}.3", "21, 22", "locomotive 1: the rear wheelset's track shift force is greater than the front "
                                        "one's in a bogie", f"rear > front in {100 * share:.0f} % of bogie-runs",
             "rear > front in more than half of the bogie-runs", share > 0.5,
@@ -309,7 +309,7 @@ def loco_cy(ctx: StageContext) -> StageOutput:
         point = "; ".join(linear_operating_point(ctx.scenarios / f"{loco}.toml", {"parameters.c_y": cy}, 200.0,
                                                  fmu_dir=ctx.fmu_dir).describe(f"c_y = {cy / 1e3:g} kN s/m")
                           for cy in ends) + "; only 200 km/h run (robustness to the speed not checked)"
-        verdicts.append(Verdict(
+        verdicts.append(verdict(
             f"loco-cy.{k}", "23" if k == 1 else "26", f"locomotive {k}: track shift force and frame displacement are "
                                                       f"lowest at c_y = {band[0] / 1e3:g}–{band[1] / 1e3:g} kN s/m",
             f"lowest max|H| {b['max_H_kN']:.1f} kN at {b['c_y'] / 1e3:g} kN s/m; lowest frame − track "
@@ -319,7 +319,7 @@ def loco_cy(ctx: StageContext) -> StageOutput:
             {"H_by_c_y_kN": {r["c_y"]: r["max_H_kN"] for r in rows}}, point))
         rel = [r["max_drive_rel_mm"] for r in rows]
         mono = all(y <= 1.02 * x for x, y in itertools.pairwise(rel))
-        verdicts.append(Verdict(
+        verdicts.append(verdict(
             f"loco-cy.{k + 2}", "23" if k == 1 else "26", f"locomotive {k}: a higher c_y reduces the drive's "
                                                           "displacement relative to the frame",
             f"{rel[0]:.1f} → {rel[-1]:.1f} mm over c_y = {rows[0]['c_y'] / 1e3:g}–{rows[-1]['c_y'] / 1e3:g} kN s/m",
@@ -346,13 +346,13 @@ def loco_critical(ctx: StageContext) -> StageOutput:
         data.append(ctx.rel(out / "loco_critical.csv"))
     h1, h2 = (best[k]["h"] if best[k] else None for k in LOCOS)
     ok = h1 is not None and h2 is not None and h1 != h2
-    verdict = Verdict(
+    claim = verdict(
         "loco-critical.1", "27", "the optimal swing-rod lengths of locomotives 1 and 2 are different",
         "; ".join(f"{k}: highest {fmt(b['nonlinear_critical_speed_kmh'], 'km/h')} at h = {b['h']:g} m (linear "
                   f"{fmt(b['linear_critical_speed_kmh'], 'km/h')})" for k, b in best.items() if b),
         "h of the highest nonlinear critical speed differs", ok,
         "The two drive layouts favour different rods." if ok else "Both peak at the same h on this grid.",
         {k: b for k, b in best.items()})
-    return StageOutput(figures=figures, data=data, verdicts=[verdict],
+    return StageOutput(figures=figures, data=data, verdicts=[claim],
                        notes=["Bisection on constant-speed runs after a 5 mm disturbance, ideal track, tolerance "
                               "5 km/h (docs/locomotive.md); h = " + ", ".join(f"{h:g}" for h in hs) + " m."])

@@ -21,7 +21,8 @@ from bogie_core.parameters import DRIVE_PRESETS, BogieParams
 
 from ..analysis.absorber import write_absorber
 from ..analysis.drive_frequency import write_sweep
-from .stage import Figure, StageContext, StageOutput, Verdict, argbest, cli, finite, fmt, read_csv
+from ..studies.common import Claim
+from .stage import Figure, StageContext, StageOutput, argbest, cli, finite, fmt, read_csv, verdict
 
 #: The paper's cut of the max track shift force, flexible against h = 0 (§5), percent.
 PAPER_CUT = {"A": 45.0, "B": 34.0}
@@ -57,7 +58,7 @@ def fig11(ctx: StageContext) -> StageOutput:
                "'slightly below 1' read as 0.85 ≤ f_y/f_h < 1."])
 
 
-def _fig11_verdict(k: int, name: str, panel: dict[str, Any]) -> Verdict:
+def _fig11_verdict(k: int, name: str, panel: dict[str, Any]) -> Claim:
     small = [m for m in panel["minima"] if 0.0 < m["xi_y"] <= 0.1]
     ok = bool(small) and all(m["interior_minimum"] and 0.85 <= m["min_frequency_ratio"] < 1.0 for m in small)
     opt = panel["optimal_frequency_ratio"]
@@ -74,7 +75,7 @@ def _fig11_verdict(k: int, name: str, panel: dict[str, Any]) -> Verdict:
         why = (f"The notch sits at f_y/f_h = {opt:.2f}, not near 1: with k_ce > 0 the modal f_y of eq. (4) "
                "leaves out the coupling stiffness." if abs(opt - 1.0) > 0.05 else
                "Damping moves the minimum outside 0.85–1 (or fills the notch).")
-    return Verdict(f"fig11.{k}", "11", f"with damping the amplitude ratio is lowest slightly below f_y/f_h = 1 "
+    return verdict(f"fig11.{k}", "11", f"with damping the amplitude ratio is lowest slightly below f_y/f_h = 1 "
                                        f"[{name}]", ours, "interior minimum at 0.85 ≤ f_y/f_h < 1 for ξ_y = 0.05 "
                                                           "and 0.1", ok, why, panel)
 
@@ -110,12 +111,12 @@ def fig18_19(ctx: StageContext) -> StageOutput:
         notes=["Eq. (12) exact (the approximation drops I_d and is 10–12 % high); frame and wheelset fixed."])
 
 
-def _fig18_verdicts(data: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]) -> list[Verdict]:
+def _fig18_verdicts(data: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]) -> list[Claim]:
     out = []
     beyond = {(d, kc): float(f[h > 0.1].max()) for d, (h, f0, fk) in data.items() for kc, f in (("0", f0), ("kc", fk))}
     h3 = {(d, kc): h_at(h, f, 3.0) for d, (h, f0, fk) in data.items() for kc, f in (("0", f0), ("kc", fk))}
     ok = all(v < 3.0 for v in beyond.values())
-    out.append(Verdict(
+    out.append(verdict(
         "fig18-19.1", "18, 19", "when h is greater than 100 mm, f_y is less than 3 Hz",
         "largest f_y for h > 0.1 m: " + ", ".join(f"{d} k_c {'0' if kc == '0' else '0.34'}: {v:.2f} Hz"
                                                  for (d, kc), v in beyond.items())
@@ -126,7 +127,7 @@ def _fig18_verdicts(data: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]) 
         "At least one drive stays at or above 3 Hz beyond h = 0.1 m.", {"max_f_y_beyond_0.1m_hz": beyond}))
     convex = {d: all(np.all(np.diff(f) < 0) and np.all(np.diff(f, 2) > 0) for f in (f0, fk))
               for d, (h, f0, fk) in data.items()}
-    out.append(Verdict(
+    out.append(verdict(
         "fig18-19.2", "18, 19", "short swing rods have the greater impact on f_y; lengthening them further brings "
                                 "little", "; ".join(f"{d}: f_y(k_c 0.34) {np.interp(0.05, h, fk):.2f} → "
                                                    f"{np.interp(0.1, h, fk):.2f} → {np.interp(0.5, h, fk):.2f} Hz at "
@@ -143,7 +144,7 @@ def _fig18_verdicts(data: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]) 
     rise_a = data["A"][2][band] / data["A"][1][band] - 1
     rise_b = data["B"][2][band] / data["B"][1][band] - 1
     ok = bool(np.all(rise_b > rise_a) and np.all(data["B"][2][band] > data["A"][2][band]) and at["B"]["rise"] >= 0.25)
-    out.append(Verdict(
+    out.append(verdict(
         "fig18-19.3", "18, 19", "on drive B (swing rods and hollow shaft on the same side) k_c has an obvious "
                                 "effect on f_y, and f_y is larger",
         "; ".join(f"{d} at its Table 2 h = {a['h_m']:g} m: {a['f_kc0_hz']:.2f} → {a['f_kc_hz']:.2f} Hz with k_c "
@@ -166,7 +167,7 @@ def _fig18_verdicts(data: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]) 
               near(h2[("B", "0")]))]
     for cid, claim, h_opt, ok in cases:
         long_b = cid.endswith(".5")
-        out.append(Verdict(
+        out.append(verdict(
             cid, "18, 19", f"hunting at {F_HUNT:g} Hz, {claim}",
             (f"f_y of B with k_c stays above {F_HUNT:g} Hz up to 0.5 m (minimum {fb.min():.2f} Hz)" if long_b and ok
              else f"f_y = {F_HUNT:g} Hz at h = {fmt(h_opt, 'm', 3)}"),
@@ -196,7 +197,7 @@ def s4_vcrit(ctx: StageContext) -> StageOutput:
     verdicts = []
     a = {kc: best_h("A", kc) for kc in (0.0, K_C)}
     ok = all(abs(b["h_m"] - 0.1) <= 0.05 for b in a.values())
-    verdicts.append(Verdict(
+    verdicts.append(verdict(
         "s4-vcrit.1", "§4 (critical speed)", "drive A: the optimal swing-rod length is about 0.1 m",
         "; ".join(f"k_c {kc / 1e6:g} kN/mm: highest {b['critical_speed_kmh']:.0f} km/h at h = {b['h_m']:g} m"
                   for kc, b in a.items()),
@@ -207,7 +208,7 @@ def s4_vcrit(ctx: StageContext) -> StageOutput:
     b_kc = [r for r in sel("B", K_C) if r["h_m"] >= 0.1]
     v = [r["critical_speed_kmh"] for r in b_kc]
     ok = all(finite(x) for x in v) and all(y >= x for x, y in itertools.pairwise(v)) and v[-1] > v[0]
-    verdicts.append(Verdict(
+    verdicts.append(verdict(
         "s4-vcrit.2", "§4 (critical speed)", "drive B with the Table 2 k_c: the longer the rod the better",
         f"critical speed {fmt(v[0], 'km/h')} at h = {b_kc[0]['h_m']:g} m → {fmt(v[-1], 'km/h')} at "
         f"{b_kc[-1]['h_m']:g} m", "non-decreasing in h from 0.1 m on and higher at the longest rod", ok,
@@ -217,7 +218,7 @@ def s4_vcrit(ctx: StageContext) -> StageOutput:
     ok = abs(b0["h_m"] - 0.1) <= 0.05
     v_none = critical_speed(bogie_model(BogieParams(), "none"), 600 / 3.6).speed_kmh
     below = finite(v_none) and b0["critical_speed_kmh"] < v_none
-    verdicts.append(Verdict(
+    verdicts.append(verdict(
         "s4-vcrit.3", "§4 (critical speed)", "drive B with k_c = 0: the optimal rod length is 0.1 m",
         f"highest {b0['critical_speed_kmh']:.0f} km/h at h = {b0['h_m']:g} m (bogie without drive "
         f"{fmt(v_none, 'km/h')})", "within 0.05 m of 0.1 m", ok,
@@ -228,7 +229,7 @@ def s4_vcrit(ctx: StageContext) -> StageOutput:
     for d, (lo, hi), cid in (("A", (10e3, 20e3), "s4-vcrit.4"), ("B", (5e3, 10e3), "s4-vcrit.5")):
         b = argbest([r for r in rows_cy if r["drive"] == d], "critical_speed_kmh", largest=True)
         ok = lo <= b["c_y_N_s_per_m"] <= hi
-        verdicts.append(Verdict(
+        verdicts.append(verdict(
             cid, "23, 26 (critical speed)", f"drive {d}: the best lateral damper is c_y = {lo / 1e3:g}–{hi / 1e3:g} "
                                             "kN s/m", f"highest critical speed {b['critical_speed_kmh']:.0f} km/h "
                                                       f"at c_y = {b['c_y_N_s_per_m'] / 1e3:g} kN s/m",
@@ -339,7 +340,7 @@ def s4_h(ctx: StageContext) -> StageOutput:
         beyond = argbest([r for r in c if r["h_m"] > 0.1], "H_max_kN")
         flat[(d, kc)] = (at, beyond)
     ok = all(finite(a) and b and b["H_max_kN"] >= 0.95 * a for a, b in flat.values())
-    verdicts.append(Verdict(
+    verdicts.append(verdict(
         "s4-h.1", "§4/§5 (bogie)", "rods longer than 0.1 m bring no apparent further gain",
         "; ".join(f"{d} k_c {kc / 1e6:g}: max|H| {fmt(a, 'kN', 1)} at 0.1 m, lowest beyond "
                   f"{fmt(b['H_max_kN'], 'kN', 1)} at {b['h_m']:g} m" for (d, kc), (a, b) in flat.items()),
@@ -353,7 +354,7 @@ def s4_h(ctx: StageContext) -> StageOutput:
     c = curve("B", K_C)
     at, last = next(r["H_max_kN"] for r in c if r["h_m"] == 0.1), c[-1]["H_max_kN"]
     ok = finite(at) and finite(last) and last <= 0.95 * at
-    verdicts.append(Verdict(
+    verdicts.append(verdict(
         "s4-h.2", "§5 (bogie)", "drive B with the Table 2 k_c: increasing the rod length improves the dynamics",
         f"max|H| {fmt(at, 'kN', 1)} at 0.1 m, {fmt(last, 'kN', 1)} at {c[-1]['h_m']:g} m",
         "max|H| at the longest rod ≤ 0.95 × at 0.1 m", ok,
@@ -376,7 +377,7 @@ def s4_h(ctx: StageContext) -> StageOutput:
         cut_check = red_check["reduction_percent"]
         best_label = f"h = {best['h_m']:g} m"
         point = f"{ops[0].describe('h = 0')}; {ops[1].describe(best_label)}; {robustness(cut, cut_check)}"
-        verdicts.append(Verdict(
+        verdicts.append(verdict(
             cid, "§5 (bogie)", f"the flexible suspension cuts the track shift force by {PAPER_CUT[d]:g} % against the "
                                f"non-elastic connection (drive {d}, locomotive {1 if d == 'A' else 2})",
             f"{fmt(cut, '%')} (max|H| {fmt(h0, 'kN', 1)} at h = 0 → {fmt(best['H_max_kN'], 'kN', 1)} at "
@@ -416,7 +417,7 @@ def s4_cy(ctx: StageContext) -> StageOutput:
         ops = operating_points(d, list(ends), SPEED_KMH, parameter="c_y")
         point = "; ".join(op.describe(f"c_y = {v / 1e3:g} kN s/m") for v, op in zip(ends, ops)) + \
             f"; only {SPEED_KMH:g} km/h run (robustness to the speed not checked)"
-        verdicts.append(Verdict(
+        verdicts.append(verdict(
             cid, "23, 26 (bogie)", f"drive {d} (locomotive {1 if d == 'A' else 2}): the track shift force and frame "
                                    f"displacement are lowest at c_y = {lo / 1e3:g}–{hi / 1e3:g} kN s/m",
             f"lowest max|H| {b['H_max_kN']:.1f} kN at c_y = {b['value'] / 1e3:g} kN s/m; lowest frame − track "
@@ -430,7 +431,7 @@ def s4_cy(ctx: StageContext) -> StageOutput:
     for d, rs in rows.items():
         rel = [r["drive_rel_mm"] for r in rs]
         mono[d] = all(finite(x) for x in rel) and all(y <= 1.02 * x for x, y in itertools.pairwise(rel))
-    verdicts.append(Verdict(
+    verdicts.append(verdict(
         "s4-cy.3", "23, 26 (bogie)", "a higher c_y reduces the drive's displacement relative to the frame",
         "; ".join(f"{d}: {rs[0]['drive_rel_mm']:.1f} → {rs[-1]['drive_rel_mm']:.1f} mm over c_y = "
                   f"{rs[0]['value'] / 1e3:g}–{rs[-1]['value'] / 1e3:g} kN s/m" for d, rs in rows.items()),

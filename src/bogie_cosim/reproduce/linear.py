@@ -28,8 +28,8 @@ from ..analysis.linear_figures import write_fy_sweep, write_hunting_frequency
 from ..analysis.root_locus import write_root_locus
 from ..output.figures import label_axes, plot_setup
 from ..output.files import savefig
-from ..studies.common import write_csv
-from .stage import Figure, StageContext, StageOutput, Verdict, argbest, finite, fmt, read_csv
+from ..studies.common import Claim, write_csv
+from .stage import Figure, StageContext, StageOutput, argbest, finite, fmt, read_csv, verdict
 
 XIS = {True: (0.1, 0.3, 1.0), False: (0.1, 0.2, 0.3, 0.6, 1.0)}
 #: tolerance of "f_y close to the hunting frequency", Hz (as in the time-domain studies)
@@ -131,13 +131,13 @@ def _plot_fig4(by_xi: dict[float, list[dict[str, Any]]], path) -> None:
 
 
 def _fig2_verdicts(conf: dict[int, dict[str, Any]], by_xi: dict[float, list[dict[str, Any]]],
-                   v_max: float) -> list[Verdict]:
+                   v_max: float) -> list[Claim]:
     v = {n: c["critical_speed_kmh"] for n, c in conf.items()}
     listing = "; ".join(f"{n}: {_speed(v[n], v_max)}" for n in conf)
     out = []
     # 1. the rigid drive is the worst
     lower = [n for n in conf if n != 2 and _inf(v[n]) < _inf(v[2])]
-    out.append(Verdict(
+    out.append(verdict(
         "fig2.1", "2", "the bogie is least stable with the drive fixed non-flexibly to the frame (configuration 2)",
         listing, "v_crit(2) below every other configuration", not lower,
         "The lumped drives add mass and yaw inertia to the frame and lower its critical speed below every other "
@@ -150,7 +150,7 @@ def _fig2_verdicts(conf: dict[int, dict[str, Any]], by_xi: dict[float, list[dict
         {"critical_speed_kmh": {str(n): v[n] for n in conf}}))
     # 2. the single wheelset is the most stable
     higher = [n for n in conf if n != 3 and _inf(v[n]) >= _inf(v[3])]
-    out.append(Verdict(
+    out.append(verdict(
         "fig2.2", "2", "the single wheelset with elastic positioning (no frame in the hunting) has the highest "
                        "critical speed", f"single wheelset: {_speed(v[3], v_max)}; highest other: "
                                          f"{_speed(max((v[n] for n in conf if n != 3), key=_inf), v_max)}",
@@ -168,7 +168,7 @@ def _fig2_verdicts(conf: dict[int, dict[str, Any]], by_xi: dict[float, list[dict
     gain = best["critical_speed_kmh"] / v[1] - 1
     near = abs(best["f_y_hz"] - f_h) <= NEAR_HZ
     spread = [p["critical_speed_kmh"] for p in peaks.values()]
-    out.append(Verdict(
+    out.append(verdict(
         "fig2.3", "2", "with f_y close to the hunting frequency the flexible bogie is significantly more stable "
                        "than the bogie without drive, and its critical speed depends on ξ_y",
         f"highest {best['critical_speed_kmh']:.0f} km/h at f_y = {best['f_y_hz']:g} Hz, ξ_y = {best_xi:g} "
@@ -186,7 +186,7 @@ def _fig2_verdicts(conf: dict[int, dict[str, Any]], by_xi: dict[float, list[dict
            for xi, (lo, hi) in ends.items()}
     ok = all(abs(a) <= 0.05 and abs(b) <= 0.05 for a, b in dev.values())
     lo_f, hi_f = next(iter(ends.values()))[0]["f_y_hz"], next(iter(ends.values()))[1]["f_y_hz"]
-    out.append(Verdict(
+    out.append(verdict(
         "fig2.4", "2", "f_y → 0 is equivalent to the bogie without drive, a large f_y to the drive fixed to the frame",
         f"at f_y = {lo_f:g} Hz: " + ", ".join(f"ξ {xi:g} {100 * a:+.1f} %" for xi, (a, _) in dev.items())
         + f" against no drive; at f_y = {hi_f:g} Hz: " + ", ".join(f"ξ {xi:g} {100 * b:+.1f} %" for xi, (_, b)
@@ -201,7 +201,7 @@ def _fig2_verdicts(conf: dict[int, dict[str, Any]], by_xi: dict[float, list[dict
     five_frame = bool(labels[5]) and labels[5].startswith("frame")
     non_hunting = [(xi, r["f_y_hz"], r["unstable_mode"]) for xi, rs in by_xi.items() for r in rs
                    if r["unstable_mode"] and not str(r["unstable_mode"]).endswith("hunting")]
-    out.append(Verdict(
+    out.append(verdict(
         "fig2.5", "2, 3, 5", "the first unstable mode is bogie hunting for every configuration except 5 "
                             "(f_y = 3 Hz, ξ_y = 0.3), which loses stability in the frame's lateral mode",
         "; ".join(f"{n}: {labels[n] or 'stable'}" for n in conf),
@@ -230,7 +230,7 @@ def _fig2_3_why(gain: float, f_peak: float, f_h: float, spread: list[float]) -> 
             f"{min(spread):.0f}–{max(spread):.0f} km/h over ξ_y, as the absorber picture of §2 has it.")
 
 
-def _fig4_verdict(by_xi: dict[float, list[dict[str, Any]]]) -> Verdict:
+def _fig4_verdict(by_xi: dict[float, list[dict[str, Any]]]) -> Claim:
     tol = 0.25
     per = {}
     for xi, rs in by_xi.items():
@@ -242,7 +242,7 @@ def _fig4_verdict(by_xi: dict[float, list[dict[str, Any]]]) -> Verdict:
                    "drive_min_f_y_hz": low["f_y_hz"], "drive_min": low["drive_lateral_ratio"],
                    "drive_max_f_y_hz": high["f_y_hz"], "relative_min_f_y_hz": rel_low["f_y_hz"]}
     holds = all(abs(p["peak_f_y_hz"] - p["drive_min_f_y_hz"]) <= tol for p in per.values())
-    return Verdict(
+    return verdict(
         "fig4.1", "4", "the drive's lateral displacement is lowest where the critical speed is highest (not the "
                        "drive–frame relative displacement)",
         "; ".join(f"ξ {xi:g}: peak at {p['peak_f_y_hz']:g} Hz with |y_d/y_w| = {p['drive_at_peak']:.2f}, lowest "
@@ -288,7 +288,7 @@ def fig3_5(ctx: StageContext) -> StageOutput:
         hunting += [f for _, f in branch.values()]
     h_lo, h_hi, f_lo, f_hi = min(hunting), max(hunting), min(frame), max(frame)
     holds = h_lo >= 1.0 and h_hi <= 4.0 and f_lo >= 5.0 and f_hi <= 10.0
-    verdict = Verdict(
+    claim = verdict(
         "fig3-5.1", "3, 5", "in the bogie models the lower frequencies are the hunting (1–4 Hz), the higher the "
                             "frame's lateral vibration (5–10 Hz)",
         f"hunting branch {h_lo:.2f}–{h_hi:.2f} Hz (100 km/h to each critical speed), frame lateral "
@@ -301,7 +301,7 @@ def fig3_5(ctx: StageContext) -> StageOutput:
     return StageOutput(
         figures=[Figure(ctx.rel(out / "rootlocus.png"), "Figs. 3 and 5: root loci of the six configurations, "
                                                           f"{vmin_kmh:g}–{vmax_kmh:g} km/h")],
-        data=[ctx.rel(out / "rootlocus.csv")], verdicts=[verdict],
+        data=[ctx.rel(out / "rootlocus.csv")], verdicts=[claim],
         notes=["The hunting branch is, at each speed, the hunting-labelled eigenvalue with the largest real part "
                "(mode labels of MODEL.md §7)."])
 
@@ -319,7 +319,7 @@ def fig12(ctx: StageContext) -> StageOutput:
     up_lam = all(f[(a, v)] < f[(b, v)] for v in speeds for a, b in itertools.pairwise(lams))
     f200 = f.get((0.15, 200.0))
     verdicts = [
-        Verdict("fig12.1", "12", "the hunting frequency rises with the running speed and with the conicity",
+        verdict("fig12.1", "12", "the hunting frequency rises with the running speed and with the conicity",
                 f"{len(lams)} conicities {lams[0]:g}–{lams[-1]:g}, {speeds[0]:g}–{speeds[-1]:g} km/h: "
                 f"{f[(lams[0], speeds[-1])]:.2f} Hz (λ_e {lams[0]:g}) to {f[(lams[-1], speeds[-1])]:.2f} Hz "
                 f"(λ_e {lams[-1]:g}) at {speeds[-1]:g} km/h",
@@ -328,7 +328,7 @@ def fig12(ctx: StageContext) -> StageOutput:
                 "Both monotonic, as Klingel's formula (f ∝ v √λ_e) says." if up_speed and up_lam else
                 f"Not monotonic in {'speed' if not up_speed else 'conicity'} everywhere.",
                 {"increasing_in_speed": up_speed, "increasing_in_conicity": up_lam}),
-        Verdict("fig12.2", "§5", "at 200 km/h the hunting frequency of the wheelset is 2 Hz",
+        verdict("fig12.2", "§5", "at 200 km/h the hunting frequency of the wheelset is 2 Hz",
                 f"{fmt(f200, 'Hz', 2)} (λ_e = 0.15, bogie without drive)", "within 0.2 Hz of 2 Hz",
                 finite(f200) and abs(f200 - 2.0) <= 0.2,
                 "The Table 1 bogie hunts at the paper's frequency at 200 km/h, so the 2 Hz tuning of §2–§4 applies."

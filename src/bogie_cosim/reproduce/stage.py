@@ -3,7 +3,7 @@
 A stage regenerates one figure (or a group) of the paper by calling the existing
 commands and study functions, writes its files into ``<DIR>/<stage>/`` and returns
 :class:`StageOutput`: the figures to show, the data files and the paper's claims
-with our verdicts (:class:`Verdict`).
+with our verdicts (:class:`~bogie_cosim.studies.common.Claim`).
 """
 
 from __future__ import annotations
@@ -11,11 +11,11 @@ from __future__ import annotations
 import csv
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..output.files import jsonable
+from ..studies.common import Claim
 
 
 @dataclass(frozen=True)
@@ -41,35 +41,11 @@ class StageContext:
         return Path(path).resolve().relative_to(self.root.resolve()).as_posix()
 
 
-@dataclass
-class Verdict:
-    """One claim of the paper beside our number, with the criterion applied and a sentence why.
-
-    ``holds`` is None for numbers the paper only reports (no claim to test).
-    """
-
-    id: str
-    figure: str
-    paper: str
-    ours: str
-    criterion: str
-    holds: bool | None
-    explanation: str
-    numbers: dict[str, Any] = field(default_factory=dict)
-    #: for a comparison of configurations at a running speed: each one's speed against its linear
-    #: critical speed (margin) and whether the result holds at another speed
-    operating_point: str = ""
-
-    @property
-    def verdict(self) -> str:
-        return "reported" if self.holds is None else ("holds" if self.holds else "does not hold")
-
-    def as_dict(self) -> dict[str, Any]:
-        d = asdict(self)
-        d["holds"] = None if self.holds is None else bool(self.holds)
-        d["verdict"] = self.verdict
-        d["numbers"] = jsonable(self.numbers)
-        return d
+def verdict(id: str, figure: str, paper: str, ours: str, criterion: str, holds: bool | None, explanation: str,
+            numbers: dict[str, Any] | None = None, operating_point: str = "") -> Claim:
+    """A stage's :class:`~bogie_cosim.studies.common.Claim` (the one claim type), with its id and the
+    sentence why it holds or not."""
+    return Claim(figure, paper, ours, criterion, holds, numbers or {}, id, explanation, operating_point)
 
 
 @dataclass
@@ -86,7 +62,7 @@ class StageOutput:
 
     figures: list[Figure] = field(default_factory=list)
     data: list[str] = field(default_factory=list)
-    verdicts: list[Verdict] = field(default_factory=list)
+    verdicts: list[Claim] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
 
 

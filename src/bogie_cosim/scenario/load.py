@@ -32,6 +32,7 @@ from orchestrator import config as C
 from orchestrator.errors import ConfigError
 from orchestrator.system import System, system_from_dict
 
+from .changes import ChangesLike, ScenarioChanges
 from .drives import apply_drives
 
 MAX_INCLUDE_DEPTH = 8
@@ -191,19 +192,19 @@ def apply_track(data: dict[str, Any], base: Path) -> dict[str, Any] | None:
 
 
 def load_scenario(path: str | Path, overrides: list[str] = (), fmu_dir: str | Path | None = None,
-                  changes: dict[str, Any] | None = None) -> Scenario:
+                  changes: ChangesLike = None) -> Scenario:
     """Read, merge and validate a scenario; ``overrides`` are 'dotted.key=VALUE' strings.
 
-    ``changes`` maps dotted keys to values (used by sweeps) and is applied after
-    the overrides. FMUs named by model identifier are looked up in ``fmu_dir``.
+    ``changes`` (typed: :class:`~bogie_cosim.scenario.changes.ScenarioChanges`, or a mapping
+    dotted key -> value) is applied after the overrides. FMUs named by model identifier are
+    looked up in ``fmu_dir``.
     """
     path = Path(path)
     data = read_with_includes(path)
     for text in overrides:
         parts, value = C.parse_override(text)
         C.apply_override(data, parts, value)
-    for key, value in (changes or {}).items():
-        C.apply_override(data, key.split("."), value)
+    ScenarioChanges.of(changes).apply(data)
     track = apply_track(data, path.parent)
     if track and fmu_dir is not None:  # native FMUs take a generated irregularity as its track file
         from .native_tracks import as_track_file

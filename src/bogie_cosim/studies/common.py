@@ -214,7 +214,13 @@ def _fmt(v: Any) -> Any:
 
 @dataclass
 class Claim:
-    """A claim of the paper, our number beside it, and whether it holds by the stated criterion."""
+    """A claim of the paper, our number beside it, and whether it holds by the stated criterion.
+
+    ``holds`` is None for numbers the paper only reports (no claim to test). A study makes
+    the first six fields; ``bogie-cosim reproduce`` adds its ``id``, the sentence that
+    ``explanation`` gives why, and, for a comparison of configurations at a running speed,
+    the ``operating_point`` (each one's speed against its linear critical speed).
+    """
 
     figure: str
     paper: str
@@ -222,13 +228,30 @@ class Claim:
     criterion: str
     holds: bool | None
     numbers: dict[str, Any] = field(default_factory=dict)
+    id: str = ""
+    explanation: str = ""
+    operating_point: str = ""
+
+    @property
+    def verdict(self) -> str:
+        return "reported" if self.holds is None else ("holds" if self.holds else "does not hold")
+
+    def study_dict(self) -> dict[str, Any]:
+        """The claim as a study writes it (``<name>_claims.json``)."""
+        return {"figure": self.figure, "paper": self.paper, "ours": self.ours, "criterion": self.criterion,
+                "holds": None if self.holds is None else bool(self.holds), "numbers": jsonable(self.numbers)}
+
+    def as_dict(self) -> dict[str, Any]:
+        """The claim with its verdict, as ``reproduce`` writes it (claims.json)."""
+        return {"id": self.id, "figure": self.figure, "paper": self.paper, "ours": self.ours,
+                "criterion": self.criterion, "holds": None if self.holds is None else bool(self.holds),
+                "explanation": self.explanation, "numbers": jsonable(self.numbers),
+                "operating_point": self.operating_point, "verdict": self.verdict}
 
 
 def write_claims(path: Path, claims: list[Claim]) -> Path:
     """claims.json with every claim and its numbers."""
-    data = [{"figure": c.figure, "paper": c.paper, "ours": c.ours, "criterion": c.criterion,
-             "holds": None if c.holds is None else bool(c.holds), "numbers": jsonable(c.numbers)} for c in claims]
-    return atomic_write_text(path, json.dumps(data, indent=2) + "\n")
+    return atomic_write_text(path, json.dumps([c.study_dict() for c in claims], indent=2) + "\n")
 
 
 def claims_table(claims: list[Claim]) -> str:

@@ -1,64 +1,58 @@
 """Shared pieces of the drive-unit studies: run one scenario case, stop a diverging run early.
 
-A case is a scenario file plus dotted-key changes (exactly what ``--set``
-does), so every study point can be rerun by hand with ``bogie-cosim run``.
+A case is a scenario file plus typed changes
+(:class:`~bogie_cosim.scenario.changes.ScenarioChanges`, the values ``--set`` would
+give), so every study point can be rerun by hand with ``bogie-cosim run``.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from orchestrator.execution import SimulationFailed
-from orchestrator.observers import MemoryRecorder, Observer
+from orchestrator.observers import MemoryRecorder
 
+from ..run.peaks import LimitExceeded, Peak, PeakObserver
 from ..run.runner import run_scenario
-from ..scenario.load import load_scenario
+from ..scenario.changes import ChangesLike
+from ..scenario.load import Scenario, load_scenario
 
 #: Lateral frame displacement (m) beyond which a co-simulation counts as diverged and is stopped.
 DIVERGED_M = 0.05
 
 
-class Diverged(RuntimeError):
-    """Raised by :class:`DivergenceGuard` to stop a run whose signals blew up."""
+#: A run that diverged (raised by the guard of :func:`divergence_guard`).
+Diverged = LimitExceeded
 
 
-class DivergenceGuard(Observer):
+def divergence_guard(names: Sequence[str] = ("frame.y",), limit: float = DIVERGED_M) -> PeakObserver:
     """Stops the run (raises :class:`Diverged`) once |signal| exceeds ``limit`` or is not finite."""
-
-    def __init__(self, names: list[str], limit: float = DIVERGED_M) -> None:
-        self.wanted, self.limit = names, limit
-
-    def start(self, layout) -> None:
-        names, indices = layout.recorded_names, layout.recorded_indices
-        self._idx = np.array([indices[names.index(n)] for n in self.wanted if n in names], dtype=np.intp)
-
-    def observe(self, n: int, t: float, signals: np.ndarray) -> None:
-        x = signals[self._idx]
-        if not np.all(np.abs(x) <= self.limit):
-            raise Diverged(f"|x| > {self.limit:g} at t = {t:.4g} s")
+    return PeakObserver([Peak("guard", tuple(names))], limit=limit)
 
 
-def run_case(scenario: str | Path, changes: dict[str, Any], fmu_dir: str | Path,
-             memory: bool = False, guard: list[str] = ("frame.y",)) -> tuple[dict[str, Any], MemoryRecorder | None]:
+def failed_summary(scenario: Scenario, error: Exception) -> dict[str, Any] | None:
+    """The summary of a run that diverged or that an FMU refused (None for another error)."""
+    if not isinstance(error, (Diverged, SimulationFailed)):
+        return None
+    return {"status": "diverged" if isinstance(error, Diverged) else "failed", "error": str(error),
+            "step_s": scenario.system.step, "algorithm": scenario.system.algorithm}
+
+
+def run_case(scenario: str | Path, changes: ChangesLike, fmu_dir: str | Path,
+             memory: bool = False, guard: Sequence[str] = ("frame.y",)) -> tuple[dict[str, Any], MemoryRecorder | None]:
     """Co-simulate ``scenario`` with ``changes``; returns (summary, recorder or None).
 
-    A run that diverges (see :class:`DivergenceGuard`) or that an FMU refuses
+    A run that diverges (see :func:`divergence_guard`) or that an FMU refuses
     (e.g. a state beyond the physical bounds, fmi2Discard) returns a summary
     with status "diverged" or "failed" instead of raising.
     """
     sc = load_scenario(scenario, fmu_dir=fmu_dir, changes=changes)
     try:
-        _, summary, mem = run_scenario(sc, None, progress=False, memory=memory,
-                                       extra=[DivergenceGuard(list(guard))])
-    except Diverged as e:
-        return {"status": "diverged", "error": str(e), "step_s": sc.system.step,
-                "algorithm": sc.system.algorithm}, None
-    except SimulationFailed as e:
-        return {"status": "failed", "error": str(e), "step_s": sc.system.step,
-                "algorithm": sc.system.algorithm}, None
+        _, summary, mem = run_scenario(sc, None, progress=False, memory=memory, extra=[divergence_guard(guard)])
+    except (Diverged, SimulationFailed) as e:
+        return failed_summary(sc, e), None
     return summary, mem
 
 

@@ -13,14 +13,14 @@ partly specified. Both axles carry the same drive, σ = +1.
   track file, or after an initial disturbance on ideal track;
   :func:`drive_seed_means` gives the mean and spread over the seeds.
 
-Each point is the physical-drive scenario plus ``--set``-style changes, so a
-point can be rerun with ``bogie-cosim run``.
+Each point is the physical-drive scenario plus typed changes, run on the sweep
+engine, so a point can be rerun with ``bogie-cosim run --set`` of its results.csv columns.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -30,9 +30,12 @@ from bogie_core.bogie import bogie_model
 from bogie_core.drive_frequency import suspension_damping_ratio, suspension_frequency
 from bogie_core.linear import critical_speed
 from bogie_core.parameters import DRIVE_PRESETS, BogieParams
+from orchestrator.observers import Observer
 
+from ..scenario.load import Scenario
 from .common import mean_over_seeds
-from .drive_common import run_case
+from .drive_common import divergence_guard, failed_summary
+from .engine import StudyPoint, run_study
 from .track_seeds import TrackSpec, leading_wheelset_at_rest
 
 DRIVE_H_VALUES = (0.0, 0.025, 0.05, 0.075, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5)
@@ -76,28 +79,71 @@ POINT_KEYS = ("drive", "parameter", "value", "h_m", "k_c_N_per_m", "c_y_N_s_per_
               "speed_kmh")
 
 
+@dataclass(frozen=True)
+class DriveRunReducer:
+    """The numbers of one drive-study run (on the worker), with the divergence guard on ``guard``."""
+
+    guard: tuple[str, ...] = ("frame.y",)
+    memory: bool = True
+
+    def observers(self, scenario: Scenario) -> list[Observer]:
+        return [divergence_guard(self.guard)]
+
+    def reduce(self, changes, scenario, result, summary, mem, observers) -> dict[str, Any]:
+        return drive_run_numbers(summary, mem)
+
+    def failed(self, changes, scenario, error) -> dict[str, Any] | None:
+        summary = failed_summary(scenario, error)
+        return None if summary is None else drive_run_numbers(summary, None)
+
+
+def drive_run_numbers(summary: dict[str, Any], mem) -> dict[str, Any]:
+    """status, max |H| and 2 m mean per axle, rms of H, frame (absolute and relative to the track under the
+    bogie centre: the mean alignment at the two axles) and drive displacements, and the step of a run."""
+    ok = summary["status"] == "ok"
+    rel, rms = None, [None, None]
+    if ok:
+        track_y = 0.5 * (mem["wheelset_front.y_track"] + mem["wheelset_rear.y_track"])
+        rel = float(np.abs(mem["frame.y"] - track_y).max()) * 1e3
+        rms = [float(np.sqrt(np.mean(mem[f"wheelset_{a}.H"] ** 2))) / 1e3 for a in ("front", "rear")]
+    h_max = summary["max_abs_track_shift_force_kN"] if ok else [None, None]
+    h_2m = summary["track_shift_force_2m_max_kN"] if ok else [None, None]
+    return {
+        "status": summary["status"],
+        "H_front_kN": h_max[0], "H_rear_kN": h_max[1], "H_max_kN": max(h_max) if ok else None,
+        "H2m_front_kN": h_2m[0], "H2m_rear_kN": h_2m[1], "H2m_max_kN": max(h_2m) if ok else None,
+        "H_rms_front_kN": rms[0], "H_rms_rear_kN": rms[1],
+        "frame_mm": summary.get("max_abs_frame_lateral_mm") if ok else None,
+        "frame_rel_track_mm": rel,
+        "drive_rel_mm": summary.get("max_abs_drive_relative_mm") if ok else None,
+        "step_s": summary.get("step_s"),
+    }
+
+
 def time_sweep(drive: str, parameter: str, values, scenario: str | Path, fmu_dir: str | Path,
                k_c_values=(None,), speed_kmh: float = 200.0, stop_s: float = 10.0,
-               track: TrackSpec | None = None, progress=None) -> list[dict[str, Any]]:
+               track: TrackSpec | None = None, out: str | Path = ".", workers: int = 1, resume: bool = False,
+               progress: bool = True) -> list[dict[str, Any]]:
     """Co-simulate drive ``drive`` on both axles for each value of ``parameter`` ('h' or 'c_y').
 
     ``k_c_values``: hollow-shaft stiffnesses to repeat the sweep with (None:
     Table 2). ``track``: the track of every point (None: DB-high, seeds 1–5,
     see :mod:`.track_seeds`); on a track the front wheelset starts centred, on
     ideal track the scenario's 1 mm disturbance is the only excitation. One row
-    per run (point × seed) with the summary numbers: max |H| per axle (kN, every
-    macro step), the max of the 2 m sliding mean per axle (kN, docs/track.md §7),
-    the rms of H (kN, on the 0.01 s output grid), max |y_frame| and max drive
-    displacement relative to the frame (mm), the frame's displacement relative to
-    the track under the bogie centre (mm, the mean alignment at the two axles),
-    and the run status.
+    per run (point × seed) with the point and :func:`drive_run_numbers`: max |H| per
+    axle (kN, every macro step), the max of the 2 m sliding mean per axle (kN,
+    docs/track.md §7), the rms of H (kN, on the 0.01 s output grid), max |y_frame|
+    and max drive displacement relative to the frame (mm), the frame's
+    displacement relative to the track under the bogie centre (mm), and the run
+    status. The runs go on the sweep engine (:func:`~.engine.run_study`, into
+    ``<out>/sweeps/drive_<parameter>_<drive>/``, ``workers`` processes, ``resume``).
     """
     if parameter not in PARAMETERS:
         raise ValueError(f"parameter = {parameter!r}: expected one of {', '.join(PARAMETERS)}")
     track = track or TrackSpec()
-    rows = []
-    cases = [(k_c, v, seed, tc) for k_c in k_c_values for v in values for seed, tc in track.samples()]
-    for k, (k_c, value, seed, track_changes) in enumerate(cases):
+    idents, points = [], []
+    for k_c, value, seed, track_changes in ((k_c, v, seed, tc) for k_c in k_c_values for v in values
+                                            for seed, tc in track.samples()):
         changes: dict[str, Any] = {"speed.kmh": speed_kmh, "simulation.stop": stop_s,
                                    **leading_wheelset_at_rest(track, "wheelset_front"), **track_changes}
         d = replace(DRIVE_PRESETS[drive], **{parameter: float(value)})
@@ -108,30 +154,13 @@ def time_sweep(drive: str, parameter: str, values, scenario: str | Path, fmu_dir
                 changes[f"drives.{inst}.k_c"] = float(k_c)
         if k_c is not None:
             d = replace(d, k_c=float(k_c))
-        summary, mem = run_case(scenario, changes, fmu_dir, memory=True)
-        ok = summary["status"] == "ok"
-        rel, rms = None, [None, None]
-        if ok:  # the frame relative to the track under the bogie centre (mean of the axles' alignments)
-            track_y = 0.5 * (mem["wheelset_front.y_track"] + mem["wheelset_rear.y_track"])
-            rel = float(np.abs(mem["frame.y"] - track_y).max()) * 1e3
-            rms = [float(np.sqrt(np.mean(mem[f"wheelset_{a}.H"] ** 2))) / 1e3 for a in ("front", "rear")]
-        h_max = summary["max_abs_track_shift_force_kN"] if ok else [None, None]
-        h_2m = summary["track_shift_force_2m_max_kN"] if ok else [None, None]
-        rows.append({
-            "drive": drive, "parameter": parameter, "value": float(value), "h_m": d.h, "k_c_N_per_m": d.k_c,
-            "c_y_N_s_per_m": d.c_y, "f_y_hz": _finite(suspension_frequency(d)),
-            "xi_y": suspension_damping_ratio(d), "speed_kmh": speed_kmh, "seed": seed, "status": summary["status"],
-            "H_front_kN": h_max[0], "H_rear_kN": h_max[1], "H_max_kN": max(h_max) if ok else None,
-            "H2m_front_kN": h_2m[0], "H2m_rear_kN": h_2m[1], "H2m_max_kN": max(h_2m) if ok else None,
-            "H_rms_front_kN": rms[0], "H_rms_rear_kN": rms[1],
-            "frame_mm": summary.get("max_abs_frame_lateral_mm") if ok else None,
-            "frame_rel_track_mm": rel,
-            "drive_rel_mm": summary.get("max_abs_drive_relative_mm") if ok else None,
-            "step_s": summary.get("step_s"),
-        })
-        if progress is not None:
-            progress(k + 1, len(cases))
-    return rows
+        points.append(StudyPoint.of(scenario, changes))
+        idents.append({"drive": drive, "parameter": parameter, "value": float(value), "h_m": d.h,
+                       "k_c_N_per_m": d.k_c, "c_y_N_s_per_m": d.c_y, "f_y_hz": _finite(suspension_frequency(d)),
+                       "xi_y": suspension_damping_ratio(d), "speed_kmh": speed_kmh, "seed": seed})
+    runs = run_study(f"drive_{parameter}_{drive}", points, DriveRunReducer(), out, fmu_dir, workers=workers,
+                     resume=resume, progress=progress)
+    return [{**ident, **run} for ident, run in zip(idents, runs)]
 
 
 def drive_seed_means(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:

@@ -30,7 +30,7 @@ from .backends import Backend, WorkerLost, make_backend
 from .definition import LINEAR_METRICS, Point, Sweep
 from .plot import plot_sweep
 from .results import ERROR, FAILED, LEADING, OK, POINT_ID, STATUS, STATUS_COLUMNS, TRAILING, WORKER, ResultsFile
-from .worker import PointTask
+from .worker import PointReducer, PointTask
 
 PROBE_TRIES = 3
 
@@ -97,16 +97,18 @@ class SweepRunner:
     """Runs a :class:`Sweep` into ``out`` on a backend (local processes or dask)."""
 
     def __init__(self, sweep: Sweep, out: Path, fmu_dir: Path, workers: int = 2, scheduler: str | None = None,
-                 progress: bool = True) -> None:
+                 progress: bool = True, reducer: PointReducer | None = None) -> None:
         self.sweep, self.out = sweep, Path(out)
         self.fmu_dir = Path(fmu_dir).resolve()
         self.workers, self.scheduler, self.progress = workers, scheduler, progress
         self.points = sweep.points()
+        self.reducer = reducer  # issue 17: a study's observers and row per point (worker.PointReducer)
 
     def task(self, point: Point, probe: bool = False) -> PointTask:
-        return PointTask(point.id, str(self.sweep.scenario), str(self.fmu_dir),
+        # issue 17: a point may name its own base scenario (a study over several systems)
+        return PointTask(point.id, str(point.scenario or self.sweep.scenario), str(self.fmu_dir),
                          {**self.sweep.fixed, **point.values}, tuple(self.sweep.metrics),
-                         self.sweep.v_max_kmh, probe)
+                         self.sweep.v_max_kmh, probe, self.reducer)
 
     # -- the probe ---------------------------------------------------------------------------
     def _probe(self, backend) -> dict[str, Any] | None:

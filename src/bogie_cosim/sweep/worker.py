@@ -22,15 +22,16 @@ import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 from bogie_core.linear import critical_speed
-from orchestrator.execution import Simulation, SimulationFailed
+from orchestrator.execution import RunResult, Simulation, SimulationFailed
+from orchestrator.observers import MemoryRecorder, Observer
 from orchestrator.system import System
 
 from ..run.runner import run_scenario
 from ..scenario.core_model import bogie_of
-from ..scenario.load import load_scenario
+from ..scenario.load import Scenario, load_scenario
 from .definition import LINEAR_METRICS
 
 _LOCK = threading.Lock()
@@ -50,6 +51,7 @@ class PointTask:
     metrics: tuple[str, ...] = ()
     v_max_kmh: float = 600.0
     probe: bool = False  # one macro step only, no linear metrics: to learn the summary's shape
+    reducer: Any = None  # issue 17: a study's PointReducer (its observers and its row), see below
 
 
 def structure_key(system: System) -> tuple:
@@ -126,6 +128,52 @@ def worker_name() -> str:
     return f"{socket.gethostname()}:{os.getpid()}"
 
 
+# -- issue 17: a study's reducer (an addition to the public API) ----------------------------------
+#: The metric a :class:`PointReducer` fills: its row as one results.csv cell ({"row": [[key, value], ...]}).
+STUDY_ROW = "study_row"
+
+
+class PointReducer(Protocol):
+    """What a study adds to its sweep points; picklable, it travels to the workers with the task.
+
+    ``observers`` are added to the run (not to the probe), ``reduce`` turns a finished run into the
+    study's row, ``failed`` gives the row of a run that raised (None: no row). ``changes`` are the
+    point's changes (dotted path -> value, the sweep's fixed ones first).
+    """
+
+    memory: bool  # keep a MemoryRecorder for reduce()
+
+    def observers(self, scenario: Scenario) -> list[Observer]: ...
+
+    def reduce(self, changes: dict[str, Any], scenario: Scenario, result: RunResult, summary: dict[str, Any],
+               mem: MemoryRecorder | None, observers: list[Observer]) -> dict[str, Any]: ...
+
+    def failed(self, changes: dict[str, Any], scenario: Scenario, error: Exception) -> dict[str, Any] | None: ...
+
+
+def pack_row(row: dict[str, Any]) -> dict[str, Any]:
+    """A study row as the :data:`STUDY_ROW` cell: key order kept, numpy scalars as Python numbers."""
+    return {"row": [[k, v.item() if hasattr(v, "item") else v] for k, v in row.items()]}
+
+
+def unpack_row(cell: Any) -> dict[str, Any] | None:
+    """The inverse of :func:`pack_row` (None for an empty cell)."""
+    return {k: v for k, v in cell["row"]} if isinstance(cell, dict) else None
+
+
+def _reduced(task: PointTask, scenario: Scenario | None, record: dict[str, Any], run=None,
+             error: Exception | None = None) -> None:
+    """Put the reducer's row of the point into the record (a finished ``run`` or an ``error``)."""
+    record["summary_keys"] = [*record["summary_keys"], STUDY_ROW]
+    if task.probe or scenario is None:
+        return
+    reducer = task.reducer
+    row = reducer.reduce(task.changes, scenario, *run) if error is None else reducer.failed(task.changes, scenario,
+                                                                                             error)
+    if row is not None:
+        record["metrics"][STUDY_ROW] = pack_row(row)
+
+
 def run_point(task: PointTask) -> dict[str, Any]:
     """Simulate one point and collect its metrics; returns a plain record (never raises for the point)."""
     with _LOCK:
@@ -133,6 +181,7 @@ def run_point(task: PointTask) -> dict[str, Any]:
         record: dict[str, Any] = {"point_id": task.point_id, "status": "failed", "error": "", "phase": "load",
                                   "metrics": {}, "axles": [], "summary_keys": [], "reused": False,
                                   "setup_s": None, "worker": worker_name()}
+        scenario = None
         try:
             scenario = load_scenario(task.scenario, fmu_dir=task.fmu_dir, changes=task.changes)
             if task.probe:
@@ -140,11 +189,16 @@ def run_point(task: PointTask) -> dict[str, Any]:
             sim, record["reused"] = cached_simulation(scenario.system)
             record["setup_s"] = time.perf_counter() - t0
             record["phase"] = "run"
-            _, summary, _ = run_scenario(scenario, None, progress=False, sim=sim)
+            study = task.reducer is not None and not task.probe
+            extra = task.reducer.observers(scenario) if study else []
+            result, summary, mem = run_scenario(scenario, None, progress=False, sim=sim, extra=extra,
+                                                memory=study and task.reducer.memory)
             record["axles"] = list(summary.get("axles", []))
             record["summary_keys"] = list(summary)
             record["run_wall_s"] = summary.get("wall_time_s")
             record["metrics"] = {m: summary[m] for m in task.metrics if m in summary}
+            if task.reducer is not None:
+                _reduced(task, scenario, record, (result, summary, mem, extra))
             if not task.probe and any(m in LINEAR_METRICS for m in task.metrics):
                 record["phase"] = "linear metrics"
                 linear = linear_metrics(sim, task.v_max_kmh)
@@ -153,12 +207,16 @@ def run_point(task: PointTask) -> dict[str, Any]:
         except SimulationFailed as e:
             record["error"] = one_line(f"simulation failed: {e}")
             drop_cached()
+            if task.reducer is not None:
+                _reduced(task, scenario, record, error=e)
         except Exception as e:  # a bad point must not stop the sweep
             message = str(e) or type(e).__name__
             if not isinstance(e, ValueError):
                 message = f"{type(e).__name__}: {message}"
             record["error"] = one_line(message)
             drop_cached()
+            if task.reducer is not None and record["phase"] == "run":
+                _reduced(task, scenario, record, error=e)
         record["point_time_s"] = time.perf_counter() - t0
         record["loads"], record["reuses"] = STATS["loads"], STATS["reuses"]
         return record

@@ -1,0 +1,67 @@
+"""The studies' peak observer: max |x| of recorded signals, with options.
+
+One :class:`PeakObserver` tracks any number of :class:`Peak` quantities, each the
+largest |x − mean(references)| over its signals (m or the signals' unit) at the
+macro steps inside its time window. With a ``limit`` it stops the run
+(:class:`LimitExceeded`) once a quantity exceeds it or is not finite. It covers the
+frame relative to the track (references: the wheelsets' ``y_track``), the
+amplitude windows of a hunting test and the divergence guard of the drive studies.
+
+These are maxima of macro-step samples; the summary's maxima come from the
+units' in-step extremes instead (:mod:`bogie_cosim.run.observers`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from orchestrator.observers import Observer
+
+
+class LimitExceeded(RuntimeError):
+    """Raised by a :class:`PeakObserver` with a ``limit`` to stop a run whose signals blew up."""
+
+
+@dataclass(frozen=True)
+class Peak:
+    """max |x − mean(``references``)| over ``signals`` (names, or a test on the recorded names)
+    at the macro steps with ``window[0] <= t < window[1]`` (s)."""
+
+    key: str
+    signals: Sequence[str] | Callable[[str], bool]
+    references: Sequence[str] = ()
+    window: tuple[float, float] = (-math.inf, math.inf)
+
+
+class PeakObserver(Observer):
+    """The peaks of ``peaks`` (``self.peak[key]``, 0 before any sample); with ``limit``, raises
+    :class:`LimitExceeded` at the first step where a quantity is above it or not finite."""
+
+    def __init__(self, peaks: Sequence[Peak], limit: float | None = None) -> None:
+        self.peaks, self.limit = list(peaks), limit
+        self.peak = {p.key: 0.0 for p in self.peaks}
+
+    def start(self, layout) -> None:
+        where = dict(zip(layout.recorded_names, layout.recorded_indices))
+
+        def indices(names) -> np.ndarray:
+            chosen = [n for n in where if names(n)] if callable(names) else list(names)
+            return np.array([where[n] for n in chosen], dtype=np.intp)
+
+        self._idx = [(p, indices(p.signals), indices(p.references) if p.references else None) for p in self.peaks]
+
+    def observe(self, n: int, t: float, signals: np.ndarray) -> None:
+        for p, idx, refs in self._idx:
+            a, b = p.window
+            if not a <= t < b:
+                continue
+            x = signals[idx] if refs is None else signals[idx] - signals[refs].mean()
+            value = float(np.abs(x).max())
+            if self.limit is not None and not value <= self.limit:
+                raise LimitExceeded(f"|x| > {self.limit:g} at t = {t:.4g} s")
+            if value > self.peak[p.key]:
+                self.peak[p.key] = value

@@ -1,0 +1,114 @@
+"""Studies on the sweep engine: a study's points and its reducer run as one sweep.
+
+A study point is a base scenario plus typed changes
+(:class:`~bogie_cosim.scenario.changes.ScenarioChanges`); the study's reducer
+(:class:`~bogie_cosim.sweep.worker.PointReducer`) adds its observers to each run
+and turns it into the study's row on the worker. :func:`run_study` runs the points
+on the sweep engine (:class:`~bogie_cosim.sweep.engine.SweepRunner`: worker
+processes, resume, failed points kept with their error) into
+``<out>/sweeps/<name>/`` (``results.csv``: one row per point with its changes,
+the study row as JSON in the ``study_row`` column; ``sweep.json``) and returns
+the rows in point order. Every point can be rerun by hand: ``bogie-cosim run
+SCENARIO --set PATH=VALUE ...`` with the point's columns of results.csv.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ..scenario.changes import ChangesLike, ScenarioChanges
+from ..sweep.definition import Point, digest
+from ..sweep.engine import SweepRunner
+from ..sweep.results import ERROR, POINT_ID, STATUS, read_results
+from ..sweep.worker import STUDY_ROW, PointReducer, unpack_row
+
+#: Files of an earlier run of the same study that a new run (not resuming) replaces.
+ENGINE_FILES = ("results.csv", "sweep.json")
+
+
+@dataclass(frozen=True)
+class StudyPoint:
+    """One run of a study: the base ``scenario`` and the ``changes`` made to it."""
+
+    scenario: Path
+    changes: ScenarioChanges
+
+    @classmethod
+    def of(cls, scenario: str | Path, changes: ChangesLike = None) -> StudyPoint:
+        return cls(Path(scenario).resolve(), ScenarioChanges.of(changes))
+
+
+@dataclass
+class StudySweep:
+    """A study's points as a sweep definition for the engine (built in code, not from a sweep file)."""
+
+    name: str
+    study_points: list[StudyPoint]
+    fixed: dict[str, Any] = field(default_factory=dict)
+    reducer_name: str = ""
+    metrics: list[str] = field(default_factory=lambda: [STUDY_ROW])
+    plot: list[str] = field(default_factory=list)
+    v_max_kmh: float = 600.0
+    path: Path | None = None
+    description: str = ""
+
+    @property
+    def scenario(self) -> Path:
+        return self.study_points[0].scenario
+
+    @property
+    def parameter_columns(self) -> list[str]:
+        """Every changed path of any point, in first-seen order."""
+        return list(dict.fromkeys(k for p in self.study_points for k in p.changes.paths()))
+
+    @property
+    def size(self) -> int:
+        return len(self.study_points)
+
+    def points(self) -> list[Point]:
+        out = []
+        for index, p in enumerate(self.study_points):
+            values = p.changes.as_dict()
+            out.append(Point(index, values, digest({"scenario": str(p.scenario), "set": values}),
+                             str(p.scenario)))
+        ids = [p.id for p in out]
+        if len(set(ids)) != len(ids):
+            raise ValueError(f"study {self.name}: two points have the same scenario and changes")
+        return out
+
+    def base_digest(self) -> str:
+        return digest({"set": self.fixed, "reducer": self.reducer_name})
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"name": self.name, "description": self.description, "study": True,
+                "scenarios": sorted({str(p.scenario) for p in self.study_points}), "set": self.fixed,
+                "reducer": self.reducer_name, "metrics": self.metrics, "points": self.size}
+
+
+def run_study(name: str, points: Sequence[StudyPoint], reducer: PointReducer, out: str | Path,
+              fmu_dir: str | Path, fixed: ChangesLike = None, workers: int = 1, resume: bool = False,
+              progress: bool = True) -> list[dict[str, Any]]:
+    """Run every point on the sweep engine in ``<out>/sweeps/<name>/``; the study rows in point order.
+
+    ``fixed`` changes are made to every point before its own. A point whose run raised gets the
+    reducer's failure row, or ``{"status": "failed", "error": ...}`` without one. ``resume``
+    keeps the points already in results.csv; otherwise an earlier run of the study there is replaced.
+    """
+    where = Path(out) / "sweeps" / name
+    if not resume:
+        for file in ENGINE_FILES:
+            (where / file).unlink(missing_ok=True)
+    sweep = StudySweep(name, list(points), ScenarioChanges.of(fixed).as_dict(), repr(reducer))
+    runner = SweepRunner(sweep, where, Path(fmu_dir), workers=workers, progress=progress, reducer=reducer)
+    runner.run(resume=resume, plot=False)
+    _, rows = read_results(where / "results.csv")
+    by_id = {r[POINT_ID]: r for r in rows}
+    out_rows = []
+    for point in runner.points:
+        row = by_id[point.id]
+        study = unpack_row(row.get(STUDY_ROW))
+        out_rows.append(study if study is not None else {"status": row[STATUS], "error": row[ERROR]})
+    return out_rows
