@@ -7,10 +7,10 @@ import pytest
 
 from bogie_cosim.cli._track import add_track_arguments, track_spec
 from bogie_cosim.studies.common import mean_over_seeds, spread_of
+from bogie_cosim.scenario.changes import ScenarioChanges
 from bogie_cosim.studies.reduction import reductions
 from bogie_cosim.studies.track_seeds import (
     DEFAULT_SEEDS,
-    as_overrides,
     check_no_track_overrides,
     leading_wheelset_at_rest,
 )
@@ -52,12 +52,13 @@ def test_bad_track_options(argv, fragment):
         track_spec(_args(argv))
 
 
-def test_overrides_and_the_track_keys_the_study_owns():
-    assert as_overrides({"track.irregularity": "DB-high", "a.y0": 0.0}) == ['track.irregularity="DB-high"',
-                                                                            "a.y0=0.0"]
-    check_no_track_overrides(["track.length=2000", "parameters.h=0.1"])
+def test_typed_changes_and_the_track_keys_the_study_owns():
+    changes = ScenarioChanges.parse(["track.length=2000", "parameters.h=0.1", 'name="x"'])
+    assert changes.as_dict() == {"track.length": 2000, "parameters.h": 0.1, "name": "x"}
+    assert (changes | {"parameters.h": 0.2}).as_dict() == {"track.length": 2000, "parameters.h": 0.2, "name": "x"}
+    check_no_track_overrides(changes)
     with pytest.raises(ValueError, match=r"track\.seed"):
-        check_no_track_overrides(["track.seed=3"])
+        check_no_track_overrides(ScenarioChanges.parse(["track.seed=3"]))
 
 
 def test_mean_over_seeds_with_spread():

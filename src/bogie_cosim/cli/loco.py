@@ -15,37 +15,21 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 from pathlib import Path
-from typing import Any
 
 from bogie_core.linear import critical_speed
 
 from ..analysis.locomotive import decay_rate
-from ..output.figures import plot_setup
-from ..output.files import savefig, write_json
-from ..output.progress import ProgressBar
+from ..scenario.changes import ScenarioChanges
 from ..scenario.core_model import locomotive_of
 from ..scenario.load import load_scenario
-from ..studies.common import errorbar, write_csv
-from ..studies.loco_critical import METHOD, critical_speed_vs_h
-from ..studies.loco_sweep import (
-    CY_VALUES,
-    LOCO_H_VALUES,
-    cy_points,
-    h_points,
-    loco_seed_means,
-    run_loco_points,
-    with_track,
-)
-from ..studies.reduction import describe, reductions
-from ..studies.track_seeds import TrackSpec, as_overrides, check_no_track_overrides, leading_wheelset_at_rest
+from ..studies import loco_studies
+from ..studies.loco_sweep import CY_VALUES, LOCO_H_VALUES
+from ..studies.reduction import describe
 from ._track import add_track_arguments, track_spec
 from .commands import add_command
 
-#: The paper's §5 reductions of max track shift force, flexible against non-elastic, percent.
-PAPER_REDUCTION = {"locomotive1": 45.0, "locomotive2": 34.0}
-DEFAULT_SCENARIOS = [Path("scenarios/locomotive1.toml"), Path("scenarios/locomotive2.toml")]
+DEFAULT_SCENARIOS = list(loco_studies.DEFAULT_SCENARIOS)
 
 
 def _common(p: argparse.ArgumentParser, scenario: bool = True) -> None:
@@ -97,41 +81,18 @@ def register(sub: argparse._SubParsersAction) -> None:
     r.set_defaults(func=run_reduction)
 
 
-def _overrides(args: argparse.Namespace, track: TrackSpec | None = None) -> list[str]:
-    """The user's --set overrides and --stop; for a study on ``track``, first the leading wheelset
-    starts centred on a track (a --set of its y0 still wins), and --set may not choose the track."""
-    out = list(args.overrides)
+def _changes(args: argparse.Namespace) -> ScenarioChanges:
+    """The user's --set changes (typed here, once) and --stop."""
+    changes = ScenarioChanges.parse(args.overrides)
     if args.stop is not None:
         if not args.stop > 0:
             raise ValueError(f"--stop = {args.stop:g}: expected a time > 0 s")
-        out.append(f"simulation.stop={args.stop}")
-    if track is None:
-        return out
-    check_no_track_overrides(args.overrides)
-    return as_overrides(leading_wheelset_at_rest(track, "wheelset_1")) + out
-
-
-def _bar(total: int, desc: str) -> tuple[ProgressBar, Any]:
-    bar = ProgressBar(total, desc, unit="run")
-    return bar, bar.update
-
-
-def _cuts(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """The reductions of max |H| and of the max 2 m sliding mean, per k_c."""
-    return [r for metric in ("max_H_kN", "max_H2m_kN") for r in reductions(rows, metric)]
-
-
-#: Track-shift-force curves of the study plots: row key, line style.
-CURVES = (("bogie1_front_H_kN", "o-"), ("bogie1_rear_H_kN", "s--"), ("bogie2_front_H_kN", "^-"),
-          ("bogie2_rear_H_kN", "v--"), ("max_H2m_kN", "d:"))
-
-
-def _curve_label(key: str) -> str:
-    return "2 m sliding mean, max" if key == "max_H2m_kN" else "max |H| " + key.split("_H")[0]
+        changes |= {"simulation.stop": args.stop}
+    return changes
 
 
 def run_verify(args: argparse.Namespace) -> int:
-    scenario = load_scenario(args.scenario, _overrides(args), fmu_dir=args.fmu_dir)
+    scenario = load_scenario(args.scenario, fmu_dir=args.fmu_dir, changes=_changes(args))
     rate, mode = decay_rate(scenario)
     from orchestrator.execution import Simulation
 
@@ -153,118 +114,28 @@ def run_verify(args: argparse.Namespace) -> int:
     return 0
 
 
-def _plot_h(points: list[dict[str, Any]], title: str, path: Path) -> None:
-    plt = plot_setup()
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(12, 4.5))
-    for kc in sorted({r["k_c"] for r in points}):
-        sel = sorted((r for r in points if r["k_c"] == kc), key=lambda r: r["h"])
-        label = f"k_c = {kc / 1e6:g} kN/mm"
-        for key, style in CURVES:
-            errorbar(ax1, sel, "h", key, style, f"{_curve_label(key)}, {label}")
-        errorbar(ax2, sel, "h", "max_frame_y_rel_mm", "o-", label)
-    ax1.set_xlabel("swing-rod length h, m")
-    ax1.set_ylabel("track shift force, kN")
-    ax2.set_xlabel("swing-rod length h, m")
-    ax2.set_ylabel("max |frame lateral rel. to track|, mm")
-    for ax in (ax1, ax2):
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
-    fig.suptitle(title, fontsize=10)
-    savefig(fig, path)
-
-
 def run_h(args: argparse.Namespace) -> int:
-    if any(h < 0 for h in args.hs) or any(k < 0 for k in args.kcs):
-        raise ValueError("--h and --kc must be >= 0")
-    track = track_spec(args)
-    overrides = _overrides(args, track)
-    points = with_track(h_points(args.hs, args.kcs), track)
-    bar, update = _bar(len(points), "loco-h")
-    rows = run_loco_points(args.scenario, points, overrides, args.fmu_dir, progress=update)
-    bar.close()
-    write_csv(args.out / "loco_h_runs.csv", rows)
-    means = loco_seed_means(rows, ["k_c", "h"])
-    write_csv(args.out / "loco_h.csv", means)
-    write_json(args.out / "reduction.json", {"scenario": str(args.scenario), "track": track.describe(),
-                                             "overrides": overrides, "reductions": _cuts(rows)})
-    _plot_h(means, f"{args.scenario.stem}: against the swing-rod length, {track.title()}", args.out / "loco_h.png")
-    for r in _cuts(rows):
-        print(describe(r))
+    loco_studies.loco_h(args.scenario, args.out, args.hs, args.kcs, track_spec(args), _changes(args), args.fmu_dir)
     print(args.out / "loco_h.csv")
     return 0
 
 
 def run_cy(args: argparse.Namespace) -> int:
-    plt = plot_setup()
-    if any(c < 0 for c in args.cys):
-        raise ValueError("--cy must be >= 0")
-    track = track_spec(args)
-    overrides = _overrides(args, track)
-    points = with_track(cy_points(args.cys), track)
-    bar, update = _bar(len(points), "loco-cy")
-    rows = run_loco_points(args.scenario, points, overrides, args.fmu_dir, progress=update)
-    bar.close()
-    write_csv(args.out / "loco_cy_runs.csv", rows)
-    means = sorted(loco_seed_means(rows, ["c_y"]), key=lambda r: r["c_y"])
-    write_csv(args.out / "loco_cy.csv", means)
-    fig, axes = plt.subplots(1, 3, figsize=(14, 4.2))
-    for key, style in CURVES:
-        errorbar(axes[0], means, "c_y", key, style, _curve_label(key), 1e-3)
-    errorbar(axes[1], means, "c_y", "max_frame_y_rel_mm", "o-", "frame - track", 1e-3)
-    errorbar(axes[2], means, "c_y", "max_drive_rel_mm", "o-", "drive - frame", 1e-3)
-    for ax, label in zip(axes, ("track shift force, kN", "max |frame lateral rel. to track|, mm",
-                                "max |drive relative to frame|, mm")):
-        ax.set_xlabel("lateral damper c_y, kN s/m")
-        ax.set_ylabel(label)
-        ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=7)
-    fig.suptitle(f"{args.scenario.stem}: against the drive's lateral damper, {track.title()}", fontsize=10)
-    savefig(fig, args.out / "loco_cy.png")
+    loco_studies.loco_cy(args.scenario, args.out, args.cys, track_spec(args), _changes(args), args.fmu_dir)
     print(args.out / "loco_cy.csv")
     return 0
 
 
 def run_critical(args: argparse.Namespace) -> int:
-    plt = plot_setup()
-    if not 3.6 <= args.vmin_kmh < args.vmax_kmh or not args.tol_kmh > 0:
-        raise ValueError("expected 3.6 <= --vmin-kmh < --vmax-kmh and --tol-kmh > 0")
-    if any(h < 0 for h in args.hs):
-        raise ValueError("--h must be >= 0")
-    overrides = _overrides(args)
-    stop = {"stop": args.stop} if args.stop is not None else {}
-    rows = critical_speed_vs_h(args.scenario, args.hs, args.vmin_kmh, args.vmax_kmh, args.tol_kmh, overrides,
-                               args.fmu_dir, progress=print, y0=args.y0, **stop)
-    write_csv(args.out / "loco_critical.csv", rows)
-    fig, ax = plt.subplots(figsize=(7, 4.5))
-    h = [r["h"] for r in rows]
-    ax.plot(h, [r["nonlinear_critical_speed_kmh"] or math.nan for r in rows], "o-", label="nonlinear (co-simulation)")
-    ax.plot(h, [r["linear_critical_speed_kmh"] or math.nan for r in rows], "s--", label="linear (eigenvalues)")
-    ax.set_xlabel("swing-rod length h, m")
-    ax.set_ylabel("critical speed, km/h")
-    ax.set_title(f"{args.scenario.stem}: critical speed against h\n({METHOD})", fontsize=9)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    savefig(fig, args.out / "loco_critical.png")
+    loco_studies.loco_critical(args.scenario, args.out, args.hs, args.vmin_kmh, args.vmax_kmh, args.tol_kmh, args.y0,
+                               args.stop, _changes(args), args.fmu_dir)
     print(args.out / "loco_critical.csv")
     return 0
 
 
 def run_reduction(args: argparse.Namespace) -> int:
-    if any(h < 0 for h in args.hs) or 0.0 not in args.hs or not any(h > 0 for h in args.hs):
-        raise ValueError("--h must include 0 (the non-elastic reference) and at least one h > 0")
-    track = track_spec(args)
-    overrides = _overrides(args, track)
-    table = []
-    for path in args.scenarios:
-        name = load_scenario(path, overrides, fmu_dir=args.fmu_dir).system.name
-        points = with_track([{"parameters.h": float(h)} for h in args.hs], track)
-        bar, update = _bar(len(points), name)
-        rows = run_loco_points(path, points, overrides, args.fmu_dir, progress=update)
-        bar.close()
-        write_csv(args.out / f"{name}_h_runs.csv", rows)
-        write_csv(args.out / f"{name}_h.csv", loco_seed_means(rows, ["h"]))
-        table += [{"scenario": name, **red, "paper_percent": PAPER_REDUCTION.get(name)} for red in _cuts(rows)]
-    write_json(args.out / "reduction.json", {"track": track.describe(), "overrides": overrides, "rows": table})
+    table = loco_studies.loco_reduction(args.out, args.scenarios, args.hs, track_spec(args), _changes(args),
+                                        args.fmu_dir)
     for t in table:
         paper = t["paper_percent"]
         print(f"{t['scenario']} (paper {'?' if paper is None else f'{paper:g}'} %): {describe(t)}")

@@ -92,7 +92,7 @@ class DriveRunReducer:
     def reduce(self, changes, scenario, result, summary, mem, observers) -> dict[str, Any]:
         return drive_run_numbers(summary, mem)
 
-    def failed(self, changes, scenario, error) -> dict[str, Any] | None:
+    def failed(self, changes, scenario, error, observers) -> dict[str, Any] | None:
         summary = failed_summary(scenario, error)
         return None if summary is None else drive_run_numbers(summary, None)
 

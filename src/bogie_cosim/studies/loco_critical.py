@@ -12,44 +12,30 @@ eigenvalues) is reported beside it.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+import itertools
+import math
+import tempfile
+from collections.abc import Callable, Generator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
-
-import numpy as np
 
 from bogie_core.linear import OperatingPoint, critical_speed, operating_point
 from orchestrator.execution import Simulation, SimulationFailed
 from orchestrator.observers import Observer
 
-from ..run.runner import run_scenario
+from ..run.peaks import Peak, PeakObserver
+from ..scenario.changes import ChangesLike, ScenarioChanges
 from ..scenario.core_model import locomotive_of
-from ..scenario.load import load_scenario
-from .loco_sweep import LOCO_H_VALUES, Point, rigid_drive_changes
+from ..scenario.load import Scenario, load_scenario
+from .engine import StudyPoint, run_study
+from .loco_sweep import LOCO_H_VALUES, Point, lumped_point
 
 METHOD = "bisection on constant-speed runs after an initial disturbance (ideal track)"
 #: Hunting: the last window keeps this share of the amplitude of the window before ...
 SUSTAINED = 0.95
 #: ... and at least this share of the initial disturbance.
 FLOOR = 0.1
-
-
-class WindowPeaks(Observer):
-    """Largest |x| over the recorded signals accepted by ``select`` in the time windows [a, b) (s)."""
-
-    def __init__(self, select: Callable[[str], bool], windows: list[tuple[float, float]]) -> None:
-        self.select, self.windows = select, windows
-        self.peaks = [0.0] * len(windows)
-
-    def start(self, layout) -> None:
-        names, indices = layout.recorded_names, layout.recorded_indices
-        self._idx = np.array([i for n, i in zip(names, indices) if self.select(n)], dtype=np.intp)
-
-    def observe(self, n: int, t: float, signals: np.ndarray) -> None:
-        for k, (a, b) in enumerate(self.windows):
-            if a <= t < b:
-                self.peaks[k] = max(self.peaks[k], float(np.abs(signals[self._idx]).max()))
 
 
 def _wheelset_lateral(name: str) -> bool:
@@ -66,87 +52,137 @@ class Trial:
     hunting: bool
 
 
-def trial(path: str | Path, speed_kmh: float, point: Point, overrides: Sequence[str] = (),
-          fmu_dir: str | Path = "fmus", y0: float = 5e-3, stop: float = 10.0, window: float = 2.0) -> Trial:
-    """Run at ``speed_kmh`` after y0 (m) on the leading wheelset; is the oscillation sustained?
+@dataclass(frozen=True)
+class TrialReducer:
+    """The amplitudes of a hunting trial over the last two windows of ``window`` s before ``stop`` s."""
 
-    ``early_m``/``late_m`` of the result are the amplitudes over the two last windows.
-    """
-    changes = {**point, "speed.kmh": float(speed_kmh), "simulation.stop": float(stop),
-               "instances.wheelset_1.parameters.y0": float(y0)}
-    scenario = load_scenario(path, list(overrides), fmu_dir=fmu_dir, changes=changes)
-    extra = rigid_drive_changes(scenario)
-    if extra:
-        scenario = load_scenario(path, list(overrides), fmu_dir=fmu_dir, changes={**changes, **extra})
-    if not stop >= 2 * window + 0.5:
-        raise ValueError(f"stop = {stop:g} s: expected at least 2 windows of {window:g} s after 0.5 s")
-    obs = WindowPeaks(_wheelset_lateral, [(stop - 2 * window, stop - window), (stop - window, stop + 1.0)])
-    try:
-        run_scenario(scenario, None, progress=False, extra=[obs])
-    except SimulationFailed:
-        return Trial(float(speed_kmh), obs.peaks[0], float("inf"), True)
-    early, late = obs.peaks
+    stop: float
+    window: float
+    memory: bool = False
+
+    def observers(self, scenario: Scenario) -> list[Observer]:
+        a, w = self.stop, self.window
+        return [PeakObserver([Peak("early", _wheelset_lateral, window=(a - 2 * w, a - w)),
+                              Peak("late", _wheelset_lateral, window=(a - w, a + 1.0))])]
+
+    def reduce(self, changes, scenario, result, summary, mem, observers) -> dict[str, Any]:
+        return {"early_m": observers[0].peak["early"], "late_m": observers[0].peak["late"]}
+
+    def failed(self, changes, scenario, error, observers) -> dict[str, Any] | None:
+        if not isinstance(error, SimulationFailed) or not observers:
+            return None
+        return {"early_m": observers[0].peak["early"], "late_m": math.inf}
+
+
+def _verdict(speed_kmh: float, row: dict[str, Any], y0: float) -> Trial:
+    early, late = row.get("early_m"), row.get("late_m")
+    if early is None or late is None:
+        raise RuntimeError(f"hunting trial at {speed_kmh:g} km/h: {row.get('error', 'no result')}")
+    if math.isinf(late):
+        return Trial(float(speed_kmh), early, late, True)
     return Trial(float(speed_kmh), early, late, late >= SUSTAINED * early and late >= FLOOR * y0)
 
 
-def nonlinear_critical_speed(path: str | Path, point: Point, lo_kmh: float, hi_kmh: float, tol_kmh: float = 5.0,
-                             overrides: Sequence[str] = (), fmu_dir: str | Path = "fmus",
-                             **trial_kw: Any) -> tuple[float | None, str, list[Trial]]:
-    """(critical speed km/h or None, how it was bracketed, the trials) by bisection in [lo, hi].
-
-    'below' / 'above': already hunting at lo / still stable at hi (speed None).
-    """
-    trials: list[Trial] = []
-
-    def hunts(v: float) -> bool:
-        trials.append(trial(path, v, point, overrides, fmu_dir, **trial_kw))
-        return trials[-1].hunting
-
-    if hunts(lo_kmh):
-        return None, f"hunting already at {lo_kmh:g} km/h", trials
-    if not hunts(hi_kmh):
-        return None, f"stable up to {hi_kmh:g} km/h", trials
+def _bisection(lo_kmh: float, hi_kmh: float, tol_kmh: float) -> Generator[float, bool, tuple[float | None, str]]:
+    """Yields the speeds to try, is sent whether each hunts; returns (critical speed or None, bracket)."""
+    if (yield lo_kmh):
+        return None, f"hunting already at {lo_kmh:g} km/h"
+    if not (yield hi_kmh):
+        return None, f"stable up to {hi_kmh:g} km/h"
     while hi_kmh - lo_kmh > tol_kmh:
         mid = 0.5 * (lo_kmh + hi_kmh)
-        if hunts(mid):
+        if (yield mid):
             hi_kmh = mid
         else:
             lo_kmh = mid
-    return 0.5 * (lo_kmh + hi_kmh), "bracketed", trials
+    return 0.5 * (lo_kmh + hi_kmh), "bracketed"
 
 
-def linear_critical_speed_kmh(path: str | Path, point: Point, overrides: Sequence[str] = (),
+def nonlinear_critical_speeds(path: str | Path, points: Sequence[Point], lo_kmh: float, hi_kmh: float,
+                              tol_kmh: float = 5.0, overrides: ChangesLike = None, fmu_dir: str | Path = "fmus",
+                              y0: float = 5e-3, stop: float = 10.0, window: float = 2.0, out: str | Path = ".",
+                              workers: int = 1, progress: bool = False,
+                              name: str = "loco_critical") -> list[tuple[float | None, str, list[Trial]]]:
+    """(critical speed km/h or None, how it was bracketed, the trials) of each point, by bisection in [lo, hi].
+
+    A trial runs at constant speed after y0 (m) on the leading wheelset and asks whether the
+    oscillation is sustained (``early_m``/``late_m``: the amplitudes over the two last windows).
+    'below' / 'above': already hunting at lo / still stable at hi (speed None). The bisections
+    advance together: each round runs the next trial of every point as one study on the sweep
+    engine (``<out>/sweeps/<name>_<round>/``).
+    """
+    if not stop >= 2 * window + 0.5:
+        raise ValueError(f"stop = {stop:g} s: expected at least 2 windows of {window:g} s after 0.5 s")
+    fixed = ScenarioChanges.of(overrides)
+    lumped = [lumped_point(path, p, fixed, fmu_dir).changes.as_dict() for p in points]
+    searches = [_bisection(lo_kmh, hi_kmh, tol_kmh) for _ in points]
+    trials: list[list[Trial]] = [[] for _ in points]
+    results: list[tuple[float | None, str] | None] = [None] * len(points)
+    speeds = {k: next(g) for k, g in enumerate(searches)}
+    reducer = TrialReducer(float(stop), float(window))
+    for n in itertools.count():
+        if not speeds:
+            break
+        todo = list(speeds.items())
+        study = [StudyPoint.of(path, {**points[k], "speed.kmh": float(v), "simulation.stop": float(stop),
+                                      "instances.wheelset_1.parameters.y0": float(y0), **lumped[k]})
+                 for k, v in todo]
+        rows = run_study(f"{name}_{n}", study, reducer, out, fmu_dir, fixed, workers=workers, progress=progress)
+        speeds = {}
+        for (k, v), row in zip(todo, rows):
+            trials[k].append(_verdict(v, row, y0))
+            try:
+                speeds[k] = searches[k].send(trials[k][-1].hunting)
+            except StopIteration as done:
+                results[k] = done.value
+    return [(*r, t) for r, t in zip(results, trials)]
+
+
+def trial(path: str | Path, speed_kmh: float, point: Point, overrides: ChangesLike = None,
+          fmu_dir: str | Path = "fmus", y0: float = 5e-3, stop: float = 10.0, window: float = 2.0) -> Trial:
+    """One hunting trial at ``speed_kmh`` after y0 (m) on the leading wheelset (on the sweep engine,
+    in a temporary directory): is the oscillation sustained?"""
+    if not stop >= 2 * window + 0.5:
+        raise ValueError(f"stop = {stop:g} s: expected at least 2 windows of {window:g} s after 0.5 s")
+    fixed = ScenarioChanges.of(overrides)
+    changes = {**point, "speed.kmh": float(speed_kmh), "simulation.stop": float(stop),
+               "instances.wheelset_1.parameters.y0": float(y0)}
+    with tempfile.TemporaryDirectory() as out:
+        row = run_study("trial", [lumped_point(path, changes, fixed, fmu_dir)],
+                        TrialReducer(float(stop), float(window)), out, fmu_dir, fixed, progress=False)[0]
+    return _verdict(speed_kmh, row, y0)
+
+
+def linear_critical_speed_kmh(path: str | Path, point: Point, overrides: ChangesLike = None,
                               fmu_dir: str | Path = "fmus", v_max_kmh: float = 600.0) -> float | None:
     """Linear critical speed (km/h) of the monolithic model with the scenario's parameters."""
     return critical_speed(_linear_model(path, point, overrides, fmu_dir), v_max_kmh / 3.6).speed_kmh
 
 
-def _linear_model(path: str | Path, point: Point, overrides: Sequence[str], fmu_dir: str | Path):
+def _linear_model(path: str | Path, point: Point, overrides: ChangesLike, fmu_dir: str | Path):
     """The monolithic model of the scenario ``path`` with ``point``'s changes (a rigid drive lumped)."""
-    scenario = load_scenario(path, list(overrides), fmu_dir=fmu_dir, changes=point)
-    extra = rigid_drive_changes(scenario)
-    if extra:
-        scenario = load_scenario(path, list(overrides), fmu_dir=fmu_dir, changes={**point, **extra})
+    fixed = ScenarioChanges.of(overrides)
+    scenario = load_scenario(path, fmu_dir=fmu_dir, changes=fixed | lumped_point(path, point, fixed, fmu_dir).changes)
     with Simulation(scenario.system) as sim:
         return locomotive_of(sim)
 
 
-def linear_operating_point(path: str | Path, point: Point, speed_kmh: float, overrides: Sequence[str] = (),
+def linear_operating_point(path: str | Path, point: Point, speed_kmh: float, overrides: ChangesLike = None,
                            fmu_dir: str | Path = "fmus", v_max_kmh: float = 600.0) -> OperatingPoint:
     """The monolithic model's operating point at ``speed_kmh``: linear critical speed and least damping."""
     return operating_point(_linear_model(path, point, overrides, fmu_dir), speed_kmh / 3.6, v_max_kmh / 3.6)
 
 
 def critical_speed_vs_h(path: str | Path, hs: Sequence[float] = LOCO_H_VALUES, lo_kmh: float = 100.0,
-                        hi_kmh: float = 400.0, tol_kmh: float = 5.0, overrides: Sequence[str] = (),
+                        hi_kmh: float = 400.0, tol_kmh: float = 5.0, overrides: ChangesLike = None,
                         fmu_dir: str | Path = "fmus", progress: Callable[[str], None] | None = None,
-                        **trial_kw: Any) -> list[dict[str, Any]]:
+                        out: str | Path = ".", workers: int = 1, **trial_kw: Any) -> list[dict[str, Any]]:
     """Rows {h, nonlinear_critical_speed_kmh, bracket, linear_critical_speed_kmh, trials, method}."""
+    points = [{"parameters.h": float(h)} for h in hs]
+    found = nonlinear_critical_speeds(path, points, lo_kmh, hi_kmh, tol_kmh, overrides, fmu_dir, out=out,
+                                      workers=workers, **trial_kw)
     rows = []
-    for h in hs:
-        point = {"parameters.h": float(h)}
-        v, bracket, trials = nonlinear_critical_speed(path, point, lo_kmh, hi_kmh, tol_kmh, overrides, fmu_dir,
-                                                      **trial_kw)
+    for h, point, (v, bracket, trials) in zip(hs, points, found):
         rows.append({"h": float(h), "nonlinear_critical_speed_kmh": v, "bracket": bracket,
                      "linear_critical_speed_kmh": linear_critical_speed_kmh(path, point, overrides, fmu_dir),
                      "trials": len(trials), "method": METHOD})

@@ -1,8 +1,8 @@
 """Locomotive studies of the paper's §5 (Figs. 21–26) as plain co-simulation runs.
 
 Each study is a list of *points* (dotted-key changes of a locomotive scenario,
-the form a sweep runner takes) and :func:`run_loco_point` runs one of them and
-returns one table row: max track shift force per axle, per bogie and overall
+the form a sweep point takes) and :func:`run_loco_points` runs them on the sweep
+engine, one table row per point (:class:`LocoRunReducer`): max track shift force per axle, per bogie and overall
 (kN), max lateral displacement of each frame (absolute and relative to the
 track) and of each wheelset relative to the track, max drive displacement
 relative to the frame (mm), and any further assessment numbers the summary
@@ -24,20 +24,21 @@ h = 0 lumps the drives into the frames (:func:`~bogie_cosim.scenario.core_model.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
-
-import numpy as np
 
 from orchestrator.execution import SimulationFailed
 from orchestrator.observers import Observer
 
 from ..run.observers import signal_peaks
-from ..run.runner import run_scenario
+from ..run.peaks import Peak, PeakObserver
+from ..scenario.changes import ChangesLike, ScenarioChanges
 from ..scenario.core_model import rigid_drive_changes
-from ..scenario.load import load_scenario
+from ..scenario.load import Scenario, load_scenario
 from .common import mean_over_seeds
+from .engine import StudyPoint, run_study
 from .track_seeds import TrackSpec
 
 #: Swing-rod lengths of Figs. 21–27, m (0 = non-elastic connection).
@@ -52,30 +53,6 @@ METRICS = ("max_H_kN", "max_H2m_kN", "bogie1_front_H_kN", "bogie1_rear_H_kN", "b
            "max_drive_rel_mm")
 
 Point = dict[str, Any]
-
-
-class TrackRelativePeaks(Observer):
-    """Max |x − mean(track alignment at the references)| per signal, m (absolute on ideal track).
-
-    ``pairs`` maps a row key to (signal, reference signals); for a frame the
-    references are the ``y_track`` outputs of its wheelsets, whose mean stands
-    in for the alignment under the frame centre.
-    """
-
-    def __init__(self, pairs: dict[str, tuple[str, list[str]]]) -> None:
-        self.pairs = pairs
-        self.peak = dict.fromkeys(pairs, 0.0)
-
-    def start(self, layout) -> None:
-        where = dict(zip(layout.recorded_names, layout.recorded_indices))
-        self._idx = [(key, where[sig], np.array([where[r] for r in refs], dtype=np.intp))
-                     for key, (sig, refs) in self.pairs.items()]
-
-    def observe(self, n: int, t: float, signals: np.ndarray) -> None:
-        for key, i, refs in self._idx:
-            value = abs(signals[i] - signals[refs].mean())
-            if value > self.peak[key]:
-                self.peak[key] = value
 
 
 def _relative_pairs(n_wheelsets: int) -> dict[str, tuple[str, list[str]]]:
@@ -109,57 +86,94 @@ def loco_seed_means(rows: Sequence[dict[str, Any]], by: Sequence[str]) -> list[d
     return mean_over_seeds(list(rows), METRICS, by, spread=True)
 
 
-def run_loco_point(path: str | Path, point: Point, overrides: Sequence[str] = (),
-              fmu_dir: str | Path = "fmus") -> dict[str, Any]:
-    """Co-simulate the scenario ``path`` with ``point``'s changes; one row of the study table.
+def relative_peaks(n_wheelsets: int) -> PeakObserver:
+    """Max |x − mean(track alignment at the references)| per row key, m (absolute on ideal track);
+    for a frame the references are the ``y_track`` outputs of its wheelsets, whose mean stands in
+    for the alignment under the frame centre."""
+    return PeakObserver([Peak(key, [sig], refs) for key, (sig, refs) in _relative_pairs(n_wheelsets).items()])
 
-    A rigid drive (h = 0) is lumped into the frames. A failed run gives
-    status "failed" and NaN results.
+
+def _wheelsets(scenario: Scenario) -> int:
+    return sum(1 for name in scenario.system.instances if name.startswith("wheelset_"))
+
+
+@dataclass(frozen=True)
+class LocoRunReducer:
+    """One row of a locomotive study table from a run (on the worker); ``label`` are the dotted paths
+    of the point whose values start the row (by their last part: k_c, h, seed, ...)."""
+
+    label: tuple[str, ...]
+    memory: bool = False
+
+    def _row(self, changes: dict[str, Any], scenario: Scenario) -> dict[str, Any]:
+        row: dict[str, Any] = {k.rsplit(".", 1)[-1]: changes[k] for k in self.label}
+        row["speed_kmh"] = scenario.speed_ms * 3.6 if scenario.speed_ms else None
+        return row
+
+    def observers(self, scenario: Scenario) -> list[Observer]:
+        return [relative_peaks(_wheelsets(scenario))]
+
+    def failed(self, changes, scenario, error, observers) -> dict[str, Any] | None:
+        if not isinstance(error, SimulationFailed):
+            return None
+        return {**self._row(changes, scenario), "status": "failed", "error": str(error), "max_H_kN": math.nan}
+
+    def reduce(self, changes, scenario, result, summary, mem, observers) -> dict[str, Any]:
+        relative = observers[0]
+        n_wheelsets = _wheelsets(scenario)
+        peaks = signal_peaks(result.peaks)
+        forces = summary["max_abs_track_shift_force_kN"]
+        per_bogie = len(forces) // 2
+        row = self._row(changes, scenario) | {
+            "status": "ok",
+            "max_H_kN": max(forces),
+            **{f"H_{k}_kN": f for k, f in enumerate(forces, start=1)},
+            "bogie1_front_H_kN": forces[0], "bogie1_rear_H_kN": forces[per_bogie - 1],
+            "bogie2_front_H_kN": forces[per_bogie], "bogie2_rear_H_kN": forces[-1],
+            "frame_1_y_mm": peaks.get("frame_1.y", math.nan) * 1e3,
+            "frame_2_y_mm": peaks.get("frame_2.y", math.nan) * 1e3,
+            "max_frame_y_mm": summary["max_abs_frame_lateral_mm"],
+            **{k: v * 1e3 for k, v in relative.peak.items()},
+            # a wheelset against the track under it: from its in-step extremes of y - y_track where it has them
+            **{f"wheelset_{k}_y_rel_mm": peaks[f"wheelset_{k}.y_r"] * 1e3
+               for k in range(1, n_wheelsets + 1) if f"wheelset_{k}.y_r" in peaks},
+            "max_frame_y_rel_mm": 1e3 * max(relative.peak["frame_1_y_rel_mm"], relative.peak["frame_2_y_rel_mm"]),
+            "max_drive_rel_mm": summary["max_abs_drive_relative_mm"],
+            "wall_time_s": summary["wall_time_s"],
+        }
+        sliding = summary["track_shift_force_2m_max_kN"]
+        row |= {"max_H2m_kN": max(sliding), **{f"H2m_{k}_kN": f for k, f in enumerate(sliding, start=1)},
+                "prudhomme_limit_kN": summary["prudhomme_limit_kN"]}
+        return row
+
+
+def lumped_point(path: str | Path, point: Point, fixed: ChangesLike = None, fmu_dir: str | Path = "fmus",
+                 cache: dict | None = None) -> StudyPoint:
+    """The study point of ``point`` on the scenario ``path``: a rigid drive (h = 0) lumped into the
+    frames (:func:`~bogie_cosim.scenario.core_model.rigid_drive_changes`, after ``fixed``); ``cache``
+    (a dict shared by the points of a study) keeps the lumping of equal drive changes."""
+    drive = {k: v for k, v in point.items() if not k.startswith("track.")}
+    key = (str(path), repr(sorted(drive.items())))
+    if cache is None or key not in cache:
+        lumping = rigid_drive_changes(load_scenario(path, fmu_dir=fmu_dir, changes=ScenarioChanges.of(fixed) | point))
+        if cache is not None:
+            cache[key] = lumping
+    else:
+        lumping = cache[key]
+    return StudyPoint.of(path, {**point, **lumping})
+
+
+def run_loco_points(path: str | Path, points: Sequence[Point], fixed: ChangesLike = None,
+                    fmu_dir: str | Path = "fmus", out: str | Path = ".", name: str = "loco", workers: int = 1,
+                    resume: bool = False, progress: bool = True) -> list[dict[str, Any]]:
+    """Co-simulate the scenario ``path`` with ``fixed`` and then each point's changes, on the sweep engine
+    (into ``<out>/sweeps/<name>/``); one row of the study table per point.
+
+    A rigid drive (h = 0) is lumped into the frames. A failed run gives status "failed" and NaN results.
     """
-    scenario = load_scenario(path, list(overrides), fmu_dir=fmu_dir, changes=point)
-    extra = rigid_drive_changes(scenario)
-    if extra:
-        scenario = load_scenario(path, list(overrides), fmu_dir=fmu_dir, changes={**point, **extra})
-    row: dict[str, Any] = {k.rsplit(".", 1)[-1]: v for k, v in point.items()}
-    row["speed_kmh"] = scenario.speed_ms * 3.6 if scenario.speed_ms else None
-    n_wheelsets = sum(1 for name in scenario.system.instances if name.startswith("wheelset_"))
-    relative = TrackRelativePeaks(_relative_pairs(n_wheelsets))
-    try:
-        result, summary, _ = run_scenario(scenario, None, progress=False, extra=[relative])
-    except SimulationFailed as e:
-        return {**row, "status": "failed", "error": str(e), "max_H_kN": math.nan}
-    forces = summary["max_abs_track_shift_force_kN"]
-    per_bogie = len(forces) // 2
-    row |= {
-        "status": "ok",
-        "max_H_kN": max(forces),
-        **{f"H_{k}_kN": f for k, f in enumerate(forces, start=1)},
-        "bogie1_front_H_kN": forces[0], "bogie1_rear_H_kN": forces[per_bogie - 1],
-        "bogie2_front_H_kN": forces[per_bogie], "bogie2_rear_H_kN": forces[-1],
-        "frame_1_y_mm": signal_peaks(result.peaks).get("frame_1.y", math.nan) * 1e3,
-        "frame_2_y_mm": signal_peaks(result.peaks).get("frame_2.y", math.nan) * 1e3,
-        "max_frame_y_mm": summary["max_abs_frame_lateral_mm"],
-        **{k: v * 1e3 for k, v in relative.peak.items()},
-        # a wheelset against the track under it: from its in-step extremes of y - y_track where it has them
-        **{f"wheelset_{k}_y_rel_mm": signal_peaks(result.peaks)[f"wheelset_{k}.y_r"] * 1e3
-           for k in range(1, n_wheelsets + 1) if f"wheelset_{k}.y_r" in signal_peaks(result.peaks)},
-        "max_frame_y_rel_mm": 1e3 * max(relative.peak["frame_1_y_rel_mm"], relative.peak["frame_2_y_rel_mm"]),
-        "max_drive_rel_mm": summary["max_abs_drive_relative_mm"],
-        "wall_time_s": summary["wall_time_s"],
-    }
-    sliding = summary["track_shift_force_2m_max_kN"]
-    row |= {"max_H2m_kN": max(sliding), **{f"H2m_{k}_kN": f for k, f in enumerate(sliding, start=1)},
-            "prudhomme_limit_kN": summary["prudhomme_limit_kN"]}
-    return row
-
-
-def run_loco_points(path: str | Path, points: Sequence[Point], overrides: Sequence[str] = (),
-               fmu_dir: str | Path = "fmus",
-               progress: Callable[[int, int], None] | None = None) -> list[dict[str, Any]]:
-    """:func:`run_loco_point` for every point, in order (one process; a sweep runner may map instead)."""
-    rows = []
-    for k, point in enumerate(points, start=1):
-        rows.append(run_loco_point(path, point, overrides, fmu_dir))
-        if progress:
-            progress(k, len(points))
-    return rows
+    if not points:
+        return []
+    cache: dict = {}
+    study = [lumped_point(path, p, fixed, fmu_dir, cache) for p in points]
+    reducer = LocoRunReducer(tuple(points[0]))
+    return run_study(name, study, reducer, out, fmu_dir, fixed, workers=workers, resume=resume, progress=progress)

@@ -17,13 +17,13 @@ disturbance is dropped (:func:`leading_wheelset_at_rest`).
 
 from __future__ import annotations
 
-import json
-from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from bogie_core.irregularity import spectrum
+
+from ..scenario.changes import ScenarioChanges
 
 #: The paper's §5 track.
 DEFAULT_IRREGULARITY = "DB-high"
@@ -82,18 +82,13 @@ def leading_wheelset_at_rest(spec: TrackSpec, wheelset: str) -> dict[str, Any]:
     return {} if spec.ideal else {f"instances.{wheelset}.parameters.y0": 0.0}
 
 
-def as_overrides(changes: dict[str, Any]) -> list[str]:
-    """Dotted changes as ``--set`` strings (TOML values: numbers and strings)."""
-    return [f"{key}={json.dumps(value)}" for key, value in changes.items()]
-
-
 #: ``[track]`` keys that the study's track options own.
 OWNED_TRACK_KEYS = ("track.irregularity", "track.seed", "track.file")
 
 
-def check_no_track_overrides(overrides: Sequence[str]) -> None:
-    """Refuse ``--set`` of :data:`OWNED_TRACK_KEYS`: the study's track options choose the track."""
-    for text in overrides:
-        if text.split("=", 1)[0].strip() in OWNED_TRACK_KEYS:
-            raise ValueError(f"--set {text}: choose the track with --irregularity/--seeds/--track-file/"
-                             "--ideal-track")
+def check_no_track_overrides(changes: ScenarioChanges) -> None:
+    """Refuse changes of :data:`OWNED_TRACK_KEYS` (``--set``): the study's track options choose the track."""
+    for change in changes:
+        if change.key in OWNED_TRACK_KEYS:
+            raise ValueError(f"--set {change.key}={change.value!r}: choose the track with --irregularity/--seeds/"
+                             "--track-file/--ideal-track")

@@ -148,7 +148,8 @@ class PointReducer(Protocol):
     def reduce(self, changes: dict[str, Any], scenario: Scenario, result: RunResult, summary: dict[str, Any],
                mem: MemoryRecorder | None, observers: list[Observer]) -> dict[str, Any]: ...
 
-    def failed(self, changes: dict[str, Any], scenario: Scenario, error: Exception) -> dict[str, Any] | None: ...
+    def failed(self, changes: dict[str, Any], scenario: Scenario, error: Exception,
+               observers: list[Observer]) -> dict[str, Any] | None: ...
 
 
 def pack_row(row: dict[str, Any]) -> dict[str, Any]:
@@ -162,14 +163,14 @@ def unpack_row(cell: Any) -> dict[str, Any] | None:
 
 
 def _reduced(task: PointTask, scenario: Scenario | None, record: dict[str, Any], run=None,
-             error: Exception | None = None) -> None:
+             error: Exception | None = None, observers: list[Observer] = ()) -> None:
     """Put the reducer's row of the point into the record (a finished ``run`` or an ``error``)."""
     record["summary_keys"] = [*record["summary_keys"], STUDY_ROW]
     if task.probe or scenario is None:
         return
     reducer = task.reducer
-    row = reducer.reduce(task.changes, scenario, *run) if error is None else reducer.failed(task.changes, scenario,
-                                                                                             error)
+    row = (reducer.reduce(task.changes, scenario, *run) if error is None
+           else reducer.failed(task.changes, scenario, error, list(observers)))
     if row is not None:
         record["metrics"][STUDY_ROW] = pack_row(row)
 
@@ -181,7 +182,7 @@ def run_point(task: PointTask) -> dict[str, Any]:
         record: dict[str, Any] = {"point_id": task.point_id, "status": "failed", "error": "", "phase": "load",
                                   "metrics": {}, "axles": [], "summary_keys": [], "reused": False,
                                   "setup_s": None, "worker": worker_name()}
-        scenario = None
+        scenario, extra = None, []
         try:
             scenario = load_scenario(task.scenario, fmu_dir=task.fmu_dir, changes=task.changes)
             if task.probe:
@@ -208,7 +209,7 @@ def run_point(task: PointTask) -> dict[str, Any]:
             record["error"] = one_line(f"simulation failed: {e}")
             drop_cached()
             if task.reducer is not None:
-                _reduced(task, scenario, record, error=e)
+                _reduced(task, scenario, record, error=e, observers=extra)
         except Exception as e:  # a bad point must not stop the sweep
             message = str(e) or type(e).__name__
             if not isinstance(e, ValueError):
@@ -216,7 +217,7 @@ def run_point(task: PointTask) -> dict[str, Any]:
             record["error"] = one_line(message)
             drop_cached()
             if task.reducer is not None and record["phase"] == "run":
-                _reduced(task, scenario, record, error=e)
+                _reduced(task, scenario, record, error=e, observers=extra)
         record["point_time_s"] = time.perf_counter() - t0
         record["loads"], record["reuses"] = STATS["loads"], STATS["reuses"]
         return record
