@@ -22,9 +22,8 @@ LAYERS: list[tuple[str, ...]] = [("cli",), ("reproduce",), ("studies",), ("sweep
 RANK = {name: rank for rank, group in enumerate(LAYERS) for name in group}
 
 #: Upward imports still there, (importing module, imported module) -> why. Each must exist (the list stays
-#: accurate) and no other may appear. reproduce.stage.cli() runs the commands whose bodies are not yet
-#: library functions (drive-study, loco-h, loco-cy, loco-critical).
-KNOWN = {("bogie_cosim.reproduce.stage", "bogie_cosim.cli"): "stage.cli() runs commands through the parser"}
+#: accurate) and no other may appear. None is left: the reproduce stages call the studies as functions.
+KNOWN: dict[tuple[str, str], str] = {}
 
 
 def _module(path: Path, base: Path) -> tuple[str, bool]:
@@ -58,13 +57,14 @@ def layer(module: str) -> str | None:
     return parts[1] if parts[0] == "bogie_cosim" and len(parts) > 1 and parts[1] in RANK else None
 
 
-def app_violations(known: dict[tuple[str, str], str] = KNOWN) -> tuple[list[str], set[tuple[str, str]]]:
-    """(descriptions of the imports against the layers, the known ones that were seen)."""
+def app_violations(known: dict[tuple[str, str], str] = KNOWN,
+                   app: Path = APP) -> tuple[list[str], set[tuple[str, str]]]:
+    """(descriptions of the imports against the layers, the known ones that were seen) in the package ``app``."""
     bad, seen = [], set()
-    for path in sorted(APP.rglob("*.py")):
-        source, _ = _module(path, APP)
+    for path in sorted(app.rglob("*.py")):
+        source, _ = _module(path, app)
         here = layer(source)
-        for line, target in sorted(set(imports(path, APP))):
+        for line, target in sorted(set(imports(path, app))):
             there = layer(target)
             if there is None or there == here:
                 continue
@@ -73,7 +73,7 @@ def app_violations(known: dict[tuple[str, str], str] = KNOWN) -> tuple[list[str]
                 continue
             if any(target.startswith(f"{t}.") and s == source for s, t in known):
                 continue  # a name imported from the known module
-            where = f"{path.relative_to(ROOT)}:{line}: {source} imports {target}"
+            where = f"{path.relative_to(app.parent)}:{line}: {source} imports {target}"
             if there == "cli":
                 bad.append(f"{where} (nothing imports cli)")
             elif here is None:
@@ -91,9 +91,17 @@ def test_application_layers_point_one_way():
     assert seen == set(KNOWN), f"no longer imported, remove from KNOWN: {set(KNOWN) - seen}"
 
 
-def test_the_checker_bites_without_the_known_list():
-    bad, _ = app_violations(known={})
-    assert bad and all("nothing imports cli" in b for b in bad)
+def test_the_checker_bites_on_planted_violations(tmp_path):
+    """A copy of the layout with an import of cli, an upward one and one between peers: each is reported."""
+    app = tmp_path / "bogie_cosim"
+    for layer_name, text in (("reproduce", "from ..cli import main\n"), ("scenario", "from ..studies import common\n"),
+                             ("sweep", "def f():\n    from ..analysis import verify\n"), ("run", "from . import y\n")):
+        (app / layer_name).mkdir(parents=True)
+        (app / layer_name / "x.py").write_text(text)
+    bad, _ = app_violations(known={}, app=app)
+    reasons = {b.split("/")[1]: b.rsplit("(", 1)[1] for b in bad}
+    assert reasons == {"reproduce": "nothing imports cli)", "scenario": "upwards: scenario is below studies)",
+                       "sweep": "peers sweep and analysis do not import each other)"}, bad
 
 
 @pytest.mark.parametrize("package", ["bogie_core", "orchestrator", "bogie_fmu_base"])

@@ -22,7 +22,9 @@ from bogie_core.parameters import DRIVE_PRESETS, BogieParams
 from ..analysis.absorber import write_absorber
 from ..analysis.drive_frequency import write_sweep
 from ..studies.common import Claim
-from .stage import Figure, StageContext, StageOutput, argbest, cli, finite, fmt, read_csv, verdict
+from ..studies.drive_studies import DriveStudy, run_drive_study
+from ..studies.track_seeds import TrackSpec
+from .stage import Figure, StageContext, StageOutput, argbest, finite, fmt, read_csv, verdict
 
 #: The paper's cut of the max track shift force, flexible against h = 0 (§5), percent.
 PAPER_CUT = {"A": 45.0, "B": 34.0}
@@ -183,8 +185,8 @@ def _fig18_verdicts(data: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]) 
 def s4_vcrit(ctx: StageContext) -> StageOutput:
     """Linear critical speed of the Table 1 bogie with drives A/B against h (per k_c) and c_y."""
     out = ctx.out
-    cli("drive-study", "vcrit", "--out", out)
-    cli("drive-study", "vcrit", "--vs", "c_y", "--out", out)
+    run_drive_study(DriveStudy("vcrit", out, say=print))
+    run_drive_study(DriveStudy("vcrit", out, vs="c_y", say=print))
     rows = read_csv(out / "drive_vcrit_AB.csv")
     rows_cy = read_csv(out / "drive_vcrit_c_y_AB.csv")
 
@@ -309,10 +311,10 @@ def stop_s(quick: bool) -> float:
     return 6.0 if quick else 10.0
 
 
-def track_args(ctx: StageContext) -> list[Any]:
-    """Track options of the time-domain stages: the studies' own policy (generated DB-high track,
+def study_track(ctx: StageContext) -> TrackSpec:
+    """Track of the time-domain stages: the studies' own policy (generated DB-high track,
     seeds 1–5, docs/track.md) in the full run, one sample (seed 1) in the quick run."""
-    return ["--seeds", 1] if ctx.quick else []
+    return TrackSpec(seeds=(1,)) if ctx.quick else TrackSpec()
 
 
 def track_note(ctx: StageContext) -> str:
@@ -324,9 +326,9 @@ def track_note(ctx: StageContext) -> str:
 def s4_h(ctx: StageContext) -> StageOutput:
     """Co-simulated max |H| and frame displacement against h, drives A and B, k_c = 0 and Table 2."""
     out, stop = ctx.out, stop_s(ctx.quick)
-    cli("drive-study", "h", "--drive", "A", "B", "--out", out, *track_args(ctx), "--stop", stop,
-        "--scenarios", ctx.scenarios, "--fmu-dir", ctx.fmu_dir,
-        "--speed-kmh", SPEED_KMH, "--quiet", *(["--values", *H_QUICK] if ctx.quick else []))
+    run_drive_study(DriveStudy("h", out, ("A", "B"), speed_kmh=SPEED_KMH, stop=stop, track=study_track(ctx),
+                               values=H_QUICK if ctx.quick else None, scenarios=ctx.scenarios, fmu_dir=ctx.fmu_dir,
+                               quiet=True, say=print))
     rows = {d: read_csv(out / f"drive_h_{d}.csv") for d in ("A", "B")}
     verdicts = []
 
@@ -370,8 +372,9 @@ def s4_h(ctx: StageContext) -> StageOutput:
         ok = finite(cut) and abs(cut - PAPER_CUT[d]) <= CUT_TOL
         v0, vb = ops[0].critical_speed_kmh, ops[1].critical_speed_kmh
         check_dir = out / f"at_{CHECK_KMH:g}kmh"
-        cli("drive-study", "h", "--drive", d, "--out", check_dir, *track_args(ctx), "--stop", stop,
-            "--speed-kmh", CHECK_KMH, "--quiet", "--values", 0.0, best["h_m"])
+        run_drive_study(DriveStudy("h", check_dir, (d,), speed_kmh=CHECK_KMH, stop=stop, track=study_track(ctx),
+                                   values=(0.0, best["h_m"]), scenarios=ctx.scenarios, fmu_dir=ctx.fmu_dir,
+                                   quiet=True, say=print))
         red_check = next(r for r in json.loads((check_dir / f"drive_h_{d}_reduction.json").read_text())["reductions"]
                          if r["metric"] == "H_max_kN" and r["k_c"] == K_C)
         cut_check = red_check["reduction_percent"]
@@ -404,9 +407,9 @@ def s4_h(ctx: StageContext) -> StageOutput:
 def s4_cy(ctx: StageContext) -> StageOutput:
     """Co-simulated max |H|, frame and drive displacements against the lateral damper c_y."""
     out, stop = ctx.out, stop_s(ctx.quick)
-    cli("drive-study", "cy", "--drive", "A", "B", "--out", out, *track_args(ctx), "--stop", stop,
-        "--scenarios", ctx.scenarios, "--fmu-dir", ctx.fmu_dir,
-        "--speed-kmh", SPEED_KMH, "--quiet", *(["--values", *CY_QUICK] if ctx.quick else []))
+    run_drive_study(DriveStudy("cy", out, ("A", "B"), speed_kmh=SPEED_KMH, stop=stop, track=study_track(ctx),
+                               values=CY_QUICK if ctx.quick else None, scenarios=ctx.scenarios, fmu_dir=ctx.fmu_dir,
+                               quiet=True, say=print))
     rows = {d: sorted(read_csv(out / f"drive_c_y_{d}.csv"), key=lambda r: r["value"]) for d in ("A", "B")}
     verdicts = []
     for d, (lo, hi), cid in (("A", (10e3, 20e3), "s4-cy.1"), ("B", (5e3, 10e3), "s4-cy.2")):

@@ -1,7 +1,7 @@
 """What a stage of ``bogie-cosim reproduce`` is: its context, its output and its verdicts.
 
-A stage regenerates one figure (or a group) of the paper by calling the existing
-commands and study functions, writes its files into ``<DIR>/<stage>/`` and returns
+A stage regenerates one figure (or a group) of the paper by calling the study and
+analysis functions (never the command line), writes its files into ``<DIR>/<stage>/`` and returns
 :class:`StageOutput`: the figures to show, the data files and the paper's claims
 with our verdicts (:class:`~bogie_cosim.studies.common.Claim`).
 """
@@ -76,23 +76,6 @@ class Stage:
     cost_quick: float
     cost_full: float
     full_only: bool = False
-
-
-def cli(*argv: Any) -> None:
-    """Run ``bogie-cosim ARGV...`` in this process (its output goes where sys.stdout points).
-
-    Raises RuntimeError when the command fails or rejects its arguments.
-    """
-    from ..cli import build_parser  # the one remaining upward import (tests/test_layering.py: KNOWN)
-
-    args_list = [str(a) for a in argv]
-    try:
-        args = build_parser(args_list).parse_args(args_list)
-    except SystemExit as e:  # argparse already printed the reason (into the stage log)
-        raise RuntimeError(f"bogie-cosim {' '.join(args_list)}: rejected its arguments") from e
-    status = int(args.func(args) or 0)
-    if status:
-        raise RuntimeError(f"bogie-cosim {args_list[0]} exited with status {status}")
 
 
 def read_csv(path: str | Path) -> list[dict[str, Any]]:
