@@ -11,16 +11,19 @@ import pytest
 from bogie_core.parameters import BogieParams
 from bogie_cosim.cli import main
 from bogie_cosim.studies import common, conicity, critical, fy_sweep
-from bogie_cosim.studies.common import NO_DRIVE, Run, StudyOptions, flexible, scenario_toml
+from bogie_cosim.studies.common import NO_DRIVE, SYSTEMS, Run, StudyOptions, flexible, run_changes
+from bogie_cosim.sweep.results import read_results
 
 
-def test_scenario_of_a_run_is_what_it_says(tmp_path, scenarios, fmu_dir):
+def _scenario(run, scenarios, fmu_dir):
     from bogie_cosim.scenario import load_scenario
 
+    return load_scenario(scenarios / SYSTEMS[run.config.case], fmu_dir=fmu_dir, changes=run_changes(run))
+
+
+def test_scenario_of_a_run_is_what_it_says(scenarios, fmu_dir):
     run = Run(flexible(2.0, 0.2, 3.0), 180.0, 1.0, lambda_e=0.25, irregularity="FRA5", seed=4, y0=0.002)
-    path = tmp_path / "r.toml"
-    path.write_text(scenario_toml(run, scenarios))
-    scen = load_scenario(path, fmu_dir=fmu_dir)
+    scen = _scenario(run, scenarios, fmu_dir)
     sp = scen.system.shared_parameters
     assert sp["lambda_e"] == 0.25 and sp["irregularity"] == "FRA5" and sp["seed"] == 4
     assert scen.speed_ms == pytest.approx(50.0)
@@ -28,17 +31,12 @@ def test_scenario_of_a_run_is_what_it_says(tmp_path, scenarios, fmu_dir):
     assert inst["drive_front"].parameters["f_y"] == 2.0 and inst["drive_rear"].parameters["f_y"] == 3.0
     assert inst["drive_front"].parameters["xi_y"] == 0.2
     assert inst["wheelset_front"].parameters["y0"] == 0.002
-    rigid = load_scenario(_write(tmp_path, scenario_toml(Run(common.RIGID, 100.0, 1.0), scenarios)), fmu_dir=fmu_dir)
+    assert scen.system.name == run.label and scen.system.stop == 1.0
+    rigid = _scenario(Run(common.RIGID, 100.0, 1.0), scenarios, fmu_dir)
     p = BogieParams()
     assert rigid.system.instances["frame"].parameters["m_f"] == pytest.approx(p.m_f + 2 * 1765.0)
     assert rigid.system.instances["frame"].parameters["I_f"] == pytest.approx(p.I_f + 2 * (1019.0 + 1765.0 * p.b**2))
     assert "drive_front" not in rigid.system.instances
-
-
-def _write(tmp_path, text):
-    path = tmp_path / "x.toml"
-    path.write_text(text)
-    return path
 
 
 def test_fig6_machinery_on_a_tiny_sweep(tmp_path, scenarios, fmu_dir, monkeypatch):
@@ -51,7 +49,10 @@ def test_fig6_machinery_on_a_tiny_sweep(tmp_path, scenarios, fmu_dir, monkeypatc
     assert (tmp_path / "fig6.png").stat().st_size > 0
     data = json.loads((tmp_path / "fig6_claims.json").read_text())
     assert len(claims) == 4 and len(data) == 4 and all(isinstance(c["holds"], bool) for c in data)
-    assert len(list((tmp_path / "scenarios").glob("fig6_*.toml"))) == 4
+    # every run is a row of the sweep engine's results.csv, with its changes
+    _, engine_rows = read_results(tmp_path / "sweeps" / "fig6" / "results.csv")
+    assert len(engine_rows) == 4 and all(r["status"] == "ok" for r in engine_rows)
+    assert sorted(r["instances.drive_front.parameters.f_y"] or 0.0 for r in engine_rows) == [0.0, 0.0, 1.5, 3.0]
     # the claims' numbers are the CSV's: the minimum over f_y, the references, the criteria
     table = list(csv.DictReader((tmp_path / "fig6.csv").read_text().splitlines()))
     refs = {r["case"]: float(r["H_max_kN"]) for r in table if r["case"] in ("none", "rigid")}

@@ -1,11 +1,11 @@
 """Common machinery of the paper studies: runs as scenarios, serial execution, CSV, claims.
 
 A study is a list of :class:`Run` (configuration, speed, track, conicity, duration);
-each run becomes a scenario file written under ``<out>/scenarios/`` (so every
-number can be reproduced with ``bogie-cosim run``), is co-simulated with the FMUs
-through the master, and is reduced at once to one CSV row, so memory stays
-bounded however many runs a study has. Runs are serial, with a progress bar; a
-parameter-sweep runner on Dask is a later issue.
+each run is its system file plus typed changes (:func:`run_changes`), co-simulated
+on the sweep engine (worker processes, resume, failed runs kept; its results.csv
+under ``<out>/sweeps/<name>/`` lists every run's changes, so every number can be
+reproduced with ``bogie-cosim run SYSTEM --set ...``), and is reduced on its
+worker to one CSV row, so memory stays bounded however many runs a study has.
 """
 
 from __future__ import annotations
@@ -26,9 +26,7 @@ from orchestrator.execution import SimulationFailed
 from orchestrator.observers import MemoryRecorder
 
 from ..output.files import atomic_write_text, jsonable
-from ..output.progress import ProgressBar
-from ..run.runner import run_scenario
-from ..scenario.load import load_scenario
+from .engine import StudyPoint, run_study
 
 #: System file of each bogie case, relative to the scenarios directory.
 SYSTEMS = {"flexible": "systems/bogie.toml", "none": "systems/bogie_no_drive.toml",
@@ -46,6 +44,8 @@ class StudyOptions:
     fmu_dir: Path = Path("fmus")
     quick: bool = False
     progress: bool = True
+    workers: int = 1  # sweep-engine worker processes
+    resume: bool = False  # keep the runs an earlier, interrupted run of the study finished
 
 
 @dataclass(frozen=True)
@@ -116,67 +116,66 @@ class Run:
         return f"{self.config.label} {speed} lam={self.lambda_e:g} {track}{' ' + self.tag if self.tag else ''}"
 
 
-def scenario_toml(run: Run, scenarios: Path) -> str:
-    """The scenario file of a run (TOML text)."""
-    system = (scenarios / SYSTEMS[run.config.case]).resolve()
-    lines = [f"# bogie-cosim study run: {run.label}", f'include = "{system.as_posix()}"',
-             f'name = "{run.label}"', "", "[simulation]", f"stop = {run.stop!r}", "",
-             "[output]", f"interval = {run.output_interval!r}"]
+def run_changes(run: Run) -> dict[str, Any]:
+    """The typed changes of a run to its system file (:data:`SYSTEMS`): name, duration, output, speed,
+    track, conicity, initial displacement and the drives (modal parameters, or lumped into the frame)."""
+    c: dict[str, Any] = {"name": run.label, "simulation.stop": run.stop, "output.interval": run.output_interval}
     if run.record:
-        lines.append("variables = [" + ", ".join(f'"{v}"' for v in run.record) + "]")
-    lines += ["", "[speed]"]
+        c["output.variables"] = list(run.record)
     if run.ramp:
-        lines += [f"from_kmh = {run.ramp[0]!r}", f"to_kmh = {run.ramp[1]!r}", f"start_s = {run.ramp[2]!r}",
-                  f"duration_s = {run.ramp[3]!r}"]
+        c |= dict(zip(("speed.from_kmh", "speed.to_kmh", "speed.start_s", "speed.duration_s"), run.ramp))
     else:
-        lines.append(f"kmh = {run.speed_kmh!r}")
+        c["speed.kmh"] = run.speed_kmh
     if run.irregularity:
-        lines += ["", "[track]", f'irregularity = "{run.irregularity}"', f"seed = {run.seed}"]
-    lines += ["", "[parameters]", f"lambda_e = {run.lambda_e!r}"]
+        c |= {"track.irregularity": run.irregularity, "track.seed": run.seed}
+    c["parameters.lambda_e"] = run.lambda_e
     if run.y0:
-        lines += ["", "[instances.wheelset_front.parameters]", f"y0 = {run.y0!r}"]
-    p = BogieParams()
+        c["instances.wheelset_front.parameters.y0"] = run.y0
+    front, rear = run.config.drives()
     if run.config.case == "flexible":
-        front, rear = run.config.drives()
         for name, d in (("drive_front", front), ("drive_rear", rear)):
-            lines += ["", f"[instances.{name}.parameters]", f"f_y = {d.f_y!r}", f"xi_y = {d.xi_y!r}",
-                      f"m_d = {d.m_d!r}", f"I_d = {d.I_d!r}"]
+            c |= {f"instances.{name}.parameters.{k}": getattr(d, k) for k in ("f_y", "xi_y", "m_d", "I_d")}
     elif run.config.case == "rigid":
-        front, rear = run.config.drives()
+        p = BogieParams()
         rf = rigid_frame(p.m_f, p.I_f, [(front, p.b), (rear, -p.b)])
-        lines += ["", "[instances.frame.parameters]", f"m_f = {rf.mass!r}", f"I_f = {rf.inertia!r}",
-                  f"x_cm = {rf.x_cm!r}"]
-    return "\n".join(lines) + "\n"
+        c |= {"instances.frame.parameters.m_f": rf.mass, "instances.frame.parameters.I_f": rf.inertia,
+              "instances.frame.parameters.x_cm": rf.x_cm}
+    return c
 
 
 Reducer = Callable[[Run, dict[str, Any], MemoryRecorder | None], dict[str, Any]]
 
 
+@dataclass(frozen=True)
+class RunReducer:
+    """A study's ``reduce(run, summary, recorder)`` on the sweep engine's workers (``reduce`` must be
+    picklable: a module-level function or a :func:`functools.partial` of one); ``runs`` by label."""
+
+    reduce_run: Reducer
+    runs: dict[str, Run]
+    memory: bool = False
+
+    def observers(self, scenario) -> list:
+        return []
+
+    def reduce(self, changes, scenario, result, summary, mem, observers) -> dict[str, Any]:
+        row = self.reduce_run(self.runs[changes["name"]], summary, mem)
+        row["status"] = "ok"
+        return row
+
+    def failed(self, changes, scenario, error, observers) -> dict[str, Any] | None:
+        return {"status": "failed", "error": str(error)} if isinstance(error, SimulationFailed) else None
+
+
 def run_all(runs: Sequence[Run], opts: StudyOptions, name: str, reduce: Reducer,
             memory: bool = False) -> list[dict[str, Any]]:
-    """Co-simulate every run in order and reduce each to a row (failed runs get status "failed")."""
-    models: dict = {}
-    rows = []
-    scen_dir = opts.out / "scenarios"
-    bar = ProgressBar(len(runs), name, enabled=opts.progress, unit="run")
-    try:
-        for k, run in enumerate(runs):
-            path = scen_dir / f"{name}_{k:03d}.toml"
-            atomic_write_text(path, scenario_toml(run, opts.scenarios))
-            scenario = load_scenario(path, fmu_dir=opts.fmu_dir)
-            try:
-                _, summary, mem = run_scenario(scenario, None, progress=False, memory=memory, models=models)
-                row = reduce(run, summary, mem)
-                row["status"] = "ok"
-            except SimulationFailed as e:
-                row = {"status": "failed", "error": str(e)}
-            rows.append({"run": k, "label": run.label, **row})
-            bar.update(k + 1, len(runs))
-    finally:
-        bar.close()
-        for model in models.values():
-            model.close()
-    return rows
+    """Co-simulate every run on the sweep engine (:func:`~.engine.run_study`, into
+    ``<out>/sweeps/<name>/``) and reduce each to a row, in order (failed runs get status "failed")."""
+    points = [StudyPoint.of(opts.scenarios / SYSTEMS[run.config.case], run_changes(run)) for run in runs]
+    reducer = RunReducer(reduce, {run.label: run for run in runs}, memory)
+    rows = run_study(name, points, reducer, opts.out, opts.fmu_dir, workers=opts.workers, resume=opts.resume,
+                     progress=opts.progress)
+    return [{"run": k, "label": run.label, **row} for k, (run, row) in enumerate(zip(runs, rows))]
 
 
 def assessment_row(summary: dict[str, Any]) -> dict[str, Any]:

@@ -40,16 +40,17 @@ def duration(quick: bool) -> float:
     return 6.0 if quick else 10.0
 
 
+def _reduce(r: Run, summary: dict[str, Any], _mem) -> dict[str, Any]:
+    return {"config": r.tag, "lambda_e": r.lambda_e, "speed_kmh": r.speed_kmh, "seed": r.seed,
+            **assessment_row(summary)}
+
+
 def run(opts: StudyOptions) -> list[Claim]:
     runs = [Run(cfg, v, duration(opts.quick), lambda_e=lam, irregularity=TRACK, seed=s, tag=name)
             for lam in CONICITIES for v in speeds(opts.quick) for name, cfg in CONFIGS.items()
             for s in seeds(opts.quick)]
 
-    def reduce(r: Run, summary: dict[str, Any], _mem) -> dict[str, Any]:
-        return {"config": r.tag, "lambda_e": r.lambda_e, "speed_kmh": r.speed_kmh, "seed": r.seed,
-                **assessment_row(summary)}
-
-    rows = run_all(runs, opts, "fig13_15", reduce)
+    rows = run_all(runs, opts, "fig13_15", _reduce)
     write_csv(opts.out / "fig13_15_runs.csv", rows)
     means = mean_over_seeds(rows, METRICS, ["config", "lambda_e", "speed_kmh"])
     table = {(m["config"], m["lambda_e"], m["speed_kmh"]): m for m in means}

@@ -16,6 +16,7 @@ The linear critical speed (eigenvalues, MODEL.md §7) is reported beside them.
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import Any
 
@@ -74,6 +75,22 @@ def amplitude_of(mem) -> tuple[np.ndarray, np.ndarray]:
     return t, sliding_amplitude(y, max(1, round(1.0 / dt)))
 
 
+def _ramp_reduce(r: Run, summary, mem, v0: float, v1: float, rate: float, threshold: float) -> dict[str, Any]:
+    """The ramp-down critical speed and limit cycle of a run, and its trace (t, v, a) for the plot."""
+    t, a = amplitude_of(mem)
+    v = np.where(t < SETTLE, v0, np.maximum(v1, v0 - (t - SETTLE) * rate))
+    return {"v_crit_kmh": ramp_down_critical_speed(t, v, a, threshold, SETTLE),
+            "limit_cycle_mm": float(a[(t >= SETTLE - 1.0) & (t <= SETTLE)].max() * 1e3),
+            "trace": {"t": t.tolist(), "v": v.tolist(), "a": a.tolist()}}
+
+
+def _bisection_reduce(r: Run, summary, mem, stop: float) -> dict[str, Any]:
+    """Is a constant-speed run stable: still decaying at its end and off the flanges?"""
+    t, a = amplitude_of(mem)
+    on_flange = a[-1] >= BogieParams().delta
+    return {"stable": bool(not on_flange and is_decaying(t, a, (stop - 4.0, stop - 2.0), 2.0, ratio=DECAY))}
+
+
 def ramp_down(config: Config, label: str, opts: StudyOptions, v_lin: float) -> dict[str, Any]:
     v0 = 10 * math.ceil(1.15 * v_lin / 10)
     v1 = 10 * math.floor(0.7 * v_lin / 10)
@@ -82,16 +99,9 @@ def ramp_down(config: Config, label: str, opts: StudyOptions, v_lin: float) -> d
     run = Run(config, v0, SETTLE + duration + 1.0, y0=DISTURBANCE, ramp=(v0, v1, SETTLE, duration),
               record=WHEELSETS, output_interval=0.01, tag="ramp-down")
     threshold = 0.5 * BogieParams().delta
-    out: dict[str, Any] = {}
-
-    def reduce(r: Run, summary, mem) -> dict[str, Any]:
-        t, a = amplitude_of(mem)
-        v = np.where(t < SETTLE, v0, np.maximum(v1, v0 - (t - SETTLE) * rate))
-        out.update(t=t, v=v, a=a)
-        return {"v_crit_kmh": ramp_down_critical_speed(t, v, a, threshold, SETTLE),
-                "limit_cycle_mm": float(a[(t >= SETTLE - 1.0) & (t <= SETTLE)].max() * 1e3)}
-
+    reduce = functools.partial(_ramp_reduce, v0=v0, v1=v1, rate=rate, threshold=threshold)
     row = run_all([run], opts, f"critical_ramp_{slug(label)}", reduce, memory=True)[0]
+    out = {k: np.asarray(v) for k, v in (row.get("trace") or {}).items()}
     return {"config": label, "method": "ramp-down", "v_linear_kmh": v_lin,
             "details": f"from {v0:g} to {v1:g} km/h at {rate:g} km/h/s after {SETTLE:g} s on the limit cycle "
                        f"(start {DISTURBANCE * 1e3:g} mm); threshold {threshold * 1e3:g} mm",
@@ -108,12 +118,7 @@ def bisection(config: Config, label: str, opts: StudyOptions, v_lin: float,
 
     def stable(v: float) -> bool:
         run = Run(config, v, stop, y0=DISTURBANCE, record=WHEELSETS, tag="bisection")
-
-        def reduce(r: Run, summary, mem) -> dict[str, Any]:
-            t, a = amplitude_of(mem)
-            on_flange = a[-1] >= BogieParams().delta
-            return {"stable": not on_flange and is_decaying(t, a, (stop - 4.0, stop - 2.0), 2.0, ratio=DECAY)}
-
+        reduce = functools.partial(_bisection_reduce, stop=stop)
         row = run_all([run], opts, f"critical_bisect_{slug(label)}_{len(decided)}", reduce, memory=True)[0]
         decided[v] = bool(row.get("stable", False))
         return decided[v]
