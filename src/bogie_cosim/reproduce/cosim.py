@@ -51,7 +51,7 @@ def study(name: str, ctx: StageContext) -> StageOutput:
                        verdicts=verdicts,
                        notes=[("Quick settings of the study (one track seed, shorter runs, coarser grid)"
                                if ctx.quick else "Full settings of the study") + "; see docs/track.md §8. Every run "
-                              f"is a scenario file under {ctx.name}/scenarios/."])
+                              f"is a row of {ctx.name}/sweeps/<study>/results.csv (its system file and changes)."])
 
 
 def _generic(c: dict[str, Any], ctx: StageContext) -> str:

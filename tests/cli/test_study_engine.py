@@ -1,0 +1,79 @@
+"""The studies on the sweep engine (issue 17): a study's rows from the engine's workers are the rows of
+the same runs done in this process, bit for bit; an interrupted study resumes; a failed point is kept;
+the one peak observer against hand-computed peaks."""
+
+import json
+import math
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from bogie_cosim.run.peaks import LimitExceeded, Peak, PeakObserver
+from bogie_cosim.studies.drive_common import run_case
+from bogie_cosim.studies.drive_sweeps import drive_run_numbers, time_sweep
+from bogie_cosim.studies.engine import StudyPoint, run_study
+from bogie_cosim.studies.track_seeds import TrackSpec
+
+
+def test_drive_sweep_on_the_engine_equals_runs_in_this_process(tmp_path, scenarios, fmu_dir):
+    """Worker processes, the reuse of loaded FMUs between points, the JSON cell of the study row:
+    none changes a number (every float compared exactly, not to a tolerance)."""
+    path = scenarios / "physical_drive_A.toml"
+    track = TrackSpec(seeds=(2,))
+    rows = time_sweep("A", "h", [0.0, 0.2], path, fmu_dir, k_c_values=(0.34e6,), stop_s=0.2, track=track,
+                      out=tmp_path, progress=False)
+    assert [r["h_m"] for r in rows] == [0.0, 0.2] and all(r["status"] == "ok" for r in rows)
+    for row in rows:
+        changes = {"speed.kmh": 200.0, "simulation.stop": 0.2, "instances.wheelset_front.parameters.y0": 0.0,
+                   "track.irregularity": "DB-high", "track.seed": 2}
+        for inst in ("drive_front", "drive_rear"):
+            changes |= {f"drives.{inst}.preset": "A", f"drives.{inst}.h": row["h_m"], f"drives.{inst}.k_c": 0.34e6}
+        summary, mem = run_case(path, changes, fmu_dir, memory=True)
+        direct = drive_run_numbers(summary, mem)
+        assert {k: row[k] for k in direct} == direct
+    results = (tmp_path / "sweeps" / "drive_h_A" / "results.csv").read_text().splitlines()
+    assert len(results) == 3 and "drives.drive_front.h" in results[0]
+
+
+def test_a_study_resumes_and_keeps_its_failed_point(tmp_path, scenarios, fmu_dir):
+    path = scenarios / "physical_drive_B.toml"
+    base = {"simulation.stop": 0.05, "speed.kmh": 160.0}
+    points = [StudyPoint.of(path, base), StudyPoint.of(path, {**base, "instances.frame.parameters.m_f": -1.0}),
+              StudyPoint.of(path, {**base, "speed.kmh": 120.0})]
+    from bogie_cosim.studies.drive_sweeps import DriveRunReducer
+
+    first = run_study("s", points, DriveRunReducer(), tmp_path, fmu_dir, progress=False)
+    assert [r["status"] for r in first] == ["ok", "failed", "ok"]
+    assert "m_f" in first[1]["error"]
+    again = run_study("s", points, DriveRunReducer(), tmp_path, fmu_dir, resume=True, progress=False)
+    assert again == first
+    runs = json.loads((tmp_path / "sweeps" / "s" / "sweep.json").read_text())["runs"]
+    assert [r["skipped"] for r in runs] == [0, 3] and runs[-1]["computed"] == 0
+
+
+def _layout(names):
+    return SimpleNamespace(recorded_names=list(names), recorded_indices=list(range(len(names))))
+
+
+def test_peak_observer_against_hand_computed_peaks():
+    names = ["frame.y", "ws_1.y_track", "ws_2.y_track", "ws_1.y", "other"]
+    obs = PeakObserver([Peak("rel", ["frame.y"], ["ws_1.y_track", "ws_2.y_track"]),
+                        Peak("early", lambda n: n.startswith("ws_") and n.endswith(".y"), window=(0.0, 0.2)),
+                        Peak("late", ["ws_1.y", "frame.y"], window=(0.2, 1.0))])
+    obs.start(_layout(names))
+    samples = [(0.0, [1.0, 0.0, 4.0, -0.5, 9.0]), (0.1, [-2.0, 1.0, 1.0, 0.25, 9.0]),
+               (0.2, [0.5, 0.0, 0.0, -0.75, 9.0]), (0.3, [0.1, 0.0, 0.0, 0.2, 9.0])]
+    for n, (t, x) in enumerate(samples):
+        obs.observe(n, t, np.array(x))
+    # |frame - mean(track)|: |1 - 2|, |-2 - 1|, |0.5 - 0|, |0.1 - 0|
+    assert obs.peak == {"rel": 3.0, "early": 0.5, "late": 0.75}
+
+
+@pytest.mark.parametrize("bad", [0.051, math.nan, -math.inf])
+def test_peak_observer_limit_stops_the_run(bad):
+    obs = PeakObserver([Peak("guard", ["frame.y"])], limit=0.05)
+    obs.start(_layout(["frame.y"]))
+    obs.observe(0, 0.0, np.array([0.05]))
+    with pytest.raises(LimitExceeded, match=r"\|x\| > 0.05 at t = 0.01 s"):
+        obs.observe(1, 0.01, np.array([bad]))
