@@ -209,6 +209,30 @@ MODAL_DRIVE_FIELDS = ("f_y", "xi_y", "m_d", "I_d")
 PHYSICAL_DRIVE_FIELDS = ("h", "l", "l_1", "l_2", "l_3", "k_c", "c_y", "k_j")
 PARAMETERIZATIONS = ("modal", "physical")
 
+#: The BogieFrame's parameters beside FRAME_FIELDS and its initial state, with their defaults
+#: (the FMU registers them from here): centre of mass, number of axles, axle positions (m).
+FRAME_GEOMETRY: dict[str, Any] = {"x_cm": 0.0, "n_axles": 2, "x_axle1": BogieParams().b, "x_axle2": -BogieParams().b,
+                                  "x_axle3": 0.0}
+#: The DriveUnit's parameters beside its drive fields and initial state, with their defaults (the FMU
+#: registers them from here): parameterisation, axle position (m), swing-rod side.
+DRIVE_SETTINGS: dict[str, Any] = {"parameterization": "modal", "x": BogieParams().b, "sigma": 1}
+
+
+def frame_parameter_defaults() -> dict[str, Any]:
+    """The BogieFrame's parameters (initial state aside) at their defaults: FRAME_FIELDS of
+    :class:`BogieParams` and :data:`FRAME_GEOMETRY`."""
+    p = BogieParams()
+    return {**{k: getattr(p, k) for k in FRAME_FIELDS}, **FRAME_GEOMETRY}
+
+
+def drive_parameter_defaults() -> dict[str, Any]:
+    """The DriveUnit's parameters (initial state aside) at their defaults: the modal fields of
+    :class:`ModalDrive`, the physical ones of :class:`PhysicalDrive` (Table 2 drive A) and
+    :data:`DRIVE_SETTINGS`."""
+    modal, physical = ModalDrive(), PhysicalDrive()
+    return {**{k: getattr(modal, k) for k in MODAL_DRIVE_FIELDS},
+            **{k: getattr(physical, k) for k in PHYSICAL_DRIVE_FIELDS}, **DRIVE_SETTINGS}
+
 
 def drive_from_values(parameterization: str, values: Mapping[str, Any]) -> Drive:
     """The drive of a DriveUnit from its parameter values (SI; name -> value), in either parameterisation.

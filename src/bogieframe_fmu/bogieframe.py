@@ -21,13 +21,15 @@ class BogieFrame(UnitSlave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        defaults = parameters.BogieParams()
+        geometry = parameters.FRAME_GEOMETRY
         self.dataclass_parameters(parameters.BogieParams, FRAME_FIELDS)
-        self.parameter("x_cm", 0.0, "m", "longitudinal position of the frame's centre of mass ahead of the bogie "
-                                        "centre (m_f, I_f refer to it; non-zero with drives lumped into the frame)")
-        self.integer_parameter("n_axles", 2, "number of axles (2 or 3)")
-        for k, x in enumerate((defaults.b, -defaults.b, 0.0), start=1):
-            self.parameter(f"x_axle{k}", x, "m", f"longitudinal position of axle {k} ahead of the bogie centre")
+        self.parameter("x_cm", geometry["x_cm"], "m",
+                       "longitudinal position of the frame's centre of mass ahead of the bogie "
+                       "centre (m_f, I_f refer to it; non-zero with drives lumped into the frame)")
+        self.integer_parameter("n_axles", geometry["n_axles"], "number of axles (2 or 3)")
+        for k in (1, 2, 3):
+            self.parameter(f"x_axle{k}", geometry[f"x_axle{k}"], "m",
+                           f"longitudinal position of axle {k} ahead of the bogie centre")
         self.initial_state_parameters("the frame", at=" at the bogie centre")
         docs_port = units.FrameUnit.DOCS
         self.inputs(units.FrameUnit.INPUTS, lambda n: units.describe_port(n, docs_port))

@@ -22,11 +22,14 @@ class DriveUnit(UnitSlave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self.string_parameter("parameterization", "modal", "'modal' (f_y, xi_y) or 'physical' (h, l, ..., k_c)")
-        self.parameter("x", 1.25, "m", "longitudinal position of the drive's axle ahead of the bogie centre")
+        settings = parameters.DRIVE_SETTINGS
+        self.string_parameter("parameterization", settings["parameterization"],
+                              "'modal' (f_y, xi_y) or 'physical' (h, l, ..., k_c)")
+        self.parameter("x", settings["x"], "m", "longitudinal position of the drive's axle ahead of the bogie centre")
         self.dataclass_parameters(parameters.ModalDrive, MODAL_FIELDS)
         self.dataclass_parameters(parameters.PhysicalDrive, PHYSICAL_FIELDS, " (physical; defaults: Table 2 drive A)")
-        self.integer_parameter("sigma", 1, "+1: swing rods ahead of the rubber joint, -1: behind (physical)")
+        self.integer_parameter("sigma", settings["sigma"],
+                               "+1: swing rods ahead of the rubber joint, -1: behind (physical)")
         self.initial_state_parameters("the drive's centre of mass", rates=False)
         docs_port = units.DriveUnitModel.DOCS
         self.inputs(units.DriveUnitModel.INPUTS, lambda n: units.describe_port(n, docs_port))

@@ -22,7 +22,14 @@ from bogie_core.locomotive import (
     lumped_frame,
 )
 from bogie_core.multibody import Model
-from bogie_core.parameters import BogieParams, ModalDrive, PhysicalDrive, drive_from_values
+from bogie_core.parameters import (
+    BogieParams,
+    ModalDrive,
+    PhysicalDrive,
+    drive_from_values,
+    drive_parameter_defaults,
+    frame_parameter_defaults,
+)
 from orchestrator.execution import Simulation
 
 from .load import Scenario
@@ -117,21 +124,38 @@ def locomotive_of(sim: Simulation) -> Model:
     return locomotive_model(locomotive_params_of(sim), lump=False)
 
 
+def start_values(scenario: Scenario, instance: str, defaults: dict[str, Any]) -> dict[str, Any]:
+    """The parameters ``defaults`` of ``instance`` at the values the master will set, without loading its FMU:
+    the core's defaults of the unit, then the system's shared parameters the unit has, then the
+    instance's own (the rule of :func:`orchestrator.wiring.start_values`)."""
+    system = scenario.system
+    values = dict(defaults)
+    values.update({k: v for k, v in system.shared_parameters.items() if k in defaults})
+    values.update({k: v for k, v in system.instances[instance].parameters.items() if k in defaults})
+    return values
+
+
 def rigid_drive_changes(scenario: Scenario) -> dict[str, float]:
     """Frame parameter changes that lump the scenario's rigid (h = 0) drives into the frames.
 
     The non-elastic connection (MODEL.md §5b, h = 0) has no drive body: like
     configuration 2, the drive's mass and inertia join the frame
     (:func:`bogie_core.locomotive.lumped_frame`); the DriveUnit then only
-    carries the hollow-shaft coupling. Empty if no drive is rigid.
+    carries the hollow-shaft coupling. Empty if no drive is rigid. The frames' and
+    drives' values are the scenario's over the core's defaults of the units
+    (:func:`start_values`; no FMU is loaded).
     """
-    with Simulation(scenario.system) as sim:
-        loco = locomotive_params_of(sim)
     changes: dict[str, float] = {}
+    instances = scenario.system.instances
     for j in (1, 2):
-        drives = loco.bogie_drives(j)
+        frame = start_values(scenario, frame_name(j), frame_parameter_defaults())
+        n = int(frame["n_axles"])
+        names = [f"drive_{k}" for k in range((j - 1) * n + 1, j * n + 1)]
+        drives = [instance_drive(start_values(scenario, d, drive_parameter_defaults())) if d in instances else None
+                  for d in names]
         if any(isinstance(d, PhysicalDrive) and d.rigid for d in drives):
-            rf = lumped_frame(loco.bogie, loco.x_axles, drives)
+            p = BogieParams(m_f=float(frame["m_f"]), I_f=float(frame["I_f"]))
+            rf = lumped_frame(p, [float(frame[f"x_axle{i}"]) for i in range(1, n + 1)], drives)
             changes |= {f"instances.{frame_name(j)}.parameters.m_f": rf.mass,
                         f"instances.{frame_name(j)}.parameters.I_f": rf.inertia,
                         f"instances.{frame_name(j)}.parameters.x_cm": rf.x_cm}
