@@ -6,8 +6,8 @@ import math
 import pytest
 
 from bogie_cosim.cli._track import add_track_arguments, track_spec
-from bogie_cosim.studies.common import mean_over_seeds, spread_of
 from bogie_cosim.scenario.changes import ScenarioChanges
+from bogie_cosim.studies.common import mean_over_seeds, spread_of
 from bogie_cosim.studies.reduction import reductions
 from bogie_cosim.studies.track_seeds import (
     DEFAULT_SEEDS,
