@@ -54,6 +54,7 @@ class StudySweep:
     v_max_kmh: float = 600.0
     path: Path | None = None
     description: str = ""
+    axes: list = field(default_factory=list)  # no axes: the points are listed (checked by the study)
 
     @property
     def scenario(self) -> Path:
