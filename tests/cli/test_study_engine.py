@@ -9,7 +9,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from bogie_cosim.run.peaks import LimitExceeded, Peak, PeakObserver
+from bogie_cosim.run.peaks import LimitExceeded, Peak, PeakTracker
 from bogie_cosim.studies.drive_common import run_case
 from bogie_cosim.studies.drive_sweeps import drive_run_numbers, time_sweep
 from bogie_cosim.studies.engine import StudyPoint, run_study
@@ -58,7 +58,7 @@ def _layout(names):
 
 def test_peak_observer_against_hand_computed_peaks():
     names = ["frame.y", "ws_1.y_track", "ws_2.y_track", "ws_1.y", "other"]
-    obs = PeakObserver([Peak("rel", ["frame.y"], ["ws_1.y_track", "ws_2.y_track"]),
+    obs = PeakTracker([Peak("rel", ["frame.y"], ["ws_1.y_track", "ws_2.y_track"]),
                         Peak("early", lambda n: n.startswith("ws_") and n.endswith(".y"), window=(0.0, 0.2)),
                         Peak("late", ["ws_1.y", "frame.y"], window=(0.2, 1.0))])
     obs.start(_layout(names))
@@ -72,7 +72,7 @@ def test_peak_observer_against_hand_computed_peaks():
 
 @pytest.mark.parametrize("bad", [0.051, math.nan, -math.inf])
 def test_peak_observer_limit_stops_the_run(bad):
-    obs = PeakObserver([Peak("guard", ["frame.y"])], limit=0.05)
+    obs = PeakTracker([Peak("guard", ["frame.y"])], limit=0.05)
     obs.start(_layout(["frame.y"]))
     obs.observe(0, 0.0, np.array([0.05]))
     with pytest.raises(LimitExceeded, match=r"\|x\| > 0.05 at t = 0.01 s"):

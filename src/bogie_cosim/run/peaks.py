@@ -1,6 +1,6 @@
 """The studies' peak observer: max |x| of recorded signals, with options.
 
-One :class:`PeakObserver` tracks any number of :class:`Peak` quantities, each the
+One :class:`PeakTracker` (an observer) tracks any number of :class:`Peak` quantities, each the
 largest |x − mean(references)| over its signals (m or the signals' unit) at the
 macro steps inside its time window. With a ``limit`` it stops the run
 (:class:`LimitExceeded`) once a quantity exceeds it or is not finite. It covers the
@@ -23,7 +23,7 @@ from orchestrator.observers import Observer
 
 
 class LimitExceeded(RuntimeError):
-    """Raised by a :class:`PeakObserver` with a ``limit`` to stop a run whose signals blew up."""
+    """Raised by a :class:`PeakTracker` with a ``limit`` to stop a run whose signals blew up."""
 
 
 @dataclass(frozen=True)
@@ -37,7 +37,7 @@ class Peak:
     window: tuple[float, float] = (-math.inf, math.inf)
 
 
-class PeakObserver(Observer):
+class PeakTracker(Observer):
     """The peaks of ``peaks`` (``self.peak[key]``, 0 before any sample); with ``limit``, raises
     :class:`LimitExceeded` at the first step where a quantity is above it or not finite."""
 

@@ -14,7 +14,7 @@ from typing import Any
 from orchestrator.execution import SimulationFailed
 from orchestrator.observers import MemoryRecorder
 
-from ..run.peaks import LimitExceeded, Peak, PeakObserver
+from ..run.peaks import LimitExceeded, Peak, PeakTracker
 from ..run.runner import run_scenario
 from ..scenario.changes import ChangesLike
 from ..scenario.load import Scenario, load_scenario
@@ -27,9 +27,9 @@ DIVERGED_M = 0.05
 Diverged = LimitExceeded
 
 
-def divergence_guard(names: Sequence[str] = ("frame.y",), limit: float = DIVERGED_M) -> PeakObserver:
+def divergence_guard(names: Sequence[str] = ("frame.y",), limit: float = DIVERGED_M) -> PeakTracker:
     """Stops the run (raises :class:`Diverged`) once |signal| exceeds ``limit`` or is not finite."""
-    return PeakObserver([Peak("guard", tuple(names))], limit=limit)
+    return PeakTracker([Peak("guard", tuple(names))], limit=limit)
 
 
 def failed_summary(scenario: Scenario, error: Exception) -> dict[str, Any] | None:

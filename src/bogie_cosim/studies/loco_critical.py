@@ -24,7 +24,7 @@ from bogie_core.linear import OperatingPoint, critical_speed, operating_point
 from orchestrator.execution import Simulation, SimulationFailed
 from orchestrator.observers import Observer
 
-from ..run.peaks import Peak, PeakObserver
+from ..run.peaks import Peak, PeakTracker
 from ..scenario.changes import ChangesLike, ScenarioChanges
 from ..scenario.core_model import locomotive_of
 from ..scenario.load import Scenario, load_scenario
@@ -62,7 +62,7 @@ class TrialReducer:
 
     def observers(self, scenario: Scenario) -> list[Observer]:
         a, w = self.stop, self.window
-        return [PeakObserver([Peak("early", _wheelset_lateral, window=(a - 2 * w, a - w)),
+        return [PeakTracker([Peak("early", _wheelset_lateral, window=(a - 2 * w, a - w)),
                               Peak("late", _wheelset_lateral, window=(a - w, a + 1.0))])]
 
     def reduce(self, changes, scenario, result, summary, mem, observers) -> dict[str, Any]:

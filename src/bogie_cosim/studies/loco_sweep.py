@@ -33,7 +33,7 @@ from orchestrator.execution import SimulationFailed
 from orchestrator.observers import Observer
 
 from ..run.observers import signal_peaks
-from ..run.peaks import Peak, PeakObserver
+from ..run.peaks import Peak, PeakTracker
 from ..scenario.changes import ChangesLike, ScenarioChanges
 from ..scenario.core_model import rigid_drive_changes
 from ..scenario.load import Scenario, load_scenario
@@ -86,11 +86,11 @@ def loco_seed_means(rows: Sequence[dict[str, Any]], by: Sequence[str]) -> list[d
     return mean_over_seeds(list(rows), METRICS, by, spread=True)
 
 
-def relative_peaks(n_wheelsets: int) -> PeakObserver:
+def relative_peaks(n_wheelsets: int) -> PeakTracker:
     """Max |x − mean(track alignment at the references)| per row key, m (absolute on ideal track);
     for a frame the references are the ``y_track`` outputs of its wheelsets, whose mean stands in
     for the alignment under the frame centre."""
-    return PeakObserver([Peak(key, [sig], refs) for key, (sig, refs) in _relative_pairs(n_wheelsets).items()])
+    return PeakTracker([Peak(key, [sig], refs) for key, (sig, refs) in _relative_pairs(n_wheelsets).items()])
 
 
 def _wheelsets(scenario: Scenario) -> int:
