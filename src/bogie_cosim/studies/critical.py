@@ -75,13 +75,15 @@ def amplitude_of(mem) -> tuple[np.ndarray, np.ndarray]:
     return t, sliding_amplitude(y, max(1, round(1.0 / dt)))
 
 
-def _ramp_reduce(r: Run, summary, mem, v0: float, v1: float, rate: float, threshold: float) -> dict[str, Any]:
-    """The ramp-down critical speed and limit cycle of a run, and its trace (t, v, a) for the plot."""
+def _ramp_reduce(r: Run, summary, mem, v0: float, v1: float, rate: float, threshold: float,
+                 trace: str) -> dict[str, Any]:
+    """The ramp-down critical speed and limit cycle of a run; its trace (t, v, a) for the plot goes to
+    the file ``trace`` (.npz: too long for a results.csv cell)."""
     t, a = amplitude_of(mem)
     v = np.where(t < SETTLE, v0, np.maximum(v1, v0 - (t - SETTLE) * rate))
+    np.savez(trace, t=t, v=v, a=a)
     return {"v_crit_kmh": ramp_down_critical_speed(t, v, a, threshold, SETTLE),
-            "limit_cycle_mm": float(a[(t >= SETTLE - 1.0) & (t <= SETTLE)].max() * 1e3),
-            "trace": {"t": t.tolist(), "v": v.tolist(), "a": a.tolist()}}
+            "limit_cycle_mm": float(a[(t >= SETTLE - 1.0) & (t <= SETTLE)].max() * 1e3)}
 
 
 def _bisection_reduce(r: Run, summary, mem, stop: float) -> dict[str, Any]:
@@ -99,9 +101,15 @@ def ramp_down(config: Config, label: str, opts: StudyOptions, v_lin: float) -> d
     run = Run(config, v0, SETTLE + duration + 1.0, y0=DISTURBANCE, ramp=(v0, v1, SETTLE, duration),
               record=WHEELSETS, output_interval=0.01, tag="ramp-down")
     threshold = 0.5 * BogieParams().delta
-    reduce = functools.partial(_ramp_reduce, v0=v0, v1=v1, rate=rate, threshold=threshold)
-    row = run_all([run], opts, f"critical_ramp_{slug(label)}", reduce, memory=True)[0]
-    out = {k: np.asarray(v) for k, v in (row.get("trace") or {}).items()}
+    name = f"critical_ramp_{slug(label)}"
+    trace = opts.out / "sweeps" / name / "trace.npz"
+    trace.unlink(missing_ok=True)
+    reduce = functools.partial(_ramp_reduce, v0=v0, v1=v1, rate=rate, threshold=threshold, trace=str(trace))
+    row = run_all([run], opts, name, reduce, memory=True)[0]
+    out: dict[str, Any] = {}
+    if row.get("status") == "ok" and trace.is_file():
+        with np.load(trace) as data:
+            out = {k: data[k] for k in ("t", "v", "a")}
     return {"config": label, "method": "ramp-down", "v_linear_kmh": v_lin,
             "details": f"from {v0:g} to {v1:g} km/h at {rate:g} km/h/s after {SETTLE:g} s on the limit cycle "
                        f"(start {DISTURBANCE * 1e3:g} mm); threshold {threshold * 1e3:g} mm",
