@@ -103,7 +103,8 @@ def ramp_down(config: Config, label: str, opts: StudyOptions, v_lin: float) -> d
     threshold = 0.5 * BogieParams().delta
     name = f"critical_ramp_{slug(label)}"
     trace = opts.out / "sweeps" / name / "trace.npz"
-    trace.unlink(missing_ok=True)
+    if not opts.resume:
+        trace.unlink(missing_ok=True)
     reduce = functools.partial(_ramp_reduce, v0=v0, v1=v1, rate=rate, threshold=threshold, trace=str(trace))
     row = run_all([run], opts, name, reduce, memory=True)[0]
     out: dict[str, Any] = {}
