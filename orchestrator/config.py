@@ -7,6 +7,8 @@ Every error names the dotted key and the expected form, and unknown keys get a
 from __future__ import annotations
 
 import math
+import os
+import stat
 import tomllib
 from collections.abc import Iterable
 from difflib import get_close_matches
@@ -16,21 +18,75 @@ from typing import Any
 from .errors import ConfigError
 
 MAX_CONFIG_BYTES = 4 * 1024 * 1024
+#: deepest nesting of arrays and tables accepted in a TOML file or a ``--set`` value
+MAX_DEPTH = 32
+
+
+def read_regular_file(path: str | Path, max_bytes: int, key: str | None = None) -> bytes:
+    """The bytes of ``path``, a regular file of at most ``max_bytes``; else :class:`ConfigError` naming
+    ``key`` (default: the path). A FIFO, device or directory is refused without being opened for
+    reading (a FIFO would block, ``/dev/zero`` never ends)."""
+    key = key or str(path)
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
+    except OSError as e:
+        raise ConfigError(key, f"cannot read the file ({e.strerror})") from None
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):
+            raise ConfigError(key, f"{path} is not a regular file")
+        if st.st_size > max_bytes:
+            raise ConfigError(key, f"{path}: file larger than {max_bytes} bytes")
+        with os.fdopen(fd, "rb", closefd=False) as fh:
+            data = fh.read(max_bytes + 1)
+    except OSError as e:
+        raise ConfigError(key, f"cannot read the file ({e.strerror})") from None
+    finally:
+        os.close(fd)
+    if len(data) > max_bytes:  # grew while read
+        raise ConfigError(key, f"{path}: file larger than {max_bytes} bytes")
+    return data
+
+
+def nesting_depth(value: Any, limit: int = MAX_DEPTH) -> int:
+    """Depth of nested tables/arrays of ``value`` (a scalar is 0), counted up to ``limit + 1`` only."""
+    deepest, stack = 0, [(value, 0)]
+    while stack:
+        item, depth = stack.pop()
+        if depth > limit:
+            return depth
+        deepest = max(deepest, depth)
+        if isinstance(item, dict):
+            stack += [(v, depth + 1) for v in item.values()]
+        elif isinstance(item, list):
+            stack += [(v, depth + 1) for v in item]
+    return deepest
+
+
+def parse_toml_text(text: str, key: str) -> dict[str, Any]:
+    """``tomllib.loads`` with syntax errors, too deep nesting and integers beyond a float as one
+    :class:`ConfigError` naming ``key``."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise ConfigError(key, f"invalid TOML ({e})") from None
+    except RecursionError:
+        raise ConfigError(key, f"nested deeper than {MAX_DEPTH} arrays or tables") from None
+    if nesting_depth(data) > MAX_DEPTH + 1:  # the top table counts once
+        raise ConfigError(key, f"nested deeper than {MAX_DEPTH} arrays or tables")
+    return data
 
 
 def load_toml(path: str | Path) -> dict[str, Any]:
-    """Parse a TOML file; missing files and syntax errors become :class:`ConfigError`."""
+    """Parse a TOML file (a regular file of at most :data:`MAX_CONFIG_BYTES`); missing files, other
+    file types, syntax errors and too deep nesting become :class:`ConfigError`."""
     path = Path(path)
+    data = read_regular_file(path, MAX_CONFIG_BYTES)
     try:
-        data = path.read_bytes()
-    except OSError as e:
-        raise ConfigError(str(path), f"cannot read the file ({e.strerror})") from None
-    if len(data) > MAX_CONFIG_BYTES:
-        raise ConfigError(str(path), f"file larger than {MAX_CONFIG_BYTES} bytes")
-    try:
-        return tomllib.loads(data.decode("utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as e:
         raise ConfigError(str(path), f"invalid TOML ({e})") from None
+    return parse_toml_text(text, str(path))
 
 
 def join(where: str, key: str) -> str:
@@ -74,7 +130,11 @@ def check_number(value: Any, key: str, positive: bool = False, nonneg: bool = Fa
     """``value`` as a finite float, or :class:`ConfigError` naming ``key``."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ConfigError(key, f"expected a number, got {value!r}")
-    value = float(value)
+    try:
+        value = float(value)
+    except OverflowError:
+        raise ConfigError(key, f"expected a finite number, got an integer of {value.bit_length()} bits "
+                               "(beyond the range of a float)") from None
     if not math.isfinite(value):
         raise ConfigError(key, f"expected a finite number, got {value}")
     if positive and value <= 0:
@@ -118,6 +178,7 @@ def scalar(value: Any, key: str) -> float | int | bool | str:
     if isinstance(value, (bool, str)):
         return value
     if isinstance(value, int):
+        check_number(value, key)  # beyond a float: refused here
         return value
     return check_number(value, key)
 
@@ -132,6 +193,10 @@ def parse_override(text: str) -> tuple[list[str], Any]:
         value = tomllib.loads(f"v = {raw.strip()}")["v"]
     except tomllib.TOMLDecodeError:
         value = raw.strip()
+    except RecursionError:
+        raise ConfigError(key, f"value nested deeper than {MAX_DEPTH} arrays or tables") from None
+    if nesting_depth(value) > MAX_DEPTH:
+        raise ConfigError(key, f"value nested deeper than {MAX_DEPTH} arrays or tables")
     parts = [p for p in key.split(".")]
     if any(not p for p in parts):
         raise ConfigError(key, "empty component in dotted key")

@@ -10,6 +10,7 @@ from the model description, never from code.
 
 from __future__ import annotations
 
+import atexit
 import ctypes
 import itertools
 import shutil
@@ -102,6 +103,21 @@ class Variable:
     dimensions: int = 0
 
 
+#: folders this process extracted FMUs to and has not removed yet
+EXTRACTED: set[str] = set()
+
+
+def remove_extracted() -> None:
+    """Remove every folder in :data:`EXTRACTED` (at exit, and from a worker's SIGTERM handler: only
+    file-system calls, no FMU call)."""
+    for path in list(EXTRACTED):
+        shutil.rmtree(path, ignore_errors=True)
+        EXTRACTED.discard(path)
+
+
+atexit.register(remove_extracted)
+
+
 class FmuModel:
     """An FMU file read once: its model description and extracted binary.
 
@@ -128,10 +144,12 @@ class FmuModel:
         }
         self.identifier = self.description.coSimulation.modelIdentifier
         self._dir = tempfile.mkdtemp(prefix=f"bogie_{self.identifier}_")
+        EXTRACTED.add(self._dir)
         try:
             extract_fmu(self.path, self._dir)
         except Exception:
             shutil.rmtree(self._dir, ignore_errors=True)
+            EXTRACTED.discard(self._dir)
             raise
 
     @property
@@ -176,6 +194,7 @@ class FmuModel:
                      and (getattr(m, "__file__", None) or "").startswith(root)]:
             del sys.modules[name]
         shutil.rmtree(self._dir, ignore_errors=True)
+        EXTRACTED.discard(self._dir)
 
 
 class SlaveAdapter:

@@ -16,6 +16,8 @@ from __future__ import annotations
 import bisect
 import csv
 import math
+import os
+import stat
 from array import array
 from dataclasses import dataclass
 
@@ -109,9 +111,18 @@ class SampledTrack(Track):
         return 2.0 * float(np.diff(self.s).max())
 
 
+#: largest track CSV read (bytes): about a million rows
+MAX_TRACK_BYTES = 64 * 1024 * 1024
+
+
 def read_track_csv(path: str) -> SampledTrack:
     """Measured alignment from a CSV with columns ``distance_m, alignment_m`` (header optional)."""
     rows: list[tuple[float, float]] = []
+    st = os.stat(path)
+    if not stat.S_ISREG(st.st_mode):
+        raise ValueError(f"{path} is not a regular file")
+    if st.st_size > MAX_TRACK_BYTES:
+        raise ValueError(f"{path}: file larger than {MAX_TRACK_BYTES} bytes")
     with open(path, newline="") as fh:
         for k, row in enumerate(csv.reader(fh)):
             if not row or row[0].lstrip().startswith("#"):

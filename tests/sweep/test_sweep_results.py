@@ -69,16 +69,57 @@ def test_retry_failed_drops_failed_rows(tmp_path):
     assert len(read_results(path)[1]) == 1
 
 
-def test_resume_refuses_other_columns_and_damaged_rows(tmp_path):
+def test_resume_refuses_other_columns(tmp_path):
     path = tmp_path / "results.csv"
     with ResultsFile(path, HEADER) as f:
         f.open(resume=False)
         f.append(_row(0))
     with pytest.raises(ConfigError, match=r"columns differ .*missing: \['n'\]"):
         ResultsFile(path, [*HEADER, "n"]).open(resume=True)
-    path.write_text(path.read_text().replace("ok,", "ok,,,", 1) + path.read_text().splitlines()[1] + "\n")
-    with pytest.raises(ConfigError, match="line 2 is not a complete row"):
-        ResultsFile(path, HEADER).open(resume=True)
+
+
+def _expected(n):
+    """The cells that identify the rows of points 0..n-1 (as the engine passes them)."""
+    return {f"{i:016x}": {"index": encode(i), "speed.kmh": encode(100.0 + i / 3)} for i in range(n)}
+
+
+def _damage(lines):
+    """Every damage pattern of the red-team pass, on rows 1..8 of a 10-point file (line k = row k-1)."""
+    good = list(lines)
+    lines[2] = lines[2].replace(",ok,", ",ok,,,")  # a field too many (corrupted row)
+    lines[3] = lines[3][:20] + "\n"  # a row cut mid-line, then more rows
+    lines[4] = lines[4].replace("0.30000000000000004", "0.3x")  # an unparseable metric
+    lines[5] = lines[5].replace(",ok,", ",okay,")  # an unknown status
+    lines[6] = lines[6].replace(f"{5:016x}", f"{99:016x}")  # a point that is not in the sweep
+    lines[7] = lines[7].replace(",6,", ",7,", 1)  # the id of point 6 with the index of point 7
+    lines.insert(8, good[1])  # a duplicate of point 0 (a second writer)
+    lines.append(good[9][:15])  # a torn last line
+    return lines
+
+
+def test_resume_keeps_exactly_the_valid_rows_and_recomputes_the_rest(tmp_path):
+    path = tmp_path / "results.csv"
+    with ResultsFile(path, HEADER) as f:
+        f.open(resume=False)
+        for i in range(10):
+            f.append(_row(i))
+    lines = path.read_text().splitlines(keepends=True)
+    path.write_text("".join(_damage(lines)))
+    f = ResultsFile(path, HEADER)
+    done = f.open(resume=True, expected=_expected(10))
+    kept = {f"{i:016x}" for i in (0, 7, 8, 9)}
+    assert set(done) == kept, f.problems
+    assert f.discarded == 8 and len(f.problems) == 8
+    assert any("not a point of this sweep" in p for p in f.problems)
+    assert any("second row of point" in p for p in f.problems)
+    assert any("index = '7' does not match" in p for p in f.problems)
+    for i in range(10):  # the engine recomputes exactly the points without a kept row
+        if f"{i:016x}" not in done:
+            f.append(_row(i))
+    f.close()
+    rows = read_results(path)[1]
+    assert sorted(r["point_id"] for r in rows) == sorted(_expected(10)) and len(rows) == 10  # none lost, none twice
+    assert [r["m"] for r in sorted(rows, key=lambda r: r["index"])] == [_row(i)["m"] for i in range(10)]
 
 
 @pytest.mark.parametrize("value", [0.1 + 0.2, -1e-300, 3, True, "physical", {"kmh": 200.0}, [1.5, 2.5]])

@@ -16,10 +16,13 @@ Both backends offer the same small interface (``submit``, ``wait_any``,
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
 import logging
 import multiprocessing
 import os
 import signal
+import sys
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, CancelledError, ProcessPoolExecutor
 from concurrent.futures import wait as wait_futures
@@ -64,7 +67,7 @@ class LocalProcesses:
         for key, value in SINGLE_THREADED_BLAS.items():  # inherited by the spawned workers (unless set)
             os.environ.setdefault(key, value)
         return ProcessPoolExecutor(self.slots, mp_context=multiprocessing.get_context(START_METHOD),
-                                   initializer=_init_worker)
+                                   initializer=_init_worker, initargs=(os.getpid(),))
 
     def submit(self, task: PointTask) -> Any:
         future = self._pool.submit(self._fn, task)
@@ -94,12 +97,46 @@ class LocalProcesses:
         self._pool.shutdown(wait=not abort, cancel_futures=True)
 
 
-def _init_worker() -> None:
-    """Workers leave Ctrl-C to the runner, which stops them (no traceback from every process), and
-    run BLAS on one thread whatever the runner's BLAS was started with."""
+#: prctl option: the signal the kernel sends a process when its parent dies (Linux)
+PR_SET_PDEATHSIG = 1
+
+
+def die_with_parent(parent_pid: int) -> bool:
+    """Ask the kernel for SIGTERM when the parent (the runner) dies, however it dies; True if it could.
+    Called in the worker; if the runner died already, the worker exits at once."""
+    armed = False
+    if sys.platform.startswith("linux"):
+        with contextlib.suppress(OSError, AttributeError):
+            libc = ctypes.CDLL(None, use_errno=True)
+            armed = libc.prctl(PR_SET_PDEATHSIG, int(signal.SIGTERM), 0, 0, 0) == 0
+    if os.getppid() != parent_pid:  # the runner died before the request took effect
+        _exit_now(signal.SIGTERM, None)
+    return armed
+
+
+def _exit_now(signum: int, frame: Any) -> None:
+    """SIGTERM in a worker (its runner died, or stops it): remove the FMUs this process extracted and
+    exit at once, without running more Python (the signal may arrive inside an FMU's step), so a worker
+    never writes anything after its runner is gone."""
+    from orchestrator.slave import remove_extracted
+
+    remove_extracted()
+    os._exit(128 + signum)
+
+
+def _init_worker(parent_pid: int | None = None) -> None:
+    """Workers leave Ctrl-C to the runner, which stops them (no traceback from every process), die
+    with the runner (:func:`die_with_parent`), and run BLAS on one thread whatever the runner's BLAS
+    was started with."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, _exit_now)
+    if parent_pid is not None:
+        die_with_parent(parent_pid)
     from orchestrator import single_threaded_blas
 
+    from .worker import register_cleanup
+
+    register_cleanup()
     single_threaded_blas()
 
 

@@ -33,6 +33,7 @@ DEFAULT_METRICS = ("linear_critical_speed_kmh", "max_abs_track_shift_force_kN", 
                    "max_abs_drive_relative_mm", "wall_time_s")
 #: metrics left out of the default plot (timing)
 TIMING_METRICS = ("wall_time_s", "setup_time_s", "real_time_factor")
+#: most points of a sweep and values of an axis, checked before any point or grid is allocated
 MAX_POINTS = 100_000
 DEFAULT_VMAX_KMH = 600.0
 
@@ -169,6 +170,8 @@ def _grid(g: dict[str, Any], where: str) -> tuple[list[float], bool]:
         num = g["num"]
         if isinstance(num, bool) or not isinstance(num, int) or num < 1:
             raise ConfigError(f"{where}.num", f"expected a whole number >= 1, got {num!r}")
+        if num > MAX_POINTS:
+            raise ConfigError(f"{where}.num", f"{num} values; at most {MAX_POINTS}")
         if scale == "log":
             if start <= 0 or stop <= 0:
                 raise ConfigError(where, f"a log grid needs start and stop > 0, got {start:g} and {stop:g}")
@@ -181,9 +184,10 @@ def _grid(g: dict[str, Any], where: str) -> tuple[list[float], bool]:
         step = C.number(g, "step", where, positive=True)
         if stop < start:
             raise ConfigError(where, f"stop {stop:g} is below start {start:g}")
-        n = math.floor((stop - start) / step * (1 + 1e-12) + 1e-9) + 1
-        if n > MAX_POINTS:
-            raise ConfigError(where, f"{n} values; at most {MAX_POINTS}")
+        steps = (stop - start) / step * (1 + 1e-12) + 1e-9
+        if not steps < MAX_POINTS:  # also inf (a step far below the range) and NaN
+            raise ConfigError(where, f"{steps:.3g} values; at most {MAX_POINTS}")
+        n = math.floor(steps) + 1
         values = start + step * np.arange(n)
     return [clean(x) for x in values], scale == "log"
 
@@ -206,6 +210,8 @@ def _axis(raw: Any, k: int) -> Axis:
         values = raw["values"]
         if not isinstance(values, list) or not values:
             raise ConfigError(f"{where}.values", f"expected a non-empty list, got {values!r}")
+        if len(values) > MAX_POINTS:
+            raise ConfigError(f"{where}.values", f"{len(values)} values; at most {MAX_POINTS}")
         rows = []
         for i, v in enumerate(values):
             at = f"{where}.values[{i}]"

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import contextlib
 import datetime as dt
+import io
 import json
 import platform
 import time
@@ -26,10 +27,24 @@ from orchestrator.errors import ConfigError
 
 from ..output.files import write_json
 from ..output.progress import ProgressBar
+from ..scenario.load import load_scenario
 from .backends import Backend, WorkerLost, make_backend
 from .definition import LINEAR_METRICS, Point, Sweep
+from .lock import FolderLock
 from .plot import plot_sweep
-from .results import ERROR, FAILED, LEADING, OK, POINT_ID, STATUS, STATUS_COLUMNS, TRAILING, WORKER, ResultsFile
+from .results import (
+    ERROR,
+    FAILED,
+    LEADING,
+    OK,
+    POINT_ID,
+    STATUS,
+    STATUS_COLUMNS,
+    TRAILING,
+    WORKER,
+    ResultsFile,
+    encode,
+)
 from .worker import PointTask
 
 PROBE_TRIES = 3
@@ -108,6 +123,32 @@ class SweepRunner:
                          {**self.sweep.fixed, **point.values}, tuple(self.sweep.metrics),
                          self.sweep.v_max_kmh, probe)
 
+    def expected_cells(self) -> dict[str, dict[str, str]]:
+        """Per point id, the results.csv cells that identify its row (index and swept values)."""
+        return {p.id: {"index": encode(p.index), **{c: encode(v) for c, v in p.values.items()}}
+                for p in self.points}
+
+    def validate(self) -> None:
+        """Load the scenario of every value of every axis (the other axes at their first value) in this
+        process, before any worker starts: an unknown key or a bad value stops the sweep with one line.
+        (Combinations of valid values that fail, e.g. a step that does not divide the stop time, fail
+        as their points, in results.csv.)"""
+        first = {p: a.values[0][i] for a in self.sweep.axes for i, p in enumerate(a.paths)}
+        seen: set[tuple] = set()
+        for a in self.sweep.axes:
+            for row in a.values:
+                values = {**first, **dict(zip(a.paths, row))}
+                key = tuple(sorted((k, repr(v)) for k, v in values.items()))
+                if key in seen:
+                    continue
+                seen.add(key)
+                label = ", ".join(f"{p}={v}" for p, v in zip(a.paths, row))
+                try:
+                    with contextlib.redirect_stderr(io.StringIO()):  # track warnings: the workers say them
+                        load_scenario(self.sweep.scenario, fmu_dir=self.fmu_dir, changes={**self.sweep.fixed, **values})
+                except ValueError as e:
+                    raise ConfigError(f"sweep axis {a.name!r} ({label})", str(e)) from None
+
     # -- the probe ---------------------------------------------------------------------------
     def _probe(self, backend) -> dict[str, Any] | None:
         """Run the first point for one macro step on every worker slot at once (so all workers start
@@ -168,9 +209,14 @@ class SweepRunner:
         ``backend`` runs the points on workers started by the caller (e.g. several sweeps on one
         cluster; it is not closed); by default one is made from ``workers`` and ``scheduler``."""
         self.out.mkdir(parents=True, exist_ok=True)
+        with FolderLock(self.out):
+            return self._run_locked(resume, retry_failed, plot, backend)
+
+    def _run_locked(self, resume: bool, retry_failed: bool, plot: bool, backend: Backend | None) -> SweepOutcome:
         if not resume:
             ResultsFile.refuse_overwrite(self.out / "results.csv")
         runs = self._previous_runs(resume)
+        self.validate()
         bar = ProgressBar(len(self.points), f"sweep {self.sweep.name}", enabled=self.progress, unit="point")
         warn = bar.write  # always (stderr)
         say = bar.write if self.progress else (lambda text: None)  # per-point messages
@@ -187,9 +233,11 @@ class SweepRunner:
             columns = metric_columns(self.sweep.metrics, probe)
             header = header_of(self.sweep, columns)
             with ResultsFile(self.out / "results.csv", header) as results:
-                done = results.open(resume, retry_failed)
+                done = results.open(resume, retry_failed, self.expected_cells())
                 if results.discarded:
-                    warn(f"discarded {results.discarded} incomplete last line(s) of results.csv")
+                    shown = "; ".join(results.problems[:3]) + ("; ..." if len(results.problems) > 3 else "")
+                    warn(f"results.csv: dropped {results.discarded} damaged or foreign line(s), their points "
+                         f"run again ({shown})")
                 todo = deque(p for p in self.points if p.id not in done)
                 outcome.skipped = len(self.points) - len(todo)
                 run = {"started": started.isoformat(timespec="seconds"), "backend": backend.description,

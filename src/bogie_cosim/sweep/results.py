@@ -3,9 +3,12 @@
 Each row is encoded to one line and written with a single ``os.write`` on an
 ``O_APPEND`` descriptor, then fsync'ed; the header is written once, when the
 file is created. A runner killed mid-write can therefore leave at most one
-incomplete last line (no trailing newline, or a wrong field count), which
-:meth:`ResultsFile.open` detects and cuts off on ``--resume``; every complete
-row is valid. Rows never contain line breaks (messages are folded to one line).
+incomplete last line. A file damaged otherwise (edited, a disk error, two
+writers) is not trusted either: on ``--resume`` :meth:`ResultsFile.open` keeps a
+row only if it is complete, parseable, the row of a point of the definition
+(id, index and swept values) and the first of its point, drops every other
+line and reports each, so exactly the missing points run again. Rows never
+contain line breaks (messages are folded to one line).
 """
 
 from __future__ import annotations
@@ -82,20 +85,26 @@ class ResultsFile:
         self.path = Path(path)
         self.header = list(header)
         self._fd: int | None = None
-        self.discarded = 0  # incomplete trailing lines cut off by open()
+        self.discarded = 0  # lines dropped by open(resume=True): their points run again
+        self.problems: list[str] = []  # why each was dropped ('line N: reason')
 
-    def open(self, resume: bool, retry_failed: bool = False) -> dict[str, dict[str, str]]:
-        """Create the file, or (``resume``) validate it and return its rows by point id.
+    def open(self, resume: bool, retry_failed: bool = False,
+             expected: dict[str, dict[str, str]] | None = None) -> dict[str, dict[str, str]]:
+        """Create the file, or (``resume``) validate it and return its valid rows by point id.
 
         Without ``resume`` an existing file with rows is an error (finished work is never
         overwritten). ``retry_failed`` removes failed rows so those points run again.
+        ``expected`` maps each point id of the definition to the cells its row must hold
+        (``index`` and the swept paths, as :func:`encode` writes them): on resume a row is kept only
+        if it is complete, parseable, of a point of the definition and the first of its point;
+        every other row is dropped (``discarded``, ``problems``) and its point runs again.
         """
         rows: dict[str, dict[str, str]] = {}
         exists = self.path.is_file() and self.path.stat().st_size > 0
         if not resume:
             self.refuse_overwrite(self.path)
         if exists:
-            rows = self._recover(retry_failed)
+            rows = self._recover(retry_failed, expected)
         else:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             atomic_write_text(self.path, _line(self.header))
@@ -108,7 +117,32 @@ class ResultsFile:
         if path.is_file() and path.stat().st_size > 0:
             raise ConfigError(str(path), "exists; pass --resume to continue this sweep or choose another --out")
 
-    def _recover(self, retry_failed: bool) -> dict[str, dict[str, str]]:
+    def _problem(self, cells: list[str], expected: dict[str, dict[str, str]] | None,
+                 rows: dict[str, dict[str, str]]) -> str | None:
+        """Why a parsed line is not a valid row (None: it is)."""
+        if len(cells) != len(self.header):
+            return f"{len(cells)} fields instead of {len(self.header)}"
+        row = dict(zip(self.header, cells))
+        if row[STATUS] not in (OK, FAILED):
+            return f"status {row[STATUS]!r} is neither {OK!r} nor {FAILED!r}"
+        if expected is not None:
+            want = expected.get(row[POINT_ID])
+            if want is None:
+                return f"point id {row[POINT_ID]!r} is not a point of this sweep"
+            wrong = [c for c, text in want.items() if row.get(c) != text]
+            if wrong:
+                return f"{wrong[0]} = {row.get(wrong[0])!r} does not match point {row[POINT_ID]} ({want[wrong[0]]!r})"
+        for c, text in row.items():
+            if c in TEXT_COLUMNS or text == "":
+                continue
+            value = decode(text)
+            if isinstance(value, str) or (isinstance(value, float) and not math.isfinite(value)):
+                return f"{c} = {text!r} is not a finite number, boolean or JSON value"
+        if row[POINT_ID] in rows:
+            return f"a second row of point {row[POINT_ID]}"
+        return None
+
+    def _recover(self, retry_failed: bool, expected: dict[str, dict[str, str]] | None) -> dict[str, dict[str, str]]:
         data = self.path.read_bytes().decode("utf-8", "replace")
         complete = data[:data.rfind("\n") + 1]  # cut an unterminated last line
         lines = complete.splitlines(keepends=True)
@@ -124,19 +158,25 @@ class ResultsFile:
                                               f"{extra}, missing: {missing}); use another --out")
         rows: dict[str, dict[str, str]] = {}
         kept = [lines[0]]
-        for k, line in enumerate(lines[1:], start=1):
-            cells = _parse(line)
-            if len(cells) != 1 or len(cells[0]) != len(self.header):
-                if k == len(lines) - 1:  # a torn last row: drop it, its point runs again
-                    self.discarded += 1
-                    continue
-                raise ConfigError(str(self.path), f"line {k + 1} is not a complete row; the file is damaged")
-            row = dict(zip(self.header, cells[0]))
+        for k, line in enumerate(lines[1:], start=2):
+            try:
+                parsed = _parse(line)
+            except csv.Error as e:
+                parsed, why = [], f"not CSV ({e})"
+            else:
+                why = "not one CSV line" if len(parsed) != 1 else self._problem(parsed[0], expected, rows)
+            if why is not None:
+                self.discarded += 1
+                self.problems.append(f"line {k}: {why}")
+                continue
+            row = dict(zip(self.header, parsed[0]))
             if retry_failed and row[STATUS] != OK:
                 continue
             rows[row[POINT_ID]] = row
             kept.append(line)
-        self.discarded += len(data) > len(complete)
+        if len(data) > len(complete):
+            self.discarded += 1
+            self.problems.append(f"line {len(lines) + 1}: incomplete (no line end)")
         if len(kept) != len(lines) or len(data) != len(complete):
             atomic_write_text(self.path, "".join(kept))
         return rows

@@ -92,15 +92,23 @@ def drop_cached() -> None:
             sim.close()
 
 
-def _register_cleanup() -> None:
+def register_cleanup() -> None:
+    """Free the cached simulation and remove every extracted FMU when this process exits. Called at
+    import (atexit: dask workers, the runner) and again in each process-pool worker: a forked worker
+    exits through ``os._exit`` and starts with multiprocessing's finalizer registry cleared, so only a
+    finalizer registered in the worker itself runs (without it a 2-worker sweep left 6 extracted FMU
+    folders in the temporary directory)."""
     import atexit
     from multiprocessing import util
 
+    from orchestrator.slave import remove_extracted
+
     atexit.register(drop_cached)
-    util.Finalize(None, drop_cached, exitpriority=10)  # process-pool children exit without atexit
+    util.Finalize(None, drop_cached, exitpriority=10)
+    util.Finalize(None, remove_extracted, exitpriority=9)  # also what a failed close left behind
 
 
-_register_cleanup()
+register_cleanup()
 
 
 def linear_metrics(sim: Simulation, v_max_kmh: float) -> dict[str, float | None]:

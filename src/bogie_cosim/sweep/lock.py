@@ -1,0 +1,53 @@
+"""One runner per sweep folder: an exclusive ``fcntl`` lock on ``<out>/.sweep.lock``.
+
+The lock is a POSIX record lock (``lockf``): it belongs to the runner process,
+is not inherited by forked workers and is released by the kernel when the
+runner exits, however it dies (SIGKILL included), so a stale lock file never
+blocks a later ``--resume``. The holder writes its PID into the file; a second
+runner is refused with one line naming it.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import os
+from pathlib import Path
+
+from orchestrator.errors import ConfigError
+
+LOCK_NAME = ".sweep.lock"
+
+
+class FolderLock:
+    """Hold the lock of ``folder`` from :meth:`acquire` until :meth:`release` (or process exit)."""
+
+    def __init__(self, folder: str | Path) -> None:
+        self.path = Path(folder) / LOCK_NAME
+        self._fd: int | None = None
+
+    def acquire(self) -> FolderLock:
+        """Take the lock, or raise :class:`ConfigError` naming the PID of the runner that holds it."""
+        fd = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
+        try:
+            fcntl.lockf(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            holder = os.pread(fd, 32, 0).decode(errors="replace").strip() or "unknown"
+            os.close(fd)
+            raise ConfigError(str(self.path.parent), f"another sweep runner (PID {holder}) is writing to this "
+                                                     "folder; wait for it to finish or choose another --out") from None
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+        self._fd = fd
+        return self
+
+    def release(self) -> None:
+        if self._fd is not None:
+            os.ftruncate(self._fd, 0)
+            os.close(self._fd)  # closing the descriptor drops the lock
+            self._fd = None
+
+    def __enter__(self) -> FolderLock:
+        return self.acquire()
+
+    def __exit__(self, *exc) -> None:
+        self.release()
