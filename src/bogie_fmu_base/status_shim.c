@@ -17,7 +17,12 @@
  *   - after an fmi2Fatal from the inner library, refuses every further call on
  *     that instance with fmi2Error instead of calling into released objects,
  *     and leaks the inner instance on fmi2FreeInstance rather than freeing it
- *     twice.
+ *     twice;
+ *   - refuses fmi2Instantiate with a GUID other than the FMU's (resources/bogie_guid.txt);
+ *   - wraps every serialised FMU state in a header (magic, version, GUID, payload length, FNV-1a
+ *     checksum of the payload) and checks all of it in fmi2DeSerializeFMUstate before a single byte
+ *     reaches pythonfmu (which would parse it as JSON, and report a failure as fmi2Fatal): bytes this
+ *     FMU did not write give fmi2Error and a logged reason.
  *
  * No state machine lives here: the Python slave enforces the FMI rules.
  *
@@ -31,12 +36,14 @@
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <stdint.h>
 #include <string.h>
 
 #include "fmi2Functions.h"
 #include "python_loader.h"
 
 #define INNER_LIBRARY "libpythonfmu-export.so"
+#define GUID_FILE "bogie_guid.txt"
 #define MESSAGE_MAX 4096
 
 typedef struct {
@@ -82,6 +89,7 @@ typedef struct {
     int logging_on;
     size_t n_categories;
     char **categories;
+    char guid[64];                /* the FMU's GUID (NUL-terminated) */
     int worst;                    /* worst status logged during the current call */
     int dead;                     /* the inner library returned fmi2Fatal */
 } Shim;
@@ -222,6 +230,89 @@ static void inner_logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Stat
 
 #define INNER(c) (((Shim *)(c))->inner)
 
+/* Log a refusal of the shim itself on ``s`` (one line, status fmi2Error). */
+static fmi2Status refuse(Shim *s, const char *format, ...) {
+    char text[MESSAGE_MAX];
+    va_list args;
+    va_start(args, format);
+    vsnprintf(text, sizeof text, format, args);
+    va_end(args);
+    Shim *prev = current;
+    current = s;
+    shim_log(s, fmi2Error, "logStatusError", text);
+    current = prev;
+    return fmi2Error;
+}
+
+/* The directory of a file: URI (RFC 8089, as hosts pass fmuResourceLocation), percent-decoded. */
+static int uri_to_path(const char *uri, char *out, size_t n) {
+    if (!uri) return 0;
+    const char *p = uri;
+    if (strncmp(p, "file://", 7) == 0) {
+        p += 7;
+        if (strncmp(p, "localhost/", 10) == 0) p += 9;
+    } else if (strncmp(p, "file:", 5) == 0) {
+        p += 5;
+    }
+    size_t k = 0;
+    for (; *p && k + 1 < n; ++p) {
+        if (p[0] == '%' && p[1] && p[2]) {
+            char hex[3] = {p[1], p[2], 0};
+            out[k++] = (char)strtol(hex, NULL, 16);
+            p += 2;
+        } else {
+            out[k++] = *p;
+        }
+    }
+    out[k] = '\0';
+    return k > 0;
+}
+
+/* The FMU's own GUID from <resources>/bogie_guid.txt into guid (n bytes); 0 if unreadable. */
+static int read_guid(const char *resources, char *guid, size_t n, char *why, size_t nwhy) {
+    char dir[MESSAGE_MAX / 2], path[MESSAGE_MAX / 2 + 32];
+    if (!uri_to_path(resources, dir, sizeof dir)) {
+        snprintf(why, nwhy, "no fmuResourceLocation given");
+        return 0;
+    }
+    snprintf(path, sizeof path, "%s%s" GUID_FILE, dir, dir[strlen(dir) - 1] == '/' ? "" : "/");
+    FILE *f = fopen(path, "r");
+    if (!f) {
+        snprintf(why, nwhy, "cannot read %s", path);
+        return 0;
+    }
+    size_t got = fread(guid, 1, n - 1, f);
+    fclose(f);
+    guid[got] = '\0';
+    guid[strcspn(guid, "\r\n")] = '\0';
+    if (!guid[0]) {
+        snprintf(why, nwhy, "%s is empty", path);
+        return 0;
+    }
+    return 1;
+}
+
+/* Serialised state: header, then the inner (pythonfmu, JSON) bytes. Integers little-endian. */
+#define STATE_MAGIC "BOGIEFS\x01"
+#define STATE_VERSION 1u
+enum { MAGIC_LEN = 8, GUID_LEN = 64, HEADER_LEN = MAGIC_LEN + 4 + GUID_LEN + 8 + 8 };
+
+static uint64_t fnv1a(const unsigned char *p, size_t n) {
+    uint64_t h = 1469598103934665603ull;
+    for (size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ull;
+    return h;
+}
+
+static void put_u(unsigned char *p, uint64_t v, int bytes) {
+    for (int i = 0; i < bytes; ++i) p[i] = (unsigned char)(v >> (8 * i));
+}
+
+static uint64_t get_u(const unsigned char *p, int bytes) {
+    uint64_t v = 0;
+    for (int i = 0; i < bytes; ++i) v |= (uint64_t)p[i] << (8 * i);
+    return v;
+}
+
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 
 const char *fmi2GetVersion(void) { return fmi2Version; }
@@ -256,6 +347,20 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     s->own.logger = inner_logger;
     s->name = strdup(instanceName ? instanceName : "");
     s->logging_on = loggingOn == fmi2True;
+    char why[MESSAGE_MAX] = "";
+    if (!read_guid(fmuResourceLocation, s->guid, sizeof s->guid, why, sizeof why) ||
+        !fmuGUID || strcmp(fmuGUID, s->guid) != 0) {
+        char text[2 * MESSAGE_MAX];
+        if (s->guid[0] && why[0] == '\0')
+            snprintf(text, sizeof text, "fmi2Instantiate: GUID %s is not this FMU's GUID %s (a model description "
+                     "of another FMU or build?)", fmuGUID ? fmuGUID : "(null)", s->guid);
+        else
+            snprintf(text, sizeof text, "fmi2Instantiate: cannot check the GUID: %s", why);
+        functions->logger(functions->componentEnvironment, instanceName, fmi2Error, "logStatusError", "%s", text);
+        free(s->name);
+        free(s);
+        return NULL;
+    }
     Shim *prev = current;
     current = s;
     s->inner = inner.Instantiate(instanceName, fmuType, fmuGUID, fmuResourceLocation, &s->own, visible, fmi2True);
@@ -355,16 +460,65 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) { CALL(c, inner.
 
 fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) { CALL(c, inner.FreeFMUstate(INNER(c), state)); }
 
-fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_t *size) {
+static fmi2Status inner_state_size(fmi2Component c, fmi2FMUstate state, size_t *size) {
     CALL(c, inner.SerializedFMUstateSize(INNER(c), state, size));
 }
 
-fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi2Byte bytes[], size_t size) {
+fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_t *size) {
+    if (!c || !size) return fmi2Error;
+    size_t payload = 0;
+    fmi2Status st = inner_state_size(c, state, &payload);
+    if (st <= fmi2Warning) *size = payload + HEADER_LEN;
+    return st;
+}
+
+static fmi2Status inner_serialize(fmi2Component c, fmi2FMUstate state, fmi2Byte bytes[], size_t size) {
     CALL(c, inner.SerializeFMUstate(INNER(c), state, bytes, size));
 }
 
-fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size_t size, fmi2FMUstate *state) {
+fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi2Byte bytes[], size_t size) {
+    Shim *s = (Shim *)c;
+    if (!s) return fmi2Error;
+    if (!bytes || size < HEADER_LEN)
+        return refuse(s, "fmi2SerializeFMUstate: a buffer of %zu bytes is too small", size);
+    unsigned char *h = (unsigned char *)bytes;
+    fmi2Status st = inner_serialize(c, state, bytes + HEADER_LEN, size - HEADER_LEN);
+    if (st > fmi2Warning) return st;
+    memcpy(h, STATE_MAGIC, MAGIC_LEN);
+    put_u(h + MAGIC_LEN, STATE_VERSION, 4);
+    memset(h + MAGIC_LEN + 4, 0, GUID_LEN);
+    memcpy(h + MAGIC_LEN + 4, s->guid, strlen(s->guid));
+    put_u(h + MAGIC_LEN + 4 + GUID_LEN, size - HEADER_LEN, 8);
+    put_u(h + MAGIC_LEN + 4 + GUID_LEN + 8, fnv1a(h + HEADER_LEN, size - HEADER_LEN), 8);
+    return st;
+}
+
+static fmi2Status inner_deserialize(fmi2Component c, const fmi2Byte bytes[], size_t size, fmi2FMUstate *state) {
     CALL(c, inner.DeSerializeFMUstate(INNER(c), bytes, size, state));
+}
+
+fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size_t size, fmi2FMUstate *state) {
+    Shim *s = (Shim *)c;
+    if (!s) return fmi2Error;
+    const char *what = "fmi2DeSerializeFMUstate: refused, not a state serialised by this FMU";
+    const unsigned char *h = (const unsigned char *)bytes;
+    if (!bytes || !state) return refuse(s, "%s (null pointer)", what);
+    if (size < HEADER_LEN) return refuse(s, "%s (%zu bytes, shorter than the %d-byte header)", what, size, HEADER_LEN);
+    if (memcmp(h, STATE_MAGIC, MAGIC_LEN) != 0) return refuse(s, "%s (wrong magic number)", what);
+    uint64_t version = get_u(h + MAGIC_LEN, 4);
+    if (version != STATE_VERSION)
+        return refuse(s, "%s (format version %llu, expected %u)", what, (unsigned long long)version, STATE_VERSION);
+    char guid[GUID_LEN + 1];
+    memcpy(guid, h + MAGIC_LEN + 4, GUID_LEN);
+    guid[GUID_LEN] = '\0';
+    if (strcmp(guid, s->guid) != 0) return refuse(s, "%s (it belongs to the FMU with GUID %.64s)", what, guid);
+    uint64_t length = get_u(h + MAGIC_LEN + 4 + GUID_LEN, 8);
+    if (length != size - HEADER_LEN)
+        return refuse(s, "%s (the header says %llu payload bytes, %zu given)", what, (unsigned long long)length,
+                      size - HEADER_LEN);
+    if (get_u(h + MAGIC_LEN + 4 + GUID_LEN + 8, 8) != fnv1a(h + HEADER_LEN, size - HEADER_LEN))
+        return refuse(s, "%s (checksum mismatch: the bytes were altered)", what);
+    return inner_deserialize(c, bytes + HEADER_LEN, size - HEADER_LEN, state);
 }
 
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[], size_t nUnknown,

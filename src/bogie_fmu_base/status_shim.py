@@ -39,6 +39,9 @@ REQUIREMENTS = ("numpy>=1.26", "scipy>=1.11")
 INNER_LIBRARY = "libpythonfmu-export.so"
 #: Resource file listing the platforms whose binary is the shim.
 MARKER = "status_shim.txt"
+#: Resource file with the FMU's GUID: the shim refuses fmi2Instantiate with another one, and stamps it
+#: into every serialised FMU state (status_shim.c).
+GUID_FILE = "bogie_guid.txt"
 PLATFORM = "linux64"
 
 
@@ -75,6 +78,16 @@ def compile_shim(out: Path) -> Path:
     return out
 
 
+def model_guid(zf: zipfile.ZipFile) -> str:
+    """The ``guid`` attribute of the FMU's modelDescription.xml (written by pythonfmu: a UUID)."""
+    import xml.etree.ElementTree as ET
+
+    guid = ET.fromstring(zf.read("modelDescription.xml")).get("guid", "")
+    if not guid or len(guid) >= 64 or not guid.isprintable():
+        raise ShimError(f"modelDescription.xml has no usable guid ({guid!r})")
+    return guid
+
+
 def add_status_shim(fmu: Path, shim: Path | None = None) -> Path:
     """Rewrite ``fmu`` in place with the shim as its linux64 binary and no other platform; returns ``fmu``."""
     fmu = Path(fmu)
@@ -83,6 +96,7 @@ def add_status_shim(fmu: Path, shim: Path | None = None) -> Path:
         shim = shim or compile_shim(tmp_dir / "shim.so")
         with zipfile.ZipFile(fmu) as zf:
             infos = zf.infolist()
+            guid = model_guid(zf)
             names = [i.filename for i in infos]
             binary = [n for n in names if n.startswith(f"binaries/{PLATFORM}/") and n.endswith(".so")]
             if len(binary) != 1:
@@ -99,6 +113,7 @@ def add_status_shim(fmu: Path, shim: Path | None = None) -> Path:
                     else:
                         out.writestr(info, data)
                 out.writestr(f"resources/{MARKER}", f"{PLATFORM}\n")
+                out.writestr(f"resources/{GUID_FILE}", f"{guid}\n")
                 out.writestr("resources/requirements.txt", "".join(f"{r}\n" for r in REQUIREMENTS))
                 out.write(SOURCE.with_name("probe.py"), f"resources/{PROBE}")
         try:

@@ -188,14 +188,13 @@ def test_reset_returns_to_the_initial_state(model, inst):
 
 
 def test_fatal_inside_pythonfmu_does_not_crash_the_host(model, inst):
-    """A Python exception that does reach pythonfmu (deserialising garbage) is fmi2Fatal,
-    and the shim then refuses every call instead of calling into released objects."""
-    import ctypes
+    """A Python exception that does reach pythonfmu (a state with a valid header whose payload is not
+    pythonfmu's JSON) is fmi2Fatal, and the shim then refuses every call instead of calling into
+    released objects. (Bytes without the shim's header never reach pythonfmu: test_fmu_state_guid.)"""
+    from .test_fmu_state_guid import deserialize, with_header
 
     inst.initialize()
-    garbage = (ctypes.c_char * 8)(*b"notjson!")
-    state = ctypes.c_void_p()
-    assert inst.call("fmi2DeSerializeFMUstate", garbage, 8, ctypes.byref(state)) == FATAL
+    assert deserialize(inst, with_header(b"notjson!", model.description.guid))[0] == FATAL
     for _ in range(3):
         assert inst.do_step(0.0, H) == ERROR
         assert "unusable after an earlier fmi2Fatal" in inst.log[-1]
