@@ -11,6 +11,7 @@ with which status.
 from __future__ import annotations
 
 import contextlib
+import os
 import time
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
@@ -45,6 +46,14 @@ def _parsed(var_type: str, start: object) -> float | int | bool | str:
     if k == "boolean":
         return start.strip() in ("true", "1")
     return int(start)
+
+
+def instantiate_reason(log: list[str]) -> str:
+    """What an FMU logged when it refused to be instantiated, in one line (fmpy's own generic
+    'Failed to instantiate model' last)."""
+    generic = "Failed to instantiate model"
+    reasons = [" ".join(m.split()) for m in log if m.strip() and not m.startswith(generic)]
+    return reasons[-1] if reasons else "it returned NULL and logged no reason"
 
 
 class SimulationFailed(RuntimeError):
@@ -127,10 +136,20 @@ class Simulation:
                         raise ConfigError(f"instances.{name}.fmu", str(e)) from None
                 model = self.models[key]
                 adapter = Slave3Adapter if model.fmi_version.startswith("3") else SlaveAdapter
-                self.slaves[name] = adapter(model, name)
+                cwd = os.getcwd()
+                try:
+                    self.slaves[name] = adapter(model, name)
+                except Exception as e:  # fmpy: a missing or unloadable binary, as a bare Exception
+                    os.chdir(cwd)  # fmpy changes into the binary's folder and does not come back on failure
+                    raise ConfigError(f"instances.{name}.fmu", f"{inst.fmu}: cannot load the FMU's binary "
+                                      f"({' '.join(str(e).split())})") from None
             self._resolve()
-            for slave in self.slaves.values():
-                slave.instantiate()
+            for name, slave in self.slaves.items():
+                try:
+                    slave.instantiate()
+                except FmiCallError as e:
+                    raise ConfigError(f"instances.{name}.fmu", f"{system.instances[name].fmu}: "
+                                      f"{e.function} failed: {instantiate_reason(e.log)}") from None
         except BaseException:
             self.close()
             raise

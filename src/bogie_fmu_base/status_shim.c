@@ -268,25 +268,44 @@ static int uri_to_path(const char *uri, char *out, size_t n) {
     return k > 0;
 }
 
-/* The FMU's own GUID from <resources>/bogie_guid.txt into guid (n bytes); 0 if unreadable. */
-static int read_guid(const char *resources, char *guid, size_t n, char *why, size_t nwhy) {
-    char dir[MESSAGE_MAX / 2], path[MESSAGE_MAX / 2 + 32];
+/* The first line of <resources>/<name> into text (n bytes); 0 (and why) if missing or empty. */
+static int read_resource_line(const char *resources, const char *name, char *text, size_t n, char *why,
+                              size_t nwhy) {
+    char dir[MESSAGE_MAX / 2], path[MESSAGE_MAX / 2 + 128];
     if (!uri_to_path(resources, dir, sizeof dir)) {
         snprintf(why, nwhy, "no fmuResourceLocation given");
         return 0;
     }
-    snprintf(path, sizeof path, "%s%s" GUID_FILE, dir, dir[strlen(dir) - 1] == '/' ? "" : "/");
+    snprintf(path, sizeof path, "%s%s%s", dir, dir[strlen(dir) - 1] == '/' ? "" : "/", name);
     FILE *f = fopen(path, "r");
     if (!f) {
-        snprintf(why, nwhy, "cannot read %s", path);
+        snprintf(why, nwhy, "the FMU has no resources/%s", name);
         return 0;
     }
-    size_t got = fread(guid, 1, n - 1, f);
+    size_t got = fread(text, 1, n - 1, f);
     fclose(f);
-    guid[got] = '\0';
-    guid[strcspn(guid, "\r\n")] = '\0';
-    if (!guid[0]) {
-        snprintf(why, nwhy, "%s is empty", path);
+    text[got] = '\0';
+    text[strcspn(text, "\r\n")] = '\0';
+    if (!text[0]) {
+        snprintf(why, nwhy, "resources/%s is empty", name);
+        return 0;
+    }
+    return 1;
+}
+
+/* The FMU's own GUID (resources/bogie_guid.txt). */
+static int read_guid(const char *resources, char *guid, size_t n, char *why, size_t nwhy) {
+    return read_resource_line(resources, GUID_FILE, guid, n, why, nwhy);
+}
+
+/* pythonfmu 0.7 crashes the host (SIGSEGV) when its slave module is missing: check that
+ * resources/slavemodule.txt names a resources/<module>.py before calling it. */
+static int slave_script_present(const char *resources, char *why, size_t nwhy) {
+    char module[256], script[300], dummy[8];
+    if (!read_resource_line(resources, "slavemodule.txt", module, sizeof module, why, nwhy)) return 0;
+    snprintf(script, sizeof script, "%s.py", module);
+    if (!read_resource_line(resources, script, dummy, sizeof dummy, why, nwhy)) {
+        snprintf(why, nwhy, "the FMU has no slave script resources/%s", script);
         return 0;
     }
     return 1;
@@ -355,8 +374,15 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
             snprintf(text, sizeof text, "fmi2Instantiate: GUID %s is not this FMU's GUID %s (a model description "
                      "of another FMU or build?)", fmuGUID ? fmuGUID : "(null)", s->guid);
         else
-            snprintf(text, sizeof text, "fmi2Instantiate: cannot check the GUID: %s", why);
+            snprintf(text, sizeof text, "fmi2Instantiate: the FMU is damaged: %s", why);
         functions->logger(functions->componentEnvironment, instanceName, fmi2Error, "logStatusError", "%s", text);
+        free(s->name);
+        free(s);
+        return NULL;
+    }
+    if (!slave_script_present(fmuResourceLocation, why, sizeof why)) {
+        functions->logger(functions->componentEnvironment, instanceName, fmi2Error, "logStatusError",
+                          "fmi2Instantiate: %s", why);
         free(s->name);
         free(s);
         return NULL;
