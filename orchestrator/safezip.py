@@ -18,8 +18,10 @@ from xml.etree.ElementTree import ParseError
 from .errors import FmuLoadError
 
 #: Limits for archives we read.
+#: The bogie FMUs have 53 entries and 0.8 MB (0.55 MB compressed); an SSP holds a few of them.
 MAX_ENTRIES = 10_000
-MAX_TOTAL_BYTES = 512 * 1024 * 1024
+MAX_TOTAL_BYTES = 256 * 1024 * 1024
+#: largest compression ratio of one entry and of the whole archive (uncompressed over file size)
 MAX_RATIO = 200
 #: Largest XML file read from an archive, bytes.
 MAX_XML_BYTES = 16 * 1024 * 1024
@@ -52,6 +54,10 @@ def open_archive(archive: str | Path) -> zipfile.ZipFile:
         total = sum(i.file_size for i in infos)
         if total > MAX_TOTAL_BYTES:
             raise FmuLoadError(f"{archive}: {total} bytes uncompressed exceed the limit of {MAX_TOTAL_BYTES}")
+        size = Path(archive).stat().st_size
+        if total > 1 << 20 and total > MAX_RATIO * max(size, 1):  # a bomb spread over many entries
+            raise FmuLoadError(f"{archive}: {total} bytes uncompressed from {size} bytes exceed the limit "
+                               f"ratio of {MAX_RATIO} for the whole archive")
         for info in infos:
             check_member(info)
             if info.compress_size and info.file_size / info.compress_size > MAX_RATIO and info.file_size > 1 << 20:
@@ -92,6 +98,18 @@ def check_xml(data: bytes, what: str) -> None:
         raise FmuLoadError(f"{what}: refused, declares a DTD or entities ({type(e).__name__})") from None
     except ParseError as e:
         raise FmuLoadError(f"{what}: not well-formed XML ({e})") from None
+
+
+def check_xml_file(path: Path) -> None:
+    """The same guard for a modelDescription.xml on disk (an FMU given as a folder)."""
+    try:
+        size = path.stat().st_size
+        if size > MAX_XML_BYTES:
+            raise FmuLoadError(f"{path}: larger than {MAX_XML_BYTES} bytes")
+        data = path.read_bytes()
+    except OSError as e:
+        raise FmuLoadError(f"{path}: cannot read the file ({e.strerror})") from None
+    check_xml(data, str(path))
 
 
 def check_model_description(archive: str | Path) -> None:

@@ -39,7 +39,7 @@ from defusedxml import ElementTree as SafeET
 from fmpy import read_model_description
 
 from .errors import ConfigError, FmuLoadError
-from .safezip import extract_fmu
+from .safezip import check_model_description, check_xml_file, extract_fmu
 from .slave import FmuModel
 from .system import System, der_name
 from .vartypes import KINDS
@@ -346,6 +346,13 @@ def _master_annotation(experiment: ET.Element | None) -> tuple[dict[str, str], f
 
 
 def _variables(fmu: Path, where: str) -> dict[str, Any]:
+    try:
+        if fmu.is_dir():
+            check_xml_file(fmu / "modelDescription.xml")
+        else:
+            check_model_description(fmu)  # the same guard as every FMU: before lxml sees the XML
+    except FmuLoadError as e:
+        raise ConfigError(where, str(e)) from None
     try:
         md = read_model_description(str(fmu))
     except Exception as e:  # fmpy raises plain exceptions for corrupt archives
