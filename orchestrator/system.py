@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import fnmatch
 from dataclasses import dataclass, field
+from difflib import get_close_matches
 from pathlib import Path
 from typing import Any
 
@@ -82,6 +83,7 @@ class System:
     order: list[str] = field(default_factory=list)
     output_interval: float | None = None
     retries: int = 0  # levels of half-step retries after fmi2Discard (orchestrator.retry)
+    max_steps: int = 0  # most macro steps of a run (0: MAX_STEPS); simulation.max_steps raises it
     record: list[str] = field(default_factory=lambda: ["*"])
     manipulators: list[Manipulator] = field(default_factory=list)
     shared_parameters: dict[str, Any] = field(default_factory=dict)  # to every instance that has them
@@ -109,6 +111,11 @@ class System:
             raise ConfigError("simulation.step", f"step {self.step:g} s is longer than the run "
                                                  f"({self.stop - self.start:g} s)")
         n = (self.stop - self.start) / self.step
+        limit = self.max_steps or MAX_STEPS
+        if not n <= limit + 0.5:  # also inf: a step of 1e-300 s, or a stop of 1e300 s
+            raise ConfigError("simulation.stop", f"the run ({self.stop - self.start:g} s in steps of {self.step:g} s) "
+                                                 f"has {n:.3g} macro steps, more than the limit of {limit}; set "
+                                                 "simulation.max_steps to allow more")
         if abs(n - round(n)) > 1e-9 * max(1.0, n):
             raise ConfigError("simulation.stop", f"the run ({self.stop - self.start:g} s) is not a whole "
                                                  f"number of steps of {self.step:g} s")
@@ -143,7 +150,18 @@ class System:
 
 _TOP_KEYS = ("name", "description", "simulation", "output", "fmus", "parameters", "inputs", "instances",
              "connections", "manipulators")
-_SIM_KEYS = ("start", "stop", "step", "algorithm", "order", "retries")
+_SIM_KEYS = ("start", "stop", "step", "algorithm", "order", "retries", "max_steps")
+#: most macro steps of a run unless ``simulation.max_steps`` allows more (a day of 5 ms steps is 17.3e6;
+#: 1e7 steps of the paper bogie take about an hour and write a 1.5 GB results.csv)
+MAX_STEPS = 10_000_000
+#: hard upper limit of simulation.max_steps: integer ticks stay exact in a float below 2**53
+MAX_STEPS_CEILING = 2**53
+
+
+def _max_steps(value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= MAX_STEPS_CEILING:
+        raise ConfigError("simulation.max_steps", f"expected an integer from 1 to 2**53, got {value!r}")
+    return value
 
 
 def _split(ref: Any, key: str) -> tuple[str, str]:
@@ -191,6 +209,11 @@ def system_from_dict(data: dict[str, Any], base: Path, fmu_dir: Path | None = No
         if not isinstance(spec, dict):
             raise ConfigError(where, "expected a table with 'fmu' and optional 'parameters', 'inputs'")
         C.check_keys(spec, ("fmu", "parameters", "inputs"), where)
+        if "fmu" not in spec:  # a misspelt instance name in --set or an include makes a new, FMU-less one
+            others = [n for n, v in data["instances"].items() if isinstance(v, dict) and "fmu" in v]
+            hint = get_close_matches(name, others, n=1)
+            if hint:
+                raise ConfigError(where, f"unknown instance (it has no 'fmu'); did you mean {hint[0]!r}?")
         fmu = resolve_fmu(C.string(spec, "fmu", where), base, aliases, fmu_dir)
         params = {k: C.scalar(v, f"{where}.parameters.{k}") for k, v in C.table(spec, "parameters", where).items()}
         inputs = {k: C.scalar(v, f"{where}.inputs.{k}") for k, v in C.table(spec, "inputs", where).items()}
@@ -243,6 +266,7 @@ def system_from_dict(data: dict[str, Any], base: Path, fmu_dir: Path | None = No
         algorithm=C.string(sim, "algorithm", "simulation", "gauss-seidel", ALGORITHMS),
         order=C.string_list(sim, "order", "simulation", []),
         retries=_retries(sim.get("retries", 0)),
+        max_steps=_max_steps(sim.get("max_steps", MAX_STEPS)),
         output_interval=C.number(out, "interval", "output", positive=True) if "interval" in out else None,
         record=C.string_list(out, "variables", "output", ["*"]),
         manipulators=manipulators,
