@@ -1,0 +1,50 @@
+"""Classes of issue 20 not fixed yet: each is a strict xfail, so it turns into a failure when fixed
+(then drop the mark). Reasons in docs/reliability.md §6."""
+
+from __future__ import annotations
+
+import json
+import resource
+import subprocess
+import sys
+
+import pytest
+
+from bogie_cosim.cli import main
+
+
+@pytest.mark.xfail(strict=True, reason="issue 20: --out that is a file gives [Errno 17] without naming the option "
+                                       "(cli/run.py is being rewritten on issue 18)")
+def test_an_out_that_is_a_file_names_the_option(scenarios, tmp_path, capsys):
+    out = tmp_path / "out"
+    out.write_text("")
+    code = main(["run", str(scenarios / "paper_bogie.toml"), "--out", str(out), "--stop", "0.01"])
+    err = capsys.readouterr().err
+    assert code == 2 and "--out" in err, err
+
+
+@pytest.mark.xfail(strict=True, reason="issue 20: no physical-range check for absurd finite values yet")
+@pytest.mark.parametrize("change", ["speed.kmh=1e300", "parameters.c_sy=1e300"])
+def test_absurd_finite_values_are_refused_naming_the_key(scenarios, fmu_dir, tmp_path, capsys, change):
+    code = main(["run", str(scenarios / "paper_bogie.toml"), "--out", str(tmp_path / "out"), "--stop", "0.01",
+                 "--fmu-dir", str(fmu_dir), "--set", change])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and change.split("=")[0] in err, err
+
+
+def _limit_file_size() -> None:
+    resource.setrlimit(resource.RLIMIT_FSIZE, (4096, 4096))
+
+
+@pytest.mark.xfail(strict=True, reason="issue 20: a full disk (ulimit -f) is not yet exit 1 with a 'failed' "
+                                       "summary and a partial CSV cut at the last complete row (output/ is issue 18's)")
+def test_a_full_disk_is_a_failed_run_with_a_partial_csv(scenarios, fmu_dir, tmp_path):
+    out = tmp_path / "out"
+    done = subprocess.run([sys.executable, "-m", "bogie_cosim.cli", "run", str(scenarios / "paper_bogie.toml"),
+                           "--out", str(out), "--stop", "0.5", "--fmu-dir", str(fmu_dir), "--quiet", "--no-plots"],
+                          capture_output=True, text=True, timeout=300, preexec_fn=_limit_file_size)
+    assert done.returncode == 1, done.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "failed"
+    text = (out / "results.partial.csv").read_text()
+    assert text.endswith("\n") and not (out / "results.csv.part").exists()
