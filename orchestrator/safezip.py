@@ -54,14 +54,14 @@ def open_archive(archive: str | Path) -> zipfile.ZipFile:
         total = sum(i.file_size for i in infos)
         if total > MAX_TOTAL_BYTES:
             raise FmuLoadError(f"{archive}: {total} bytes uncompressed exceed the limit of {MAX_TOTAL_BYTES}")
-        size = Path(archive).stat().st_size
-        if total > 1 << 20 and total > MAX_RATIO * max(size, 1):  # a bomb spread over many entries
-            raise FmuLoadError(f"{archive}: {total} bytes uncompressed from {size} bytes exceed the limit "
-                               f"ratio of {MAX_RATIO} for the whole archive")
         for info in infos:
             check_member(info)
             if info.compress_size and info.file_size / info.compress_size > MAX_RATIO and info.file_size > 1 << 20:
                 raise FmuLoadError(f"{archive}: entry {info.filename!r} has a suspicious compression ratio")
+        size = Path(archive).stat().st_size
+        if total > 1 << 20 and total > MAX_RATIO * max(size, 1):  # a bomb spread over many entries
+            raise FmuLoadError(f"{archive}: {total} bytes uncompressed from {size} bytes exceed the limit "
+                               f"ratio of {MAX_RATIO} for the whole archive")
     except BaseException:
         zf.close()
         raise
