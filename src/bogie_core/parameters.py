@@ -210,6 +210,11 @@ PHYSICAL_DRIVE_FIELDS = ("h", "l", "l_1", "l_2", "l_3", "k_c", "c_y", "k_j")
 PARAMETERIZATIONS = ("modal", "physical")
 
 
+def real(x: Any) -> float:
+    """x as a float; a float subclass passes unchanged (bogie_native traces the units with one)."""
+    return x if isinstance(x, float) else float(x)
+
+
 def drive_from_values(parameterization: str, values: Mapping[str, Any]) -> Drive:
     """The drive of a DriveUnit from its parameter values (SI; name -> value), in either parameterisation.
 
@@ -217,8 +222,8 @@ def drive_from_values(parameterization: str, values: Mapping[str, Any]) -> Drive
     ``m_d``, ``I_d`` and optionally ``sigma`` (default +1; "physical").
     """
     if parameterization == "modal":
-        return ModalDrive(**{k: float(values[k]) for k in MODAL_DRIVE_FIELDS})
+        return ModalDrive(**{k: real(values[k]) for k in MODAL_DRIVE_FIELDS})
     if parameterization == "physical":
-        return PhysicalDrive(**{k: float(values[k]) for k in PHYSICAL_DRIVE_FIELDS}, m_d=float(values["m_d"]),
-                             I_d=float(values["I_d"]), sigma=int(values.get("sigma", 1)))
+        return PhysicalDrive(**{k: real(values[k]) for k in PHYSICAL_DRIVE_FIELDS}, m_d=real(values["m_d"]),
+                             I_d=real(values["I_d"]), sigma=int(values.get("sigma", 1)))
     raise ParameterError("parameterization", parameterization, "'modal' or 'physical'")

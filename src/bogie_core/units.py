@@ -24,6 +24,7 @@ from .assessment import DistanceWindowMean, ExactLowPass
 from .bogie import drive_elements, primary_elements, secondary_elements, wheelset_elements
 from .multibody import Body, ForceInput, Model
 from .parameters import V_MIN, BogieParams, Drive, check_speed
+from .parameters import real as _real
 from .partition import BlockStepper, Layout, Region, shift_inputs
 from .saturation import CreepSaturation
 from .track import Track
@@ -195,11 +196,6 @@ class _Unit:
         self.t = float(state["t"])
         self.events = int(state["events"])
         self.stepper.v_last = state.get("v_last")
-
-
-def _real(x: float) -> float:
-    """x as a float; a float subclass passes unchanged (bogie_native traces the units with one)."""
-    return x if isinstance(x, float) else float(x)
 
 
 def _input_map(lay: Layout, n_ext: int, pairs: list[tuple[int, int]]) -> np.ndarray:

@@ -65,6 +65,9 @@ class NativeSpec:
     #: parameters without effect here by design (their feature is refused through ``refusals``)
     ignored: tuple[str, ...] = ()
     track: bool = False  # samples a track_file along s = x + ∫v dt (WheelRail)
+    #: parameters the runtime reads itself (the sub-step rule: samples per wavelength, longest sub-step);
+    #: traced as plain values, validated by the runtime as the core does
+    runtime: tuple[str, ...] = ()
 
 
 @dataclass
@@ -87,6 +90,7 @@ class Variant:
     z0: list
     law: list
     guards: list[trace.Guard]
+    plan: dict[str, Any] = field(default_factory=dict)  # in-step assessment (see _assessment_plan)
 
 
 @dataclass
@@ -167,7 +171,10 @@ def trace_variant(spec: NativeSpec, fixed: dict[str, Any]) -> Variant:
                 continue
             value = fixed.get(var.name, var.start)
             store = slave._ints if var.type == "I" else slave._r
-            if var.name in fixed and isinstance(value, int) and var.type == "I":
+            if var.name in spec.runtime:
+                store[var.vr] = value  # read by the runtime at every step, not part of any matrix
+                trace.symbol(graph, var.name, value)  # keeps symbol index == p index
+            elif var.name in fixed and isinstance(value, int) and var.type == "I":
                 store[var.vr] = value  # structural: traced as this plain integer
                 trace.symbol(graph, var.name, value)  # keeps symbol index == p index
             else:
@@ -190,14 +197,76 @@ def trace_variant(spec: NativeSpec, fixed: dict[str, Any]) -> Variant:
             SW = st._switch_rows() @ B if contacts else np.zeros((0, B.shape[1]))
             mats[region] = {"A": A, "L": L, "OB": OB, "SW": SW}
         z0 = list(st.z)
-        outputs = list(type(unit).OUTPUTS)
-        if OB.shape[0] != len(outputs):  # outputs beyond the output matrix (e.g. in-step extrema)
-            raise NotImplementedError(f"{spec.name}: outputs {outputs[OB.shape[0]:]} are not rows of the output "
-                                      "matrix; the native runtime does not compute them (docs/native.md)")
+    plan = _assessment_plan(spec, unit, OB.shape[0])
     return Variant(fixed, graph, n, lay.n_e, lay.n_F, lay.n_in, st.P.shape[1], contacts,
                    _as_float_table(st.P, "input map"), _as_float_table(st._D, "shift generator"),
                    _as_float_table(st._rel, "relative rows"), regions, mats, z0,
-                   [x for c in contacts for x in c[2]], list(graph.guards))
+                   [x for c in contacts for x in c[2]], list(graph.guards), plan)
+
+
+def _port_shift_generator(unit: Any) -> np.ndarray:
+    """D over the ports with ``unit._shift_ports(ports, τ)`` = ports + τ (D ports + τ/2 D² ports).
+
+    Read off the unit's own re-expansion (S(τ) = I + τD + τ²/2 D², so D = 2(S(1) - I) - (S(2) - I)/2)
+    and checked on random ports, bit for bit in the Horner form the runtime evaluates.
+    """
+    n = len(type(unit).INPUTS)
+    saved = unit._ports
+
+    def shifted(ports: np.ndarray, tau: float) -> np.ndarray:
+        unit._ports = np.array(ports, dtype=float)  # a port it does not re-expand (v) stays as set
+        unit._shift_ports(list(ports), tau)
+        return unit._ports.copy()
+
+    try:
+        eye = np.eye(n)
+        S1 = np.array([shifted(eye[i], 1.0) for i in range(n)]).T
+        S2 = np.array([shifted(eye[i], 2.0) for i in range(n)]).T
+        D = 2.0 * (S1 - eye) - 0.5 * (S2 - eye)
+        rng = np.random.default_rng(1)
+        for _ in range(4):
+            x, tau = rng.normal(size=n), float(rng.uniform(1e-4, 1e-2))
+            d1 = D @ x
+            if not np.array_equal(shifted(x, tau), x + tau * (d1 + 0.5 * tau * (D @ d1))):
+                raise NotImplementedError(f"{type(unit).__name__}._shift_ports is not a Taylor shift of its ports")
+    finally:
+        unit._ports = saved
+    return D
+
+
+def _assessment_plan(spec: NativeSpec, unit: Any, n_lin: int) -> dict[str, Any]:
+    """Where the in-step assessment's outputs go (fmus/README.md, "In-step extrema"), and its exported data.
+
+    The outputs are the output matrix's rows (``LINEAR``), the extremes ``x_max``/``x_min`` of the tracked
+    rows and, for a unit with the 20 Hz low-pass (WheelRail), ``H_lp``, ``H_2m``, ``H_2m_max``, ``H_2m_min``.
+    Any other output is refused: the native FMU never has a different interface.
+    """
+    outputs, linear = list(type(unit).OUTPUTS), list(type(unit).LINEAR)
+    if n_lin != len(linear) or outputs[:n_lin] != linear:
+        raise NotImplementedError(f"{spec.name}: the output matrix has {n_lin} rows, not the {len(linear)} "
+                                  "linear outputs")
+    tracked = list(type(unit).TRACKED)
+    plan: dict[str, Any] = {"n_lin": n_lin, "trk": list(unit._tracked),
+                            "out_trk": [outputs.index(f"{n}_{e}") for n in tracked for e in ("max", "min")],
+                            "lowpass": None, "substeps": False, "port_D": None, "window": 0.0}
+    covered = set(linear) | {outputs[k] for k in plan["out_trk"]}
+    lowpass = getattr(unit, "_lowpass", None)
+    if lowpass is not None:
+        plan["lowpass"] = _as_float_table(lowpass._aug, "low-pass matrix")
+        plan["window"] = float(unit._mean.window)
+        plan["out_lp"] = [outputs.index(n) for n in ("H_lp", "H_2m", "H_2m_max", "H_2m_min")]
+        covered |= {"H_lp", "H_2m", "H_2m_max", "H_2m_min"}
+    if hasattr(unit, "substeps"):
+        if tuple(spec.runtime) != ("samples_per_wavelength", "sample_step_max_s"):
+            raise NotImplementedError(f"{spec.name}: sub-steps need runtime = (samples_per_wavelength, "
+                                      "sample_step_max_s)")
+        plan["substeps"] = True
+        plan["port_D"] = _port_shift_generator(unit)
+    missing = [n for n in outputs if n not in covered]
+    if missing:
+        raise NotImplementedError(f"{spec.name}: outputs {missing} are not computed by the native runtime "
+                                  "(docs/native.md)")
+    return plan
 
 
 # -- C emission ---------------------------------------------------------------------------------------
@@ -234,7 +303,7 @@ def _guard_message(graph: Graph, g: trace.Guard, var_names: list[str]) -> str:
 
 def unused_parameters(spec: NativeSpec, variants: list[Variant], p_names: list[str]) -> list[str]:
     """Parameters that no traced matrix, initial state, guard or variant condition depends on."""
-    used = {name for var in variants for name in var.fixed}
+    used = {name for var in variants for name in var.fixed} | set(spec.runtime)
     for var in variants:
         roots = [x for m in var.mats.values() for a in m.values() for x in np.ravel(a)] + var.law + var.z0
         for x in roots:
@@ -356,6 +425,19 @@ def emit_unit(spec: NativeSpec, variants: list[Variant], vars_: list[Var], guid:
         return p_names.index(name) if name in p_names else -1
 
     n_out = len(outputs)
+    plan = variants[0].plan
+    if any(var.plan["trk"] != plan["trk"] or var.plan["out_trk"] != plan["out_trk"] for var in variants):
+        raise NotImplementedError(f"{spec.name}: the tracked outputs differ between variants")
+    n_ports = len(ports)
+    L += [f"static const int TRK[] = {{{', '.join(map(str, plan['trk'])) or '0'}}};",
+          f"static const int OUT_TRK[] = {{{', '.join(map(str, plan['out_trk'])) or '0'}}};",
+          _table("PORT_D", plan["port_D"] if plan["port_D"] is not None else np.zeros(0)),
+          _table("LP_AUG", plan["lowpass"] if plan["lowpass"] is not None else np.zeros(0))]
+    out_lp = plan.get("out_lp", [-1, -1, -1, -1])
+    if plan["lowpass"] is not None and plan["lowpass"].shape != (9, 9):
+        raise NotImplementedError(f"{spec.name}: the low-pass matrix is {plan['lowpass'].shape}, expected 9 x 9")
+    if plan["port_D"] is not None and plan["port_D"].shape != (n_ports, n_ports):
+        raise NotImplementedError(f"{spec.name}: port shift generator of the wrong shape")
     L += ["", "const bn_unit_def BN_UNIT = {",
           f"    {_c_string(spec.name)}, {_c_string(guid)},",
           f"    {len(vars_)}, VARS, {len(p_names)}, P_START, {len(s_names)}, S_START, {len(ports)}, IN_START, {n_out},",
@@ -368,6 +450,9 @@ def emit_unit(spec: NativeSpec, variants: list[Variant], vars_: list[Var], guid:
           f"    {trace.c_literal(partition.SPEED_GRID)}, {trace.c_literal(partition.GRAZE_MARGIN)}, "
           f"{trace.c_literal(partition.EVENT_RTOL)}, {partition.MAX_EVENTS_PER_STEP}, {partition.MAX_REFINE},",
           f"    {trace.c_literal(experiment[2])}, {trace.c_literal(_uniform_rtol())},",
+          f"    {plan['n_lin']}, {len(plan['trk'])}, TRK, OUT_TRK, {', '.join(map(str, out_lp))},",
+          f"    {1 if plan['substeps'] else 0}, {p_index('samples_per_wavelength')}, "
+          f"{p_index('sample_step_max_s')}, PORT_D, LP_AUG, {trace.c_literal(plan['window'])},",
           "};", ""]
     return "\n".join(L)
 

@@ -29,8 +29,8 @@ from .specs import SPECS
 from .trace import TraceLost
 
 C_DIR = Path(__file__).with_name("c")
-RUNTIME_SOURCES = ("runtime.c", "stepper.c", "track.c")
-HEADERS = ("bogie_native.h", "stepper.h", "track.h", "fmi2Functions.h", "fmi2FunctionTypes.h",
+RUNTIME_SOURCES = ("runtime.c", "stepper.c", "track.c", "assess.c")
+HEADERS = ("bogie_native.h", "stepper.h", "track.h", "assess.h", "fmi2Functions.h", "fmi2FunctionTypes.h",
            "fmi2TypesPlatform.h")
 #: Warnings are errors: the runtime and the generated code stay -Wall -Wextra clean.
 CFLAGS = ("-std=c99", "-O2", "-Wall", "-Wextra", "-Werror")

@@ -17,6 +17,7 @@ _PHYSICAL = [{"parameterization": "physical", "sigma": sigma, **kc, **h}
 SPECS: dict[str, NativeSpec] = {
     "WheelRail": NativeSpec(
         "WheelRail", WheelRail, speed_port="v", track=True,
+        runtime=("samples_per_wavelength", "sample_step_max_s"),
         # the generated track's and the saturated creep's parameters: those features are refused below
         ignored=("seed", "wavelength_min_m", "wavelength_max_m", "track_length_m", "track_taper_m", "mu"),
         refusals=[

@@ -51,6 +51,15 @@ typedef struct bn_unit_def {
     double speed_grid, graze_margin, event_rtol;
     int max_events, max_refine;
     double default_step, uniform_rtol;
+    /* in-step extrema: the output matrix has n_lin rows; trk[] are the tracked ones (their x_max, x_min at
+       out_trk[2k], out_trk[2k+1]); WheelRail: H_lp, H_2m and its extremes, sub-steps (-1 / 0 where absent) */
+    int n_lin, n_trk;
+    const int *trk, *out_trk;
+    int out_hlp, out_h2m, out_h2m_max, out_h2m_min;
+    int substeps, p_spw, p_step_max;
+    const double *port_D;  /* n_ports x n_ports: Taylor-shift generator of the ports (exported) */
+    const double *lp_aug;  /* the 20 Hz low-pass's augmented matrix (bogie_core.assessment.ExactLowPass) */
+    double window;         /* H_2m window (m) */
 } bn_unit_def;
 
 extern const bn_unit_def BN_UNIT;

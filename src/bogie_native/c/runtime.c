@@ -16,6 +16,7 @@
 #include <string.h>
 
 #include "fmi2Functions.h"
+#include "assess.h"
 #include "stepper.h"
 #include "track.h"
 
@@ -23,7 +24,7 @@
 #define MAX_S 8
 #define MAX_STR 1024
 #define STATE_MAGIC 0x53464e42u /* "BNFS" */
-#define STATE_VERSION 1u
+#define STATE_VERSION 2u
 
 enum { INSTANTIATED, INITIALIZATION, STEPPING, TERMINATED, ERROR_STATE, STEP_FAILED };
 static const char *const MODE_NAMES[] = {"instantiated", "initialization", "stepping", "terminated", "error",
@@ -38,6 +39,8 @@ typedef struct {
     double out[BN_MAX_OUT];
     double vec[BN_MAX_VEC];
     double t, start_time, events, v_last, s_pos, track_now[3];
+    double lp[BN_LP_N], h2m; /* WheelRail: the 20 Hz low-pass and the 2 m mean of its output */
+    bn_window win;
 } bn_state;
 
 typedef struct {
@@ -45,6 +48,8 @@ typedef struct {
     const bn_unit_def *u;
     bn_stepper stepper;
     bn_track track;
+    bn_lp_maps lp_maps;
+    double lambda_min;
     char track_loaded[MAX_STR];
     fmi2CallbackFunctions cb;
     char name[256];
@@ -145,6 +150,18 @@ static int build(inst *c, const char *function)
             }
         }
     }
+    if (u->substeps) { /* WheelsetUnit's checks of its sub-step parameters */
+        double spw = c->st.p[u->p_spw], dmax = c->st.p[u->p_step_max];
+        if (!(spw >= 1.0)) {
+            refuse(c, function, "samples_per_wavelength = %.17g: expected an integer >= 1", spw);
+            return -1;
+        }
+        if (!(dmax > 0.0 && isfinite(dmax))) {
+            refuse(c, function, "sample_step_max_s = %.17g: expected a sub-step > 0 s", dmax);
+            return -1;
+        }
+    }
+    c->lambda_min = bn_track_shortest_wavelength(&c->track);
     bn_stepper_clear(&c->stepper); /* the step matrices belong to the parameters */
     c->st.variant = variant;
     c->stepper.variant = variant;
@@ -175,6 +192,22 @@ static int check_speed(inst *c, const char *function, double v)
     return 0;
 }
 
+/* All outputs from the linear ones (out[0..n_lin)) and the tracked extremes (units._Unit._compose). */
+static void compose(inst *c, double *out, const double *lo, const double *hi, double h2_lo, double h2_hi)
+{
+    const bn_unit_def *u = c->u;
+    for (int k = 0; k < u->n_trk; k++) {
+        out[u->out_trk[2 * k]] = hi[k];
+        out[u->out_trk[2 * k + 1]] = lo[k];
+    }
+    if (u->out_hlp >= 0) {
+        out[u->out_hlp] = c->st.lp[0];
+        out[u->out_h2m] = c->st.h2m;
+        out[u->out_h2m_max] = h2_hi;
+        out[u->out_h2m_min] = h2_lo;
+    }
+}
+
 /* Outputs at the initial time for the current inputs (the slave's _refresh). */
 static int refresh(inst *c, const char *function)
 {
@@ -191,6 +224,14 @@ static int refresh(inst *c, const char *function)
     }
     c->st.region = bn_region_now(&c->stepper, c->st.vec);
     bn_outputs_now(&c->stepper, c->st.vec, c->st.region, v, c->st.out);
+    double now[BN_MAX_TRK];
+    for (int k = 0; k < c->u->n_trk; k++) now[k] = c->st.out[c->u->trk[k]];
+    double H0 = c->u->n_trk ? now[0] : 0.0;
+    memset(c->st.lp, 0, sizeof c->st.lp);
+    memset(&c->st.win, 0, sizeof c->st.win);
+    c->st.lp[0] = H0; /* the low-pass's steady state */
+    c->st.h2m = H0;
+    compose(c, c->st.out, now, now, H0, H0);
     return 0;
 }
 
@@ -235,7 +276,8 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, f
         return NULL;
     }
     const bn_unit_def *u = &BN_UNIT;
-    if (u->n_p > MAX_P || u->n_s > MAX_S || u->n_out > BN_MAX_OUT || u->n_ports > BN_MAX_EXT) return NULL;
+    if (u->n_p > MAX_P || u->n_s > MAX_S || u->n_out > BN_MAX_OUT || u->n_ports > BN_MAX_EXT || u->n_trk > BN_MAX_TRK)
+        return NULL;
     for (int k = 0; k < u->n_variants; k++) {
         const bn_layout *L = &u->layouts[k];
         if (2 * L->n > BN_MAX_NZ || L->n_in > BN_MAX_IN || L->n_ext > BN_MAX_EXT || L->nc > 1) return NULL;
@@ -469,18 +511,78 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean no
     if (!isfinite(t)) return refuse(c, "fmi2DoStep", "communication point %g must be finite", t);
     double v = speed(c);
     if (check_speed(c, "fmi2DoStep", v)) return fmi2Error;
-    set_ports(c);
-    int n_ports = c->u->n_ports, irregular = c->u->track && c->track.n;
-    double next[3];
-    if (irregular) {
-        bn_track_derivatives(&c->track, c->st.s_pos + v * h, next);
-        bn_track_hermite(c->st.track_now, next, v, h, c->st.vec + 2 * c->stepper.lay->n + n_ports);
+    const bn_unit_def *u = c->u;
+    int n_ports = u->n_ports, irregular = u->track && c->track.n, nt = u->n_trk, rc = BN_STEP_OK;
+    int m = u->substeps ? bn_substeps(c->lambda_min, c->st.p[u->p_spw], c->st.p[u->p_step_max], v, h) : 1;
+    if (m < 0) return refuse(c, "fmi2DoStep", "communication step size %g needs too many sub-steps", h);
+    double hs = h / m, ports[BN_MAX_EXT], d1[BN_MAX_EXT], d2[BN_MAX_EXT], next[3];
+    double lo[BN_MAX_TRK], hi[BN_MAX_TRK], plo[BN_MAX_TRK], phi[BN_MAX_TRK];
+    double h2_lo = HUGE_VAL, h2_hi = -HUGE_VAL, I0 = c->st.lp[4];
+    double *ext = c->st.vec + 2 * c->stepper.lay->n;
+    int window_full = 0;
+    for (int k = 0; k < nt; k++) {
+        lo[k] = HUGE_VAL;
+        hi[k] = -HUGE_VAL;
     }
-    c->stepper.v_last = c->st.v_last;
-    c->stepper.has_v_last = c->st.has_v_last;
-    int rc = bn_step(&c->stepper, c->st.vec, &c->st.region, v, h, out, &events);
-    c->st.v_last = c->stepper.v_last;
-    c->st.has_v_last = c->stepper.has_v_last;
+    set_ports(c);
+    memcpy(ports, c->st.in, sizeof(double) * n_ports);
+    if (m > 1) { /* the ports re-expanded about each sub-step start: x + tau (D x + tau/2 D^2 x) */
+        for (int i = 0; i < n_ports; i++) {
+            d1[i] = 0.0;
+            for (int j = 0; j < n_ports; j++) d1[i] += u->port_D[i * n_ports + j] * ports[j];
+        }
+        for (int i = 0; i < n_ports; i++) {
+            d2[i] = 0.0;
+            for (int j = 0; j < n_ports; j++) d2[i] += u->port_D[i * n_ports + j] * d1[j];
+        }
+    }
+    for (int j = 0; j < m && rc == BN_STEP_OK; j++) {
+        int ev = 0;
+        if (j) {
+            double tau = j * hs;
+            for (int i = 0; i < n_ports; i++) ext[i] = ports[i] + tau * (d1[i] + 0.5 * tau * d2[i]);
+        }
+        if (irregular) {
+            bn_track_derivatives(&c->track, c->st.s_pos + v * hs, next);
+            bn_track_hermite(c->st.track_now, next, v, hs, ext + n_ports);
+        }
+        c->stepper.v_last = c->st.v_last; /* every sub-step takes the path of a speed change since the last step */
+        c->stepper.has_v_last = c->st.has_v_last;
+        rc = bn_step(&c->stepper, c->st.vec, &c->st.region, v, hs, out, &ev);
+        if (rc != BN_STEP_OK) break;
+        events += ev;
+        if (u->track) {
+            c->st.s_pos += v * hs;
+            if (irregular) memcpy(c->st.track_now, next, sizeof next);
+        }
+        if (!nt) continue;
+        bn_extrema(&c->stepper, plo, phi);
+        for (int k = 0; k < nt; k++) {
+            if (plo[k] < lo[k]) lo[k] = plo[k];
+            if (phi[k] > hi[k]) hi[k] = phi[k];
+        }
+        if (u->out_hlp < 0) continue;
+        for (int q = 0; q < c->stepper.n_pieces; q++)
+            if (bn_lowpass_advance(&c->lp_maps, u->lp_aug, c->st.lp, c->stepper.piece_tau[q], c->stepper.piece_a[q][0],
+                                   c->stepper.piece_a[q][nt], c->stepper.piece_b[q][0], c->stepper.piece_b[q][nt]))
+                rc = BN_STEP_FAILED;
+        double I1 = c->st.lp[4];
+        if (bn_window_push(&c->st.win, u->window, v * hs, v * (I1 - I0))) window_full = 1;
+        I0 = I1;
+        c->st.h2m = bn_window_mean(&c->st.win, u->window, c->st.lp[0]);
+        if (bn_window_full(&c->st.win, u->window)) {
+            if (c->st.h2m < h2_lo) h2_lo = c->st.h2m;
+            if (c->st.h2m > h2_hi) h2_hi = c->st.h2m;
+        }
+        if (window_full) break;
+    }
+    if (window_full)
+        return refuse(c, "fmi2DoStep", "communication step size %g: the %g m mean of H_lp would hold more than %d "
+                      "intervals (use a longer step)", h, u->window, BN_WINDOW_CAP);
+    if (h2_lo > h2_hi) h2_lo = h2_hi = c->st.h2m;
+    if (rc == BN_STEP_OK) compose(c, out, lo, hi, h2_lo, h2_hi);
+    c->st.v_last = v;
+    c->st.has_v_last = 1;
     const char *why = NULL;
     if (rc == BN_STEP_FAILED) why = "non-finite state or output";
     else if (rc == BN_STEP_TOO_MANY_EVENTS) {
@@ -490,10 +592,6 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean no
     if (!why) {
         c->st.events += events;
         c->st.t += h;
-        if (c->u->track) {
-            c->st.s_pos += v * h;
-            if (irregular) memcpy(c->st.track_now, next, sizeof next);
-        }
         why = violation(c, out, buf, sizeof buf);
     }
     if (why) {

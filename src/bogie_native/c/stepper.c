@@ -9,6 +9,8 @@
  */
 #include "stepper.h"
 
+#include "assess.h"
+
 #include <math.h>
 #include <string.h>
 
@@ -194,7 +196,7 @@ static void region_mats(bn_stepper *s, int region, double v)
     int nz = 2 * L->n, cols = nz + L->n_in;
     memset(s->A, 0, sizeof(double) * nz * nz);
     memset(s->L, 0, sizeof(double) * 2 * nz * L->n_in);
-    memset(s->OB, 0, sizeof(double) * s->def->n_out * cols);
+    memset(s->OB, 0, sizeof(double) * s->def->n_lin * cols);
     memset(s->SW, 0, sizeof(double) * 3 * L->nc * cols);
     s->def->matrices(s->variant, L->nc ? region + 1 : 0, s->p, v, s->A, s->L, s->OB, s->SW, s->law);
 }
@@ -247,14 +249,54 @@ static int flow(bn_stepper *s, double tau, double *F)
 
 static int rows_of(const bn_stepper *s)
 {
-    return 2 * s->lay->n + s->def->n_out + 9 * s->lay->nc;
+    return 2 * s->lay->n + s->def->n_lin + 9 * s->lay->nc + 4 * s->def->n_trk;
+}
+
+/* TR = [R; R G] over [z; x_in]: the tracked outputs' rows R of OB and their rates with the generator
+   G = [[A, E L0], [0, D]] of the current region (BlockStepper.generator), into s->TR. */
+static void tracked_rows(bn_stepper *s)
+{
+    const bn_layout *L = s->lay;
+    int n = L->n, nz = 2 * n, ni = L->n_in, m = nz + ni, k = s->def->n_trk;
+    for (int t = 0; t < k; t++) {
+        const double *R = s->OB + s->def->trk[t] * m;
+        double *rate = s->TR + (k + t) * m;
+        memcpy(s->TR + t * m, R, sizeof(double) * m);
+        for (int j = 0; j < nz; j++) {
+            double acc = 0.0;
+            for (int l = 0; l < nz; l++) acc += R[l] * s->A[l * nz + j];
+            rate[j] = acc;
+        }
+        for (int c = 0; c < ni; c++) {
+            double acc = 0.0;
+            for (int l = n; l < nz; l++) acc += R[l] * s->L[(l - n) * ni + c];
+            for (int l = 0; l < ni; l++) acc += R[nz + l] * L->D[l * ni + c];
+            rate[nz + c] = acc;
+        }
+    }
+}
+
+void bn_extrema(const bn_stepper *s, double *lo, double *hi)
+{
+    int k = s->def->n_trk;
+    for (int j = 0; j < k; j++) {
+        double best_lo = HUGE_VAL, best_hi = -HUGE_VAL, p_lo, p_hi;
+        for (int q = 0; q < s->n_pieces; q++) {
+            bn_hermite_extrema(s->piece_a[q][j], s->piece_a[q][k + j], s->piece_b[q][j], s->piece_b[q][k + j],
+                               s->piece_tau[q], &p_lo, &p_hi);
+            if (p_lo < best_lo) best_lo = p_lo;
+            if (p_hi > best_hi) best_hi = p_hi;
+        }
+        lo[j] = best_lo;
+        hi[j] = best_hi;
+    }
 }
 
 static bn_entry *step_matrix(bn_stepper *s, int region, double v, double h)
 {
     const bn_layout *L = s->lay;
     int nz = 2 * L->n, ni = L->n_in, m = nz + ni, ne = L->n_ext, cols = nz + ne, rows = rows_of(s);
-    int no = s->def->n_out;
+    int no = s->def->n_lin, nt = s->def->n_trk;
     for (int k = 0; k < BN_CACHE; k++) {
         bn_entry *e = &s->cache[k];
         if (e->valid && e->region == region && e->v == v && e->h == h) {
@@ -277,6 +319,12 @@ static bn_entry *step_matrix(bn_stepper *s, int region, double v, double h)
         if (flow(s, 0.5 * h, Fh)) return NULL;
         matmul(3, m, m, s->SW, Fh, sw + 3 * m);
         matmul(3, m, m, s->SW, F, sw + 6 * m);
+    }
+    if (nt) { /* tracked values and rates at 0 and at h */
+        double *tr = R + (nz + no + 9 * L->nc) * m;
+        tracked_rows(s);
+        memcpy(tr, s->TR, sizeof(double) * 2 * nt * m);
+        matmul(2 * nt, m, m, s->TR, F, tr + 2 * nt * m);
     }
     /* T = R E, E = blockdiag(I, P): over vec = [z, ext] */
     for (int i = 0; i < rows; i++) {
@@ -327,7 +375,7 @@ void bn_outputs_now(bn_stepper *s, const double *vec, int region, double v, doub
     memcpy(zx, vec, sizeof(double) * nz);
     bn_x_in(s, vec, zx + nz);
     region_mats(s, region, v);
-    matvec(s->def->n_out, m, s->OB, zx, out);
+    matvec(s->def->n_lin, m, s->OB, zx, out);
 }
 
 /* ---- slow path: flange events inside a step ------------------------------------------------------ */
@@ -340,7 +388,7 @@ typedef struct {
     bn_stepper *s;
     int region;
     double z0[BN_MAX_NZ], x0[BN_MAX_IN], d1[BN_MAX_IN], d2[BN_MAX_IN], d3[BN_MAX_IN], lx[2 * BN_MAX_NZ];
-    double A[BN_MAX_NZ * BN_MAX_NZ], SW[3 * BN_MAX_COLS];
+    double A[BN_MAX_NZ * BN_MAX_NZ], SW[3 * BN_MAX_COLS], TR[2 * BN_MAX_TRK * BN_MAX_COLS];
     int fail;
 } prober_t;
 
@@ -356,6 +404,10 @@ static void prober_init(prober_t *pr, bn_stepper *s, const double *z, const doub
     region_mats(s, region, v);
     memcpy(pr->A, s->A, sizeof(double) * nz * nz);
     memcpy(pr->SW, s->SW, sizeof(double) * 3 * (nz + ni));
+    if (s->def->n_trk) {
+        tracked_rows(s);
+        memcpy(pr->TR, s->TR, sizeof(double) * 2 * s->def->n_trk * (nz + ni));
+    }
     matvec(ni, ni, L->D, pr->x0, pr->d1);
     matvec(ni, ni, L->D, pr->d1, pr->d2);
     matvec(ni, ni, L->D, pr->d2, pr->d3);
@@ -464,6 +516,7 @@ static int step_with_events(bn_stepper *s, double *z, double *x, int *region, do
     prober_t pr;
     probe_t start, end, mid, event;
     *events = 0;
+    s->n_pieces = 0;
     for (;;) {
         double rest = h - t_done;
         prober_init(&pr, s, z, x, *region, v);
@@ -472,12 +525,24 @@ static int step_with_events(bn_stepper *s, double *z, double *x, int *region, do
         probe(&pr, 0.5 * end.tau, &mid);
         int found = examine(&pr, &start, &mid, 0, tol, &event) || examine(&pr, &mid, &end, 0, tol, &event);
         if (pr.fail) return BN_STEP_FAILED;
+        if (s->def->n_trk && s->n_pieces < BN_MAX_PIECES) { /* one-sided values and rates of this piece */
+            const probe_t *stop = found ? &event : &end;
+            double zx[BN_MAX_COLS];
+            int q = s->n_pieces++, k2 = 2 * s->def->n_trk;
+            s->piece_tau[q] = stop->tau;
+            memcpy(zx, start.z, sizeof(double) * nz);
+            memcpy(zx + nz, start.x, sizeof(double) * ni);
+            matvec(k2, nz + ni, pr.TR, zx, s->piece_a[q]);
+            memcpy(zx, stop->z, sizeof(double) * nz);
+            memcpy(zx + nz, stop->x, sizeof(double) * ni);
+            matvec(k2, nz + ni, pr.TR, zx, s->piece_b[q]);
+        }
         if (!found) {
             double zx[BN_MAX_COLS];
             memcpy(zx, end.z, sizeof(double) * nz);
             memcpy(zx + nz, end.x, sizeof(double) * ni);
             region_mats(s, *region, v);
-            matvec(s->def->n_out, nz + ni, s->OB, zx, out);
+            matvec(s->def->n_lin, nz + ni, s->OB, zx, out);
             memcpy(z, end.z, sizeof(double) * nz);
             return BN_STEP_OK;
         }
@@ -501,7 +566,7 @@ static int product(bn_stepper *s, bn_entry *e, const double *vec, double *res)
 int bn_step(bn_stepper *s, double *vec, int *region, double v, double h, double *out, int *events)
 {
     const bn_layout *L = s->lay;
-    int nz = 2 * L->n, no = s->def->n_out, rows = rows_of(s);
+    int nz = 2 * L->n, no = s->def->n_lin, rows = rows_of(s), nt = s->def->n_trk;
     double res[BN_MAX_ROWS];
     *events = 0;
     if (!s->has_v_last || v == s->v_last || s->def->v_port < 0) {
@@ -542,6 +607,13 @@ int bn_step(bn_stepper *s, double *vec, int *region, double v, double h, double 
                 return BN_STEP_OK;
             }
         }
+    }
+    if (nt) {
+        const double *trk = res + nz + no + 9 * L->nc;
+        s->n_pieces = 1;
+        s->piece_tau[0] = h;
+        memcpy(s->piece_a[0], trk, sizeof(double) * 2 * nt);
+        memcpy(s->piece_b[0], trk + 2 * nt, sizeof(double) * 2 * nt);
     }
     memcpy(vec, res, sizeof(double) * nz);
     memcpy(out, res + nz, sizeof(double) * no);

@@ -11,7 +11,9 @@
 #define BN_MAX_COLS (BN_MAX_NZ + BN_MAX_IN)    /* [z; x_in] */
 #define BN_MAX_VEC (BN_MAX_NZ + BN_MAX_EXT)    /* [z; ext] */
 #define BN_MAX_AUG (3 * BN_MAX_NZ)             /* Van Loan's augmented matrix: 2n + 4n */
-#define BN_MAX_ROWS (BN_MAX_NZ + BN_MAX_OUT + 9)
+#define BN_MAX_TRK 3                           /* tracked outputs (in-step extrema) */
+#define BN_MAX_ROWS (BN_MAX_NZ + BN_MAX_OUT + 9 + 4 * BN_MAX_TRK)
+#define BN_MAX_PIECES 64                       /* pieces of one region in a step (events + 1) */
 #define BN_CACHE 8
 
 enum { BN_STEP_OK = 0, BN_STEP_FAILED = 1, BN_STEP_TOO_MANY_EVENTS = 2 };
@@ -38,6 +40,10 @@ typedef struct {
     double OB[BN_MAX_OUT * BN_MAX_COLS], SW[3 * BN_MAX_COLS];
     double F[BN_MAX_COLS * BN_MAX_COLS], Fh[BN_MAX_COLS * BN_MAX_COLS], R[BN_MAX_ROWS * BN_MAX_COLS];
     double work1[BN_MAX_IN * BN_MAX_IN], work2[BN_MAX_IN * BN_MAX_IN];
+    double TR[2 * BN_MAX_TRK * BN_MAX_COLS];
+    /* the last step's pieces of one contact region: length, tracked values and rates at both ends */
+    int n_pieces;
+    double piece_tau[BN_MAX_PIECES], piece_a[BN_MAX_PIECES][2 * BN_MAX_TRK], piece_b[BN_MAX_PIECES][2 * BN_MAX_TRK];
 } bn_stepper;
 
 void bn_stepper_clear(bn_stepper *s);
@@ -45,6 +51,8 @@ void bn_stepper_law(bn_stepper *s);
 void bn_x_in(const bn_stepper *s, const double *vec, double *x);
 int bn_region_now(const bn_stepper *s, const double *vec);
 void bn_outputs_now(bn_stepper *s, const double *vec, int region, double v, double *out);
+/* (min, max) of the tracked outputs over the last step's pieces (BlockStepper._extrema) */
+void bn_extrema(const bn_stepper *s, double *lo, double *hi);
 int bn_step(bn_stepper *s, double *vec, int *region, double v, double h, double *out, int *events);
 
 #endif

@@ -137,6 +137,9 @@ int bn_track_load(bn_track *t, const char *path, double uniform_rtol, char *msg,
     for (int i = 0; i + 1 < n; i++)
         if (!(fabs((xs[i + 1] - xs[i]) - mean) <= uniform_rtol * mean)) uniform = 0;
     t->inv_ds = uniform ? 1.0 / mean : 0.0;
+    t->ds_max = 0.0; /* bogie_core.track.SampledTrack.shortest_wavelength is twice the largest spacing */
+    for (int i = 0; i + 1 < n; i++)
+        if (xs[i + 1] - xs[i] > t->ds_max) t->ds_max = xs[i + 1] - xs[i];
     rc = 0;
 done:
     fclose(f);
@@ -175,4 +178,9 @@ void bn_track_hermite(const double *now, const double *next, double v, double h,
     coef[1] = yd0;
     coef[2] = 2 * (3 * (y1 - y0) / h - 2 * yd0 - yd1) / h;
     coef[3] = 6 * (2 * (y0 - y1) / h + yd0 + yd1) / (h * h);
+}
+
+double bn_track_shortest_wavelength(const bn_track *t)
+{
+    return t->n ? 2.0 * t->ds_max : HUGE_VAL;
 }
