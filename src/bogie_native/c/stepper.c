@@ -63,18 +63,59 @@ static int solve(int n, double *Q, double *P)
     return 0;
 }
 
-/* e^A by scaling and squaring with the degree-13 Pade approximant (Higham 2005), n <= BN_MAX_AUG. */
-int bn_expm(int n, const double *A, double *out)
+/* Diagonal similarity B = D^-1 A D by powers of 2 (Parlett-Reinsch, as LAPACK's dgebal without permutations):
+   exact, and it keeps the scaling and squaring below accurate for badly scaled matrices (the 20 Hz low-pass). */
+static void balance(int n, double *A, double *d)
+{
+    for (int i = 0; i < n; i++) d[i] = 1.0;
+    for (int pass = 0, done = 0; !done && pass < 100; pass++) {
+        done = 1;
+        for (int i = 0; i < n; i++) {
+            double c = 0.0, r = 0.0;
+            for (int j = 0; j < n; j++)
+                if (j != i) {
+                    c += fabs(A[j * n + i]);
+                    r += fabs(A[i * n + j]);
+                }
+            if (c == 0.0 || r == 0.0) continue;
+            double g = r / 2.0, f = 1.0, total = c + r;
+            while (c < g) {
+                f *= 2.0;
+                c *= 4.0;
+            }
+            g = r * 2.0;
+            while (c >= g) {
+                f /= 2.0;
+                c /= 4.0;
+            }
+            if ((c + r) / f < 0.95 * total) {
+                done = 0;
+                d[i] *= f;
+                for (int j = 0; j < n; j++) {
+                    A[i * n + j] /= f;
+                    A[j * n + i] *= f;
+                }
+            }
+        }
+    }
+}
+
+/* e^A by balancing, then scaling and squaring with the degree-13 Pade approximant (Higham 2005), n <= BN_MAX_AUG. */
+int bn_expm(int n, const double *A_in, double *out)
 {
     static const double b[14] = {64764752532480000.0, 32382376266240000.0, 7771770303897600.0,
                                  1187353796428800.0, 129060195264000.0, 10559470521600.0, 670442572800.0,
                                  33522128640.0, 1323241920.0, 40840800.0, 960960.0, 16380.0, 182.0, 1.0};
     double S[BN_MAX_AUG * BN_MAX_AUG], A2[BN_MAX_AUG * BN_MAX_AUG], A4[BN_MAX_AUG * BN_MAX_AUG],
         A6[BN_MAX_AUG * BN_MAX_AUG], U[BN_MAX_AUG * BN_MAX_AUG], V[BN_MAX_AUG * BN_MAX_AUG],
-        T[BN_MAX_AUG * BN_MAX_AUG];
+        T[BN_MAX_AUG * BN_MAX_AUG], A[BN_MAX_AUG * BN_MAX_AUG], dg[BN_MAX_AUG];
     int nn = n * n, s = 0;
     if (n <= 0) return 0;
     if (n > BN_MAX_AUG) return -1;
+    for (int k = 0; k < nn; k++)
+        if (!isfinite(A_in[k])) return -1;
+    memcpy(A, A_in, sizeof(double) * nn);
+    balance(n, A, dg);
     double norm = 0.0;
     for (int j = 0; j < n; j++) {
         double c = 0.0;
@@ -108,6 +149,8 @@ int bn_expm(int n, const double *A, double *out)
         matmul(n, n, n, out, out, A4);
         memcpy(out, A4, sizeof(double) * nn);
     }
+    for (int i = 0; i < n; i++) /* e^A = D e^B D^-1 */
+        for (int j = 0; j < n; j++) out[i * n + j] *= dg[i] / dg[j];
     return 0;
 }
 
