@@ -376,8 +376,9 @@ def emit_unit(spec: NativeSpec, variants: list[Variant], vars_: list[Var], guid:
     p_start = {v.name: float(v.start) for v in vars_ if v.kind == "p" and v.type != "S"}
     for name in unused_parameters(spec, variants, p_names):
         i, start = p_names.index(name), trace.c_literal(p_start[name])
-        L.append(f"    if (p[{i}] != {start}) {{ snprintf(msg, len, \"{name} = %.17g: has no effect in the native "
-                 f"{spec.name}; only its default {p_start[name]:g} is accepted\", p[{i}]); return -1; }}")
+        L.append(f"    if (p[{i}] != {start}) {{ snprintf(msg, len, \"{name} = %.17g: not computed by the native "
+                 f"{spec.name}; only its default {p_start[name]:g} is accepted (the pythonfmu {spec.name} takes "
+                 f"other values)\", p[{i}]); return -1; }}")
     for k in range(len(variants)):
         L += [f"    if (fixed{k}(p, s)) {{",
               f"        if (guards{k}(p, first ? msg : scratch, first ? len : sizeof scratch)) return {k};",

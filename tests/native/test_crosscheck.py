@@ -26,12 +26,13 @@ SAME_TOL = 1e-9
 
 
 def replay(fmu, case):
+    """The replay of every output (fmpy's default), the reference, its signal names and options."""
     doc = package_dir(case.package) / "doc"
     opt = read_opt(doc / f"{case.fmu}_ref.opt")
     ref = read_csv(doc / f"{case.fmu}_ref.csv")
     names = list(ref.dtype.names[1:])
     res = simulate_fmu(str(fmu), start_time=opt["StartTime"], stop_time=opt["StopTime"],
-                       output_interval=opt["StepSize"], input=read_csv(doc / f"{case.fmu}_in.csv"), output=names)
+                       output_interval=opt["StepSize"], input=read_csv(doc / f"{case.fmu}_in.csv"))
     return res, ref, names, opt
 
 
@@ -44,7 +45,9 @@ def test_native_replays_cross_check_and_equals_pythonfmu(native_dir, fmu_dir, ca
         scale = np.abs(ref[name]).max()
         err = np.abs(nat[name] - ref[name]).max() / scale
         assert err <= min(opt["RelTol"], REF_TOL), f"{case.fmu}.{name}: {err:.3g} against the reference"
-        span = np.ptp(py[name])
-        assert span > 0, name
-        same = np.abs(nat[name] - py[name]).max() / span
-        assert same <= SAME_TOL, f"{case.fmu}.{name}: native - pythonfmu = {same:.3g} of the range"
+    assert nat.dtype.names == py.dtype.names and set(names) <= set(nat.dtype.names)
+    for name in nat.dtype.names[1:]:  # every output, the in-step extremes and H_lp, H_2m included
+        span, size = np.ptp(py[name]), np.abs(py[name]).max()
+        err = np.abs(nat[name] - py[name]).max()
+        assert err <= SAME_TOL * span + 1e-14 * size, \
+            f"{case.fmu}.{name}: native - pythonfmu = {err:.3g}, range {span:.3g}"

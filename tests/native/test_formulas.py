@@ -26,7 +26,8 @@ from bogie_core.assessment import DistanceWindowMean, ExactLowPass
 from bogie_core.contact import ContactLaw
 from bogie_core.parameters import BogieParams
 from bogie_core.partition import hermite_extrema, hermite_max
-from bogie_core.track import SampledTrack, Track as IdealTrack, track_csv_text
+from bogie_core.track import SampledTrack, track_csv_text
+from bogie_core.track import Track as IdealTrack
 from bogie_core.units import WheelsetUnit
 from bogie_native.pack import C_DIR, CFLAGS
 

@@ -18,6 +18,7 @@ import ctypes
 import numpy as np
 import pytest
 
+from bogie_core.track import track_csv_text
 from bogie_native import export, trace
 from bogie_native.specs import SPECS
 from orchestrator.slave import FmuModel
@@ -159,15 +160,22 @@ def core_unit(spec, values, strings, ints):
 
 
 PHYSICAL = {"parameterization": "physical"}
-FMU_CASES = [("WheelRail", {}, {}), ("BogieFrame", {}, {"n_axles": 3}), ("DriveUnit", {}, {}),
-             ("DriveUnit", PHYSICAL, {"sigma": -1}), ("CarBody", {}, {})]
+#: a WheelRail on a track file: many sub-steps per step, the 2 m window filled (``TRACK`` becomes the file)
+ON_TRACK = {"track_file": "TRACK"}
+FMU_CASES = [("WheelRail", {}, {}), ("WheelRail", ON_TRACK, {}), ("BogieFrame", {}, {"n_axles": 3}),
+             ("DriveUnit", {}, {}), ("DriveUnit", PHYSICAL, {"sigma": -1}), ("CarBody", {}, {})]
 
 
 @pytest.mark.parametrize(("name", "strings", "ints"), FMU_CASES,
                          ids=[f"{n}-{'-'.join(map(str, s.values()))}{i}" for n, s, i in FMU_CASES])
-def test_native_fmu_steps_like_the_core_at_random_parameters(native_dir, name, strings, ints):
+def test_native_fmu_steps_like_the_core_at_random_parameters(native_dir, tmp_path, name, strings, ints):
     spec = SPECS[name]
     rng = np.random.default_rng(RNG_SEED)
+    if strings.get("track_file") == "TRACK":
+        s = np.arange(-5.0, 60.0, 0.05)
+        path = tmp_path / "track.csv"
+        path.write_text(track_csv_text(s, 2e-3 * np.sin(s / 1.3) + 5e-4 * rng.normal(size=s.size)))
+        strings = {**strings, "track_file": str(path)}
     case = CASES[name]
     values = {**perturbed(spec, rng, {**strings, **ints}), **case["init"]}
     ports = dict(case["ports"])
@@ -209,9 +217,11 @@ def test_native_fmu_steps_like_the_core_at_random_parameters(native_dir, name, s
 
 
 def test_parameters_without_effect_are_found(traced):
-    """A parameter the traced core never uses is refused unless declared (here WheelRail's generated-track ones)."""
+    """A parameter the traced core never uses is refused unless declared (here WheelRail's generated-track ones);
+    the only one left, a track file's fade-in, is refused at a value other than its default (docs/native.md)."""
     spec = SPECS["WheelRail"]
     names = [v.name for v in export.variables(export.slave_instance(spec.slave)) if v.kind == "p" and v.type != "S"]
-    assert export.unused_parameters(spec, traced["WheelRail"], names) == []
-    bare = export.NativeSpec(spec.name, spec.slave, speed_port="v", track=True)
-    assert export.unused_parameters(bare, traced["WheelRail"], names) == list(spec.ignored)
+    assert export.unused_parameters(spec, traced["WheelRail"], names) == ["track_fade_in_m"]
+    bare = export.NativeSpec(spec.name, spec.slave, speed_port="v", track=True, runtime=spec.runtime)
+    assert export.unused_parameters(bare, traced["WheelRail"], names) == sorted(
+        [*spec.ignored, "track_fade_in_m"], key=names.index)

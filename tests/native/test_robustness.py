@@ -7,8 +7,9 @@ from __future__ import annotations
 import ctypes
 
 import pytest
+from fmpy.fmi2 import FMU2Slave
 
-from orchestrator.slave import FmuModel
+from orchestrator.slave import FmuModel, fmi2_callbacks
 from tests.fmu.raw_fmi import DISCARD, ERROR, OK, RawInstance
 
 from .test_one_source import set_string
@@ -69,6 +70,8 @@ def test_fixed_parameter_after_initialisation_is_refused(wheelrail):
     ("WheelRail", "delta", -0.001, ("delta", ">= 0")),
     ("WheelRail", "v", 0.5, ("v = 0.5", ">= 1 m/s")),
     ("WheelRail", "rk4_step_s", 0.0, ("rk4_step_s", "> 0")),
+    ("WheelRail", "sample_step_max_s", 0.0, ("sample_step_max_s = 0", "> 0 s")),
+    ("WheelRail", "track_fade_in_m", 5.0, ("track_fade_in_m = 5", "pythonfmu WheelRail")),
     ("CarBody", "x_pivot2", 7.0, ("x_pivot1", "x_pivot2")),
     ("DriveUnit", "f_y", 0.0, ("f_y = 0", "f_y > 0")),
     ("BogieFrame", "c_sy", -5.0, ("c_sy = -5", ">= 0")),
@@ -92,6 +95,22 @@ def test_unsupported_feature_is_refused_naming_the_alternative(wheelrail, name, 
     assert wheelrail.setup() == OK and set_string(wheelrail, name, value) == OK and wheelrail.enter() == OK
     assert wheelrail.exit() == ERROR
     assert all(w in wheelrail.log[-1] for w in words), wheelrail.log[-1]
+
+
+def test_invalid_sub_step_count_is_refused(wheelrail):
+    assert wheelrail.setup() == OK and wheelrail.set_integer(["samples_per_wavelength"], [0]) == OK
+    assert wheelrail.enter() == OK and wheelrail.exit() == ERROR
+    assert "samples_per_wavelength = 0" in wheelrail.log[-1] and ">= 1" in wheelrail.log[-1], wheelrail.log[-1]
+
+
+def test_wrong_guid_is_refused_at_instantiation(models):
+    model, log = models["CarBody"], []
+    callbacks, _key = fmi2_callbacks(log)
+    fmu = FMU2Slave(guid="{00000000-0000-0000-0000-000000000000}", unzipDirectory=model.directory,
+                    modelIdentifier=model.identifier, instanceName="wrong-guid")
+    with pytest.raises(Exception, match="nstantiate"):
+        fmu.instantiate(callbacks=callbacks)
+    assert "GUID does not match" in log[-1], log
 
 
 def test_unsupported_structure_is_refused(models):
@@ -118,7 +137,7 @@ def _run(inst, steps, first=0, ramp=False):
         if ramp:  # a changing speed: the step matrices are interpolated, depending on the last step's speed
             assert inst.set_real(["v"], [50.0 + 0.1 * k]) == OK
         assert inst.do_step(k * 0.005, 0.005) == OK, inst.log
-        rows.append(inst.get_real(["y", "psi", "H", "F_flange"])[1])
+        rows.append(inst.get_real(["y", "psi", "H", "F_flange", "H_lp", "H_2m", "H_max", "y_r_min", "H_2m_max"])[1])
     return rows
 
 

@@ -16,8 +16,9 @@ KINDS = ("both", "pythonfmu", "native")
 def register(sub: argparse._SubParsersAction) -> None:
     p = add_command(sub, "build")
     p.add_argument("--out", type=Path, default=Path("fmus"), help="output directory (default: fmus/)")
-    p.add_argument("--kind", choices=KINDS, default="pythonfmu",
-                   help="pythonfmu FMUs (default), native C FMUs into OUT/native (docs/native.md), or both")
+    p.add_argument("--kind", choices=KINDS, default="both",
+                   help="both kinds (default): pythonfmu FMUs into OUT/ and native C FMUs into OUT/native "
+                        "(docs/native.md); or only pythonfmu or only native")
     p.add_argument("models", nargs="*", default=[], metavar="MODEL",
                    help=f"FMUs to build (default: all of {', '.join(FMUS)})")
     p.set_defaults(func=run)
