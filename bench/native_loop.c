@@ -5,7 +5,8 @@
  *
  *   native_loop BINARY.so GUID N [-r VR=VALUE]... [-in VR]... [-out VR]...
  *
- * Prints "doStep_us=<x> macro_us=<y>". Built and run by bench/bench_native.py.
+ * Prints "doStep_us=<x> macro_us=<y>" in CPU time of this process (CLOCK_PROCESS_CPUTIME_ID: on a
+ * shared machine the wall clock counts the other processes' time too). Built and run by bench/bench_native.py.
  */
 #define _POSIX_C_SOURCE 200809L
 #include <dlfcn.h>
@@ -25,7 +26,7 @@ static void logger(fmi2ComponentEnvironment e, fmi2String i, fmi2Status s, fmi2S
 static double now(void)
 {
     struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
     return ts.tv_sec + 1e-9 * ts.tv_nsec;
 }
 

@@ -601,8 +601,22 @@ static int step_with_events(bn_stepper *s, double *z, double *x, int *region, do
 static int product(bn_stepper *s, bn_entry *e, const double *vec, double *res)
 {
     if (!e) return -1;
-    int cols = 2 * s->lay->n + s->lay->n_ext;
-    matvec(rows_of(s), cols, e->T, vec, res);
+    int cols = 2 * s->lay->n + s->lay->n_ext, rows = rows_of(s);
+    /* res = T vec with four partial sums per row: the fast path's cost is this product, and one running sum
+       would wait on every addition */
+    for (int i = 0; i < rows; i++) {
+        const double *t = e->T + i * cols;
+        double a0 = 0.0, a1 = 0.0, a2 = 0.0, a3 = 0.0;
+        int j = 0;
+        for (; j + 4 <= cols; j += 4) {
+            a0 += t[j] * vec[j];
+            a1 += t[j + 1] * vec[j + 1];
+            a2 += t[j + 2] * vec[j + 2];
+            a3 += t[j + 3] * vec[j + 3];
+        }
+        for (; j < cols; j++) a0 += t[j] * vec[j];
+        res[i] = (a0 + a1) + (a2 + a3);
+    }
     return 0;
 }
 
