@@ -6,7 +6,7 @@
 * a C loop around the native WheelRail away from flange contact: µs per
   fmi2DoStep and per macro step (set inputs, step, get outputs); target <= 3 µs.
 
-Needs ``make fmus`` (fmus/*.fmu and fmus/native/*.fmu).
+Needs ``make fmus`` (builds fmus/*.fmu and fmus/native/*.fmu). The C loop reports CPU time.
 """
 
 from __future__ import annotations

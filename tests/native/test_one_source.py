@@ -225,3 +225,17 @@ def test_parameters_without_effect_are_found(traced):
     bare = export.NativeSpec(spec.name, spec.slave, speed_port="v", track=True, runtime=spec.runtime)
     assert export.unused_parameters(bare, traced["WheelRail"], names) == sorted(
         [*spec.ignored, "track_fade_in_m"], key=names.index)
+
+
+def test_drive_values_keep_traced_numbers():
+    """The core hook the tracer needs: drive_from_values keeps a float subclass (parameters.real), so a
+    traced f_y stays traced; plain values are converted as before."""
+    from bogie_core.parameters import drive_from_values, real
+
+    class Marked(float):
+        pass
+
+    f_y = Marked(2.5)
+    drive = drive_from_values("modal", {"f_y": f_y, "xi_y": 0.3, "m_d": 1765, "I_d": 1019})
+    assert drive.f_y is f_y and type(drive.m_d) is float and drive.m_d == 1765.0
+    assert real("1.5") == 1.5 and type(real(3)) is float
