@@ -157,28 +157,9 @@ int bn_expm(int n, const double *A_in, double *out)
 /* ---- the flange law's regions and the Hermite bounds (bogie_core.partition) ------------------------ */
 double bn_hermite_max(double p0, double m0, double p1, double m1, double tau)
 {
-    double a0 = tau * m0, a1 = tau * m1, d = p0 - p1;
-    double qa = 6.0 * d + 3.0 * (a0 + a1), qb = -6.0 * d - 4.0 * a0 - 2.0 * a1, qc = a0;
-    double best = p0 > p1 ? p0 : p1, roots[2];
-    int nr = 0;
-    if (fabs(qa) < 1e-300) {
-        if (qb != 0.0) roots[nr++] = -qc / qb;
-    } else {
-        double disc = qb * qb - 4.0 * qa * qc;
-        if (disc < 0.0) return best;
-        double r = sqrt(disc);
-        roots[nr++] = (-qb - r) / (2.0 * qa);
-        roots[nr++] = (-qb + r) / (2.0 * qa);
-    }
-    for (int k = 0; k < nr; k++) {
-        double u = roots[k];
-        if (0.0 < u && u < 1.0) {
-            double u2 = u * u, u3 = u * u * u;
-            double p = (2 * u3 - 3 * u2 + 1) * p0 + (u3 - 2 * u2 + u) * a0 + (3 * u2 - 2 * u3) * p1 + (u3 - u2) * a1;
-            if (p > best) best = p;
-        }
-    }
-    return best;
+    double lo, hi; /* partition.hermite_max is the max of partition.hermite_extrema (same arithmetic) */
+    bn_hermite_extrema(p0, m0, p1, m1, tau, &lo, &hi);
+    return hi;
 }
 
 int bn_classify(double y_r, double yd_r, double k_r, double c_r, double delta)
