@@ -9,6 +9,8 @@
  */
 #include "stepper.h"
 
+#include "assess.h"
+
 #include <math.h>
 #include <string.h>
 
@@ -61,18 +63,59 @@ static int solve(int n, double *Q, double *P)
     return 0;
 }
 
-/* e^A by scaling and squaring with the degree-13 Pade approximant (Higham 2005), n <= BN_MAX_AUG. */
-int bn_expm(int n, const double *A, double *out)
+/* Diagonal similarity B = D^-1 A D by powers of 2 (Parlett-Reinsch, as LAPACK's dgebal without permutations):
+   exact, and it keeps the scaling and squaring below accurate for badly scaled matrices (the 20 Hz low-pass). */
+static void balance(int n, double *A, double *d)
+{
+    for (int i = 0; i < n; i++) d[i] = 1.0;
+    for (int pass = 0, done = 0; !done && pass < 100; pass++) {
+        done = 1;
+        for (int i = 0; i < n; i++) {
+            double c = 0.0, r = 0.0;
+            for (int j = 0; j < n; j++)
+                if (j != i) {
+                    c += fabs(A[j * n + i]);
+                    r += fabs(A[i * n + j]);
+                }
+            if (c == 0.0 || r == 0.0) continue;
+            double g = r / 2.0, f = 1.0, total = c + r;
+            while (c < g) {
+                f *= 2.0;
+                c *= 4.0;
+            }
+            g = r * 2.0;
+            while (c >= g) {
+                f /= 2.0;
+                c /= 4.0;
+            }
+            if ((c + r) / f < 0.95 * total) {
+                done = 0;
+                d[i] *= f;
+                for (int j = 0; j < n; j++) {
+                    A[i * n + j] /= f;
+                    A[j * n + i] *= f;
+                }
+            }
+        }
+    }
+}
+
+/* e^A by balancing, then scaling and squaring with the degree-13 Pade approximant (Higham 2005), n <= BN_MAX_AUG. */
+int bn_expm(int n, const double *A_in, double *out)
 {
     static const double b[14] = {64764752532480000.0, 32382376266240000.0, 7771770303897600.0,
                                  1187353796428800.0, 129060195264000.0, 10559470521600.0, 670442572800.0,
                                  33522128640.0, 1323241920.0, 40840800.0, 960960.0, 16380.0, 182.0, 1.0};
     double S[BN_MAX_AUG * BN_MAX_AUG], A2[BN_MAX_AUG * BN_MAX_AUG], A4[BN_MAX_AUG * BN_MAX_AUG],
         A6[BN_MAX_AUG * BN_MAX_AUG], U[BN_MAX_AUG * BN_MAX_AUG], V[BN_MAX_AUG * BN_MAX_AUG],
-        T[BN_MAX_AUG * BN_MAX_AUG];
+        T[BN_MAX_AUG * BN_MAX_AUG], A[BN_MAX_AUG * BN_MAX_AUG], dg[BN_MAX_AUG];
     int nn = n * n, s = 0;
     if (n <= 0) return 0;
     if (n > BN_MAX_AUG) return -1;
+    for (int k = 0; k < nn; k++)
+        if (!isfinite(A_in[k])) return -1;
+    memcpy(A, A_in, sizeof(double) * nn);
+    balance(n, A, dg);
     double norm = 0.0;
     for (int j = 0; j < n; j++) {
         double c = 0.0;
@@ -106,34 +149,17 @@ int bn_expm(int n, const double *A, double *out)
         matmul(n, n, n, out, out, A4);
         memcpy(out, A4, sizeof(double) * nn);
     }
+    for (int i = 0; i < n; i++) /* e^A = D e^B D^-1 */
+        for (int j = 0; j < n; j++) out[i * n + j] *= dg[i] / dg[j];
     return 0;
 }
 
 /* ---- the flange law's regions and the Hermite bounds (bogie_core.partition) ------------------------ */
 double bn_hermite_max(double p0, double m0, double p1, double m1, double tau)
 {
-    double a0 = tau * m0, a1 = tau * m1, d = p0 - p1;
-    double qa = 6.0 * d + 3.0 * (a0 + a1), qb = -6.0 * d - 4.0 * a0 - 2.0 * a1, qc = a0;
-    double best = p0 > p1 ? p0 : p1, roots[2];
-    int nr = 0;
-    if (fabs(qa) < 1e-300) {
-        if (qb != 0.0) roots[nr++] = -qc / qb;
-    } else {
-        double disc = qb * qb - 4.0 * qa * qc;
-        if (disc < 0.0) return best;
-        double r = sqrt(disc);
-        roots[nr++] = (-qb - r) / (2.0 * qa);
-        roots[nr++] = (-qb + r) / (2.0 * qa);
-    }
-    for (int k = 0; k < nr; k++) {
-        double u = roots[k];
-        if (0.0 < u && u < 1.0) {
-            double u2 = u * u, u3 = u * u * u;
-            double p = (2 * u3 - 3 * u2 + 1) * p0 + (u3 - 2 * u2 + u) * a0 + (3 * u2 - 2 * u3) * p1 + (u3 - u2) * a1;
-            if (p > best) best = p;
-        }
-    }
-    return best;
+    double lo, hi; /* partition.hermite_max is the max of partition.hermite_extrema (same arithmetic) */
+    bn_hermite_extrema(p0, m0, p1, m1, tau, &lo, &hi);
+    return hi;
 }
 
 int bn_classify(double y_r, double yd_r, double k_r, double c_r, double delta)
@@ -194,7 +220,7 @@ static void region_mats(bn_stepper *s, int region, double v)
     int nz = 2 * L->n, cols = nz + L->n_in;
     memset(s->A, 0, sizeof(double) * nz * nz);
     memset(s->L, 0, sizeof(double) * 2 * nz * L->n_in);
-    memset(s->OB, 0, sizeof(double) * s->def->n_out * cols);
+    memset(s->OB, 0, sizeof(double) * s->def->n_lin * cols);
     memset(s->SW, 0, sizeof(double) * 3 * L->nc * cols);
     s->def->matrices(s->variant, L->nc ? region + 1 : 0, s->p, v, s->A, s->L, s->OB, s->SW, s->law);
 }
@@ -247,14 +273,54 @@ static int flow(bn_stepper *s, double tau, double *F)
 
 static int rows_of(const bn_stepper *s)
 {
-    return 2 * s->lay->n + s->def->n_out + 9 * s->lay->nc;
+    return 2 * s->lay->n + s->def->n_lin + 9 * s->lay->nc + 4 * s->def->n_trk;
+}
+
+/* TR = [R; R G] over [z; x_in]: the tracked outputs' rows R of OB and their rates with the generator
+   G = [[A, E L0], [0, D]] of the current region (BlockStepper.generator), into s->TR. */
+static void tracked_rows(bn_stepper *s)
+{
+    const bn_layout *L = s->lay;
+    int n = L->n, nz = 2 * n, ni = L->n_in, m = nz + ni, k = s->def->n_trk;
+    for (int t = 0; t < k; t++) {
+        const double *R = s->OB + s->def->trk[t] * m;
+        double *rate = s->TR + (k + t) * m;
+        memcpy(s->TR + t * m, R, sizeof(double) * m);
+        for (int j = 0; j < nz; j++) {
+            double acc = 0.0;
+            for (int l = 0; l < nz; l++) acc += R[l] * s->A[l * nz + j];
+            rate[j] = acc;
+        }
+        for (int c = 0; c < ni; c++) {
+            double acc = 0.0;
+            for (int l = n; l < nz; l++) acc += R[l] * s->L[(l - n) * ni + c];
+            for (int l = 0; l < ni; l++) acc += R[nz + l] * L->D[l * ni + c];
+            rate[nz + c] = acc;
+        }
+    }
+}
+
+void bn_extrema(const bn_stepper *s, double *lo, double *hi)
+{
+    int k = s->def->n_trk;
+    for (int j = 0; j < k; j++) {
+        double best_lo = HUGE_VAL, best_hi = -HUGE_VAL, p_lo, p_hi;
+        for (int q = 0; q < s->n_pieces; q++) {
+            bn_hermite_extrema(s->piece_a[q][j], s->piece_a[q][k + j], s->piece_b[q][j], s->piece_b[q][k + j],
+                               s->piece_tau[q], &p_lo, &p_hi);
+            if (p_lo < best_lo) best_lo = p_lo;
+            if (p_hi > best_hi) best_hi = p_hi;
+        }
+        lo[j] = best_lo;
+        hi[j] = best_hi;
+    }
 }
 
 static bn_entry *step_matrix(bn_stepper *s, int region, double v, double h)
 {
     const bn_layout *L = s->lay;
     int nz = 2 * L->n, ni = L->n_in, m = nz + ni, ne = L->n_ext, cols = nz + ne, rows = rows_of(s);
-    int no = s->def->n_out;
+    int no = s->def->n_lin, nt = s->def->n_trk;
     for (int k = 0; k < BN_CACHE; k++) {
         bn_entry *e = &s->cache[k];
         if (e->valid && e->region == region && e->v == v && e->h == h) {
@@ -277,6 +343,12 @@ static bn_entry *step_matrix(bn_stepper *s, int region, double v, double h)
         if (flow(s, 0.5 * h, Fh)) return NULL;
         matmul(3, m, m, s->SW, Fh, sw + 3 * m);
         matmul(3, m, m, s->SW, F, sw + 6 * m);
+    }
+    if (nt) { /* tracked values and rates at 0 and at h */
+        double *tr = R + (nz + no + 9 * L->nc) * m;
+        tracked_rows(s);
+        memcpy(tr, s->TR, sizeof(double) * 2 * nt * m);
+        matmul(2 * nt, m, m, s->TR, F, tr + 2 * nt * m);
     }
     /* T = R E, E = blockdiag(I, P): over vec = [z, ext] */
     for (int i = 0; i < rows; i++) {
@@ -327,7 +399,7 @@ void bn_outputs_now(bn_stepper *s, const double *vec, int region, double v, doub
     memcpy(zx, vec, sizeof(double) * nz);
     bn_x_in(s, vec, zx + nz);
     region_mats(s, region, v);
-    matvec(s->def->n_out, m, s->OB, zx, out);
+    matvec(s->def->n_lin, m, s->OB, zx, out);
 }
 
 /* ---- slow path: flange events inside a step ------------------------------------------------------ */
@@ -340,7 +412,7 @@ typedef struct {
     bn_stepper *s;
     int region;
     double z0[BN_MAX_NZ], x0[BN_MAX_IN], d1[BN_MAX_IN], d2[BN_MAX_IN], d3[BN_MAX_IN], lx[2 * BN_MAX_NZ];
-    double A[BN_MAX_NZ * BN_MAX_NZ], SW[3 * BN_MAX_COLS];
+    double A[BN_MAX_NZ * BN_MAX_NZ], SW[3 * BN_MAX_COLS], TR[2 * BN_MAX_TRK * BN_MAX_COLS];
     int fail;
 } prober_t;
 
@@ -356,6 +428,10 @@ static void prober_init(prober_t *pr, bn_stepper *s, const double *z, const doub
     region_mats(s, region, v);
     memcpy(pr->A, s->A, sizeof(double) * nz * nz);
     memcpy(pr->SW, s->SW, sizeof(double) * 3 * (nz + ni));
+    if (s->def->n_trk) {
+        tracked_rows(s);
+        memcpy(pr->TR, s->TR, sizeof(double) * 2 * s->def->n_trk * (nz + ni));
+    }
     matvec(ni, ni, L->D, pr->x0, pr->d1);
     matvec(ni, ni, L->D, pr->d1, pr->d2);
     matvec(ni, ni, L->D, pr->d2, pr->d3);
@@ -464,6 +540,7 @@ static int step_with_events(bn_stepper *s, double *z, double *x, int *region, do
     prober_t pr;
     probe_t start, end, mid, event;
     *events = 0;
+    s->n_pieces = 0;
     for (;;) {
         double rest = h - t_done;
         prober_init(&pr, s, z, x, *region, v);
@@ -472,12 +549,24 @@ static int step_with_events(bn_stepper *s, double *z, double *x, int *region, do
         probe(&pr, 0.5 * end.tau, &mid);
         int found = examine(&pr, &start, &mid, 0, tol, &event) || examine(&pr, &mid, &end, 0, tol, &event);
         if (pr.fail) return BN_STEP_FAILED;
+        if (s->def->n_trk && s->n_pieces < BN_MAX_PIECES) { /* one-sided values and rates of this piece */
+            const probe_t *stop = found ? &event : &end;
+            double zx[BN_MAX_COLS];
+            int q = s->n_pieces++, k2 = 2 * s->def->n_trk;
+            s->piece_tau[q] = stop->tau;
+            memcpy(zx, start.z, sizeof(double) * nz);
+            memcpy(zx + nz, start.x, sizeof(double) * ni);
+            matvec(k2, nz + ni, pr.TR, zx, s->piece_a[q]);
+            memcpy(zx, stop->z, sizeof(double) * nz);
+            memcpy(zx + nz, stop->x, sizeof(double) * ni);
+            matvec(k2, nz + ni, pr.TR, zx, s->piece_b[q]);
+        }
         if (!found) {
             double zx[BN_MAX_COLS];
             memcpy(zx, end.z, sizeof(double) * nz);
             memcpy(zx + nz, end.x, sizeof(double) * ni);
             region_mats(s, *region, v);
-            matvec(s->def->n_out, nz + ni, s->OB, zx, out);
+            matvec(s->def->n_lin, nz + ni, s->OB, zx, out);
             memcpy(z, end.z, sizeof(double) * nz);
             return BN_STEP_OK;
         }
@@ -493,15 +582,29 @@ static int step_with_events(bn_stepper *s, double *z, double *x, int *region, do
 static int product(bn_stepper *s, bn_entry *e, const double *vec, double *res)
 {
     if (!e) return -1;
-    int cols = 2 * s->lay->n + s->lay->n_ext;
-    matvec(rows_of(s), cols, e->T, vec, res);
+    int cols = 2 * s->lay->n + s->lay->n_ext, rows = rows_of(s);
+    /* res = T vec with four partial sums per row: the fast path's cost is this product, and one running sum
+       would wait on every addition */
+    for (int i = 0; i < rows; i++) {
+        const double *t = e->T + i * cols;
+        double a0 = 0.0, a1 = 0.0, a2 = 0.0, a3 = 0.0;
+        int j = 0;
+        for (; j + 4 <= cols; j += 4) {
+            a0 += t[j] * vec[j];
+            a1 += t[j + 1] * vec[j + 1];
+            a2 += t[j + 2] * vec[j + 2];
+            a3 += t[j + 3] * vec[j + 3];
+        }
+        for (; j < cols; j++) a0 += t[j] * vec[j];
+        res[i] = (a0 + a1) + (a2 + a3);
+    }
     return 0;
 }
 
 int bn_step(bn_stepper *s, double *vec, int *region, double v, double h, double *out, int *events)
 {
     const bn_layout *L = s->lay;
-    int nz = 2 * L->n, no = s->def->n_out, rows = rows_of(s);
+    int nz = 2 * L->n, no = s->def->n_lin, rows = rows_of(s), nt = s->def->n_trk;
     double res[BN_MAX_ROWS];
     *events = 0;
     if (!s->has_v_last || v == s->v_last || s->def->v_port < 0) {
@@ -542,6 +645,13 @@ int bn_step(bn_stepper *s, double *vec, int *region, double v, double h, double 
                 return BN_STEP_OK;
             }
         }
+    }
+    if (nt) {
+        const double *trk = res + nz + no + 9 * L->nc;
+        s->n_pieces = 1;
+        s->piece_tau[0] = h;
+        memcpy(s->piece_a[0], trk, sizeof(double) * 2 * nt);
+        memcpy(s->piece_b[0], trk + 2 * nt, sizeof(double) * 2 * nt);
     }
     memcpy(vec, res, sizeof(double) * nz);
     memcpy(out, res + nz, sizeof(double) * no);
