@@ -29,6 +29,9 @@ BLOCK_ROWS = 2048
 #: Rows formatted and written at a time.
 WRITE_ROWS = 256
 _DEFERRED = {signal.SIGINT, signal.SIGTERM}
+#: FMI 2.0 and 3.0 types written as integers in the CSV.
+INTEGER_TYPES = frozenset({"Integer", "Boolean", "Enumeration", "Int8", "UInt8", "Int16", "UInt16", "Int32",
+                           "UInt32", "Int64", "UInt64"})
 
 
 @contextlib.contextmanager
@@ -107,11 +110,10 @@ class CsvRecorder(_Decimated):
         super().start(layout)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._fh = open(self.part, "w", newline="")  # noqa: SIM115 - closed in finish()
-        # numbers as np.savetxt(fmt="%.17g") (integers and Booleans print as 3, 0, 1), strings quoted
+        # reals as the shortest text that reads back to the same float ("%r": 41.4, not
+        # 41.399999999999999), integers and Booleans as 3, 0, 1, strings quoted
         self._strings = [j + 1 for j, t in enumerate(self.types) if t == "String"]
-        fields = ["%.17g"] * (len(self.indices) + 1)
-        for j in self._strings:
-            fields[j] = "%s"
+        fields = ["%r"] + ["%d" if t in INTEGER_TYPES else "%s" if t == "String" else "%r" for t in self.types]
         self._row_format = ",".join(fields) + "\n"
         self._written = 0  # rows of the current block already in the file
         csv.writer(self._fh, quoting=csv.QUOTE_ALL).writerow(["time", *self.names])

@@ -27,7 +27,7 @@ def test_run_writes_only_under_out(tmp_path, scenarios, fmu_dir, monkeypatch, ca
     after = files(tmp_path)
     outside = {k: v for k, v in after.items() if not k.startswith("work/out/")}
     assert outside == before  # nothing outside --out was created or touched
-    assert sorted(p.name for p in out.iterdir()) == ["lateral.png", "results.csv", "summary.json",
+    assert sorted(p.name for p in out.iterdir()) == [".bogie-cosim.json", "lateral.png", "results.csv", "summary.json",
                                                      "track_shift_force.png"]  # no temporary files left
     assert not any(private_tmp.iterdir())  # extracted FMUs removed
 

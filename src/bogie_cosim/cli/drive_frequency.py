@@ -22,7 +22,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", action="store_true", help="print JSON instead of text")
     p.add_argument("--out", type=Path, default=None, metavar="DIR",
                    help="also write f_y against h (0-0.5 m) for k_c = 0 and k_c as CSV and PNG")
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, native_json=True)
 
 
 def run(args: argparse.Namespace) -> int:

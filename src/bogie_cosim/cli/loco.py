@@ -66,7 +66,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     v = add_command(sub, "loco-verify")
     _common(v)
     v.add_argument("--json", action="store_true", help="print JSON")
-    v.set_defaults(func=run_verify)
+    v.set_defaults(func=run_verify, native_json=True)
     h = add_command(sub, "loco-h")
     _common(h)
     _study(h)

@@ -10,11 +10,16 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import io
+import json
+import os
 import signal
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
 from .commands import register_commands
+from .options import warn_deprecated
 
 EXIT_FAILED, EXIT_USAGE = 1, 2
 
@@ -28,9 +33,60 @@ def build_parser(argv: Sequence[str] = ()) -> argparse.ArgumentParser:
     """The argument parser: every subcommand, the one that ``argv`` names with its options."""
     parser = _Parser(prog="bogie-cosim", description="FMI co-simulation of a locomotive bogie with "
                                                      "flexibly suspended drive units.")
+    parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}",
+                        help="print the version and exit")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     register_commands(sub, argv)
     return parser
+
+
+def _version() -> str:
+    from importlib import metadata
+
+    try:
+        return metadata.version("bogie-cosim")
+    except metadata.PackageNotFoundError:  # pragma: no cover - run from a source tree
+        return "unknown"
+
+
+#: Commands whose --out is not a results folder they own: build writes the FMUs into fmus/ (which
+#: holds the README), and the others take no --out.
+NOT_OWNED = ("build",)
+#: Files a command always writes (removed when it runs again and does not write them).
+KNOWN_OUTPUTS = {"run": ("results.csv", "results.npz", "results.partial.csv", "summary.json", "lateral.png",
+                         "track_shift_force.png")}
+
+
+def _output_folder(args: argparse.Namespace):
+    """The --out folder the command owns (claimed), or a null context."""
+    out = getattr(args, "out", None)
+    if out is None or args.command in NOT_OWNED or not getattr(args, "out_is_folder", True):
+        return contextlib.nullcontext()
+    from ..output.folder import OutputFolder
+
+    return OutputFolder(out, args.command, known=KNOWN_OUTPUTS.get(args.command, ()),
+                        clean=not getattr(args, "resume", False))
+
+
+def _json_result(args: argparse.Namespace, status: int, text: str) -> None:
+    """--json of a command without its own JSON output: the lines it printed and the files it wrote."""
+    from ..output.folder import read_manifest
+
+    out = getattr(args, "out", None)
+    files = []
+    if out is not None and Path(out).is_dir():
+        files = [str(Path(out) / f) for f in (read_manifest(Path(out)) or {"commands": {}})["commands"]
+                 .get(args.command, [])]
+    print(json.dumps({"command": args.command, "exit_status": status, "out": None if out is None else str(out),
+                      "files": files, "lines": text.splitlines()}, indent=2))
+
+
+def _quiet_broken_pipe() -> int:
+    """``bogie-cosim ... | head``: stop quietly, as a Unix filter does (exit 141 = 128 + SIGPIPE)."""
+    with contextlib.suppress(OSError):
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    return 141
 
 
 def _interrupt(signum: int, frame: object) -> None:
@@ -62,10 +118,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the exit status."""
     argv = sys.argv[1:] if argv is None else list(argv)
     args = build_parser(argv).parse_args(argv)
+    warn_deprecated(args.command, argv)
     with contextlib.suppress(ValueError):  # only possible in the main thread
         signal.signal(signal.SIGTERM, _interrupt)
     try:
-        return int(args.func(args) or 0)
+        return _call(args)
+    except BrokenPipeError:
+        return _quiet_broken_pipe()
     except Exception as e:
         failure = _failure(e)
         if failure is None:
@@ -78,3 +137,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
 
 
+def _call(args: argparse.Namespace) -> int:
+    """Run the command in its claimed --out folder; with --json (and no JSON of its own) wrap its text."""
+    wrap = getattr(args, "json", False) and not getattr(args, "native_json", False)
+    with _output_folder(args):
+        if not wrap:
+            return int(args.func(args) or 0)
+        buffer = io.StringIO()
+        with contextlib.redirect_stdout(buffer):
+            status = int(args.func(args) or 0)
+    _json_result(args, status, buffer.getvalue())
+    return status

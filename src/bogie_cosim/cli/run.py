@@ -3,46 +3,98 @@
 from __future__ import annotations
 
 import argparse
+import json
 import tempfile
 from pathlib import Path
+from typing import Any
 
+from ..output.files import write_json
+from ..output.provenance import sha256
+from ..output.results import FORMATS, csv_to_npz
 from ..run.plots import plot_run
 from ..run.runner import run_scenario
 from ..scenario.load import load_scenario
 from ..scenario.ssp import load_ssp_scenario
 from .commands import add_command
+from .options import add_fmu_dir, add_json, add_no_plots, add_out, add_quiet
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = add_command(sub, "run")
-    p.add_argument("scenario", type=Path, help="scenario file (TOML) or SSP archive (.ssp)")
-    p.add_argument("--out", type=Path, required=True, help="output directory")
-    p.add_argument("--algorithm", choices=["jacobi", "gauss-seidel"], default=None)
-    p.add_argument("--step", type=float, default=None, help="macro step, s")
-    p.add_argument("--stop", type=float, default=None, help="stop time, s")
+    p.add_argument("scenario", type=Path, nargs="?", default=None,
+                   help="scenario file (TOML) or SSP archive (.ssp); not with --from-summary")
+    add_out(p, "results (results.csv, summary.json, lateral.png, track_shift_force.png)")
+    p.add_argument("--from-summary", type=Path, default=None, metavar="SUMMARY.json",
+                   help="rerun exactly the run that wrote this summary.json: its scenario file and overrides, "
+                        "refused if the scenario file or an FMU changed since")
+    p.add_argument("--algorithm", choices=["jacobi", "gauss-seidel"], default=None,
+                   help="co-simulation algorithm (default: the scenario's, else gauss-seidel)")
+    p.add_argument("--step", type=float, default=None, help="macro step, s (default: the scenario's)")
+    p.add_argument("--stop", type=float, default=None, help="stop time, s (default: the scenario's)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a scenario value by its dotted path (repeatable)")
-    p.add_argument("--fmu-dir", type=Path, default=Path("fmus"), help="directory of the FMUs (default fmus/)")
-    p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.set_defaults(func=run)
+    p.add_argument("--format", choices=FORMATS, default="csv",
+                   help="results file: csv (results.csv, default) or npz (results.npz: one float64 array per "
+                        "column under its exact name, with the names and units; numpy.load reads it)")
+    add_fmu_dir(p)
+    add_no_plots(p)
+    add_quiet(p)
+    add_json(p)
+    p.set_defaults(func=run, native_json=True)
+
+
+def _from_summary(path: Path) -> tuple[Path, list[str], Path | None]:
+    """(scenario file, overrides, FMU folder) of the run that wrote summary.json ``path``; raises
+    ValueError if the summary lacks them or the scenario file or an FMU changed since."""
+    try:
+        record = json.loads(path.read_text())["provenance"]
+        scenario, overrides, fmus = Path(record["scenario_file"]), list(record["overrides"]), record["fmus"]
+    except (OSError, ValueError, KeyError, TypeError) as e:
+        raise ValueError(f"--from-summary {path}: not a summary.json with provenance ({e})") from None
+    if not scenario.is_file() or sha256(scenario) != record.get("scenario_sha256"):
+        raise ValueError(f"--from-summary {path}: the scenario file {scenario} is missing or changed since the run")
+    for fmu in fmus.values():
+        if not Path(fmu["file"]).is_file() or sha256(fmu["file"]) != fmu["sha256"]:
+            raise ValueError(f"--from-summary {path}: the FMU {fmu['file']} is missing or changed since the run "
+                             f"(was sha256 {fmu['sha256'][:12]}...)")
+    dirs = {str(Path(f["file"]).parent) for f in fmus.values()}
+    fmu_dir = Path(dirs.pop()) if len(dirs) == 1 and scenario.suffix not in (".ssp", ".ssd") else None
+    return scenario, overrides, fmu_dir
 
 
 def run(args: argparse.Namespace) -> int:
-    overrides = list(args.overrides)
+    overrides: list[str] = []
+    scenario_path, fmu_dir = args.scenario, args.fmu_dir
+    if args.from_summary is not None:
+        if args.scenario is not None:
+            raise ValueError("give either a scenario or --from-summary, not both")
+        scenario_path, overrides, recorded_dir = _from_summary(args.from_summary)
+        fmu_dir = recorded_dir or fmu_dir
+    elif scenario_path is None:
+        raise ValueError("a scenario file (or --from-summary SUMMARY.json) is required")
+    overrides += list(args.overrides)
     for key, value in (("simulation.algorithm", args.algorithm and f'"{args.algorithm}"'),
                        ("simulation.step", args.step), ("simulation.stop", args.stop)):
         if value is not None:
             overrides.append(f"{key}={value}")
     with tempfile.TemporaryDirectory(prefix="bogie_ssp_") as workdir:  # an SSP's FMUs live here for the run
-        if args.scenario.suffix in (".ssp", ".ssd"):
-            scenario = load_ssp_scenario(args.scenario, workdir, overrides)
+        if scenario_path.suffix in (".ssp", ".ssd"):
+            scenario = load_ssp_scenario(scenario_path, workdir, overrides)
         else:
-            scenario = load_scenario(args.scenario, overrides, fmu_dir=args.fmu_dir)
+            scenario = load_scenario(scenario_path, overrides, fmu_dir=fmu_dir)
         args.out.mkdir(parents=True, exist_ok=True)
         result, summary, _ = run_scenario(scenario, args.out, progress=not args.quiet)
     if not args.no_plots:
-        plot_run(args.out / "results.csv", args.out, scenario.system.description or scenario.system.name)
+        plot_run(args.out / "results.csv", args.out, summary)
+    results = args.out / "results.csv"
+    if args.format == "npz":
+        results = csv_to_npz(results, summary["columns"])
+        summary["results_csv"] = None
+        summary["results_file"] = results.name
+        write_json(args.out / "summary.json", summary)
+    if args.json:
+        print(json.dumps(_result(summary, args.out, results), indent=2))
+        return 0
     metrics = ""
     if "max_abs_track_shift_force_kN" in summary:  # bogie metrics only for systems with wheelsets
         forces = ", ".join(f"{f:.2f}" for f in summary["max_abs_track_shift_force_kN"])
@@ -51,5 +103,11 @@ def run(args: argparse.Namespace) -> int:
         metrics += f"; max |y_frame| = {summary['max_abs_frame_lateral_mm']:.3f} mm"
     print(f"{scenario.system.name}: {result.steps_done} steps of {result.step:g} s in {result.wall_time_s:.2f} s "
           f"(real-time factor {summary['real_time_factor']:.1f}){metrics}")
-    print(f"wrote {args.out / 'results.csv'}, {args.out / 'summary.json'}")
+    print(f"wrote {results}, {args.out / 'summary.json'}")
     return 0
+
+
+def _result(summary: dict[str, Any], out: Path, results: Path) -> dict[str, Any]:
+    """--json: the summary's numbers without the long provenance, and the files."""
+    brief = {k: v for k, v in summary.items() if k not in ("provenance", "parameters", "columns", "outputs")}
+    return {**brief, "files": {"results": str(results), "summary": str(out / "summary.json")}}

@@ -10,12 +10,31 @@ from pathlib import Path
 from typing import Any
 
 
+def umask() -> int:
+    """The process's file-mode creation mask (read without changing it for longer than a call)."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def user_mode(fd_or_path: int | str | Path) -> None:
+    """Give a file made by :func:`tempfile.mkstemp` (mode 0600) the mode of an ``open()``-created file:
+    0666 less the user's umask (0644 by default), so a colleague can read what we write."""
+    mode = 0o666 & ~umask()
+    if isinstance(fd_or_path, int):
+        os.fchmod(fd_or_path, mode)
+    else:
+        os.chmod(fd_or_path, mode)
+
+
 def atomic_write_text(path: str | Path, text: str) -> Path:
-    """Write ``text`` to ``path`` via a temporary file in the same directory and a rename."""
+    """Write ``text`` to ``path`` via a temporary file in the same directory and a rename
+    (the file gets the user's umask, as with ``open()``)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
     try:
+        user_mode(fd)
         with os.fdopen(fd, "w") as fh:
             fh.write(text)
             fh.flush()
@@ -55,6 +74,7 @@ def savefig(fig: Any, path: str | Path) -> Path:
     os.close(fd)
     try:
         fig.savefig(tmp, dpi=120, bbox_inches="tight")
+        user_mode(tmp)
         os.replace(tmp, path)
     finally:
         Path(tmp).unlink(missing_ok=True)

@@ -1,21 +1,80 @@
-"""Progress bars (tqdm), shown only on a terminal unless forced."""
+"""Progress: a tqdm bar on a terminal; off a terminal, a heartbeat line on stderr.
+
+Off a terminal (a log file, CI, a pipe) the bar is replaced by one line every
+:func:`heartbeat_interval` seconds (default :data:`HEARTBEAT_S`; the environment
+variable ``BOGIE_COSIM_HEARTBEAT_S`` changes it) while the work goes on:
+``<desc>: <done>/<total> <unit>s, elapsed 47 s, ETA 1 min 12 s``. A job shorter than
+one interval prints no heartbeat. A background thread prints the lines, so a long
+step without an update (a reproduce stage) still shows the job is alive.
+"""
 
 from __future__ import annotations
 
+import os
 import sys
+import threading
+import time
+
+#: Seconds between two heartbeat lines off a terminal (10-30 s asked for; 15 s).
+HEARTBEAT_S = 15.0
+
+
+def heartbeat_interval() -> float:
+    """Seconds between heartbeat lines: ``BOGIE_COSIM_HEARTBEAT_S`` if set (> 0), else :data:`HEARTBEAT_S`."""
+    try:
+        value = float(os.environ.get("BOGIE_COSIM_HEARTBEAT_S", HEARTBEAT_S))
+    except ValueError:
+        return HEARTBEAT_S
+    return value if value > 0 else HEARTBEAT_S
+
+
+def _duration(seconds: float) -> str:
+    """'47 s', '3 min 12 s', '2 h 05 min'."""
+    s = round(seconds)
+    if s < 60:
+        return f"{s} s"
+    if s < 3600:
+        return f"{s // 60} min {s % 60:02d} s"
+    return f"{s // 3600} h {s % 3600 // 60:02d} min"
+
+
+def heartbeat_line(desc: str, done: int, total: int, elapsed: float, unit: str = "step") -> str:
+    """One heartbeat: done/total, elapsed and the ETA from the mean rate so far ('ETA ?' before the first)."""
+    eta = _duration(elapsed * (total - done) / done) if done > 0 and total >= done else "?"
+    return f"{desc}: {done}/{total} {unit}s, elapsed {_duration(elapsed)}, ETA {eta}"
 
 
 class ProgressBar:
-    """A tqdm bar over ``total`` units; ``update(done, total)`` sets the count."""
+    """Progress over ``total`` units; ``update(done, total)`` sets the count.
+
+    On a terminal a tqdm bar; otherwise (``enabled``) a heartbeat line on stderr every
+    :func:`heartbeat_interval` seconds.
+    """
 
     def __init__(self, total: int, desc: str, enabled: bool = True, unit: str = "step") -> None:
         self._bar = None
-        if enabled and sys.stderr.isatty():
+        self._beat: threading.Thread | None = None
+        self.desc, self.unit, self.total, self.done = desc, unit, total, 0
+        self._t0 = time.monotonic()
+        self._stop = threading.Event()
+        if not enabled:
+            return
+        if sys.stderr.isatty():
             from tqdm import tqdm
 
             self._bar = tqdm(total=total, desc=desc, unit=unit, leave=False, dynamic_ncols=True)
+        else:
+            self._beat = threading.Thread(target=self._heartbeat, args=(heartbeat_interval(),),
+                                          name=f"heartbeat {desc}", daemon=True)
+            self._beat.start()
+
+    def _heartbeat(self, interval: float) -> None:
+        while not self._stop.wait(interval):
+            line = heartbeat_line(self.desc, self.done, self.total, time.monotonic() - self._t0, self.unit)
+            print(line, file=sys.stderr, flush=True)
 
     def update(self, done: int, total: int) -> None:
+        self.done, self.total = done, total
         if self._bar is not None:
             self._bar.n = done
             self._bar.refresh()
@@ -33,6 +92,10 @@ class ProgressBar:
             print(text, file=sys.stderr)
 
     def close(self) -> None:
+        self._stop.set()
+        if self._beat is not None:
+            self._beat.join(timeout=1.0)
+            self._beat = None
         if self._bar is not None:
             self._bar.close()
             self._bar = None

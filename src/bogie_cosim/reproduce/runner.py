@@ -11,8 +11,6 @@ from __future__ import annotations
 
 import contextlib
 import os
-import platform
-import subprocess
 import sys
 import time
 import traceback
@@ -23,6 +21,7 @@ from typing import Any
 
 from ..output.files import atomic_write_text, write_json
 from ..output.progress import ProgressBar
+from ..output.provenance import versions
 from .stage import StageContext
 from .stages import STAGES, select
 
@@ -193,26 +192,3 @@ def _load() -> list[float] | None:
         return [round(x, 2) for x in os.getloadavg()]
     except OSError:  # pragma: no cover - not on every platform
         return None
-
-
-def versions() -> dict[str, Any]:
-    """Versions of Python, the packages the numbers depend on, the machine and the checkout."""
-    from importlib import metadata
-
-    out: dict[str, Any] = {"python": platform.python_version(), "platform": platform.platform(),
-                           "cpus": os.cpu_count()}
-    for pkg in ("bogie-cosim", "numpy", "scipy", "matplotlib", "fmpy", "pythonfmu"):
-        try:
-            out[pkg] = metadata.version(pkg)
-        except metadata.PackageNotFoundError:
-            out[pkg] = None
-    try:
-        repo = Path(__file__).resolve().parents[3]
-        out["git_commit"] = subprocess.run(["git", "rev-parse", "HEAD"], cwd=repo, capture_output=True, text=True,
-                                           timeout=10, check=True).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=repo,
-                               capture_output=True, text=True, timeout=10).stdout.strip()
-        out["git_dirty"] = bool(dirty)
-    except (OSError, subprocess.SubprocessError):
-        out["git_commit"] = None
-    return out

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -32,36 +33,117 @@ def _is_number(text: str) -> bool:
     return True
 
 
-def plot_run(results_csv: str | Path, out: str | Path, title: str = "") -> list[Path]:
-    """lateral.png (mm) and track_shift_force.png (kN) next to the results."""
-    import matplotlib
+#: The Prud'homme limit is drawn as a line when the largest |H| reaches this fraction of it.
+LIMIT_IN_VIEW = 0.25
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
+def run_title(summary: dict[str, Any]) -> str:
+    """A plot title from the values the run used (summary.json's resolved parameters): the scenario,
+    the speed, the conicity and the drive suspension (f_y, xi_y; or h, k_c of a physical drive)."""
+    params = summary.get("parameters", {})
+    parts = []
+    if summary.get("speed_kmh") is not None:
+        parts.append(f"{summary['speed_kmh']:.4g} km/h")
+    cones = {p.get("lambda_e") for n, p in params.items() if n in summary.get("axles", [])}
+    if len(cones) == 1 and None not in cones:
+        parts.append(f"λe = {cones.pop():.4g}")
+    drives = [d for b in summary.get("bogies", {}).values() for d in b["drives"]]
+    described = []
+    for d in drives:
+        p = params.get(d, {})
+        if p.get("parameterization", "modal") == "modal" and "f_y" in p:
+            text = f"f_y = {p['f_y']:.4g} Hz, ξ_y = {p['xi_y']:.4g}"
+        else:
+            text = ", ".join(f"{k} = {p[k]:.4g}" for k in ("h", "k_c", "c_y") if isinstance(p.get(k), (int, float)))
+        described.append((d, text))
+    texts = {t for _, t in described}
+    if len(texts) == 1:
+        parts.append(f"drives: {texts.pop()}")
+    elif described:
+        parts.append("; ".join(f"{d}: {t}" for d, t in described))
+    name = summary.get("scenario", "")
+    return f"{name}: {', '.join(parts)}" if parts else name
+
+
+def _panels(names: list[str], summary: dict[str, Any]) -> list[tuple[str, list[tuple[int, str, str]]]]:
+    """(panel title, [(column, label, line style)]) of lateral.png: one panel per bogie (its wheelsets,
+    frame and drives relative to the frame), and one for the other units with a lateral y."""
+    index = {n: k for k, n in enumerate(names)}
+    panels, used = [], set()
+    for frame, units in summary.get("bogies", {}).items():
+        curves = [(index[f"{w}.y"], w, "-") for w in units["wheelsets"] if f"{w}.y" in index]
+        curves += [(index[f"{frame}.y"], frame, "-")] if f"{frame}.y" in index else []
+        curves += [(index[f"{d}.y_rel"], f"{d} (rel. to frame)", "--") for d in units["drives"]
+                   if f"{d}.y_rel" in index]
+        used |= {frame, *units["wheelsets"], *units["drives"]}
+        if curves:
+            panels.append((frame, curves))
+    rest = [(k, n.partition(".")[0], "-") for k, n in enumerate(names)
+            if n.partition(".")[2] == "y" and n.partition(".")[0] not in used and not n.startswith("drive")]
+    if rest:
+        panels.append(("other units" if panels else "", rest))
+    return panels
+
+
+def _force_panels(names: list[str], summary: dict[str, Any]) -> list[tuple[str, list[tuple[int, str, str]]]]:
+    """(panel title, [(column of H, axle, style)]): one panel per bogie, or one for all axles."""
+    index = {n: k for k, n in enumerate(names)}
+    panels = [(frame, [(index[f"{w}.H"], w, "-") for w in units["wheelsets"] if f"{w}.H" in index])
+              for frame, units in summary.get("bogies", {}).items()]
+    panels = [p for p in panels if p[1]]
+    if not panels:
+        curves = [(k, n.partition(".")[0], "-") for k, n in enumerate(names) if n.partition(".")[2] == "H"]
+        panels = [("", curves)] if curves else []
+    return panels
+
+
+def _small_multiples(t: np.ndarray, data: np.ndarray, panels, scale: float, ylabel: str, title: str,
+                     limit: float | None = None):
+    """One axes per panel, stacked, shared time axis; legends right of the axes (never over the curves)."""
+    from ..output.figures import plot_setup
+
+    plt = plot_setup()
+    fig, axes = plt.subplots(len(panels), 1, figsize=(10, 1.2 + 2.6 * len(panels)), sharex=True, squeeze=False)
+    for ax, (name, curves) in zip(axes[:, 0], panels):
+        colours = plt.get_cmap("tab10").colors
+        for j, (k, label, style) in enumerate(curves):
+            ax.plot(t, data[:, k] * scale, label=label, lw=1, ls=style, color=colours[j % len(colours)])
+        if limit is not None:
+            peak = max((float(np.nanmax(np.abs(data[:, k]))) * scale for k, _, _ in curves), default=0.0)
+            if peak >= LIMIT_IN_VIEW * limit:
+                for sign in (1, -1):
+                    ax.axhline(sign * limit, color="red", lw=1, ls=":",
+                               label=f"Prud'homme limit ±{limit:.1f} kN" if sign > 0 else None)
+            else:  # the limit far off the curves' scale: say so rather than flatten them
+                ax.text(0.99, 0.04, f"Prud'homme limit ±{limit:.1f} kN off scale (max |H| {peak:.2f} kN, "
+                        f"{100 * peak / limit:.0f} % of it)", transform=ax.transAxes, ha="right",
+                        va="bottom", fontsize=8, color="red")
+        ax.set_ylabel(ylabel)
+        if name and len(panels) > 1:
+            ax.set_title(name, fontsize=9, loc="left")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
+    axes[-1, 0].set_xlabel("time t, s")
+    fig.suptitle(title, fontsize=10)
+    return fig
+
+
+def plot_run(results_csv: str | Path, out: str | Path, summary: dict[str, Any] | None = None) -> list[Path]:
+    """lateral.png (mm) and track_shift_force.png (kN, with the Prud'homme limit of summary.json)
+    next to the results: one panel per bogie, titled with the values the run used."""
+    summary = summary or {}
     names, data = read_run_csv(results_csv, numeric_only=True)
     t = data[:, 0]
-    lateral = [(k, inst, 1e3, "-") for k, (inst, var) in enumerate(n.partition(".")[::2] for n in names)
-               if var == "y" and not inst.startswith("drive")]
-    lateral += [(k, f"{inst} (relative to frame)", 1e3, "--")
-                for k, (inst, var) in enumerate(n.partition(".")[::2] for n in names) if var == "y_rel"]
-    forces = [(k, inst, 1e-3, "-") for k, (inst, var) in enumerate(n.partition(".")[::2] for n in names)
-              if var == "H"]
+    title = run_title(summary)
     out = Path(out)
     written = []
-    for curves, ylabel, default, file in ((lateral, "lateral displacement, mm", "Lateral displacements",
-                                           "lateral.png"),
-                                          (forces, "track shift force H, kN", "Track shift forces",
-                                           "track_shift_force.png")):
-        if not curves:
-            continue  # a system without wheelsets (or frames) has nothing to draw here
-        fig, ax = plt.subplots(figsize=(9, 4.5))
-        for k, label, scale, style in curves:
-            ax.plot(t, data[:, k] * scale, label=label, lw=1, ls=style)
-        ax.set_xlabel("time, s")
-        ax.set_ylabel(ylabel)
-        ax.set_title(title or default)
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
-        written.append(savefig(fig, out / file))
+    lateral = _panels(names, summary)
+    if lateral:
+        fig = _small_multiples(t, data, lateral, 1e3, "lateral y, mm", f"Lateral displacements — {title}")
+        written.append(savefig(fig, out / "lateral.png"))
+    forces = _force_panels(names, summary)
+    if forces:  # a system without wheelsets has no track shift force
+        fig = _small_multiples(t, data, forces, 1e-3, "track shift force H, kN", f"Track shift forces — {title}",
+                               limit=summary.get("prudhomme_limit_kN"))
+        written.append(savefig(fig, out / "track_shift_force.png"))
     return written

@@ -12,6 +12,7 @@ from orchestrator.summary import run_facts
 
 from ..output.files import write_json
 from ..output.progress import ProgressBar
+from ..output.provenance import fmu_records, resolved_parameters, sha256, versions
 from ..scenario.load import Scenario
 from ..scenario.ports import check_bogie_ports
 from .observers import TrackShiftObserver, signal_peaks, with_extrema
@@ -26,6 +27,21 @@ def wheelsets(sim: Simulation) -> list[str]:
 def instances_of(sim: Simulation, identifier: str) -> list[str]:
     """Instances of the FMU with model identifier ``identifier``, in declaration order."""
     return [n for n, s in sim.slaves.items() if s.model.identifier == identifier]
+
+
+def bogies(sim: Simulation) -> dict[str, dict[str, list[str]]]:
+    """frame -> its "wheelsets" (front first) and "drives": the units connected to each BogieFrame."""
+    frames = instances_of(sim, "BogieFrame")
+    linked: dict[str, set[str]] = {f: set() for f in frames}
+    for c in sim.system.connections:
+        (a, _), (b, _) = c.src, c.dst
+        for frame, other in ((a, b), (b, a)):
+            if frame in linked:
+                linked[frame].add(other)
+    order = {n: k for k, n in enumerate(sim.slaves)}
+    return {f: {"wheelsets": [w for w in wheelsets(sim) if w in linked[f]],
+                "drives": sorted((d for d in instances_of(sim, "DriveUnit") if d in linked[f]), key=order.get)}
+            for f in frames}
 
 
 def peak_names(sim: Simulation) -> list[str]:
@@ -61,11 +77,50 @@ def summarize(sim: Simulation, result: RunResult, scenario: Scenario,
             "max_abs_frame_yaw_mrad": max((peaks.get(f"{f}.psi", 0.0) for f in frames), default=0.0) * 1e3,
             "max_abs_drive_relative_mm": max((peaks.get(f"{d}.y_rel", 0.0) for d in drives), default=0.0) * 1e3,
             "speed_kmh": None if scenario.speed_ms is None else scenario.speed_ms * 3.6,
+            "bogies": bogies(sim),
         })
     summary["stop_time_s"] = scenario.system.stop
     if scenario.notes:
         summary["notes"] = list(scenario.notes)
+    summary["provenance"] = provenance(sim, scenario)
+    summary["parameters"] = resolved_parameters(sim)
+    summary["columns"] = column_units(sim)
     return summary
+
+
+def provenance(sim: Simulation, scenario: Scenario) -> dict[str, Any]:
+    """Where a run's numbers come from: the scenario file (with its SHA-256), the overrides and typed
+    changes as given, the FMU files with GUID and SHA-256, the package versions and the git commit.
+    ``bogie-cosim run --from-summary summary.json`` reruns from this."""
+    path = scenario.path.resolve() if scenario.path is not None else None
+    return {
+        "scenario_file": str(path) if path is not None else None,
+        "scenario_sha256": sha256(path) if path is not None and path.is_file() else None,
+        "overrides": list(scenario.overrides),
+        "changes": dict(scenario.changes),
+        "fmus": fmu_records(sim),
+        "versions": _versions(),
+    }
+
+
+_VERSIONS: dict[str, Any] = {}
+
+
+def _versions() -> dict[str, Any]:
+    """:func:`versions`, asked once per process (a study runs many scenarios)."""
+    if not _VERSIONS:
+        _VERSIONS.update(versions())
+    return dict(_VERSIONS)
+
+
+def column_units(sim: Simulation) -> dict[str, str]:
+    """Column of results.csv -> its unit (SI, as the FMU declares it; "" for a dimensionless or
+    undeclared one). ``time`` is in s."""
+    units = {"time": "s"}
+    for name in sim.recorded_names():
+        inst, _, var = name.partition(".")
+        units[name] = sim.slaves[inst].model.variable(var).unit or ""
+    return units
 
 
 #: Files a run writes into its output directory (removed when a new run starts there).

@@ -52,6 +52,9 @@ class Scenario:
     speed_ms: float | None = None
     notes: list[str] = field(default_factory=list)
     track: dict[str, Any] | None = None
+    #: the ``--set`` overrides and the typed changes as given (recorded in summary.json)
+    overrides: list[str] = field(default_factory=list)
+    changes: dict[str, Any] = field(default_factory=dict)
 
 
 def merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
@@ -216,4 +219,5 @@ def load_scenario(path: str | Path, overrides: list[str] = (), fmu_dir: str | Pa
         notes.append(f"warning: {warning}")
         print(f"warning: {warning}", file=sys.stderr)
     system = system_from_dict(data, path.parent, Path(fmu_dir) if fmu_dir is not None else None)
-    return Scenario(system, data, path, speed, notes, track=track)
+    return Scenario(system, data, path, speed, notes, track=track, overrides=list(overrides),
+                    changes=dict(changes or {}))

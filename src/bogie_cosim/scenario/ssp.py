@@ -23,4 +23,4 @@ def load_ssp_scenario(path: str | Path, workdir: str | Path, overrides: list[str
         C.apply_override(data, parts, value)
     system = system_from_dict(data, Path(workdir) if Path(path).suffix != ".ssd" else Path(path).parent)
     speeds = {inst.inputs["v"] for inst in system.instances.values() if "v" in inst.inputs}
-    return Scenario(system, data, Path(path), speeds.pop() if len(speeds) == 1 else None)
+    return Scenario(system, data, Path(path), speeds.pop() if len(speeds) == 1 else None, overrides=list(overrides))

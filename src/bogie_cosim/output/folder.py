@@ -1,0 +1,127 @@
+"""Output folders a command owns: refuse a foreign folder, replace our own earlier outputs completely.
+
+A command that writes into ``--out DIR`` claims the folder first (:meth:`OutputFolder.claim`):
+
+* a folder that does not exist yet is not created by the claim (the command creates it when it
+  writes its first file), so a command refused before it starts leaves nothing behind
+  (:meth:`OutputFolder.release` removes a folder the command created if it failed with bad input);
+* an empty folder is taken as it is;
+* a folder with our manifest (:data:`MANIFEST`) is ours: the files the same command wrote there
+  the last time (listed in the manifest) and the command's known output names are removed, so no
+  stale PNG of an earlier run stays beside the new results; files of other commands stay;
+* any other non-empty folder is refused with a one-line error naming the option.
+
+When the command ends (completed, failed or interrupted), :meth:`OutputFolder.commit` lists every
+file it created in the manifest, for the next claim.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+from collections.abc import Iterable
+from pathlib import Path
+
+from .files import write_json
+
+#: The manifest of the files bogie-cosim commands wrote into a folder (command -> relative paths).
+MANIFEST = ".bogie-cosim.json"
+
+
+class OutputFolderError(ValueError):
+    """A folder that is not ours to write into (exit status 2)."""
+
+
+def _snapshot(root: Path) -> dict[str, int]:
+    """Relative path -> mtime (ns) of every file under ``root``."""
+    if not root.is_dir():
+        return {}
+    return {str(p.relative_to(root)): p.stat().st_mtime_ns for p in root.rglob("*") if p.is_file()}
+
+
+def read_manifest(root: Path) -> dict | None:
+    """The manifest of ``root``, or None if there is none (or it is unreadable)."""
+    try:
+        data = json.loads((root / MANIFEST).read_text())
+    except (OSError, ValueError):
+        return None
+    return data if isinstance(data, dict) and isinstance(data.get("commands"), dict) else None
+
+
+class OutputFolder:
+    """The ``--out`` folder of one command (``command``: its name in the manifest).
+
+    ``known`` are file names (relative) the command always writes: removed at the claim even when
+    the manifest lacks them (a run killed before its commit). ``clean`` = False keeps the earlier
+    files (``sweep --resume`` continues its results.csv).
+    """
+
+    def __init__(self, path: str | Path, command: str, option: str = "--out", known: Iterable[str] = (),
+                 clean: bool = True) -> None:
+        self.path = Path(path)
+        self.command = command
+        self.option = option
+        self.known = tuple(known)
+        self.clean = clean
+        self.created = False
+        self._before: dict[str, int] = {}
+
+    def claim(self) -> OutputFolder:
+        """Check that the folder is new, empty or ours; raises :class:`OutputFolderError`. Nothing is
+        removed yet: a command refused after the claim leaves our earlier outputs as they were."""
+        root = self.path
+        if root.exists() and not root.is_dir():
+            raise OutputFolderError(f"{self.option} {root}: is a file, expected a folder")
+        self.created = not root.exists()
+        if not self.created and any(root.iterdir()) and read_manifest(root) is None:
+            raise OutputFolderError(f"{self.option} {root}: the folder is not empty and was not written by "
+                                    f"bogie-cosim (no {MANIFEST}); give a new or empty folder")
+        self._before = _snapshot(root)
+        return self
+
+    def commit(self) -> None:
+        """List in the manifest every file the command created or rewrote since the claim, and remove
+        what the same command wrote there before and did not write again (no stale outputs)."""
+        root = self.path
+        if not root.is_dir():
+            return
+        after = _snapshot(root)
+        mine = {rel for rel, mtime in after.items()
+                if rel != MANIFEST and not Path(rel).name.startswith(".") and self._before.get(rel) != mtime}
+        manifest = read_manifest(root) or {"commands": {}}
+        earlier = set(manifest["commands"].get(self.command, [])) | set(self.known)
+        if self.clean:
+            others = {rel for cmd, rels in manifest["commands"].items() if cmd != self.command for rel in rels}
+            for rel in sorted(earlier - mine - others):
+                self._remove(rel)
+        else:
+            mine |= earlier & set(_snapshot(root))
+        manifest["commands"][self.command] = sorted(mine)
+        manifest["written_by"] = "bogie-cosim"
+        write_json(root / MANIFEST, manifest)
+
+    def _remove(self, rel: str) -> None:
+        root = self.path.resolve()
+        target = (root / rel).resolve()
+        if root not in target.parents or not target.is_file():
+            return  # never outside the folder, whatever the manifest says
+        target.unlink()
+        parent = target.parent
+        while parent != root and not any(parent.iterdir()):
+            parent.rmdir()
+            parent = parent.parent
+
+    def release(self) -> None:
+        """After a refusal before the start: remove the folder if this command created it."""
+        if self.created and self.path.is_dir():
+            shutil.rmtree(self.path, ignore_errors=True)
+
+    def __enter__(self) -> OutputFolder:
+        return self.claim()
+
+    def __exit__(self, kind, value, tb) -> None:
+        if kind is not None and issubclass(kind, ValueError):  # refused (bad input): exit 2, nothing kept
+            self.release()
+        else:
+            self.commit()
+
