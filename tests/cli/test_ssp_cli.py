@@ -37,12 +37,13 @@ def test_run_ssp_accepts_overrides(fmu_dir, scenarios, tmp_path):
 
 
 @pytest.mark.parametrize("args,key", [
-    (["-o", "bogie.zip"], "--out"),
-    (["-o", "ramp.ssp", "--set", "speed.from_kmh=100", "--set", "speed.to_kmh=200", "--set", "speed.duration_s=1"],
+    (["-o", "taken"], "--out"),  # --out is a folder; "taken" is a file (written below)
+    (["-o", "ramp", "--set", "speed.from_kmh=100", "--set", "speed.to_kmh=200", "--set", "speed.duration_s=1"],
      "manipulators"),
 ])
 def test_export_errors_are_one_line(fmu_dir, scenarios, tmp_path, capsys, monkeypatch, args, key):
     monkeypatch.chdir(tmp_path)
+    (tmp_path / "taken").write_text("a file")
     assert main(["export-ssp", str(scenarios / "paper_bogie.toml"), "--fmu-dir", str(fmu_dir), *args]) == 2
     err = capsys.readouterr().err.strip()
     assert "\n" not in err and key in err and "Traceback" not in err

@@ -15,10 +15,11 @@ from orchestrator.errors import ConfigError
 
 
 def test_track_command_writes_csv_and_plots(tmp_path, capsys):
-    out = tmp_path / "track.csv"
-    assert main(["track", "--irregularity", "DB-high", "--seed", "1", "--length", "1000", "--out", str(out)]) == 0
-    assert (tmp_path / "track.png").stat().st_size > 0
-    assert (tmp_path / "track_psd.png").stat().st_size > 0
+    folder = tmp_path / "track"  # --out is a folder: track.csv, track.png, track_psd.png in it
+    out = folder / "track.csv"
+    assert main(["track", "--irregularity", "DB-high", "--seed", "1", "--length", "1000", "--out", str(folder)]) == 0
+    assert (folder / "track.png").stat().st_size > 0
+    assert (folder / "track_psd.png").stat().st_size > 0
     tr = read_track_csv(str(out))
     assert tr.s[0] == 0.0 and tr.s[-1] == pytest.approx(1000.0)
     mid = (tr.s > 10) & (tr.s < 990)  # outside the 10 m tapers
@@ -27,7 +28,7 @@ def test_track_command_writes_csv_and_plots(tmp_path, capsys):
 
 
 def test_track_command_rejects_an_unknown_spectrum(tmp_path, capsys):
-    assert main(["track", "--irregularity", "FRA7", "--out", str(tmp_path / "t.csv")]) == 2
+    assert main(["track", "--irregularity", "FRA7", "--out", str(tmp_path / "t")]) == 2
     err = capsys.readouterr().err
     assert "irregularity = 'FRA7'" in err and len(err.strip().splitlines()) == 1
 
@@ -77,3 +78,9 @@ def test_track_section_errors_name_the_key(tmp_path, scenarios, lines, key):
     with pytest.raises(ConfigError) as e:
         load_scenario(write(tmp_path, scenarios, lines))
     assert e.value.key.startswith(key)
+
+
+def test_track_out_as_a_file_is_deprecated(tmp_path, capsys):
+    assert main(["track", "--irregularity", "DB-high", "--length", "200", "--out", str(tmp_path / "t.csv")]) == 0
+    assert "deprecated" in capsys.readouterr().err
+    assert (tmp_path / "t.csv").is_file() and (tmp_path / "t.png").is_file()

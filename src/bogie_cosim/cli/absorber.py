@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 from bogie_core.absorber import DEFINITIONS, K_C_TABLE2
 
 from ..analysis.absorber import DEFAULT_XI, write_absorber
 from .commands import add_command
+from .options import add_out
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -26,7 +26,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="f_y of the x axis: 'modal' k_y = (2 pi f_y)^2 m_de (eq. 4, default) or 'natural': "
                         "the drive's natural frequency with frame and wheelset fixed, (2 pi f_y)^2 m_de = "
                         "k_y + k_ce (as eq. 12 defines it)")
-    p.add_argument("--out", type=Path, required=True, help="output directory")
+    add_out(p, "CSV and PNG")
     p.set_defaults(func=run)
 
 

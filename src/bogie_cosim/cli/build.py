@@ -15,7 +15,8 @@ KINDS = ("both", "pythonfmu", "native")
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = add_command(sub, "build")
-    p.add_argument("--out", type=Path, default=Path("fmus"), help="output directory (default: fmus/)")
+    p.add_argument("--out", type=Path, default=Path("fmus"), metavar="DIR",
+                   help="folder for the built FMUs (default: fmus/)")
     p.add_argument("--kind", choices=KINDS, default="pythonfmu",
                    help="pythonfmu FMUs (default), native C FMUs into OUT/native (docs/native.md), or both")
     p.add_argument("models", nargs="*", default=[], metavar="MODEL",

@@ -43,7 +43,11 @@ COMMANDS: dict[str, tuple[str, str]] = {
 
 def add_command(sub: argparse._SubParsersAction, name: str) -> argparse.ArgumentParser:
     """The subparser of command ``name`` with its help line from :data:`COMMANDS`."""
-    return sub.add_parser(name, help=COMMANDS[name][1])
+    from .options import add_json
+
+    p = sub.add_parser(name, help=COMMANDS[name][1])
+    add_json(p)  # every command prints its result as JSON on request (cli/main.py wraps the text ones)
+    return p
 
 
 def register_commands(sub: argparse._SubParsersAction, argv: Sequence[str]) -> None:

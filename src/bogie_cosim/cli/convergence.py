@@ -11,15 +11,19 @@ from ..analysis.verify import convergence_table
 from ..output.figures import label_axes
 from ..output.files import atomic_write_text, savefig
 from .commands import add_command
+from .options import add_fmu_dir, add_out
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = add_command(sub, "convergence")
-    p.add_argument("scenario", type=Path, nargs="?", default=Path("scenarios/paper_bogie.toml"))
-    p.add_argument("--speeds-kmh", type=float, nargs="+", default=[180.0, 250.0])
-    p.add_argument("--steps", type=float, nargs="+", default=[0.001, 0.002, 0.005, 0.01, 0.02])
-    p.add_argument("--fmu-dir", type=Path, default=Path("fmus"))
-    p.add_argument("--out", type=Path, required=True)
+    p.add_argument("scenario", type=Path, nargs="?", default=Path("scenarios/paper_bogie.toml"),
+                   help="scenario file (TOML; default scenarios/paper_bogie.toml)")
+    p.add_argument("--speeds-kmh", type=float, nargs="+", default=[180.0, 250.0], metavar="KMH",
+                   help="running speeds, km/h (default 180 250)")
+    p.add_argument("--steps", type=float, nargs="+", default=[0.001, 0.002, 0.005, 0.01, 0.02], metavar="S",
+                   help="macro steps to compare, s (default 0.001 0.002 0.005 0.01 0.02)")
+    add_fmu_dir(p)
+    add_out(p, "CSV and PNG")
     p.set_defaults(func=run)
 
 

@@ -19,7 +19,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--h", type=float, default=None, metavar="M", help="swing-rod length h, m (default: Table 2)")
     p.add_argument("--kc", type=float, default=None, metavar="N_PER_M",
                    help="hollow-shaft coupling stiffness k_c, N/m (default: Table 2, 0.34e6)")
-    p.add_argument("--json", action="store_true", help="print JSON instead of text")
     p.add_argument("--out", type=Path, default=None, metavar="DIR",
                    help="also write f_y against h (0-0.5 m) for k_c = 0 and k_c as CSV and PNG")
     p.set_defaults(func=run, native_json=True)

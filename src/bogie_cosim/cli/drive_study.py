@@ -25,6 +25,7 @@ from ..studies.drive_sweeps import (
 from ..studies.reduction import describe, reductions
 from ._track import add_track_arguments, track_spec
 from .commands import add_command
+from .options import add_fmu_dir, add_out, add_quiet, add_scenarios
 
 STUDIES = ("vcrit", "h", "cy", "step")
 
@@ -34,19 +35,20 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("study", choices=STUDIES, help="vcrit: linear critical speed against h; h / cy: co-simulated "
                                                   "max track shift force and displacements against h / c_y; "
                                                   "step: co-simulation error against the macro step")
-    p.add_argument("--drive", choices=sorted(DRIVE_PRESETS), nargs="+", default=sorted(DRIVE_PRESETS))
+    p.add_argument("--drive", choices=sorted(DRIVE_PRESETS), nargs="+", default=sorted(DRIVE_PRESETS),
+                   help="Table 2 drive units to study (default: all)")
     p.add_argument("--vs", choices=("h", "c_y"), default="h", help="vcrit: sweep h (default) or c_y")
-    p.add_argument("--out", type=Path, required=True, help="output directory")
+    add_out(p, "CSV and PNG")
     p.add_argument("--speed-kmh", type=float, default=None,
                    help="running speed, km/h (default 200 for h/cy, 160 for step)")
     p.add_argument("--stop", type=float, default=10.0, help="simulated time per point, s (h/cy; default 10)")
-    add_track_arguments(p, "--track")
+    add_track_arguments(p, aliases=("--track",))
     p.add_argument("--values", type=float, nargs="+", default=None,
                    help="h (m) or c_y (N s/m) values (default: the study's grid)")
     p.add_argument("--kj", type=float, default=None, help="step study: joint stiffness k_j, N/m (default 1e8)")
-    p.add_argument("--scenarios", type=Path, default=Path("scenarios"), help="scenario directory")
-    p.add_argument("--fmu-dir", type=Path, default=Path("fmus"), help="directory of the FMUs (default fmus/)")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_scenarios(p)
+    add_fmu_dir(p)
+    add_quiet(p)
     p.set_defaults(func=run)
 
 

@@ -9,22 +9,23 @@ from orchestrator.ssp import export_ssp
 
 from ..scenario.load import load_scenario
 from .commands import add_command
+from .options import add_fmu_dir
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = add_command(sub, "export-ssp")
     p.add_argument("scenario", type=Path, help="scenario file (TOML)")
-    p.add_argument("-o", "--out", type=Path, required=True, help="archive to write (.ssp)")
+    p.add_argument("-o", "--out", type=Path, required=True, metavar="DIR",
+                   help="folder for the archive <scenario name>.ssp (a path ending in .ssp: that file, deprecated)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a scenario value by its dotted path (repeatable)")
-    p.add_argument("--fmu-dir", type=Path, default=Path("fmus"), help="directory of the FMUs (default fmus/)")
+    add_fmu_dir(p)
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.out.suffix != ".ssp":
-        raise ValueError(f"--out {args.out}: expected a file name ending in .ssp")
     scenario = load_scenario(args.scenario, args.overrides, fmu_dir=args.fmu_dir)
-    path = export_ssp(scenario.system, args.out)
+    target = args.out if args.out.suffix == ".ssp" else args.out / f"{args.scenario.stem}.ssp"
+    path = export_ssp(scenario.system, target)
     print(path)
     return 0

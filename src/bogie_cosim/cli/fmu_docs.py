@@ -19,11 +19,12 @@ from bogie_fmu_base.portdoc import update_readme
 from ..analysis.crosscheck import CASES, files
 from ..output.files import atomic_write_text
 from .commands import add_command
+from .options import add_fmu_dir
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = add_command(sub, "fmu-docs")
-    p.add_argument("--fmu-dir", type=Path, default=Path("fmus"), help="directory of the built FMUs (default fmus/)")
+    add_fmu_dir(p)
     p.add_argument("--readme", type=Path, default=None, help="README to update (default: FMU_DIR/README.md)")
     p.add_argument("--crosscheck", action="store_true",
                    help="also recompute <FMU>_in.csv, _ref.csv, _ref.opt in src/<pkg>/doc/")

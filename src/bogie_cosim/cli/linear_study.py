@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 from ..analysis.linear_figures import (
     FY_SWEEP_VMAX_KMH,
@@ -15,6 +14,7 @@ from ..analysis.linear_figures import (
 )
 from ._model import params_from_args
 from .commands import add_command
+from .options import add_out
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -22,16 +22,21 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--xi", dest="xis", type=float, nargs="+", default=list(FY_SWEEP_XIS),
                    help=f"damping ratios (default {' '.join(map(str, FY_SWEEP_XIS))})")
     p.add_argument("--fy", dest="fys", type=float, nargs="+", default=None, help="frequencies, Hz (default 0.5-15)")
-    p.add_argument("--conicity", type=float, default=None)
-    p.add_argument("--config", default=None, metavar="FILE.toml")
-    p.add_argument("--vmax-kmh", type=float, default=FY_SWEEP_VMAX_KMH)
-    p.add_argument("--out", type=Path, required=True)
+    p.add_argument("--conicity", type=float, default=None, help="equivalent conicity lambda_e (default: Table 1)")
+    p.add_argument("--config", default=None, metavar="FILE.toml",
+                   help="bogie parameters from this file (default: Table 1)")
+    p.add_argument("--vmax-kmh", type=float, default=FY_SWEEP_VMAX_KMH,
+                   help=f"highest speed searched, km/h (default {FY_SWEEP_VMAX_KMH:g})")
+    add_out(p, "CSV and PNG")
     p.set_defaults(func=run_fy_sweep, fy=None, xi=None, fy_rear=None, xi_rear=None, case="flexible")
     q = add_command(sub, "hunting-frequency")
-    q.add_argument("--conicities", type=float, nargs="+", default=list(HUNTING_CONICITIES))
-    q.add_argument("--vmax-kmh", type=float, default=HUNTING_VMAX_KMH)
-    q.add_argument("--config", default=None, metavar="FILE.toml")
-    q.add_argument("--out", type=Path, required=True)
+    q.add_argument("--conicities", type=float, nargs="+", default=list(HUNTING_CONICITIES),
+                   help="equivalent conicities lambda_e, one curve each")
+    q.add_argument("--vmax-kmh", type=float, default=HUNTING_VMAX_KMH,
+                   help=f"highest speed, km/h (default {HUNTING_VMAX_KMH:g})")
+    q.add_argument("--config", default=None, metavar="FILE.toml",
+                   help="bogie parameters from this file (default: Table 1)")
+    add_out(q, "CSV and PNG")
     q.set_defaults(func=run_hunting, conicity=None, fy=None, xi=None, fy_rear=None, xi_rear=None, case="none")
 
 

@@ -42,6 +42,7 @@ from ..studies.reduction import describe, reductions
 from ..studies.track_seeds import TrackSpec, as_overrides, check_no_track_overrides, leading_wheelset_at_rest
 from ._track import add_track_arguments, track_spec
 from .commands import add_command
+from .options import add_fmu_dir, add_out
 
 #: The paper's §5 reductions of max track shift force, flexible against non-elastic, percent.
 PAPER_REDUCTION = {"locomotive1": 45.0, "locomotive2": 34.0}
@@ -54,18 +55,17 @@ def _common(p: argparse.ArgumentParser, scenario: bool = True) -> None:
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a scenario value by its dotted path (repeatable)")
     p.add_argument("--stop", type=float, default=None, help="stop time of every run, s")
-    p.add_argument("--fmu-dir", type=Path, default=Path("fmus"), help="directory of the FMUs (default fmus/)")
+    add_fmu_dir(p)
 
 
 def _study(p: argparse.ArgumentParser) -> None:
     add_track_arguments(p)
-    p.add_argument("--out", type=Path, required=True, help="output directory")
+    add_out(p, "CSV and PNG")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     v = add_command(sub, "loco-verify")
     _common(v)
-    v.add_argument("--json", action="store_true", help="print JSON")
     v.set_defaults(func=run_verify, native_json=True)
     h = add_command(sub, "loco-h")
     _common(h)
@@ -82,17 +82,19 @@ def register(sub: argparse._SubParsersAction) -> None:
     c.set_defaults(func=run_cy)
     k = add_command(sub, "loco-critical")
     _common(k)
-    k.add_argument("--out", type=Path, required=True, help="output directory")
+    add_out(k, "CSV and PNG")
     k.add_argument("--h", dest="hs", type=float, nargs="+", default=list(LOCO_H_VALUES), help="swing-rod lengths, m")
-    k.add_argument("--vmin-kmh", type=float, default=100.0)
-    k.add_argument("--vmax-kmh", type=float, default=400.0)
-    k.add_argument("--tol-kmh", type=float, default=5.0)
+    k.add_argument("--vmin-kmh", type=float, default=100.0, help="lowest speed of the bisection, km/h (default 100)")
+    k.add_argument("--vmax-kmh", type=float, default=400.0, help="highest speed of the bisection, km/h (default 400)")
+    k.add_argument("--tol-kmh", type=float, default=5.0, help="bisection tolerance, km/h (default 5)")
     k.add_argument("--y0", type=float, default=5e-3, help="initial lateral displacement of wheelset 1, m")
     k.set_defaults(func=run_critical)
     r = add_command(sub, "loco-reduction")
     _common(r, scenario=False)
     _study(r)
-    r.add_argument("--scenarios", type=Path, nargs="+", default=DEFAULT_SCENARIOS)
+    r.add_argument("--scenario-files", "--scenarios", dest="scenarios", type=Path, nargs="+",
+                   default=DEFAULT_SCENARIOS, metavar="TOML",
+                   help="locomotive scenario files (default: locomotive1 and locomotive2; --scenarios: deprecated)")
     r.add_argument("--h", dest="hs", type=float, nargs="+", default=list(LOCO_H_VALUES), help="swing-rod lengths, m")
     r.set_defaults(func=run_reduction)
 

@@ -52,6 +52,8 @@ def _version() -> str:
 #: Commands whose --out is not a results folder they own: build writes the FMUs into fmus/ (which
 #: holds the README), and the others take no --out.
 NOT_OWNED = ("build",)
+#: The deprecated --out FILE of these commands (a file, not a folder): warned about, not owned.
+LEGACY_FILE_OUT = {"track": ".csv", "export-ssp": ".ssp"}
 #: Files a command always writes (removed when it runs again and does not write them).
 KNOWN_OUTPUTS = {"run": ("results.csv", "results.npz", "results.partial.csv", "summary.json", "lateral.png",
                          "track_shift_force.png")}
@@ -60,7 +62,7 @@ KNOWN_OUTPUTS = {"run": ("results.csv", "results.npz", "results.partial.csv", "s
 def _output_folder(args: argparse.Namespace):
     """The --out folder the command owns (claimed), or a null context."""
     out = getattr(args, "out", None)
-    if out is None or args.command in NOT_OWNED or not getattr(args, "out_is_folder", True):
+    if out is None or args.command in NOT_OWNED or Path(out).suffix == LEGACY_FILE_OUT.get(args.command):
         return contextlib.nullcontext()
     from ..output.folder import OutputFolder
 
@@ -118,7 +120,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the exit status."""
     argv = sys.argv[1:] if argv is None else list(argv)
     args = build_parser(argv).parse_args(argv)
-    warn_deprecated(args.command, argv)
+    warn_deprecated(args.command, argv, getattr(args, "out", None), LEGACY_FILE_OUT.get(args.command))
     with contextlib.suppress(ValueError):  # only possible in the main thread
         signal.signal(signal.SIGTERM, _interrupt)
     try:

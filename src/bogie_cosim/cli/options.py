@@ -71,8 +71,13 @@ def add_scenarios(p: argparse.ArgumentParser) -> None:
                    help="folder of the scenario files (default scenarios/)")
 
 
-def warn_deprecated(command: str | None, argv: Sequence[str]) -> None:
-    """One warning line on stderr per deprecated spelling used in ``argv``."""
+def warn_deprecated(command: str | None, argv: Sequence[str], out: Path | None = None,
+                    file_suffix: str | None = None) -> None:
+    """One warning line on stderr per deprecated spelling used in ``argv`` (and for ``--out`` naming
+    a file with ``file_suffix`` where --out is now a folder)."""
+    if out is not None and file_suffix and Path(out).suffix == file_suffix:
+        print(f"bogie-cosim: warning: --out {out}: a file name is deprecated; --out is a folder "
+              f"(the command writes its files into it)", file=sys.stderr)
     for arg in argv:
         old = arg.split("=", 1)[0]
         if old in DEPRECATED and command in DEPRECATED_IN.get(old, (command,)):

@@ -3,25 +3,24 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 from .commands import add_command
+from .options import add_fmu_dir, add_out, add_quiet, add_scenarios, add_workers
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     from ..reproduce.stages import STAGES  # here: the stages import the commands package
 
     p = add_command(sub, "reproduce")
-    p.add_argument("--out", type=Path, required=True, help="output directory")
+    add_out(p, "report, claims and figures")
     p.add_argument("--quick", action="store_true",
                    help="coarse grids, one track seed, short runs, no locomotive stages (a few minutes)")
     p.add_argument("--stages", nargs="+", default=None, metavar="STAGE",
                    help=f"run only these stages ({', '.join(STAGES)}; 'loco' = the locomotive stages, 'all')")
-    p.add_argument("--workers", type=int, default=2, help="local worker processes (default 2; 1: in this process)")
-    p.add_argument("--scenarios", type=Path, default=Path("scenarios"), help="scenario directory (default scenarios/)")
-    p.add_argument("--fmu-dir", type=Path, default=Path("fmus"),
-                   help="directory of the FMUs (default fmus/; built there if missing or stale)")
-    p.add_argument("--quiet", action="store_true", help="no progress lines")
+    add_workers(p, "stages")
+    add_scenarios(p)
+    add_fmu_dir(p, extra="; built there if missing or stale")
+    add_quiet(p)
     p.set_defaults(func=run)
 
 

@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 from ..analysis.linear import ROOTLOCUS_VMAX_KMH, ROOTLOCUS_VMIN_KMH
 from ..analysis.root_locus import write_root_locus
 from ._model import add_model_arguments, models_from_args
 from .commands import add_command
+from .options import add_out
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -19,7 +19,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--vmax-kmh", type=float, default=ROOTLOCUS_VMAX_KMH,
                    help=f"highest speed, km/h (default {ROOTLOCUS_VMAX_KMH:g})")
     p.add_argument("--points", type=int, default=60, help="number of speeds (default 60)")
-    p.add_argument("--out", type=Path, required=True, help="output directory")
+    add_out(p, "CSV and PNG")
     p.set_defaults(func=run)
 
 

@@ -16,7 +16,7 @@ from ..run.runner import run_scenario
 from ..scenario.load import load_scenario
 from ..scenario.ssp import load_ssp_scenario
 from .commands import add_command
-from .options import add_fmu_dir, add_json, add_no_plots, add_out, add_quiet
+from .options import add_fmu_dir, add_no_plots, add_out, add_quiet
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -39,7 +39,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_fmu_dir(p)
     add_no_plots(p)
     add_quiet(p)
-    add_json(p)
     p.set_defaults(func=run, native_json=True)
 
 

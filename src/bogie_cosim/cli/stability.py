@@ -15,7 +15,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_model_arguments(p)
     p.add_argument("--vmax-kmh", type=float, default=STABILITY_VMAX_KMH,
                    help=f"upper end of the search, km/h (default {STABILITY_VMAX_KMH:g})")
-    p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     p.set_defaults(func=run, native_json=True)
 
 

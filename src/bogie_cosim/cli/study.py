@@ -8,17 +8,18 @@ from pathlib import Path
 from ..output.files import atomic_write_text
 from ..studies import STUDIES, StudyOptions, claims_table
 from .commands import add_command
+from .options import add_fmu_dir, add_out, add_quiet
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = add_command(sub, "study")
     p.add_argument("name", choices=[*STUDIES, "all"], help="which study ('all': every one)")
-    p.add_argument("--out", type=Path, required=True, help="output directory")
+    add_out(p, "CSV and PNG")
     p.add_argument("--quick", action="store_true", help="fewer points, one track seed, shorter runs")
-    p.add_argument("--scenarios", type=Path, default=Path("scenarios"),
-                   help="directory with systems/bogie.toml and systems/bogie_no_drive.toml (default scenarios/)")
-    p.add_argument("--fmu-dir", type=Path, default=Path("fmus"), help="directory of the FMUs (default fmus/)")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--scenarios", type=Path, default=Path("scenarios"), metavar="DIR",
+                   help="folder with systems/bogie.toml and systems/bogie_no_drive.toml (default scenarios/)")
+    add_fmu_dir(p)
+    add_quiet(p)
     p.set_defaults(func=run)
 
 

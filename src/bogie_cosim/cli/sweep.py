@@ -3,21 +3,19 @@
 from __future__ import annotations
 
 import argparse
-import os
 from pathlib import Path
 
 from ..sweep.definition import load_sweep
 from ..sweep.engine import SweepRunner
 from .commands import add_command
+from .options import add_out, add_workers
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = add_command(sub, "sweep")
     p.add_argument("sweep", type=Path, help="sweep definition (TOML, see docs/sweeps.md)")
-    p.add_argument("--out", type=Path, default=None, help="output directory (results.csv, sweep.json, sweep.png)")
-    p.add_argument("--workers", type=int, default=None,
-                   help="local worker processes (default: the number of CPUs); with --scheduler local, "
-                        "the LocalCluster's workers")
+    add_out(p, "results.csv, sweep.json, sweep.png", required=False)
+    add_workers(p, "points (with --scheduler local: the LocalCluster's workers)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="run on dask.distributed: a scheduler address (tcp://host:8786) or 'local' "
                         "for a LocalCluster")
@@ -25,11 +23,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--retry-failed", action="store_true", help="with --resume: run failed points again")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="fix a scenario value for every point (added to the sweep's 'set'; repeatable)")
-    p.add_argument("--fmu-dir", type=Path, default=None,
-                   help="directory of the FMUs (default: the sweep's fmu_dir, else fmus/)")
+    p.add_argument("--fmu-dir", type=Path, default=None, metavar="DIR",
+                   help="folder of the FMUs (default: the sweep's fmu_dir, else fmus/)")
     p.add_argument("--dry-run", action="store_true", help="list the points and exit")
-    p.add_argument("--no-plot", action="store_true", help="skip sweep.png")
-    p.add_argument("--quiet", action="store_true", help="no progress bar or per-point messages")
+    p.add_argument("--no-plots", "--no-plot", dest="no_plot", action="store_true",
+                   help="skip sweep.png (--no-plot: deprecated)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar, heartbeat or per-point messages")
     p.set_defaults(func=run)
 
 
@@ -45,7 +44,7 @@ def run(args: argparse.Namespace) -> int:
         return 0
     if args.out is None:
         raise ValueError("--out DIR is required (except with --dry-run)")
-    workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
+    workers = args.workers
     fmu_dir = args.fmu_dir or sweep.fmu_dir or Path("fmus")
     runner = SweepRunner(sweep, args.out, fmu_dir, workers=workers, scheduler=args.scheduler,
                          progress=not args.quiet)

@@ -12,6 +12,7 @@ from bogie_core.track import track_csv_text
 
 from ..output.files import atomic_write_text, savefig
 from .commands import add_command
+from .options import add_out
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -24,7 +25,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--wavelength-max", type=float, default=irr.WAVELENGTH_MAX, help="longest wavelength, m")
     p.add_argument("--taper", type=float, default=irr.TAPER,
                    help="raised-cosine fade at both ends, m (default 10; 0: none)")
-    p.add_argument("--out", type=Path, required=True, help="CSV file to write (distance_m, alignment_m)")
+    add_out(p, "track.csv (distance_m, alignment_m), track.png and track_psd.png; a path ending in .csv: "
+            "that file with the PNGs beside it (deprecated)")
     p.set_defaults(func=run)
 
 
@@ -75,7 +77,7 @@ def run(args: argparse.Namespace) -> int:
     track = irr.generated_track(spec.name, args.seed, args.length, args.wavelength_min, args.wavelength_max,
                                 args.taper)
     s, y = track.s, track.y
-    out = args.out if args.out.suffix else args.out.with_suffix(".csv")
+    out = args.out if args.out.suffix == ".csv" else args.out / "track.csv"  # FILE.csv: deprecated spelling
     atomic_write_text(out, track_csv_text(s, y))
     title = (f"{spec.name}, seed {args.seed}, wavelengths {args.wavelength_min:g}-{args.wavelength_max:g} m, "
              f"taper {args.taper:g} m")

@@ -1,0 +1,90 @@
+"""One option vocabulary: a walk over every subcommand's parser checks the rules of docs/cli.md."""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+
+import pytest
+
+from bogie_cosim.cli import main
+from bogie_cosim.cli.commands import COMMANDS
+from bogie_cosim.cli.main import build_parser
+from bogie_cosim.cli.options import DEPRECATED, DEPRECATED_IN, default_workers
+
+
+def _subparser(name: str) -> argparse.ArgumentParser:
+    parser = build_parser([name])
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    return sub.choices[name]
+
+
+def _options(name: str) -> list[argparse.Action]:
+    return [a for a in _subparser(name)._actions if a.option_strings and not isinstance(a, argparse._HelpAction)]
+
+
+def option_problems(name: str) -> list[str]:
+    """Every breach of the vocabulary rules in command ``name``."""
+    problems = []
+    actions = {s: a for a in _options(name) for s in a.option_strings}
+    for a in [*_options(name), *(a for a in _subparser(name)._actions if not a.option_strings)]:
+        label = "/".join(a.option_strings) or a.dest
+        if not a.help or a.help == argparse.SUPPRESS:
+            problems.append(f"{name} {label}: no help text")
+    for old, new in DEPRECATED.items():
+        a = actions.get(old)
+        if a is not None and name in DEPRECATED_IN.get(old, (name,)) and new not in a.option_strings:
+            problems.append(f"{name} {old}: an old spelling that is not an alias of {new}")
+    rules = {"--out": "DIR", "--fmu-dir": "DIR", "--scenarios": "DIR", "--track-file": "CSV"}
+    for option, metavar in rules.items():
+        a = actions.get(option)
+        if a is not None and a.metavar != metavar and "--scenario-files" not in a.option_strings:
+            problems.append(f"{name} {option}: metavar {a.metavar!r}, expected {metavar!r} (same name, same thing)")
+    if "--workers" in actions and actions["--workers"].default != default_workers():
+        problems.append(f"{name} --workers: default {actions['--workers'].default}, expected {default_workers()}")
+    for option in ("--json",):
+        if option not in actions:
+            problems.append(f"{name}: no {option}")
+    for s in actions:
+        if s.startswith("--no-") and s not in ("--no-plots", "--no-plot"):
+            if "plot" in s:
+                problems.append(f"{name} {s}: the plots are skipped with --no-plots")
+    return problems
+
+
+@pytest.mark.parametrize("name", list(COMMANDS))
+def test_command_follows_the_option_rules(name):
+    assert option_problems(name) == []
+
+
+def test_the_walk_catches_a_breach(monkeypatch):
+    from bogie_cosim.cli import run as run_cli
+
+    original = run_cli.register
+
+    def broken(sub):
+        original(sub)
+        p = sub.choices["run"]
+        p.add_argument("--no-plot-please", action="store_true")
+        p.add_argument("--extra", default=1)
+
+    monkeypatch.setattr(run_cli, "register", broken)
+    problems = option_problems("run")
+    assert any("--extra: no help text" in p for p in problems)
+    assert any("--no-plot-please" in p for p in problems)
+
+
+def test_version_and_deprecated_alias(capsys, tmp_path):
+    with pytest.raises(SystemExit) as e:
+        main(["--version"])
+    assert e.value.code == 0 and capsys.readouterr().out.startswith("bogie-cosim ")
+    assert main(["sweep", "sweeps/fy_speed.toml", "--dry-run", "--no-plot"]) == 0
+    err = capsys.readouterr().err
+    assert "--no-plot is deprecated" in err and "--no-plots" in err
+
+
+def test_broken_pipe_is_quiet():
+    cmd = f"{sys.executable} -m bogie_cosim.cli stability --case all | head -c 10"
+    result = subprocess.run(["bash", "-o", "pipefail", "-c", cmd], capture_output=True, text=True, timeout=120)
+    assert "Broken pipe" not in result.stderr and "Traceback" not in result.stderr, result.stderr
