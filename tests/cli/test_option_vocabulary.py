@@ -47,9 +47,8 @@ def option_problems(name: str) -> list[str]:
         if option not in actions:
             problems.append(f"{name}: no {option}")
     for s in actions:
-        if s.startswith("--no-") and s not in ("--no-plots", "--no-plot"):
-            if "plot" in s:
-                problems.append(f"{name} {s}: the plots are skipped with --no-plots")
+        if s.startswith("--no-") and s not in ("--no-plots", "--no-plot") and "plot" in s:
+            problems.append(f"{name} {s}: the plots are skipped with --no-plots")
     return problems
 
 

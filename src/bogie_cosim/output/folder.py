@@ -39,6 +39,22 @@ def _snapshot(root: Path) -> dict[str, int]:
     return {str(p.relative_to(root)): p.stat().st_mtime_ns for p in root.rglob("*") if p.is_file()}
 
 
+#: Files by which a folder of an earlier bogie-cosim without manifests is recognised as ours.
+LEGACY_MARKERS = ("summary.json", "sweep.json", "reproduce.json")
+
+
+def _legacy_output(root: Path) -> bool:
+    """True if ``root`` holds a summary/sweep/reproduce record of an earlier bogie-cosim (no manifest)."""
+    for name in LEGACY_MARKERS:
+        try:
+            data = json.loads((root / name).read_text())
+        except (OSError, ValueError):
+            continue
+        if isinstance(data, dict) and ({"scenario", "status"} <= set(data) or "definition" in data or "stages" in data):
+            return True
+    return False
+
+
 def read_manifest(root: Path) -> dict | None:
     """The manifest of ``root``, or None if there is none (or it is unreadable)."""
     try:
@@ -64,6 +80,7 @@ class OutputFolder:
         self.known = tuple(known)
         self.clean = clean
         self.created = False
+        self._marked = False
         self._before: dict[str, int] = {}
 
     def claim(self) -> OutputFolder:
@@ -73,10 +90,14 @@ class OutputFolder:
         if root.exists() and not root.is_dir():
             raise OutputFolderError(f"{self.option} {root}: is a file, expected a folder")
         self.created = not root.exists()
-        if not self.created and any(root.iterdir()) and read_manifest(root) is None:
+        self._marked = self.created or not any(root.iterdir())
+        if not self._marked and read_manifest(root) is None and not _legacy_output(root):
             raise OutputFolderError(f"{self.option} {root}: the folder is not empty and was not written by "
                                     f"bogie-cosim (no {MANIFEST}); give a new or empty folder")
         self._before = _snapshot(root)
+        if self._marked:  # ours from now on, even if the command is killed before its commit
+            root.mkdir(parents=True, exist_ok=True)
+            write_json(root / MANIFEST, {"commands": {self.command: []}, "written_by": "bogie-cosim"})
         return self
 
     def commit(self) -> None:
@@ -112,16 +133,24 @@ class OutputFolder:
             parent = parent.parent
 
     def release(self) -> None:
-        """After a refusal before the start: remove the folder if this command created it."""
+        """After a refusal before the start: remove the folder if this command created it (or our
+        manifest from a folder that was empty)."""
         if self.created and self.path.is_dir():
             shutil.rmtree(self.path, ignore_errors=True)
+        elif self._marked:
+            (self.path / MANIFEST).unlink(missing_ok=True)
+
+    def _wrote(self) -> bool:
+        """True if the command created or rewrote a file in the folder since the claim."""
+        after = _snapshot(self.path)
+        return any(rel != MANIFEST and self._before.get(rel) != mtime for rel, mtime in after.items())
 
     def __enter__(self) -> OutputFolder:
         return self.claim()
 
     def __exit__(self, kind, value, tb) -> None:
-        if kind is not None and issubclass(kind, ValueError):  # refused (bad input): exit 2, nothing kept
-            self.release()
+        if kind is not None and issubclass(kind, ValueError) and not self._wrote():
+            self.release()  # refused before it wrote anything (bad input, exit 2): nothing left behind
         else:
             self.commit()
 

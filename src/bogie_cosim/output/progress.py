@@ -14,6 +14,7 @@ import os
 import sys
 import threading
 import time
+import weakref
 
 #: Seconds between two heartbeat lines off a terminal (10-30 s asked for; 15 s).
 HEARTBEAT_S = 15.0
@@ -44,6 +45,17 @@ def heartbeat_line(desc: str, done: int, total: int, elapsed: float, unit: str =
     return f"{desc}: {done}/{total} {unit}s, elapsed {_duration(elapsed)}, ETA {eta}"
 
 
+def _heartbeat(ref: weakref.ref, stop: threading.Event, interval: float) -> None:
+    """Print the heartbeat of the bar ``ref`` every ``interval`` s until ``stop`` or the bar is gone."""
+    while not stop.wait(interval):
+        bar = ref()
+        if bar is None:
+            return
+        line = heartbeat_line(bar.desc, bar.done, bar.total, time.monotonic() - bar._t0, bar.unit)
+        del bar
+        print(line, file=sys.stderr, flush=True)
+
+
 class ProgressBar:
     """Progress over ``total`` units; ``update(done, total)`` sets the count.
 
@@ -64,14 +76,11 @@ class ProgressBar:
 
             self._bar = tqdm(total=total, desc=desc, unit=unit, leave=False, dynamic_ncols=True)
         else:
-            self._beat = threading.Thread(target=self._heartbeat, args=(heartbeat_interval(),),
+            # the thread holds the bar weakly: a bar dropped without close() (an exception) stops beating
+            self._beat = threading.Thread(target=_heartbeat, args=(weakref.ref(self), self._stop,
+                                                                   heartbeat_interval()),
                                           name=f"heartbeat {desc}", daemon=True)
             self._beat.start()
-
-    def _heartbeat(self, interval: float) -> None:
-        while not self._stop.wait(interval):
-            line = heartbeat_line(self.desc, self.done, self.total, time.monotonic() - self._t0, self.unit)
-            print(line, file=sys.stderr, flush=True)
 
     def update(self, done: int, total: int) -> None:
         self.done, self.total = done, total
@@ -90,6 +99,9 @@ class ProgressBar:
             self._bar.write(text, file=sys.stderr)
         else:
             print(text, file=sys.stderr)
+
+    def __del__(self) -> None:
+        self._stop.set()
 
     def close(self) -> None:
         self._stop.set()
