@@ -1,4 +1,4 @@
-"""The drive unit as a dynamic vibration absorber (paper §2, Fig. 10, eqs. 7–10; MODEL.md §8).
+"""The drive unit as a dynamic vibration absorber (paper §2, Fig. 10, eqs. 7–10; docs/model.md §8).
 
 Two lateral degrees of freedom, the frame y_f (equivalent mass m_fe) and the
 drive y_d (m_de), excited by a harmonic wheelset motion y_w = Y e^{iωt}:
@@ -21,13 +21,13 @@ import numpy as np
 
 from .parameters import BogieParams, _check, param
 
-#: Table 2 stiffness of the hollow-shaft coupling, N/m (the default k_ce, MODEL.md §8).
+#: Table 2 stiffness of the hollow-shaft coupling, N/m (the default k_ce, docs/model.md §8).
 K_C_TABLE2 = 0.34e6
 
 
 @dataclass(frozen=True)
 class AbsorberParams:
-    """Equivalent parameters of Fig. 10. Defaults (MODEL.md §8, assumption): m_fe = m_f,
+    """Equivalent parameters of Fig. 10. Defaults (docs/model.md §8, assumption): m_fe = m_f,
     m_de = m_d (Table 1), k_sye = k_sy, k_py of Table 1, k_ce = k_c (Table 2)."""
 
     m_fe: float = param(7186.0, "kg", "equivalent frame mass")
@@ -41,7 +41,7 @@ class AbsorberParams:
 
     @classmethod
     def from_bogie(cls, p: BogieParams, m_de: float = 1765.0, k_ce: float = K_C_TABLE2) -> AbsorberParams:
-        """The MODEL.md §8 equivalents of a Table 1 bogie ``p``."""
+        """The docs/model.md §8 equivalents of a Table 1 bogie ``p``."""
         return cls(m_fe=p.m_f, m_de=m_de, k_py=p.k_py, k_sye=p.k_sy, k_ce=k_ce)
 
     def with_(self, **changes: float) -> AbsorberParams:

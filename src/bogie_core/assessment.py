@@ -1,4 +1,4 @@
-"""Assessment of running behaviour from time series (MODEL.md §10), EN 14363 style.
+"""Assessment of running behaviour from time series (docs/model.md §10), EN 14363 style.
 
 * Track shift force ΣY = H per axle: max |H|, and the 2 m sliding mean of H
   low-pass filtered at 20 Hz (Butterworth, 4th order, causal).
@@ -334,7 +334,7 @@ def cross_phase(dt: float, a: np.ndarray, b: np.ndarray, band_hz: tuple[float, f
     return float(f[k]), math.degrees(float(np.angle(S[k])))
 
 
-# -- nonlinear critical speed (MODEL.md §10) --------------------------------------------------
+# -- nonlinear critical speed (docs/model.md §10) --------------------------------------------------
 def sliding_amplitude(y: np.ndarray, window: int) -> np.ndarray:
     """max |y| over the last ``window`` samples (fewer at the start): the oscillation amplitude."""
     y = np.abs(np.asarray(y, dtype=float))

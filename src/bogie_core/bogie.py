@@ -1,4 +1,4 @@
-"""Assembly of the paper's bogie (MODEL.md §4–6) as a :class:`~bogie_core.multibody.Model`.
+"""Assembly of the paper's bogie (docs/model.md §4–6) as a :class:`~bogie_core.multibody.Model`.
 
 Bodies are named ``wheelset_front``, ``wheelset_rear``, ``frame``, ``drive_front``,
 ``drive_rear``; the prescribed rails ``rail_front``/``rail_rear`` carry the track
@@ -21,7 +21,7 @@ AXLES = ("front", "rear")
 
 @dataclass(frozen=True)
 class Configuration:
-    """One of the configurations of MODEL.md §6."""
+    """One of the configurations of docs/model.md §6."""
 
     number: int
     case: Case
@@ -30,7 +30,7 @@ class Configuration:
     rear: ModalDrive | None = None
 
 
-#: The six configurations of the paper's §1.2 (MODEL.md §6).
+#: The six configurations of the paper's §1.2 (docs/model.md §6).
 CONFIGURATIONS: dict[int, Configuration] = {
     1: Configuration(1, "none", "no drive system"),
     2: Configuration(2, "rigid", "drive fixed non-flexibly to the frame"),
@@ -42,7 +42,7 @@ CONFIGURATIONS: dict[int, Configuration] = {
 
 
 def primary_elements(p: BogieParams, wheelset: str, x: float, frame: str | None) -> list[Element]:
-    """Primary suspension (MODEL.md §4) between ``wheelset`` at x (m) and ``frame``."""
+    """Primary suspension (docs/model.md §4) between ``wheelset`` at x (m) and ``frame``."""
     return [
         LateralLink(wheelset, frame, x, p.k_py, p.c_py),
         YawLink(wheelset, frame, p.k_px * p.l_1**2, p.c_px * p.l_1**2),
@@ -123,7 +123,7 @@ def rigid_frame(m_f: float, I_f: float, drives: list[tuple[Drive, float]], x_f: 
 def bogie_model(p: BogieParams | None = None, case: Case = "flexible",
                 front: Drive | None = None, rear: Drive | None = None, *,
                 frame: RigidFrame | None = None) -> Model:
-    """The bogie of MODEL.md §6 as a model, car body fixed.
+    """The bogie of docs/model.md §6 as a model, car body fixed.
 
     ``case``: "none" (6 DOF), "rigid" (drives lumped into the frame, 6 DOF),
     "single" (one elastically positioned wheelset, frame fixed, 2 DOF) or

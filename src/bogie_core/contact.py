@@ -1,4 +1,4 @@
-"""Wheel–rail contact law of MODEL.md §3: linear Kalker creep, gravitational
+"""Wheel–rail contact law of docs/model.md §3: linear Kalker creep, gravitational
 stiffness and the unilateral flange spring.
 
 Forces act on the wheelset; the track shift force is H = -(F_creep + F_g + F_fl).

@@ -1,4 +1,4 @@
-"""Suspension frequency of a physically parameterised drive unit (paper §4, eqs. 11–12; MODEL.md §5b).
+"""Suspension frequency of a physically parameterised drive unit (paper §4, eqs. 11–12; docs/model.md §5b).
 
 With the frame and the wheelset held fixed and the rubber joint J a pivot
 (k_j → ∞), the drive swings about J; with θ the swing-rod angle (the rods'

@@ -11,7 +11,7 @@ from __future__ import annotations
 class ParameterError(ValueError):
     """A parameter value is outside its physical domain.
 
-    ``field`` names the offending parameter (its MODEL.md symbol), ``value`` is
+    ``field`` names the offending parameter (its docs/model.md symbol), ``value`` is
     the value that was given and ``expected`` describes the admissible form.
     """
 

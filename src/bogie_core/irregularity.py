@@ -1,4 +1,4 @@
-"""Track alignment irregularity (MODEL.md §9): target spectra and deterministic samples.
+"""Track alignment irregularity (docs/model.md §9): target spectra and deterministic samples.
 
 Spectra are one-sided PSDs S(Ω) in m²/(rad/m) of the alignment, Ω in rad/m, so that
 σ² = ∫ S dΩ:
@@ -12,7 +12,7 @@ A sample over a wavelength band is a sum of cosines
 y_t(s) = Σ a_k cos(Ω_k s + φ_k) on the uniform frequency grid Ω_k = k ΔΩ, ΔΩ = 2π/L
 (L the sample length), with phases φ_k uniform in [0, 2π) from a seeded generator
 and amplitudes a_k = sqrt(2 P_k), P_k = ∫ S dΩ over the part of the band in bin k
-(→ sqrt(2 S(Ω_k) ΔΩ) of MODEL.md §9 as ΔΩ → 0, and exact in variance: the sample's
+(→ sqrt(2 S(Ω_k) ΔΩ) of docs/model.md §9 as ΔΩ → 0, and exact in variance: the sample's
 mean square is ∫ S dΩ over the band). The sum is evaluated at once on a uniform
 distance grid by an inverse real FFT, which is the same sum of cosines.
 """
@@ -28,7 +28,7 @@ import numpy as np
 from .track import SampledTrack, Track, read_track_csv
 
 #: FRA/AAR alignment roughness A_a per class, cm²·rad/m (Garg & Dukkipati 1984, Table 2.5, after the
-#: FRA track geometry data; classes 4–6 as in MODEL.md §9). See docs/track.md.
+#: FRA track geometry data; classes 4–6 as in docs/model.md §9). See docs/track.md.
 FRA_ALIGNMENT_A = {1: 3.3634, 2: 1.2107, 3: 0.4128, 4: 0.3027, 5: 0.0762, 6: 0.0339}
 FRA_K = 0.25
 FRA_OMEGA_C = 0.8245  # rad/m
@@ -37,7 +37,7 @@ DB_ALIGNMENT_A = {"low": 2.119e-7, "high": 6.125e-7}
 DB_OMEGA_C = 0.8246
 DB_OMEGA_R = 0.0206
 
-#: Default wavelength band of a sample, m (MODEL.md §9 assumption).
+#: Default wavelength band of a sample, m (docs/model.md §9 assumption).
 WAVELENGTH_MIN = 1.0
 WAVELENGTH_MAX = 80.0
 #: Default length of the raised-cosine fade at both ends of a generated track, m.

@@ -8,7 +8,7 @@ with fmi2Discard, and an initial state beyond them with fmi2Error
 
 * any body whose lateral displacement exceeds :data:`Y_MAX` or whose yaw
   exceeds :data:`PSI_MAX` is beyond any travel the suspension allows on
-  straight track, and beyond the small-angle assumption of MODEL.md §1;
+  straight track, and beyond the small-angle assumption of docs/model.md §1;
 * a wheelset whose displacement relative to the rail exceeds the flange
   clearance plus the flange height has climbed the rail (derailed).
 """

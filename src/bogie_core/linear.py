@@ -1,4 +1,4 @@
-"""Linear stability analysis (MODEL.md §7): eigenvalues, modes, root locus,
+"""Linear stability analysis (docs/model.md §7): eigenvalues, modes, root locus,
 critical speed and hunting frequency.
 
 Pure functions of a :class:`~bogie_core.multibody.Model` and a speed, in the
@@ -57,7 +57,7 @@ class Mode:
 
     @property
     def label(self) -> str:
-        """'bogie hunting', 'wheelset hunting', or '<body> lateral|yaw' (Hz range in MODEL.md §7).
+        """'bogie hunting', 'wheelset hunting', or '<body> lateral|yaw' (Hz range in docs/model.md §7).
 
         Hunting is the oscillation whose wheelsets roll kinematically (ψ v ≈ ẏ,
         kinematic ratio within 0.5–2) with a substantial wheelset lateral share;

@@ -2,7 +2,7 @@
 
 A rigid car body (lateral y and yaw ψ, centre at x = 0) rests on two bogies
 whose centres (and pivots) sit at x = +a (bogie 1, front) and x = -a; each bogie
-is the frame of MODEL.md §4 with its wheelsets (§3) and drive units (§5) at the
+is the frame of docs/model.md §4 with its wheelsets (§3) and drive units (§5) at the
 axle positions ``x_axles`` relative to its centre. The secondary suspension of
 §4 acts on the relative motion of frame and car body at the pivot. Everything is
 built from the element constructors of :mod:`bogie_core.bogie`.
@@ -64,7 +64,7 @@ CARBODY_FIELDS = tuple(f.name for f in fields(CarBodyParams))
 class Locomotive:
     """A locomotive on two equal bogies.
 
-    ``bogie``: wheelset, contact and suspension parameters (MODEL.md §2 symbols;
+    ``bogie``: wheelset, contact and suspension parameters (docs/model.md §2 symbols;
     ``m_f``/``I_f`` are those of one frame, ``b`` is not used); ``x_axles``: axle
     positions ahead of the bogie centre, front first (m); ``drives``: one drive
     per axle, front to rear over both bogies (``None``: no drive on that axle),

@@ -1,7 +1,7 @@
 """A small planar multibody description: rigid bodies in lateral y and yaw ψ.
 
 Every body has the two coordinates (y, ψ) of its centre at longitudinal position
-``x``; the lateral displacement of its point at x_P is y + (x_P - x)·ψ (MODEL.md
+``x``; the lateral displacement of its point at x_P is y + (x_P - x)·ψ (docs/model.md
 §1). Force elements join two bodies (or a body and the fixed ground, ``None``).
 The same element list gives the linear M, C, K of the monolithic model, the
 nonlinear right-hand side, and the row blocks that each FMU integrates.
@@ -49,7 +49,7 @@ class YawLink:
 
 @dataclass(frozen=True)
 class Contact:
-    """Wheel–rail contact of wheelset ``body`` on the rail body ``rail`` (MODEL.md §3).
+    """Wheel–rail contact of wheelset ``body`` on the rail body ``rail`` (docs/model.md §3).
 
     The rail is a prescribed body whose lateral coordinate is the track
     alignment y_t at the axle; only its y is used.
@@ -196,7 +196,7 @@ class Model:
         return self.C0_in + self.C1_in / v
 
     def state_matrix(self, v: float) -> np.ndarray:
-        """First-order system matrix A of x = [q, q̇] at speed v (MODEL.md §7)."""
+        """First-order system matrix A of x = [q, q̇] at speed v (docs/model.md §7)."""
         n = self.n
         Minv = np.diag(1.0 / np.diag(self.M))
         A = np.zeros((2 * n, 2 * n))

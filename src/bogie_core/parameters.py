@@ -1,4 +1,4 @@
-"""Parameter objects of the bogie model (MODEL.md §2, §5), in SI units.
+"""Parameter objects of the bogie model (docs/model.md §2, §5), in SI units.
 
 All objects are frozen dataclasses that validate themselves on construction and
 raise :class:`~bogie_core.errors.ParameterError` naming the bad field.
@@ -63,7 +63,7 @@ def check_speed(v: float) -> float:
 
 @dataclass(frozen=True)
 class BogieParams:
-    """Table 1 of the paper (MODEL.md §2), SI units, half distances.
+    """Table 1 of the paper (docs/model.md §2), SI units, half distances.
 
     ``k_gpsi`` is the only stiffness allowed to be negative (it is, by default):
     the gravitational angular stiffness destabilises the wheelset yaw.
@@ -106,7 +106,7 @@ class BogieParams:
 
 @dataclass(frozen=True)
 class ModalDrive:
-    """Drive unit in the modal parameterisation of MODEL.md §5a.
+    """Drive unit in the modal parameterisation of docs/model.md §5a.
 
     ``f_y`` is the suspension frequency (Hz), ``xi_y`` the damping ratio; the
     lateral and yaw stiffness and damping follow from eq. (4).
@@ -148,7 +148,7 @@ class ModalDrive:
 
 @dataclass(frozen=True)
 class PhysicalDrive:
-    """Drive unit in the physical parameterisation of MODEL.md §5b (Table 2).
+    """Drive unit in the physical parameterisation of docs/model.md §5b (Table 2).
 
     Positions along the drive axis are measured from the rubber joint J towards
     the swing rods S: rods at ``l``, damper at ``l_1``, centre of mass at ``l_2``,

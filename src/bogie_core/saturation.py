@@ -1,4 +1,4 @@
-"""Optional creep saturation (MODEL.md §3, not default): Shen, Hedrick & Elkins (1983).
+"""Optional creep saturation (docs/model.md §3, not default): Shen, Hedrick & Elkins (1983).
 
 The linear Kalker creep forces of a wheel are scaled down when their resultant
 approaches the friction limit μN: with β = |F_lin| / (μN),
@@ -7,7 +7,7 @@ approaches the friction limit μN: with β = |F_lin| / (μN),
 
 so the scale factor is κ = 1 − β/3 + β²/27 (β ≤ 3) or 1/β. Each wheel of the
 wheelset carries half of the lateral creep force F and a longitudinal force
-±M/(2 l_0) (no spin, MODEL.md §3), so both wheels have the same resultant
+±M/(2 l_0) (no spin, docs/model.md §3), so both wheels have the same resultant
 and the same κ, which scales F and M alike. N is the static wheel load P_0/2
 (no load transfer).
 """

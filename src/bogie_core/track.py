@@ -1,4 +1,4 @@
-"""Track alignment seen by the wheelsets (MODEL.md §3, §9).
+"""Track alignment seen by the wheelsets (docs/model.md §3, §9).
 
 A track gives the lateral alignment y_t(s) (m) and its first two derivatives
 along the track coordinate s (m). Outside the range of its data the track is

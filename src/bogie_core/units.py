@@ -212,7 +212,7 @@ def _input_map(lay: Layout, n_ext: int, pairs: list[tuple[int, int]]) -> np.ndar
 
 
 class WheelsetUnit(_Unit):
-    """One wheelset on track (MODEL.md §3) with its primary suspension to the frame.
+    """One wheelset on track (docs/model.md §3) with its primary suspension to the frame.
 
     Inputs: running speed v (m/s), the frame's lateral displacement at the axle
     (m) and its yaw (rad) as Taylor triples, and the lateral force of a drive
@@ -482,7 +482,7 @@ MAX_AXLES = 3
 
 
 class FrameUnit(_Unit):
-    """The bogie frame with primary and secondary suspension (MODEL.md §4).
+    """The bogie frame with primary and secondary suspension (docs/model.md §4).
 
     Inputs per axle slot k = 1..3: the wheelset's lateral displacement (m) and
     yaw (rad) as Taylor triples, and the drive unit's lateral force (N, at the
@@ -556,7 +556,7 @@ class FrameUnit(_Unit):
 
 
 class DriveUnitModel(_Unit):
-    """A drive unit suspended from the frame at axle x (MODEL.md §5).
+    """A drive unit suspended from the frame at axle x (docs/model.md §5).
 
     Inputs: the frame's lateral displacement at the axle (m) and its yaw (rad),
     and the wheelset's lateral displacement (m), as Taylor triples (the
@@ -613,7 +613,7 @@ class DriveUnitModel(_Unit):
 
 
 class CarBodyUnit(_Unit):
-    """A rigid car body in lateral and yaw carried on two bogies (MODEL.md §1, §4 with the car body moving).
+    """A rigid car body in lateral and yaw carried on two bogies (docs/model.md §1, §4 with the car body moving).
 
     Inputs per bogie k = 1, 2: the secondary suspension's lateral force (N) on
     the car body at the bogie pivot and its yaw moment (N m) about the pivot,

@@ -1,4 +1,4 @@
-"""BogieFrame FMU: the bogie frame with primary and secondary suspension (MODEL.md §4).
+"""BogieFrame FMU: the bogie frame with primary and secondary suspension (docs/model.md §4).
 
 Two or three axles at configurable positions; the secondary suspension acts
 relative to the car body's kinematics inputs (zero: car body fixed). See

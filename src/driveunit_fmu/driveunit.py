@@ -1,4 +1,4 @@
-"""DriveUnit FMU: a flexibly suspended drive unit (MODEL.md §5).
+"""DriveUnit FMU: a flexibly suspended drive unit (docs/model.md §5).
 
 Modal parameterisation (f_y, ξ_y; §5a) or physical (swing rods, rubber
 joint, lateral damper, hollow-shaft coupling; §5b). It integrates the drive

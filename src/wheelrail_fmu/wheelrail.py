@@ -1,9 +1,9 @@
-"""WheelRail FMU: one wheelset running on track (MODEL.md §3).
+"""WheelRail FMU: one wheelset running on track (docs/model.md §3).
 
 The wheelset body with its wheel–rail contact (linear creep, gravitational
 stiffness, unilateral flange) and its primary suspension to the frame, whose
 attachment kinematics come in through the ports. The track is ideal, generated
-from a named irregularity spectrum and a seed (MODEL.md §9), or read from a CSV
+from a named irregularity spectrum and a seed (docs/model.md §9), or read from a CSV
 file; the axle at x sees it at s = x + ∫v dt. Creep saturation is optional.
 See fmus/README.md for the port table and how to connect it.
 """
@@ -44,7 +44,7 @@ class WheelRail(UnitSlave):
                        "raised-cosine fade-in and fade-out at both ends of the generated track")
         self.parameter("track_fade_in_m", 0.0, "m",
                        "raised-cosine fade-in and fade-out at both ends of a track file (0: the file as it is)")
-        self.string_parameter("creep_model", "linear", "'linear' (MODEL.md §3, default) or 'shen-hedrick-elkins' "
+        self.string_parameter("creep_model", "linear", "'linear' (docs/model.md §3, default) or 'shen-hedrick-elkins' "
                                                        "(saturated creep, integrated by Runge-Kutta substeps)")
         self.parameter("mu", saturation.MU, "1", "friction coefficient of the saturated creep model")
         self.parameter("rk4_step_s", units.WheelsetUnit.RK4_STEP, "s",

@@ -84,7 +84,7 @@ def test_study_command_rejects_a_missing_scenarios_directory(tmp_path, capsys):
 def test_bisection_finds_the_linear_critical_speed(tmp_path, scenarios, fmu_dir):
     opts = StudyOptions(tmp_path, scenarios, fmu_dir, quick=True, progress=False)
     v_lin = critical.linear_critical_kmh(NO_DRIVE)
-    assert v_lin == pytest.approx(287.3, abs=0.5)  # the linear analysis of MODEL.md §7
+    assert v_lin == pytest.approx(287.3, abs=0.5)  # the linear analysis of docs/model.md §7
     # a narrow bracket keeps the test short: 2 + 2 runs of 6 s
     row = critical.bisection(NO_DRIVE, "no drive", opts, v_lin, bracket=(0.95, 1.05), tol=0.03 * v_lin)
     assert row["status"] == "ok", row["details"]

@@ -1,4 +1,4 @@
-"""The vibration-absorber model (MODEL.md §8): eqs. (7)–(10) against a direct complex solve of the
+"""The vibration-absorber model (docs/model.md §8): eqs. (7)–(10) against a direct complex solve of the
 2-DOF equations of motion, and the shape of Fig. 11."""
 
 import math
@@ -66,7 +66,7 @@ def test_eq10_is_the_small_coupling_limit_of_eq9():
 
 def test_default_equivalents_cannot_tune_to_2_hz():
     """With m_de = 1765 kg and k_ce = 0.34 MN/m the hollow shaft alone holds the drive above
-    2.2 Hz: eq. (9) is negative and the amplitude ratio has no notch (MODEL.md §8 defaults)."""
+    2.2 Hz: eq. (9) is negative and the amplitude ratio has no notch (docs/model.md §8 defaults)."""
     assert AbsorberParams.from_bogie(BogieParams()) == DEFAULT
     assert DEFAULT.m_de * W0**2 < DEFAULT.k_ce and optimal_k_y(DEFAULT, W0) < 0
     assert math.isnan(optimal_ratio(DEFAULT, 2.0))

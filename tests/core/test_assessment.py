@@ -1,4 +1,4 @@
-"""Assessment functions (MODEL.md §10) against brute-force and analytic references."""
+"""Assessment functions (docs/model.md §10) against brute-force and analytic references."""
 
 import math
 

@@ -1,4 +1,4 @@
-"""Flange contact inside the wheelset unit (MODEL.md §3): exact integration through contact onset.
+"""Flange contact inside the wheelset unit (docs/model.md §3): exact integration through contact onset.
 
 * Energy: an undamped wheelset without creep bouncing between the flanges conserves
   kinetic + spring + flange energy to 1e-9 (relative) over hundreds of contacts.

@@ -1,4 +1,4 @@
-"""Track irregularity samples against their target spectra (MODEL.md §9), and the track evaluation.
+"""Track irregularity samples against their target spectra (docs/model.md §9), and the track evaluation.
 
 The variance target is an independent numerical integral (scipy.integrate.quad) of the
 PSD over the band; the spectral check uses scipy's Welch estimate directly.
@@ -27,7 +27,7 @@ def band_power_quad(spec, wl_min, wl_max):
 
 
 def test_fra_table_matches_model_md_for_classes_4_to_6():
-    # MODEL.md §9 states these three; classes 1-3 come from the cited table (docs/track.md)
+    # docs/model.md §9 states these three; classes 1-3 come from the cited table (docs/track.md)
     assert irr.FRA_ALIGNMENT_A[4] == 0.3027
     assert irr.FRA_ALIGNMENT_A[5] == 0.0762
     assert irr.FRA_ALIGNMENT_A[6] == 0.0339

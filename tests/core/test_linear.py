@@ -20,7 +20,7 @@ P = BogieParams()
 
 
 def test_free_wheelset_tends_to_klingel():
-    """A wheelset with negligible inertia and no suspension hunts at v / λ_w (MODEL.md §7)."""
+    """A wheelset with negligible inertia and no suspension hunts at v / λ_w (docs/model.md §7)."""
     p = P.with_(m_w=1e-4, I_w=1e-4, k_py=1e-9, k_px=1e-9, k_gy=0.0, k_gpsi=0.0)
     model = bogie_model(p, "single")
     v = 50.0

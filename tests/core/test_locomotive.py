@@ -61,7 +61,7 @@ def test_fixed_car_body_gives_two_copies_of_the_bogie(drive):
 
 
 def test_car_body_block_has_the_analytic_secondary_stiffness():
-    """Frames prescribed: K = [[2 k_sy, 0], [0, 2 k_sy a² + 2 k_sx l_2²]], C likewise (MODEL.md §4)."""
+    """Frames prescribed: K = [[2 k_sy, 0], [0, 2 k_sy a² + 2 k_sx l_2²]], C likewise (docs/model.md §4)."""
     p = P.with_(k_sy=0.43e6, k_sx=0.5e6, c_sy=50e3, c_sx=0.9e6)
     model = block(locomotive_model(_loco(p)), ["carbody"])
     a = CB.x_pivot1

@@ -16,7 +16,7 @@ def test_defaults_are_table_1_in_si_with_half_distances():
     assert 2 * p.b == 2.5 and 2 * p.l_0 == pytest.approx(1.493) and 2 * p.l_1 == 2 * p.l_2 == 2.2
     assert (p.r_0, p.lambda_e, p.f_xi, p.f_eta) == (0.625, 0.15, 8.624e6, 8.144e6)
     assert (p.k_gy, p.k_gpsi, p.k_r, p.delta) == (41.4e3, -23e3, 50e6, 0.008)
-    # MODEL.md §2: P_0 consistent with k_gy = P_0 λ_e / l_0 to within the rounding of Table 1
+    # docs/model.md §2: P_0 consistent with k_gy = P_0 λ_e / l_0 to within the rounding of Table 1
     assert p.P_0 * p.lambda_e / p.l_0 == pytest.approx(p.k_gy, rel=0.01)
 
 

@@ -1,5 +1,5 @@
 """The non-elastic connection h = 0: the drive lumped into the frame is the limit h → 0 of the
-flexibly suspended drive (configuration 2 style, MODEL.md §5b/§6)."""
+flexibly suspended drive (configuration 2 style, docs/model.md §5b/§6)."""
 
 from dataclasses import replace
 
@@ -62,7 +62,7 @@ MATRICES = ("M", "K", "K_in", "C0", "C0_in", "C1", "C1_in", "B_force")
 @pytest.mark.parametrize("drive", [DRIVE_PRESETS["A"], replace(DRIVE_PRESETS["A"], h=0.0), DRIVE_PRESETS["B"]],
                          ids=["A", "A-h0", "B"])
 def test_no_drive_case_ignores_physical_drives(drive):
-    """Case 'none' (no drive units, MODEL.md §6 configuration 1) is the same model whatever drives are passed."""
+    """Case 'none' (no drive units, docs/model.md §6 configuration 1) is the same model whatever drives are passed."""
     with_drives, without = bogie_model(P, "none", drive, drive), bogie_model(P, "none")
     assert (with_drives.bodies, with_drives.elements, with_drives.prescribed, with_drives.forces) == (
         without.bodies, without.elements, without.prescribed, without.forces)

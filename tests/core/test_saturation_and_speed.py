@@ -1,6 +1,6 @@
 """Optional creep saturation and a changing speed in the wheelset unit, against the monolithic model.
 
-The reference is the monolithic single wheelset (frame fixed, MODEL.md §6 case 3)
+The reference is the monolithic single wheelset (frame fixed, docs/model.md §6 case 3)
 integrated by DOP853 with the same options (saturation, speed profile, track).
 """
 

@@ -24,7 +24,7 @@ from orchestrator.slave import FmuModel
 from .raw_fmi import DISCARD, ERROR, OK, RawInstance
 
 INST, INIT, STEP, TERM, ERR, FAILED = "instantiated", "init", "stepping", "terminated", "error", "stepFailed"
-V_MIN = 1.0  # MODEL.md §3: the creep model is refused below about 1 m/s
+V_MIN = 1.0  # docs/model.md §3: the creep model is refused below about 1 m/s
 
 SPECIAL = st.sampled_from([math.nan, math.inf, -math.inf])
 SMALL = st.floats(-0.01, 0.01)

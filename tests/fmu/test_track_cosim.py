@@ -1,10 +1,10 @@
-"""The co-simulation on irregular track against the monolithic reference (MODEL.md §3, §9).
+"""The co-simulation on irregular track against the monolithic reference (docs/model.md §3, §9).
 
 Acceptance: with the same track file, the co-simulated max |H| per axle (of the signal:
 the in-step extremes) matches the monolithic reference (DOP853, rtol 1e-8, sampled every
 0.25 ms) within 2 % for a run at 200 km/h on DB-high,
 for the no-drive, f_y = 2 Hz and f_y = 3 Hz configurations (ξ_y = 0.3). The slow test
-runs the 10 s of the acceptance (MODEL.md parameters; flange contact on the front axle
+runs the 10 s of the acceptance (docs/model.md parameters; flange contact on the front axle
 after 7.4 s). The default suite runs 1.5 s with the flange clearance reduced to 3 mm, so
 that the short run, too, goes through flange contacts in every configuration.
 """

@@ -1,4 +1,4 @@
-"""The drive unit as a dynamic vibration absorber (MODEL.md §8, paper Fig. 11): amplitude ratio, CSV + PNG."""
+"""The drive unit as a dynamic vibration absorber (docs/model.md §8, paper Fig. 11): amplitude ratio, CSV + PNG."""
 
 from __future__ import annotations
 

@@ -86,7 +86,7 @@ ROOTLOCUS_VMIN_KMH, ROOTLOCUS_VMAX_KMH = 20.0, 500.0
 
 
 def configuration_models(p: BogieParams, front: ModalDrive, rear: ModalDrive) -> list[tuple[str, str, Model]]:
-    """[(case, label, model)] of the six configurations of MODEL.md §6 (their own drives where they fix one)."""
+    """[(case, label, model)] of the six configurations of docs/model.md §6 (their own drives where they fix one)."""
     return [(c.case, f"{n}: {c.label}", bogie_model(p, c.case, c.front or front, c.rear or rear))
             for n, c in CONFIGURATIONS.items()]
 

@@ -59,7 +59,7 @@ def cosim_response(scenario: Scenario, model: Model | Callable[[Simulation], Mod
                          result.wall_time_s, result.setup_time_s)
 
 
-#: Fraction of the flange clearance δ up to which a wheelset's response counts as linear (MODEL.md §3).
+#: Fraction of the flange clearance δ up to which a wheelset's response counts as linear (docs/model.md §3).
 LINEAR_FRACTION = 0.5
 #: Shortest fit window for a growth rate, s (about two hunting periods).
 MIN_FIT_WINDOW_S = 1.0

@@ -20,14 +20,14 @@ from ..analysis.linear import configuration_models
 def add_model_arguments(p: argparse.ArgumentParser) -> None:
     """--case, --fy, --xi, --fy-rear, --xi-rear, --conicity, --config."""
     p.add_argument("--case", choices=[*CASES, "all"], default="flexible",
-                   help="bogie model (default flexible; 'all' = the six configurations of MODEL.md §6)")
+                   help="bogie model (default flexible; 'all' = the six configurations of docs/model.md §6)")
     p.add_argument("--fy", type=float, default=None, help="drive suspension frequency f_y, Hz (default 3)")
     p.add_argument("--xi", type=float, default=None, help="drive suspension damping ratio xi_y (default 0.3)")
     p.add_argument("--fy-rear", type=float, default=None, help="rear drive f_y, Hz (default: --fy)")
     p.add_argument("--xi-rear", type=float, default=None, help="rear drive xi_y (default: --xi)")
     p.add_argument("--conicity", type=float, default=None, help="equivalent conicity lambda_e")
     p.add_argument("--config", default=None, metavar="FILE.toml",
-                   help="TOML with MODEL.md §2 symbols (SI) for [bogie] and f_y, xi_y, m_d, I_d for "
+                   help="TOML with docs/model.md §2 symbols (SI) for [bogie] and f_y, xi_y, m_d, I_d for "
                         "[drive] and [drive_rear]")
 
 

@@ -12,7 +12,7 @@ from ..studies.track_seeds import DEFAULT_IRREGULARITY, DEFAULT_SEEDS, TrackSpec
 def add_track_arguments(p: argparse.ArgumentParser, aliases: tuple[str, ...] = ()) -> None:
     """The study options --irregularity, --seeds, --track-file (with deprecated ``aliases``) and --ideal-track."""
     p.add_argument("--irregularity", default=DEFAULT_IRREGULARITY, metavar="NAME",
-                   help=f"generated track spectrum (MODEL.md §9; default {DEFAULT_IRREGULARITY})")
+                   help=f"generated track spectrum (docs/model.md §9; default {DEFAULT_IRREGULARITY})")
     p.add_argument("--seeds", type=int, nargs="+", default=list(DEFAULT_SEEDS),
                    help="seeds of the generated track samples; every point runs on each "
                         f"(default {' '.join(map(str, DEFAULT_SEEDS))})")

@@ -1,4 +1,4 @@
-"""``bogie-cosim absorber``: the drive unit as a dynamic vibration absorber (MODEL.md §8, paper Fig. 11)."""
+"""``bogie-cosim absorber``: the drive unit as a dynamic vibration absorber (docs/model.md §8, paper Fig. 11)."""
 
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="hunting frequency, Hz (default 2: the paper's value at 200 km/h)")
     p.add_argument("--kce", type=float, nargs="+", default=[K_C_TABLE2, 0.0], metavar="N_PER_M",
                    help="equivalent hollow-shaft stiffness k_ce, N/m; one panel each "
-                        "(default: 0.34e6 = k_c of Table 2, MODEL.md §8, and 0)")
+                        "(default: 0.34e6 = k_c of Table 2, docs/model.md §8, and 0)")
     p.add_argument("--mde", type=float, default=None, metavar="KG",
                    help="equivalent drive mass m_de, kg (default m_d = 1765, Table 1)")
     p.add_argument("--fy-definition", choices=DEFINITIONS, default="modal",

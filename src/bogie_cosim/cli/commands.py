@@ -15,12 +15,12 @@ from collections.abc import Sequence
 COMMANDS: dict[str, tuple[str, str]] = {
     "build": ("build", "build the FMUs with pythonfmu"),
     "run": ("run", "co-simulate a scenario (TOML) and write results, summary and plots"),
-    "stability": ("stability", "linear critical speed (eigenvalues, MODEL.md §7)"),
+    "stability": ("stability", "linear critical speed (eigenvalues, docs/model.md §7)"),
     "rootlocus": ("rootlocus", "root locus over a speed range (CSV + PNG)"),
     "fy-sweep": ("linear_study", "linear critical speed against f_y for several xi_y (paper Fig. 2)"),
     "hunting-frequency": ("linear_study", "hunting frequency against speed and conicity (paper Fig. 12)"),
     "convergence": ("convergence", "decay-rate and time-history error against the macro step"),
-    "track": ("track", "generate a track alignment sample (MODEL.md §9): CSV, plot and PSD plot"),
+    "track": ("track", "generate a track alignment sample (docs/model.md §9): CSV, plot and PSD plot"),
     "study": ("study", "run a study of the paper (Figs. 6, 7, 9, 13-15, nonlinear critical speed)"),
     "drive-frequency": ("drive_frequency", "suspension frequency f_y of a physical drive unit (eq. 12)"),
     "absorber": ("absorber", "frame/wheelset amplitude ratio of the vibration-absorber model "

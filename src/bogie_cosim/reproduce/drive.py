@@ -41,7 +41,7 @@ def fig11(ctx: StageContext) -> StageOutput:
     write_absorber(out / "table2_mass", m_de=4000.0, definition="natural", kces=(K_C,))
     panels = (json.loads((out / "absorber_summary.json").read_text())["panels"]
               + json.loads((out / "table2_mass" / "absorber_summary.json").read_text())["panels"])
-    names = ["MODEL.md equivalent parameters (m_de = 1765 kg, k_ce = 0.34 MN/m)",
+    names = ["docs/model.md equivalent parameters (m_de = 1765 kg, k_ce = 0.34 MN/m)",
              "k_ce = 0 (the classic absorber, m_de = 1765 kg)",
              "Table 2 drive mass m_de = 4000 kg, k_ce = 0.34 MN/m, f_y the drive's own frequency (§4)"]
     verdicts = [_fig11_verdict(k, name, panel) for k, (name, panel) in enumerate(zip(names, panels), start=1)]

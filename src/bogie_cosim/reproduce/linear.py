@@ -82,7 +82,7 @@ def fig2(ctx: StageContext) -> StageOutput:
                         "that goes unstable, at the critical speed, per unit front-wheelset amplitude; dotted: f_y of "
                         "the highest critical speed")],
         data=[ctx.rel(out / "fig2_configurations.csv"), ctx.rel(out / "fy_sweep.csv")],
-        notes=[f"Linear critical speed: eigenvalues of MODEL.md §7, search up to {v_max:g} km/h (configurations) "
+        notes=[f"Linear critical speed: eigenvalues of docs/model.md §7, search up to {v_max:g} km/h (configurations) "
                "and 720 km/h (f_y sweep); ξ_y = " + ", ".join(f"{x:g}" for x in xis) + "; f_y grid "
                + ("0.5–5 Hz in 0.25 Hz steps, 5–15 Hz in 1 Hz steps" if grid is None else
                   "0.5–5 Hz in 0.1 Hz steps, 5–15 Hz in 0.5 Hz steps") + ".",
@@ -303,7 +303,7 @@ def fig3_5(ctx: StageContext) -> StageOutput:
                                                           f"{vmin_kmh:g}–{vmax_kmh:g} km/h")],
         data=[ctx.rel(out / "rootlocus.csv")], verdicts=[verdict],
         notes=["The hunting branch is, at each speed, the hunting-labelled eigenvalue with the largest real part "
-               "(mode labels of MODEL.md §7)."])
+               "(mode labels of docs/model.md §7)."])
 
 
 # -- Fig. 12 ------------------------------------------------------------------------------

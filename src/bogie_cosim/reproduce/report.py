@@ -82,7 +82,7 @@ def render(record: dict[str, Any], stages: list[dict[str, Any]], root: Path) -> 
         + (f' &nbsp; {_badge("failed")} stage(s): {_e(", ".join(failed))}' if failed else " &nbsp; every stage ran")
         + (" &nbsp; (interrupted)" if record.get("interrupted") else "") + "</p>",
         "<p class=\"note\">A verdict applies the stated criterion to our numbers: it says whether the paper's "
-        "statement holds <em>in this model</em> (MODEL.md: linear creep with a flange spring, car body fixed for "
+        "statement holds <em>in this model</em> (docs/model.md: linear creep with a flange spring, car body fixed for "
         "the bogie, one conicity), not whether the paper is right. Where the paper gives no number the criterion "
         "is ours and stated. "
         + ("The quick run uses coarse grids, one track seed and short runs: read the numbers, not only the "

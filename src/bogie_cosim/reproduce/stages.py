@@ -25,7 +25,7 @@ _ALL = [
     Stage("fig12", "Fig. 12: hunting frequency against speed and conicity", linear.fig12, 1, 1),
     Stage("fig13-15", "Figs. 13–15: different f_y at the front and rear drive", partial(cosim.study, "fig13-15"),
           17, 130),
-    Stage("critical-speed", "Nonlinear critical speed (MODEL.md §10)", partial(cosim.study, "critical-speed"),
+    Stage("critical-speed", "Nonlinear critical speed (docs/model.md §10)", partial(cosim.study, "critical-speed"),
           17, 120),
     Stage("fig18-19", "Figs. 18 and 19: suspension frequency of drives A and B (eq. 12)", drive.fig18_19, 2, 2),
     Stage("s4-vcrit", "§4: linear critical speed with drives A and B against h and c_y", drive.s4_vcrit, 4, 4),

@@ -1,4 +1,4 @@
-"""Streaming assessment of a co-simulation run (MODEL.md §10) for summary.json.
+"""Streaming assessment of a co-simulation run (docs/model.md §10) for summary.json.
 
 The maxima are those of the signals, not of their macro-step samples: the units
 report the extremes of each assessed output over every step (``x_max``,

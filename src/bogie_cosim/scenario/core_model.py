@@ -120,7 +120,7 @@ def locomotive_of(sim: Simulation) -> Model:
 def rigid_drive_changes(scenario: Scenario) -> dict[str, float]:
     """Frame parameter changes that lump the scenario's rigid (h = 0) drives into the frames.
 
-    The non-elastic connection (MODEL.md §5b, h = 0) has no drive body: like
+    The non-elastic connection (docs/model.md §5b, h = 0) has no drive body: like
     configuration 2, the drive's mass and inertia join the frame
     (:func:`bogie_core.locomotive.lumped_frame`); the DriveUnit then only
     carries the hollow-shaft coupling. Empty if no drive is rigid.

@@ -3,7 +3,7 @@
 ::
 
     [drives.drive_front]      # a DriveUnit instance of the system
-    preset = "A"              # Table 2 (MODEL.md §5b): "A" or "B"
+    preset = "A"              # Table 2 (docs/model.md §5b): "A" or "B"
     h = 0.1                   # any PhysicalDrive field overrides the preset
     frame = "frame"           # the BogieFrame instance that carries the drive when h = 0 (default "frame")
 
@@ -13,7 +13,7 @@ l_2, l_3, k_c, c_y, m_d, I_d, k_j, sigma); nothing else changes. A drive with
 h = 0 is the non-elastic connection: the DriveUnit then has no body and only
 transmits its hollow-shaft coupling between frame and wheelset, and the
 drive (m_d, I_d at its centre of mass x_G = x + σ(l_2 - l_3)) is lumped into
-the frame instance as configuration 2 does (MODEL.md §6): the frame's
+the frame instance as configuration 2 does (docs/model.md §6): the frame's
 ``m_f``, ``I_f`` and ``x_cm`` become the mass, the yaw inertia about the
 centre of mass and the centre of mass of frame plus lumped drives
 (:func:`bogie_core.bogie.rigid_frame`). Every such change is reported in the

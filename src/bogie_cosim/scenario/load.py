@@ -6,7 +6,7 @@ tables merge, arrays of tables concatenate, values override) and adds:
 * ``[speed]``: ``kmh`` or ``ms`` for a constant running speed, or a ramp
   (``from_kmh``, ``to_kmh``, ``start_s``, ``duration_s``) applied to every
   input ``v`` of the wheel–rail instances;
-* ``[track]``: ``irregularity`` (a spectrum name, MODEL.md §9) or ``file``
+* ``[track]``: ``irregularity`` (a spectrum name, docs/model.md §9) or ``file``
   (CSV ``distance_m, alignment_m``, relative to the scenario file), ``seed``,
   ``wavelength_min_m``, ``wavelength_max_m``, ``length`` (m, default: the
   distance run plus a margin) and ``taper_m``, set on every wheel–rail instance.

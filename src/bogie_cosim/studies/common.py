@@ -190,7 +190,7 @@ def assessment_row(summary: dict[str, Any]) -> dict[str, Any]:
 
 
 def hunting_frequency(config: Config, speed_kmh: float, lambda_e: float = 0.15) -> float:
-    """Frequency (Hz) of the least-damped oscillatory mode of the linear model (MODEL.md §7)."""
+    """Frequency (Hz) of the least-damped oscillatory mode of the linear model (docs/model.md §7)."""
     model = config.model(BogieParams(lambda_e=lambda_e))
     return least_damped_oscillatory(model, speed_kmh / 3.6).frequency_hz
 

@@ -1,4 +1,4 @@
-"""Nonlinear critical speed by both methods of MODEL.md §10, on ideal track, co-simulated.
+"""Nonlinear critical speed by both methods of docs/model.md §10, on ideal track, co-simulated.
 
 * Ramp-down: the front wheelset starts 6 mm off centre at a speed 15 % above the
   linear critical speed, runs 5 s into the limit cycle (flange contact), then the
@@ -11,7 +11,7 @@
   disturbance have died out by then; a steady limit cycle fluctuates by less than
   2 %) and the wheelsets are off the flanges at the end.
 
-The linear critical speed (eigenvalues, MODEL.md §7) is reported beside them.
+The linear critical speed (eigenvalues, docs/model.md §7) is reported beside them.
 """
 
 from __future__ import annotations
@@ -157,7 +157,7 @@ def run(opts: StudyOptions) -> list[Claim]:
             return "n/a" if x is None else f"{x:.0f} km/h"
 
         claims.append(Claim(
-            "10 (MODEL.md)", f"{label}: nonlinear critical speed, with its method",
+            "10 (docs/model.md)", f"{label}: nonlinear critical speed, with its method",
             f"ramp-down {fmt(rs['ramp-down']['v_crit_kmh'])}, bisection {fmt(rs['bisection']['v_crit_kmh'])}, "
             f"linear {v_lin:.0f} km/h", "reported (no claim of the paper to test)", None,
             {m: {"v_crit_kmh": r["v_crit_kmh"], "details": r["details"]} for m, r in rs.items()}))

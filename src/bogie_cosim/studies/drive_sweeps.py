@@ -1,10 +1,10 @@
 """Studies with the Table 2 drives A and B on the Table 1 bogie (paper §5, Figs. 21–27, in spirit).
 
-The bogie is Table 1 (MODEL.md §2) and the drives are Table 2 (§5b): a hybrid
+The bogie is Table 1 (docs/model.md §2) and the drives are Table 2 (§5b): a hybrid
 of the paper's two tables, since its locomotives 1 and 2 (Table 3) are only
 partly specified. Both axles carry the same drive, σ = +1.
 
-* :func:`critical_speed_sweep`: the linear critical speed (MODEL.md §7) against
+* :func:`critical_speed_sweep`: the linear critical speed (docs/model.md §7) against
   the swing-rod length h or the damper c_y, for several k_c (h = 0 lumps the
   drive into the frame);
 * :func:`time_sweep`: co-simulated max |H| per axle and max frame and drive

@@ -1,6 +1,6 @@
 """Paper §1.3, Figs. 6, 7 and 9: the drive suspension frequency f_y and damping ξ_y on AAR5 track.
 
-Every run: the bogie of MODEL.md §6 with both drives at (f_y, ξ_y), 200 km/h (the
+Every run: the bogie of docs/model.md §6 with both drives at (f_y, ξ_y), 200 km/h (the
 linear model's hunting frequency there is 2.0 Hz), FRA class 5 alignment over
 1–80 m, conicity 0.15, starting centred. Results per run are the maxima over the run
 (after the 10 m fade-in of the track); a study averages them over the track seeds.

@@ -1,6 +1,6 @@
 """Nonlinear critical speed of a locomotive scenario against the swing-rod length h (paper Fig. 27).
 
-Method (MODEL.md §10, the second one): bisection on constant-speed runs on
+Method (docs/model.md §10, the second one): bisection on constant-speed runs on
 ideal track after a large initial disturbance y0 of the leading wheelset. A run
 counts as hunting when the largest wheelset lateral amplitude over the last
 ``window`` seconds is still at least 10 % of y0 and has fallen by less than 5 %

@@ -2,7 +2,7 @@
 
 A study point runs on every sample of a :class:`TrackSpec`:
 
-* generated track (default): ``[track] irregularity = "DB-high"`` (MODEL.md §9,
+* generated track (default): ``[track] irregularity = "DB-high"`` (docs/model.md §9,
   docs/track.md), one run per seed of ``seeds`` (default 1–5). Every point of a
   study runs on the same seeds, so points are compared on the same track samples;
   results are reported as the mean over the seeds with their spread

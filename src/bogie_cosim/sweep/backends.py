@@ -98,7 +98,7 @@ def _init_worker() -> None:
     """Workers leave Ctrl-C to the runner, which stops them (no traceback from every process), and
     run BLAS on one thread whatever the runner's BLAS was started with."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    # issue 18: a forked worker inherits the CLI's SIGTERM -> KeyboardInterrupt handler; the runner's
+    # a forked worker inherits the CLI's SIGTERM -> KeyboardInterrupt handler; the runner's
     # terminate() must end it quietly (no traceback per worker)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     from orchestrator import single_threaded_blas
