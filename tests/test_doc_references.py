@@ -45,7 +45,8 @@ def test_every_cited_model_section_exists():
 
 def test_the_check_catches_a_missing_section():
     sections = model_sections((ROOT / "docs/model.md").read_text())
-    assert bad_citations({"x.py": "see docs/model.md §11 and docs/model.md §3"}, sections) == ["x.py: docs/model.md §11"]
+    cited = {"x.py": "see docs/model.md §11 and docs/model.md §3"}
+    assert bad_citations(cited, sections) == ["x.py: docs/model.md §11"]
     assert bad_citations({"x.py": "docs/model.md §5c"}, sections - {"5c"}) == ["x.py: docs/model.md §5c"]
 
 

@@ -52,13 +52,17 @@ def write_root_locus(models: list[tuple[str, str, Model]], out: Path, vmin_kmh: 
         cs = critical_speed(model, speeds[-1], v_min=speeds[0])
         if cs.speed is not None:
             ax.plot([0.0], [cs.mode.frequency_hz], "r*", ms=12)
-            ax.annotate(f" {cs.speed_kmh:.0f} km/h, {cs.mode.frequency_hz:.2f} Hz\n {cs.mode.label}",
-                        (0.0, cs.mode.frequency_hz), color="r", fontsize=8)
+            # the label sits up and to the left of the star, on a white box, with an arrow to it
+            ax.annotate(f"{cs.speed_kmh:.0f} km/h, {cs.mode.frequency_hz:.2f} Hz\n{cs.mode.label}",
+                        (0.0, cs.mode.frequency_hz), xytext=(-16, 18), textcoords="offset points",
+                        ha="right", va="bottom", color="r", fontsize=8,
+                        bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": "r", "alpha": 0.85},
+                        arrowprops={"arrowstyle": "-", "color": "r", "lw": 0.8})
         ax.axvline(0.0, color="k", lw=0.8)
         ax.set_xlim(-30.0, 6.0)
         ax.set_ylim(0.0, 11.0)
         ax.set_title(label, fontsize=9)
-        ax.set_xlabel("real part, 1/s")
+        ax.set_xlabel("real part of the eigenvalue, 1/s")
         ax.set_ylabel("frequency, Hz")
         ax.grid(alpha=0.3)
     for ax in list(axes.flat)[len(models):]:

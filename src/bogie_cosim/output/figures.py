@@ -23,3 +23,39 @@ def label_axes(ax, xlabel: str, ylabel: str, title: str | None = None, legend: b
     ax.grid(alpha=0.3, which=grid)
     if legend:
         ax.legend(fontsize=8)
+
+
+#: Unit suffixes of summary.json keys and sweep paths -> the unit as written on an axis.
+UNIT_SUFFIXES = (("_kmh", "km/h"), ("_kN", "kN"), ("_mm", "mm"), ("_mrad", "mrad"), ("_hz", "Hz"), ("_Hz", "Hz"),
+                 ("_ms", "m/s"), ("_s", "s"), ("_m", "m"), ("_pct", "%"))
+#: Known dotted keys (their last part) without a unit suffix.
+KNOWN_UNITS = {"kmh": ("speed", "km/h"), "ms": ("speed", "m/s"), "f_y": ("f_y", "Hz"), "xi_y": ("ξ_y", ""),
+               "lambda_e": ("λ_e", ""), "h": ("swing-rod length h", "m"), "c_y": ("c_y", "N·s/m"),
+               "k_c": ("k_c", "N/m"), "stop": ("stop time", "s"), "step": ("macro step", "s")}
+
+
+def key_label(key: str) -> tuple[str, str]:
+    """(readable name, unit) of a summary key or a dotted sweep path: 'max_abs_track_shift_force_kN'
+    -> ('max |track shift force|', 'kN'); 'speed.kmh' -> ('speed', 'km/h'); unknown: (key, '')."""
+    if "," in key:  # already "name, unit"
+        name, _, unit = key.partition(",")
+        return name.strip(), unit.strip()
+    last = key.rsplit(".", 1)[-1]
+    if last in KNOWN_UNITS:
+        return KNOWN_UNITS[last]
+    name, unit = last, ""
+    for suffix, u in UNIT_SUFFIXES:
+        if name.endswith(suffix) and len(name) > len(suffix):
+            name, unit = name[:-len(suffix)], u
+            break
+    if name.startswith("max_abs_"):
+        name = f"max |{name[len('max_abs_'):].replace('_', ' ')}|"
+    else:
+        name = name.replace("_", " ")
+    return name, unit
+
+
+def axis_text(key: str) -> str:
+    """'name, unit' (or the name alone) for an axis label."""
+    name, unit = key_label(key)
+    return f"{name}, {unit}" if unit else name

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..output.figures import axis_text, key_label
 from ..output.files import savefig
 from .definition import Axis, Sweep
 from .results import OK, STATUS, read_results
@@ -39,6 +40,14 @@ def _grid(sweep: Sweep, rows_by_id: dict, column: str) -> np.ndarray:
         if isinstance(value, (int, float)) and not isinstance(value, bool):
             grid[idx] = float(value)
     return grid
+
+
+def _value_label(axis_name: str, value) -> str:
+    """'speed = 160 km/h' for a line of a 2-D sweep."""
+    name, unit = key_label(axis_name)
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return f"{name} = {value:g}" + (f" {unit}" if unit else "")
+    return f"{name} = {value}"
 
 
 def plot_sweep(sweep: Sweep, results_csv: str | Path, out: str | Path) -> Path | None:
@@ -78,9 +87,11 @@ def plot_sweep(sweep: Sweep, results_csv: str | Path, out: str | Path) -> Path |
                 other = sweep.axes[1 - xi]
                 series = grid if xi == 0 else grid.T  # (x, family)
                 for j, row in enumerate(other.values):
-                    ax.plot(x, series[:, j], "o-", ms=4, label=f"{other.name} = {row[0]}")
-        ax.set_title(title, fontsize=10)
-        ax.set_xlabel(x_axis.name)
+                    ax.plot(x, series[:, j], "o-", ms=4, label=_value_label(other.name, row[0]))
+        metric, _, index = title.partition("[")  # a per-axle column: max_abs_..._kN[0]
+        ax.set_title(key_label(metric)[0] + (f" [{index}" if index else ""), fontsize=10)
+        ax.set_ylabel(axis_text(metric))
+        ax.set_xlabel(axis_text(x_axis.name))
         if x_axis.log:
             ax.set_xscale("log")
             ax.xaxis.set_minor_formatter(NullFormatter())

@@ -1,0 +1,108 @@
+"""Plots that read at a glance: a panel per bogie, labelled axes with units, the Prud'homme limit,
+root-locus labels clear of the critical-point star, readable sweep titles."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from matplotlib.text import Text
+
+from bogie_cosim.output import files
+
+LOCO = {"scenario": "locomotive1", "speed_kmh": 200.0, "axles": [f"wheelset_{k}" for k in range(1, 7)],
+        "prudhomme_limit_kN": 78.7,
+        "bogies": {"frame_1": {"wheelsets": ["wheelset_1", "wheelset_2", "wheelset_3"],
+                               "drives": ["drive_1", "drive_2", "drive_3"]},
+                   "frame_2": {"wheelsets": ["wheelset_4", "wheelset_5", "wheelset_6"],
+                               "drives": ["drive_4", "drive_5", "drive_6"]}},
+        "parameters": {f"drive_{k}": {"parameterization": "physical", "h": 0.47, "k_c": 0.34e6, "c_y": 40e3}
+                       for k in range(1, 7)}}
+
+
+@pytest.fixture
+def figures(monkeypatch):
+    """Every figure saved through output.files.savefig, drawn (for text extents) before it closes."""
+    seen = []
+    real = files.savefig
+
+    def keep(fig, path):
+        fig.canvas.draw()
+        seen.append((path.name, fig, [(a, a.get_xlabel(), a.get_ylabel(), list(a.lines), list(a.texts))
+                                      for a in fig.axes if a.get_visible()]))
+        return real(fig, path)
+
+    for module in ("bogie_cosim.run.plots", "bogie_cosim.sweep.plot", "bogie_cosim.analysis.root_locus"):
+        monkeypatch.setattr(f"{module}.savefig", keep)
+    return seen
+
+
+def _loco_csv(path, force_kN):
+    names = ["time"] + [f"wheelset_{k}.{v}" for k in range(1, 7) for v in ("y", "H")]
+    names += [f"frame_{k}.y" for k in (1, 2)] + [f"drive_{k}.y_rel" for k in range(1, 7)] + ["carbody.y"]
+    t = np.linspace(0, 1, 101)
+    cols = [t] + [np.sin(2 * np.pi * t + j) * (force_kN * 1e3 if n.endswith(".H") else 1e-3)
+                  for j, n in enumerate(names[1:])]
+    with open(path, "w") as fh:
+        fh.write(",".join(f'"{n}"' for n in names) + "\n")
+        for row in np.column_stack(cols):
+            fh.write(",".join(repr(float(v)) for v in row) + "\n")
+
+
+def _limit_lines(lines, limit):
+    return [ln for ln in lines if len(set(ln.get_ydata())) == 1 and abs(abs(ln.get_ydata()[0]) - limit) < 1e-9]
+
+
+def test_locomotive_run_plots_one_panel_per_bogie_with_limit(tmp_path, figures):
+    from bogie_cosim.run.plots import plot_run
+
+    _loco_csv(tmp_path / "results.csv", force_kN=60.0)
+    plot_run(tmp_path / "results.csv", tmp_path, LOCO)
+    by_name = {name: axes for name, _, axes in figures}
+    lateral, forces = by_name["lateral.png"], by_name["track_shift_force.png"]
+    assert len(lateral) == 3 and len(forces) == 2  # frame_1, frame_2, the car body; a force panel per bogie
+    for ax, _xlabel, ylabel, lines, _ in lateral + forces:
+        assert ylabel.endswith((", mm", ", kN")), ylabel
+        colours = [ln.get_color() for ln in lines if ln.get_label()[0] != "_"]
+        assert len(colours) == len(set(colours)) <= 7  # no repeated colour in a panel
+        legend = ax.get_legend()
+        assert legend is not None and legend.get_bbox_to_anchor().x0 >= ax.get_window_extent().x1  # beside
+    assert lateral[-1][1] == "time t, s" and forces[-1][1] == "time t, s"
+    for _, _, _, lines, _ in forces:
+        assert len(_limit_lines(lines, 78.7)) == 2  # ±(ΣY)_lim
+    title = figures[0][1].texts[0].get_text() if figures[0][1].texts else figures[0][1]._suptitle.get_text()
+    assert "200 km/h" in title and "h = 0.47" in title
+
+
+def test_small_forces_name_the_limit_off_scale(tmp_path, figures):
+    from bogie_cosim.run.plots import plot_run
+
+    _loco_csv(tmp_path / "results.csv", force_kN=4.0)
+    plot_run(tmp_path / "results.csv", tmp_path, LOCO)
+    forces = dict((n, a) for n, _, a in figures)["track_shift_force.png"]
+    for _, _, _, lines, texts in forces:
+        assert not _limit_lines(lines, 78.7)
+        assert any("Prud'homme limit ±78.7 kN" in t.get_text() for t in texts)
+
+
+def test_root_locus_label_clear_of_the_star(tmp_path, figures):
+    from bogie_core.bogie import bogie_model
+    from bogie_cosim.analysis.root_locus import write_root_locus
+
+    write_root_locus([("flexible", "configuration 5", bogie_model(None, "flexible"))], tmp_path, points=12)
+    (_, fig, axes), = figures
+    ax, xlabel, ylabel, lines, texts = axes[0]
+    assert xlabel.endswith("1/s") and ylabel.endswith("Hz")
+    fig.canvas.draw()  # again: savefig's tight bounding box moved the drawing
+    star = next(ln for ln in lines if ln.get_marker() == "*")
+    sx, sy = ax.transData.transform((star.get_xdata()[0], star.get_ydata()[0]))
+    box = Text.get_window_extent(texts[0])  # the label itself, not its arrow
+    margin = star.get_markersize() / 2 * fig.dpi / 72 + 2  # the star's radius (px) and 2 px
+    assert not (box.x0 - margin <= sx <= box.x1 + margin and box.y0 - margin <= sy <= box.y1 + margin)
+
+
+def test_sweep_plot_titles_and_axis_labels(figures):
+    from bogie_cosim.output.figures import axis_text, key_label
+
+    assert key_label("max_abs_track_shift_force_kN") == ("max |track shift force|", "kN")
+    assert axis_text("speed.kmh") == "speed, km/h" and axis_text("f_y, Hz") == "f_y, Hz"
+    assert axis_text("linear_critical_speed_kmh") == "linear critical speed, km/h"
