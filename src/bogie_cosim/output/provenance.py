@@ -69,3 +69,38 @@ def resolved_parameters(sim: Any) -> dict[str, dict[str, Any]]:
     values of the scenario and its overrides where given, else the FMU's defaults."""
     return {name: {p: sim.start_value(name, p) for p in slave.model.names("parameter")}
             for name, slave in sim.slaves.items()}
+
+
+def fmu_file_record(path: str | Path) -> dict[str, Any]:
+    """:func:`fmu_record` of an FMU file read without loading it (GUID from its modelDescription.xml)."""
+    import re
+    import zipfile
+
+    guid = identifier = None
+    try:
+        with zipfile.ZipFile(path) as zf:
+            head = zf.read("modelDescription.xml")[:65536].decode("utf-8", "replace")
+        m = re.search(r'\b(?:guid|instantiationToken)="([^"]*)"', head)
+        guid = m.group(1) if m else None
+        m = re.search(r'\bmodelIdentifier="([^"]*)"', head)
+        identifier = m.group(1) if m else None
+    except (OSError, KeyError, zipfile.BadZipFile):
+        pass
+    return fmu_record(path, guid, identifier)
+
+
+def inputs_provenance(files: dict[str, str | Path | None], fmu_dir: str | Path | None,
+                      overrides: list[str] | None = None) -> dict[str, Any]:
+    """Provenance of a job over many runs (sweep.json): its input files with SHA-256, the overrides as
+    given (if any; a sweep records its fixed changes in its definition), every FMU in ``fmu_dir`` with
+    GUID and SHA-256, the package versions and the git commit."""
+    out: dict[str, Any] = {}
+    for key, path in files.items():
+        p = Path(path).resolve() if path is not None else None
+        out[key] = {"file": str(p), "sha256": sha256(p) if p.is_file() else None} if p is not None else None
+    if overrides is not None:
+        out["overrides"] = list(overrides)
+    fmus = sorted(Path(fmu_dir).glob("*.fmu")) if fmu_dir is not None and Path(fmu_dir).is_dir() else []
+    out["fmus"] = {r["model_identifier"] or Path(r["file"]).stem: r for r in map(fmu_file_record, fmus)}
+    out["versions"] = versions()
+    return out

@@ -26,6 +26,7 @@ from orchestrator.errors import ConfigError
 
 from ..output.files import write_json
 from ..output.progress import ProgressBar
+from ..output.provenance import inputs_provenance
 from .backends import Backend, WorkerLost, make_backend
 from .definition import LINEAR_METRICS, Point, Sweep
 from .plot import plot_sweep
@@ -154,9 +155,12 @@ class SweepRunner:
         return list(old.get("runs", []))
 
     def _write_json(self, status: str, runs: list[dict], header: list[str]) -> Path:
+        if not hasattr(self, "_provenance"):  # provenance (output.provenance): input files, FMUs, versions
+            self._provenance = inputs_provenance({"sweep_file": self.sweep.path, "scenario_file": self.sweep.scenario},
+                                                 self.fmu_dir)
         return write_json(self.out / "sweep.json", {
             "status": status, "definition": self.sweep.as_dict(), "base_digest": self.sweep.base_digest(),
-            "columns": header, "results_csv": "results.csv", "runs": runs})
+            "columns": header, "results_csv": "results.csv", "runs": runs, "provenance": self._provenance})
 
     # -- the run -----------------------------------------------------------------------------
     def run(self, resume: bool = False, retry_failed: bool = False, plot: bool = True,
