@@ -37,6 +37,10 @@ def _is_number(text: str) -> bool:
 LIMIT_IN_VIEW = 0.25
 
 
+#: A physical drive in a title: parameter, scale, unit.
+PHYSICAL_TITLE = (("h", 1.0, "m"), ("k_c", 1e-6, "MN/m"), ("c_y", 1e-3, "kN·s/m"))
+
+
 def run_title(summary: dict[str, Any]) -> str:
     """A plot title from the values the run used (summary.json's resolved parameters): the scenario,
     the speed, the conicity and the drive suspension (f_y, xi_y; or h, k_c of a physical drive)."""
@@ -54,7 +58,8 @@ def run_title(summary: dict[str, Any]) -> str:
         if p.get("parameterization", "modal") == "modal" and "f_y" in p:
             text = f"f_y = {p['f_y']:.4g} Hz, ξ_y = {p['xi_y']:.4g}"
         else:
-            text = ", ".join(f"{k} = {p[k]:.4g}" for k in ("h", "k_c", "c_y") if isinstance(p.get(k), (int, float)))
+            text = ", ".join(f"{k} = {p[k] * scale:.4g} {unit}" for k, scale, unit in PHYSICAL_TITLE
+                             if isinstance(p.get(k), (int, float)))
         described.append((d, text))
     texts = {t for _, t in described}
     if len(texts) == 1:
@@ -116,7 +121,7 @@ def _small_multiples(t: np.ndarray, data: np.ndarray, panels, scale: float, ylab
                                label=f"Prud'homme limit ±{limit:.1f} kN" if sign > 0 else None)
             else:  # the limit far off the curves' scale: say so rather than flatten them
                 ax.text(0.99, 0.04, f"Prud'homme limit ±{limit:.1f} kN off scale (max |H| {peak:.2f} kN, "
-                        f"{100 * peak / limit:.0f} % of it)", transform=ax.transAxes, ha="right",
+                        f"{100 * peak / limit:.2g} % of it)", transform=ax.transAxes, ha="right",
                         va="bottom", fontsize=8, color="red")
         ax.set_ylabel(ylabel)
         if name and len(panels) > 1:
