@@ -220,4 +220,12 @@ def load_scenario(path: str | Path, overrides: list[str] = (), fmu_dir: str | Pa
         print(f"warning: {warning}", file=sys.stderr)
     system = system_from_dict(data, path.parent, Path(fmu_dir) if fmu_dir is not None else None)
     return Scenario(system, data, path, speed, notes, track=track, overrides=list(overrides),
-                    changes=dict(changes or {}))
+                    changes=_changes_record(changes))
+
+
+def _changes_record(changes: Any) -> dict[str, Any]:
+    """The typed changes as given, as dotted key -> value (for summary.json): a mapping, or an object
+    with ``as_dict()`` (typed changes)."""
+    if not changes:
+        return {}
+    return dict(changes.as_dict()) if hasattr(changes, "as_dict") else dict(changes)
