@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import json
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -87,3 +89,12 @@ def test_broken_pipe_is_quiet():
     cmd = f"{sys.executable} -m bogie_cosim.cli stability --case all | head -c 10"
     result = subprocess.run(["bash", "-o", "pipefail", "-c", cmd], capture_output=True, text=True, timeout=120)
     assert "Broken pipe" not in result.stderr and "Traceback" not in result.stderr, result.stderr
+
+
+def test_json_of_a_text_command_lists_its_lines_and_files(tmp_path, capsys):
+    out = tmp_path / "track"
+    assert main(["track", "--irregularity", "DB-high", "--length", "200", "--out", str(out), "--json"]) == 0
+    record = json.loads(capsys.readouterr().out)
+    assert record["command"] == "track" and record["exit_status"] == 0
+    assert sorted(Path(f).name for f in record["files"]) == ["track.csv", "track.png", "track_psd.png"]
+    assert any("DB-high" in line for line in record["lines"])

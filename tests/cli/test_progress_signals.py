@@ -74,6 +74,9 @@ def test_reproduce_interrupted_writes_a_partial_report(sig, tmp_path, scenarios,
     assert any(BEAT.match(line) for line in lines), lines  # heartbeat before the first stage ended
     record = json.loads((out / "reproduce.json").read_text())
     assert record["interrupted"] is True
+    assert record["versions"]["git_commit"] is not None or "git_commit" in record["versions"]
+    assert {"WheelRail", "BogieFrame", "DriveUnit"} <= set(record["fmu_files"])  # GUID and SHA-256 each
+    assert all(len(f["sha256"]) == 64 and f["guid"] for f in record["fmu_files"].values())
     status = {s["name"]: s["status"] for s in record["stages"]}
     assert sorted(status.values()) == ["interrupted", "ok"], status
     assert (out / "report.html").is_file() and (out / "claims.json").is_file()

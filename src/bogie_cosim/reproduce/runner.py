@@ -21,7 +21,7 @@ from typing import Any
 
 from ..output.files import atomic_write_text, write_json
 from ..output.progress import ProgressBar
-from ..output.provenance import versions
+from ..output.provenance import inputs_provenance, versions
 from .stage import StageContext
 from .stages import STAGES, select
 
@@ -123,10 +123,10 @@ def reproduce(out: Path, quick: bool = False, stages: list[str] | None = None, w
         else:
             _run_parallel(order, tasks, slots, done, bar)
     except KeyboardInterrupt:
-        _finish(out, names, results, quick, workers, started, t0, load0, fmus, interrupted=True)
+        _finish(out, names, results, quick, workers, started, t0, load0, fmus, interrupted=True, fmu_dir=fmu_dir)
         bar.close()
         raise
-    record = _finish(out, names, results, quick, workers, started, t0, load0, fmus)
+    record = _finish(out, names, results, quick, workers, started, t0, load0, fmus, fmu_dir=fmu_dir)
     bar.close()
     return record
 
@@ -159,7 +159,8 @@ def _run_parallel(order: list[str], tasks: dict[str, StageTask], slots: int, don
 
 
 def _finish(out: Path, names: list[str], results: dict[str, dict[str, Any]], quick: bool, workers: int,
-            started: datetime, t0: float, load0, fmus: str, interrupted: bool = False) -> dict[str, Any]:
+            started: datetime, t0: float, load0, fmus: str, interrupted: bool = False,
+            fmu_dir: Path | None = None) -> dict[str, Any]:
     """Write claims.json, reproduce.json and report.html from the stages that finished."""
     from .report import render
 
@@ -177,6 +178,7 @@ def _finish(out: Path, names: list[str], results: dict[str, dict[str, Any]], qui
         "started": started.isoformat(timespec="seconds"), "wall_s": time.perf_counter() - t0,
         "load_average": {"start": load0, "end": _load()}, "fmus": fmus, "interrupted": interrupted,
         "versions": versions(), "failed_stages": failed, "claims": counts,
+        "fmu_files": inputs_provenance({}, fmu_dir)["fmus"],  # GUID and SHA-256 of every FMU used
         "stages": [{k: s[k] for k in ("name", "title", "status", "error", "wall_s", "log")}
                    | {"pid": s.get("pid"), "claims": len(s["verdicts"])} for s in stages],
     }
