@@ -3,6 +3,7 @@ SIGTERM like SIGINT: the stages done so far, a partial report, exit 130."""
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import re
@@ -55,20 +56,23 @@ def test_reproduce_interrupted_writes_a_partial_report(sig, tmp_path, scenarios,
     cmd = [sys.executable, "-m", "bogie_cosim.cli", "reproduce", "--quick", "--stages", "fig12", "fig6",
            "--workers", "2", "--out", str(out), "--scenarios", str(scenarios), "--fmu-dir", str(fmu_dir)]
     env = {**os.environ, "BOGIE_COSIM_HEARTBEAT_S": "1", "TMPDIR": str(tmp_path)}
-    # a shell's background job starts with SIGINT ignored, and Python then leaves it so: restore it
-    process = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
-                               preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
-    lines = []
-    deadline = time.monotonic() + 240
-    while time.monotonic() < deadline:
-        line = process.stderr.readline()
-        assert line, (process.wait(), lines)
-        lines.append(line.rstrip("\n"))
-        if "[ 1/2]" in line:  # the first stage is done, the other runs
-            break
-    process.send_signal(sig)
-    _, err = process.communicate(timeout=120)
-    err = "\n".join(lines) + "\n" + err
+    # a shell's background job starts with SIGINT ignored, and Python then leaves it so: restore it.
+    # stderr goes to a file: a worker process that outlives its runner must not hold a pipe open
+    log = tmp_path / "stderr.txt"
+    with open(log, "w") as fh:
+        process = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=fh, text=True, env=env,
+                                   preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    try:
+        deadline = time.monotonic() + 240
+        while time.monotonic() < deadline and "[ 1/2]" not in log.read_text():  # first stage done
+            assert process.poll() is None, log.read_text()
+            time.sleep(0.2)
+        process.send_signal(sig)
+        process.wait(timeout=120)
+    finally:
+        _kill_leftovers(process, str(out))
+    err = log.read_text()
+    lines = err.splitlines()
     assert process.returncode == 130, err
     assert "Traceback" not in err and "bogie-cosim: interrupted" in err, err
     assert any(BEAT.match(line) for line in lines), lines  # heartbeat before the first stage ended
@@ -80,3 +84,16 @@ def test_reproduce_interrupted_writes_a_partial_report(sig, tmp_path, scenarios,
     status = {s["name"]: s["status"] for s in record["stages"]}
     assert sorted(status.values()) == ["interrupted", "ok"], status
     assert (out / "report.html").is_file() and (out / "claims.json").is_file()
+
+
+def _kill_leftovers(process, marker: str) -> None:
+    """Kill the command and any of its processes still alive (their command line names ``marker``)."""
+    import psutil
+
+    if process.poll() is None:
+        process.kill()
+        process.wait()
+    for p in psutil.process_iter(["cmdline"]):
+        if marker in " ".join(p.info["cmdline"] or []):
+            with contextlib.suppress(psutil.Error):
+                p.kill()
