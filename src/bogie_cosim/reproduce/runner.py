@@ -11,8 +11,6 @@ from __future__ import annotations
 
 import contextlib
 import os
-import platform
-import subprocess
 import sys
 import time
 import traceback
@@ -23,6 +21,7 @@ from typing import Any
 
 from ..output.files import atomic_write_text, write_json
 from ..output.progress import ProgressBar
+from ..output.provenance import inputs_provenance, versions
 from .stage import StageContext
 from .stages import STAGES, select
 
@@ -124,10 +123,10 @@ def reproduce(out: Path, quick: bool = False, stages: list[str] | None = None, w
         else:
             _run_parallel(order, tasks, slots, done, bar)
     except KeyboardInterrupt:
-        _finish(out, names, results, quick, workers, started, t0, load0, fmus, interrupted=True)
+        _finish(out, names, results, quick, workers, started, t0, load0, fmus, interrupted=True, fmu_dir=fmu_dir)
         bar.close()
         raise
-    record = _finish(out, names, results, quick, workers, started, t0, load0, fmus)
+    record = _finish(out, names, results, quick, workers, started, t0, load0, fmus, fmu_dir=fmu_dir)
     bar.close()
     return record
 
@@ -160,7 +159,8 @@ def _run_parallel(order: list[str], tasks: dict[str, StageTask], slots: int, don
 
 
 def _finish(out: Path, names: list[str], results: dict[str, dict[str, Any]], quick: bool, workers: int,
-            started: datetime, t0: float, load0, fmus: str, interrupted: bool = False) -> dict[str, Any]:
+            started: datetime, t0: float, load0, fmus: str, interrupted: bool = False,
+            fmu_dir: Path | None = None) -> dict[str, Any]:
     """Write claims.json, reproduce.json and report.html from the stages that finished."""
     from .report import render
 
@@ -178,6 +178,7 @@ def _finish(out: Path, names: list[str], results: dict[str, dict[str, Any]], qui
         "started": started.isoformat(timespec="seconds"), "wall_s": time.perf_counter() - t0,
         "load_average": {"start": load0, "end": _load()}, "fmus": fmus, "interrupted": interrupted,
         "versions": versions(), "failed_stages": failed, "claims": counts,
+        "fmu_files": inputs_provenance({}, fmu_dir)["fmus"],  # GUID and SHA-256 of every FMU used
         "stages": [{k: s[k] for k in ("name", "title", "status", "error", "wall_s", "log")}
                    | {"pid": s.get("pid"), "claims": len(s["verdicts"])} for s in stages],
     }
@@ -193,26 +194,3 @@ def _load() -> list[float] | None:
         return [round(x, 2) for x in os.getloadavg()]
     except OSError:  # pragma: no cover - not on every platform
         return None
-
-
-def versions() -> dict[str, Any]:
-    """Versions of Python, the packages the numbers depend on, the machine and the checkout."""
-    from importlib import metadata
-
-    out: dict[str, Any] = {"python": platform.python_version(), "platform": platform.platform(),
-                           "cpus": os.cpu_count()}
-    for pkg in ("bogie-cosim", "numpy", "scipy", "matplotlib", "fmpy", "pythonfmu"):
-        try:
-            out[pkg] = metadata.version(pkg)
-        except metadata.PackageNotFoundError:
-            out[pkg] = None
-    try:
-        repo = Path(__file__).resolve().parents[3]
-        out["git_commit"] = subprocess.run(["git", "rev-parse", "HEAD"], cwd=repo, capture_output=True, text=True,
-                                           timeout=10, check=True).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=repo,
-                               capture_output=True, text=True, timeout=10).stdout.strip()
-        out["git_dirty"] = bool(dirty)
-    except (OSError, subprocess.SubprocessError):
-        out["git_commit"] = None
-    return out

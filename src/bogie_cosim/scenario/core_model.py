@@ -138,7 +138,7 @@ def start_values(scenario: Scenario, instance: str, defaults: dict[str, Any]) ->
 def rigid_drive_changes(scenario: Scenario) -> dict[str, float]:
     """Frame parameter changes that lump the scenario's rigid (h = 0) drives into the frames.
 
-    The non-elastic connection (MODEL.md §5b, h = 0) has no drive body: like
+    The non-elastic connection (docs/model.md §5b, h = 0) has no drive body: like
     configuration 2, the drive's mass and inertia join the frame
     (:func:`bogie_core.locomotive.lumped_frame`); the DriveUnit then only
     carries the hollow-shaft coupling. Empty if no drive is rigid. The frames' and

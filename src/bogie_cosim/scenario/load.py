@@ -6,7 +6,7 @@ tables merge, arrays of tables concatenate, values override) and adds:
 * ``[speed]``: ``kmh`` or ``ms`` for a constant running speed, or a ramp
   (``from_kmh``, ``to_kmh``, ``start_s``, ``duration_s``) applied to every
   input ``v`` of the wheel–rail instances;
-* ``[track]``: ``irregularity`` (a spectrum name, MODEL.md §9) or ``file``
+* ``[track]``: ``irregularity`` (a spectrum name, docs/model.md §9) or ``file``
   (CSV ``distance_m, alignment_m``, relative to the scenario file), ``seed``,
   ``wavelength_min_m``, ``wavelength_max_m``, ``length`` (m, default: the
   distance run plus a margin) and ``taper_m``, set on every wheel–rail instance.
@@ -53,6 +53,9 @@ class Scenario:
     speed_ms: float | None = None
     notes: list[str] = field(default_factory=list)
     track: dict[str, Any] | None = None
+    #: the ``--set`` overrides and the typed changes as given (recorded in summary.json)
+    overrides: list[str] = field(default_factory=list)
+    changes: dict[str, Any] = field(default_factory=dict)
 
 
 def merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
@@ -217,4 +220,13 @@ def load_scenario(path: str | Path, overrides: list[str] = (), fmu_dir: str | Pa
         notes.append(f"warning: {warning}")
         print(f"warning: {warning}", file=sys.stderr)
     system = system_from_dict(data, path.parent, Path(fmu_dir) if fmu_dir is not None else None)
-    return Scenario(system, data, path, speed, notes, track=track)
+    return Scenario(system, data, path, speed, notes, track=track, overrides=list(overrides),
+                    changes=_changes_record(changes))
+
+
+def _changes_record(changes: Any) -> dict[str, Any]:
+    """The typed changes as given, as dotted key -> value (for summary.json): a mapping, or an object
+    with ``as_dict()`` (typed changes)."""
+    if not changes:
+        return {}
+    return dict(changes.as_dict()) if hasattr(changes, "as_dict") else dict(changes)
