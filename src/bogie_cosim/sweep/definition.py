@@ -87,7 +87,7 @@ class Point:
     index: int
     values: dict[str, Any]
     id: str
-    scenario: str | None = None  # issue 17: a study point's own base scenario (None: the sweep's)
+    scenario: str | None = None  # a study point's own base scenario (None: the sweep's)
 
     def label(self) -> str:
         """'path=value, ...' for messages."""

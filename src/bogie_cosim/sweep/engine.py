@@ -118,10 +118,10 @@ class SweepRunner:
         self.fmu_dir = Path(fmu_dir).resolve()
         self.workers, self.scheduler, self.progress = workers, scheduler, progress
         self.points = sweep.points()
-        self.reducer = reducer  # issue 17: a study's observers and row per point (worker.PointReducer)
+        self.reducer = reducer  # a study's observers and row per point (worker.PointReducer)
 
     def task(self, point: Point, probe: bool = False) -> PointTask:
-        # issue 17: a point may name its own base scenario (a study over several systems)
+        # a point may name its own base scenario (a study over several systems)
         return PointTask(point.id, str(point.scenario or self.sweep.scenario), str(self.fmu_dir),
                          {**self.sweep.fixed, **point.values}, tuple(self.sweep.metrics),
                          self.sweep.v_max_kmh, probe, self.reducer)

@@ -51,7 +51,7 @@ class PointTask:
     metrics: tuple[str, ...] = ()
     v_max_kmh: float = 600.0
     probe: bool = False  # one macro step only, no linear metrics: to learn the summary's shape
-    reducer: Any = None  # issue 17: a study's PointReducer (its observers and its row), see below
+    reducer: Any = None  # a study's PointReducer (its observers and its row), see below
 
 
 def structure_key(system: System) -> tuple:
@@ -136,7 +136,7 @@ def worker_name() -> str:
     return f"{socket.gethostname()}:{os.getpid()}"
 
 
-# -- issue 17: a study's reducer (an addition to the public API) ----------------------------------
+# -- a study's reducer (part of the public API) --------------------------------------------------
 #: The metric a :class:`PointReducer` fills: its row as one results.csv cell ({"row": [[key, value], ...]}).
 STUDY_ROW = "study_row"
 
