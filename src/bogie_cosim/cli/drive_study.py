@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 from bogie_core.parameters import DRIVE_PRESETS
 

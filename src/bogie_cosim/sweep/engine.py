@@ -27,8 +27,8 @@ from orchestrator.errors import ConfigError
 
 from ..output.files import write_json
 from ..output.progress import ProgressBar
-from ..scenario.load import load_scenario
 from ..output.provenance import inputs_provenance
+from ..scenario.load import load_scenario
 from .backends import Backend, WorkerLost, make_backend
 from .definition import LINEAR_METRICS, Point, Sweep
 from .lock import FolderLock
