@@ -29,7 +29,7 @@ def test_killed_runner_resumes_without_recomputing_or_losing_rows(write_sweep, f
     out = tmp_path / "out"
     results = out / "results.csv"
     argv = [sys.executable, "-m", "bogie_cosim.cli", "sweep", str(sweep), "--out", str(out), "--workers", "1",
-            "--fmu-dir", str(fmu_dir), "--quiet", "--no-plot"]
+            "--fmu-dir", str(fmu_dir), "--quiet", "--no-plots"]
     proc = subprocess.Popen(argv, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     deadline = time.monotonic() + 120
     try:
@@ -47,7 +47,7 @@ def test_killed_runner_resumes_without_recomputing_or_losing_rows(write_sweep, f
     with open(results, "a") as fh:  # what a kill during a write leaves at worst: a torn last line
         fh.write(rows_before[0]["point_id"] + ",0,1.5,ok,,31")
     code = main(["sweep", str(sweep), "--out", str(out), "--resume", "--workers", "1", "--fmu-dir", str(fmu_dir),
-                 "--quiet", "--no-plot"])
+                 "--quiet", "--no-plots"])
     assert code == 0
     after = results.read_text()
     assert after.startswith(before)  # the finished rows are kept byte for byte, not recomputed
@@ -60,7 +60,7 @@ def test_killed_runner_resumes_without_recomputing_or_losing_rows(write_sweep, f
     assert json.loads((out / "sweep.json").read_text())["status"] == "complete"
     # a second resume has nothing left to compute
     assert main(["sweep", str(sweep), "--out", str(out), "--resume", "--fmu-dir", str(fmu_dir), "--quiet",
-                 "--no-plot"]) == 0
+                 "--no-plots"]) == 0
     assert json.loads((out / "sweep.json").read_text())["runs"][-1]["computed"] == 0
     assert results.read_text() == after
 

@@ -143,7 +143,7 @@ def test_dask_cluster_gives_the_rows_of_the_local_runner(local_run, dask_schedul
     sweep, _, local_rows = local_run
     out = tmp_path / "dask"
     assert main(["sweep", str(sweep), "--out", str(out), "--scheduler", dask_scheduler,
-                 "--fmu-dir", str(fmu_dir), "--quiet", "--no-plot"]) == 0
+                 "--fmu-dir", str(fmu_dir), "--quiet", "--no-plots"]) == 0
     header, rows = read_results(out / "results.csv")
     assert header == read_results(local_run[1] / "results.csv")[0]
     assert _comparable(rows) == _comparable(local_rows)  # every parameter, status, error and metric value
@@ -156,7 +156,7 @@ def test_local_dask_cluster_gives_the_rows_of_the_local_runner(local_run, fmu_di
     sweep, _, local_rows = local_run
     out = tmp_path / "local_cluster"
     assert main(["sweep", str(sweep), "--out", str(out), "--scheduler", "local", "--workers", "1",
-                 "--fmu-dir", str(fmu_dir), "--quiet", "--no-plot"]) == 0
+                 "--fmu-dir", str(fmu_dir), "--quiet", "--no-plots"]) == 0
     assert _comparable(read_results(out / "results.csv")[1]) == _comparable(local_rows)
     run = json.loads((out / "sweep.json").read_text())["runs"][-1]
     assert run["backend"] == "a local dask cluster (1 worker, 1 thread)"
