@@ -143,10 +143,7 @@ def read_track_csv(path: str) -> SampledTrack:
 
 
 def track_csv_text(s: np.ndarray, y: np.ndarray) -> str:
-    """CSV text ``distance_m,alignment_m`` at full precision (read back by :func:`read_track_csv`)."""
-    from io import StringIO
-
-    buf = StringIO()
-    buf.write("distance_m,alignment_m\n")
-    np.savetxt(buf, np.column_stack([s, y]), delimiter=",", fmt="%.17g")
-    return buf.getvalue()
+    """CSV text ``distance_m,alignment_m``, each value the shortest text that reads back to the same
+    float (``repr``, as results.csv; read back by :func:`read_track_csv`)."""
+    rows = (f"{a!r},{b!r}\n" for a, b in zip(np.asarray(s, dtype=float).tolist(), np.asarray(y, dtype=float).tolist()))
+    return "distance_m,alignment_m\n" + "".join(rows)
