@@ -16,6 +16,7 @@ import time
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -46,6 +47,20 @@ def _parsed(var_type: str, start: object) -> float | int | bool | str:
     if k == "boolean":
         return start.strip() in ("true", "1")
     return int(start)
+
+
+def start_value(model: Any, values: Mapping[str, Any], name: str) -> float | int | bool | str | None:
+    """The value variable ``name`` of ``model`` starts with: its value in ``values`` (what the system
+    sets, :func:`~orchestrator.wiring.start_values`), else the model description's start (None if none)."""
+    if name in values:
+        return values[name]
+    var = model.variable(name)
+    if var.start is None:
+        return None
+    try:
+        return _parsed(var.type, var.start)
+    except ValueError:
+        return var.start
 
 
 def instantiate_reason(log: list[str]) -> str:
@@ -254,16 +269,7 @@ class Simulation:
 
     def start_value(self, instance: str, name: str) -> float | int | bool | str | None:
         """The value a parameter or input of ``instance`` starts with (set by the system or the FMU default)."""
-        values = self._start_values[instance]
-        if name in values:
-            return values[name]
-        var = self.slaves[instance].model.variable(name)
-        if var.start is None:
-            return None
-        try:
-            return _parsed(var.type, var.start)
-        except ValueError:
-            return var.start
+        return start_value(self.slaves[instance].model, self._start_values[instance], name)
 
     # -- running -------------------------------------------------------------------------------
     def recorded_names(self) -> list[str]:

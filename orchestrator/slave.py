@@ -118,10 +118,11 @@ def remove_extracted() -> None:
 atexit.register(remove_extracted)
 
 
-class FmuModel:
-    """An FMU file read once: its model description and extracted binary.
+class FmuDescription:
+    """An FMU file's model description, read without extracting the binary: its variables by name.
 
-    Several :class:`SlaveAdapter` instances share one ``FmuModel``.
+    Enough to resolve a system's parameter values (:func:`orchestrator.wiring.start_values`)
+    without loading the FMU; :class:`FmuModel` adds the extracted binary.
     """
 
     def __init__(self, path: str | Path) -> None:
@@ -143,19 +144,6 @@ class FmuModel:
             for v in self.description.modelVariables
         }
         self.identifier = self.description.coSimulation.modelIdentifier
-        self._dir = tempfile.mkdtemp(prefix=f"bogie_{self.identifier}_")
-        EXTRACTED.add(self._dir)
-        try:
-            extract_fmu(self.path, self._dir)
-        except Exception:
-            shutil.rmtree(self._dir, ignore_errors=True)
-            EXTRACTED.discard(self._dir)
-            raise
-
-    @property
-    def directory(self) -> str:
-        """Directory the FMU is extracted to."""
-        return self._dir
 
     def variable(self, name: str) -> Variable:
         """The variable ``name``; raises :class:`FmuLoadError` with a suggestion if absent."""
@@ -171,6 +159,29 @@ class FmuModel:
     def names(self, causality: str) -> list[str]:
         """Names of the variables with ``causality``, in value-reference order."""
         return [v.name for v in sorted(self.variables.values(), key=lambda v: v.vr) if v.causality == causality]
+
+
+class FmuModel(FmuDescription):
+    """An FMU file read once: its model description and extracted binary.
+
+    Several :class:`SlaveAdapter` instances share one ``FmuModel``.
+    """
+
+    def __init__(self, path: str | Path) -> None:
+        super().__init__(path)
+        self._dir = tempfile.mkdtemp(prefix=f"bogie_{self.identifier}_")
+        EXTRACTED.add(self._dir)
+        try:
+            extract_fmu(self.path, self._dir)
+        except Exception:
+            shutil.rmtree(self._dir, ignore_errors=True)
+            EXTRACTED.discard(self._dir)
+            raise
+
+    @property
+    def directory(self) -> str:
+        """Directory the FMU is extracted to."""
+        return self._dir
 
     def close(self) -> None:
         """Remove the extracted files, and what a pythonfmu FMU left in the host's interpreter.

@@ -88,6 +88,29 @@ def test_minimal_reproduce_report_and_a_failing_stage(tmp_path, scenarios, fmu_d
     html = (out / "report.html").read_text()
     assert "deliberate failure" in html and "stage-missing" in html
     assert record["versions"]["numpy"] and record["options"]["stages"] == names
+    check_base_scenarios(by_stage["fig6"]["scenarios"], fmu_dir)
+    assert by_stage["fig11"]["scenarios"] == []  # an analysis of the paper's parameters: no scenario file
+    assert "scenarios" not in json.dumps(claims["stages"])  # claims.json stays the claims
+
+
+def check_base_scenarios(used: list[dict], fmu_dir: Path) -> None:
+    """Each scenario a stage used: its SHA-256, and every parameter of every instance as a simulation of
+    that file starts with (an independent path: the loaded FMUs' start values)."""
+    import hashlib
+
+    from bogie_cosim.output.provenance import resolved_parameters
+    from bogie_cosim.scenario.load import load_scenario
+    from orchestrator.execution import Simulation
+
+    assert used and all(u["parameters"] for u in used)
+    for u in used:
+        assert u["sha256"] == hashlib.sha256(Path(u["file"]).read_bytes()).hexdigest()
+        scenario = load_scenario(u["file"], fmu_dir=fmu_dir)
+        sim = Simulation(scenario.system)
+        try:
+            assert u["parameters"] == json.loads(json.dumps(resolved_parameters(sim))), u["file"]
+        finally:
+            sim.close()
 
 
 def test_stages_run_on_worker_processes(tmp_path, scenarios, fmu_dir):

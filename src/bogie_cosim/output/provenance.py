@@ -22,6 +22,12 @@ def sha256(path: str | Path) -> str:
     return h.hexdigest()
 
 
+def file_record(path: str | Path | None) -> dict[str, Any]:
+    """An input file: absolute path and SHA-256 (None for a file that is not there, or no path)."""
+    p = Path(path).resolve() if path is not None else None
+    return {"file": str(p) if p is not None else None, "sha256": sha256(p) if p is not None and p.is_file() else None}
+
+
 def versions() -> dict[str, Any]:
     """Versions of Python, the packages the numbers depend on, the machine and the checkout
     (``git_commit``, ``git_dirty``; None outside a git checkout)."""
@@ -71,6 +77,30 @@ def resolved_parameters(sim: Any) -> dict[str, dict[str, Any]]:
             for name, slave in sim.slaves.items()}
 
 
+def system_parameters(system: Any) -> dict[str, dict[str, Any]]:
+    """:func:`resolved_parameters` of a system without building a simulation: the values the master
+    would set (:func:`orchestrator.wiring.start_values`) over the FMUs' model descriptions."""
+    from orchestrator.execution import start_value
+    from orchestrator.slave import FmuDescription
+    from orchestrator.wiring import start_values
+
+    files: dict[str, FmuDescription] = {}
+    for inst in system.instances.values():
+        if str(inst.fmu) not in files:
+            files[str(inst.fmu)] = FmuDescription(inst.fmu)
+    models = {name: files[str(inst.fmu)] for name, inst in system.instances.items()}
+    values = start_values(system, models, set())
+    return {name: {p: start_value(model, values[name], p) for p in model.names("parameter")}
+            for name, model in models.items()}
+
+
+def scenario_record(scenario: Any) -> dict[str, Any]:
+    """A scenario used by a job of many runs (sweep.json, reproduce.json): its file with SHA-256,
+    the overrides and typed changes it was loaded with, and :func:`system_parameters`."""
+    return {**file_record(scenario.path), "overrides": list(scenario.overrides), "changes": dict(scenario.changes),
+            "parameters": system_parameters(scenario.system)}
+
+
 def fmu_file_record(path: str | Path) -> dict[str, Any]:
     """:func:`fmu_record` of an FMU file read without loading it (GUID from its modelDescription.xml)."""
     import re
@@ -96,8 +126,7 @@ def inputs_provenance(files: dict[str, str | Path | None], fmu_dir: str | Path |
     GUID and SHA-256, the package versions and the git commit."""
     out: dict[str, Any] = {}
     for key, path in files.items():
-        p = Path(path).resolve() if path is not None else None
-        out[key] = {"file": str(p), "sha256": sha256(p) if p.is_file() else None} if p is not None else None
+        out[key] = file_record(path) if path is not None else None
     if overrides is not None:
         out["overrides"] = list(overrides)
     fmus = sorted(Path(fmu_dir).glob("*.fmu")) if fmu_dir is not None and Path(fmu_dir).is_dir() else []

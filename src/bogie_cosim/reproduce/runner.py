@@ -21,7 +21,8 @@ from typing import Any
 
 from ..output.files import atomic_write_text, write_json
 from ..output.progress import ProgressBar
-from ..output.provenance import inputs_provenance, versions
+from ..output.provenance import file_record, inputs_provenance, scenario_record, versions
+from ..scenario.load import LOADED, load_scenario
 from .stage import StageContext
 from .stages import STAGES, select
 
@@ -43,6 +44,7 @@ def run_stage(task: StageTask) -> dict[str, Any]:
     record: dict[str, Any] = {"name": ctx.name, "status": "ok", "error": None, "pid": os.getpid(),
                               "log": ctx.rel(ctx.out / LOG), "figures": [], "data": [], "verdicts": [], "notes": []}
     with open(ctx.out / LOG, "w") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
+        LOADED.clear()
         try:
             output = STAGES[ctx.name].fn(ctx)
             record.update(figures=[asdict(f) for f in output.figures], data=output.data,
@@ -54,8 +56,22 @@ def run_stage(task: StageTask) -> dict[str, Any]:
             import matplotlib.pyplot as plt
 
             plt.close("all")
+        record["scenarios"] = base_scenarios(list(LOADED), ctx.fmu_dir)
     record["wall_s"] = time.perf_counter() - t0
     return record
+
+
+def base_scenarios(files: list[Path], fmu_dir: Path) -> list[dict[str, Any]]:
+    """The scenario files a stage read, each as it is on disk (the stage's changes are in the sweep.json
+    and summary.json of its folder): file, SHA-256 and resolved parameters
+    (:func:`~bogie_cosim.output.provenance.scenario_record`); a file that no longer loads, with the error."""
+    records = []
+    for path in files:
+        try:
+            records.append(scenario_record(load_scenario(path, fmu_dir=fmu_dir)))
+        except (ValueError, OSError) as e:
+            records.append({**file_record(path), "error": _one_line(e)})
+    return records
 
 
 def _one_line(e: BaseException) -> str:
@@ -184,6 +200,8 @@ def _finish(out: Path, names: list[str], results: dict[str, dict[str, Any]], qui
     }
     write_json(out / "claims.json", {"mode": "quick" if quick else "full", "summary": counts,
                                      "claims": claims, "stages": record["stages"]})
+    for entry, s in zip(record["stages"], stages):  # provenance: the base scenarios each stage used
+        entry["scenarios"] = s.get("scenarios", [])
     write_json(out / "reproduce.json", record)
     atomic_write_text(out / "report.html", render(record, stages, out))
     return record

@@ -12,7 +12,7 @@ from orchestrator.summary import run_facts
 
 from ..output.files import write_json
 from ..output.progress import ProgressBar
-from ..output.provenance import fmu_records, resolved_parameters, sha256, versions
+from ..output.provenance import file_record, fmu_records, resolved_parameters, versions
 from ..scenario.load import Scenario
 from ..scenario.ports import check_bogie_ports
 from .observers import TrackShiftObserver, signal_peaks, with_extrema
@@ -92,10 +92,10 @@ def provenance(sim: Simulation, scenario: Scenario) -> dict[str, Any]:
     """Where a run's numbers come from: the scenario file (with its SHA-256), the overrides and typed
     changes as given, the FMU files with GUID and SHA-256, the package versions and the git commit.
     ``bogie-cosim run --from-summary summary.json`` reruns from this."""
-    path = scenario.path.resolve() if scenario.path is not None else None
+    file = file_record(scenario.path)
     return {
-        "scenario_file": str(path) if path is not None else None,
-        "scenario_sha256": sha256(path) if path is not None and path.is_file() else None,
+        "scenario_file": file["file"],
+        "scenario_sha256": file["sha256"],
         "overrides": list(scenario.overrides),
         "changes": dict(scenario.changes),
         "fmus": fmu_records(sim),

@@ -43,6 +43,11 @@ TRACK_KEYS = ("irregularity", "file", "seed", "wavelength_min_m", "wavelength_ma
 TRACK_MARGIN = 50.0
 
 
+#: Scenario files :func:`load_scenario` read in this process (resolved paths, in first-load order):
+#: ``reproduce`` clears it before a stage and records the stage's base scenarios from it.
+LOADED: dict[Path, None] = {}
+
+
 @dataclass
 class Scenario:
     """A loaded scenario: the system to run and the merged table it came from."""
@@ -204,6 +209,7 @@ def load_scenario(path: str | Path, overrides: list[str] = (), fmu_dir: str | Pa
     """
     path = Path(path)
     data = read_with_includes(path)
+    LOADED.setdefault(path.resolve(), None)
     for text in overrides:
         parts, value = C.parse_override(text)
         C.apply_override(data, parts, value)

@@ -27,8 +27,8 @@ from orchestrator.errors import ConfigError
 
 from ..output.files import write_json
 from ..output.progress import ProgressBar
-from ..output.provenance import inputs_provenance
-from ..scenario.load import load_scenario
+from ..output.provenance import inputs_provenance, scenario_record
+from ..scenario.load import Scenario, load_scenario
 from .backends import Backend, WorkerLost, make_backend
 from .definition import LINEAR_METRICS, Point, Sweep
 from .lock import FolderLock
@@ -131,6 +131,14 @@ class SweepRunner:
         return {p.id: {"index": encode(p.index), **{c: encode(v) for c, v in p.values.items()}}
                 for p in self.points}
 
+    def base_scenarios(self) -> list[Scenario]:
+        """The base scenarios the points start from (the sweep's, and any a point names), each with the
+        sweep's fixed changes: sweep.json records their resolved parameters; a point adds its swept
+        values (results.csv)."""
+        files = dict.fromkeys(str(p.scenario or self.sweep.scenario) for p in self.points) or [str(self.sweep.scenario)]
+        with contextlib.redirect_stderr(io.StringIO()):  # track warnings: the workers say them
+            return [load_scenario(f, fmu_dir=self.fmu_dir, changes=self.sweep.fixed) for f in files]
+
     def validate(self) -> None:
         """Load the scenario of every value of every axis (the other axes at their first value) in this
         process, before any worker starts: an unknown key or a bad value stops the sweep with one line.
@@ -201,6 +209,7 @@ class SweepRunner:
         if not hasattr(self, "_provenance"):  # provenance (output.provenance): input files, FMUs, versions
             self._provenance = inputs_provenance({"sweep_file": self.sweep.path, "scenario_file": self.sweep.scenario},
                                                  self.fmu_dir)
+            self._provenance["base_scenarios"] = [scenario_record(s) for s in self.base_scenarios()]
         return write_json(self.out / "sweep.json", {
             "status": status, "definition": self.sweep.as_dict(), "base_digest": self.sweep.base_digest(),
             "columns": header, "results_csv": "results.csv", "runs": runs, "provenance": self._provenance})
