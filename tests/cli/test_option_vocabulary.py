@@ -98,3 +98,26 @@ def test_json_of_a_text_command_lists_its_lines_and_files(tmp_path, capsys):
     assert record["command"] == "track" and record["exit_status"] == 0
     assert sorted(Path(f).name for f in record["files"]) == ["track.csv", "track.png", "track_psd.png"]
     assert any("DB-high" in line for line in record["lines"])
+
+
+def test_json_of_a_table_command_gives_its_result_values(tmp_path, capsys):
+    """hunting-frequency --json: the values of hunting_frequency.csv as numbers (read here with csv);
+    absorber --json: its summary file as it is."""
+    import csv
+
+    out = tmp_path / "hf"
+    assert main(["hunting-frequency", "--conicities", "0.1", "0.2", "--vmax-kmh", "120", "--out", str(out),
+                 "--json"]) == 0
+    record = json.loads(capsys.readouterr().out)
+    rows = record["results"]["hunting_frequency.csv"]
+    with open(out / "hunting_frequency.csv", newline="") as fh:
+        expected = list(csv.DictReader(fh))
+    assert len(rows) == len(expected) == 60
+    for row, text in zip(rows, expected):
+        assert row == {k: float(v) for k, v in text.items()}
+    assert {r["lambda_e"] for r in rows} == {0.1, 0.2} and all(r["hunting_hz"] > 0 for r in rows)
+    out = tmp_path / "abs"
+    assert main(["absorber", "--xi", "0.1", "--out", str(out), "--json"]) == 0
+    record = json.loads(capsys.readouterr().out)
+    assert record["results"]["absorber_summary.json"] == json.loads((out / "absorber_summary.json").read_text())
+    assert all(isinstance(v, float) for v in record["results"]["absorber.csv"][0].values())

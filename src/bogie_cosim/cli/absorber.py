@@ -8,7 +8,7 @@ from bogie_core.absorber import DEFINITIONS, K_C_TABLE2
 
 from ..analysis.absorber import DEFAULT_XI, write_absorber
 from .commands import add_command
-from .options import add_out
+from .options import add_out, json_results
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -27,6 +27,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "the drive's natural frequency with frame and wheelset fixed, (2 pi f_y)^2 m_de = "
                         "k_y + k_ce (as eq. 12 defines it)")
     add_out(p, "CSV and PNG")
+    json_results(p, "absorber_summary.json", "absorber.csv")
     p.set_defaults(func=run)
 
 

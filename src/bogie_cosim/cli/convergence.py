@@ -11,7 +11,7 @@ from ..analysis.verify import convergence_table
 from ..output.figures import label_axes
 from ..output.files import atomic_write_text, savefig
 from .commands import add_command
-from .options import add_fmu_dir, add_out
+from .options import add_fmu_dir, add_out, json_results
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -24,6 +24,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="macro steps to compare, s (default 0.001 0.002 0.005 0.01 0.02)")
     add_fmu_dir(p)
     add_out(p, "CSV and PNG")
+    json_results(p, "convergence.csv")
     p.set_defaults(func=run)
 
 

@@ -14,7 +14,7 @@ from ..analysis.linear_figures import (
 )
 from ._model import params_from_args
 from .commands import add_command
-from .options import add_out
+from .options import add_out, json_results
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -28,6 +28,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--vmax-kmh", type=float, default=FY_SWEEP_VMAX_KMH,
                    help=f"highest speed searched, km/h (default {FY_SWEEP_VMAX_KMH:g})")
     add_out(p, "CSV and PNG")
+    json_results(p, "fy_sweep.csv")
     p.set_defaults(func=run_fy_sweep, fy=None, xi=None, fy_rear=None, xi_rear=None, case="flexible")
     q = add_command(sub, "hunting-frequency")
     q.add_argument("--conicities", type=float, nargs="+", default=list(HUNTING_CONICITIES),
@@ -37,6 +38,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--config", default=None, metavar="FILE.toml",
                    help="bogie parameters from this file (default: Table 1)")
     add_out(q, "CSV and PNG")
+    json_results(q, "hunting_frequency.csv")
     q.set_defaults(func=run_hunting, conicity=None, fy=None, xi=None, fy_rear=None, xi_rear=None, case="none")
 
 

@@ -28,7 +28,7 @@ from ..studies.loco_sweep import CY_VALUES, LOCO_H_VALUES
 from ..studies.reduction import describe
 from ._track import add_track_arguments, track_spec
 from .commands import add_command
-from .options import add_fmu_dir, add_out
+from .options import add_fmu_dir, add_out, json_results
 
 DEFAULT_SCENARIOS = list(loco_studies.DEFAULT_SCENARIOS)
 
@@ -57,12 +57,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     h.add_argument("--h", dest="hs", type=float, nargs="+", default=list(LOCO_H_VALUES), help="swing-rod lengths, m")
     h.add_argument("--kc", dest="kcs", type=float, nargs="+", default=[0.0, 0.34e6],
                    help="hollow-shaft coupling stiffnesses, N/m (default 0 and 0.34e6)")
+    json_results(h, "loco_h.csv")
     h.set_defaults(func=run_h)
     c = add_command(sub, "loco-cy")
     _common(c)
     _study(c)
     c.add_argument("--cy", dest="cys", type=float, nargs="+", default=list(CY_VALUES),
                    help="lateral damper values, N s/m")
+    json_results(c, "loco_cy.csv")
     c.set_defaults(func=run_cy)
     k = add_command(sub, "loco-critical")
     _common(k)
@@ -72,6 +74,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     k.add_argument("--vmax-kmh", type=float, default=400.0, help="highest speed of the bisection, km/h (default 400)")
     k.add_argument("--tol-kmh", type=float, default=5.0, help="bisection tolerance, km/h (default 5)")
     k.add_argument("--y0", type=float, default=5e-3, help="initial lateral displacement of wheelset 1, m")
+    json_results(k, "loco_critical.csv")
     k.set_defaults(func=run_critical)
     r = add_command(sub, "loco-reduction")
     _common(r, scenario=False)
@@ -80,6 +83,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    default=DEFAULT_SCENARIOS, metavar="TOML",
                    help="locomotive scenario files (default: locomotive1 and locomotive2; --scenarios: deprecated)")
     r.add_argument("--h", dest="hs", type=float, nargs="+", default=list(LOCO_H_VALUES), help="swing-rod lengths, m")
+    json_results(r, "reduction.json")
     r.set_defaults(func=run_reduction)
 
 

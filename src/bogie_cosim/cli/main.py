@@ -71,7 +71,8 @@ def _output_folder(args: argparse.Namespace):
 
 
 def _json_result(args: argparse.Namespace, status: int, text: str) -> None:
-    """--json of a command without its own JSON output: the lines it printed and the files it wrote."""
+    """--json of a command without its own JSON output: the lines it printed, the files it wrote and,
+    for a command that names them, its result values."""
     from ..output.folder import read_manifest
 
     out = getattr(args, "out", None)
@@ -79,8 +80,14 @@ def _json_result(args: argparse.Namespace, status: int, text: str) -> None:
     if out is not None and Path(out).is_dir():
         files = [str(Path(out) / f) for f in (read_manifest(Path(out)) or {"commands": {}})["commands"]
                  .get(args.command, [])]
-    print(json.dumps({"command": args.command, "exit_status": status, "out": None if out is None else str(out),
-                      "files": files, "lines": text.splitlines()}, indent=2))
+    record = {"command": args.command, "exit_status": status, "out": None if out is None else str(out),
+              "files": files, "lines": text.splitlines()}
+    if out is not None and getattr(args, "json_results", ()):  # the result values (options.json_results)
+        from ..output.results import read_result
+
+        record["results"] = {name: read_result(Path(out) / name) for name in args.json_results
+                             if (Path(out) / name).is_file()}
+    print(json.dumps(record, indent=2))
 
 
 def _quiet_broken_pipe() -> int:

@@ -61,6 +61,12 @@ def add_json(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print the result as one JSON object instead of text")
 
 
+def json_results(p: argparse.ArgumentParser, *files: str) -> None:
+    """With --json, the command's result values are these files of its --out folder (a CSV table or a
+    JSON file): the JSON object gives them under ``results`` (file -> rows, numbers as numbers)."""
+    p.set_defaults(json_results=files)
+
+
 def add_fmu_dir(p: argparse.ArgumentParser, default: Path | None = Path("fmus"), extra: str = "") -> None:
     p.add_argument("--fmu-dir", type=Path, default=default, metavar="DIR",
                    help=f"folder of the FMUs (default {default or 'fmus'}/{extra})")

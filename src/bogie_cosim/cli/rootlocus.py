@@ -8,7 +8,7 @@ from ..analysis.linear import ROOTLOCUS_VMAX_KMH, ROOTLOCUS_VMIN_KMH
 from ..analysis.root_locus import write_root_locus
 from ._model import add_model_arguments, models_from_args
 from .commands import add_command
-from .options import add_out
+from .options import add_out, json_results
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -20,6 +20,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help=f"highest speed, km/h (default {ROOTLOCUS_VMAX_KMH:g})")
     p.add_argument("--points", type=int, default=60, help="number of speeds (default 60)")
     add_out(p, "CSV and PNG")
+    json_results(p, "rootlocus.csv")
     p.set_defaults(func=run)
 
 

@@ -15,9 +15,12 @@ MATLAB's .mat cannot keep names with '.', '(' or ',').
 from __future__ import annotations
 
 import csv
+import json
+import math
 import os
 import tempfile
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -40,6 +43,26 @@ def read_columns(path: str | Path) -> dict[str, np.ndarray]:
         except ValueError:
             out[name] = np.array(cells, dtype=str)
     return out
+
+
+def read_result(path: str | Path) -> Any:
+    """A result file as JSON data: a CSV table as a list of rows (column -> number, or text where a
+    cell is not a number; an empty cell None), a JSON file as it is."""
+    path = Path(path)
+    if path.suffix == ".json":
+        return json.loads(path.read_text())
+    with open(path, newline="") as fh:
+        return [{k: _cell(v) for k, v in row.items()} for row in csv.DictReader(fh)]
+
+
+def _cell(text: str) -> float | str | None:
+    if text == "":
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        return text
+    return value if math.isfinite(value) else text  # JSON has no nan or inf
 
 
 def csv_to_npz(csv_path: str | Path, units: dict[str, str]) -> Path:
