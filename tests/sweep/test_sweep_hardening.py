@@ -32,7 +32,7 @@ def _alive(pid: int) -> bool:
 
 def _sweep_argv(sweep, out, fmu_dir, workers: int = 2) -> list[str]:
     return ["sweep", str(sweep), "--out", str(out), "--workers", str(workers), "--fmu-dir", str(fmu_dir),
-            "--quiet", "--no-plot"]
+            "--quiet", "--no-plots"]
 
 
 def test_a_second_runner_on_the_same_folder_is_refused_naming_the_holder(write_sweep, fmu_dir, tmp_path, capsys):

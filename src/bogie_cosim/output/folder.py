@@ -39,6 +39,10 @@ def _snapshot(root: Path) -> dict[str, int]:
     return {str(p.relative_to(root)): p.stat().st_mtime_ns for p in root.rglob("*") if p.is_file()}
 
 
+#: Hidden files our commands keep in a folder of their own: a folder with only these counts as empty
+#: (the sweep runner's lock, sweep/lock.py, stays after the runner; another runner may hold it).
+OWN_HIDDEN = (".sweep.lock",)
+
 #: Files by which a folder of an earlier bogie-cosim without manifests is recognised as ours.
 LEGACY_MARKERS = ("summary.json", "sweep.json", "reproduce.json")
 
@@ -90,7 +94,7 @@ class OutputFolder:
         if root.exists() and not root.is_dir():
             raise OutputFolderError(f"{self.option} {root}: is a file, expected a folder")
         self.created = not root.exists()
-        self._marked = self.created or not any(root.iterdir())
+        self._marked = self.created or all(p.name in OWN_HIDDEN for p in root.iterdir())
         if not self._marked and read_manifest(root) is None and not _legacy_output(root):
             raise OutputFolderError(f"{self.option} {root}: the folder is not empty and was not written by "
                                     f"bogie-cosim (no {MANIFEST}); give a new or empty folder")
