@@ -15,7 +15,9 @@ from bogie_core.parameters import DRIVE_PRESETS, BogieParams
 from bogie_cosim.cli import main
 from bogie_cosim.scenario import load_scenario
 from bogie_cosim.studies.drive_common import run_case
-from bogie_cosim.studies.drive_step import step_study
+from bogie_cosim.studies.drive_step import ORDERS, exact_response, step_study
+from bogie_cosim.sweep.results import read_results
+from bogie_cosim.sweep.worker import STUDY_ROW, unpack_row
 
 
 def test_short_cy_sweep_on_ideal_track(tmp_path, scenarios, fmu_dir, capsys):
@@ -66,10 +68,40 @@ def test_cosim_on_track_equals_monolithic(scenarios, fmu_dir):
 
 
 @pytest.mark.slow
-def test_step_study_limits(scenarios, fmu_dir):
+def test_step_study_limits(tmp_path, scenarios, fmu_dir):
     """The measured stability limits that set the physical scenarios' 2 ms (docs/drive.md §3)."""
-    cases = step_study("A", scenarios / "physical_drive_A.toml", fmu_dir, steps=(0.002, 0.005))
+    cases = step_study("A", scenarios / "physical_drive_A.toml", fmu_dir, steps=(0.002, 0.005), out=tmp_path,
+                       progress=False)
     by = {(c.algorithm, c.order, c.step_s): c for c in cases}
     assert all(by[(a, o, 0.002)].accurate for a, o in (("gauss-seidel", "default"), ("gauss-seidel", "drives-first"),
                                                        ("jacobi", "default")))
     assert not by[("gauss-seidel", "default", 0.005)].stable and not by[("jacobi", "default", 0.005)].stable
+
+
+def test_step_study_points_on_the_engine(tmp_path, scenarios, fmu_dir):
+    """Every (step, algorithm, order) point of a short step study runs on the sweep engine, once and in
+    order, each case carrying its own point's row of results.csv; one case equals the old direct path
+    (run_case, then the errors against the exact response), bit for bit."""
+    path, steps, t_end = scenarios / "physical_drive_A.toml", (0.002, 0.005), 0.05
+    cases = step_study("A", path, fmu_dir, steps=steps, t_end=t_end, out=tmp_path, progress=False)
+    expected = [(s, a, o) for s in steps for a, o in (("gauss-seidel", "default"), ("gauss-seidel", "drives-first"),
+                                                      ("jacobi", "default"))]
+    assert [(c.step_s, c.algorithm, c.order) for c in cases] == expected
+    _, rows = read_results(tmp_path / "sweeps" / "drive_step_A" / "results.csv")
+    by_point = {(r["simulation.step"], r["simulation.algorithm"], tuple(r["simulation.order"])):
+                unpack_row(r[STUDY_ROW]) for r in rows}
+    assert len(by_point) == len(rows) == len(expected)
+    for c in cases:
+        row = by_point[(c.step_s, c.algorithm, tuple(ORDERS[c.order]))]
+        assert (c.stable, c.err_frame_y, c.err_H_front) == (row["stable"], row["err_frame_y"], row["err_H_front"])
+    assert len({c.err_frame_y for c in cases}) == len(cases)  # distinct points: a swap would show
+    c = cases[1]
+    changes = {"simulation.step": c.step_s, "simulation.stop": t_end, "simulation.algorithm": c.algorithm,
+               "simulation.order": ORDERS[c.order], "output.interval": c.step_s, "speed.kmh": 160.0,
+               "instances.wheelset_front.parameters.y0": 1e-3, "drives.drive_front.preset": "A",
+               "drives.drive_rear.preset": "A"}
+    summary, mem = run_case(path, changes, fmu_dir, memory=True)
+    y_ref, _ = exact_response("A", None, 160.0, 1e-3, t_end, c.step_s)
+    n = min(len(y_ref), len(mem.time))
+    assert summary["status"] == "ok"
+    assert c.err_frame_y == float(np.abs(mem["frame.y"][:n] - y_ref[:n]).max() / np.abs(y_ref).max())

@@ -5,7 +5,8 @@
 * ``vcrit``: the linear critical speed against h (per k_c) or c_y;
 * ``h`` / ``cy``: co-simulated max track shift force and displacements against h / c_y
   (:func:`~bogie_cosim.studies.drive_sweeps.time_sweep`, on the sweep engine);
-* ``step``: the co-simulation error against the macro step.
+* ``step``: the co-simulation error against the macro step
+  (:func:`~bogie_cosim.studies.drive_step.step_study`, on the sweep engine).
 """
 
 from __future__ import annotations
@@ -129,7 +130,8 @@ def run_step(args: DriveStudy) -> list[Path]:
     steps = args.values or STEPS
     written = []
     for d in args.drive:
-        cases = step_study(d, scenario_for(d, args.scenarios), args.fmu_dir, steps, k_j=args.kj, speed_kmh=speed)
+        cases = step_study(d, scenario_for(d, args.scenarios), args.fmu_dir, steps, k_j=args.kj, speed_kmh=speed,
+                           out=args.out, workers=args.workers, resume=args.resume, progress=not args.quiet)
         f_j = joint_frequency_hz(d, args.kj)
         rows = [{"drive": c.drive, "k_j_N_per_m": c.k_j, "joint_mode_hz": f_j, "algorithm": c.algorithm,
                  "order": c.order, "step_s": c.step_s, "omega_j_step": 2 * math.pi * f_j * c.step_s,
