@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, fields
+from typing import Any
 
 from .bogie import RigidFrame, drive_elements, rigid_frame, secondary_elements, wheelset_elements
 from .errors import ParameterError
@@ -58,6 +59,13 @@ class CarBodyParams:
 
 #: CarBodyParams fields (all of them): the CarBody FMU's parameters.
 CARBODY_FIELDS = tuple(f.name for f in fields(CarBodyParams))
+
+
+def carbody_parameter_defaults() -> dict[str, Any]:
+    """The CarBody's parameters (initial state aside) at their defaults: :data:`CARBODY_FIELDS`
+    of :class:`CarBodyParams`."""
+    c = CarBodyParams()
+    return {k: getattr(c, k) for k in CARBODY_FIELDS}
 
 
 @dataclass(frozen=True)

@@ -213,6 +213,9 @@ PARAMETERIZATIONS = ("modal", "physical")
 #: (the FMU registers them from here): centre of mass, number of axles, axle positions (m).
 FRAME_GEOMETRY: dict[str, Any] = {"x_cm": 0.0, "n_axles": 2, "x_axle1": BogieParams().b, "x_axle2": -BogieParams().b,
                                   "x_axle3": 0.0}
+#: The WheelRail's axle position beside WHEELSET_FIELDS, with its default (the FMU registers it from
+#: here): m ahead of the bogie centre (the locomotive's wheelsets: ahead of the car body's centre).
+WHEELSET_POSITION: dict[str, Any] = {"x": BogieParams().b}
 #: The DriveUnit's parameters beside its drive fields and initial state, with their defaults (the FMU
 #: registers them from here): parameterisation, axle position (m), swing-rod side.
 DRIVE_SETTINGS: dict[str, Any] = {"parameterization": "modal", "x": BogieParams().b, "sigma": 1}
@@ -223,6 +226,14 @@ def frame_parameter_defaults() -> dict[str, Any]:
     :class:`BogieParams` and :data:`FRAME_GEOMETRY`."""
     p = BogieParams()
     return {**{k: getattr(p, k) for k in FRAME_FIELDS}, **FRAME_GEOMETRY}
+
+
+def wheelset_parameter_defaults() -> dict[str, Any]:
+    """The WheelRail's parameters of the core model at their defaults: WHEELSET_FIELDS of
+    :class:`BogieParams` and :data:`WHEELSET_POSITION` (its track, creep-law, sampling and
+    initial-state parameters aside)."""
+    p = BogieParams()
+    return {**{k: getattr(p, k) for k in WHEELSET_FIELDS}, **WHEELSET_POSITION}
 
 
 def drive_parameter_defaults() -> dict[str, Any]:

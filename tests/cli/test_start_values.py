@@ -2,12 +2,23 @@
 and DriveUnit are the FMUs' own, and a scenario's values over them are what the master sets, so
 :func:`rigid_drive_changes` needs no Simulation. The reference is the master with the FMUs loaded."""
 
+import numpy as np
 import pytest
 
 from bogie_core.locomotive import frame_name, lumped_frame
 from bogie_core.parameters import PhysicalDrive, drive_parameter_defaults, frame_parameter_defaults
 from bogie_cosim.scenario import load_scenario
-from bogie_cosim.scenario.core_model import locomotive_params_of, rigid_drive_changes, start_values
+from bogie_cosim.scenario.core_model import (
+    UNIT_DEFAULTS,
+    bogie_of,
+    bogie_of_scenario,
+    locomotive_of,
+    locomotive_of_scenario,
+    locomotive_params_of,
+    rigid_drive_changes,
+    scenario_values,
+    start_values,
+)
 from orchestrator.execution import Simulation
 
 
@@ -36,3 +47,28 @@ def test_start_values_and_lumping_match_the_master(scenarios, fmu_dir, changes):
     got = rigid_drive_changes(scenario)
     assert got == expected
     assert bool(got) == (changes["parameters.h"] == 0.0)
+
+
+@pytest.mark.parametrize("name, changes", [
+    ("paper_bogie.toml", {}), ("config1_no_drive.toml", {}), ("config2_rigid_drive.toml", {}),
+    ("physical_drive_B.toml", {"instances.wheelset_front.parameters.lambda_e": 0.3, "parameters.k_py": 2e7}),
+    ("locomotive1.toml", {"parameters.h": 0.0}),
+    ("locomotive2.toml", {"instances.carbody.parameters.m_c": 5e4, "parameters.f_xi": 9e6})])
+def test_core_model_without_fmus_matches_the_master(scenarios, fmu_dir, name, changes):
+    """Every unit's core defaults (WheelRail, BogieFrame, DriveUnit, CarBody) are the FMU's own, the
+    scenario's values over them are the master's start values, and the core model built from them
+    without loading an FMU equals the one built from the loaded FMUs (state matrix bit for bit)."""
+    scenario = load_scenario(scenarios / name, fmu_dir=fmu_dir, changes=changes)
+    loco = name.startswith("locomotive")
+    with Simulation(scenario.system) as sim:
+        for inst, values in scenario_values(scenario).items():
+            defaults = UNIT_DEFAULTS[scenario.system.instances[inst].fmu.stem]()
+            model = sim.slaves[inst].model
+            assert set(defaults) <= set(model.names("parameter")), inst
+            assert defaults == {k: type(v)(model.variable(k).start) for k, v in defaults.items()}, inst
+            assert values == {k: sim.start_value(inst, k) for k in defaults}, inst
+        expected = locomotive_of(sim) if loco else bogie_of(sim)
+    got = locomotive_of_scenario(scenario) if loco else bogie_of_scenario(scenario)
+    assert got.dof_names == expected.dof_names
+    for v in (10.0, 50.0):
+        np.testing.assert_array_equal(got.state_matrix(v), expected.state_matrix(v))

@@ -2,13 +2,16 @@
 
 :func:`bogie_of` (a bogie scenario) and :func:`locomotive_of` (a locomotive scenario) build
 the monolithic :mod:`bogie_core` model from the FMUs' start values, so a co-simulation and
-its eigenvalues use one parameter object. The drives are read back with the core's own
+its eigenvalues use one parameter object. :func:`bogie_of_scenario` and
+:func:`locomotive_of_scenario` build the same model without loading an FMU: the scenario's
+values over the core's defaults of each unit (:func:`scenario_values`). The drives are read back with the core's own
 constructor (:func:`bogie_core.parameters.drive_from_values`, the one the DriveUnit uses).
 """
 
 from __future__ import annotations
 
 from dataclasses import fields
+from pathlib import Path
 from typing import Any
 
 from bogie_core.bogie import RigidFrame, bogie_model
@@ -17,6 +20,7 @@ from bogie_core.locomotive import (
     CARBODY_FIELDS,
     CarBodyParams,
     Locomotive,
+    carbody_parameter_defaults,
     frame_name,
     locomotive_model,
     lumped_frame,
@@ -29,6 +33,7 @@ from bogie_core.parameters import (
     drive_from_values,
     drive_parameter_defaults,
     frame_parameter_defaults,
+    wheelset_parameter_defaults,
 )
 from orchestrator.execution import Simulation
 
@@ -48,14 +53,48 @@ def instance_drive(values: dict[str, Any]) -> ModalDrive | PhysicalDrive:
     return drive_from_values(values.get("parameterization", "modal"), values)
 
 
+#: The core's defaults of each unit's parameters that the core model reads, by FMU name.
+UNIT_DEFAULTS = {"WheelRail": wheelset_parameter_defaults, "BogieFrame": frame_parameter_defaults,
+                 "DriveUnit": drive_parameter_defaults, "CarBody": carbody_parameter_defaults}
+
+Values = dict[str, dict[str, Any]]
+
+
+def simulation_values(sim: Simulation) -> Values:
+    """instance -> every parameter at the value the master sets (the FMUs loaded)."""
+    return {name: instance_values(sim, name) for name in sim.slaves}
+
+
+def scenario_values(scenario: Scenario) -> Values:
+    """instance -> the parameters of :data:`UNIT_DEFAULTS` at the values the master will set, without
+    loading an FMU (:func:`start_values`; the unit is the FMU file's name, e.g. WheelRail.fmu)."""
+    out = {}
+    for name, inst in scenario.system.instances.items():
+        unit = Path(inst.fmu).stem
+        if unit not in UNIT_DEFAULTS:
+            raise ValueError(f"instance {name}: FMU {inst.fmu} is none of {', '.join(UNIT_DEFAULTS)}; "
+                             "the core model needs the project's units")
+        out[name] = start_values(scenario, name, UNIT_DEFAULTS[unit]())
+    return out
+
+
 def bogie_of(sim: Simulation) -> Model:
     """The monolithic core model with the parameters the master sets on the scenario's FMUs.
 
     Expects the instance names of ``scenarios/systems/bogie*.toml``.
     """
-    names = set(sim.slaves)
-    wheel = instance_values(sim, "wheelset_front")
-    frame = instance_values(sim, "frame")
+    return bogie_from_values(simulation_values(sim))
+
+
+def bogie_of_scenario(scenario: Scenario) -> Model:
+    """:func:`bogie_of` from the scenario's start values, without loading an FMU."""
+    return bogie_from_values(scenario_values(scenario))
+
+
+def bogie_from_values(values: Values) -> Model:
+    """The bogie's core model from its instances' parameter values (:func:`bogie_of`)."""
+    wheel = values["wheelset_front"]
+    frame = values["frame"]
     merged = {**{k: v for k, v in wheel.items() if k in _BOGIE_FIELDS},
               **{k: v for k, v in frame.items() if k in _BOGIE_FIELDS}}
     for key in _BOGIE_FIELDS & set(wheel) & set(frame):
@@ -63,8 +102,8 @@ def bogie_of(sim: Simulation) -> Model:
             raise ValueError(f"{key} differs between frame ({frame[key]}) and wheelset ({wheel[key]})")
     b = float(frame["x_axle1"])
     p = BogieParams(**{k: float(v) for k, v in merged.items()}, b=b)
-    if "drive_front" in names:
-        front, rear = (instance_drive(instance_values(sim, f"drive_{a}")) for a in ("front", "rear"))
+    if "drive_front" in values:
+        front, rear = (instance_drive(values[f"drive_{a}"]) for a in ("front", "rear"))
         # h = 0 drives are already lumped into the frame's parameters (bogie_cosim.scenario.drives)
         lumped = any(isinstance(d, PhysicalDrive) and d.rigid for d in (front, rear))
         body = RigidFrame(p.m_f, float(frame.get("x_cm", 0.0)), p.I_f) if lumped else None
@@ -94,7 +133,11 @@ def locomotive_params_of(sim: Simulation) -> Locomotive:
     two frames on their axle positions, and the wheelsets' positions must equal
     the pivots plus the frames' axle positions (the track delay).
     """
-    values = {name: instance_values(sim, name) for name in sim.slaves}
+    return locomotive_params_from_values(simulation_values(sim))
+
+
+def locomotive_params_from_values(values: Values) -> Locomotive:
+    """:func:`locomotive_params_of` from the instances' parameter values."""
     frames = [frame_name(j) for j in (1, 2)]
     n = int(values[frames[0]]["n_axles"])
     x_axles = tuple(float(values[frames[0]][f"x_axle{i}"]) for i in range(1, n + 1))
@@ -122,6 +165,11 @@ def locomotive_of(sim: Simulation) -> Model:
     scenario (:func:`rigid_drive_changes`), so no lumping is added here.
     """
     return locomotive_model(locomotive_params_of(sim), lump=False)
+
+
+def locomotive_of_scenario(scenario: Scenario) -> Model:
+    """:func:`locomotive_of` from the scenario's start values, without loading an FMU."""
+    return locomotive_model(locomotive_params_from_values(scenario_values(scenario)), lump=False)
 
 
 def start_values(scenario: Scenario, instance: str, defaults: dict[str, Any]) -> dict[str, Any]:
