@@ -21,7 +21,7 @@ from bogie_core.linear import critical_speed
 
 from ..analysis.locomotive import decay_rate
 from ..scenario.changes import ScenarioChanges
-from ..scenario.core_model import locomotive_of
+from ..scenario.core_model import locomotive_of_scenario
 from ..scenario.load import load_scenario
 from ..studies import loco_studies
 from ..studies.loco_sweep import CY_VALUES, LOCO_H_VALUES
@@ -96,10 +96,7 @@ def _changes(args: argparse.Namespace) -> ScenarioChanges:
 def run_verify(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario, fmu_dir=args.fmu_dir, changes=_changes(args))
     rate, mode = decay_rate(scenario)
-    from orchestrator.execution import Simulation
-
-    with Simulation(scenario.system) as sim:
-        cs = critical_speed(locomotive_of(sim), 600 / 3.6)
+    cs = critical_speed(locomotive_of_scenario(scenario), 600 / 3.6)
     record = {"scenario": scenario.system.name, "speed_kmh": scenario.speed_ms * 3.6,
               "instances": len(scenario.system.instances), "step_s": scenario.system.step,
               "cosim_decay_rate_1_per_s": rate, "eigenvalue_real_1_per_s": mode.eigenvalue.real,

@@ -21,12 +21,12 @@ from pathlib import Path
 from typing import Any
 
 from bogie_core.linear import OperatingPoint, critical_speed, operating_point
-from orchestrator.execution import Simulation, SimulationFailed
+from orchestrator.execution import SimulationFailed
 from orchestrator.observers import Observer
 
 from ..run.peaks import Peak, PeakTracker
 from ..scenario.changes import ChangesLike, ScenarioChanges
-from ..scenario.core_model import locomotive_of
+from ..scenario.core_model import locomotive_of_scenario
 from ..scenario.load import Scenario, load_scenario
 from .engine import StudyPoint, run_study
 from .loco_sweep import LOCO_H_VALUES, Point, lumped_point
@@ -160,11 +160,11 @@ def linear_critical_speed_kmh(path: str | Path, point: Point, overrides: Changes
 
 
 def _linear_model(path: str | Path, point: Point, overrides: ChangesLike, fmu_dir: str | Path):
-    """The monolithic model of the scenario ``path`` with ``point``'s changes (a rigid drive lumped)."""
+    """The monolithic model of the scenario ``path`` with ``point``'s changes (a rigid drive lumped),
+    from its start values (no FMU is loaded)."""
     fixed = ScenarioChanges.of(overrides)
     scenario = load_scenario(path, fmu_dir=fmu_dir, changes=fixed | lumped_point(path, point, fixed, fmu_dir).changes)
-    with Simulation(scenario.system) as sim:
-        return locomotive_of(sim)
+    return locomotive_of_scenario(scenario)
 
 
 def linear_operating_point(path: str | Path, point: Point, speed_kmh: float, overrides: ChangesLike = None,

@@ -30,7 +30,7 @@ from orchestrator.observers import MemoryRecorder, Observer
 from orchestrator.system import System
 
 from ..run.runner import run_scenario
-from ..scenario.core_model import bogie_of
+from ..scenario.core_model import bogie_of_scenario
 from ..scenario.load import Scenario, load_scenario
 from .definition import LINEAR_METRICS
 
@@ -113,11 +113,12 @@ def register_cleanup() -> None:
 register_cleanup()
 
 
-def linear_metrics(sim: Simulation, v_max_kmh: float) -> dict[str, float | None]:
+def linear_metrics(scenario: Scenario, v_max_kmh: float) -> dict[str, float | None]:
     """Linear critical speed (km/h, None: stable up to v_max) and the unstable mode's frequency (Hz)
-    of the core model built from the parameters the master sets (:func:`bogie_of`)."""
+    of the core model with the parameters the master sets (:func:`bogie_of_scenario`: from the
+    scenario's start values, no FMU read)."""
     try:
-        model = bogie_of(sim)
+        model = bogie_of_scenario(scenario)
     except KeyError as e:
         raise ValueError(f"linear metrics need the instance names of scenarios/systems/bogie*.toml; "
                          f"this system has no instance {e}") from None
@@ -210,7 +211,7 @@ def run_point(task: PointTask) -> dict[str, Any]:
                 _reduced(task, scenario, record, (result, summary, mem, extra))
             if not task.probe and any(m in LINEAR_METRICS for m in task.metrics):
                 record["phase"] = "linear metrics"
-                linear = linear_metrics(sim, task.v_max_kmh)
+                linear = linear_metrics(scenario, task.v_max_kmh)
                 record["metrics"].update({m: v for m, v in linear.items() if m in task.metrics})
             record["status"] = "ok"
         except SimulationFailed as e:
