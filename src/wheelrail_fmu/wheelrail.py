@@ -27,7 +27,8 @@ class WheelRail(UnitSlave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self.parameter("x", parameters.WHEELSET_POSITION["x"], "m", "longitudinal position of the axle ahead of the bogie centre")
+        self.parameter("x", parameters.WHEELSET_POSITION["x"], "m",
+                       "longitudinal position of the axle ahead of the bogie centre")
         self.dataclass_parameters(parameters.BogieParams, WHEELSET_FIELDS)
         self.initial_state_parameters("the wheelset")
         self.string_parameter("track_file", "", "CSV of track alignment (distance_m, alignment_m); "
