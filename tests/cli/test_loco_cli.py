@@ -95,3 +95,24 @@ def test_critical_speed_trials_tell_hunting_from_decay(scenarios, fmu_dir):
     fast = trial(path, 300.0, {"parameters.h": 0.0}, fmu_dir=fmu_dir, stop=8.0)
     assert not slow.hunting and fast.hunting
     assert fast.late_m > 8e-3  # beyond the flange clearance
+
+
+def _study_rows(out):
+    """loco_h_runs.csv without the columns that tell when and where a run ran."""
+    rows = list(csv.DictReader((out / "loco_h_runs.csv").read_text().splitlines()))
+    return [{k: v for k, v in r.items() if not any(w in k for w in ("wall", "time_s", "worker", "rtf"))} for r in rows]
+
+
+def test_loco_h_on_two_workers_and_resumed_gives_the_same_rows(tmp_path, scenarios, fmu_dir):
+    """The study's --workers and --resume come from the sweep engine: the rows do not depend on them."""
+    args = ["loco-h", str(scenarios / "locomotive1.toml"), "--h", "0", "0.2", "--kc", "340000", "--stop", "0.2",
+            "--ideal-track", "--fmu-dir", str(fmu_dir)]
+    one, two = tmp_path / "one", tmp_path / "two"
+    assert main([*args, "--out", str(one), "--workers", "1"]) == 0
+    assert main([*args, "--out", str(two), "--workers", "2"]) == 0
+    assert _study_rows(one) == _study_rows(two) and len(_study_rows(one)) == 2
+    engine_csv = two / "sweeps" / "loco_h" / "results.csv"
+    before = engine_csv.read_text()
+    assert main([*args, "--out", str(two), "--workers", "2", "--resume"]) == 0
+    assert engine_csv.read_text() == before  # every point kept, none run again (its timings would differ)
+    assert _study_rows(two) == _study_rows(one)

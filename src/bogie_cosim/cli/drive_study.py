@@ -9,7 +9,7 @@ from bogie_core.parameters import DRIVE_PRESETS
 from ..studies.drive_studies import STUDIES, DriveStudy, run_drive_study
 from ._track import add_track_arguments, track_spec
 from .commands import add_command
-from .options import add_fmu_dir, add_out, add_quiet, add_scenarios
+from .options import add_fmu_dir, add_out, add_quiet, add_scenarios, add_study_engine
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -31,13 +31,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_scenarios(p)
     add_fmu_dir(p)
     add_quiet(p)
+    add_study_engine(p)
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     study = DriveStudy(args.study, args.out, args.drive, args.vs, args.speed_kmh, args.stop,
                        track_spec(args) if args.study in ("h", "cy") else None, args.values, args.kj, args.scenarios,
-                       args.fmu_dir, args.quiet)
+                       args.fmu_dir, args.quiet, args.workers, args.resume)
     for p in run_drive_study(study):
         print(p)
     return 0

@@ -28,7 +28,7 @@ from ..studies.loco_sweep import CY_VALUES, LOCO_H_VALUES
 from ..studies.reduction import describe
 from ._track import add_track_arguments, track_spec
 from .commands import add_command
-from .options import add_fmu_dir, add_out, json_results
+from .options import add_fmu_dir, add_out, add_study_engine, add_workers, json_results
 
 DEFAULT_SCENARIOS = list(loco_studies.DEFAULT_SCENARIOS)
 
@@ -45,6 +45,7 @@ def _common(p: argparse.ArgumentParser, scenario: bool = True) -> None:
 def _study(p: argparse.ArgumentParser) -> None:
     add_track_arguments(p)
     add_out(p, "CSV and PNG")
+    add_study_engine(p)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -69,6 +70,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     k = add_command(sub, "loco-critical")
     _common(k)
     add_out(k, "CSV and PNG")
+    add_workers(k, "study's runs")
     k.add_argument("--h", dest="hs", type=float, nargs="+", default=list(LOCO_H_VALUES), help="swing-rod lengths, m")
     k.add_argument("--vmin-kmh", type=float, default=100.0, help="lowest speed of the bisection, km/h (default 100)")
     k.add_argument("--vmax-kmh", type=float, default=400.0, help="highest speed of the bisection, km/h (default 400)")
@@ -118,27 +120,29 @@ def run_verify(args: argparse.Namespace) -> int:
 
 
 def run_h(args: argparse.Namespace) -> int:
-    loco_studies.loco_h(args.scenario, args.out, args.hs, args.kcs, track_spec(args), _changes(args), args.fmu_dir)
+    loco_studies.loco_h(args.scenario, args.out, args.hs, args.kcs, track_spec(args), _changes(args), args.fmu_dir,
+                         args.workers, args.resume)
     print(args.out / "loco_h.csv")
     return 0
 
 
 def run_cy(args: argparse.Namespace) -> int:
-    loco_studies.loco_cy(args.scenario, args.out, args.cys, track_spec(args), _changes(args), args.fmu_dir)
+    loco_studies.loco_cy(args.scenario, args.out, args.cys, track_spec(args), _changes(args), args.fmu_dir,
+                         args.workers, args.resume)
     print(args.out / "loco_cy.csv")
     return 0
 
 
 def run_critical(args: argparse.Namespace) -> int:
     loco_studies.loco_critical(args.scenario, args.out, args.hs, args.vmin_kmh, args.vmax_kmh, args.tol_kmh, args.y0,
-                               args.stop, _changes(args), args.fmu_dir)
+                               args.stop, _changes(args), args.fmu_dir, args.workers)
     print(args.out / "loco_critical.csv")
     return 0
 
 
 def run_reduction(args: argparse.Namespace) -> int:
     table = loco_studies.loco_reduction(args.out, args.scenarios, args.hs, track_spec(args), _changes(args),
-                                        args.fmu_dir)
+                                        args.fmu_dir, args.workers, args.resume)
     for t in table:
         paper = t["paper_percent"]
         print(f"{t['scenario']} (paper {'?' if paper is None else f'{paper:g}'} %): {describe(t)}")

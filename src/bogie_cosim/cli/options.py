@@ -48,6 +48,19 @@ def add_workers(p: argparse.ArgumentParser, what: str = "points") -> None:
                         f"here {default_workers()}; 1: in this process)")
 
 
+def add_resume(p: argparse.ArgumentParser) -> None:
+    """``--resume``: keep the points an earlier, interrupted run into the same ``--out`` finished."""
+    p.add_argument("--resume", action="store_true",
+                   help="keep the points that an earlier, interrupted run into the same --out finished "
+                        "(checked row by row) and run only the rest")
+
+
+def add_study_engine(p: argparse.ArgumentParser) -> None:
+    """``--workers`` and ``--resume`` of a study that runs its points on the sweep engine."""
+    add_workers(p, "study's runs")
+    add_resume(p)
+
+
 def add_no_plots(p: argparse.ArgumentParser, what: str = "the PNG plots") -> None:
     p.add_argument("--no-plots", action="store_true", help=f"skip {what}")
 

@@ -8,7 +8,7 @@ from pathlib import Path
 from ..output.files import atomic_write_text
 from ..studies import STUDIES, StudyOptions, claims_table
 from .commands import add_command
-from .options import add_fmu_dir, add_out, add_quiet
+from .options import add_fmu_dir, add_out, add_quiet, add_study_engine
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -20,6 +20,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="folder with systems/bogie.toml and systems/bogie_no_drive.toml (default scenarios/)")
     add_fmu_dir(p)
     add_quiet(p)
+    add_study_engine(p)
     p.set_defaults(func=run)
 
 
@@ -28,7 +29,7 @@ def run(args: argparse.Namespace) -> int:
         if not (args.scenarios / system).is_file():
             raise ValueError(f"--scenarios {args.scenarios}: {system} not found")
     args.out.mkdir(parents=True, exist_ok=True)
-    opts = StudyOptions(args.out, args.scenarios, args.fmu_dir, args.quick, not args.quiet)
+    opts = StudyOptions(args.out, args.scenarios, args.fmu_dir, args.quick, not args.quiet, args.workers, args.resume)
     names = list(STUDIES) if args.name == "all" else [args.name]
     claims = []
     for name in names:

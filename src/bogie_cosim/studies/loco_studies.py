@@ -68,15 +68,6 @@ def _curve_label(key: str) -> str:
     return "2 m sliding mean, max" if key == "max_H2m_kN" else "max |H| " + key.split("_H")[0]
 
 
-#: Track-shift-force curves of the study plots: row key, line style.
-CURVES = (("bogie1_front_H_kN", "o-"), ("bogie1_rear_H_kN", "s--"), ("bogie2_front_H_kN", "^-"),
-          ("bogie2_rear_H_kN", "v--"), ("max_H2m_kN", "d:"))
-
-
-def _curve_label(key: str) -> str:
-    return "2 m sliding mean, max" if key == "max_H2m_kN" else "max |H| " + key.split("_H")[0]
-
-
 def _plot_h(points: list[dict[str, Any]], title: str, path: Path) -> None:
     plt = plot_setup()
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(12, 4.5))
