@@ -58,13 +58,13 @@ def instantiate_reason(log: list[str]) -> str:
 
 class SimulationFailed(RuntimeError):
     """A slave failed during the run (``error``: an :class:`FmiCallError` if the FMU returned an
-    error status, a :class:`VariableError` for the master's own limits); ``result`` holds what was
-    done until then."""
+    error status, a :class:`VariableError` for the master's own limits, an :class:`OSError` if an
+    observer could not write); ``result`` holds what was done until then."""
 
-    def __init__(self, error: FmiCallError | VariableError, result: RunResult) -> None:
+    def __init__(self, error: FmiCallError | VariableError | OSError, result: RunResult) -> None:
         self.error = error
         self.result = result
-        super().__init__(str(error))
+        super().__init__(f"writing the results failed: {error}" if isinstance(error, OSError) else str(error))
 
 
 class NonFiniteOutput(FmiCallError):
@@ -344,11 +344,21 @@ class Simulation:
             end = self.signals if isinstance(e, LatchedInterrupt) else None
             result = self._stop(observers, done, wall0, "interrupted", {"message": f"interrupted ({e})"}, end)
             raise SimulationInterrupted(result) from None
+        except OSError as e:  # an observer could not write (disk full, file-size limit): a fault of the run
+            result = self._stop(observers, done, wall0, "failed",
+                                {"time_s": t0 + done * h, "message": f"writing the results failed: {e}"}, None)
+            raise SimulationFailed(e, result) from None
         except BaseException:
             self._stop(observers, done, wall0, "failed", None, None)
             raise
         wall = time.perf_counter() - wall0
-        self._finish(observers, steps, t0 + steps * h, self.signals, ok=True)
+        try:
+            self._finish(observers, steps, t0 + steps * h, self.signals, ok=True)
+        except OSError as e:  # the last rows could not be written (disk full, file-size limit)
+            error = {"time_s": t0 + steps * h, "message": f"writing the results failed: {e}"}
+            result = RunResult(steps, steps, h, algorithm.name, self.setup_time_s, wall, t0 + steps * h, "failed",
+                               error, retried_steps=self._retried(), coupling=self._coupling())
+            raise SimulationFailed(e, result) from None
         return RunResult(steps, steps, h, algorithm.name, self.setup_time_s, wall, t0 + steps * h,
                          retried_steps=self._retried(), coupling=self._coupling())
 
@@ -373,17 +383,26 @@ class Simulation:
         sys_ = self.system
         wall = time.perf_counter() - wall0
         t_end = sys_.start + done * sys_.step
-        self._finish(observers, done, t_end, end_signals, ok=False)
+        with contextlib.suppress(OSError):  # the run's own failure is the reason reported
+            self._finish(observers, done, t_end, end_signals, ok=False)
         return RunResult(done, sys_.steps, sys_.step, sys_.algorithm, self.setup_time_s, wall, t_end, status,
                          error, retried_steps=self._retried(), coupling=self._coupling())
 
     def _finish(self, observers: list[Observer], n: int, t: float, signals: np.ndarray | None, ok: bool) -> None:
+        """Finish every observer and terminate the instances; then raise the first OSError of an
+        observer's finish, if any (each observer is finished whatever the others did)."""
         end = (n, t, signals) if signals is not None else None
+        errors: list[OSError] = []
         for obs in observers:
-            obs.finish(ok, end)
+            try:
+                obs.finish(ok, end)
+            except OSError as e:
+                errors.append(e)
         for slave in self.slaves.values():
             with contextlib.suppress(FmiCallError):
                 slave.terminate()
+        if errors:
+            raise errors[0]
 
     def reset(self) -> None:
         """fmi2Reset every instance and restore the initial signals, so the next :meth:`run`

@@ -116,6 +116,7 @@ class CsvRecorder(_Decimated):
         fields = ["%r"] + ["%d" if t in INTEGER_TYPES else "%s" if t == "String" else "%r" for t in self.types]
         self._row_format = ",".join(fields) + "\n"
         self._written = 0  # rows of the current block already in the file
+        self._write_error: OSError | None = None  # the first failed write (disk full, file-size limit)
         csv.writer(self._fh, quoting=csv.QUOTE_ALL).writerow(["time", *self.names])
 
     def _text_rows(self, chunk: list[list]) -> list[list]:
@@ -135,18 +136,55 @@ class CsvRecorder(_Decimated):
                 chunk = self._text_rows(chunk)
             text = "".join([fmt % tuple(row) for row in chunk])
             with signals_deferred():
-                self._fh.write(text)
+                try:
+                    self._fh.write(text)
+                except OSError as e:
+                    self._write_error = e
+                    raise
                 self._written += len(chunk)
         self._rows = self._written = 0
 
     def finish(self, ok: bool, end: EndPoint | None = None) -> None:
-        self._end_point(end)
-        self._flush()
-        self._fh.flush()
-        os.fsync(self._fh.fileno())
-        self._fh.close()
+        """Write the last rows and rename the file: ``results.csv`` if ``ok``, else
+        ``results.partial.csv``. After a failed write (raised from :meth:`observe`, or raised here
+        once the file is renamed) the partial file ends with the last complete row."""
+        error = self._write_error
+        new_error = None
+        if error is None:
+            try:
+                self._end_point(end)
+                self._flush()
+                self._fh.flush()
+                os.fsync(self._fh.fileno())
+                self._fh.close()
+            except OSError as e:
+                error = new_error = e
+        if error is not None:
+            ok = False
+            self._cut_after_last_row()
         self.final_path = self.path if ok else self.path.with_name(self.path.stem + ".partial.csv")
         os.replace(self.part, self.final_path)
+        if new_error is not None:
+            raise new_error
+
+    def _cut_after_last_row(self) -> None:
+        """After a failed write (disk full, file-size limit): drop what is still buffered and cut the
+        file after its last complete line, so the partial results end with a whole row."""
+        with contextlib.suppress(OSError):
+            self._fh.close()  # flushing fails again; the buffer is dropped and the file closed
+        with open(self.part, "r+b") as fh:
+            size = fh.seek(0, os.SEEK_END)
+            keep, pos = 0, size
+            while pos > 0:
+                n = min(65536, pos)
+                fh.seek(pos - n)
+                block = fh.read(n)
+                k = block.rfind(b"\n")
+                if k >= 0:
+                    keep = pos - n + k + 1
+                    break
+                pos -= n
+            fh.truncate(keep)
 
 
 class MemoryRecorder(_Decimated):

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import csv
 import json
 import resource
 import subprocess
@@ -32,19 +33,29 @@ def test_absurd_finite_values_are_refused_naming_the_key(scenarios, fmu_dir, tmp
     assert code == 2 and err.count("\n") == 1 and change.split("=")[0] in err, err
 
 
+#: A file-size limit (bytes) above the largest file of an extracted FMU (~0.8 MB) and below the results
+#: of the runs below (about 1 kB per recorded row, a row every other 5 ms step).
+FILE_SIZE_LIMIT = 1 << 20
+
+
 def _limit_file_size() -> None:
-    resource.setrlimit(resource.RLIMIT_FSIZE, (4096, 4096))
+    resource.setrlimit(resource.RLIMIT_FSIZE, (FILE_SIZE_LIMIT, FILE_SIZE_LIMIT))
 
 
-@pytest.mark.xfail(strict=True, reason="issue 20: a full disk (ulimit -f) is not yet exit 1 with a 'failed' "
-                                       "summary and a partial CSV cut at the last complete row (output/ is issue 18's)")
-def test_a_full_disk_is_a_failed_run_with_a_partial_csv(scenarios, fmu_dir, tmp_path):
+@pytest.mark.parametrize("stop", ["6", "25"])  # the write fails at the end (6 s) or mid-run (25 s: a full block)
+def test_a_full_disk_is_a_failed_run_with_a_partial_csv(scenarios, fmu_dir, tmp_path, stop):
     out = tmp_path / "out"
     done = subprocess.run([sys.executable, "-m", "bogie_cosim.cli", "run", str(scenarios / "paper_bogie.toml"),
-                           "--out", str(out), "--stop", "0.5", "--fmu-dir", str(fmu_dir), "--quiet", "--no-plots"],
+                           "--out", str(out), "--stop", stop, "--fmu-dir", str(fmu_dir), "--quiet", "--no-plots"],
                           capture_output=True, text=True, timeout=300, preexec_fn=_limit_file_size)
     assert done.returncode == 1, done.stderr
+    assert done.stderr.count("\n") == 1 and "File too large" in done.stderr, done.stderr
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["status"] == "failed"
+    assert summary["status"] == "failed" and "writing the results failed" in summary["error"]["message"]
+    assert summary["results_csv"] == "results.partial.csv"
     text = (out / "results.partial.csv").read_text()
-    assert text.endswith("\n") and not (out / "results.csv.part").exists()
+    lines = text.splitlines()
+    assert text.endswith("\n") and len(lines) > 100
+    rows = list(csv.reader(lines))
+    assert {len(row) for row in rows[1:]} == {len(rows[0])}  # every row complete
+    assert not (out / "results.csv.part").exists() and not (out / "results.csv").exists()

@@ -135,6 +135,22 @@ def start_output(out: Path, scenario: Scenario) -> None:
     write_json(out / "summary.json", {"scenario": scenario.system.name, "status": "running"})
 
 
+def write_final_summary(out: Path, summary: dict[str, Any]) -> None:
+    """Write the summary of an ended run; if the disk is full (or a file-size limit is hit), a short
+    one with the status, the error and the results file; if even that fails, none: never a summary
+    that still says "running"."""
+    try:
+        write_json(out / "summary.json", summary)
+        return
+    except OSError:
+        pass
+    brief = {k: summary[k] for k in ("scenario", "status", "error", "results_csv") if k in summary}
+    try:
+        write_json(out / "summary.json", brief)
+    except OSError:
+        (out / "summary.json").unlink(missing_ok=True)
+
+
 def run_scenario(scenario: Scenario, out: Path | None, progress: bool = True,
                  extra: list[Observer] = (), memory: bool = False,
                  sim: Simulation | None = None,
@@ -178,7 +194,7 @@ def run_scenario(scenario: Scenario, out: Path | None, progress: bool = True,
             summary.update(track_shift.summary())
             if out is not None:
                 summary["results_csv"] = recorder.final_path.name if recorder.final_path else None
-                write_json(out / "summary.json", summary)
+                write_final_summary(out, summary)
             raise
         except Exception as e:  # refused at initialisation: ConfigError
             bar.close()
