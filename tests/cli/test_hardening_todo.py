@@ -14,14 +14,13 @@ import pytest
 from bogie_cosim.cli import main
 
 
-@pytest.mark.xfail(strict=True, reason="issue 20: --out that is a file gives [Errno 17] without naming the option "
-                                       "(cli/run.py is being rewritten on issue 18)")
 def test_an_out_that_is_a_file_names_the_option(scenarios, tmp_path, capsys):
     out = tmp_path / "out"
-    out.write_text("")
+    out.write_text("keep me")
     code = main(["run", str(scenarios / "paper_bogie.toml"), "--out", str(out), "--stop", "0.01"])
     err = capsys.readouterr().err
-    assert code == 2 and "--out" in err, err
+    assert code == 2 and err.count("\n") == 1 and "--out" in err and "is a file" in err, err
+    assert out.read_text() == "keep me"
 
 
 @pytest.mark.xfail(strict=True, reason="issue 20: no physical-range check for absurd finite values yet")
