@@ -58,3 +58,39 @@ def test_a_full_disk_is_a_failed_run_with_a_partial_csv(scenarios, fmu_dir, tmp_
     rows = list(csv.reader(lines))
     assert {len(row) for row in rows[1:]} == {len(rows[0])}  # every row complete
     assert not (out / "results.csv.part").exists() and not (out / "results.csv").exists()
+
+
+#: A child that signals itself while the command's modules are imported (the parser imports them) or
+#: while the first FMU is loaded, then runs the CLI.
+_SIGNAL_CHILD = """
+import importlib, os, signal, sys
+main_module = importlib.import_module("bogie_cosim.cli.main")
+execution = importlib.import_module("orchestrator.execution")
+signum, phase = getattr(signal, sys.argv[1]), sys.argv[2]
+if phase == "imports":
+    register = main_module.register_commands
+    def register_commands(sub, argv):
+        os.kill(os.getpid(), signum)
+        return register(sub, argv)
+    main_module.register_commands = register_commands
+else:
+    class FmuModel(execution.FmuModel):
+        def __init__(self, *args, **kwargs):
+            os.kill(os.getpid(), signum)
+            super().__init__(*args, **kwargs)
+    execution.FmuModel = FmuModel
+sys.exit(main_module.main(sys.argv[3:]))
+"""
+
+
+@pytest.mark.parametrize("phase", ["imports", "fmu-loading"])
+@pytest.mark.parametrize("signame", ["SIGINT", "SIGTERM"])
+def test_a_signal_before_the_run_starts_is_exit_130_and_one_line(scenarios, fmu_dir, tmp_path, signame, phase):
+    out = tmp_path / "out"
+    done = subprocess.run([sys.executable, "-c", _SIGNAL_CHILD, signame, phase, "run",
+                           str(scenarios / "paper_bogie.toml"), "--out", str(out), "--stop", "0.01",
+                           "--fmu-dir", str(fmu_dir), "--quiet", "--no-plots"],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 130, (done.returncode, done.stderr)
+    assert done.stderr == "bogie-cosim: interrupted\n", done.stderr
+    assert not (out / "results.csv").exists()

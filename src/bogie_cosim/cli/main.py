@@ -118,12 +118,14 @@ def _failure(e: Exception) -> tuple[int, str] | None:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the exit status."""
-    argv = sys.argv[1:] if argv is None else list(argv)
-    args = build_parser(argv).parse_args(argv)
-    warn_deprecated(args.command, argv, getattr(args, "out", None), LEGACY_FILE_OUT.get(args.command))
+    # the handlers first: a Ctrl-C or SIGTERM during the imports below (numpy, fmpy, a command) or
+    # while the FMUs load ends with exit 130 and one line, as during the run
     with contextlib.suppress(ValueError):  # only possible in the main thread
-        signal.signal(signal.SIGTERM, _interrupt)
+        signal.signal(signal.SIGTERM, _interrupt)  # SIGINT raises KeyboardInterrupt already
     try:
+        argv = sys.argv[1:] if argv is None else list(argv)
+        args = build_parser(argv).parse_args(argv)
+        warn_deprecated(args.command, argv, getattr(args, "out", None), LEGACY_FILE_OUT.get(args.command))
         return _call(args)
     except BrokenPipeError:
         return _quiet_broken_pipe()
