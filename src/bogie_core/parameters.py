@@ -19,6 +19,14 @@ from .errors import ParameterError, SpeedError
 G = 9.81
 #: Lowest running speed accepted by the creep model, m/s.
 V_MIN = 1.0
+#: Highest running speed a scenario may give, m/s: 600 km/h, above the wheel-rail speed record
+#: (574.8 km/h, 2007); beyond it the model (and its irregularity band) means nothing.
+V_MAX = 600.0 / 3.6
+#: Largest magnitude of a model parameter (a field below) that a scenario may give, in the
+#: field's SI unit: 10^4 times the stiffest spring of the model (k_j = 1e8 N/m). A larger value
+#: is a typing error; 1e300 overflows the force products to inf and NaN. (Studies that take a
+#: rigid limit, e.g. k_j = 1e13, build the parameter objects directly and are not bounded.)
+MAX_SCENARIO_MAGNITUDE = 1e12
 
 # Validation rules per field: "pos" (> 0), "nonneg" (>= 0), "any" (finite, any sign).
 _Rule = Literal["pos", "nonneg", "any"]

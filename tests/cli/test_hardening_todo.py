@@ -1,5 +1,5 @@
-"""Classes of issue 20 not fixed yet: each is a strict xfail, so it turns into a failure when fixed
-(then drop the mark). Reasons in docs/reliability.md §6."""
+"""Classes of issue 20, "Runs and CLI": --out that is a file, absurd finite values, a full disk, signals
+before the run starts, non-finite values, --force (docs/reliability.md §6)."""
 
 from __future__ import annotations
 
@@ -23,8 +23,8 @@ def test_an_out_that_is_a_file_names_the_option(scenarios, tmp_path, capsys):
     assert out.read_text() == "keep me"
 
 
-@pytest.mark.xfail(strict=True, reason="issue 20: no physical-range check for absurd finite values yet")
-@pytest.mark.parametrize("change", ["speed.kmh=1e300", "parameters.c_sy=1e300"])
+@pytest.mark.parametrize("change", ["speed.kmh=1e300", "parameters.c_sy=1e300", "speed.ms=1e10",
+                                    "instances.frame.parameters.k_sy=-1e300"])
 def test_absurd_finite_values_are_refused_naming_the_key(scenarios, fmu_dir, tmp_path, capsys, change):
     code = main(["run", str(scenarios / "paper_bogie.toml"), "--out", str(tmp_path / "out"), "--stop", "0.01",
                  "--fmu-dir", str(fmu_dir), "--set", change])

@@ -34,6 +34,7 @@ from orchestrator.system import System, system_from_dict
 
 from .changes import ChangesLike, ScenarioChanges
 from .drives import apply_drives
+from .ranges import check_parameter_ranges, check_speed_range
 
 MAX_INCLUDE_DEPTH = 8
 BOGIE_SECTIONS = ("speed", "track", "drives", "include")
@@ -208,6 +209,7 @@ def load_scenario(path: str | Path, overrides: list[str] = (), fmu_dir: str | Pa
         parts, value = C.parse_override(text)
         C.apply_override(data, parts, value)
     ScenarioChanges.of(changes).apply(data)
+    check_speed_range(data)
     track = apply_track(data, path.parent)
     if track and fmu_dir is not None:  # native FMUs take a generated irregularity as its track file
         from .native_tracks import as_track_file
@@ -219,6 +221,7 @@ def load_scenario(path: str | Path, overrides: list[str] = (), fmu_dir: str | Pa
         warning = track.pop("warning")
         notes.append(f"warning: {warning}")
         print(f"warning: {warning}", file=sys.stderr)
+    check_parameter_ranges(data)
     system = system_from_dict(data, path.parent, Path(fmu_dir) if fmu_dir is not None else None)
     return Scenario(system, data, path, speed, notes, track=track, overrides=list(overrides),
                     changes=_changes_record(changes))

@@ -1,0 +1,77 @@
+"""Physical ranges of scenario values: a speed within the model's band and model parameters of a
+sane magnitude, refused with one line naming the key before anything uses them. The bounds live
+with the parameters (:data:`bogie_core.parameters.V_MAX`, :data:`~bogie_core.parameters.MAX_SCENARIO_MAGNITUDE`)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import fields
+from functools import cache
+from typing import Any
+
+from bogie_core.absorber import AbsorberParams
+from bogie_core.locomotive import CarBodyParams
+from bogie_core.parameters import MAX_SCENARIO_MAGNITUDE, V_MAX, BogieParams, ModalDrive, PhysicalDrive
+from orchestrator.errors import ConfigError
+
+#: ``[speed]`` keys and their unit (km/h or m/s).
+SPEED_KEYS = {"kmh": "km/h", "from_kmh": "km/h", "to_kmh": "km/h", "ms": "m/s"}
+
+
+@cache
+def model_parameter_units() -> dict[str, str]:
+    """Parameter name -> SI unit of every field of the core model's parameter objects."""
+    units: dict[str, str] = {}
+    for cls in (BogieParams, ModalDrive, PhysicalDrive, CarBodyParams, AbsorberParams):
+        for f in fields(cls):
+            if "unit" in f.metadata:
+                units.setdefault(f.name, f.metadata["unit"])
+    return units
+
+
+def _real(value: Any) -> float | None:
+    """``value`` as a float if it is a real number (not a Boolean) a float can hold, else None
+    (left to the type checks that follow)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return None
+    try:
+        return float(value)
+    except OverflowError:
+        return None
+
+
+def check_speed_range(data: dict[str, Any]) -> None:
+    """Refuse a ``[speed]`` above :data:`V_MAX` (ConfigError naming the key)."""
+    speed = data.get("speed")
+    if not isinstance(speed, dict):
+        return
+    for key, unit in SPEED_KEYS.items():
+        value = _real(speed.get(key))
+        if value is None or not math.isfinite(value):
+            continue
+        ms = value / 3.6 if unit == "km/h" else value
+        if ms > V_MAX:
+            raise ConfigError(f"speed.{key}", f"{value:g} {unit} is above the model's maximum speed of "
+                                              f"{V_MAX * 3.6:g} km/h")
+
+
+def check_parameter_ranges(data: dict[str, Any]) -> None:
+    """Refuse a model parameter (shared ``[parameters]`` or an instance's) whose magnitude exceeds
+    :data:`MAX_SCENARIO_MAGNITUDE` in its SI unit (ConfigError naming the key)."""
+    units = model_parameter_units()
+    tables = [("parameters", data.get("parameters"))]
+    instances = data.get("instances")
+    if isinstance(instances, dict):
+        tables += [(f"instances.{name}.parameters", spec.get("parameters"))
+                   for name, spec in instances.items() if isinstance(spec, dict)]
+    for where, table in tables:
+        if not isinstance(table, dict):
+            continue
+        for name, raw in table.items():
+            value = _real(raw)
+            if name not in units or value is None or not math.isfinite(value):
+                continue
+            if abs(value) > MAX_SCENARIO_MAGNITUDE:
+                unit = f" {units[name]}" if units[name] else ""
+                raise ConfigError(f"{where}.{name}", f"{value:g}{unit} is beyond the model's range "
+                                                     f"(magnitude at most {MAX_SCENARIO_MAGNITUDE:g} in SI units)")
