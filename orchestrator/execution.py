@@ -70,8 +70,9 @@ class SimulationFailed(RuntimeError):
 class NonFiniteOutput(FmiCallError):
     """An instance returned fmi2OK but a NaN or infinite output (status reported as fmi2Error)."""
 
-    def __init__(self, instance: str, variable: str, value: float, t: float) -> None:
-        message = f"output {variable} = {value} after the step from t = {t:.6g} s is not finite"
+    def __init__(self, instance: str, variable: str, value: float, t: float, when: str | None = None) -> None:
+        when = when or f"after the step from t = {t:.6g} s"
+        message = f"output {variable} = {value} {when} is not finite"
         super().__init__(instance, "fmi2GetReal", 3, t, [message])
         self.variable = variable
 
@@ -296,9 +297,11 @@ class Simulation:
         for m, indices in zip(self.manipulators, self.layout.manipulated):
             m.start(self.layout, indices)
         self.initialize()
+        t0, h, steps = sys_.start, sys_.step, sys_.steps
+        if not np.isfinite(self.signals[:self._n_outputs]).all():  # never a NaN/inf row in the results
+            raise self._non_finite(t0, "after initialisation")
         for obs in observers:
             obs.start(self.layout)
-        t0, h, steps = sys_.start, sys_.step, sys_.steps
         for obs in observers:
             obs.observe(0, t0, self.signals)
         manipulators = self.manipulators
@@ -370,12 +373,12 @@ class Simulation:
         retrying = getattr(self, "_retrying", None)
         return retrying.retried if retrying is not None else 0
 
-    def _non_finite(self, t: float) -> NonFiniteOutput:
+    def _non_finite(self, t: float, when: str | None = None) -> NonFiniteOutput:
         """The error for the first non-finite output: which instance, which variable, when."""
         k = int(np.flatnonzero(~np.isfinite(self.signals[:self._n_outputs]))[0])
         name = next(n for n, i in self.index.items() if i == k)
         inst, var = name.split(".", 1)
-        return NonFiniteOutput(inst, var, float(self.signals[k]), t)
+        return NonFiniteOutput(inst, var, float(self.signals[k]), t, when)
 
     def _stop(self, observers: list[Observer], done: int, wall0: float, status: str,
               error: dict | None, end_signals: np.ndarray | None) -> RunResult:

@@ -94,3 +94,17 @@ def test_a_signal_before_the_run_starts_is_exit_130_and_one_line(scenarios, fmu_
     assert done.returncode == 130, (done.returncode, done.stderr)
     assert done.stderr == "bogie-cosim: interrupted\n", done.stderr
     assert not (out / "results.csv").exists()
+
+
+@pytest.mark.parametrize(("change", "code"), [("instances.frame.parameters.m_f=1e-300", 1),   # NaN at t = 0
+                                              ("instances.frame.parameters.I_f=1e-300", 2)])  # -inf refused
+def test_no_non_finite_value_in_a_results_file_and_no_numpy_warning(scenarios, fmu_dir, tmp_path, change, code):
+    out = tmp_path / "out"
+    done = subprocess.run([sys.executable, "-m", "bogie_cosim.cli", "run", str(scenarios / "paper_bogie.toml"),
+                           "--out", str(out), "--stop", "0.05", "--fmu-dir", str(fmu_dir), "--quiet", "--no-plots",
+                           "--set", change], capture_output=True, text=True, timeout=120)
+    assert done.returncode == code and done.stderr.count("\n") == 1, done.stderr
+    assert "not finite" in done.stderr or "must be finite" in done.stderr, done.stderr
+    for results in out.glob("*.csv"):
+        rows = list(csv.reader(results.read_text().splitlines()))
+        assert all(v not in ("nan", "inf", "-inf") for row in rows[1:] for v in row), results.name

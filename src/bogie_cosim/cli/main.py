@@ -15,6 +15,7 @@ import json
 import os
 import signal
 import sys
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -22,6 +23,8 @@ from .commands import register_commands
 from .options import warn_deprecated
 
 EXIT_FAILED, EXIT_USAGE = 1, 2
+#: numpy's floating-point RuntimeWarnings ("overflow encountered in matmul", ...).
+NUMPY_FLOAT_WARNINGS = r"(overflow|invalid value|divide by zero|underflow) encountered"
 
 
 class _Parser(argparse.ArgumentParser):
@@ -122,6 +125,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     # while the FMUs load ends with exit 130 and one line, as during the run
     with contextlib.suppress(ValueError):  # only possible in the main thread
         signal.signal(signal.SIGTERM, _interrupt)  # SIGINT raises KeyboardInterrupt already
+    # numpy's floating-point warnings (overflow, invalid value) from the units' arithmetic never reach
+    # the user: a unit's non-finite output ends the run as a fault, with one line naming it
+    warnings.filterwarnings("ignore", category=RuntimeWarning, message=NUMPY_FLOAT_WARNINGS)
     try:
         argv = sys.argv[1:] if argv is None else list(argv)
         args = build_parser(argv).parse_args(argv)
