@@ -108,3 +108,27 @@ def test_no_non_finite_value_in_a_results_file_and_no_numpy_warning(scenarios, f
     for results in out.glob("*.csv"):
         rows = list(csv.reader(results.read_text().splitlines()))
         assert all(v not in ("nan", "inf", "-inf") for row in rows[1:] for v in row), results.name
+
+
+class _Started(Exception):
+    """Raised instead of running: carries the scenario the run would simulate."""
+
+
+def test_force_lifts_the_macro_step_limit(scenarios, fmu_dir, tmp_path, capsys, monkeypatch):
+    import bogie_cosim.cli.run as run_module
+    from orchestrator.system import MAX_STEPS
+
+    argv = ["run", str(scenarios / "paper_bogie.toml"), "--out", str(tmp_path / "out"), "--stop", "1e6",
+            "--fmu-dir", str(fmu_dir), "--quiet", "--no-plots"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "simulation.stop" in err and "--force" in err, err
+
+    def started(scenario, *args, **kwargs):
+        raise _Started(scenario)
+
+    monkeypatch.setattr(run_module, "run_scenario", started)
+    with pytest.raises(_Started) as e:
+        main([*argv, "--force"])
+    system = e.value.args[0].system
+    assert system.steps == round(1e6 / system.step) > MAX_STEPS

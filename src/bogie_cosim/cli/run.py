@@ -8,7 +8,8 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from orchestrator.system import ALGORITHMS
+from orchestrator.errors import ConfigError
+from orchestrator.system import ALGORITHMS, MAX_STEPS, MAX_STEPS_CEILING
 
 from ..output.files import write_json
 from ..output.provenance import sha256
@@ -38,6 +39,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--format", choices=FORMATS, default="csv",
                    help="results file: csv (results.csv, default) or npz (results.npz: one float64 array per "
                         "column under its exact name, with the names and units; numpy.load reads it)")
+    p.add_argument("--force", action="store_true",
+                   help=f"run even if the run has more than {MAX_STEPS:,} macro steps (the limit that catches a "
+                        "mistyped --stop or --step): sets simulation.max_steps to its ceiling, 2**53")
     add_fmu_dir(p)
     add_no_plots(p)
     add_quiet(p)
@@ -63,6 +67,16 @@ def _from_summary(path: Path) -> tuple[Path, list[str], Path | None]:
     return scenario, overrides, fmu_dir
 
 
+def _with_force_hint(load: Any, *args: Any, **kwargs: Any) -> Any:
+    """``load(*args, **kwargs)``; a refusal for too many macro steps also names ``--force``."""
+    try:
+        return load(*args, **kwargs)
+    except ConfigError as e:
+        if e.key != "simulation.stop" or "simulation.max_steps" not in str(e):
+            raise
+        raise ConfigError(e.key, f"{str(e).removeprefix(e.key + ': ')} (or pass --force)") from None
+
+
 def run(args: argparse.Namespace) -> int:
     overrides: list[str] = []
     scenario_path, fmu_dir = args.scenario, args.fmu_dir
@@ -78,11 +92,13 @@ def run(args: argparse.Namespace) -> int:
                        ("simulation.step", args.step), ("simulation.stop", args.stop)):
         if value is not None:
             overrides.append(f"{key}={value}")
+    if args.force:
+        overrides.append(f"simulation.max_steps={MAX_STEPS_CEILING}")
     with tempfile.TemporaryDirectory(prefix="bogie_ssp_") as workdir:  # an SSP's FMUs live here for the run
         if scenario_path.suffix in (".ssp", ".ssd"):
-            scenario = load_ssp_scenario(scenario_path, workdir, overrides)
+            scenario = _with_force_hint(load_ssp_scenario, scenario_path, workdir, overrides)
         else:
-            scenario = load_scenario(scenario_path, overrides, fmu_dir=fmu_dir)
+            scenario = _with_force_hint(load_scenario, scenario_path, overrides, fmu_dir=fmu_dir)
         args.out.mkdir(parents=True, exist_ok=True)
         result, summary, _ = run_scenario(scenario, args.out, progress=not args.quiet)
     if not args.no_plots:
