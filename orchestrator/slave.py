@@ -147,9 +147,12 @@ class FmuModel:
         EXTRACTED.add(self._dir)
         try:
             extract_fmu(self.path, self._dir)
-        except Exception:
+        except BaseException as e:
             shutil.rmtree(self._dir, ignore_errors=True)
             EXTRACTED.discard(self._dir)
+            if isinstance(e, OSError):  # disk full or a file-size limit in the temporary folder
+                raise FmuLoadError(f"{self.path}: cannot extract it into {Path(self._dir).parent} "
+                                   f"({e.strerror or e})") from None
             raise
 
     @property

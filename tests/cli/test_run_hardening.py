@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 import resource
 import subprocess
 import sys
@@ -132,3 +133,42 @@ def test_force_lifts_the_macro_step_limit(scenarios, fmu_dir, tmp_path, capsys, 
         main([*argv, "--force"])
     system = e.value.args[0].system
     assert system.steps == round(1e6 / system.step) > MAX_STEPS
+
+
+def _limit_file_size_below_the_fmus() -> None:
+    resource.setrlimit(resource.RLIMIT_FSIZE, (4096, 4096))
+
+
+def test_a_full_disk_while_the_fmus_are_extracted_names_the_fmu(scenarios, fmu_dir, tmp_path):
+    done = subprocess.run([sys.executable, "-m", "bogie_cosim.cli", "run", str(scenarios / "paper_bogie.toml"),
+                           "--out", str(tmp_path / "out"), "--stop", "0.1", "--fmu-dir", str(fmu_dir), "--quiet",
+                           "--no-plots"], capture_output=True, text=True, timeout=120,
+                          preexec_fn=_limit_file_size_below_the_fmus, env={**os.environ, "TMPDIR": str(tmp_path)})
+    assert done.returncode == 2 and done.stderr.count("\n") == 1, done.stderr
+    assert ".fmu: " in done.stderr and "cannot extract" in done.stderr, done.stderr
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith("bogie_")]  # nothing half-extracted left
+
+
+def test_a_summary_that_cannot_be_written_in_full_is_short_or_absent(tmp_path, monkeypatch):
+    import bogie_cosim.run.runner as runner
+
+    real = runner.write_json
+    (tmp_path / "summary.json").write_text('{"status": "running"}')
+    summary = {"scenario": "s", "status": "failed", "error": {"message": "m"}, "results_csv": "results.partial.csv",
+               "provenance": {"big": "x" * 10000}}
+
+    def short_only(path, data):
+        if "provenance" in data:
+            raise OSError(28, "No space left on device")
+        return real(path, data)
+
+    monkeypatch.setattr(runner, "write_json", short_only)
+    runner.write_final_summary(tmp_path, summary)
+    assert json.loads((tmp_path / "summary.json").read_text()) == {k: summary[k] for k in list(summary)[:4]}
+
+    def nothing(path, data):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(runner, "write_json", nothing)
+    runner.write_final_summary(tmp_path, summary)
+    assert not (tmp_path / "summary.json").exists()  # never a summary that still says "running"
