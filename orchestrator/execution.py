@@ -73,20 +73,21 @@ def instantiate_reason(log: list[str]) -> str:
 
 class SimulationFailed(RuntimeError):
     """A slave failed during the run (``error``: an :class:`FmiCallError` if the FMU returned an
-    error status, a :class:`VariableError` for the master's own limits); ``result`` holds what was
-    done until then."""
+    error status, a :class:`VariableError` for the master's own limits, an :class:`OSError` if an
+    observer could not write); ``result`` holds what was done until then."""
 
-    def __init__(self, error: FmiCallError | VariableError, result: RunResult) -> None:
+    def __init__(self, error: FmiCallError | VariableError | OSError, result: RunResult) -> None:
         self.error = error
         self.result = result
-        super().__init__(str(error))
+        super().__init__(f"writing the results failed: {error}" if isinstance(error, OSError) else str(error))
 
 
 class NonFiniteOutput(FmiCallError):
     """An instance returned fmi2OK but a NaN or infinite output (status reported as fmi2Error)."""
 
-    def __init__(self, instance: str, variable: str, value: float, t: float) -> None:
-        message = f"output {variable} = {value} after the step from t = {t:.6g} s is not finite"
+    def __init__(self, instance: str, variable: str, value: float, t: float, when: str | None = None) -> None:
+        when = when or f"after the step from t = {t:.6g} s"
+        message = f"output {variable} = {value} {when} is not finite"
         super().__init__(instance, "fmi2GetReal", 3, t, [message])
         self.variable = variable
 
@@ -302,9 +303,11 @@ class Simulation:
         for m, indices in zip(self.manipulators, self.layout.manipulated):
             m.start(self.layout, indices)
         self.initialize()
+        t0, h, steps = sys_.start, sys_.step, sys_.steps
+        if not np.isfinite(self.signals[:self._n_outputs]).all():  # never a NaN/inf row in the results
+            raise self._non_finite(t0, "after initialisation")
         for obs in observers:
             obs.start(self.layout)
-        t0, h, steps = sys_.start, sys_.step, sys_.steps
         for obs in observers:
             obs.observe(0, t0, self.signals)
         manipulators = self.manipulators
@@ -350,11 +353,21 @@ class Simulation:
             end = self.signals if isinstance(e, LatchedInterrupt) else None
             result = self._stop(observers, done, wall0, "interrupted", {"message": f"interrupted ({e})"}, end)
             raise SimulationInterrupted(result) from None
+        except OSError as e:  # an observer could not write (disk full, file-size limit): a fault of the run
+            result = self._stop(observers, done, wall0, "failed",
+                                {"time_s": t0 + done * h, "message": f"writing the results failed: {e}"}, None)
+            raise SimulationFailed(e, result) from None
         except BaseException:
             self._stop(observers, done, wall0, "failed", None, None)
             raise
         wall = time.perf_counter() - wall0
-        self._finish(observers, steps, t0 + steps * h, self.signals, ok=True)
+        try:
+            self._finish(observers, steps, t0 + steps * h, self.signals, ok=True)
+        except OSError as e:  # the last rows could not be written (disk full, file-size limit)
+            error = {"time_s": t0 + steps * h, "message": f"writing the results failed: {e}"}
+            result = RunResult(steps, steps, h, algorithm.name, self.setup_time_s, wall, t0 + steps * h, "failed",
+                               error, retried_steps=self._retried(), coupling=self._coupling())
+            raise SimulationFailed(e, result) from None
         return RunResult(steps, steps, h, algorithm.name, self.setup_time_s, wall, t0 + steps * h,
                          retried_steps=self._retried(), coupling=self._coupling())
 
@@ -366,12 +379,12 @@ class Simulation:
         retrying = getattr(self, "_retrying", None)
         return retrying.retried if retrying is not None else 0
 
-    def _non_finite(self, t: float) -> NonFiniteOutput:
+    def _non_finite(self, t: float, when: str | None = None) -> NonFiniteOutput:
         """The error for the first non-finite output: which instance, which variable, when."""
         k = int(np.flatnonzero(~np.isfinite(self.signals[:self._n_outputs]))[0])
         name = next(n for n, i in self.index.items() if i == k)
         inst, var = name.split(".", 1)
-        return NonFiniteOutput(inst, var, float(self.signals[k]), t)
+        return NonFiniteOutput(inst, var, float(self.signals[k]), t, when)
 
     def _stop(self, observers: list[Observer], done: int, wall0: float, status: str,
               error: dict | None, end_signals: np.ndarray | None) -> RunResult:
@@ -379,17 +392,26 @@ class Simulation:
         sys_ = self.system
         wall = time.perf_counter() - wall0
         t_end = sys_.start + done * sys_.step
-        self._finish(observers, done, t_end, end_signals, ok=False)
+        with contextlib.suppress(OSError):  # the run's own failure is the reason reported
+            self._finish(observers, done, t_end, end_signals, ok=False)
         return RunResult(done, sys_.steps, sys_.step, sys_.algorithm, self.setup_time_s, wall, t_end, status,
                          error, retried_steps=self._retried(), coupling=self._coupling())
 
     def _finish(self, observers: list[Observer], n: int, t: float, signals: np.ndarray | None, ok: bool) -> None:
+        """Finish every observer and terminate the instances; then raise the first OSError of an
+        observer's finish, if any (each observer is finished whatever the others did)."""
         end = (n, t, signals) if signals is not None else None
+        errors: list[OSError] = []
         for obs in observers:
-            obs.finish(ok, end)
+            try:
+                obs.finish(ok, end)
+            except OSError as e:
+                errors.append(e)
         for slave in self.slaves.values():
             with contextlib.suppress(FmiCallError):
                 slave.terminate()
+        if errors:
+            raise errors[0]
 
     def reset(self) -> None:
         """fmi2Reset every instance and restore the initial signals, so the next :meth:`run`
