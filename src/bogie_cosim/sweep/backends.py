@@ -23,6 +23,8 @@ import multiprocessing
 import os
 import signal
 import sys
+import threading
+import time
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, CancelledError, ProcessPoolExecutor
 from concurrent.futures import wait as wait_futures
@@ -111,7 +113,17 @@ def die_with_parent(parent_pid: int) -> bool:
             armed = libc.prctl(PR_SET_PDEATHSIG, int(signal.SIGTERM), 0, 0, 0) == 0
     if os.getppid() != parent_pid:  # the runner died before the request took effect
         _exit_now(signal.SIGTERM, None)
+    # and a watchdog: a Python signal handler waits for the main thread's next bytecode, which a long
+    # call can delay; this thread notices the runner's death on its own and exits the same way
+    threading.Thread(target=_watch_parent, args=(parent_pid,), name="die-with-runner", daemon=True).start()
     return armed
+
+
+def _watch_parent(parent_pid: int, period_s: float = 0.25) -> None:
+    """Poll the parent every ``period_s`` s; once it is gone, exit as on SIGTERM (:func:`_exit_now`)."""
+    while os.getppid() == parent_pid:
+        time.sleep(period_s)
+    _exit_now(signal.SIGTERM, None)
 
 
 def _exit_now(signum: int, frame: Any) -> None:
