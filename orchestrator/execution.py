@@ -29,6 +29,7 @@ from .observers import Observer
 from .retry import RetryingStep
 from .slave import FmuModel, SlaveAdapter
 from .slave3 import Slave3Adapter
+from .step_control import StepController, controller_or_fallback
 from .system import System
 from .vartypes import KINDS, encode
 from .wiring import layout_signals, start_values
@@ -119,6 +120,8 @@ class RunResult:
     peaks: dict[str, float] = field(default_factory=dict)  # filled by the caller from its PeakObserver
     retried_steps: int = 0  # (sub)steps retried after an fmi2Discard, see orchestrator.retry
     coupling: dict | None = None  # the implicit coupling's counts (orchestrator.implicit), else None
+    step_control: dict | None = None  # the steps taken under a tolerance (orchestrator.step_control)
+    simulated_time_s: float | None = None  # end_time - start (set by every run)
 
 
 class Simulation:
@@ -315,21 +318,28 @@ class Simulation:
         outputs = self.signals[:self._n_outputs]
         every = progress_every or max(1, steps // 100)
         wall0 = time.perf_counter()
-        done = 0  # macro steps completed and observed
+        done = self._done = 0  # macro steps (with step control: ticks) completed and observed
+        self._controller = control = self._step_controller(step)
         try:
-            for n in range(steps):
-                t = t0 + n * h
-                for m in manipulators:
-                    m.before_step(n, t, signals)
-                step(t, h)
-                if not np.isfinite(outputs).all():
-                    raise self._non_finite(t)
-                for obs in observers:
-                    obs.observe(n + 1, t0 + (n + 1) * h, self.signals)
-                done = n + 1
-                if progress is not None and done % every == 0:
-                    progress(done, steps)
-                latch.check()
+            if control is None:
+                for n in range(steps):
+                    t = t0 + n * h
+                    for m in manipulators:
+                        m.before_step(n, t, signals)
+                    step(t, h)
+                    if not np.isfinite(outputs).all():
+                        raise self._non_finite(t)
+                    for obs in observers:
+                        obs.observe(n + 1, t0 + (n + 1) * h, self.signals)
+                    done = n + 1
+                    if progress is not None and done % every == 0:
+                        progress(done, steps)
+                    latch.check()
+            else:
+                try:
+                    done = self._controlled(control, observers, progress, latch)
+                finally:
+                    done = self._done  # the last tick observed, also when a step failed
         except FmiCallError as e:
             # Raised inside algorithm.step, after it copied the consistent values at t_n to ``prev``
             # (mid-step, ``signals`` mixes t_n and t_n+1 values): that is the end point.
@@ -361,15 +371,78 @@ class Simulation:
             self._stop(observers, done, wall0, "failed", None, None)
             raise
         wall = time.perf_counter() - wall0
+        steps = self._steps_taken(steps)
         try:
-            self._finish(observers, steps, t0 + steps * h, self.signals, ok=True)
+            self._finish(observers, sys_.steps, t0 + sys_.steps * h, self.signals, ok=True)
         except OSError as e:  # the last rows could not be written (disk full, file-size limit)
             error = {"time_s": t0 + steps * h, "message": f"writing the results failed: {e}"}
-            result = RunResult(steps, steps, h, algorithm.name, self.setup_time_s, wall, t0 + steps * h, "failed",
-                               error, retried_steps=self._retried(), coupling=self._coupling())
+            result = RunResult(steps, steps, h, algorithm.name, self.setup_time_s, wall, sys_.stop, "failed",
+                               error, retried_steps=self._retried(), coupling=self._coupling(),
+                               step_control=self._control_facts(), simulated_time_s=sys_.stop - t0)
             raise SimulationFailed(e, result) from None
-        return RunResult(steps, steps, h, algorithm.name, self.setup_time_s, wall, t0 + steps * h,
-                         retried_steps=self._retried(), coupling=self._coupling())
+        return RunResult(steps, steps, h, algorithm.name, self.setup_time_s, wall, t0 + sys_.steps * h,
+                         retried_steps=self._retried(), coupling=self._coupling(),
+                         step_control=self._control_facts(), simulated_time_s=sys_.steps * h)
+
+    def _step_controller(self, step: Callable[[float, float], None]) -> StepController | None:
+        """The step controller of a run with ``simulation.tolerance`` (None: fixed steps). Its error
+        estimate is taken on the interface: every output that feeds an input."""
+        sys_ = self.system
+        if sys_.tolerance is None:
+            return None
+        interface = sorted({b.src for p in self.plans.values() for b in p.inputs
+                            if b.source is not None and b.src < self._n_outputs})
+        return controller_or_fallback(list(self.slaves.values()), step=step, signals=self.signals, prev=self.prev,
+                                      tick=sys_.step, max_ticks=sys_.max_ticks, tolerance=sys_.tolerance,
+                                      interface=np.array(interface, dtype=np.intp))
+
+    def _controlled(self, control: StepController, observers: list[Observer],
+                    progress: Callable[[int, int], None] | None, latch: InterruptLatch) -> int:
+        """Run to the stop time under step control; ``self._done`` tracks the tick observed last.
+        Returns the ticks done. Each stretch ends on the output grid (every ``decimation`` ticks)."""
+        sys_ = self.system
+        t0, tick, ticks, grid = sys_.start, sys_.step, sys_.steps, sys_.decimation
+        outputs = self.signals[:self._n_outputs]
+
+        def t_of(n: int) -> float:
+            return t0 + n * tick
+
+        def before(n: int, t: float) -> None:
+            for m in self.manipulators:
+                m.before_step(n, t, self.signals)
+
+        def after(n: int, t: float, signals: np.ndarray) -> None:
+            if not np.isfinite(signals[:self._n_outputs]).all():
+                np.copyto(outputs, signals[:self._n_outputs])
+                raise self._non_finite(t_of(self._done))
+            for obs in observers:
+                obs.observe(n, t, signals)
+            self._done = n
+
+        reported = 0
+        while self._done < ticks:
+            n = self._done
+            boundary = ticks if grid == 1 else min(ticks, (n // grid + 1) * grid)
+            control.advance(n, boundary - n, t_of, before, after)
+            if progress is not None and self._done * 100 // ticks > reported:
+                reported = self._done * 100 // ticks
+                progress(self._done, ticks)
+            latch.check()
+        return self._done
+
+    def _steps_taken(self, steps: int) -> int:
+        """Macro steps done: ``steps`` with fixed steps, the accepted ones under step control."""
+        control = getattr(self, "_controller", None)
+        return steps if control is None else sum(control.taken.values())
+
+    def _control_facts(self) -> dict | None:
+        control = getattr(self, "_controller", None)
+        if control is None:
+            return None
+        facts = control.summary()
+        facts["base_tick_s"] = self.system.step
+        facts["max_step_limit_s"] = self.system.max_ticks * self.system.step
+        return facts
 
     def _coupling(self) -> dict | None:
         stats = getattr(getattr(self, "algorithm", None), "stats", None)
@@ -394,8 +467,10 @@ class Simulation:
         t_end = sys_.start + done * sys_.step
         with contextlib.suppress(OSError):  # the run's own failure is the reason reported
             self._finish(observers, done, t_end, end_signals, ok=False)
-        return RunResult(done, sys_.steps, sys_.step, sys_.algorithm, self.setup_time_s, wall, t_end, status,
-                         error, retried_steps=self._retried(), coupling=self._coupling())
+        planned = sys_.steps if getattr(self, "_controller", None) is None else self._steps_taken(done)
+        return RunResult(self._steps_taken(done), planned, sys_.step, sys_.algorithm, self.setup_time_s, wall,
+                         t_end, status, error, retried_steps=self._retried(), coupling=self._coupling(),
+                         step_control=self._control_facts(), simulated_time_s=t_end - sys_.start)
 
     def _finish(self, observers: list[Observer], n: int, t: float, signals: np.ndarray | None, ok: bool) -> None:
         """Finish every observer and terminate the instances; then raise the first OSError of an

@@ -22,8 +22,10 @@ def run_facts(result: RunResult, ranges: RangeObserver | None = None) -> dict[st
         "algorithm": result.algorithm,
         "wall_time_s": result.wall_time_s,
         "setup_time_s": result.setup_time_s,
-        "real_time_factor": (result.steps_done * result.step / result.wall_time_s) if result.wall_time_s else None,
+        "real_time_factor": (_simulated(result) / result.wall_time_s) if result.wall_time_s else None,
     }
+    if result.step_control is not None:
+        facts["step_control"] = result.step_control
     if result.coupling is not None:
         facts["coupling"] = result.coupling
     if ranges is not None and hasattr(ranges, "final"):
@@ -32,3 +34,10 @@ def run_facts(result: RunResult, ranges: RangeObserver | None = None) -> dict[st
     if result.error:
         facts["error"] = result.error
     return facts
+
+
+def _simulated(result: RunResult) -> float:
+    """Simulated time (s) of the steps done (under step control the steps differ in length)."""
+    if result.simulated_time_s is not None:
+        return result.simulated_time_s
+    return result.steps_done * result.step

@@ -10,6 +10,7 @@ Taylor triples and force rates travel.
 from __future__ import annotations
 
 import fnmatch
+import math
 from dataclasses import dataclass, field
 from difflib import get_close_matches
 from pathlib import Path
@@ -85,6 +86,8 @@ class System:
     implicit_block: list[str] = field(default_factory=list)  # instances (globs) solved implicitly; [] = all
     retries: int = 0  # levels of half-step retries after fmi2Discard (orchestrator.retry)
     max_steps: int = 0  # most macro steps of a run (0: MAX_STEPS); simulation.max_steps raises it
+    tolerance: float | None = None  # step-size control (orchestrator.step_control): step is then the base tick
+    max_step: float | None = None  # largest controlled step, s (step times a power of two)
     record: list[str] = field(default_factory=lambda: ["*"])
     manipulators: list[Manipulator] = field(default_factory=list)
     shared_parameters: dict[str, Any] = field(default_factory=dict)  # to every instance that has them
@@ -125,6 +128,8 @@ class System:
             if self.output_interval <= 0 or abs(m - round(m)) > 1e-9 * max(1.0, m) or round(m) < 1:
                 raise ConfigError("output.interval", f"{self.output_interval:g} s is not a positive multiple "
                                                      f"of the step {self.step:g} s")
+        if self.tolerance is not None or self.max_step is not None:
+            self._validate_control()
         if self.algorithm not in ALGORITHMS:
             raise ConfigError("simulation.algorithm", f"expected one of {', '.join(ALGORITHMS)}, "
                                                       f"got {self.algorithm!r}")
@@ -140,6 +145,26 @@ class System:
                 if inst not in names:
                     raise ConfigError(f"connections.{end}", f"unknown instance {inst!r}")
 
+    @property
+    def max_ticks(self) -> int:
+        """The largest controlled step in base ticks (``step``): a power of two (1 without control)."""
+        if self.tolerance is None:
+            return 1
+        return round((self.max_step or DEFAULT_MAX_TICKS * self.step) / self.step)
+
+    def _validate_control(self) -> None:
+        if self.tolerance is None:
+            raise ConfigError("simulation.max_step", "needs simulation.tolerance (step-size control)")
+        if not 0 < self.tolerance < 1:
+            raise ConfigError("simulation.tolerance",
+                              f"expected a relative error between 0 and 1, got {self.tolerance:g}")
+        if self.max_step is not None:
+            m = self.max_step / self.step
+            k = round(math.log2(m)) if m > 0 else -1
+            if k < 0 or abs(m - 2 ** k) > 1e-9 * m:
+                raise ConfigError("simulation.max_step", f"{self.max_step:g} s is not simulation.step "
+                                                         f"({self.step:g} s) times a power of two")
+
     def execution_order(self) -> list[str]:
         """Instances in stepping order (``order`` or declaration order)."""
         return list(self.order) if self.order else list(self.instances)
@@ -151,7 +176,10 @@ class System:
 
 _TOP_KEYS = ("name", "description", "simulation", "output", "fmus", "parameters", "inputs", "instances",
              "connections", "manipulators")
-_SIM_KEYS = ("start", "stop", "step", "algorithm", "order", "retries", "implicit_block", "max_steps")
+_SIM_KEYS = ("start", "stop", "step", "algorithm", "order", "retries", "implicit_block", "max_steps", "tolerance",
+             "max_step")
+#: Largest controlled step in base ticks unless ``simulation.max_step`` says otherwise.
+DEFAULT_MAX_TICKS = 16
 #: most macro steps of a run unless ``simulation.max_steps`` allows more (a day of 5 ms steps is 17.3e6;
 #: 1e7 steps of the paper bogie take about an hour and write a 1.5 GB results.csv)
 MAX_STEPS = 10_000_000
@@ -269,6 +297,8 @@ def system_from_dict(data: dict[str, Any], base: Path, fmu_dir: Path | None = No
         retries=_retries(sim.get("retries", 0)),
         implicit_block=C.string_list(sim, "implicit_block", "simulation", []),
         max_steps=_max_steps(sim.get("max_steps", MAX_STEPS)),
+        tolerance=C.number(sim, "tolerance", "simulation", positive=True) if "tolerance" in sim else None,
+        max_step=C.number(sim, "max_step", "simulation", positive=True) if "max_step" in sim else None,
         output_interval=C.number(out, "interval", "output", positive=True) if "interval" in out else None,
         record=C.string_list(out, "variables", "output", ["*"]),
         manipulators=manipulators,

@@ -35,6 +35,8 @@ class TimeResponse:
     y_track: np.ndarray
     contacts: list[str]
     nfev: int = 0
+    #: max |H| (N) per contact over the whole run, from the located extrema of H (``simulate(extrema=True)``)
+    H_peak: np.ndarray | None = None
 
     def coordinate(self, name: str) -> np.ndarray:
         """Time history of the coordinate ``<body>.y`` or ``<body>.psi``."""
@@ -113,7 +115,8 @@ def simulate(model: Model, v: float, t_end: float, dt_out: float,
              track: Track | None = None, method: str = "DOP853",
              rtol: float = 1e-9, atol: float = 1e-12, max_step: float = np.inf,
              saturation: CreepSaturation | None = None,
-             speed: Callable[[float], float] | None = None, speed_hold: float | None = None) -> TimeResponse:
+             speed: Callable[[float], float] | None = None, speed_hold: float | None = None,
+             extrema: bool = False) -> TimeResponse:
     """Integrate the nonlinear model up to t_end (s) at constant speed v (m/s), or at ``speed(t)``.
 
     Output every ``dt_out`` s. Flange contact and the track alignment are
@@ -124,6 +127,11 @@ def simulate(model: Model, v: float, t_end: float, dt_out: float,
     ``speed_hold`` (s, a multiple of ``dt_out``) the speed is sampled every
     ``speed_hold`` and held, as a co-simulation master holds an input over a
     macro step, and the integration restarts at every sample.
+
+    ``extrema=True`` also gives ``H_peak``, the maximum of |H| per contact over the run
+    (not over the samples): solve_ivp locates every zero of dH/dt on its dense output
+    (:func:`_shift_force_rates`), and |H| is taken at those instants and at the samples.
+    Steps are then limited to :data:`EXTREMA_MAX_STEP` so no pair of extrema hides in one step.
     """
     v = check_speed(v)
     track = track or Track()
@@ -160,9 +168,15 @@ def simulate(model: Model, v: float, t_end: float, dt_out: float,
     steps = round(t_end / dt_out)
     t_eval = np.arange(steps + 1) * dt_out
     z0 = np.append(_initial_state(model, q0, qd0), 0.0)
+    events = None
+    if extrema:
+        if speed_hold is not None:
+            raise ValueError("extrema=True needs a continuous speed (no speed_hold)")
+        events = _shift_force_rates(model, rails, rhs, speed_of, saturation)
+        max_step = min(max_step, EXTREMA_MAX_STEP)
     if speed_hold is None:
         sol = solve_ivp(rhs, (0.0, t_eval[-1]), z0, method=method, t_eval=t_eval,
-                        rtol=rtol, atol=atol, max_step=max_step)
+                        rtol=rtol, atol=atol, max_step=max_step, events=events)
         if not sol.success:
             raise RuntimeError(f"monolithic integration failed: {sol.message}")
         ts, ys, nfev = sol.t, sol.y, sol.nfev
@@ -192,8 +206,50 @@ def simulate(model: Model, v: float, t_end: float, dt_out: float,
         H.append(h)
         Ffl.append(f)
         yt.append(y)
+    peak = None
+    if extrema:
+        peak = np.abs(np.array(H)).max(axis=0)
+        for te, ze in zip(sol.t_events, sol.y_events):
+            for t, z in zip(te, ze):
+                u, ud = rails(z[2 * n], speed_of(t))
+                h, _, _ = _outputs(model, speed_of(t), z[:n], z[n:2 * n], u, ud, saturation)
+                peak = np.maximum(peak, np.abs(h))
     return TimeResponse(ts, q, qd, model.dof_names, np.array(H), np.array(Ffl), np.array(yt),
-                        [c.body for c in model.contacts], nfev)
+                        [c.body for c in model.contacts], nfev, peak)
+
+
+#: Longest integrator step (s) with ``extrema=True``: well below half the period of the fastest
+#: content of H (track wavelengths down to 1 m at up to 100 m/s, drive joint modes near 70 Hz).
+EXTREMA_MAX_STEP = 1e-3
+#: Time (s) of the directional difference that gives dH/dt (exact on each linear piece of the law).
+_RATE_DT = 1e-6
+
+
+def _shift_force_rates(model: Model, rails: _RailKinematics, rhs: Callable, speed_of: Callable[[float], float],
+                       saturation: CreepSaturation | None) -> list[Callable[[float, np.ndarray], float]]:
+    """One solve_ivp event function per contact: dH/dt (N/s), zero at each extremum of H.
+
+    The rate is the directional difference of :func:`_outputs` (the same contact law as the
+    integrated forces) along the state's own derivative over :data:`_RATE_DT`; the track's
+    rates come from its slope and curvature at each axle.
+    """
+    n = model.n
+    cache: dict[str, object] = {"key": None, "rates": None}
+
+    def rates(t: float, z: np.ndarray) -> np.ndarray:
+        key = (t, z.tobytes())
+        if cache["key"] != key:
+            vt = speed_of(t)
+            dz = rhs(t, z)
+            q, qd = z[:n], z[n:2 * n]
+            u, ud = rails(z[2 * n], vt)
+            u1, ud1 = rails(z[2 * n] + _RATE_DT * vt, vt)
+            h0, _, _ = _outputs(model, vt, q, qd, u, ud, saturation)
+            h1, _, _ = _outputs(model, vt, q + _RATE_DT * dz[:n], qd + _RATE_DT * dz[n:2 * n], u1, ud1, saturation)
+            cache["key"], cache["rates"] = key, (np.array(h1) - np.array(h0)) / _RATE_DT
+        return cache["rates"]
+
+    return [lambda t, z, k=k: float(rates(t, z)[k]) for k in range(len(model.contacts))]
 
 
 def simulate_linear(model: Model, v: float, t_end: float, dt_out: float,

@@ -34,6 +34,13 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="co-simulation algorithm (default: the scenario's, else gauss-seidel)")
     p.add_argument("--step", type=float, default=None, help="macro step, s (default: the scenario's)")
     p.add_argument("--stop", type=float, default=None, help="stop time, s (default: the scenario's)")
+    p.add_argument("--tolerance", type=float, default=None,
+                   help="control the macro step from a local error estimate (step doubling) to this relative "
+                        "error of the interface signals; --step is then the base tick and smallest step "
+                        "(simulation.tolerance)")
+    p.add_argument("--max-step", type=float, default=None,
+                   help="largest controlled step, s: --step times a power of two (default 16 x --step; "
+                        "simulation.max_step)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a scenario value by its dotted path (repeatable)")
     p.add_argument("--format", choices=FORMATS, default="csv",
@@ -89,7 +96,8 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError("a scenario file (or --from-summary SUMMARY.json) is required")
     overrides += list(args.overrides)
     for key, value in (("simulation.algorithm", args.algorithm and f'"{args.algorithm}"'),
-                       ("simulation.step", args.step), ("simulation.stop", args.stop)):
+                       ("simulation.step", args.step), ("simulation.stop", args.stop),
+                       ("simulation.tolerance", args.tolerance), ("simulation.max_step", args.max_step)):
         if value is not None:
             overrides.append(f"{key}={value}")
     if args.force:
@@ -118,7 +126,11 @@ def run(args: argparse.Namespace) -> int:
         metrics += f"; max |H| per axle = [{forces}] kN"
     if "max_abs_frame_lateral_mm" in summary:
         metrics += f"; max |y_frame| = {summary['max_abs_frame_lateral_mm']:.3f} mm"
-    print(f"{scenario.system.name}: {result.steps_done} steps of {result.step:g} s in {result.wall_time_s:.2f} s "
+    control = summary.get("step_control")
+    steps = (f"{result.steps_done} steps of {result.step:g} s" if control is None else
+             f"{result.steps_done} steps of {control['min_step_s']:g}-{control['max_step_s']:g} s "
+             f"({control['rejected']} rejected)")
+    print(f"{scenario.system.name}: {steps} in {result.wall_time_s:.2f} s "
           f"(real-time factor {summary['real_time_factor']:.1f}){metrics}")
     print(f"wrote {results}, {args.out / 'summary.json'}")
     return 0
