@@ -386,12 +386,13 @@ class Simulation:
 
     def _step_controller(self, step: Callable[[float, float], None]) -> StepController | None:
         """The step controller of a run with ``simulation.tolerance`` (None: fixed steps). Its error
-        estimate is taken on the interface: every output that feeds an input."""
+        estimate is taken on the interface: every output that feeds an input as a value, not as a
+        derivative member of a chain (a force rate carries the stiff joint's mode far above the force's)."""
         sys_ = self.system
         if sys_.tolerance is None:
             return None
         interface = sorted({b.src for p in self.plans.values() for b in p.inputs
-                            if b.source is not None and b.src < self._n_outputs})
+                            if b.source is not None and b.order == 0 and b.src < self._n_outputs})
         return controller_or_fallback(list(self.slaves.values()), step=step, signals=self.signals, prev=self.prev,
                                       tick=sys_.step, max_ticks=sys_.max_ticks, tolerance=sys_.tolerance,
                                       interface=np.array(interface, dtype=np.intp))
