@@ -11,10 +11,12 @@ with which status.
 from __future__ import annotations
 
 import contextlib
+import fnmatch
 import os
 import time
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
+from difflib import get_close_matches
 from pathlib import Path
 from typing import Any
 
@@ -202,6 +204,7 @@ class Simulation:
                                          slice(layout.offsets[name], layout.offsets[name] + len(outs)))
         connected = {(n, var) for n, b in layout.inputs.items() for var, bi in b.items() if bi.source is not None}
         self._start_values = start_values(sys_, models, connected)
+        self._estimate = None if sys_.tolerance is None else self._estimated_signals()  # validated before a run
         self._initial_signals()
 
     @property
@@ -391,11 +394,29 @@ class Simulation:
         sys_ = self.system
         if sys_.tolerance is None:
             return None
-        interface = sorted({b.src for p in self.plans.values() for b in p.inputs
-                            if b.source is not None and b.order == 0 and b.src < self._n_outputs})
         return controller_or_fallback(list(self.slaves.values()), step=step, signals=self.signals, prev=self.prev,
                                       tick=sys_.step, max_ticks=sys_.max_ticks, tolerance=sys_.tolerance,
-                                      interface=np.array(interface, dtype=np.intp))
+                                      interface=self._estimate)
+
+    def _estimated_signals(self) -> np.ndarray:
+        """Signal indices of the step controller's error estimate: the outputs matching
+        ``simulation.tolerance_signals`` (globs of "<instance>.<output>"; a glob matching none is a
+        :class:`ConfigError`), by default the interface outputs."""
+        patterns = self.system.tolerance_signals
+        if not patterns:
+            return np.array(sorted({b.src for p in self.plans.values() for b in p.inputs
+                                    if b.source is not None and b.order == 0 and b.src < self._n_outputs}),
+                            dtype=np.intp)
+        outputs = self.layout.names[:self._n_outputs]
+        hits: set[int] = set()
+        for k, pattern in enumerate(patterns):
+            matched = {i for i, name in enumerate(outputs) if fnmatch.fnmatchcase(name, pattern)}
+            if not matched:
+                near = get_close_matches(pattern, outputs, n=3)
+                hint = f"; close: {', '.join(near)}" if near else " (outputs are named <instance>.<output>)"
+                raise ConfigError(f"simulation.tolerance_signals[{k}]", f"{pattern!r} matches no output{hint}")
+            hits |= matched
+        return np.array(sorted(hits), dtype=np.intp)
 
     def _controlled(self, control: StepController, observers: list[Observer],
                     progress: Callable[[int, int], None] | None, latch: InterruptLatch) -> int:

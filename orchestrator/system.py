@@ -88,6 +88,7 @@ class System:
     max_steps: int = 0  # most macro steps of a run (0: MAX_STEPS); simulation.max_steps raises it
     tolerance: float | None = None  # step-size control (orchestrator.step_control): step is then the base tick
     max_step: float | None = None  # largest controlled step, s (step times a power of two)
+    tolerance_signals: list[str] = field(default_factory=list)  # outputs (globs) of the error estimate; [] = interface
     record: list[str] = field(default_factory=lambda: ["*"])
     manipulators: list[Manipulator] = field(default_factory=list)
     shared_parameters: dict[str, Any] = field(default_factory=dict)  # to every instance that has them
@@ -128,7 +129,7 @@ class System:
             if self.output_interval <= 0 or abs(m - round(m)) > 1e-9 * max(1.0, m) or round(m) < 1:
                 raise ConfigError("output.interval", f"{self.output_interval:g} s is not a positive multiple "
                                                      f"of the step {self.step:g} s")
-        if self.tolerance is not None or self.max_step is not None:
+        if self.tolerance is not None or self.max_step is not None or self.tolerance_signals:
             self._validate_control()
         if self.algorithm not in ALGORITHMS:
             raise ConfigError("simulation.algorithm", f"expected one of {', '.join(ALGORITHMS)}, "
@@ -154,7 +155,8 @@ class System:
 
     def _validate_control(self) -> None:
         if self.tolerance is None:
-            raise ConfigError("simulation.max_step", "needs simulation.tolerance (step-size control)")
+            key = "simulation.max_step" if self.max_step is not None else "simulation.tolerance_signals"
+            raise ConfigError(key, "needs simulation.tolerance (step-size control)")
         if not 0 < self.tolerance < 1:
             raise ConfigError("simulation.tolerance",
                               f"expected a relative error between 0 and 1, got {self.tolerance:g}")
@@ -177,7 +179,7 @@ class System:
 _TOP_KEYS = ("name", "description", "simulation", "output", "fmus", "parameters", "inputs", "instances",
              "connections", "manipulators")
 _SIM_KEYS = ("start", "stop", "step", "algorithm", "order", "retries", "implicit_block", "max_steps", "tolerance",
-             "max_step")
+             "max_step", "tolerance_signals")
 #: Largest controlled step in base ticks unless ``simulation.max_step`` says otherwise.
 DEFAULT_MAX_TICKS = 16
 #: most macro steps of a run unless ``simulation.max_steps`` allows more (a day of 5 ms steps is 17.3e6;
@@ -299,6 +301,7 @@ def system_from_dict(data: dict[str, Any], base: Path, fmu_dir: Path | None = No
         max_steps=_max_steps(sim.get("max_steps", MAX_STEPS)),
         tolerance=C.number(sim, "tolerance", "simulation", positive=True) if "tolerance" in sim else None,
         max_step=C.number(sim, "max_step", "simulation", positive=True) if "max_step" in sim else None,
+        tolerance_signals=C.string_list(sim, "tolerance_signals", "simulation", []),
         output_interval=C.number(out, "interval", "output", positive=True) if "interval" in out else None,
         record=C.string_list(out, "variables", "output", ["*"]),
         manipulators=manipulators,

@@ -126,3 +126,32 @@ def test_bad_control_settings_name_the_key(tolerance, max_step, key):
     with pytest.raises(ConfigError) as e:
         system.validate()
     assert e.value.key == key
+
+
+def test_the_estimate_on_chosen_signals_only():
+    """simulation.tolerance_signals: the estimate on the frame's position alone ignores the joint
+    force's 54 Hz transient, which the default (every interface value) resolves."""
+    _, default, _ = run(TICK, 1e-2, 0.016, stop=1.0)
+    system = sp.system("gauss-seidel", TICK, 1.0)
+    system.tolerance, system.max_step, system.tolerance_signals = 1e-2, 0.016, ["frame.x"]
+    system.validate()
+    with Simulation(system, slaves=sp.slaves(True, state=Z0)) as sim:
+        chosen = sim.run([])
+        assert [sim.layout.names[i] for i in sim._estimate] == ["frame.x"]
+
+    def small(control):  # accepted steps shorter than 1 ms
+        return sum(n for h, n in control["histogram"].items() if float(h) < 0.001)
+
+    assert small(chosen.step_control) < small(default.step_control) / 2, (chosen.step_control, default.step_control)
+
+
+@pytest.mark.parametrize("signals,tolerance,key", [(["frame.x", "drive.G*"], 1e-3, "simulation.tolerance_signals[1]"),
+                                                   (["frame.x"], None, "simulation.tolerance_signals")])
+def test_bad_estimate_signals_name_the_key(signals, tolerance, key):
+    system = sp.system("gauss-seidel", 0.001, 1.0)
+    system.tolerance, system.tolerance_signals = tolerance, signals
+    with pytest.raises(ConfigError) as e:
+        system.validate()
+        Simulation(system, slaves=sp.slaves(True, state=Z0)).close()
+    assert e.value.key == key
+    assert tolerance is None or "'drive.G*' matches no output" in str(e.value)
