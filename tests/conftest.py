@@ -28,6 +28,19 @@ def fmu_dir(tmp_path_factory) -> Path:
 
 
 @pytest.fixture(scope="session")
+def native_dir(tmp_path_factory) -> Path:
+    """Directory with the four native FMUs (linux64, and win64 when mingw-w64 is installed), built
+    once per session from this checkout (bogie_native.pack); shared by tests/native and the tests
+    that run a whole vehicle cheaply. The units the runtime cannot reproduce yet are left out
+    (tests/native skips their tests)."""
+    from bogie_native.pack import build_native_fmus
+
+    out = Path(os.environ.get("BOGIE_TEST_NATIVE_DIR") or tmp_path_factory.mktemp("native"))
+    build_native_fmus(out)
+    return out
+
+
+@pytest.fixture(scope="session")
 def scenarios() -> Path:
     """The scenarios/ directory."""
     return SCENARIOS

@@ -1,22 +1,11 @@
-"""Native FMUs built once per session from this checkout (bogie_native.pack)."""
+"""Native tests: the units the exporter cannot build from this core are skipped (the native_dir
+fixture, built once per session, is in tests/conftest.py)."""
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import pytest
-
-
-@pytest.fixture(scope="session")
-def native_dir(tmp_path_factory) -> Path:
-    """Directory with the four native FMUs (linux64, and win64 when mingw-w64 is installed)."""
-    from bogie_native.pack import build_native_fmus
-
-    out = Path(os.environ.get("BOGIE_TEST_NATIVE_DIR") or tmp_path_factory.mktemp("native"))
-    build_native_fmus(out)  # the units the runtime cannot reproduce yet are skipped (pytest_collection_modifyitems)
-    return out
-
 
 #: Tests that need every native unit (a whole vehicle, or the WheelRail-based robustness fixtures).
 _NEED_ALL = ("test_cosim.py", "test_generated_track.py", "test_robustness.py")
