@@ -32,13 +32,13 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "refused if the scenario file or an FMU changed since")
     p.add_argument("--algorithm", choices=list(ALGORITHMS), default=None,
                    help="co-simulation algorithm (default: the scenario's, else gauss-seidel)")
-    p.add_argument("--step", type=float, default=None, help="macro step, s (default: the scenario's)")
-    p.add_argument("--stop", type=float, default=None, help="stop time, s (default: the scenario's)")
-    p.add_argument("--tolerance", type=float, default=None,
+    p.add_argument("--step", type=float, default=None, metavar="S", help="macro step, s (default: the scenario's)")
+    p.add_argument("--stop", type=float, default=None, metavar="S", help="stop time, s (default: the scenario's)")
+    p.add_argument("--tolerance", type=float, default=None, metavar="REL",
                    help="control the macro step from a local error estimate (step doubling) to this relative "
-                        "error of the interface signals; --step is then the base tick and smallest step "
-                        "(simulation.tolerance)")
-    p.add_argument("--max-step", type=float, default=None,
+                        "error of the interface signals (or of simulation.tolerance_signals); --step is then "
+                        "the base tick and smallest step (simulation.tolerance)")
+    p.add_argument("--max-step", type=float, default=None, metavar="S",
                    help="largest controlled step, s: --step times a power of two (default 16 x --step; "
                         "simulation.max_step)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
