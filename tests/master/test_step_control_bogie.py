@@ -19,6 +19,8 @@ SETS = ["drives.drive_front.h=0.1", "drives.drive_rear.h=0.1", "simulation.stop=
 
 
 def test_controlled_run_meets_one_percent_against_the_monolithic_model(native_dir, scenarios, tmp_path):
+    if not all((native_dir / f"{unit}.fmu").is_file() for unit in ("WheelRail", "BogieFrame", "DriveUnit")):
+        pytest.skip("a native unit of the bogie is not built from this core (bogie_native.pack.refusal)")
     path = scenarios / "physical_drive_A.toml"
     args = ["run", str(path), "--fmu-dir", str(native_dir), "--out", str(tmp_path), "--no-plots", "--quiet"]
     for s in SETS:
