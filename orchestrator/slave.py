@@ -413,14 +413,25 @@ class SlaveAdapter:
             raise self._fail("fmi2DoStep", status)
 
     # -- FMU state ------------------------------------------------------------------------------
+    # issue 19 (h19b): the implicit coupling saves and restores the block's states every macro step,
+    # so these call the FMU's functions directly, as do_step does (fmpy's wrapper costs ~50 us a call).
+    def _state_call(self, function: str, *args) -> None:
+        if self._dead:
+            raise FmiCallError(self.name, function, _FATAL, self.time, [*self.log, "instance is dead after fmi2Fatal"])
+        status = self._raw[function](self._component, *args)
+        if status > _WARNING:
+            raise self._fail(function, status)
+
     def save_state(self):
-        """fmi2GetFMUstate (for retries)."""
-        return self._checked("fmi2GetFMUstate", self._fmu.getFMUstate)
+        """fmi2GetFMUstate (for retries and the implicit coupling): a new state."""
+        state = ctypes.c_void_p()
+        self._state_call("fmi2GetFMUstate", ctypes.byref(state))
+        return state
 
     def restore_state(self, state) -> None:
         """fmi2SetFMUstate."""
-        self._checked("fmi2SetFMUstate", self._fmu.setFMUstate, state)
+        self._state_call("fmi2SetFMUstate", state)
 
     def free_state(self, state) -> None:
         """fmi2FreeFMUstate."""
-        self._checked("fmi2FreeFMUstate", self._fmu.freeFMUstate, state)
+        self._state_call("fmi2FreeFMUstate", ctypes.byref(state))

@@ -109,6 +109,8 @@ class UnitSlave(Fmi2Slave):
         self._mode = INSTANTIATED
         self._unit: Any = None
         self._built_from: tuple | None = None
+        #: a parameter was set since the unit was built (then a saved state cannot vouch for the build)
+        self._parameters_set = False
         self._start_time = 0.0
         self._real_vrs: set[int] = set()
         self._checked_reads: list[int] = []
@@ -235,14 +237,17 @@ class UnitSlave(Fmi2Slave):
         if not math.isfinite(value):
             raise ValueError(f"{self.vars[vr].name} = {value}: must be finite")
         self._r[vr] = value
+        self._parameters_set = True
 
     def _set_string(self, vr: int, value: str) -> None:
         self._check_settable(vr)
         self._strings[vr] = str(value)
+        self._parameters_set = True
 
     def _set_integer(self, vr: int, value: int) -> None:
         self._check_settable(vr)
         self._ints[vr] = int(value)
+        self._parameters_set = True
 
     def _set_input(self, vr: int, value: float) -> None:
         self._check_settable(vr)
@@ -359,6 +364,7 @@ class UnitSlave(Fmi2Slave):
         if key != self._built_from:
             self._unit = self.build_unit()
             self._built_from = key
+        self._parameters_set = False
         out = self._unit.start(self._r[self._in])
         self._r[self._out] = out.tolist()
 
@@ -422,6 +428,9 @@ class UnitSlave(Fmi2Slave):
         return True
 
     # -- FMU state ----------------------------------------------------------------------------------
+    # A restore re-derives nothing when the state was saved from the unit as built now: the state
+    # carries the build's parameter key (the same object, never a copy: a state read back from bytes
+    # holds an equal list, not it, and takes the full path), and the unit only loads its state vector.
     @fmi_call("fmi2GetFMUstate")
     def _get_fmu_state(self) -> dict[str, Any]:
         if self._mode == ERROR:
@@ -429,23 +438,36 @@ class UnitSlave(Fmi2Slave):
         return {"r": list(self._r), "strings": {str(k): v for k, v in self._strings.items()},
                 "ints": {str(k): v for k, v in self._ints.items()}, "mode": self._mode,
                 "unit": self._unit.state_dict() if self._unit is not None else None,
-                "start_time": self._start_time}
+                "start_time": self._start_time,
+                "built": self._built_from if self._unit is not None and not self._parameters_set else None}
 
     @fmi_call("fmi2SetFMUstate")
     def _set_fmu_state(self, state: dict[str, Any]) -> None:
         self._r = list(state["r"])
-        self._strings = {int(k): v for k, v in state["strings"].items()}
-        self._ints = {int(k): v for k, v in state["ints"].items()}
         self._mode = state["mode"]
         self._start_time = state["start_time"]
+        self._strings = {int(k): v for k, v in state["strings"].items()}
+        self._ints = {int(k): v for k, v in state["ints"].items()}
+        built = state.get("built")
+        if built is not None and built is self._built_from and state["unit"] is not None:
+            # saved from this build with no parameter set since: the unit's matrices hold
+            self._parameters_set = False
+            self._unit.load_state(state["unit"])
+            return
         if state["unit"] is not None:
             key = self._parameter_values()
             if key != self._built_from:
                 self._unit = self.build_unit()
                 self._built_from = key
+            self._parameters_set = False
             self._unit.load_state(state["unit"])
         else:  # saved before the unit was built: drop the one that may have advanced since
             self._unit, self._built_from = None, None
+
+    @staticmethod
+    def _fmu_state_to_bytes(state: dict[str, Any]) -> bytes:
+        """JSON of the state without the in-process build key (pythonfmu's format otherwise)."""
+        return Fmi2Slave._fmu_state_to_bytes({k: v for k, v in state.items() if k != "built"})
 
     # -- model description ---------------------------------------------------------------------
     def to_xml(self, model_options: dict[str, str] | None = None) -> ET.Element:

@@ -51,6 +51,10 @@ typedef struct {
     bn_lp_maps lp_maps;
     double lambda_min;
     char track_loaded[MAX_STR];
+    /* issue 19: the parameters the stepper's matrices were built from (see restored) */
+    int built_ok;
+    double built_p[MAX_P];
+    char built_s[MAX_S][MAX_STR];
     fmi2CallbackFunctions cb;
     char name[256];
     int logging;
@@ -131,6 +135,7 @@ static int build(inst *c, const char *function)
     const bn_unit_def *u = c->u;
     const char *sbuf[MAX_S];
     char msg[1024] = "";
+    c->built_ok = 0;
     int variant = u->select(c->st.p, strings(c, sbuf), msg, sizeof msg);
     if (variant < 0) {
         refuse(c, function, "%s", msg);
@@ -179,6 +184,9 @@ static int build(inst *c, const char *function)
     c->st.s_pos = u->p_x >= 0 && u->track ? c->st.p[u->p_x] : 0.0;
     bn_track_derivatives(&c->track, c->st.s_pos, c->st.track_now);
     c->st.built = 1;
+    memcpy(c->built_p, c->st.p, sizeof c->built_p);
+    memcpy(c->built_s, c->st.s, sizeof c->built_s);
+    c->built_ok = 1;
     return 0;
 }
 
@@ -669,6 +677,12 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
 /* After restoring a state: the derived data (variant tables, flange law, track spline) of its parameters. */
 static fmi2Status restored(inst *c, const char *function)
 {
+    /* issue 19: a state with the parameters the unit was built from keeps the cached step matrices
+       (they depend on the parameters, the region, v and h only; a rebuilt matrix is the same bits),
+       so the implicit coupling's save/restore per macro step is a copy, not a rebuild */
+    if (c->st.built && c->built_ok && memcmp(c->built_p, c->st.p, sizeof c->built_p) == 0
+        && memcmp(c->built_s, c->st.s, sizeof c->built_s) == 0)
+        return fmi2OK;
     bn_stepper_clear(&c->stepper);
     if (!c->st.built) return fmi2OK;
     bn_state keep = c->st;
