@@ -1,13 +1,17 @@
-"""Real-time factor of the implicit coupling against today's scheme, side by side in one run.
+"""Real-time factor of the implicit coupling against today's scheme, side by side in one run, per FMU kind.
 
-Cases alternate (interleaved, medians of repeats); each prints its RTF, the ratio to Gauss–Seidel
-at 2 ms and max |H| per axle against that run, so speed and accuracy are read together:
+For each FMU kind (pythonfmu ``fmus/`` and native ``fmus/native/``, the same commit's FMUs for the
+old and the new scheme) and each system, the cases alternate (interleaved, medians of repeats);
+each prints its RTF, the ratio to Gauss–Seidel at 2 ms (today's scheme) and the worst max |H| per
+axle error against Gauss–Seidel at 0.5 ms of the same kind (the tight reference), so speed and
+accuracy are read together:
 
 * paper bogie with physical drives A at h = 0.1 m, DB-high (seed 1), 200 km/h;
-* locomotive 1, DB-high (seed 1), 200 km/h.
+* locomotives 1 and 2, DB-high (seed 1), 200 km/h.
 
 Targets (issue 19): locomotive RTF >= 4x, physical drives >= 2.5x today's scheme at 2 ms at equal or
-better max |H| error against the monolithic reference. ``--stop`` sets the simulated time (s).
+better max |H| error. ``--stop`` sets the simulated time (s); the machine load (uptime) is printed
+before and after.
 """
 
 from __future__ import annotations
@@ -23,50 +27,66 @@ from bogie_cosim.run.runner import run_scenario
 from bogie_cosim.scenario import load_scenario
 
 TRACK = {"track.irregularity": "DB-high", "track.seed": 1, "speed.kmh": 200.0}
+DRIVE_BLOCK = {"simulation.implicit_block": ["drive_*", "frame"]}
+LOCO_BLOCK = {"simulation.implicit_block": ["drive_*", "frame_*"]}
 SYSTEMS = {
     "physical drives A, h = 0.1 m": ("physical_drive_A.toml", {
-        "drives.drive_front.h": 0.1, "drives.drive_rear.h": 0.1, "instances.wheelset_front.parameters.y0": 0.0,
-        "simulation.implicit_block": ["drive_*", "frame"]}),
-    "locomotive 1": ("locomotive1.toml", {"simulation.implicit_block": ["drive_*", "frame_*"]}),
+        "drives.drive_front.h": 0.1, "drives.drive_rear.h": 0.1, "instances.wheelset_front.parameters.y0": 0.0}),
+    "locomotive 1": ("locomotive1.toml", {}),
+    "locomotive 2": ("locomotive2.toml", {}),
 }
-SCHEMES = (("gauss-seidel", 0.002), ("implicit", 0.005), ("implicit", 0.01), ("implicit-hermite", 0.01))
+#: (algorithm, step s); the first is today's scheme, the ratio's denominator.
+SCHEMES = (("gauss-seidel", 0.002), ("implicit", 0.005), ("implicit-hermite", 0.005), ("implicit-hermite", 0.01))
+REFERENCE = ("gauss-seidel", 0.0005)
+KINDS = {"pythonfmu": FMU_DIR, "native": FMU_DIR / "native"}
 
 
-def run(path: str, changes: dict, algorithm: str, step: float, stop: float) -> tuple[float, list[float]]:
+def run(path: str, changes: dict, algorithm: str, step: float, stop: float, fmu_dir: Path) -> tuple[float, list]:
     """(real-time factor, max |H| per axle in kN) of one run."""
-    sc = load_scenario(ROOT / "scenarios" / path, [], fmu_dir=FMU_DIR, changes={
-        **TRACK, **changes, "simulation.algorithm": algorithm, "simulation.step": step, "simulation.stop": stop})
+    block = (LOCO_BLOCK if path.startswith("locomotive") else DRIVE_BLOCK) if algorithm.startswith("implicit") else {}
+    sc = load_scenario(ROOT / "scenarios" / path, [], fmu_dir=fmu_dir, changes={
+        **TRACK, **changes, **block, "simulation.algorithm": algorithm, "simulation.step": step,
+        "simulation.stop": stop})
     _, summary, _ = run_scenario(sc, None, progress=False)
     return summary["real_time_factor"], list(summary["max_abs_track_shift_force_kN"])
 
 
-def _case(path: str, changes: dict, alg: str, h: float, stop: float, peaks: dict):
+def _case(path: str, changes: dict, alg: str, h: float, stop: float, fmu_dir: Path, peaks: dict):
     def go() -> float:
-        rtf, H = run(path, changes, alg, h, stop)
+        rtf, H = run(path, changes, alg, h, stop, fmu_dir)
         peaks[f"{alg} {h * 1e3:g} ms"] = H
         return rtf
     return go
+
+
+def worst_error(H: list[float], ref: list[float]) -> float:
+    """Worst per-axle relative error of max |H|, %."""
+    return 100 * max(abs(a / b - 1) for a, b in zip(H, ref))
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--stop", type=float, default=2.0)
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--kinds", nargs="+", choices=list(KINDS), default=list(KINDS))
+    ap.add_argument("--systems", nargs="+", choices=list(SYSTEMS), default=list(SYSTEMS))
     args = ap.parse_args()
     print(f"Implicit coupling against Gauss-Seidel at 2 ms, {args.stop:g} s, DB-high, 200 km/h; {load()}")
-    for title, (path, changes) in SYSTEMS.items():
-        peaks: dict[str, list[float]] = {}
-
-        cases = {f"{alg} {h * 1e3:g} ms": _case(path, changes, alg, h, args.stop, peaks) for alg, h in SCHEMES}
-        values = interleaved(cases, repeats=args.repeats)
-        base_key = next(iter(cases))
-        base = median(values[base_key])
-        print(f"  {title}")
-        for key, v in values.items():
-            m = median(v)
-            dH = ", ".join(f"{100 * (a / b - 1):+.2f} %" for a, b in zip(peaks[key], peaks[base_key]))
-            print(f"    {key:24s} RTF {m:6.2f}  ratio {m / base:5.2f}  max|H| vs GS 2 ms: {dH}"
-                  f"  (runs {', '.join(f'{x:.2f}' for x in v)})")
+    for kind in args.kinds:
+        fmu_dir = KINDS[kind]
+        for title in args.systems:
+            path, changes = SYSTEMS[title]
+            _, ref = run(path, changes, *REFERENCE, args.stop, fmu_dir)
+            peaks: dict[str, list[float]] = {}
+            cases = {f"{alg} {h * 1e3:g} ms": _case(path, changes, alg, h, args.stop, fmu_dir, peaks)
+                     for alg, h in SCHEMES}
+            values = interleaved(cases, repeats=args.repeats)
+            base = median(values[next(iter(cases))])
+            print(f"  {kind}: {title}")
+            for key, v in values.items():
+                m = median(v)
+                print(f"    {key:24s} RTF {m:6.2f}  ratio {m / base:5.2f}  worst max|H| error vs GS 0.5 ms "
+                      f"{worst_error(peaks[key], ref):6.3f} %  (runs {', '.join(f'{x:.2f}' for x in v)})", flush=True)
     print(f"  {load()}")
 
 

@@ -97,6 +97,13 @@ PERTURBATION = 1e-6
 MIN_CHANGE, TARGET_CHANGE = 1e-6, 1e-4
 
 
+def compact(W: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(columns, W restricted to them): the columns of ``W`` that are not all zero, so that
+    ``W @ z == W_c @ z[columns]`` costs the inputs' few sources, not the whole signal vector."""
+    cols = np.flatnonzero(np.any(W != 0.0, axis=0))
+    return cols, np.ascontiguousarray(W[:, cols])
+
+
 class CouplingFallback(UserWarning):
     """The implicit coupling cannot run with these FMUs; the master uses Gauss–Seidel instead."""
 
@@ -185,8 +192,9 @@ class LinearlyImplicit:
         for p in self.post:
             post.append(interpolation_weights(p.inputs, stepped, n, h))
             stepped.add(p.slave.name)
-        connected = [W[conn] for W, conn in zip(implicit, self._conn)]  # the Jacobians' rows, copied once
-        return pre, predictor, implicit, post, np.flatnonzero(used), connected
+        connected = [compact(W[conn]) for W, conn in zip(implicit, self._conn)]  # the Jacobians' columns
+        return ([compact(W) for W in pre], [compact(W) for W in predictor], implicit,
+                [compact(W) for W in post], np.flatnonzero(used), connected)
 
     def _jacobians(self, t: float, h: float, states: list) -> list[np.ndarray]:
         """d outputs / d connected inputs of each block instance over one step h, by central
@@ -219,7 +227,8 @@ class LinearlyImplicit:
         return jacobians
 
     def _system(self, t: float, h: float, states: list) -> tuple:
-        """(weights, J per block instance, M = (I − J·Wn)_CC⁻¹) for the step h, recomputed when needed."""
+        """(weights, J per block instance, (compact implicit weights, each instance's term through M,
+        M = (I − J·Wn)_CC⁻¹)) for the step h, recomputed when needed."""
         hit = self._by_step.get(h)
         man = self.prev[self._manipulated]
         if hit is not None:
@@ -242,14 +251,26 @@ class LinearlyImplicit:
             local, glob = zip(*rows)
             K[list(glob)] += JW[list(local)]
         M = np.linalg.inv(np.eye(C.size) - K)
-        self._by_step[h] = (weights, None, man.copy(), self._steps, Js, M)
-        return weights, Js, M
+        # s = M (y0_C + sum_p J_p,C (Wc_p z - u0_p)): each instance's term through M, once per system
+        terms = []
+        for p, J, conn in zip(self.block, Js, self._conn):
+            rows = [(i, pos[r]) for i, r in enumerate(range(p.outputs.start, p.outputs.stop)) if r in pos]
+            if rows and conn.size:
+                local, glob = zip(*rows)
+                terms.append(M[:, list(glob)] @ J[list(local)])
+            else:
+                terms.append(None)
+        implicit = [compact(W) for W in weights[2]]
+        system = (implicit, terms, M)
+        self._by_step[h] = (weights, None, man.copy(), self._steps, Js, system)
+        return weights, Js, system
 
     # -- stepping --------------------------------------------------------------------------------
-    def _gauss_seidel(self, plans: list[InputPlan], weights: list[np.ndarray], t: float, h: float) -> None:
-        for p, W in zip(plans, weights):
+    def _gauss_seidel(self, plans: list[InputPlan], weights: list[tuple], t: float, h: float) -> None:
+        stacked = self.stacked
+        for p, (cols, W) in zip(plans, weights):
             if p.inputs:
-                np.dot(W, self.stacked, out=p.buf)
+                np.dot(W, stacked[cols], out=p.buf)
                 p.slave.set_inputs()
             p.slave.do_step(t, h)
             p.slave.get_outputs()
@@ -264,33 +285,33 @@ class LinearlyImplicit:
 
     def step(self, t: float, h: float) -> None:
         """One macro step from t by h (s)."""
-        prev, signals = self.prev, self.signals
+        prev, signals, stacked = self.prev, self.signals, self.stacked
         np.copyto(prev, signals)
         hit = self._by_step.get(h)
         weights = hit[0] if hit is not None else self._weights(h)
-        pre, predictor, implicit, post, C, connected = weights
+        pre, predictor, _, post, C, connected = weights
         self._gauss_seidel(self.pre, pre, t, h)
-        for u0, W in zip(self._u0, predictor):
-            np.dot(W, self.stacked, out=u0)
+        for u0, (cols, W) in zip(self._u0, predictor):
+            np.dot(W, stacked[cols], out=u0)
         states = [p.slave.save_state() for p in self.block]
         try:
-            _, Js, M = self._system(t, h, states)
+            _, _, (implicit, terms, M) = self._system(t, h, states)
             self._step_block(t, h, self._u0)  # predictor
-            y0 = signals[C].copy()
-            z = np.concatenate([signals, prev])  # [new values, values at t_n] as the weights expect
+            y0 = signals[C]
+            z = stacked.copy()  # [new values, values at t_n] as the weights expect
             z[C] = 0.0
-            rhs = signals.copy()
-            for p, Wc, J, conn, u0 in zip(self.block, connected, Js, self._conn, self._u0):
-                if conn.size:
-                    rhs[p.outputs] += J @ (Wc @ z - u0[conn])
-            s = M @ rhs[C]
+            s = M @ y0
+            for (cols, Wc), term, conn, u0 in zip(connected, terms, self._conn, self._u0):
+                if term is not None:
+                    s += term @ (Wc @ z[cols] - u0[conn])
             self._scale[C] = np.maximum(self._scale[C], np.abs(s))
             floor = np.maximum(self._scale[C], 1e-300)
             difference = float(np.max(np.abs(s - y0) / floor, initial=0.0))
-            self.stats["max_explicit_difference"] = max(self.stats["max_explicit_difference"], difference)
+            if difference > self.stats["max_explicit_difference"]:
+                self.stats["max_explicit_difference"] = difference
             for k in range(self.max_corrections + 1):
                 z[C] = s
-                inputs = [W @ z for W in implicit]
+                inputs = [W @ z[cols] for cols, W in implicit]
                 for p, state in zip(self.block, states):
                     p.slave.restore_state(state)
                 self._step_block(t, h, inputs)

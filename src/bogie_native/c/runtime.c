@@ -10,6 +10,7 @@
  */
 #include <math.h>
 #include <stdarg.h>
+#include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -691,14 +692,22 @@ static fmi2Status restored(inst *c, const char *function)
     return fmi2OK;
 }
 
+/* issue 19: the bytes of the state a unit uses; the 2 m window (its last member, 128 KB) only for the
+   units that filter H, so saving and restoring a drive or frame copies a few KB (a new state is zeroed,
+   the window part of its serialisation is zeros) */
+static size_t state_bytes(const inst *c)
+{
+    return c->u->out_hlp >= 0 ? sizeof(bn_state) : offsetof(bn_state, win);
+}
+
 fmi2Status fmi2GetFMUstate(fmi2Component comp, fmi2FMUstate *state)
 {
     inst *c = comp;
     if (!c || !state) return fmi2Error;
     if (c->st.mode == ERROR_STATE) return refuse(c, "fmi2GetFMUstate", "called in the error state");
-    bn_state *s = *state ? (bn_state *)*state : malloc(sizeof(bn_state));
+    bn_state *s = *state ? (bn_state *)*state : calloc(1, sizeof(bn_state));
     if (!s) return refuse(c, "fmi2GetFMUstate", "out of memory");
-    *s = c->st;
+    memcpy(s, &c->st, state_bytes(c));
     *state = s;
     return fmi2OK;
 }
@@ -708,7 +717,7 @@ fmi2Status fmi2SetFMUstate(fmi2Component comp, fmi2FMUstate state)
     inst *c = comp;
     if (!c) return fmi2Error;
     if (!state) return refuse(c, "fmi2SetFMUstate", "null state");
-    c->st = *(const bn_state *)state;
+    memcpy(&c->st, state, state_bytes(c));
     return restored(c, "fmi2SetFMUstate");
 }
 

@@ -1,0 +1,124 @@
+"""Accuracy of each shipped scenario's [simulation] default against candidate steps and schemes.
+
+For every scenario in ``scenarios/*.toml`` and each candidate (algorithm, step, implicit block):
+
+* max |H| per axle on DB-high (seed 1) at 200 km/h over ``--stop`` s against Gauss–Seidel at
+  0.5 ms (the tight reference; the physical drives at h = 0.1 m as in issue 19's table), worst
+  axle, tolerance 1 %;
+* the hunting decay rate of the scenario as shipped (ideal track, its speed and initial
+  displacement, ``--decay-stop`` s) against Re λ of the monolithic model of the same parameter
+  object (the exact linear reference), tolerance 0.005 1/s.
+
+Writes ``coupling_defaults.csv`` into ``--out`` and prints one line per case. The default of a
+scenario is the fastest candidate within both tolerances (docs/coupling.md, "Defaults").
+Long: run under ``nice`` (native FMUs: ``--fmu-dir fmus/native``, a few minutes).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).parent))
+from _common import FMU_DIR, ROOT
+
+TRACK = {"track.irregularity": "DB-high", "track.seed": 1, "speed.kmh": 200.0}
+PHYSICAL = {"drives.drive_front.h": 0.1, "drives.drive_rear.h": 0.1, "instances.wheelset_front.parameters.y0": 0.0}
+REFERENCE = ("gauss-seidel", 0.0005, None)
+MODAL = (("gauss-seidel", 0.005, None), ("gauss-seidel", 0.01, None))
+DRIVES = (("gauss-seidel", 0.002, None), ("implicit", 0.005, ["drive_*", "frame"]),
+          ("implicit-hermite", 0.005, ["drive_*", "frame"]), ("implicit-hermite", 0.01, ["drive_*", "frame"]))
+LOCO = (("gauss-seidel", 0.002, None), ("implicit", 0.005, ["drive_*", "frame_*"]),
+        ("implicit-hermite", 0.005, ["drive_*", "frame_*"]), ("implicit-hermite", 0.0075, ["drive_*", "frame_*"]),
+        ("implicit-hermite", 0.01, ["drive_*", "frame_*"]))
+FIELDS = ["scenario", "algorithm", "step_s", "block", "max_H_error_percent", "decay_rate_1_per_s",
+          "eigenvalue_real_1_per_s", "decay_rate_error_1_per_s", "wall_H_s", "status"]
+
+
+def candidates(name: str) -> tuple:
+    """The candidate settings of a scenario (the shipped default among them)."""
+    if name.startswith("locomotive"):
+        return LOCO
+    if name.startswith("physical_drive"):
+        return DRIVES
+    return MODAL
+
+
+def _changes(algorithm: str, step: float, block: list[str] | None) -> dict:
+    out = {"simulation.algorithm": algorithm, "simulation.step": step}
+    if block:
+        out["simulation.implicit_block"] = block
+    return out
+
+
+def peaks(path: Path, setting: tuple, stop: float, fmu_dir: Path) -> tuple[list[float], float]:
+    """(max |H| per axle, kN; wall s) on DB-high at 200 km/h."""
+    from bogie_cosim.run.runner import run_scenario
+    from bogie_cosim.scenario import load_scenario
+
+    extra = PHYSICAL if path.stem.startswith("physical_drive") else {}
+    sc = load_scenario(path, [], fmu_dir=fmu_dir, changes={**TRACK, **extra, **_changes(*setting),
+                                                          "simulation.stop": stop})
+    t = time.perf_counter()
+    _, summary, _ = run_scenario(sc, None, progress=False)
+    if summary.get("status", "ok") != "ok":
+        raise RuntimeError(summary.get("status"))
+    return list(summary["max_abs_track_shift_force_kN"]), time.perf_counter() - t
+
+
+def decay(path: Path, setting: tuple, stop: float, fmu_dir: Path) -> tuple[float, float]:
+    """(co-simulated hunting decay rate, Re λ of the monolithic model), 1/s, the scenario as shipped."""
+    from bogie_cosim.analysis.locomotive import hunting_mode
+    from bogie_cosim.analysis.verify import cosim_response, linear_growth_rate
+    from bogie_cosim.scenario import load_scenario
+    from bogie_cosim.scenario.core_model import locomotive_of
+
+    sc = load_scenario(path, [], fmu_dir=fmu_dir, changes={**_changes(*setting), "simulation.stop": stop,
+                                                          "output.interval": max(setting[1], 0.01)})
+    r = cosim_response(sc, locomotive_of if path.stem.startswith("locomotive") else None)
+    mode = hunting_mode(r.model, r.speed)
+    return linear_growth_rate(r, mode, 2.0), mode.eigenvalue.real
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", type=Path, default=Path("runs/coupling_defaults"))
+    ap.add_argument("--fmu-dir", type=Path, default=FMU_DIR)
+    ap.add_argument("--stop", type=float, default=3.0)
+    ap.add_argument("--decay-stop", type=float, default=8.0)
+    ap.add_argument("--scenarios", nargs="*", default=None, help="stems of scenarios/*.toml (default: all)")
+    args = ap.parse_args()
+    args.out.mkdir(parents=True, exist_ok=True)
+    paths = sorted((ROOT / "scenarios").glob("*.toml"))
+    if args.scenarios:
+        paths = [p for p in paths if p.stem in args.scenarios]
+    rows = []
+    for path in paths:
+        ref, _ = peaks(path, REFERENCE, args.stop, args.fmu_dir)
+        for setting in candidates(path.stem):
+            row = {"scenario": path.stem, "algorithm": setting[0], "step_s": setting[1],
+                   "block": " ".join(setting[2] or []), "status": "ok"}
+            try:
+                H, wall = peaks(path, setting, args.stop, args.fmu_dir)
+                row["max_H_error_percent"] = max(abs(a / b - 1) for a, b in zip(H, ref)) * 100
+                row["wall_H_s"] = wall
+                rate, re = decay(path, setting, args.decay_stop, args.fmu_dir)
+                row.update(decay_rate_1_per_s=rate, eigenvalue_real_1_per_s=re, decay_rate_error_1_per_s=rate - re)
+            except Exception as e:  # an unstable setting: the FMU discards the step
+                row["status"] = " ".join(str(e).split())[:160]
+            rows.append(row)
+            print(f"{path.stem:28s} {setting[0]:17s} {setting[1] * 1e3:4g} ms  "
+                  f"max|H| {row.get('max_H_error_percent', float('nan')):7.3f} %  "
+                  f"decay err {row.get('decay_rate_error_1_per_s', float('nan')):+.2e} 1/s  "
+                  f"wall {row.get('wall_H_s', float('nan')):6.2f} s  {row['status']}", flush=True)
+    with open(args.out / "coupling_defaults.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, FIELDS)
+        w.writeheader()
+        w.writerows(rows)
+
+
+if __name__ == "__main__":
+    main()
