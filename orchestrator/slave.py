@@ -413,7 +413,7 @@ class SlaveAdapter:
             raise self._fail("fmi2DoStep", status)
 
     # -- FMU state ------------------------------------------------------------------------------
-    # issue 19 (h19b): the implicit coupling saves and restores the block's states every macro step,
+    # issue 19: the implicit coupling saves and restores the block's states every macro step,
     # so these call the FMU's functions directly, as do_step does (fmpy's wrapper costs ~50 us a call).
     def _state_call(self, function: str, *args) -> None:
         if self._dead:
