@@ -137,6 +137,7 @@ class LinearlyImplicit:
             raise ValueError(f"interface must be one of {INTERFACES}, got {interface!r}")
         self.rtol, self.max_corrections, self.refresh_every = rtol, max_corrections, refresh_every
         self.interface, self.patterns = interface, list(block)
+        self.name = "implicit-hermite" if interface == "hermite" else "implicit"  # as summary.json reports it
         self.stats = {"jacobians": 0, "corrections": 0, "unconverged_steps": 0, "max_explicit_difference": 0.0}
 
     # -- set-up ----------------------------------------------------------------------------------

@@ -45,7 +45,9 @@ def test_gauss_seidel_is_unstable_where_the_implicit_coupling_is_accurate():
 
 @pytest.mark.parametrize("algorithm", ["implicit", "implicit-hermite"])
 def test_implicit_error_is_small_and_falls_with_the_step(algorithm):
-    errors = {h: frame_error(algorithm, h)[0] for h in (0.002, 0.005, 0.01)}
+    runs = {h: frame_error(algorithm, h) for h in (0.002, 0.005, 0.01)}
+    assert {name for _, name, _ in runs.values()} == {algorithm}  # the run reports the interface it used
+    errors = {h: r[0] for h, r in runs.items()}
     assert errors[0.01] < 0.03
     assert errors[0.002] < errors[0.005] / 4.0 < errors[0.01] / 4.0  # faster than h^1.5
 
