@@ -693,8 +693,8 @@ static fmi2Status restored(inst *c, const char *function)
 }
 
 /* issue 19: the bytes of the state a unit uses; the 2 m window (its last member, 128 KB) only for the
-   units that filter H, so saving and restoring a drive or frame copies a few KB (a new state is zeroed,
-   the window part of its serialisation is zeros) */
+   units that filter H, so saving and restoring a drive or frame allocates and copies a few KB (the rest
+   of its serialisation is zeros) */
 static size_t state_bytes(const inst *c)
 {
     return c->u->out_hlp >= 0 ? sizeof(bn_state) : offsetof(bn_state, win);
@@ -705,7 +705,7 @@ fmi2Status fmi2GetFMUstate(fmi2Component comp, fmi2FMUstate *state)
     inst *c = comp;
     if (!c || !state) return fmi2Error;
     if (c->st.mode == ERROR_STATE) return refuse(c, "fmi2GetFMUstate", "called in the error state");
-    bn_state *s = *state ? (bn_state *)*state : calloc(1, sizeof(bn_state));
+    bn_state *s = *state ? (bn_state *)*state : malloc(state_bytes(c));
     if (!s) return refuse(c, "fmi2GetFMUstate", "out of memory");
     memcpy(s, &c->st, state_bytes(c));
     *state = s;
@@ -758,9 +758,11 @@ fmi2Status fmi2SerializeFMUstate(fmi2Component comp, fmi2FMUstate state, fmi2Byt
     h.version = STATE_VERSION;
     snprintf(h.guid, sizeof h.guid, "%s", c->u->guid);
     h.length = sizeof(bn_state);
-    h.checksum = checksum((const unsigned char *)state, sizeof(bn_state));
+    size_t used = state_bytes(c);
+    memcpy(bytes + sizeof h, state, used);
+    memset(bytes + sizeof h + used, 0, sizeof(bn_state) - used);
+    h.checksum = checksum((const unsigned char *)bytes + sizeof h, sizeof(bn_state));
     memcpy(bytes, &h, sizeof h);
-    memcpy(bytes + sizeof h, state, sizeof(bn_state));
     return fmi2OK;
 }
 
