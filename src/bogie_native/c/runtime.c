@@ -10,6 +10,7 @@
  */
 #include <math.h>
 #include <stdarg.h>
+#include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -51,6 +52,10 @@ typedef struct {
     bn_lp_maps lp_maps;
     double lambda_min;
     char track_loaded[MAX_STR];
+    /* issue 19: the parameters the stepper's matrices were built from (see restored) */
+    int built_ok;
+    double built_p[MAX_P];
+    char built_s[MAX_S][MAX_STR];
     fmi2CallbackFunctions cb;
     char name[256];
     int logging;
@@ -131,6 +136,7 @@ static int build(inst *c, const char *function)
     const bn_unit_def *u = c->u;
     const char *sbuf[MAX_S];
     char msg[1024] = "";
+    c->built_ok = 0;
     int variant = u->select(c->st.p, strings(c, sbuf), msg, sizeof msg);
     if (variant < 0) {
         refuse(c, function, "%s", msg);
@@ -179,6 +185,9 @@ static int build(inst *c, const char *function)
     c->st.s_pos = u->p_x >= 0 && u->track ? c->st.p[u->p_x] : 0.0;
     bn_track_derivatives(&c->track, c->st.s_pos, c->st.track_now);
     c->st.built = 1;
+    memcpy(c->built_p, c->st.p, sizeof c->built_p);
+    memcpy(c->built_s, c->st.s, sizeof c->built_s);
+    c->built_ok = 1;
     return 0;
 }
 
@@ -669,6 +678,12 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
 /* After restoring a state: the derived data (variant tables, flange law, track spline) of its parameters. */
 static fmi2Status restored(inst *c, const char *function)
 {
+    /* issue 19: a state with the parameters the unit was built from keeps the cached step matrices
+       (they depend on the parameters, the region, v and h only; a rebuilt matrix is the same bits),
+       so the implicit coupling's save/restore per macro step is a copy, not a rebuild */
+    if (c->st.built && c->built_ok && memcmp(c->built_p, c->st.p, sizeof c->built_p) == 0
+        && memcmp(c->built_s, c->st.s, sizeof c->built_s) == 0)
+        return fmi2OK;
     bn_stepper_clear(&c->stepper);
     if (!c->st.built) return fmi2OK;
     bn_state keep = c->st;
@@ -677,14 +692,22 @@ static fmi2Status restored(inst *c, const char *function)
     return fmi2OK;
 }
 
+/* issue 19: the bytes of the state a unit uses; the 2 m window (its last member, 128 KB) only for the
+   units that filter H, so saving and restoring a drive or frame allocates and copies a few KB (the rest
+   of its serialisation is zeros) */
+static size_t state_bytes(const inst *c)
+{
+    return c->u->out_hlp >= 0 ? sizeof(bn_state) : offsetof(bn_state, win);
+}
+
 fmi2Status fmi2GetFMUstate(fmi2Component comp, fmi2FMUstate *state)
 {
     inst *c = comp;
     if (!c || !state) return fmi2Error;
     if (c->st.mode == ERROR_STATE) return refuse(c, "fmi2GetFMUstate", "called in the error state");
-    bn_state *s = *state ? (bn_state *)*state : malloc(sizeof(bn_state));
+    bn_state *s = *state ? (bn_state *)*state : malloc(state_bytes(c));
     if (!s) return refuse(c, "fmi2GetFMUstate", "out of memory");
-    *s = c->st;
+    memcpy(s, &c->st, state_bytes(c));
     *state = s;
     return fmi2OK;
 }
@@ -694,7 +717,7 @@ fmi2Status fmi2SetFMUstate(fmi2Component comp, fmi2FMUstate state)
     inst *c = comp;
     if (!c) return fmi2Error;
     if (!state) return refuse(c, "fmi2SetFMUstate", "null state");
-    c->st = *(const bn_state *)state;
+    memcpy(&c->st, state, state_bytes(c));
     return restored(c, "fmi2SetFMUstate");
 }
 
@@ -735,9 +758,11 @@ fmi2Status fmi2SerializeFMUstate(fmi2Component comp, fmi2FMUstate state, fmi2Byt
     h.version = STATE_VERSION;
     snprintf(h.guid, sizeof h.guid, "%s", c->u->guid);
     h.length = sizeof(bn_state);
-    h.checksum = checksum((const unsigned char *)state, sizeof(bn_state));
+    size_t used = state_bytes(c);
+    memcpy(bytes + sizeof h, state, used);
+    memset(bytes + sizeof h + used, 0, sizeof(bn_state) - used);
+    h.checksum = checksum((const unsigned char *)bytes + sizeof h, sizeof(bn_state));
     memcpy(bytes, &h, sizeof h);
-    memcpy(bytes + sizeof h, state, sizeof(bn_state));
     return fmi2OK;
 }
 
