@@ -10,7 +10,7 @@ For every scenario in ``scenarios/*.toml`` and each candidate (algorithm, step, 
   object (the exact linear reference), tolerance 0.005 1/s.
 
 Writes ``coupling_defaults.csv`` into ``--out`` and prints one line per case. The default of a
-scenario is the fastest candidate within both tolerances (docs/coupling.md, "Defaults").
+scenario's largest step within both tolerances (docs/coupling.md, "Settings for the stiff scenarios").
 Long: run under ``nice`` (native FMUs: ``--fmu-dir fmus/native``, a few minutes).
 """
 

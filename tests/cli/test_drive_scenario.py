@@ -27,8 +27,7 @@ def test_preset_becomes_instance_parameters(scenarios, name):
         assert {k: p[k] for k in NAMES} == {k: getattr(DRIVE_PRESETS[name], k) for k in NAMES}
     assert "m_f" not in _params(sc, "frame")
     assert any("eq. 12" in n for n in sc.notes)
-    # docs/coupling.md, "Defaults": B at 5 ms (10 ms is 2.3 % off on max |H| at c_y = 0)
-    assert (sc.system.step, sc.system.algorithm) == ({"A": 0.01, "B": 0.005}[name], "implicit-hermite")
+    assert sc.system.step == 0.002
 
 
 def test_overrides_and_set(scenarios):

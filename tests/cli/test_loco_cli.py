@@ -16,8 +16,7 @@ def test_run_locomotive_writes_six_axles(tmp_path, scenarios, fmu_dir, capsys):
                  "--fmu-dir", str(fmu_dir), "--quiet", "--no-plots"]) == 0
     summary = json.loads((out / "summary.json").read_text())
     assert summary["axles"] == [f"wheelset_{k}" for k in range(1, 7)]  # front first
-    # the scenario's default: implicit-hermite at 5 ms (docs/coupling.md, "Defaults")
-    assert summary["macro_steps"] == 100 and summary["step_s"] == 0.005
+    assert summary["macro_steps"] == 250 and summary["step_s"] == 0.002
     header = next(csv.reader([(out / "results.csv").open().readline()]))
     assert {"carbody.y", "carbody.pivot2.y", "frame_2.carbody.F", "drive_6.y_rel"} <= set(header)
 

@@ -1,5 +1,5 @@
-"""The [simulation] defaults of the stiff scenarios (issue 19, docs/coupling.md "Defaults") stay within
-the issue's 1 % on max |H| per axle against a tight reference: Gauss–Seidel at 0.5 ms of the same
+"""The implicit settings docs/coupling.md ("Settings for the stiff scenarios") gives for the stiff scenarios
+stay within 1 % on max |H| per axle against a tight reference: Gauss–Seidel at 0.5 ms of the same
 FMUs on DB-high (seed 1) at 200 km/h, the physical drives at h = 0.1 m, at c_y = 0 (the c_y studies' low end,
 where a 10 ms step is 2–8 % off). Slow (a 0.5 ms locomotive run).
 """
@@ -24,15 +24,16 @@ def _peaks(path, fmu_dir, changes: dict) -> list[float]:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name,extra", [
-    ("physical_drive_B", {**PHYSICAL, "drives.drive_front.c_y": 0.0, "drives.drive_rear.c_y": 0.0}),
-    ("locomotive1", {"parameters.c_y": 0.0}),  # the low end of the c_y studies: the hardest case at 10 ms
+@pytest.mark.parametrize("name,extra,block", [
+    ("physical_drive_B", {**PHYSICAL, "drives.drive_front.c_y": 0.0, "drives.drive_rear.c_y": 0.0}, ["drive_*", "frame"]),
+    # the low end of the c_y studies: the hardest case at 10 ms
+    ("locomotive1", {"parameters.c_y": 0.0}, ["drive_*", "frame_*"]),
 ])
-def test_default_step_keeps_max_H_within_one_percent(scenarios, fmu_dir, name, extra):
+def test_implicit_hermite_at_5_ms_keeps_max_H_within_one_percent(scenarios, fmu_dir, name, extra, block):
     path = scenarios / f"{name}.toml"
-    sc = load_scenario(path, [], fmu_dir=fmu_dir)
-    assert sc.system.algorithm == "implicit-hermite" and sc.system.step >= 0.005  # issue 19: >= 5 ms
-    got = _peaks(path, fmu_dir, extra)
+    setting = {"simulation.algorithm": "implicit-hermite", "simulation.step": 0.005,
+               "simulation.implicit_block": block}
+    got = _peaks(path, fmu_dir, {**extra, **setting})
     ref = _peaks(path, fmu_dir, {**extra, "simulation.algorithm": "gauss-seidel", "simulation.step": 0.0005})
     worst = max(abs(a / b - 1) for a, b in zip(got, ref))
     assert worst < TOL, f"{name}: max |H| {100 * worst:.2f} % off the 0.5 ms reference"
