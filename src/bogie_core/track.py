@@ -113,11 +113,33 @@ class SampledTrack(Track):
 
 #: largest track CSV read (bytes): about a million rows
 MAX_TRACK_BYTES = 64 * 1024 * 1024
+#: key of the optional comment line ``# wavelength_min_m = <m>`` of a track CSV: the shortest wavelength of
+#: its content (a generated sample's band edge); without it, twice the largest sample spacing.
+WAVELENGTH_KEY = "wavelength_min_m"
+
+
+def _wavelength_line(path: str, line: int, text: str) -> float | None:
+    """The value of a ``# wavelength_min_m = <m>`` comment (None for any other comment); raises on a bad value."""
+    key, sep, value = text.lstrip().lstrip("#").partition("=")
+    if key.strip() != WAVELENGTH_KEY or not sep:
+        return None
+    try:
+        lam = float(value)
+    except ValueError:
+        lam = math.nan
+    if not (math.isfinite(lam) and lam > 0):
+        raise ValueError(f"{path}: line {line}: {WAVELENGTH_KEY} = {value.strip()!r}: expected a wavelength > 0 m")
+    return lam
 
 
 def read_track_csv(path: str) -> SampledTrack:
-    """Measured alignment from a CSV with columns ``distance_m, alignment_m`` (header optional)."""
+    """Measured alignment from a CSV with columns ``distance_m, alignment_m`` (header optional).
+
+    A comment line ``# wavelength_min_m = <m>`` (written by :func:`track_csv_text` for a generated
+    sample) sets the track's shortest wavelength; without it, it is twice the largest sample spacing.
+    """
     rows: list[tuple[float, float]] = []
+    wavelength_min = 0.0
     st = os.stat(path)
     if not stat.S_ISREG(st.st_mode):
         raise ValueError(f"{path} is not a regular file")
@@ -126,6 +148,8 @@ def read_track_csv(path: str) -> SampledTrack:
     with open(path, newline="") as fh:
         for k, row in enumerate(csv.reader(fh)):
             if not row or row[0].lstrip().startswith("#"):
+                lam = _wavelength_line(path, k + 1, ",".join(row)) if row else None
+                wavelength_min = lam if lam is not None else wavelength_min
                 continue
             try:
                 rows.append((float(row[0]), float(row[1])))
@@ -137,13 +161,18 @@ def read_track_csv(path: str) -> SampledTrack:
         raise ValueError(f"{path}: expected at least 4 rows of 'distance_m, alignment_m'")
     s, y = zip(*rows)
     try:
-        return SampledTrack(np.array(s), np.array(y))
+        return SampledTrack(np.array(s), np.array(y), wavelength_min)
     except ValueError as e:
         raise ValueError(f"{path}: {e}") from None
 
 
-def track_csv_text(s: np.ndarray, y: np.ndarray) -> str:
+def track_csv_text(s: np.ndarray, y: np.ndarray, wavelength_min: float = 0.0) -> str:
     """CSV text ``distance_m,alignment_m``, each value the shortest text that reads back to the same
-    float (``repr``, as results.csv; read back by :func:`read_track_csv`)."""
+    float (``repr``, as results.csv; read back by :func:`read_track_csv`).
+
+    ``wavelength_min`` > 0 (m): first line ``# wavelength_min_m = <m>``, so the file's shortest
+    wavelength is that of its content (a generated sample's band edge), not twice its spacing.
+    """
     rows = (f"{a!r},{b!r}\n" for a, b in zip(np.asarray(s, dtype=float).tolist(), np.asarray(y, dtype=float).tolist()))
-    return "distance_m,alignment_m\n" + "".join(rows)
+    head = f"# {WAVELENGTH_KEY} = {float(wavelength_min)!r}\n" if wavelength_min > 0 else ""
+    return head + "distance_m,alignment_m\n" + "".join(rows)

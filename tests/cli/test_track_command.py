@@ -27,6 +27,15 @@ def test_track_command_writes_csv_and_plots(tmp_path, capsys):
     assert "DB-high" in capsys.readouterr().out
 
 
+def test_track_command_file_keeps_the_generators_shortest_wavelength(tmp_path):
+    """The file's '# wavelength_min_m' line: the WheelRail sub-steps as on the generated track (issue 21)."""
+    folder = tmp_path / "track"
+    assert main(["track", "--irregularity", "DB-high", "--length", "100", "--wavelength-min", "2.5",
+                 "--out", str(folder)]) == 0
+    tr = read_track_csv(str(folder / "track.csv"))
+    assert tr.shortest_wavelength == 2.5 and 2.0 * np.diff(tr.s).max() < 2.5
+
+
 def test_track_command_rejects_an_unknown_spectrum(tmp_path, capsys):
     assert main(["track", "--irregularity", "FRA7", "--out", str(tmp_path / "t")]) == 2
     err = capsys.readouterr().err

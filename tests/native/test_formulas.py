@@ -26,7 +26,7 @@ from bogie_core.assessment import DistanceWindowMean, ExactLowPass
 from bogie_core.contact import ContactLaw
 from bogie_core.parameters import BogieParams
 from bogie_core.partition import hermite_extrema, hermite_max
-from bogie_core.track import SampledTrack, track_csv_text
+from bogie_core.track import SampledTrack, read_track_csv, track_csv_text
 from bogie_core.track import Track as IdealTrack
 from bogie_core.units import WheelsetUnit
 from bogie_native.pack import C_DIR, CFLAGS
@@ -36,7 +36,7 @@ D = ctypes.c_double
 
 class Track(ctypes.Structure):
     _fields_ = [("n", ctypes.c_long), ("x", ctypes.POINTER(D)), ("c", ctypes.POINTER(D)), ("lo", D), ("hi", D),
-                ("inv_ds", D), ("ds_max", D)]
+                ("inv_ds", D), ("ds_max", D), ("lambda_min", D)]
 
 
 @pytest.fixture(scope="module")
@@ -143,6 +143,37 @@ def test_track_spline_and_rail_input(lib, tmp_path, uniform):
         lib.bn_track_hermite(now, nxt, v, hs, coef)
         want = unit.stepper.ext[unit._track_at:unit._track_at + 4]
         np.testing.assert_allclose(list(coef), want, rtol=1e-12, atol=1e-15)
+
+
+@pytest.mark.parametrize("head, want", [
+    ("# wavelength_min_m = 0.5\n", 0.5), ("#wavelength_min_m=1.25 \n", 1.25), ("# a comment, with a comma\n", None),
+    ("# wavelength_min_m_x = 3\n", None), ("# wavelength_min_m = 0.5\n# wavelength_min_m = 2.0\n", 2.0)])
+def test_track_file_wavelength_line(lib, tmp_path, head, want):
+    """A track file's '# wavelength_min_m' line sets its shortest wavelength in C as in read_track_csv;
+    without one it is twice the largest spacing (measured files: unchanged)."""
+    s = np.arange(0.0, 50.0, 0.1)
+    path = tmp_path / "track.csv"
+    path.write_text(head + track_csv_text(s, 1e-3 * np.sin(s / 3.0)))
+    t = Track()
+    msg = ctypes.create_string_buffer(512)
+    assert lib.bn_track_load(ctypes.byref(t), str(path).encode(), 1e-9, msg, 512) == 0, msg.value
+    core = read_track_csv(str(path))
+    assert core.shortest_wavelength == (want if want is not None else 2.0 * float(np.diff(s).max()))
+    assert lib.bn_track_shortest_wavelength(ctypes.byref(t)) == core.shortest_wavelength
+    lib.bn_track_free(ctypes.byref(t))
+
+
+@pytest.mark.parametrize("value", ["0", "-1", "nan", "inf", "x", "", "0.5 m", "0.5, 1"])
+def test_track_file_bad_wavelength_line_is_refused(lib, tmp_path, value):
+    s = np.arange(0.0, 50.0, 0.1)
+    path = tmp_path / "track.csv"
+    path.write_text(f"# wavelength_min_m = {value}\n" + track_csv_text(s, 1e-3 * np.sin(s / 3.0)))
+    with pytest.raises(ValueError, match="line 1: wavelength_min_m"):
+        read_track_csv(str(path))
+    t = Track()
+    msg = ctypes.create_string_buffer(512)
+    assert lib.bn_track_load(ctypes.byref(t), str(path).encode(), 1e-9, msg, 512) == -1
+    assert b"line 1: wavelength_min_m" in msg.value
 
 
 def test_ideal_track_has_no_shortest_wavelength(lib):

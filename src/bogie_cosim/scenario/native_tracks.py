@@ -5,7 +5,9 @@ irregularity is loaded for a directory of native FMUs, the track that the
 pythonfmu WheelRail would generate (:func:`bogie_core.irregularity.generated_track`
 with the scenario's spectrum, seed, length, band and taper) is written once, at
 full precision, to a cache file and given as ``track_file``: both kinds see the
-same samples. The cache is ``$BOGIE_TRACK_CACHE`` or ``<tmp>/bogie-cosim-tracks``.
+same samples. The file carries the generator's shortest wavelength (``# wavelength_min_m``,
+:func:`bogie_core.track.track_csv_text`), so the WheelRail takes the same sub-steps on it as
+on the generated track. The cache is ``$BOGIE_TRACK_CACHE`` or ``<tmp>/bogie-cosim-tracks``.
 """
 
 from __future__ import annotations
@@ -19,6 +21,8 @@ import zipfile
 from pathlib import Path
 from typing import Any
 
+#: version of the cache files' content, part of their names (2: with the ``# wavelength_min_m`` line)
+CACHE_FORMAT = 2
 #: generationTool prefix of the native FMUs' model descriptions (bogie_native.pack).
 NATIVE_TOOL = "bogie_native"
 
@@ -44,7 +48,7 @@ def cached_track_file(params: dict[str, Any]) -> Path:
 
     keys = ("irregularity", "seed", "track_length_m", "wavelength_min_m", "wavelength_max_m", "track_taper_m")
     spec = {k: params[k] for k in keys}
-    digest = hashlib.sha256(json.dumps(spec, sort_keys=True).encode()).hexdigest()[:16]
+    digest = hashlib.sha256(json.dumps({**spec, "format": CACHE_FORMAT}, sort_keys=True).encode()).hexdigest()[:16]
     cache = Path(os.environ.get("BOGIE_TRACK_CACHE") or Path(tempfile.gettempdir()) / "bogie-cosim-tracks")
     path = cache / f"{spec['irregularity']}_seed{spec['seed']}_{digest}.csv"
     if not path.is_file():
@@ -52,7 +56,7 @@ def cached_track_file(params: dict[str, Any]) -> Path:
                                 spec["wavelength_max_m"], spec["track_taper_m"])
         cache.mkdir(parents=True, exist_ok=True)
         partial = path.with_suffix(f".{os.getpid()}.part")
-        partial.write_text(track_csv_text(track.s, track.y))
+        partial.write_text(track_csv_text(track.s, track.y, track.wavelength_min))
         partial.replace(path)  # atomic: concurrent workers write the same bytes
     return path
 

@@ -69,11 +69,28 @@ static int spline(bn_track *t, const double *x, const double *y, int n)
     return ok ? 0 : -1;
 }
 
+/* A comment '# wavelength_min_m = <m>' (bogie_core.track._wavelength_line): 1 and *lam set, 0 for any other
+   comment, -1 for a bad value. */
+static int wavelength_line(const char *p, double *lam)
+{
+    static const char key[] = "wavelength_min_m";
+    char *end;
+    while (*p == '#') p++;
+    while (isspace((unsigned char)*p)) p++;
+    if (strncmp(p, key, sizeof key - 1)) return 0;
+    p += sizeof key - 1;
+    while (isspace((unsigned char)*p)) p++;
+    if (*p != '=') return 0;
+    *lam = strtod(p + 1, &end);
+    while (isspace((unsigned char)*end)) end++;
+    return (end != p + 1 && *end == '\0' && isfinite(*lam) && *lam > 0) ? 1 : -1;
+}
+
 int bn_track_load(bn_track *t, const char *path, double uniform_rtol, char *msg, size_t len)
 {
     FILE *f = fopen(path, "r");
     char line[4096];
-    double *xs = NULL, *ys = NULL;
+    double *xs = NULL, *ys = NULL, lam = 0.0, lambda_min = 0.0;
     int n = 0, cap = 0, lineno = 0, rc = -1;
     bn_track_free(t);
     if (!f) {
@@ -84,7 +101,17 @@ int bn_track_load(bn_track *t, const char *path, double uniform_rtol, char *msg,
         char *p = line, *end;
         lineno++;
         while (isspace((unsigned char)*p)) p++;
-        if (*p == '\0' || *p == '#') continue;
+        if (*p == '#') {
+            int w = wavelength_line(p, &lam);
+            if (w < 0) {
+                snprintf(msg, len, "track_file = '%s': line %d: wavelength_min_m: expected a wavelength > 0 m", path,
+                         lineno);
+                goto done;
+            }
+            if (w) lambda_min = lam;
+            continue;
+        }
+        if (*p == '\0') continue;
         double a = strtod(p, &end);
         int good = end != p;
         p = end;
@@ -140,6 +167,7 @@ int bn_track_load(bn_track *t, const char *path, double uniform_rtol, char *msg,
     t->ds_max = 0.0; /* bogie_core.track.SampledTrack.shortest_wavelength is twice the largest spacing */
     for (int i = 0; i + 1 < n; i++)
         if (xs[i + 1] - xs[i] > t->ds_max) t->ds_max = xs[i + 1] - xs[i];
+    t->lambda_min = lambda_min;
     rc = 0;
 done:
     fclose(f);
@@ -182,5 +210,6 @@ void bn_track_hermite(const double *now, const double *next, double v, double h,
 
 double bn_track_shortest_wavelength(const bn_track *t)
 {
-    return t->n ? 2.0 * t->ds_max : HUGE_VAL;
+    if (!t->n) return HUGE_VAL;
+    return t->lambda_min > 0 ? t->lambda_min : 2.0 * t->ds_max;
 }

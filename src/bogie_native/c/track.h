@@ -9,11 +9,13 @@ typedef struct {
     double *x, *c;   /* piece starts; coefficients (a, b, c, e) per piece */
     double lo, hi, inv_ds;
     double ds_max;   /* largest sample spacing (m) */
+    double lambda_min; /* the file's '# wavelength_min_m = <m>' line (m), 0 without one */
 } bn_track;
 
 int bn_track_load(bn_track *t, const char *path, double uniform_rtol, char *msg, size_t len);
 void bn_track_free(bn_track *t);
-/* shortest wavelength (m) of the alignment: twice the largest spacing, inf for the ideal track */
+/* shortest wavelength (m) of the alignment: the file's wavelength_min_m, else twice the largest spacing;
+   inf for the ideal track */
 double bn_track_shortest_wavelength(const bn_track *t);
 /* (y_t, dy_t/ds, d2y_t/ds2) at s, zero outside the data */
 void bn_track_derivatives(const bn_track *t, double s, double *out);
