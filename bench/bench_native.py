@@ -4,17 +4,25 @@
   pythonfmu, same scenario, same step, interleaved runs (targets: paper bogie
   native RTF >= 5x pythonfmu);
 * a C loop around the native WheelRail away from flange contact: µs per
-  fmi2DoStep and per macro step (set inputs, step, get outputs); target <= 3 µs.
+  fmi2DoStep and per macro step (set inputs, step, get outputs); target <= 3 µs;
+* ``--reproduce``: ``bogie-cosim reproduce --quick --workers 1`` with the pythonfmu and the
+  native FMUs of this checkout, both started together (target: native >= 3x faster), with the
+  load sampled while they run, the stage times side by side and the two claims files compared.
 
 Needs ``make fmus`` (builds fmus/*.fmu and fmus/native/*.fmu). The C loop reports CPU time.
 """
 
 from __future__ import annotations
 
+import argparse
+import json
+import math
+import os
 import shutil
 import subprocess
 import sys
 import tempfile
+import time
 import zipfile
 from pathlib import Path
 
@@ -58,7 +66,96 @@ def c_loop(tmp: Path, steps: int = 200_000) -> str:
     return subprocess.run(args, capture_output=True, text=True, check=True).stdout.strip()
 
 
+def claim_numbers(path: Path) -> dict[str, object]:
+    """{claim id/number path: value} of a claims.json, and {claim id: verdict} under 'verdict:<id>'."""
+    out: dict[str, object] = {}
+
+    def walk(prefix: str, x: object) -> None:
+        if isinstance(x, dict):
+            for k, v in x.items():
+                walk(f"{prefix}/{k}", v)
+        elif isinstance(x, list):
+            for k, v in enumerate(x):
+                walk(f"{prefix}/{k}", v)
+        else:
+            out[prefix] = x
+
+    for claim in json.loads(path.read_text())["claims"]:
+        out[f"verdict:{claim['id']}"] = claim["verdict"]
+        walk(claim["id"], claim.get("numbers", {}))
+    return out
+
+
+def compare_claims(a: Path, b: Path) -> str:
+    """One line: how many claim numbers are equal bit for bit, the largest relative difference, verdicts."""
+    x, y = claim_numbers(a), claim_numbers(b)
+    keys = sorted(set(x) | set(y))
+    verdicts = [k for k in keys if k.startswith("verdict:")]
+    differ = [k for k in verdicts if x.get(k) != y.get(k)]
+    nums = [k for k in keys if not k.startswith("verdict:")
+            and isinstance(x.get(k), float) and isinstance(y.get(k), float)]
+    same = sum(1 for k in nums if x[k] == y[k] or (math.isnan(x[k]) and math.isnan(y[k])))
+    rel = max((abs(x[k] - y[k]) / max(abs(x[k]), abs(y[k])) for k in nums
+               if x[k] != y[k] and math.isfinite(x[k]) and math.isfinite(y[k])), default=0.0)
+    other = sum(1 for k in keys if not k.startswith("verdict:") and k not in nums and x.get(k) != y.get(k))
+    return (f"{len(verdicts)} claims, {len(differ)} verdicts differ{(' ' + str(differ)) if differ else ''}; "
+            f"{same}/{len(nums)} numbers equal bit for bit, largest relative difference {rel:.2e}"
+            f"{f', {other} other values differ' if other else ''}")
+
+
+def reproduce_quick(out: Path, kinds: dict[str, Path], nice: int = 0) -> dict[str, dict]:
+    """``reproduce --quick --workers 1`` for every kind at once; {kind: reproduce.json} plus 'load' samples."""
+    procs = {}
+    for kind, fmu_dir in kinds.items():
+        cmd = [sys.executable, "-m", "bogie_cosim.cli", "reproduce", "--quick", "--workers", "1", "--quiet",
+               "--fmu-dir", str(fmu_dir), "--out", str(out / kind)]
+        procs[kind] = subprocess.Popen(["nice", "-n", str(nice), *cmd] if nice else cmd, cwd=ROOT,
+                                       stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    loads = []
+    while any(p.poll() is None for p in procs.values()):
+        loads.append(os.getloadavg()[0])
+        time.sleep(5.0)
+    records: dict[str, dict] = {}
+    for kind, p in procs.items():
+        if p.returncode:
+            raise SystemExit(f"reproduce with {kind} FMUs failed ({p.returncode}): {p.stderr.read().strip()[-500:]}")
+        records[kind] = json.loads((out / kind / "reproduce.json").read_text())
+    records["load"] = {"samples": loads}
+    return records
+
+
+def main_reproduce(keep: Path | None, nice: int) -> None:
+    """Print the reproduce --quick ratio native : pythonfmu, measured side by side."""
+    print(f"reproduce --quick --workers 1, pythonfmu and native started together; {load()}")
+    with tempfile.TemporaryDirectory() as tmp:
+        out = keep or Path(tmp)
+        rec = reproduce_quick(out, {"pythonfmu": FMU_DIR, "native": NATIVE_DIR}, nice)
+        py, nat = rec["pythonfmu"], rec["native"]
+        stages = {s["name"]: s["wall_s"] for s in py["stages"]}
+        print(f"  {'stage':16s} {'pythonfmu s':>11s} {'native s':>9s} {'ratio':>6s}")
+        for s in nat["stages"]:
+            t_py = stages[s["name"]]
+            print(f"  {s['name']:16s} {t_py:11.1f} {s['wall_s']:9.1f} {t_py / s['wall_s']:5.1f}x")
+        ratio = py["wall_s"] / nat["wall_s"]
+        samples = rec["load"]["samples"]
+        print(f"  total            {py['wall_s']:11.1f} {nat['wall_s']:9.1f} {ratio:5.2f}x  "
+              f"(target >= 3x: {'met' if ratio >= 3 else 'NOT met'})")
+        print(f"  load average (1 min) while both ran: {min(samples):.2f}-{max(samples):.2f}, mean "
+              f"{sum(samples) / len(samples):.2f}; the native run ends first and leaves the cores to the "
+              "pythonfmu one, which favours pythonfmu")
+        print(f"  claims: {compare_claims(out / 'pythonfmu' / 'claims.json', out / 'native' / 'claims.json')}")
+        print(f"  {load()}")
+
+
 def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--reproduce", action="store_true", help="time reproduce --quick with both kinds instead")
+    ap.add_argument("--keep", type=Path, help="with --reproduce: write both reports into this folder")
+    ap.add_argument("--nice", type=int, default=0, help="with --reproduce: run both under nice -n N")
+    args = ap.parse_args()
+    if args.reproduce:
+        main_reproduce(args.keep, args.nice)
+        return
     from bogie_native.pack import refusal
 
     reasons = [r for name in ("WheelRail", "BogieFrame", "DriveUnit") if (r := refusal(name))]

@@ -220,6 +220,11 @@ class MemoryRecorder(_Decimated):
         return pd.DataFrame({n: c for n, c in columns.items() if n != "time"}, index=pd.Index(self.time, name="time"))
 
 
+#: Rows an undecimated reducing observer keeps before it reduces them (issue 21: one copy per step,
+#: the reductions over the block, row after row as before, so the results are the same).
+REDUCE_ROWS = 256
+
+
 class PeakObserver(Observer):
     """Largest |value| of chosen signals over every macro step (undecimated)."""
 
@@ -232,11 +237,22 @@ class PeakObserver(Observer):
         self._names = [n for n in self.wanted if n in index_of]
         self._idx = np.array([index_of[n] for n in self._names], dtype=np.intp)
         self._max = np.zeros(len(self._idx))
+        self._block = np.empty((REDUCE_ROWS, len(self._idx)))
+        self._rows = 0
 
     def observe(self, n: int, t: float, signals: np.ndarray) -> None:
-        np.maximum(self._max, np.abs(signals[self._idx]), out=self._max)
+        np.take(signals, self._idx, out=self._block[self._rows])
+        self._rows += 1
+        if self._rows == REDUCE_ROWS:
+            self._reduce()
+
+    def _reduce(self) -> None:
+        if self._rows:
+            np.maximum(self._max, np.maximum.reduce(np.abs(self._block[:self._rows]), axis=0), out=self._max)
+            self._rows = 0
 
     def finish(self, ok: bool, end: EndPoint | None = None) -> None:
+        self._reduce()
         self.peak = dict(zip(self._names, self._max.tolist()))
 
 
@@ -249,14 +265,26 @@ class RangeObserver(Observer):
         self._lo = np.full(n, np.inf)
         self._hi = np.full(n, -np.inf)
         self._last = np.zeros(n)
+        self._block = np.empty((REDUCE_ROWS, n))
+        self._rows = 0
 
     def observe(self, n: int, t: float, signals: np.ndarray) -> None:
         out = signals[:len(self._lo)]
-        np.minimum(self._lo, out, out=self._lo)
-        np.maximum(self._hi, out, out=self._hi)
+        self._block[self._rows] = out
+        self._rows += 1
+        if self._rows == REDUCE_ROWS:
+            self._reduce()
         self._last = out
 
+    def _reduce(self) -> None:
+        if self._rows:
+            rows = self._block[:self._rows]
+            np.minimum(self._lo, np.minimum.reduce(rows, axis=0), out=self._lo)
+            np.maximum(self._hi, np.maximum.reduce(rows, axis=0), out=self._hi)
+            self._rows = 0
+
     def finish(self, ok: bool, end: EndPoint | None = None) -> None:
+        self._reduce()
         last = self._last if end is None else end[2][:len(self._lo)]
         self.final = self._values(last, strings=True)
         self.min = self._values(self._lo, strings=False)

@@ -360,6 +360,14 @@ class SlaveAdapter:
         self._set_real = self._raw[f"{self.FMI}Set{direct}"]
         self._get_real = self._raw[f"{self.FMI}Get{direct}"]
         self._do_step = self._raw[f"{self.FMI}DoStep"]
+        # [issue 21: lean hot path] fmi2SetReal/GetReal through own function objects whose arguments
+        # are plain c_void_p/c_size_t, with the addresses of the (kept) buffers taken once here:
+        # fmpy's typed POINTER arguments are converted on every call. Same C call, same values.
+        if self.FMI == "fmi2":  # (Slave3Adapter has its own set_inputs/get_outputs)
+            self._set_fast = self._plain("fmi2SetReal")
+            self._get_fast = self._plain("fmi2GetReal")
+        self._in_addr = (ctypes.addressof(self._in_refs), self._n_in, self._in_buf.ctypes.data)
+        self._out_addr = (ctypes.addressof(self._out_refs), self._n_out, out_buffer.ctypes.data)
         for group in self._in_groups:
             group.call = self._raw[f"{self.FMI}Set{self.TYPES[group.type][1]}"]
         for group in self._out_groups:
@@ -373,17 +381,27 @@ class SlaveAdapter:
             self.get_outputs = self._get_outputs_typed
         return self._in_buf
 
+    def _plain(self, function: str):
+        """A new ctypes function object for ``function`` of the FMU's library taking (instance, vr
+        array address, count, value array address) as c_void_p, c_void_p, c_size_t, c_void_p."""
+        f = self._fmu.dll[function]
+        f.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t, ctypes.c_void_p]
+        f.restype = ctypes.c_int
+        return f
+
     def set_inputs(self) -> None:
         """fmi2SetReal of the bound inputs from the input buffer."""
         if self._n_in:
-            status = self._set_real(self._component, self._in_refs, self._n_in, self._in_ptr)
+            refs, n, values = self._in_addr
+            status = self._set_fast(self._component, refs, n, values)
             if status > _WARNING:
                 raise self._fail("fmi2SetReal", status)
 
     def get_outputs(self) -> None:
         """fmi2GetReal of the bound outputs into the output buffer."""
         if self._n_out:
-            status = self._get_real(self._component, self._out_refs, self._n_out, self._out_ptr)
+            refs, n, values = self._out_addr
+            status = self._get_fast(self._component, refs, n, values)
             if status > _WARNING:
                 raise self._fail("fmi2GetReal", status)
 

@@ -16,6 +16,7 @@ feed them once.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections import OrderedDict, deque
 from collections.abc import Callable
@@ -214,11 +215,19 @@ class _CausalFilter:
         return y
 
 
+@functools.lru_cache(maxsize=64)
+def _butter_sos(cutoff: float | tuple[float, float], btype: str, fs: float) -> np.ndarray:
+    """``signal.butter`` of FILTER_ORDER as second-order sections, kept per arguments (issue 21: every
+    run of a sweep builds the same filters; scipy takes milliseconds for each). Callers get copies."""
+    return signal.butter(FILTER_ORDER, list(cutoff) if isinstance(cutoff, tuple) else cutoff, btype=btype, fs=fs,
+                         output="sos")
+
+
 def lowpass_sos(fs: float, cutoff: float = LOWPASS_HZ) -> np.ndarray | None:
     """4th-order Butterworth low-pass at ``cutoff`` (Hz) for sampling rate fs (Hz); None if fs ≤ 2·cutoff."""
     if fs <= 2.0 * cutoff:
         return None
-    return signal.butter(FILTER_ORDER, cutoff, btype="low", fs=fs, output="sos")
+    return _butter_sos(cutoff, "low", fs).copy()
 
 
 def band(f0: float, half_width: float = BAND_HALF_WIDTH_HZ) -> tuple[float, float]:
@@ -234,7 +243,7 @@ def bandpass_sos(fs: float, f0: float, half_width: float = BAND_HALF_WIDTH_HZ) -
     hi = min(hi, 0.45 * fs)
     if not lo < hi:
         raise ValueError(f"band {lo:g}-{hi:g} Hz is empty at a sampling rate of {fs:g} Hz")
-    return signal.butter(FILTER_ORDER, [lo, hi], btype="band", fs=fs, output="sos")
+    return _butter_sos((lo, hi), "band", fs).copy()
 
 
 @dataclass

@@ -72,6 +72,8 @@ class TrackShiftObserver(Observer):
             self._2m_full = np.zeros(len(axles))
             self._2m_partial = np.zeros(len(axles))
             self._run = 0.0
+            self._ebuf = np.zeros((BLOCK, len(axles), 4))
+            self._nbuf = np.zeros(BLOCK, dtype=bool)
         v_name = f"{axles[0]}.v" if axles else None
         self._v_index = sim.index.get(v_name) if v_name else None
         self._v0 = speed if speed is not None else (float(sim.start_value(axles[0], "v")) if axles else 0.0)
@@ -85,28 +87,39 @@ class TrackShiftObserver(Observer):
         self._k = 0
 
     def observe(self, n: int, t: float, signals: np.ndarray) -> None:
+        # [issue 21: cheaper observer] only copies per step; the extremes, the distance run and the
+        # blocks for the assessors are reduced per block (_flush), in the same order as step by step.
         if not len(self._h):
             return
-        v = signals[self._v_index] if self._v_index is not None else self._v0
+        k = self._k
+        self._vbuf[k] = signals[self._v_index] if self._v_index is not None else self._v0
         if self.fine:
-            e = np.abs(signals[self._ext])
-            np.maximum(self._abs_max, e[:, :2].max(axis=1), out=self._abs_max)
-            m2 = e[:, 2:].max(axis=1)
-            if n:
-                self._run += v * self.dt
-            full = self._run >= WINDOW_M * (1.0 - 1e-12)
-            np.maximum(self._2m_full if full else self._2m_partial, m2, out=self._2m_full if full else self._2m_partial)
-            self._buf[self._k] = signals[self._lp]
+            np.take(signals, self._ext, out=self._ebuf[k])
+            np.take(signals, self._lp, out=self._buf[k])
+            self._nbuf[k] = n != 0
         else:
-            self._buf[self._k] = signals[self._h]
-        self._vbuf[self._k] = v
-        self._k += 1
+            np.take(signals, self._h, out=self._buf[k])
+        self._k = k + 1
         if self._k == BLOCK:
             self._flush()
 
     def _flush(self) -> None:
+        k = self._k
+        if self.fine and k:
+            e = np.abs(self._ebuf[:k])  # (rows, axles, 4): H_max, H_min, H_2m_max, H_2m_min
+            np.maximum(self._abs_max, np.maximum.reduce(e[:, :, :2].max(axis=2), axis=0), out=self._abs_max)
+            m2 = e[:, :, 2:].max(axis=2)
+            # the distance run after each row, added row after row as before (0 at n = 0)
+            ds = np.where(self._nbuf[:k], self._vbuf[:k] * self.dt, 0.0)
+            run = np.add.accumulate(np.concatenate(([self._run], ds)))[1:]
+            self._run = run[-1]
+            full = run >= WINDOW_M * (1.0 - 1e-12)
+            if full.any():
+                np.maximum(self._2m_full, m2[full].max(axis=0), out=self._2m_full)
+            if not full.all():
+                np.maximum(self._2m_partial, m2[~full].max(axis=0), out=self._2m_partial)
         for j, a in enumerate(self._assessors):
-            a.push(self._buf[:self._k, j], self._vbuf[:self._k])
+            a.push(self._buf[:k, j], self._vbuf[:k])
         self._k = 0
 
     def finish(self, ok: bool, end=None) -> None:
