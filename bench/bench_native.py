@@ -109,8 +109,9 @@ def reproduce_quick(out: Path, kinds: dict[str, Path], nice: int = 0) -> dict[st
     for kind, fmu_dir in kinds.items():
         cmd = [sys.executable, "-m", "bogie_cosim.cli", "reproduce", "--quick", "--workers", "1", "--quiet",
                "--fmu-dir", str(fmu_dir), "--out", str(out / kind)]
+        log = open(out / f"{kind}.log", "w")  # the stage lines as they finish
         procs[kind] = subprocess.Popen(["nice", "-n", str(nice), *cmd] if nice else cmd, cwd=ROOT,
-                                       stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+                                       stdout=log, stderr=subprocess.STDOUT, text=True)
     loads = []
     while any(p.poll() is None for p in procs.values()):
         loads.append(os.getloadavg()[0])
@@ -118,7 +119,8 @@ def reproduce_quick(out: Path, kinds: dict[str, Path], nice: int = 0) -> dict[st
     records: dict[str, dict] = {}
     for kind, p in procs.items():
         if p.returncode:
-            raise SystemExit(f"reproduce with {kind} FMUs failed ({p.returncode}): {p.stderr.read().strip()[-500:]}")
+            tail = (out / f"{kind}.log").read_text().strip()[-500:]
+            raise SystemExit(f"reproduce with {kind} FMUs failed ({p.returncode}): {tail}")
         records[kind] = json.loads((out / kind / "reproduce.json").read_text())
     records["load"] = {"samples": loads}
     return records
@@ -129,6 +131,7 @@ def main_reproduce(keep: Path | None, nice: int) -> None:
     print(f"reproduce --quick --workers 1, pythonfmu and native started together; {load()}")
     with tempfile.TemporaryDirectory() as tmp:
         out = keep or Path(tmp)
+        out.mkdir(parents=True, exist_ok=True)
         rec = reproduce_quick(out, {"pythonfmu": FMU_DIR, "native": NATIVE_DIR}, nice)
         py, nat = rec["pythonfmu"], rec["native"]
         stages = {s["name"]: s["wall_s"] for s in py["stages"]}

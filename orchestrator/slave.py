@@ -118,6 +118,12 @@ def remove_extracted() -> None:
 atexit.register(remove_extracted)
 
 
+#: [issue 21] model descriptions parsed in this process, by (file, inode, size, mtime): a study
+#: loads the same FMU files for every run (read-only use; about 50 ms per parse saved).
+_PARSED: dict[tuple, tuple] = {}
+PARSED_MAX = 64
+
+
 class FmuDescription:
     """An FMU file's model description, read without extracting the binary: its variables by name.
 
@@ -129,21 +135,34 @@ class FmuDescription:
         self.path = Path(path)
         if not self.path.is_file():
             raise FmuLoadError(f"FMU not found: {self.path}")
+        st = self.path.stat()
+        key = (str(self.path.resolve()), st.st_ino, st.st_size, st.st_mtime_ns)
+        parsed = _PARSED.get(key)
+        if parsed is None:
+            parsed = self._parse()
+            if len(_PARSED) >= PARSED_MAX:
+                _PARSED.pop(next(iter(_PARSED)))
+            _PARSED[key] = parsed
+        self.description, self.variables = parsed
+        self.fmi_version = self.description.fmiVersion
+        self.identifier = self.description.coSimulation.modelIdentifier
+
+    def _parse(self) -> tuple:
+        """(fmpy model description, variables by name) of the file; raises :class:`FmuLoadError`."""
         check_model_description(self.path)  # size limit, no DTD/entities, before lxml sees it
         try:
-            self.description = read_model_description(str(self.path))
+            description = read_model_description(str(self.path))
         except Exception as e:  # fmpy raises plain exceptions for corrupt archives
             raise FmuLoadError(f"{self.path}: not a readable FMU ({' '.join(str(e).split())})") from e
-        self.fmi_version = self.description.fmiVersion
-        if self.fmi_version not in ("2.0", "3.0") or self.description.coSimulation is None:
+        if description.fmiVersion not in ("2.0", "3.0") or description.coSimulation is None:
             raise FmuLoadError(f"{self.path}: expected an FMI 2.0 or 3.0 co-simulation FMU")
-        self.variables = {
+        variables = {
             v.name: Variable(v.name, v.valueReference, v.type, v.causality, v.variability, v.start,
                              v.unit or (getattr(v.declaredType, "unit", None) if v.declaredType is not None else None),
                              v.description, len(getattr(v, "dimensions", None) or ()))
-            for v in self.description.modelVariables
+            for v in description.modelVariables
         }
-        self.identifier = self.description.coSimulation.modelIdentifier
+        return description, variables
 
     def variable(self, name: str) -> Variable:
         """The variable ``name``; raises :class:`FmuLoadError` with a suggestion if absent."""
