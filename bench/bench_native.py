@@ -15,6 +15,7 @@ Needs ``make fmus`` (builds fmus/*.fmu and fmus/native/*.fmu). The C loop report
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import os
@@ -106,16 +107,17 @@ def compare_claims(a: Path, b: Path) -> str:
 def reproduce_quick(out: Path, kinds: dict[str, Path], nice: int = 0) -> dict[str, dict]:
     """``reproduce --quick --workers 1`` for every kind at once; {kind: reproduce.json} plus 'load' samples."""
     procs = {}
-    for kind, fmu_dir in kinds.items():
-        cmd = [sys.executable, "-m", "bogie_cosim.cli", "reproduce", "--quick", "--workers", "1", "--quiet",
-               "--fmu-dir", str(fmu_dir), "--out", str(out / kind)]
-        log = open(out / f"{kind}.log", "w")  # the stage lines as they finish
-        procs[kind] = subprocess.Popen(["nice", "-n", str(nice), *cmd] if nice else cmd, cwd=ROOT,
-                                       stdout=log, stderr=subprocess.STDOUT, text=True)
     loads = []
-    while any(p.poll() is None for p in procs.values()):
-        loads.append(os.getloadavg()[0])
-        time.sleep(5.0)
+    with contextlib.ExitStack() as stack:
+        for kind, fmu_dir in kinds.items():
+            cmd = [sys.executable, "-m", "bogie_cosim.cli", "reproduce", "--quick", "--workers", "1", "--quiet",
+                   "--fmu-dir", str(fmu_dir), "--out", str(out / kind)]
+            log = stack.enter_context(open(out / f"{kind}.log", "w"))  # the stage lines as they finish
+            procs[kind] = subprocess.Popen(["nice", "-n", str(nice), *cmd] if nice else cmd, cwd=ROOT,
+                                           stdout=log, stderr=subprocess.STDOUT, text=True)
+        while any(p.poll() is None for p in procs.values()):
+            loads.append(os.getloadavg()[0])
+            time.sleep(5.0)
     records: dict[str, dict] = {}
     for kind, p in procs.items():
         if p.returncode:
