@@ -217,8 +217,8 @@ class _CausalFilter:
 
 @functools.lru_cache(maxsize=64)
 def _butter_sos(cutoff: float | tuple[float, float], btype: str, fs: float) -> np.ndarray:
-    """``signal.butter`` of FILTER_ORDER as second-order sections, kept per arguments (issue 21: every
-    run of a sweep builds the same filters; scipy takes milliseconds for each). Callers get copies."""
+    """``signal.butter`` of FILTER_ORDER as second-order sections, kept per arguments (every run
+    of a sweep builds the same filters; scipy takes milliseconds for each). Callers get copies."""
     return signal.butter(FILTER_ORDER, list(cutoff) if isinstance(cutoff, tuple) else cutoff, btype=btype, fs=fs,
                          output="sos")
 
