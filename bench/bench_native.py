@@ -7,7 +7,9 @@
   fmi2DoStep and per macro step (set inputs, step, get outputs); target <= 3 µs;
 * ``--reproduce``: ``bogie-cosim reproduce --quick --workers 1`` with the pythonfmu and the
   native FMUs of this checkout, both started together (target: native >= 3x faster), with the
-  load sampled while they run, the stage times side by side and the two claims files compared.
+  load sampled while they run, the stage times side by side and the two claims files compared;
+  ``--alternate``: each stage once per kind, one after the other, alternating which goes first
+  (fairer on a machine whose load changes: both kinds of a stage see about the same load).
 
 Needs ``make fmus`` (builds fmus/*.fmu and fmus/native/*.fmu). The C loop reports CPU time.
 """
@@ -128,13 +130,47 @@ def reproduce_quick(out: Path, kinds: dict[str, Path], nice: int = 0) -> dict[st
     return records
 
 
-def main_reproduce(keep: Path | None, nice: int) -> None:
+def reproduce_alternating(out: Path, kinds: dict[str, Path], nice: int = 0) -> dict[str, dict]:
+    """Every quick stage once per kind, one after the other (``reproduce --quick --stages S``), the
+    kind that goes first alternating from stage to stage, so both see about the same load;
+    {kind: {'stages': [{name, wall_s, load}], 'wall_s': sum, 'claims': [...]}}."""
+    from bogie_cosim.reproduce.stages import select
+
+    records: dict[str, dict] = {k: {"stages": [], "claims": []} for k in kinds}
+    order = list(kinds)
+    for i, stage in enumerate(select(None, quick=True)):
+        for kind in (order if i % 2 == 0 else order[::-1]):
+            cmd = [sys.executable, "-m", "bogie_cosim.cli", "reproduce", "--quick", "--workers", "1", "--quiet",
+                   "--stages", stage, "--fmu-dir", str(kinds[kind]), "--out", str(out / kind / stage)]
+            load_1 = os.getloadavg()[0]
+            with open(out / f"{kind}.log", "a") as log:
+                rc = subprocess.run(["nice", "-n", str(nice), *cmd] if nice else cmd, cwd=ROOT, stdout=log,
+                                    stderr=subprocess.STDOUT).returncode
+            if rc:
+                raise SystemExit(f"reproduce --stages {stage} with {kind} FMUs failed ({rc}): see {out / kind}.log")
+            rec = json.loads((out / kind / stage / "reproduce.json").read_text())
+            records[kind]["stages"] += [{**s, "load": load_1} for s in rec["stages"]]
+            records[kind]["claims"] += json.loads((out / kind / stage / "claims.json").read_text())["claims"]
+    for kind, rec in records.items():
+        rec["wall_s"] = sum(s["wall_s"] for s in rec["stages"])
+        (out / kind / "claims.json").write_text(json.dumps({"claims": rec["claims"]}))
+    return records
+
+
+def main_reproduce(keep: Path | None, nice: int, alternate: bool = False) -> None:
     """Print the reproduce --quick ratio native : pythonfmu, measured side by side."""
-    print(f"reproduce --quick --workers 1, pythonfmu and native started together; {load()}")
+    how = "stage by stage, alternating which kind goes first" if alternate else "both started together"
+    print(f"reproduce --quick --workers 1, pythonfmu and native {how}; {load()}")
     with tempfile.TemporaryDirectory() as tmp:
         out = keep or Path(tmp)
         out.mkdir(parents=True, exist_ok=True)
-        rec = reproduce_quick(out, {"pythonfmu": FMU_DIR, "native": NATIVE_DIR}, nice)
+        kinds = {"pythonfmu": FMU_DIR, "native": NATIVE_DIR}
+        t0 = time.perf_counter()
+        rec = reproduce_alternating(out, kinds, nice) if alternate else reproduce_quick(out, kinds, nice)
+        if alternate:
+            loads = [s["load"] for k in kinds for s in rec[k]["stages"]]
+            rec["load"] = {"samples": loads}
+            print(f"  (sum of the stages' own wall times; {time.perf_counter() - t0:.0f} s in all)")
         py, nat = rec["pythonfmu"], rec["native"]
         stages = {s["name"]: s["wall_s"] for s in py["stages"]}
         print(f"  {'stage':16s} {'pythonfmu s':>11s} {'native s':>9s} {'ratio':>6s}")
@@ -145,9 +181,11 @@ def main_reproduce(keep: Path | None, nice: int) -> None:
         samples = rec["load"]["samples"]
         print(f"  total            {py['wall_s']:11.1f} {nat['wall_s']:9.1f} {ratio:5.2f}x  "
               f"(target >= 3x: {'met' if ratio >= 3 else 'NOT met'})")
-        print(f"  load average (1 min) while both ran: {min(samples):.2f}-{max(samples):.2f}, mean "
-              f"{sum(samples) / len(samples):.2f}; the native run ends first and leaves the cores to the "
-              "pythonfmu one, which favours pythonfmu")
+        note = ("at each stage start" if alternate else
+                "while both ran; the native run ends first and leaves the cores to the pythonfmu one, which "
+                "favours pythonfmu")
+        print(f"  load average (1 min) {note}: {min(samples):.2f}-{max(samples):.2f}, mean "
+              f"{sum(samples) / len(samples):.2f}")
         print(f"  claims: {compare_claims(out / 'pythonfmu' / 'claims.json', out / 'native' / 'claims.json')}")
         print(f"  {load()}")
 
@@ -157,9 +195,11 @@ def main() -> None:
     ap.add_argument("--reproduce", action="store_true", help="time reproduce --quick with both kinds instead")
     ap.add_argument("--keep", type=Path, help="with --reproduce: write both reports into this folder")
     ap.add_argument("--nice", type=int, default=0, help="with --reproduce: run both under nice -n N")
+    ap.add_argument("--alternate", action="store_true",
+                    help="with --reproduce: stage by stage, alternating which kind goes first (default: both at once)")
     args = ap.parse_args()
     if args.reproduce:
-        main_reproduce(args.keep, args.nice)
+        main_reproduce(args.keep, args.nice, args.alternate)
         return
     from bogie_native.pack import refusal
 
