@@ -118,6 +118,12 @@ def remove_extracted() -> None:
 atexit.register(remove_extracted)
 
 
+#: [issue 21] model descriptions parsed in this process, by (file, inode, size, mtime): a study
+#: loads the same FMU files for every run (read-only use; about 50 ms per parse saved).
+_PARSED: dict[tuple, tuple] = {}
+PARSED_MAX = 64
+
+
 class FmuDescription:
     """An FMU file's model description, read without extracting the binary: its variables by name.
 
@@ -129,21 +135,34 @@ class FmuDescription:
         self.path = Path(path)
         if not self.path.is_file():
             raise FmuLoadError(f"FMU not found: {self.path}")
+        st = self.path.stat()
+        key = (str(self.path.resolve()), st.st_ino, st.st_size, st.st_mtime_ns)
+        parsed = _PARSED.get(key)
+        if parsed is None:
+            parsed = self._parse()
+            if len(_PARSED) >= PARSED_MAX:
+                _PARSED.pop(next(iter(_PARSED)))
+            _PARSED[key] = parsed
+        self.description, self.variables = parsed
+        self.fmi_version = self.description.fmiVersion
+        self.identifier = self.description.coSimulation.modelIdentifier
+
+    def _parse(self) -> tuple:
+        """(fmpy model description, variables by name) of the file; raises :class:`FmuLoadError`."""
         check_model_description(self.path)  # size limit, no DTD/entities, before lxml sees it
         try:
-            self.description = read_model_description(str(self.path))
+            description = read_model_description(str(self.path))
         except Exception as e:  # fmpy raises plain exceptions for corrupt archives
             raise FmuLoadError(f"{self.path}: not a readable FMU ({' '.join(str(e).split())})") from e
-        self.fmi_version = self.description.fmiVersion
-        if self.fmi_version not in ("2.0", "3.0") or self.description.coSimulation is None:
+        if description.fmiVersion not in ("2.0", "3.0") or description.coSimulation is None:
             raise FmuLoadError(f"{self.path}: expected an FMI 2.0 or 3.0 co-simulation FMU")
-        self.variables = {
+        variables = {
             v.name: Variable(v.name, v.valueReference, v.type, v.causality, v.variability, v.start,
                              v.unit or (getattr(v.declaredType, "unit", None) if v.declaredType is not None else None),
                              v.description, len(getattr(v, "dimensions", None) or ()))
-            for v in self.description.modelVariables
+            for v in description.modelVariables
         }
-        self.identifier = self.description.coSimulation.modelIdentifier
+        return description, variables
 
     def variable(self, name: str) -> Variable:
         """The variable ``name``; raises :class:`FmuLoadError` with a suggestion if absent."""
@@ -360,6 +379,14 @@ class SlaveAdapter:
         self._set_real = self._raw[f"{self.FMI}Set{direct}"]
         self._get_real = self._raw[f"{self.FMI}Get{direct}"]
         self._do_step = self._raw[f"{self.FMI}DoStep"]
+        # [issue 21: lean hot path] fmi2SetReal/GetReal through own function objects whose arguments
+        # are plain c_void_p/c_size_t, with the addresses of the (kept) buffers taken once here:
+        # fmpy's typed POINTER arguments are converted on every call. Same C call, same values.
+        if self.FMI == "fmi2":  # (Slave3Adapter has its own set_inputs/get_outputs)
+            self._set_fast = self._plain("fmi2SetReal")
+            self._get_fast = self._plain("fmi2GetReal")
+        self._in_addr = (ctypes.addressof(self._in_refs), self._n_in, self._in_buf.ctypes.data)
+        self._out_addr = (ctypes.addressof(self._out_refs), self._n_out, out_buffer.ctypes.data)
         for group in self._in_groups:
             group.call = self._raw[f"{self.FMI}Set{self.TYPES[group.type][1]}"]
         for group in self._out_groups:
@@ -373,17 +400,27 @@ class SlaveAdapter:
             self.get_outputs = self._get_outputs_typed
         return self._in_buf
 
+    def _plain(self, function: str):
+        """A new ctypes function object for ``function`` of the FMU's library taking (instance, vr
+        array address, count, value array address) as c_void_p, c_void_p, c_size_t, c_void_p."""
+        f = self._fmu.dll[function]
+        f.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t, ctypes.c_void_p]
+        f.restype = ctypes.c_int
+        return f
+
     def set_inputs(self) -> None:
         """fmi2SetReal of the bound inputs from the input buffer."""
         if self._n_in:
-            status = self._set_real(self._component, self._in_refs, self._n_in, self._in_ptr)
+            refs, n, values = self._in_addr
+            status = self._set_fast(self._component, refs, n, values)
             if status > _WARNING:
                 raise self._fail("fmi2SetReal", status)
 
     def get_outputs(self) -> None:
         """fmi2GetReal of the bound outputs into the output buffer."""
         if self._n_out:
-            status = self._get_real(self._component, self._out_refs, self._n_out, self._out_ptr)
+            refs, n, values = self._out_addr
+            status = self._get_fast(self._component, refs, n, values)
             if status > _WARNING:
                 raise self._fail("fmi2GetReal", status)
 
