@@ -25,7 +25,8 @@ def _peaks(path, fmu_dir, changes: dict) -> list[float]:
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name,extra,block", [
-    ("physical_drive_B", {**PHYSICAL, "drives.drive_front.c_y": 0.0, "drives.drive_rear.c_y": 0.0}, ["drive_*", "frame"]),
+    ("physical_drive_B", {**PHYSICAL, "drives.drive_front.c_y": 0.0, "drives.drive_rear.c_y": 0.0},
+     ["drive_*", "frame"]),
     # the low end of the c_y studies: the hardest case at 10 ms
     ("locomotive1", {"parameters.c_y": 0.0}, ["drive_*", "frame_*"]),
 ])
