@@ -205,6 +205,7 @@ class Simulation:
         connected = {(n, var) for n, b in layout.inputs.items() for var, bi in b.items() if bi.source is not None}
         self._start_values = start_values(sys_, models, connected)
         self._estimate = None if sys_.tolerance is None else self._estimated_signals()  # validated before a run
+        self._controller: StepController | None = None  # set by run() when simulation.tolerance is given
         self._initial_signals()
 
     @property
@@ -374,18 +375,18 @@ class Simulation:
             self._stop(observers, done, wall0, "failed", None, None)
             raise
         wall = time.perf_counter() - wall0
-        steps = self._steps_taken(steps)
+        steps, t_end = self._steps_taken(steps), t0 + sys_.steps * h  # the tick grid's end, also under control
         try:
-            self._finish(observers, sys_.steps, t0 + sys_.steps * h, self.signals, ok=True)
+            self._finish(observers, sys_.steps, t_end, self.signals, ok=True)
         except OSError as e:  # the last rows could not be written (disk full, file-size limit)
-            error = {"time_s": t0 + steps * h, "message": f"writing the results failed: {e}"}
-            result = RunResult(steps, steps, h, algorithm.name, self.setup_time_s, wall, sys_.stop, "failed",
+            error = {"time_s": t_end, "message": f"writing the results failed: {e}"}
+            result = RunResult(steps, steps, h, algorithm.name, self.setup_time_s, wall, t_end, "failed",
                                error, retried_steps=self._retried(), coupling=self._coupling(),
-                               step_control=self._control_facts(), simulated_time_s=sys_.stop - t0)
+                               step_control=self._control_facts(), simulated_time_s=t_end - t0)
             raise SimulationFailed(e, result) from None
-        return RunResult(steps, steps, h, algorithm.name, self.setup_time_s, wall, t0 + sys_.steps * h,
+        return RunResult(steps, steps, h, algorithm.name, self.setup_time_s, wall, t_end,
                          retried_steps=self._retried(), coupling=self._coupling(),
-                         step_control=self._control_facts(), simulated_time_s=sys_.steps * h)
+                         step_control=self._control_facts(), simulated_time_s=t_end - t0)
 
     def _step_controller(self, step: Callable[[float, float], None]) -> StepController | None:
         """The step controller of a run with ``simulation.tolerance`` (None: fixed steps). Its error
@@ -454,11 +455,11 @@ class Simulation:
 
     def _steps_taken(self, steps: int) -> int:
         """Macro steps done: ``steps`` with fixed steps, the accepted ones under step control."""
-        control = getattr(self, "_controller", None)
+        control = self._controller
         return steps if control is None else sum(control.taken.values())
 
     def _control_facts(self) -> dict | None:
-        control = getattr(self, "_controller", None)
+        control = self._controller
         if control is None:
             return None
         facts = control.summary()
@@ -489,7 +490,7 @@ class Simulation:
         t_end = sys_.start + done * sys_.step
         with contextlib.suppress(OSError):  # the run's own failure is the reason reported
             self._finish(observers, done, t_end, end_signals, ok=False)
-        planned = sys_.steps if getattr(self, "_controller", None) is None else self._steps_taken(done)
+        planned = sys_.steps if self._controller is None else self._steps_taken(done)
         return RunResult(self._steps_taken(done), planned, sys_.step, sys_.algorithm, self.setup_time_s, wall,
                          t_end, status, error, retried_steps=self._retried(), coupling=self._coupling(),
                          step_control=self._control_facts(), simulated_time_s=t_end - sys_.start)

@@ -225,7 +225,32 @@ class MemoryRecorder(_Decimated):
 REDUCE_ROWS = 256
 
 
-class PeakObserver(Observer):
+class _BlockReducer(Observer):
+    """An undecimated observer that copies one row per step into a block of ``REDUCE_ROWS`` rows and
+    hands full blocks to :meth:`_reduce_rows` (rows in step order, so reductions equal step-by-step ones)."""
+
+    def _start_block(self, width: int) -> None:
+        self._block = np.empty((REDUCE_ROWS, width))
+        self._rows = 0
+
+    def _next_row(self) -> np.ndarray:
+        """The block row for this step's values (the block is reduced once it is full)."""
+        if self._rows == REDUCE_ROWS:
+            self._flush()
+        row = self._block[self._rows]
+        self._rows += 1
+        return row
+
+    def _flush(self) -> None:
+        if self._rows:
+            self._reduce_rows(self._block[:self._rows])
+            self._rows = 0
+
+    def _reduce_rows(self, rows: np.ndarray) -> None:
+        raise NotImplementedError
+
+
+class PeakObserver(_BlockReducer):
     """Largest |value| of chosen signals over every macro step (undecimated)."""
 
     def __init__(self, names: list[str]) -> None:
@@ -237,26 +262,20 @@ class PeakObserver(Observer):
         self._names = [n for n in self.wanted if n in index_of]
         self._idx = np.array([index_of[n] for n in self._names], dtype=np.intp)
         self._max = np.zeros(len(self._idx))
-        self._block = np.empty((REDUCE_ROWS, len(self._idx)))
-        self._rows = 0
+        self._start_block(len(self._idx))
 
     def observe(self, n: int, t: float, signals: np.ndarray) -> None:
-        np.take(signals, self._idx, out=self._block[self._rows])
-        self._rows += 1
-        if self._rows == REDUCE_ROWS:
-            self._reduce()
+        np.take(signals, self._idx, out=self._next_row())
 
-    def _reduce(self) -> None:
-        if self._rows:
-            np.maximum(self._max, np.maximum.reduce(np.abs(self._block[:self._rows]), axis=0), out=self._max)
-            self._rows = 0
+    def _reduce_rows(self, rows: np.ndarray) -> None:
+        np.maximum(self._max, np.maximum.reduce(np.abs(rows), axis=0), out=self._max)
 
     def finish(self, ok: bool, end: EndPoint | None = None) -> None:
-        self._reduce()
+        self._flush()
         self.peak = dict(zip(self._names, self._max.tolist()))
 
 
-class RangeObserver(Observer):
+class RangeObserver(_BlockReducer):
     """Min, max and final value of every output over every macro step (undecimated), typed."""
 
     def start(self, layout) -> None:
@@ -265,26 +284,19 @@ class RangeObserver(Observer):
         self._lo = np.full(n, np.inf)
         self._hi = np.full(n, -np.inf)
         self._last = np.zeros(n)
-        self._block = np.empty((REDUCE_ROWS, n))
-        self._rows = 0
+        self._start_block(n)
 
     def observe(self, n: int, t: float, signals: np.ndarray) -> None:
         out = signals[:len(self._lo)]
-        self._block[self._rows] = out
-        self._rows += 1
-        if self._rows == REDUCE_ROWS:
-            self._reduce()
+        self._next_row()[:] = out
         self._last = out
 
-    def _reduce(self) -> None:
-        if self._rows:
-            rows = self._block[:self._rows]
-            np.minimum(self._lo, np.minimum.reduce(rows, axis=0), out=self._lo)
-            np.maximum(self._hi, np.maximum.reduce(rows, axis=0), out=self._hi)
-            self._rows = 0
+    def _reduce_rows(self, rows: np.ndarray) -> None:
+        np.minimum(self._lo, np.minimum.reduce(rows, axis=0), out=self._lo)
+        np.maximum(self._hi, np.maximum.reduce(rows, axis=0), out=self._hi)
 
     def finish(self, ok: bool, end: EndPoint | None = None) -> None:
-        self._reduce()
+        self._flush()
         last = self._last if end is None else end[2][:len(self._lo)]
         self.final = self._values(last, strings=True)
         self.min = self._values(self._lo, strings=False)
