@@ -19,7 +19,6 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
-import math
 import os
 import shutil
 import subprocess
@@ -32,6 +31,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).parent))
 import fmpy
 from _common import FMU_DIR, ROOT, interleaved, load, median
+from _reproduce import Variant, compare_claims, reproduce_alternating
 from fmpy import read_model_description
 
 from bogie_cosim.scenario import load_scenario
@@ -69,43 +69,6 @@ def c_loop(tmp: Path, steps: int = 200_000) -> str:
     return subprocess.run(args, capture_output=True, text=True, check=True).stdout.strip()
 
 
-def claim_numbers(path: Path) -> dict[str, object]:
-    """{claim id/number path: value} of a claims.json, and {claim id: verdict} under 'verdict:<id>'."""
-    out: dict[str, object] = {}
-
-    def walk(prefix: str, x: object) -> None:
-        if isinstance(x, dict):
-            for k, v in x.items():
-                walk(f"{prefix}/{k}", v)
-        elif isinstance(x, list):
-            for k, v in enumerate(x):
-                walk(f"{prefix}/{k}", v)
-        else:
-            out[prefix] = x
-
-    for claim in json.loads(path.read_text())["claims"]:
-        out[f"verdict:{claim['id']}"] = claim["verdict"]
-        walk(claim["id"], claim.get("numbers", {}))
-    return out
-
-
-def compare_claims(a: Path, b: Path) -> str:
-    """One line: how many claim numbers are equal bit for bit, the largest relative difference, verdicts."""
-    x, y = claim_numbers(a), claim_numbers(b)
-    keys = sorted(set(x) | set(y))
-    verdicts = [k for k in keys if k.startswith("verdict:")]
-    differ = [k for k in verdicts if x.get(k) != y.get(k)]
-    nums = [k for k in keys if not k.startswith("verdict:")
-            and isinstance(x.get(k), float) and isinstance(y.get(k), float)]
-    same = sum(1 for k in nums if x[k] == y[k] or (math.isnan(x[k]) and math.isnan(y[k])))
-    rel = max((abs(x[k] - y[k]) / max(abs(x[k]), abs(y[k])) for k in nums
-               if x[k] != y[k] and math.isfinite(x[k]) and math.isfinite(y[k])), default=0.0)
-    other = sum(1 for k in keys if not k.startswith("verdict:") and k not in nums and x.get(k) != y.get(k))
-    return (f"{len(verdicts)} claims, {len(differ)} verdicts differ{(' ' + str(differ)) if differ else ''}; "
-            f"{same}/{len(nums)} numbers equal bit for bit, largest relative difference {rel:.2e}"
-            f"{f', {other} other values differ' if other else ''}")
-
-
 def reproduce_quick(out: Path, kinds: dict[str, Path], nice: int = 0) -> dict[str, dict]:
     """``reproduce --quick --workers 1`` for every kind at once; {kind: reproduce.json} plus 'load' samples."""
     procs = {}
@@ -130,33 +93,6 @@ def reproduce_quick(out: Path, kinds: dict[str, Path], nice: int = 0) -> dict[st
     return records
 
 
-def reproduce_alternating(out: Path, kinds: dict[str, Path], nice: int = 0) -> dict[str, dict]:
-    """Every quick stage once per kind, one after the other (``reproduce --quick --stages S``), the
-    kind that goes first alternating from stage to stage, so both see about the same load;
-    {kind: {'stages': [{name, wall_s, load}], 'wall_s': sum, 'claims': [...]}}."""
-    from bogie_cosim.reproduce.stages import select
-
-    records: dict[str, dict] = {k: {"stages": [], "claims": []} for k in kinds}
-    order = list(kinds)
-    for i, stage in enumerate(select(None, quick=True)):
-        for kind in (order if i % 2 == 0 else order[::-1]):
-            cmd = [sys.executable, "-m", "bogie_cosim.cli", "reproduce", "--quick", "--workers", "1", "--quiet",
-                   "--stages", stage, "--fmu-dir", str(kinds[kind]), "--out", str(out / kind / stage)]
-            load_1 = os.getloadavg()[0]
-            with open(out / f"{kind}.log", "a") as log:
-                rc = subprocess.run(["nice", "-n", str(nice), *cmd] if nice else cmd, cwd=ROOT, stdout=log,
-                                    stderr=subprocess.STDOUT).returncode
-            if rc:
-                raise SystemExit(f"reproduce --stages {stage} with {kind} FMUs failed ({rc}): see {out / kind}.log")
-            rec = json.loads((out / kind / stage / "reproduce.json").read_text())
-            records[kind]["stages"] += [{**s, "load": load_1} for s in rec["stages"]]
-            records[kind]["claims"] += json.loads((out / kind / stage / "claims.json").read_text())["claims"]
-    for kind, rec in records.items():
-        rec["wall_s"] = sum(s["wall_s"] for s in rec["stages"])
-        (out / kind / "claims.json").write_text(json.dumps({"claims": rec["claims"]}))
-    return records
-
-
 def main_reproduce(keep: Path | None, nice: int, alternate: bool = False) -> None:
     """Print the reproduce --quick ratio native : pythonfmu, measured side by side."""
     how = "stage by stage, alternating which kind goes first" if alternate else "both started together"
@@ -166,7 +102,13 @@ def main_reproduce(keep: Path | None, nice: int, alternate: bool = False) -> Non
         out.mkdir(parents=True, exist_ok=True)
         kinds = {"pythonfmu": FMU_DIR, "native": NATIVE_DIR}
         t0 = time.perf_counter()
-        rec = reproduce_alternating(out, kinds, nice) if alternate else reproduce_quick(out, kinds, nice)
+        if alternate:
+            from bogie_cosim.reproduce.stages import select
+
+            variants = {k: Variant(d) for k, d in kinds.items()}
+            rec = reproduce_alternating(out, variants, select(None, quick=True), quick=True, nice=nice)
+        else:
+            rec = reproduce_quick(out, kinds, nice)
         if alternate:
             loads = [s["load"] for k in kinds for s in rec[k]["stages"]]
             rec["load"] = {"samples": loads}
