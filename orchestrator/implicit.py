@@ -44,6 +44,7 @@ does not control the step.
 from __future__ import annotations
 
 import fnmatch
+import itertools
 import warnings
 
 import numpy as np
@@ -164,14 +165,26 @@ class LinearlyImplicit:
                       for p in self.block]  # connected inputs: the columns of each Jacobian
         self._manipulated = np.array(sorted({b.src for p in plans for b in p.inputs if b.source is None}),
                                      dtype=np.intp)
-        self._by_step: dict[float, tuple] = {}
-        self._u0 = [np.zeros(len(p.inputs)) for p in self.block]
-        self._scale = np.zeros(self._n)
+        self._by_step: dict[float, _StepSystem] = {}
+        self._weights_by_step: dict[float, tuple] = {}
+        # every block instance's inputs in one buffer: u0 = P x and the implicit inputs in one product each
+        offsets = np.cumsum([0] + [len(p.inputs) for p in self.block])
+        self._u = np.zeros(int(offsets[-1]))
+        self._slices = [slice(int(a), int(b)) for a, b in itertools.pairwise(offsets)]
+        self._u0 = [self._u[sl] for sl in self._slices]  # views: the predictor's inputs, as the Jacobians need
+        self._io = [(p.buf if p.inputs else None, sl, p.slave.set_inputs, p.slave.do_step, p.slave.get_outputs,
+                     p.slave.restore_state) for p, sl in zip(self.block, self._slices)]
+        self._keep = [getattr(p.slave, "keep_state", None) for p in self.block]
+        self._scale: np.ndarray | None = None  # running magnitude of each interface signal (over C)
         self._steps = 0
 
     def _weights(self, h: float) -> tuple:
         """Weights of the pre and post instances (Gauss–Seidel), of the block's predictor (new values
-        of the pre instances, t_n values of the rest) and of its implicit inputs, and the interface C."""
+        of the pre instances, t_n values of the rest) and of its implicit inputs, the interface C, and
+        the columns ``cols`` the block's inputs read besides C; cached per h."""
+        hit = self._weights_by_step.get(h)
+        if hit is not None:
+            return hit
         n = self._n
         stepped: set[str] = set()
         pre = []
@@ -193,9 +206,16 @@ class LinearlyImplicit:
         for p in self.post:
             post.append(interpolation_weights(p.inputs, stepped, n, h))
             stepped.add(p.slave.name)
-        connected = [compact(W[conn]) for W, conn in zip(implicit, self._conn)]  # the Jacobians' columns
-        return ([compact(W) for W in pre], [compact(W) for W in predictor], implicit,
-                [compact(W) for W in post], np.flatnonzero(used), connected)
+        C = np.flatnonzero(used)
+        reads = np.zeros(2 * n, dtype=bool)
+        for W in (*predictor, *implicit):
+            reads |= np.any(W != 0.0, axis=0)
+        reads[C] = False
+        cols = np.flatnonzero(reads)
+        weights = ([compact(W) for W in pre], [compact(W) for W in predictor], implicit, [compact(W) for W in post],
+                   C, cols)
+        self._weights_by_step[h] = weights
+        return weights
 
     def _jacobians(self, t: float, h: float, states: list) -> list[np.ndarray]:
         """d outputs / d connected inputs of each block instance over one step h, by central
@@ -227,23 +247,26 @@ class LinearlyImplicit:
         self.stats["jacobians"] += 1
         return jacobians
 
-    def _system(self, t: float, h: float, states: list) -> tuple:
-        """(weights, J per block instance, (compact implicit weights, each instance's term through M,
-        M = (I − J·Wn)_CC⁻¹)) for the step h, recomputed when needed."""
+    def _system(self, t: float, h: float, states: list) -> _StepSystem:
+        """The precomputed step (:class:`_StepSystem`) for the step h, rebuilt with new Jacobians at
+        a new h, when a manipulated input moved by more than 1 % since, or every ``refresh_every``
+        steps. Needs the predictor's inputs u0 in place (the Jacobians perturb them)."""
         hit = self._by_step.get(h)
-        man = self.prev[self._manipulated]
         if hit is not None:
-            stale = (self.refresh_every and self._steps - hit[3] >= self.refresh_every) or \
-                np.any(np.abs(man - hit[2]) > 0.01 * np.maximum(np.abs(hit[2]), 1e-12))
+            stale = self.refresh_every and self._steps - hit.since >= self.refresh_every
+            item = self.prev.item
+            for i, ref, tol in hit.manipulated:  # on floats: the same test as on arrays, fewer calls
+                if stale or abs(item(i) - ref) > tol:
+                    stale = True
+                    break
             if not stale:
-                return hit[0], hit[4], hit[5]
-            weights = hit[0]
-        else:
-            weights = self._weights(h)
+                return hit
+        weights = self._weights(h)
         C = weights[4]
         Js = self._jacobians(t, h, states)
         pos = {int(c): i for i, c in enumerate(C)}
         K = np.zeros((C.size, C.size))
+        terms = []
         for p, W, J, conn in zip(self.block, weights[2], Js, self._conn):
             rows = [(i, pos[r]) for i, r in enumerate(range(p.outputs.start, p.outputs.stop)) if r in pos]
             if not rows or conn.size == 0:
@@ -252,19 +275,22 @@ class LinearlyImplicit:
             local, glob = zip(*rows)
             K[list(glob)] += JW[list(local)]
         M = np.linalg.inv(np.eye(C.size) - K)
-        # s = M (y0_C + sum_p J_p,C (Wc_p z - u0_p)): each instance's term through M, once per system
-        terms = []
+        # s = M (y0_C + sum_p J_p,C (W_p z - u0_p)): each instance's term through M
         for p, J, conn in zip(self.block, Js, self._conn):
             rows = [(i, pos[r]) for i, r in enumerate(range(p.outputs.start, p.outputs.stop)) if r in pos]
             if rows and conn.size:
                 local, glob = zip(*rows)
                 terms.append(M[:, list(glob)] @ J[list(local)])
             else:
-                terms.append(None)
-        implicit = [compact(W) for W in weights[2]]
-        system = (implicit, terms, M)
-        self._by_step[h] = (weights, None, man.copy(), self._steps, Js, system)
-        return weights, Js, system
+                terms.append(np.zeros((C.size, conn.size)))
+        system = _StepSystem(weights, self._slices, self._conn, terms, M, self._n)
+        system.manipulated = [(int(i), float(m), 0.01 * max(abs(float(m)), 1e-12))
+                              for i, m in zip(self._manipulated, self.prev[self._manipulated])]
+        system.since = self._steps
+        self._by_step[h] = system
+        if self._scale is None or self._scale.size != C.size:
+            self._scale = np.zeros(C.size)
+        return system
 
     # -- stepping --------------------------------------------------------------------------------
     def _gauss_seidel(self, plans: list[InputPlan], weights: list[tuple], t: float, h: float) -> None:
@@ -276,59 +302,99 @@ class LinearlyImplicit:
             p.slave.do_step(t, h)
             p.slave.get_outputs()
 
-    def _step_block(self, t: float, h: float, inputs: list[np.ndarray]) -> None:
-        for p, u in zip(self.block, inputs):
-            if p.inputs:
-                np.copyto(p.buf, u)
-                p.slave.set_inputs()
-            p.slave.do_step(t, h)
-            p.slave.get_outputs()
-
     def step(self, t: float, h: float) -> None:
-        """One macro step from t by h (s)."""
-        prev, signals, stacked = self.prev, self.signals, self.stacked
+        """One macro step from t by h (s).
+
+        The step of the module docstring on stacked arrays: with ``x = [signals, prev][cols]`` (the
+        values at t_n and the pre instances' new values, read once after the pre instances stepped)
+        the predictor's inputs are ``P x``, the interface values ``s = M y0 + G x`` and the implicit
+        inputs ``A x + B s`` (:class:`_StepSystem`), one product each for the whole block. Each
+        instance keeps one FMU state, overwritten at every step (``keep_state``), where it can."""
+        prev, signals, stacked, stats = self.prev, self.signals, self.stacked, self.stats
         np.copyto(prev, signals)
-        hit = self._by_step.get(h)
-        weights = hit[0] if hit is not None else self._weights(h)
-        pre, predictor, _, post, C, connected = weights
-        self._gauss_seidel(self.pre, pre, t, h)
-        for u0, (cols, W) in zip(self._u0, predictor):
-            np.dot(W, stacked[cols], out=u0)
-        states = [p.slave.save_state() for p in self.block]
+        weights = self._weights(h)
+        self._gauss_seidel(self.pre, weights[0], t, h)
+        states = [keep() if keep is not None else p.slave.save_state() for keep, p in zip(self._keep, self.block)]
         try:
-            _, _, (implicit, terms, M) = self._system(t, h, states)
-            self._step_block(t, h, self._u0)  # predictor
+            x = stacked[weights[5]]
+            u = self._u
+            # u0, the predictor's inputs (which new Jacobians perturb): per instance, as one stacked product
+            # changes their round-off, which the stiff joint's force rates amplify to 4e-12 of their range
+            for u0, (cols, W) in zip(self._u0, weights[1]):
+                np.dot(W, stacked[cols], out=u0)
+            system = self._system(t, h, states)
+            io = self._io
+            for buf, sl, set_inputs, do_step, get_outputs, _ in io:  # predictor
+                if buf is not None:
+                    np.copyto(buf, u[sl])
+                    set_inputs()
+                do_step(t, h)
+                get_outputs()
+            C = system.C
             y0 = signals[C]
-            z = stacked.copy()  # [new values, values at t_n] as the weights expect
-            z[C] = 0.0
-            s = M @ y0
-            for (cols, Wc), term, conn, u0 in zip(connected, terms, self._conn, self._u0):
-                if term is not None:
-                    s += term @ (Wc @ z[cols] - u0[conn])
-            self._scale[C] = np.maximum(self._scale[C], np.abs(s))
-            floor = np.maximum(self._scale[C], 1e-300)
+            s = system.M @ y0
+            s += system.T @ (system.A_conn @ x - u[system.conn])
+            scale = self._scale
+            np.maximum(scale, np.abs(s), out=scale)
+            floor = np.maximum(scale, 1e-300)
             difference = float(np.max(np.abs(s - y0) / floor, initial=0.0))
-            if difference > self.stats["max_explicit_difference"]:
-                self.stats["max_explicit_difference"] = difference
+            if difference > stats["max_explicit_difference"]:
+                stats["max_explicit_difference"] = difference
+            xs = system.xs  # [x, s]: the implicit inputs in one product
+            xs[:x.size] = x
+            tol = self.rtol * floor
             for k in range(self.max_corrections + 1):
-                z[C] = s
-                inputs = [W @ z[cols] for cols, W in implicit]
-                for p, state in zip(self.block, states):
-                    p.slave.restore_state(state)
-                self._step_block(t, h, inputs)
+                xs[x.size:] = s
+                np.dot(system.AB, xs, out=u)
+                for (buf, sl, set_inputs, do_step, get_outputs, restore), state in zip(io, states):
+                    restore(state)
+                    if buf is not None:
+                        np.copyto(buf, u[sl])
+                        set_inputs()
+                    do_step(t, h)
+                    get_outputs()
                 residual = signals[C] - s
-                if np.all(np.abs(residual) <= self.rtol * floor):
+                if np.all(np.abs(residual) <= tol):
                     break
                 if k == self.max_corrections:
-                    self.stats["unconverged_steps"] += 1
+                    stats["unconverged_steps"] += 1
                     break
-                s = s + M @ residual
-                self.stats["corrections"] += 1
+                s = s + system.M @ residual
+                stats["corrections"] += 1
         finally:
-            for p, state in zip(self.block, states):
-                p.slave.free_state(state)
-        self._gauss_seidel(self.post, post, t, h)
+            for keep, p, state in zip(self._keep, self.block, states):
+                if keep is None:
+                    p.slave.free_state(state)
+        self._gauss_seidel(self.post, weights[3], t, h)
         self._steps += 1
+
+
+class _StepSystem:
+    """The block's step for one h as stacked products over ``x = [signals, prev][cols]``.
+
+    ``cols`` (in the weights): the columns the block's inputs read at the step's start
+    besides the interface signals C (values at t_n, the pre instances' new values); ``P`` (every
+    block input x cols): the predictor's inputs u0 = P x; ``M = (I − J·Wn)_CC⁻¹``; ``G = Σ_p T_p
+    (A_p − P_p)`` over each instance's connected inputs, with ``T_p = M_{:,C_p} J_p`` its term through
+    M, so that the interface values are ``s = M y0 + G x``; ``A``, ``B`` (every block input x cols,
+    x C): the implicit inputs ``A x + B s``. The same sums as the per-instance step's, regrouped
+    (round-off)."""
+
+    def __init__(self, weights: tuple, slices: list[slice], conn: list[np.ndarray], terms: list[np.ndarray],
+                 M: np.ndarray, n: int) -> None:
+        self.weights, self.M, self.C = weights, M, weights[4]
+        cols, C = weights[5], weights[4]
+        full = np.vstack(weights[2]) if weights[2] else np.zeros((0, 2 * n))
+        self.A = np.ascontiguousarray(full[:, cols])
+        self.B = np.ascontiguousarray(full[:, C])
+        self.conn = np.concatenate([sl.start + c for sl, c in zip(slices, conn)] or [np.zeros(0, np.intp)])
+        self.A_conn = np.ascontiguousarray(self.A[self.conn])
+        self.T = np.hstack(terms) if terms else np.zeros((C.size, 0))
+        self.terms = terms
+        self.AB = np.ascontiguousarray(np.hstack([self.A, self.B]))
+        self.xs = np.zeros(cols.size + C.size)
+        self.manipulated: list[tuple[int, float, float]] = []
+        self.since = 0
 
 
 def implicit_or_fallback(plans: list[InputPlan], **options) -> LinearlyImplicit | GaussSeidel:

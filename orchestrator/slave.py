@@ -11,6 +11,7 @@ from the model description, never from code.
 from __future__ import annotations
 
 import atexit
+import contextlib
 import ctypes
 import itertools
 import shutil
@@ -291,15 +292,19 @@ class SlaveAdapter:
 
     def terminate(self) -> None:
         """fmi2Terminate (skipped for an instance that returned fmi2Fatal)."""
+        self._release_kept_state()  # [issue 19]
         if not self._dead:
             self._checked(f"{self.FMI}Terminate", self._fmu.terminate)
 
     def reset(self) -> None:
         """fmi2Reset: back to the state after instantiation."""
+        self._release_kept_state()  # [issue 19]
         self._checked(f"{self.FMI}Reset", self._fmu.reset)
 
     def free(self) -> None:
         """fmi2FreeInstance (idempotent)."""
+        if self._component is not None:
+            self._release_kept_state()  # [issue 19]
         if self._component is not None and not self._dead:
             self._fmu.freeInstance()
         self._component = None
@@ -472,3 +477,40 @@ class SlaveAdapter:
     def free_state(self, state) -> None:
         """fmi2FreeFMUstate."""
         self._state_call("fmi2FreeFMUstate", ctypes.byref(state))
+
+    # [issue 19: one kept state per instance] The implicit coupling saves the block's states at every
+    # macro step. FMI 2.0 lets fmi2GetFMUstate overwrite a state it returned before (a non-NULL
+    # *FMUstate), so each instance keeps one state and the step neither allocates nor frees one.
+    #: generators whose fmi2GetFMUstate ignores a non-NULL *FMUstate (pythonfmu 0.7 makes a new object
+    #: and drops the old one without its reference: a leak), matched on the start of generationTool
+    NO_IN_PLACE_STATE = ("PythonFMU",)
+    _kept: ctypes.c_void_p | None = None
+    _in_place: bool | None = None  # None: not decided yet
+
+    def keep_state(self) -> ctypes.c_void_p:
+        """Save the state into this instance's kept state and return it (valid until the next
+        keep_state, terminate, reset or free). The first call allocates it; later calls overwrite it in
+        place. For an FMU that cannot (FMI 3.0 here, :data:`NO_IN_PLACE_STATE`, or one that returned
+        another pointer when asked to overwrite) each call frees the previous state and saves a new one."""
+        if self._in_place is None:
+            tool = getattr(self.model.description, "generationTool", None) or ""
+            self._in_place = self.FMI == "fmi2" and not tool.startswith(self.NO_IN_PLACE_STATE)
+        kept = self._kept
+        if kept is not None and self._in_place:
+            before = kept.value
+            self._state_call("fmi2GetFMUstate", ctypes.byref(kept))
+            if kept.value != before:  # a new state: the FMU disposed of the old one; ask for new ones from now on
+                self._in_place = False
+            return kept
+        self._kept = None
+        if kept is not None:
+            self.free_state(kept)
+        self._kept = kept = self.save_state()
+        return kept
+
+    def _release_kept_state(self) -> None:
+        """Free the kept state (before fmi2Terminate, fmi2Reset and fmi2FreeInstance)."""
+        kept, self._kept = self._kept, None
+        if kept is not None and not self._dead:
+            with contextlib.suppress(FmiCallError):
+                self.free_state(kept)
