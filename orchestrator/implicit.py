@@ -131,6 +131,8 @@ class LinearlyImplicit:
     """
 
     name = "implicit"
+    #: let each block instance read its inputs from its slice of one array (``use_input_buffer``)
+    share_inputs = True
 
     def __init__(self, rtol: float = 1e-6, max_corrections: int = 2, refresh_every: int = 0,
                  interface: str = "end-state", block: list[str] | tuple[str, ...] = ()) -> None:
@@ -172,8 +174,14 @@ class LinearlyImplicit:
         self._u = np.zeros(int(offsets[-1]))
         self._slices = [slice(int(a), int(b)) for a, b in itertools.pairwise(offsets)]
         self._u0 = [self._u[sl] for sl in self._slices]  # views: the predictor's inputs, as the Jacobians need
-        self._io = [(p.buf if p.inputs else None, sl, p.slave.set_inputs, p.slave.do_step, p.slave.get_outputs,
-                     p.slave.restore_state) for p, sl in zip(self.block, self._slices)]
+        self._io = []  # (buffer to copy the inputs to or None, slice, set_inputs, do_step, get_outputs, restore)
+        for p, sl in zip(self.block, self._slices):
+            share = getattr(p.slave, "use_input_buffer", None) if p.inputs and self.share_inputs else None
+            if share is not None:  # the instance reads its inputs from its slice of _u: nothing to copy
+                p.buf = share(self._u[sl])
+            self._io.append((p.buf if p.inputs and share is None else None, sl,
+                             p.slave.set_inputs if p.inputs else _nothing, p.slave.do_step, p.slave.get_outputs,
+                             p.slave.restore_state))
         self._keep = [getattr(p.slave, "keep_state", None) for p in self.block]
         self._scale: np.ndarray | None = None  # running magnitude of each interface signal (over C)
         self._steps = 0
@@ -223,6 +231,7 @@ class LinearlyImplicit:
         jacobians = []
         keep = self.signals.copy()
         for p, conn, u0, state in zip(self.block, self._conn, self._u0, states):
+            u0 = u0.copy()  # p.buf may be the same memory (use_input_buffer)
             out = p.outputs
             J = np.zeros((out.stop - out.start, conn.size))
             for k, j in enumerate(conn):
@@ -242,6 +251,7 @@ class LinearlyImplicit:
                         break
                     d *= min(TARGET_CHANGE / change, 1e8)
                 J[:, k] = (ys[0] - ys[1]) / (2.0 * d)
+            np.copyto(p.buf, u0)  # unperturbed again: p.buf may be the predictor's inputs themselves
             jacobians.append(J)
         np.copyto(self.signals, keep)
         self.stats["jacobians"] += 1
@@ -327,7 +337,7 @@ class LinearlyImplicit:
             for buf, sl, set_inputs, do_step, get_outputs, _ in io:  # predictor
                 if buf is not None:
                     np.copyto(buf, u[sl])
-                    set_inputs()
+                set_inputs()
                 do_step(t, h)
                 get_outputs()
             C = system.C
@@ -350,7 +360,7 @@ class LinearlyImplicit:
                     restore(state)
                     if buf is not None:
                         np.copyto(buf, u[sl])
-                        set_inputs()
+                    set_inputs()
                     do_step(t, h)
                     get_outputs()
                 residual = signals[C] - s
@@ -367,6 +377,10 @@ class LinearlyImplicit:
                     p.slave.free_state(state)
         self._gauss_seidel(self.post, weights[3], t, h)
         self._steps += 1
+
+
+def _nothing() -> None:
+    """set_inputs of an instance without inputs."""
 
 
 class _StepSystem:

@@ -405,6 +405,19 @@ class SlaveAdapter:
             self.get_outputs = self._get_outputs_typed
         return self._in_buf
 
+    # [issue 19: shared input buffers] the implicit coupling computes every block instance's inputs in
+    # one product into one array; each instance then reads its inputs from its slice of it.
+    def use_input_buffer(self, buffer: np.ndarray) -> np.ndarray:
+        """Read the bound inputs from ``buffer`` (a C-contiguous float64 array or view of the input
+        count, which the caller keeps) instead of the buffer :meth:`bind` made; returns ``buffer``."""
+        if buffer.dtype != np.float64 or not buffer.flags.c_contiguous or buffer.shape != self._in_buf.shape:
+            raise ValueError("input buffer must be a contiguous float64 array of the input count")
+        np.copyto(buffer, self._in_buf)
+        self._in_buf = buffer
+        self._in_ptr = buffer.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
+        self._in_addr = (self._in_addr[0], self._in_addr[1], buffer.ctypes.data)
+        return buffer
+
     def _plain(self, function: str):
         """A new ctypes function object for ``function`` of the FMU's library taking (instance, vr
         array address, count, value array address) as c_void_p, c_void_p, c_size_t, c_void_p."""

@@ -5,7 +5,7 @@ This is the step as orchestrator/implicit.py made it before the stacked products
 instance's predictor inputs, interface term and implicit inputs one product at a time, from a
 copy of the signal vector after the predictor with the interface signals zeroed, and a new FMU
 state per instance and step (fmi2GetFMUstate with NULL, freed at the step's end). Weights and
-Jacobians come from the same code as the fast step's.
+Jacobians come from the same code as the fast step's (with each instance's own input buffer).
 """
 
 from __future__ import annotations
@@ -16,7 +16,10 @@ from orchestrator.implicit import LinearlyImplicit, compact
 
 
 class UnstackedImplicit(LinearlyImplicit):
-    """:class:`~orchestrator.implicit.LinearlyImplicit` with the unstacked step."""
+    """:class:`~orchestrator.implicit.LinearlyImplicit` with the unstacked step (and each instance's
+    own input buffer)."""
+
+    share_inputs = False
 
     def step(self, t: float, h: float) -> None:
         prev, signals, stacked = self.prev, self.signals, self.stacked
