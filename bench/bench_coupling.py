@@ -10,7 +10,10 @@ Gauss–Seidel at 0.5 ms of the same kind (the tight reference), so speed and ac
 
 Each implicit case also runs with the implicit step of ``--baseline`` (a git revision, default
 ``main``: its orchestrator/implicit.py, loaded beside this checkout's and used in its place), so the
-gain of this checkout's step prints as a ratio ("gain"). Targets (issue 19): locomotive RTF >= 4x,
+gain of this checkout's step prints as a ratio ("gain"). With ``--clock cpu`` (the default) the RTF is
+simulated time over the CPU time of the stepping loop (the master is single-threaded), which the
+other processes of a shared machine disturb far less than the wall time; ``--clock wall`` gives the
+RTF of summary.json. Targets (issue 19): locomotive RTF >= 4x,
 physical drives >= 2.5x today's scheme at 2 ms at equal or better max |H| error. ``--stop`` sets the
 simulated time (s); the machine load (uptime) is printed before and after.
 """
@@ -22,6 +25,8 @@ import importlib.util
 import subprocess
 import sys
 import tempfile
+import time
+import types
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
@@ -58,6 +63,12 @@ def baseline_class(rev: str):
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module.LinearlyImplicit
+
+
+def use_clock(clock: str) -> None:
+    """Let the execution loop time itself on ``clock`` ('cpu': this process's CPU time, or 'wall')."""
+    if clock == "cpu":
+        execution.time = types.SimpleNamespace(perf_counter=time.process_time)
 
 
 def run(path: str, changes: dict, algorithm: str, step: float, stop: float, fmu_dir: Path,
@@ -102,10 +113,12 @@ def main() -> None:
     ap.add_argument("--systems", nargs="+", choices=list(SYSTEMS), default=list(SYSTEMS))
     ap.add_argument("--fmus", type=Path, default=FMU_DIR, help="folder of the pythonfmu FMUs, native/ inside")
     ap.add_argument("--baseline", default="main", help="git revision whose implicit step is compared ('' : none)")
+    ap.add_argument("--clock", choices=("cpu", "wall"), default="cpu", help="time of the stepping loop (see above)")
     args = ap.parse_args()
+    use_clock(args.clock)
     old = baseline_class(args.baseline) if args.baseline else None
     print(f"Implicit coupling against Gauss-Seidel at 2 ms, {args.stop:g} s, DB-high, 200 km/h, FMUs {args.fmus}; "
-          f"baseline implicit step: {args.baseline or 'none'}; {load()}")
+          f"baseline implicit step: {args.baseline or 'none'}; RTF on {args.clock} time; {load()}")
     for kind in args.kinds:
         fmu_dir = args.fmus / KINDS[kind]
         for title in args.systems:
