@@ -82,17 +82,21 @@ class ExactLowPass:
         """∫ w dt since the start (signal unit · s)."""
         return float(self.x[4])
 
-    def advance(self, tau: float, x0: float, d0: float, x1: float, d1: float) -> None:
-        """Advance by τ (s) with the input the cubic through value x0, rate d0 at the start, x1, d1 at the end."""
-        if not tau > 0.0:
-            return
+    def maps(self, tau: float) -> tuple[np.ndarray, np.ndarray]:
+        """(Φ (5 × 5), Γ (5 × 4)) of a piece of τ (s): x ← Φ x + Γ f for the cubic's Taylor coefficients f."""
         maps = self._maps.get(tau)
         if maps is None:
             maps = step_maps(self._aug, 5, tau)
             self._maps[tau] = maps
             if len(self._maps) > _MAPS_CACHE:
                 self._maps.popitem(last=False)
-        Phi, Gam = maps
+        return maps
+
+    def advance(self, tau: float, x0: float, d0: float, x1: float, d1: float) -> None:
+        """Advance by τ (s) with the input the cubic through value x0, rate d0 at the start, x1, d1 at the end."""
+        if not tau > 0.0:
+            return
+        Phi, Gam = self.maps(tau)
         f = np.array((x0, d0, 2.0 * (3.0 * (x1 - x0) / tau - 2.0 * d0 - d1) / tau,
                       6.0 * (2.0 * (x0 - x1) / tau + d0 + d1) / (tau * tau)))
         self.x = Phi @ self.x + Gam @ f

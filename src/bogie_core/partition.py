@@ -571,18 +571,12 @@ class BlockStepper:
             raise StepError("non-finite state or output")
         n_z, n_out = sm.n_z, sm.n_out
         if self._contacts:
-            chk = res[n_z + n_out:len(res) - 4 * sm.n_trk].tolist()
             region = self.region
-            if not (self._free_clear(chk, h) if self._single and not region[0] else self._clear(region, chk, 0.5 * h)):
-                k3 = 3 * len(self._contacts)
-                c0, cm, c1 = chk[:k3], chk[k3:2 * k3], chk[2 * k3:]
-                if (self._classify(c1, 3) != region or self._classify(cm, 3) != region
-                        or self._suspect(region, c0, cm, 0.5 * h) or self._suspect(region, cm, c1, 0.5 * h)):
-                    z1, out, events, self.region = self._step_with_events(
-                        self.z.copy(), self.x_in(), region, v, h)
-                    self.z[:] = z1
-                    self._extrema()
-                    return out, events
+            if not self.stays(region, res[n_z + n_out:len(res) - 4 * sm.n_trk].tolist(), h):
+                z1, out, events, self.region = self._step_with_events(self.z.copy(), self.x_in(), region, v, h)
+                self.z[:] = z1
+                self._extrema()
+                return out, events
         if self.tracked:
             k2 = 2 * len(self.tracked)
             trk = res[len(res) - 2 * k2:]
@@ -593,6 +587,16 @@ class BlockStepper:
             return sm.out, 0
         self.z[:] = res[:n_z]
         return res[n_z:n_z + n_out], 0
+
+    def stays(self, region: Region, chk: list[float], h: float) -> bool:
+        """True if a step of h (s) with the switch values ``chk`` at 0, h/2, h (StepMatrix.chk) stays in
+        ``region`` (the fast path's result holds); False if the slow path must locate an event."""
+        if self._free_clear(chk, h) if self._single and not region[0] else self._clear(region, chk, 0.5 * h):
+            return True
+        k3 = 3 * len(self._contacts)
+        c0, cm, c1 = chk[:k3], chk[k3:2 * k3], chk[2 * k3:]
+        return not (self._classify(c1, 3) != region or self._classify(cm, 3) != region
+                    or self._suspect(region, c0, cm, 0.5 * h) or self._suspect(region, cm, c1, 0.5 * h))
 
     def _extrema(self) -> None:
         """trk_min, trk_max of the tracked outputs from the cubic Hermite of each piece of the last step."""

@@ -16,12 +16,15 @@ FMU variable names.
 from __future__ import annotations
 
 import math
+from collections import OrderedDict
 from collections.abc import Sequence
 
 import numpy as np
 
 from .assessment import DistanceWindowMean, ExactLowPass
 from .bogie import drive_elements, primary_elements, secondary_elements, wheelset_elements
+from .macro_step import CACHE_SIZE as MACRO_CACHE_SIZE
+from .macro_step import MacroStep, substep_extrema
 from .multibody import Body, ForceInput, Model
 from .parameters import V_MIN, BogieParams, Drive, check_speed
 from .parameters import real as _real
@@ -288,6 +291,7 @@ class WheelsetUnit(_Unit):
         self._mean = DistanceWindowMean()
         self._h2m = 0.0
         self._sat_prev = np.zeros(len(self.TRACKED))
+        self._macro: OrderedDict[tuple, MacroStep] = OrderedDict()
 
     def substeps(self, v: float, h: float) -> int:
         """Sub-steps of a step h (s) at speed v (m/s): m = ⌈h/Δ⌉, Δ = min(λ_min/(N_λ v), Δ_max)."""
@@ -412,12 +416,119 @@ class WheelsetUnit(_Unit):
 
         The step is done as :meth:`substeps` equal sub-steps, each with the track as the cubic
         Hermite through its exact values and slopes at the sub-step ends, and the ports
-        re-expanded about the sub-step start (fmus/README.md, "In-step extrema").
+        re-expanded about the sub-step start (fmus/README.md, "In-step extrema"). With linear
+        creep at a constant speed, the sub-steps are first taken as one composed product
+        (:mod:`bogie_core.macro_step`); if any sub-step may leave the contact region (a flange
+        event to locate) or a value is not finite, the step is done by :meth:`step_substeps`,
+        the sub-step loop itself, which is also the reference the composed path is tested against.
         """
         v = ports[0]
         if not v >= V_MIN:
             check_speed(float(v))
         m = self.substeps(v, h)
+        st = self.stepper
+        if self.saturation is None and (st.v_last is None or st.v_last == v):
+            out = self._step_composed(list(ports), v, h, m)
+            if out is not None:
+                return out
+        return self._step_loop(ports, v, h, m)
+
+    def step_substeps(self, ports: Sequence[float], h: float) -> np.ndarray:
+        """:meth:`step` done sub-step by sub-step (the reference of the composed path)."""
+        v = ports[0]
+        if not v >= V_MIN:
+            check_speed(float(v))
+        return self._step_loop(ports, v, h, self.substeps(v, h))
+
+    def _macro_step(self, v: float, h: float, m: int) -> MacroStep:
+        """The cached composed map of the m sub-steps of h (s) in the current region at speed v (m/s)."""
+        key = (self.stepper.region, v, h, m)
+        ms = self._macro.get(key)
+        if ms is not None:
+            self._macro.move_to_end(key)
+            return ms
+        hs = h / m
+        phi, gam = self._lowpass.maps(hs)
+        ms = MacroStep(self.stepper.step_matrix(self.stepper.region, v, hs), len(self.INPUTS), self._track_at,
+                       self._irregular, v, hs, m, phi, gam)
+        self._macro[key] = ms
+        if len(self._macro) > MACRO_CACHE_SIZE:
+            self._macro.popitem(last=False)
+        return ms
+
+    def _step_composed(self, ports: list[float], v: float, h: float, m: int) -> np.ndarray | None:
+        """:meth:`step` as one product of the composed map; None (nothing changed) if the loop must do it."""
+        st = self.stepper
+        region = st.region
+        ms = self._macro_step(v, h, m)
+        hs = ms.hs
+        X = ms.X
+        self._ports[:] = ports
+        X[:ms.nodes_at] = st.vec
+        s, ds = self.s, v * hs
+        nodes = None
+        if self._irregular:
+            nodes = [self._track_now]
+            for _ in range(m):
+                s += ds
+                nodes.append(self.track.derivatives(s))
+            a = ms.nodes_at
+            X[a:a + m + 1] = [n[0] for n in nodes]
+            X[a + m + 1:a + 2 * m + 2] = [n[1] for n in nodes]
+        else:
+            for _ in range(m):
+                s += ds
+        X[ms.lowpass_at:] = self._lowpass.x
+        np.dot(ms.M, X, out=ms.res)
+        r = ms.res.tolist()
+        if not math.isfinite(sum(r)):
+            return None
+        per, n_chk, k = ms.per_sub, ms.n_chk, ms.n_trk
+        # the stepper's region test of each sub-step (BlockStepper.step): all must stay in the region
+        for j in range(m):
+            if not st.stays(region, r[j * per:j * per + n_chk], hs):
+                return None
+        lo, hi = [math.inf] * k, [-math.inf] * k
+        h2_lo, h2_hi = math.inf, -math.inf
+        mean, I0, h2m = self._mean, self._lowpass.integral, self._h2m
+        k2, k4 = 2 * k, 4 * k
+        for j in range(m):
+            b = j * per + n_chk
+            trk = r[b:b + k4]
+            for i in range(k):
+                lo[i], hi[i] = substep_extrema(lo[i], hi[i], trk[i], trk[k + i], trk[k2 + i], trk[3 * k + i], hs)
+            I1 = r[b + k4 + 4]
+            mean.push(ds, v * (I1 - I0))
+            I0 = I1
+            h2m = mean.mean(r[b + k4])
+            if mean.full:
+                h2_lo, h2_hi = min(h2_lo, h2m), max(h2_hi, h2m)
+        # leave everything as the loop leaves it: state, last sub-step's ports, rail coefficients and pieces
+        b = (m - 1) * per + n_chk
+        self._lowpass.x = np.array(r[b + k4:b + k4 + 5])
+        end = m * per
+        st.z[:] = r[end:end + ms.n_z]
+        lin = np.array(r[end + ms.n_z:])
+        st.v_last = v
+        st.pieces = [(hs, np.array(r[b:b + k2]), np.array(r[b + k2:b + k4]))]
+        if m > 1:
+            self._shift_ports(ports, (m - 1) * hs)
+        if nodes is not None:
+            (y0, d0, _), (y1, d1, _) = nodes[-2], nodes[-1]
+            yd0, yd1 = v * d0, v * d1
+            self._set_track((y0, yd0, 2 * (3 * (y1 - y0) / hs - 2 * yd0 - yd1) / hs,
+                             6 * (2 * (y0 - y1) / hs + yd0 + yd1) / (hs * hs)))
+            self._track_now = nodes[-1]
+        self.s = s
+        self._h2m = h2m
+        self.t += h
+        if h2_lo > h2_hi:
+            h2_lo = h2_hi = h2m
+        self.out = self._compose(lin, np.array(lo), np.array(hi), h2_lo, h2_hi)
+        return self.out
+
+    def _step_loop(self, ports: Sequence[float], v: float, h: float, m: int) -> np.ndarray:
+        """The sub-step loop of :meth:`step`."""
         hs = h / m
         ports = list(ports)
         self._ports[:] = ports
