@@ -104,21 +104,30 @@ class MacroStep:
         self.X = np.zeros(n_x)
 
 
-def substep_extrema(lo: float, hi: float, p0: float, m0: float, p1: float, m1: float,
-                    tau: float) -> tuple[float, float]:
-    """(min(lo, ·), max(hi, ·)) with the extremes over [0, τ] of the cubic Hermite through
-    (p0, m0), (p1, m1): exactly what :func:`hermite_extrema` gives, computed cheaply when the
-    Bézier control points p0 + τm0/3, p1 − τm1/3 lie strictly between the end values (the cubic
-    is then monotone and its extremes are the ends), with a margin far above the round-off of
-    hermite_extrema's own candidates."""
-    a0, a1 = tau * m0, tau * m1
-    if p0 < p1:
-        e_lo, e_hi = p0, p1
-    else:
-        e_lo, e_hi = p1, p0
-    margin = 1e-12 * (abs(p0) + abs(p1) + abs(a0) + abs(a1))
-    q1, q2 = p0 + a0 / 3.0, p1 - a1 / 3.0
-    b_lo, b_hi = e_lo + margin, e_hi - margin
-    if not (b_lo < q1 < b_hi and b_lo < q2 < b_hi):
-        e_lo, e_hi = hermite_extrema(p0, m0, p1, m1, tau)
-    return (e_lo if e_lo < lo else lo), (e_hi if e_hi > hi else hi)
+def substep_extrema(lo: list[float], hi: list[float], trk: list[float], tau: float) -> None:
+    """Fold the extremes over a sub-step of τ (s) into the running ``lo``, ``hi`` (in place).
+
+    ``trk`` holds the k tracked values, their rates, the values and the rates at the end
+    (:class:`StepMatrix` order). Per output, exactly what :func:`hermite_extrema` of the cubic
+    Hermite through (p0, m0), (p1, m1) gives, computed cheaply when the Bézier control points
+    p0 + τm0/3, p1 − τm1/3 lie strictly between the end values (the cubic is then monotone and
+    its extremes are the ends), with a margin far above the round-off of hermite_extrema's own
+    candidates.
+    """
+    k = len(lo)
+    for i in range(k):
+        p0, m0, p1, m1 = trk[i], trk[k + i], trk[2 * k + i], trk[3 * k + i]
+        a0, a1 = tau * m0, tau * m1
+        if p0 < p1:
+            e_lo, e_hi = p0, p1
+        else:
+            e_lo, e_hi = p1, p0
+        margin = 1e-12 * (abs(p0) + abs(p1) + abs(a0) + abs(a1))
+        q1, q2 = p0 + a0 / 3.0, p1 - a1 / 3.0
+        b_lo, b_hi = e_lo + margin, e_hi - margin
+        if not (b_lo < q1 < b_hi and b_lo < q2 < b_hi):
+            e_lo, e_hi = hermite_extrema(p0, m0, p1, m1, tau)
+        if e_lo < lo[i]:
+            lo[i] = e_lo
+        if e_hi > hi[i]:
+            hi[i] = e_hi

@@ -494,9 +494,7 @@ class WheelsetUnit(_Unit):
         k2, k4 = 2 * k, 4 * k
         for j in range(m):
             b = j * per + n_chk
-            trk = r[b:b + k4]
-            for i in range(k):
-                lo[i], hi[i] = substep_extrema(lo[i], hi[i], trk[i], trk[k + i], trk[k2 + i], trk[3 * k + i], hs)
+            substep_extrema(lo, hi, r[b:b + k4], hs)
             I1 = r[b + k4 + 4]
             mean.push(ds, v * (I1 - I0))
             I0 = I1
@@ -505,10 +503,10 @@ class WheelsetUnit(_Unit):
                 h2_lo, h2_hi = min(h2_lo, h2m), max(h2_hi, h2m)
         # leave everything as the loop leaves it: state, last sub-step's ports, rail coefficients and pieces
         b = (m - 1) * per + n_chk
-        self._lowpass.x = np.array(r[b + k4:b + k4 + 5])
+        lowpass = r[b + k4:b + k4 + 5]
+        self._lowpass.x = np.array(lowpass)
         end = m * per
         st.z[:] = r[end:end + ms.n_z]
-        lin = np.array(r[end + ms.n_z:])
         st.v_last = v
         st.pieces = [(hs, np.array(r[b:b + k2]), np.array(r[b + k2:b + k4]))]
         if m > 1:
@@ -524,7 +522,12 @@ class WheelsetUnit(_Unit):
         self.t += h
         if h2_lo > h2_hi:
             h2_lo = h2_hi = h2m
-        self.out = self._compose(lin, np.array(lo), np.array(hi), h2_lo, h2_hi)
+        out = r[end + ms.n_z:]  # the OUTPUTS layout of _compose: linear, H_lp, H_2m, extrema, H_2m extrema
+        out += (lowpass[0], h2m)
+        for i in range(k):
+            out += (hi[i], lo[i])
+        out += (h2_hi, h2_lo)
+        self.out = np.array(out)
         return self.out
 
     def _step_loop(self, ports: Sequence[float], v: float, h: float, m: int) -> np.ndarray:

@@ -106,4 +106,6 @@ def test_substep_extrema_is_hermite_extrema():
         e_lo, e_hi = hermite_extrema(p0, m0, p1, m1, tau)
         for lo, hi in ((math.inf, -math.inf), (e_lo + abs(e_lo) * 1e-13, e_hi - abs(e_hi) * 1e-13),
                        (min(p0, p1), max(p0, p1))):
-            assert substep_extrema(lo, hi, p0, m0, p1, m1, tau) == (min(lo, e_lo), max(hi, e_hi))
+            got_lo, got_hi = [lo], [hi]
+            substep_extrema(got_lo, got_hi, [p0, m0, p1, m1], tau)
+            assert (got_lo[0], got_hi[0]) == (min(lo, e_lo), max(hi, e_hi))
