@@ -375,6 +375,16 @@ class WheelsetUnit(_Unit):
     def _set_track(self, coefficients: tuple[float, float, float, float]) -> None:
         self.stepper.ext[self._track_at:self._track_at + 4] = coefficients
 
+    def _set_rail(self, start: tuple[float, float, float], end: tuple[float, float, float], v: float,
+                  hs: float) -> None:
+        """Rail inputs of a sub-step of hs (s): the cubic Hermite through the track's (y_t, dy_t/ds) at its
+        ends (``track.derivatives``) run at v (m/s), as Taylor coefficients (MacroStep composes the same)."""
+        y0, d0, _ = start
+        y1, d1, _ = end
+        yd0, yd1 = v * d0, v * d1
+        self._set_track((y0, yd0, 2 * (3 * (y1 - y0) / hs - 2 * yd0 - yd1) / hs,
+                         6 * (2 * (y0 - y1) / hs + yd0 + yd1) / (hs * hs)))
+
     def speed(self) -> float:
         """The running speed input v (m/s)."""
         return float(self._ports[0])
@@ -512,10 +522,7 @@ class WheelsetUnit(_Unit):
         if m > 1:
             self._shift_ports(ports, (m - 1) * hs)
         if nodes is not None:
-            (y0, d0, _), (y1, d1, _) = nodes[-2], nodes[-1]
-            yd0, yd1 = v * d0, v * d1
-            self._set_track((y0, yd0, 2 * (3 * (y1 - y0) / hs - 2 * yd0 - yd1) / hs,
-                             6 * (2 * (y0 - y1) / hs + yd0 + yd1) / (hs * hs)))
+            self._set_rail(nodes[-2], nodes[-1], v, hs)
             self._track_now = nodes[-1]
         self.s = s
         self._h2m = h2m
@@ -546,12 +553,8 @@ class WheelsetUnit(_Unit):
                 st.v_last = v_prev  # every sub-step takes the path of a speed change since the last step
             track_next = None
             if self._irregular:
-                y0, d0, _ = self._track_now
                 track_next = self.track.derivatives(self.s + v * hs)
-                y1, d1, _ = track_next
-                yd0, yd1 = v * d0, v * d1
-                self._set_track((y0, yd0, 2 * (3 * (y1 - y0) / hs - 2 * yd0 - yd1) / hs,
-                                 6 * (2 * (y0 - y1) / hs + yd0 + yd1) / (hs * hs)))
+                self._set_rail(self._track_now, track_next, v, hs)
             lin = self._advance(v, hs)
             self.s += v * hs
             if track_next is not None:

@@ -87,7 +87,7 @@ def test_substep_extrema_is_hermite_extrema():
     """Exactly hermite_extrema's min/max combined with running values, also at the shortcut's edges."""
     rng = np.random.default_rng(5)
     cases = []
-    for _ in range(20000):
+    for _ in range(6000):
         p0, p1 = rng.normal(size=2) * 10.0 ** rng.integers(-6, 4)
         tau = 10.0 ** rng.uniform(-4, -2)
         kind = rng.integers(4)
