@@ -72,6 +72,8 @@ def peak_cases() -> list[tuple[str, str, float, float]]:
     for key in ("none", "2Hz xi0.3", "3Hz xi0.3 (config 5)", "2/3Hz xi0.3"):
         for v, lam in ((100.0, 0.1), (250.0, 0.1), (100.0, 0.25), (250.0, 0.25)):
             cases.append((f"{key} {v:g} km/h lam {lam:g}", key, v, lam))
+    for key in ("3Hz xi1 (config 4)", "4Hz xi0.3 (config 6)"):  # the named scenarios over the speed range
+        cases += [(f"{key} {v:g} km/h", key, v, 0.15) for v in (100.0, 250.0)]
     return cases
 
 

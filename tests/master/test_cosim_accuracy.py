@@ -1,8 +1,9 @@
 """The co-simulated bogie (three FMU types, five instances, fmpy master) against the core's
 eigenvalues and monolithic solution on the same parameter object.
 
-Tolerances: hunting growth rate within 0.005 1/s of Re λ at the default 5 ms macro step
-(issue 3; measured ≈ 5e-4 1/s); normalised time-history error below 2 %.
+Tolerances: hunting growth rate within 0.005 1/s of Re λ at each scenario's default macro step
+(5 ms for the paper bogie, docs/coupling.md "Settings for the modal scenarios"; issue 3: measured
+≈ 5e-4 1/s); normalised time-history error below 2 %.
 """
 
 import pytest
