@@ -5,7 +5,8 @@ modal scenarios") stay within issue 19's tolerances at the worst points of the s
   (seed 1) with the studies' own run changes, at f_y = 4 Hz, ξ_y = 1 (Fig. 7's corner: 1.4 % at 5 ms)
   on systems/bogie.toml and without drives at 250 km/h, λ_e = 0.1 (0.8 % at 10 ms) on bogie_no_drive.toml;
 * the hunting decay rate within 0.005 1/s of Re λ of the monolithic model at the worst decay points
-  (f_y = 2 Hz at 1.3 × its 378 km/h critical speed; no drive at 1.3 × its 287 km/h).
+  (f_y = 4 Hz, ξ_y = 1 at 1.3 × its 233 km/h critical speed: −6.8e-3 1/s at 5 ms; no drive at
+  1.3 × its 287 km/h: +3.6e-3 at 10 ms).
 
 The settings are the files' own (nothing here sets the step or the algorithm). Slow (0.5 ms references).
 """
@@ -54,9 +55,9 @@ def test_shipped_modal_step_keeps_max_H_within_one_percent(scenarios, native_dir
 
 @pytest.mark.slow
 @pytest.mark.parametrize("config,speed_kmh", [
-    (flexible(2.0), 491.4),  # 1.3 x the linear critical speed of 2/2 Hz (the bisection's upper bracket)
+    (flexible(4.0, 1.0), 302.9),  # 1.3 x its linear critical speed (the bisection's upper bracket)
     (NO_DRIVE, 373.4),  # 1.3 x 287.3 km/h
-], ids=["fy2-1.3vcrit", "no-drive-1.3vcrit"])
+], ids=["fy4-xi1-1.3vcrit", "no-drive-1.3vcrit"])
 def test_shipped_modal_step_keeps_the_decay_rate_within_tolerance(scenarios, native_dir, config, speed_kmh):
     probe = _scenario(scenarios, native_dir, Run(config, speed_kmh, STOP, y0=1e-3))
     re = hunting_mode(bogie_of_scenario(probe), speed_kmh / 3.6).eigenvalue.real
