@@ -53,14 +53,15 @@ def test_fig6_machinery_on_a_tiny_sweep(tmp_path, scenarios, fmu_dir, monkeypatc
     _, engine_rows = read_results(tmp_path / "sweeps" / "fig6" / "results.csv")
     assert len(engine_rows) == 4 and all(r["status"] == "ok" for r in engine_rows)
     assert sorted(r["instances.drive_front.parameters.f_y"] or 0.0 for r in engine_rows) == [0.0, 0.0, 1.5, 3.0]
-    # the claims' numbers are the CSV's: the minimum over f_y, the references, the criteria
+    # the claims' numbers are the CSV's: the minimum over f_y, the references, the criteria (the CSV holds
+    # 6 significant digits: a relative rounding of up to 5e-6)
     table = list(csv.DictReader((tmp_path / "fig6.csv").read_text().splitlines()))
     refs = {r["case"]: float(r["H_max_kN"]) for r in table if r["case"] in ("none", "rigid")}
     flex = [(float(r["H_max_kN"]), float(r["f_y_Hz"])) for r in table if r["case"] == "flexible"]
     h_min, f_min = min(flex)
     force, reduction = data[0]["numbers"], data[3]["numbers"]
-    assert force["f_y_at_min_Hz"] == f_min and force["H_min_kN"] == pytest.approx(h_min, rel=1e-6)
-    assert (force["H_none_kN"], force["H_rigid_kN"]) == pytest.approx((refs["none"], refs["rigid"]), rel=1e-6)
+    assert force["f_y_at_min_Hz"] == f_min and force["H_min_kN"] == pytest.approx(h_min, rel=5e-6)
+    assert (force["H_none_kN"], force["H_rigid_kN"]) == pytest.approx((refs["none"], refs["rigid"]), rel=5e-6)
     assert data[0]["holds"] == (abs(f_min - force["hunting_Hz"]) <= 0.5 and h_min < refs["none"])
     # the CSV holds 6 significant digits: 1e-3 percentage points
     assert reduction["reduction_percent"] == pytest.approx(100 * (1 - h_min / refs["rigid"]), abs=1e-3)
