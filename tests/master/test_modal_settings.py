@@ -22,6 +22,7 @@ from bogie_cosim.analysis.verify import cosim_response, linear_growth_rate
 from bogie_cosim.run.runner import run_scenario
 from bogie_cosim.scenario import load_scenario
 from bogie_cosim.scenario.core_model import bogie_of_scenario
+from bogie_cosim.studies import critical
 from bogie_cosim.studies.common import NO_DRIVE, SYSTEMS, Run, flexible, run_changes
 
 H_TOL = 0.01
@@ -54,11 +55,9 @@ def test_shipped_modal_step_keeps_max_H_within_one_percent(scenarios, native_dir
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("config,speed_kmh", [
-    (flexible(4.0, 1.0), 302.9),  # 1.3 x its linear critical speed (the bisection's upper bracket)
-    (NO_DRIVE, 373.4),  # 1.3 x 287.3 km/h
-], ids=["fy4-xi1-1.3vcrit", "no-drive-1.3vcrit"])
-def test_shipped_modal_step_keeps_the_decay_rate_within_tolerance(scenarios, native_dir, config, speed_kmh):
+@pytest.mark.parametrize("config", [flexible(4.0, 1.0), NO_DRIVE], ids=["fy4-xi1-1.3vcrit", "no-drive-1.3vcrit"])
+def test_shipped_modal_step_keeps_the_decay_rate_within_tolerance(scenarios, native_dir, config):
+    speed_kmh = 1.3 * critical.linear_critical_kmh(config)  # the upper end of critical.bisection's bracket
     probe = _scenario(scenarios, native_dir, Run(config, speed_kmh, STOP, y0=1e-3))
     re = hunting_mode(bogie_of_scenario(probe), speed_kmh / 3.6).eigenvalue.real
     y0 = min(1e-3, 3e-3 * math.exp(-re * 6.0))  # growing: stay linear (below 4 mm) up to about 6 s
