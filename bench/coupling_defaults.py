@@ -12,6 +12,11 @@ For every scenario in ``scenarios/*.toml`` and each candidate (algorithm, step, 
 Writes ``coupling_defaults.csv`` into ``--out`` and prints one line per case. The default of a
 scenario's largest step within both tolerances (docs/coupling.md, "Settings for the stiff scenarios").
 Long: run under ``nice`` (native FMUs: ``--fmu-dir fmus/native``, a few minutes).
+
+``--speed``: instead, the real-time factor of each candidate on the DB-high run, for both FMU kinds
+(pythonfmu ``fmus/``, native ``fmus/native/``), interleaved (medians of ``--repeats``), and its ratio
+to Gauss–Seidel at 2 ms side by side in one run, so the fastest setting within the tolerances can be
+picked; the machine load is printed before and after.
 """
 
 from __future__ import annotations
@@ -29,11 +34,18 @@ TRACK = {"track.irregularity": "DB-high", "track.seed": 1, "speed.kmh": 200.0}
 PHYSICAL = {"drives.drive_front.h": 0.1, "drives.drive_rear.h": 0.1, "instances.wheelset_front.parameters.y0": 0.0}
 REFERENCE = ("gauss-seidel", 0.0005, None)
 MODAL = (("gauss-seidel", 0.005, None), ("gauss-seidel", 0.01, None))
-DRIVES = (("gauss-seidel", 0.002, None), ("implicit", 0.005, ["drive_*", "frame"]),
+DRIVES = (("gauss-seidel", 0.002, None), ("gauss-seidel", 0.0025, None), ("gauss-seidel", 0.005, None),
+          ("implicit", 0.005, ["drive_*", "frame"]),
           ("implicit-hermite", 0.005, ["drive_*", "frame"]), ("implicit-hermite", 0.01, ["drive_*", "frame"]))
 LOCO = (("gauss-seidel", 0.002, None), ("implicit", 0.005, ["drive_*", "frame_*"]),
         ("implicit-hermite", 0.005, ["drive_*", "frame_*"]), ("implicit-hermite", 0.0075, ["drive_*", "frame_*"]),
         ("implicit-hermite", 0.01, ["drive_*", "frame_*"]))
+#: --speed: Gauss–Seidel 2 ms (the ratio's denominator) and the implicit candidates near the tolerance
+SPEED_DRIVES = (("gauss-seidel", 0.002, None), ("gauss-seidel", 0.0025, None),
+                ("implicit-hermite", 0.005, ["drive_*", "frame"]),
+                ("implicit-hermite", 0.01, ["drive_*", "frame"]))
+SPEED_LOCO = (("gauss-seidel", 0.002, None), ("implicit-hermite", 0.005, ["drive_*", "frame_*"]))
+STIFF = ("physical_drive_A", "physical_drive_B", "locomotive1", "locomotive2")
 FIELDS = ["scenario", "algorithm", "step_s", "block", "max_H_error_percent", "decay_rate_1_per_s",
           "eigenvalue_real_1_per_s", "decay_rate_error_1_per_s", "wall_H_s", "status"]
 
@@ -83,6 +95,31 @@ def decay(path: Path, setting: tuple, stop: float, fmu_dir: Path) -> tuple[float
     return linear_growth_rate(r, mode, 2.0), mode.eigenvalue.real
 
 
+def speed(paths: list[Path], stop: float, repeats: int) -> None:
+    """Print the RTF of every candidate and its ratio to Gauss–Seidel at 2 ms, per FMU kind."""
+    from _common import interleaved, load, median
+
+    print(f"Candidate settings against Gauss-Seidel at 2 ms, {stop:g} s, DB-high, 200 km/h; {load()}")
+    kinds = {"pythonfmu": FMU_DIR, "native": FMU_DIR / "native"}
+    for kind, fmu_dir in kinds.items():
+        for path in paths:
+            settings = SPEED_LOCO if path.stem.startswith("locomotive") else SPEED_DRIVES
+
+            def case(setting: tuple, path: Path = path, fmu_dir: Path = fmu_dir):
+                def go() -> float:
+                    _, wall = peaks(path, setting, stop, fmu_dir)
+                    return stop / wall
+                return go
+
+            cases = {f"{a} {h * 1e3:g} ms": case((a, h, b)) for a, h, b in settings}
+            values = interleaved(cases, repeats=repeats)
+            base = median(values["gauss-seidel 2 ms"])
+            for key, v in values.items():
+                print(f"  {kind:9s} {path.stem:18s} {key:24s} RTF {median(v):6.2f}  ratio {median(v) / base:5.2f}"
+                      f"  (runs {', '.join(f'{x:.2f}' for x in v)})", flush=True)
+    print(f"  {load()}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=Path("runs/coupling_defaults"))
@@ -90,7 +127,13 @@ def main() -> None:
     ap.add_argument("--stop", type=float, default=3.0)
     ap.add_argument("--decay-stop", type=float, default=8.0)
     ap.add_argument("--scenarios", nargs="*", default=None, help="stems of scenarios/*.toml (default: all)")
+    ap.add_argument("--speed", action="store_true", help="real-time factors instead of errors (both FMU kinds)")
+    ap.add_argument("--repeats", type=int, default=3, help="with --speed: interleaved repeats")
     args = ap.parse_args()
+    if args.speed:
+        paths = [p for p in sorted((ROOT / "scenarios").glob("*.toml")) if p.stem in (args.scenarios or [])]
+        speed(paths or [ROOT / "scenarios" / f"{n}.toml" for n in STIFF], args.stop, args.repeats)
+        return
     args.out.mkdir(parents=True, exist_ok=True)
     paths = sorted((ROOT / "scenarios").glob("*.toml"))
     if args.scenarios:
