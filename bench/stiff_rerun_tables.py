@@ -61,7 +61,8 @@ def reductions(path: Path) -> dict[tuple, tuple[float, float]]:
 
 
 def docs_tables(new: Path) -> list[str]:
-    """docs/drive.md's h tables (200 km/h with the sd, 160 km/h without) and the c_y rows, from ``new``."""
+    """docs/drive.md's h tables (200 km/h with the sd over the seeds of max |H| over both axles, 160 km/h
+    without) and the c_y rows, from ``new``."""
     out = []
     for speed in SPEEDS:
         cols = [(d, kc) for d in "AB" for kc in (0.0, 340000.0)]
@@ -76,8 +77,7 @@ def docs_tables(new: Path) -> list[str]:
                 if r is None:
                     cells.append("–")
                     continue
-                sd = r["H_front_kN_sd"] if r["H_front_kN"] >= r["H_rear_kN"] else r["H_rear_kN_sd"]
-                spread = f" ({sd:.1f})" if speed == "drive_200kmh" else ""
+                spread = f" ({r['H_max_kN_sd']:.1f})" if speed == "drive_200kmh" else ""
                 cells.append(f"{r['H_front_kN']:.1f} / {r['H_rear_kN']:.1f}{spread}, {r['frame_rel_track_mm']:.1f}")
             out.append(f"| {h:g} | " + " | ".join(cells) + " |")
         out.append("")
@@ -117,7 +117,7 @@ def main() -> None:
             name = f"{speed}/drive_h_{d}_reduction.json"
             if (args.old / name).is_file() and (args.new / name).is_file():
                 o, n = reductions(args.old / name), reductions(args.new / name)
-                for key in o:
+                for key in (k for k in o if k in n):
                     print(f"| {name} | {key[0] / 1e6:g} | {key[1]} | {o[key][0]:g}: {o[key][1]:.1f} % | "
                           f"{n[key][0]:g}: {n[key][1]:.1f} % |")
     print()
