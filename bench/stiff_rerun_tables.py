@@ -52,7 +52,7 @@ def cell_table(name: str, old: dict, new: dict, extremes: dict) -> list[str]:
             extremes[col] = [min(lo, c), max(hi, c)]
             cells.append(f"{o[col]:.{dec}f} → {n[col]:.{dec}f} ({c:+.2f} %)")
         out.append(f"| {key[0] / 1e6:g}, {key[1]:g} | " + " | ".join(cells) + " |")
-    return out + [""]
+    return [*out, ""]
 
 
 def reductions(path: Path) -> dict[tuple, tuple[float, float]]:
