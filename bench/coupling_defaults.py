@@ -13,6 +13,9 @@ Writes ``coupling_defaults.csv`` into ``--out`` and prints one line per case. Th
 scenario's largest step within both tolerances (docs/coupling.md, "Settings for the stiff scenarios").
 Long: run under ``nice`` (native FMUs: ``--fmu-dir fmus/native``, a few minutes).
 
+``--ends``: instead, the max |H| error of every candidate at each end of the studies' sweeps
+(``DRIVE_ENDS``, ``LOCO_ENDS``), each against Gauss–Seidel at 0.5 ms at the same end.
+
 ``--speed``: instead, the real-time factor of each candidate on the DB-high run, for both FMU kinds
 (pythonfmu ``fmus/``, native ``fmus/native/``), interleaved (medians of ``--repeats``), and its ratio
 to Gauss–Seidel at 2 ms side by side in one run, so the fastest setting within the tolerances can be
@@ -45,6 +48,19 @@ SPEED_DRIVES = (("gauss-seidel", 0.002, None), ("gauss-seidel", 0.0025, None),
                 ("implicit-hermite", 0.005, ["drive_*", "frame"]),
                 ("implicit-hermite", 0.01, ["drive_*", "frame"]))
 SPEED_LOCO = (("gauss-seidel", 0.002, None), ("implicit-hermite", 0.005, ["drive_*", "frame_*"]))
+
+
+def _both(key: str, value: float) -> dict:
+    return {f"drives.drive_front.{key}": value, f"drives.drive_rear.{key}": value}
+
+
+#: --ends: the ends of the studies' sweeps (h 0–0.5 m, c_y 0–80 kN s/m, k_c 0 and 0.34 MN/m)
+DRIVE_ENDS = {"h=0": _both("h", 0.0), "h=0.05": _both("h", 0.05), "h=0.5": _both("h", 0.5),
+              "c_y=0": _both("c_y", 0.0), "c_y=80k": _both("c_y", 80000.0), "k_c=0": _both("k_c", 0.0),
+              "h=0.5,k_c=0": {**_both("h", 0.5), **_both("k_c", 0.0)},
+              "c_y=0,k_c=0": {**_both("c_y", 0.0), **_both("k_c", 0.0)}}
+LOCO_ENDS = {"h=0": {"parameters.h": 0.0}, "h=0.5": {"parameters.h": 0.5}, "c_y=0": {"parameters.c_y": 0.0},
+             "c_y=80k": {"parameters.c_y": 80000.0}, "k_c=0": {"parameters.k_c": 0.0}}
 STIFF = ("physical_drive_A", "physical_drive_B", "locomotive1", "locomotive2")
 FIELDS = ["scenario", "algorithm", "step_s", "block", "max_H_error_percent", "decay_rate_1_per_s",
           "eigenvalue_real_1_per_s", "decay_rate_error_1_per_s", "wall_H_s", "status"]
@@ -66,13 +82,13 @@ def _changes(algorithm: str, step: float, block: list[str] | None) -> dict:
     return out
 
 
-def peaks(path: Path, setting: tuple, stop: float, fmu_dir: Path) -> tuple[list[float], float]:
-    """(max |H| per axle, kN; wall s) on DB-high at 200 km/h."""
+def peaks(path: Path, setting: tuple, stop: float, fmu_dir: Path, end: dict | None = None) -> tuple[list[float], float]:
+    """(max |H| per axle, kN; wall s) on DB-high at 200 km/h; ``end``: parameter changes (a sweep's end)."""
     from bogie_cosim.run.runner import run_scenario
     from bogie_cosim.scenario import load_scenario
 
     extra = PHYSICAL if path.stem.startswith("physical_drive") else {}
-    sc = load_scenario(path, [], fmu_dir=fmu_dir, changes={**TRACK, **extra, **_changes(*setting),
+    sc = load_scenario(path, [], fmu_dir=fmu_dir, changes={**TRACK, **extra, **(end or {}), **_changes(*setting),
                                                           "simulation.stop": stop})
     t = time.perf_counter()
     _, summary, _ = run_scenario(sc, None, progress=False)
@@ -120,6 +136,25 @@ def speed(paths: list[Path], stop: float, repeats: int) -> None:
     print(f"  {load()}")
 
 
+def ends(paths: list[Path], stop: float, fmu_dir: Path) -> None:
+    """Print the worst max |H| per axle error of every candidate at every end, against 0.5 ms at that end."""
+    for path in paths:
+        table = LOCO_ENDS if path.stem.startswith("locomotive") else DRIVE_ENDS
+        for name, end in table.items():
+            try:
+                ref, _ = peaks(path, REFERENCE, stop, fmu_dir, end)
+            except Exception as e:  # e.g. locomotive 2 at c_y = 0: the undamped drives leave their bound
+                print(f"{path.stem:18s} {name:12s} reference failed: {' '.join(str(e).split())[:100]}", flush=True)
+                continue
+            for setting in candidates(path.stem):
+                try:
+                    H, _ = peaks(path, setting, stop, fmu_dir, end)
+                    res = f"{max(abs(a / b - 1) for a, b in zip(H, ref)) * 100:7.3f} %"
+                except Exception as e:
+                    res = "failed: " + " ".join(str(e).split())[:100]
+                print(f"{path.stem:18s} {name:12s} {setting[0]:17s} {setting[1] * 1e3:4g} ms  max|H| {res}", flush=True)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=Path("runs/coupling_defaults"))
@@ -129,7 +164,12 @@ def main() -> None:
     ap.add_argument("--scenarios", nargs="*", default=None, help="stems of scenarios/*.toml (default: all)")
     ap.add_argument("--speed", action="store_true", help="real-time factors instead of errors (both FMU kinds)")
     ap.add_argument("--repeats", type=int, default=3, help="with --speed: interleaved repeats")
+    ap.add_argument("--ends", action="store_true", help="max |H| errors at the ends of the studies' sweeps")
     args = ap.parse_args()
+    if args.ends:
+        paths = [ROOT / "scenarios" / f"{n}.toml" for n in (args.scenarios or STIFF)]
+        ends(paths, args.stop, args.fmu_dir)
+        return
     if args.speed:
         paths = [p for p in sorted((ROOT / "scenarios").glob("*.toml")) if p.stem in (args.scenarios or [])]
         speed(paths or [ROOT / "scenarios" / f"{n}.toml" for n in STIFF], args.stop, args.repeats)
