@@ -60,7 +60,9 @@ DRIVE_ENDS = {"h=0": _both("h", 0.0), "h=0.05": _both("h", 0.05), "h=0.5": _both
               "h=0.5,k_c=0": {**_both("h", 0.5), **_both("k_c", 0.0)},
               "c_y=0,k_c=0": {**_both("c_y", 0.0), **_both("k_c", 0.0)}}
 LOCO_ENDS = {"h=0": {"parameters.h": 0.0}, "h=0.5": {"parameters.h": 0.5}, "c_y=0": {"parameters.c_y": 0.0},
-             "c_y=80k": {"parameters.c_y": 80000.0}, "k_c=0": {"parameters.k_c": 0.0}}
+             "c_y=80k": {"parameters.c_y": 80000.0}, "k_c=0": {"parameters.k_c": 0.0},
+             "h=0,k_c=0": {"parameters.h": 0.0, "parameters.k_c": 0.0},
+             "h=0.5,k_c=0": {"parameters.h": 0.5, "parameters.k_c": 0.0}}
 STIFF = ("physical_drive_A", "physical_drive_B", "locomotive1", "locomotive2")
 FIELDS = ["scenario", "algorithm", "step_s", "block", "max_H_error_percent", "decay_rate_1_per_s",
           "eigenvalue_real_1_per_s", "decay_rate_error_1_per_s", "wall_H_s", "status"]
@@ -136,8 +138,10 @@ def speed(paths: list[Path], stop: float, repeats: int) -> None:
     print(f"  {load()}")
 
 
-def ends(paths: list[Path], stop: float, fmu_dir: Path) -> None:
-    """Print the worst max |H| per axle error of every candidate at every end, against 0.5 ms at that end."""
+def ends(paths: list[Path], stop: float, fmu_dir: Path, only: list[str] | None = None) -> None:
+    """Print the worst max |H| per axle error of every candidate at every end, against 0.5 ms at that end.
+
+    ``only``: keep the candidates named ``ALGORITHM:STEP_MS`` (e.g. ``implicit-hermite:5``)."""
     for path in paths:
         table = LOCO_ENDS if path.stem.startswith("locomotive") else DRIVE_ENDS
         for name, end in table.items():
@@ -147,6 +151,8 @@ def ends(paths: list[Path], stop: float, fmu_dir: Path) -> None:
                 print(f"{path.stem:18s} {name:12s} reference failed: {' '.join(str(e).split())[:100]}", flush=True)
                 continue
             for setting in candidates(path.stem):
+                if only and f"{setting[0]}:{setting[1] * 1e3:g}" not in only:
+                    continue
                 try:
                     H, _ = peaks(path, setting, stop, fmu_dir, end)
                     res = f"{max(abs(a / b - 1) for a, b in zip(H, ref)) * 100:7.3f} %"
@@ -165,10 +171,12 @@ def main() -> None:
     ap.add_argument("--speed", action="store_true", help="real-time factors instead of errors (both FMU kinds)")
     ap.add_argument("--repeats", type=int, default=3, help="with --speed: interleaved repeats")
     ap.add_argument("--ends", action="store_true", help="max |H| errors at the ends of the studies' sweeps")
+    ap.add_argument("--only", nargs="*", default=None, metavar="ALGORITHM:STEP_MS",
+                    help="with --ends: only these candidates, e.g. implicit-hermite:5")
     args = ap.parse_args()
     if args.ends:
         paths = [ROOT / "scenarios" / f"{n}.toml" for n in (args.scenarios or STIFF)]
-        ends(paths, args.stop, args.fmu_dir)
+        ends(paths, args.stop, args.fmu_dir, args.only)
         return
     if args.speed:
         paths = [p for p in sorted((ROOT / "scenarios").glob("*.toml")) if p.stem in (args.scenarios or [])]
