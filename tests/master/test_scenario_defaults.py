@@ -1,10 +1,11 @@
-"""The shipped [simulation] defaults of the physical-drive scenarios (issue 19, item 4) stay within
-the issue's 1 % on max |H| per axle, and the drive studies run at them.
+"""The shipped [simulation] defaults of the stiff scenarios (issue 19, item 4) stay within the
+issue's 1 % on max |H| per axle, and the drive studies run at them.
 
-Reference: Gauss–Seidel at 0.5 ms of the same native FMUs, DB-high (seed 1), 200 km/h, the drives at
-h = 0.1 m, at the end of the studies' sweep where the default's error is largest (docs/coupling.md,
-"Settings for the stiff scenarios": drives A at h = 0.5 m, drives B at c_y = 0), over 1.5 s.
-The locomotives: tests/master/test_stiff_settings.py (slow).
+Reference: Gauss–Seidel at 0.5 ms of the same native FMUs, DB-high (seed 1), 200 km/h, at the end
+of the studies' sweep where the default's error is largest (docs/coupling.md, "Settings for the
+stiff scenarios": drives A at h = 0.5 m, drives B at c_y = 0, both with the drives at h = 0.1 m
+otherwise; locomotive 1 at c_y = 0, locomotive 2 at c_y = 80 kN s/m), over 1.5 s. The 3 s checks
+and the locomotive 1 decay rate: tests/master/test_stiff_settings.py (slow).
 """
 
 from __future__ import annotations
@@ -18,8 +19,7 @@ from bogie_cosim.studies.drive_sweeps import time_sweep
 from bogie_cosim.studies.track_seeds import TrackSpec
 
 TOL = 0.01
-TRACK = {"track.irregularity": "DB-high", "track.seed": 1, "speed.kmh": 200.0, "simulation.stop": 1.5,
-         "instances.wheelset_front.parameters.y0": 0.0}
+TRACK = {"track.irregularity": "DB-high", "track.seed": 1, "speed.kmh": 200.0, "simulation.stop": 1.5}
 REFERENCE = {"simulation.algorithm": "gauss-seidel", "simulation.step": 0.0005}
 
 
@@ -36,14 +36,22 @@ def max_H(path, fmu_dir, changes: dict) -> list[float]:
     return list(summary["max_abs_track_shift_force_kN"])
 
 
-@pytest.mark.parametrize("drive,end", [("A", {**both("h", 0.5)}), ("B", {**both("h", 0.1), **both("c_y", 0.0)})])
-def test_shipped_default_keeps_max_H_within_one_percent(scenarios, native_dir, drive, end):
-    path = scenario_for(drive, scenarios)
+CENTRED = {"instances.wheelset_front.parameters.y0": 0.0}
+
+
+@pytest.mark.parametrize("name,end", [
+    ("physical_drive_A", {**CENTRED, **both("h", 0.5)}),
+    ("physical_drive_B", {**CENTRED, **both("h", 0.1), **both("c_y", 0.0)}),
+    ("locomotive1", {"parameters.c_y": 0.0}),
+    ("locomotive2", {"parameters.c_y": 80000.0}),
+])
+def test_shipped_default_keeps_max_H_within_one_percent(scenarios, native_dir, name, end):
+    path = scenarios / f"{name}.toml"
     got = max_H(path, native_dir, end)  # the shipped algorithm and step
     ref = max_H(path, native_dir, {**end, **REFERENCE})
     worst = max(abs(a / b - 1) for a, b in zip(got, ref))
     system = load_scenario(path, [], fmu_dir=native_dir).system
-    assert worst < TOL, (f"physical_drive_{drive} default ({system.algorithm}, {system.step * 1e3:g} ms): "
+    assert worst < TOL, (f"{name} default ({system.algorithm}, {system.step * 1e3:g} ms): "
                          f"max |H| {100 * worst:.2f} % off the 0.5 ms reference")
 
 

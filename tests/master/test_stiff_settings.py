@@ -4,11 +4,12 @@ same FMUs on DB-high (seed 1) at 200 km/h over 3 s, the physical drives at h = 0
 locomotive 1 free decay within 0.005 1/s of Re λ of the monolithic model.
 
 * the shipped [simulation] defaults, at the end of the studies' sweeps where they are hardest
-  (c_y = 0; locomotive 2 as shipped: it hunts at 200 km/h and its undamped
-  drives leave their bound at c_y = 0);
-* the implicit settings that docs give as options, at c_y = 0 (where a 10 ms step is 2–8 % off).
+  (drives: c_y = 0; locomotive 1, implicit-hermite 5 ms: c_y = 0, 0.72 %; locomotive 2: c_y = 80 kN s/m,
+  0.68 %);
+* the other settings that docs give as options: drives B at implicit-hermite 5 ms and the
+  locomotives' old Gauss–Seidel 2 ms, at c_y = 0.
 
-Slow (0.5 ms locomotive runs); the native FMUs (a physical drive check also runs in
+Slow (0.5 ms locomotive runs); the native FMUs (1.5 s checks of every stiff default also run in
 tests/master/test_scenario_defaults.py).
 """
 
@@ -48,7 +49,7 @@ def _both(key: str, value: float) -> dict:
     ("physical_drive_A", {**PHYSICAL, **_both("c_y", 0.0)}),
     ("physical_drive_B", {**PHYSICAL, **_both("c_y", 0.0)}),
     ("locomotive1", {"parameters.c_y": 0.0}),
-    ("locomotive2", {}),
+    ("locomotive2", {"parameters.c_y": 80000.0}),
 ])
 def test_shipped_default_keeps_max_H_within_one_percent(scenarios, native_dir, name, extra):
     path = scenarios / f"{name}.toml"
@@ -68,15 +69,13 @@ def test_shipped_default_keeps_the_locomotive_1_decay_rate(scenarios, native_dir
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name,extra,block", [
+@pytest.mark.parametrize("name,extra,setting", [
     ("physical_drive_B", {**PHYSICAL, "drives.drive_front.c_y": 0.0, "drives.drive_rear.c_y": 0.0},
-     ["drive_*", "frame"]),
-    # the low end of the c_y studies: the hardest case at 10 ms
-    ("locomotive1", {"parameters.c_y": 0.0}, ["drive_*", "frame_*"]),
+     {"simulation.algorithm": "implicit-hermite", "simulation.step": 0.005,
+      "simulation.implicit_block": ["drive_*", "frame"]}),
+    # the locomotives' old default, selectable; c_y = 0 is its hardest end for locomotive 1
+    ("locomotive1", {"parameters.c_y": 0.0}, {"simulation.algorithm": "gauss-seidel", "simulation.step": 0.002}),
 ])
-def test_implicit_hermite_at_5_ms_keeps_max_H_within_one_percent(scenarios, fmu_dir, name, extra, block):
-    path = scenarios / f"{name}.toml"
-    setting = {"simulation.algorithm": "implicit-hermite", "simulation.step": 0.005,
-               "simulation.implicit_block": block}
-    worst = _worst(path, fmu_dir, extra, setting)
+def test_documented_option_keeps_max_H_within_one_percent(scenarios, fmu_dir, name, extra, setting):
+    worst = _worst(scenarios / f"{name}.toml", fmu_dir, extra, setting)
     assert worst < TOL, f"{name}: max |H| {100 * worst:.2f} % off the 0.5 ms reference"
