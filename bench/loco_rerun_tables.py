@@ -92,6 +92,18 @@ def reduction_lines(old: dict | None, new: dict) -> list[str]:
     return [*out, ""]
 
 
+def run_lines(path: Path) -> list[str]:
+    """From ``*_runs.csv``: the share of bogie-runs whose rear axle's max |H| beats the front's, failed runs
+    and the summed wall time of the runs."""
+    with open(path, newline="") as fh:
+        runs = list(csv.DictReader(fh))
+    ok = [r for r in runs if r["status"] == "ok"]
+    pairs = [float(r[f"bogie{b}_rear_H_kN"]) > float(r[f"bogie{b}_front_H_kN"]) for r in ok for b in (1, 2)]
+    wall = sum(float(r["wall_time_s"]) for r in ok)
+    return [f"- rear > front in {100 * sum(pairs) / max(1, len(pairs)):.0f} % of {len(pairs)} bogie-runs; failed runs: "
+            f"{len(runs) - len(ok)}; run wall time summed over the {len(ok)} ok runs: {wall:.0f} s", ""]
+
+
 def critical(old: Path, new: Path) -> list[str]:
     """The nonlinear critical speeds, old → new, km/h."""
     o, n = rows(old, ("h",)) if old.is_file() else {}, rows(new, ("h",))
@@ -116,6 +128,8 @@ def main() -> None:
             if (o / f"{stem}.csv").is_file():
                 print("\n".join(largest_changes(f"{loco} {stem}", rows(o / f"{stem}.csv", keys), new)))
             print("\n".join(table(new)))
+            if (n / f"{stem}_runs.csv").is_file():
+                print("\n".join(run_lines(n / f"{stem}_runs.csv")))
         if (n / "reduction.json").is_file():
             old = reductions(o / "reduction.json") if (o / "reduction.json").is_file() else None
             print("\n".join(reduction_lines(old, reductions(n / "reduction.json"))))

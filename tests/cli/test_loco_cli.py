@@ -7,6 +7,7 @@ import json
 import pytest
 
 from bogie_cosim.cli import main
+from bogie_cosim.scenario import load_scenario
 from bogie_cosim.studies.loco_sweep import h_points
 
 
@@ -16,7 +17,8 @@ def test_run_locomotive_writes_six_axles(tmp_path, scenarios, fmu_dir, capsys):
                  "--fmu-dir", str(fmu_dir), "--quiet", "--no-plots"]) == 0
     summary = json.loads((out / "summary.json").read_text())
     assert summary["axles"] == [f"wheelset_{k}" for k in range(1, 7)]  # front first
-    assert summary["macro_steps"] == 250 and summary["step_s"] == 0.002
+    step = load_scenario(scenarios / "locomotive1.toml", fmu_dir=fmu_dir).system.step  # the shipped default
+    assert summary["macro_steps"] == round(0.5 / step) and summary["step_s"] == step
     header = next(csv.reader([(out / "results.csv").open().readline()]))
     assert {"carbody.y", "carbody.pivot2.y", "frame_2.carbody.F", "drive_6.y_rel"} <= set(header)
 
