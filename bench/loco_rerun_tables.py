@@ -22,12 +22,17 @@ QUANTITIES = (("max_H_kN", "max |H|, kN"), ("max_H2m_kN", "2 m mean, kN"),
               ("max_frame_y_rel_mm", "frame − track, mm"), ("max_drive_rel_mm", "drive − frame, mm"))
 
 
+def _number(text: str | None) -> float:
+    try:
+        return float(text)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        return math.nan
+
+
 def rows(path: Path, keys: tuple[str, ...]) -> dict[tuple, dict[str, float]]:
-    """Seed-mean rows keyed by ``keys`` (floats; empty cells NaN)."""
+    """Seed-mean rows keyed by ``keys`` (floats; empty or text cells NaN)."""
     with open(path, newline="") as fh:
-        return {tuple(float(r[k]) for k in keys): {k: float(v) if v not in ("", None) else math.nan
-                                                   for k, v in r.items()}
-                for r in csv.DictReader(fh)}
+        return {tuple(float(r[k]) for k in keys): {k: _number(v) for k, v in r.items()} for r in csv.DictReader(fh)}
 
 
 def change(old: float, new: float) -> float:
