@@ -23,7 +23,7 @@ from ..studies.common import NO_DRIVE, RIGID, flexible
 from ..studies.loco_critical import linear_operating_point
 from ..studies.loco_sweep import CY_VALUES, LOCO_H_VALUES
 from .drive import CUT_TOL, hunting_context, study_track, track_note
-from .stage import Figure, StageContext, StageOutput, argbest, finite, fmt, read_csv, verdict
+from .stage import Figure, StageContext, StageOutput, argbest, coupling, finite, fmt, read_csv, verdict
 
 CAPTIONS = {
     "fig6": "Fig. 6: max track shift force, frame displacement and yaw against f_y (ξ_y = 0.3), FRA5 track, "
@@ -291,8 +291,9 @@ def loco_h(loco: str, ctx: StageContext) -> StageOutput:
         figures=[Figure(ctx.rel(out / "loco_h.png"), f"Figs. {'21, 22' if number == '1' else '24, 25'}: "
                         f"locomotive {number} against the swing-rod length, k_c = 0 and 0.34 kN/mm")],
         data=[ctx.rel(out / "loco_h.csv"), ctx.rel(out / "loco_h_runs.csv"), ctx.rel(out / "reduction.json")],
-        verdicts=verdicts, notes=[f"15 FMU instances at 2 ms, 200 km/h, {loco_stop(ctx.quick):g} s per run on "
-                                  f"{track_note(ctx)}; assumptions in docs/locomotive.md."])
+        verdicts=verdicts, notes=[f"15 FMU instances, {coupling(path, ctx.fmu_dir)}, 200 km/h, "
+                                  f"{loco_stop(ctx.quick):g} s per run on {track_note(ctx)}; assumptions in "
+                                  "docs/locomotive.md."])
 
 
 def loco_cy(ctx: StageContext) -> StageOutput:

@@ -22,9 +22,10 @@ from bogie_core.parameters import DRIVE_PRESETS, BogieParams
 from ..analysis.absorber import write_absorber
 from ..analysis.drive_frequency import write_sweep
 from ..studies.common import Claim
+from ..studies.drive_common import scenario_for
 from ..studies.drive_studies import DriveStudy, run_drive_study
 from ..studies.track_seeds import TrackSpec
-from .stage import Figure, StageContext, StageOutput, argbest, finite, fmt, read_csv, verdict
+from .stage import Figure, StageContext, StageOutput, argbest, coupling, finite, fmt, read_csv, verdict
 
 #: The paper's cut of the max track shift force, flexible against h = 0 (§5), percent.
 PAPER_CUT = {"A": 45.0, "B": 34.0}
@@ -34,6 +35,11 @@ CUT_TOL = 10.0
 F_HUNT, H_TOL = 2.0, 0.025
 SPEED_KMH = 200.0
 K_C = DRIVE_PRESETS["A"].k_c  # Table 2, both drives
+
+
+def _couplings(ctx: StageContext) -> str:
+    """The physical-drive scenarios' default couplings, for the stage notes."""
+    return ", ".join(f"drive {d}: {coupling(scenario_for(d, ctx.scenarios), ctx.fmu_dir)}" for d in ("A", "B"))
 
 
 # -- Fig. 11 ------------------------------------------------------------------------------
@@ -400,8 +406,8 @@ def s4_h(ctx: StageContext) -> StageOutput:
                         f"swing-rod length, {SPEED_KMH:g} km/h, DB-high") for d in ("A", "B")],
         data=[ctx.rel(out / f"drive_h_{d}{suffix}") for d in ("A", "B")
               for suffix in (".csv", "_runs.csv", "_reduction.json")], verdicts=verdicts,
-        notes=[f"Co-simulated (2 ms), {SPEED_KMH:g} km/h, {stop:g} s per point on {track_note(ctx)}. max|H| is "
-               "the larger of the two axles' in each run."])
+        notes=[f"Co-simulated ({_couplings(ctx)}), {SPEED_KMH:g} km/h, {stop:g} s per point on {track_note(ctx)}. "
+               "max|H| is the larger of the two axles' in each run."])
 
 
 def s4_cy(ctx: StageContext) -> StageOutput:
@@ -445,5 +451,5 @@ def s4_cy(ctx: StageContext) -> StageOutput:
         figures=[Figure(ctx.rel(out / f"drive_c_y_{d}.png"), f"§4/Figs. 23, 26: drive {d} on the Table 1 bogie "
                         f"against c_y, {SPEED_KMH:g} km/h, DB-high") for d in ("A", "B")],
         data=[ctx.rel(out / f"drive_c_y_{d}.csv") for d in ("A", "B")], verdicts=verdicts,
-        notes=[f"Co-simulated (2 ms), {SPEED_KMH:g} km/h, {stop:g} s per point on {track_note(ctx)}; "
+        notes=[f"Co-simulated ({_couplings(ctx)}), {SPEED_KMH:g} km/h, {stop:g} s per point on {track_note(ctx)}; "
                "Table 2 h and k_c."])

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from ..scenario import load_scenario
 from ..studies.common import Claim
 
 
@@ -76,6 +77,12 @@ class Stage:
     cost_quick: float
     cost_full: float
     full_only: bool = False
+
+
+def coupling(path: str | Path, fmu_dir: str | Path) -> str:
+    """The scenario's default coupling for a stage note, e.g. "gauss-seidel 2.5 ms"."""
+    system = load_scenario(path, fmu_dir=fmu_dir).system
+    return f"{system.algorithm} {system.step * 1e3:g} ms"
 
 
 def read_csv(path: str | Path) -> list[dict[str, Any]]:
