@@ -12,6 +12,14 @@ For every scenario in ``scenarios/*.toml`` and each candidate (algorithm, step, 
 Writes ``coupling_defaults.csv`` into ``--out`` and prints one line per case. The default of a
 scenario's largest step within both tolerances (docs/coupling.md, "Settings for the stiff scenarios").
 Long: run under ``nice`` (native FMUs: ``--fmu-dir fmus/native``, a few minutes).
+
+``--ends``: instead, the max |H| error of every candidate at each end of the studies' sweeps
+(``DRIVE_ENDS``, ``LOCO_ENDS``), each against Gauss–Seidel at 0.5 ms at the same end.
+
+``--speed``: instead, the real-time factor of each candidate on the DB-high run, for both FMU kinds
+(pythonfmu ``fmus/``, native ``fmus/native/``), interleaved (medians of ``--repeats``), and its ratio
+to Gauss–Seidel at 2 ms side by side in one run, so the fastest setting within the tolerances can be
+picked; the machine load is printed before and after.
 """
 
 from __future__ import annotations
@@ -29,11 +37,33 @@ TRACK = {"track.irregularity": "DB-high", "track.seed": 1, "speed.kmh": 200.0}
 PHYSICAL = {"drives.drive_front.h": 0.1, "drives.drive_rear.h": 0.1, "instances.wheelset_front.parameters.y0": 0.0}
 REFERENCE = ("gauss-seidel", 0.0005, None)
 MODAL = (("gauss-seidel", 0.005, None), ("gauss-seidel", 0.01, None))
-DRIVES = (("gauss-seidel", 0.002, None), ("implicit", 0.005, ["drive_*", "frame"]),
+DRIVES = (("gauss-seidel", 0.002, None), ("gauss-seidel", 0.0025, None), ("gauss-seidel", 0.005, None),
+          ("implicit", 0.005, ["drive_*", "frame"]),
           ("implicit-hermite", 0.005, ["drive_*", "frame"]), ("implicit-hermite", 0.01, ["drive_*", "frame"]))
 LOCO = (("gauss-seidel", 0.002, None), ("implicit", 0.005, ["drive_*", "frame_*"]),
         ("implicit-hermite", 0.005, ["drive_*", "frame_*"]), ("implicit-hermite", 0.0075, ["drive_*", "frame_*"]),
         ("implicit-hermite", 0.01, ["drive_*", "frame_*"]))
+#: --speed: Gauss–Seidel 2 ms (the ratio's denominator) and the implicit candidates near the tolerance
+SPEED_DRIVES = (("gauss-seidel", 0.002, None), ("gauss-seidel", 0.0025, None),
+                ("implicit-hermite", 0.005, ["drive_*", "frame"]),
+                ("implicit-hermite", 0.01, ["drive_*", "frame"]))
+SPEED_LOCO = (("gauss-seidel", 0.002, None), ("implicit-hermite", 0.005, ["drive_*", "frame_*"]))
+
+
+def _both(key: str, value: float) -> dict:
+    return {f"drives.drive_front.{key}": value, f"drives.drive_rear.{key}": value}
+
+
+#: --ends: the ends of the studies' sweeps (h 0–0.5 m, c_y 0–80 kN s/m, k_c 0 and 0.34 MN/m)
+DRIVE_ENDS = {"h=0": _both("h", 0.0), "h=0.05": _both("h", 0.05), "h=0.5": _both("h", 0.5),
+              "c_y=0": _both("c_y", 0.0), "c_y=80k": _both("c_y", 80000.0), "k_c=0": _both("k_c", 0.0),
+              "h=0.5,k_c=0": {**_both("h", 0.5), **_both("k_c", 0.0)},
+              "c_y=0,k_c=0": {**_both("c_y", 0.0), **_both("k_c", 0.0)}}
+LOCO_ENDS = {"h=0": {"parameters.h": 0.0}, "h=0.5": {"parameters.h": 0.5}, "c_y=0": {"parameters.c_y": 0.0},
+             "c_y=80k": {"parameters.c_y": 80000.0}, "k_c=0": {"parameters.k_c": 0.0},
+             "h=0,k_c=0": {"parameters.h": 0.0, "parameters.k_c": 0.0},
+             "h=0.5,k_c=0": {"parameters.h": 0.5, "parameters.k_c": 0.0}}
+STIFF = ("physical_drive_A", "physical_drive_B", "locomotive1", "locomotive2")
 FIELDS = ["scenario", "algorithm", "step_s", "block", "max_H_error_percent", "decay_rate_1_per_s",
           "eigenvalue_real_1_per_s", "decay_rate_error_1_per_s", "wall_H_s", "status"]
 
@@ -54,13 +84,13 @@ def _changes(algorithm: str, step: float, block: list[str] | None) -> dict:
     return out
 
 
-def peaks(path: Path, setting: tuple, stop: float, fmu_dir: Path) -> tuple[list[float], float]:
-    """(max |H| per axle, kN; wall s) on DB-high at 200 km/h."""
+def peaks(path: Path, setting: tuple, stop: float, fmu_dir: Path, end: dict | None = None) -> tuple[list[float], float]:
+    """(max |H| per axle, kN; wall s) on DB-high at 200 km/h; ``end``: parameter changes (a sweep's end)."""
     from bogie_cosim.run.runner import run_scenario
     from bogie_cosim.scenario import load_scenario
 
     extra = PHYSICAL if path.stem.startswith("physical_drive") else {}
-    sc = load_scenario(path, [], fmu_dir=fmu_dir, changes={**TRACK, **extra, **_changes(*setting),
+    sc = load_scenario(path, [], fmu_dir=fmu_dir, changes={**TRACK, **extra, **(end or {}), **_changes(*setting),
                                                           "simulation.stop": stop})
     t = time.perf_counter()
     _, summary, _ = run_scenario(sc, None, progress=False)
@@ -83,6 +113,54 @@ def decay(path: Path, setting: tuple, stop: float, fmu_dir: Path) -> tuple[float
     return linear_growth_rate(r, mode, 2.0), mode.eigenvalue.real
 
 
+def speed(paths: list[Path], stop: float, repeats: int) -> None:
+    """Print the RTF of every candidate and its ratio to Gauss–Seidel at 2 ms, per FMU kind."""
+    from _common import interleaved, load, median
+
+    print(f"Candidate settings against Gauss-Seidel at 2 ms, {stop:g} s, DB-high, 200 km/h; {load()}")
+    kinds = {"pythonfmu": FMU_DIR, "native": FMU_DIR / "native"}
+    for kind, fmu_dir in kinds.items():
+        for path in paths:
+            settings = SPEED_LOCO if path.stem.startswith("locomotive") else SPEED_DRIVES
+
+            def case(setting: tuple, path: Path = path, fmu_dir: Path = fmu_dir):
+                def go() -> float:
+                    _, wall = peaks(path, setting, stop, fmu_dir)
+                    return stop / wall
+                return go
+
+            cases = {f"{a} {h * 1e3:g} ms": case((a, h, b)) for a, h, b in settings}
+            values = interleaved(cases, repeats=repeats)
+            base = median(values["gauss-seidel 2 ms"])
+            for key, v in values.items():
+                print(f"  {kind:9s} {path.stem:18s} {key:24s} RTF {median(v):6.2f}  ratio {median(v) / base:5.2f}"
+                      f"  (runs {', '.join(f'{x:.2f}' for x in v)})", flush=True)
+    print(f"  {load()}")
+
+
+def ends(paths: list[Path], stop: float, fmu_dir: Path, only: list[str] | None = None) -> None:
+    """Print the worst max |H| per axle error of every candidate at every end, against 0.5 ms at that end.
+
+    ``only``: keep the candidates named ``ALGORITHM:STEP_MS`` (e.g. ``implicit-hermite:5``)."""
+    for path in paths:
+        table = LOCO_ENDS if path.stem.startswith("locomotive") else DRIVE_ENDS
+        for name, end in table.items():
+            try:
+                ref, _ = peaks(path, REFERENCE, stop, fmu_dir, end)
+            except Exception as e:  # e.g. locomotive 2 at c_y = 0: the undamped drives leave their bound
+                print(f"{path.stem:18s} {name:12s} reference failed: {' '.join(str(e).split())[:100]}", flush=True)
+                continue
+            for setting in candidates(path.stem):
+                if only and f"{setting[0]}:{setting[1] * 1e3:g}" not in only:
+                    continue
+                try:
+                    H, _ = peaks(path, setting, stop, fmu_dir, end)
+                    res = f"{max(abs(a / b - 1) for a, b in zip(H, ref)) * 100:7.3f} %"
+                except Exception as e:
+                    res = "failed: " + " ".join(str(e).split())[:100]
+                print(f"{path.stem:18s} {name:12s} {setting[0]:17s} {setting[1] * 1e3:4g} ms  max|H| {res}", flush=True)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=Path("runs/coupling_defaults"))
@@ -90,7 +168,20 @@ def main() -> None:
     ap.add_argument("--stop", type=float, default=3.0)
     ap.add_argument("--decay-stop", type=float, default=8.0)
     ap.add_argument("--scenarios", nargs="*", default=None, help="stems of scenarios/*.toml (default: all)")
+    ap.add_argument("--speed", action="store_true", help="real-time factors instead of errors (both FMU kinds)")
+    ap.add_argument("--repeats", type=int, default=3, help="with --speed: interleaved repeats")
+    ap.add_argument("--ends", action="store_true", help="max |H| errors at the ends of the studies' sweeps")
+    ap.add_argument("--only", nargs="*", default=None, metavar="ALGORITHM:STEP_MS",
+                    help="with --ends: only these candidates, e.g. implicit-hermite:5")
     args = ap.parse_args()
+    if args.ends:
+        paths = [ROOT / "scenarios" / f"{n}.toml" for n in (args.scenarios or STIFF)]
+        ends(paths, args.stop, args.fmu_dir, args.only)
+        return
+    if args.speed:
+        paths = [p for p in sorted((ROOT / "scenarios").glob("*.toml")) if p.stem in (args.scenarios or [])]
+        speed(paths or [ROOT / "scenarios" / f"{n}.toml" for n in STIFF], args.stop, args.repeats)
+        return
     args.out.mkdir(parents=True, exist_ok=True)
     paths = sorted((ROOT / "scenarios").glob("*.toml"))
     if args.scenarios:
