@@ -1,8 +1,9 @@
 """The stages of ``bogie-cosim reproduce``, in the paper's order, with their rough costs.
 
 Costs are wall seconds of one stage on this 2-core machine (quick / full), measured
-with the machine quiet; the runner starts the dearest first so that two workers
-finish together.
+with the machine quiet, and scaled by the stage's measured ratio when the default coupling
+steps changed (bench/bench_reproduce_schemes.py, docs/coupling.md "Speed"); the runner starts
+the dearest first so that two workers finish together.
 """
 
 from __future__ import annotations
@@ -17,27 +18,27 @@ _ALL = [
           linear.fig2, 4, 8),
     Stage("fig3-5", "Figs. 3 and 5: root loci", linear.fig3_5, 3, 3),
     Stage("fig6", "Fig. 6: track shift force and frame displacement against f_y", partial(cosim.study, "fig6"),
-          6, 60),
-    Stage("fig7", "Fig. 7: the damping ratio ξ_y", partial(cosim.study, "fig7"), 8, 140),
+          10, 95),
+    Stage("fig7", "Fig. 7: the damping ratio ξ_y", partial(cosim.study, "fig7"), 11, 190),
     Stage("fig9", "Fig. 9: front/rear balance and the frame's yaw–lateral phase", partial(cosim.study, "fig9"),
-          6, 55),
+          12, 75),
     Stage("fig11", "Fig. 11: the drive as a dynamic vibration absorber", drive.fig11, 2, 2),
     Stage("fig12", "Fig. 12: hunting frequency against speed and conicity", linear.fig12, 1, 1),
     Stage("fig13-15", "Figs. 13–15: different f_y at the front and rear drive", partial(cosim.study, "fig13-15"),
-          17, 130),
+          26, 200),
     Stage("critical-speed", "Nonlinear critical speed (docs/model.md §10)", partial(cosim.study, "critical-speed"),
-          17, 120),
+          20, 140),
     Stage("fig18-19", "Figs. 18 and 19: suspension frequency of drives A and B (eq. 12)", drive.fig18_19, 2, 2),
     Stage("s4-vcrit", "§4: linear critical speed with drives A and B against h and c_y", drive.s4_vcrit, 4, 4),
-    Stage("s4-h", "§4: co-simulated track shift force against the swing-rod length h", drive.s4_h, 30, 85),
-    Stage("s4-cy", "§4: co-simulated track shift force and drive displacement against c_y", drive.s4_cy, 16, 35),
+    Stage("s4-h", "§4: co-simulated track shift force against the swing-rod length h", drive.s4_h, 27, 75),
+    Stage("s4-cy", "§4: co-simulated track shift force and drive displacement against c_y", drive.s4_cy, 13, 30),
     Stage("loco1-h", "§5, Figs. 21 and 22: locomotive 1 against h", partial(cosim.loco_h, "locomotive1"),
-          25, 110, full_only=True),
+          16, 70, full_only=True),
     Stage("loco2-h", "§5, Figs. 24 and 25: locomotive 2 against h", partial(cosim.loco_h, "locomotive2"),
-          25, 110, full_only=True),
-    Stage("loco-cy", "§5, Figs. 23 and 26: both locomotives against c_y", cosim.loco_cy, 30, 90, full_only=True),
+          19, 85, full_only=True),
+    Stage("loco-cy", "§5, Figs. 23 and 26: both locomotives against c_y", cosim.loco_cy, 21, 65, full_only=True),
     Stage("loco-critical", "§5, Fig. 27: nonlinear critical speed of both locomotives against h",
-          cosim.loco_critical, 90, 400, full_only=True),
+          cosim.loco_critical, 62, 280, full_only=True),
 ]
 
 #: name -> stage, in the paper's order.
