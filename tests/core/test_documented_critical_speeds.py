@@ -1,5 +1,6 @@
-"""The linear critical speeds that docs/locomotive.md publishes against the swing-rod length,
-recomputed from the shipped scenario values (scenarios/locomotive1.toml, locomotive2.toml).
+"""The linear results that docs/locomotive.md publishes, recomputed from the shipped scenario values
+(scenarios/locomotive1.toml, locomotive2.toml): the critical speeds against the swing-rod length
+and the hunting growth rates of its verification table (tolerance 1.5e-5 1/s, the printed digits).
 
 References: for h > 0 the eigenvalues of the monolithic locomotive (bogie_core.locomotive); for
 h = 0 the flexible locomotive with every drive body held rigidly to its frame by a constraint
@@ -19,7 +20,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from bogie_core.linear import critical_speed
+from bogie_core.linear import critical_speed, least_damped_oscillatory
 from bogie_core.locomotive import CarBodyParams, Locomotive, locomotive_model
 from bogie_core.parameters import BogieParams, PhysicalDrive
 from bogie_cosim.scenario import read_with_includes
@@ -126,3 +127,32 @@ def test_documented_linear_critical_speed(loco, h, k_c):
         v_kmh = critical_speed(locomotive_model(vehicle), V_MAX).speed_kmh
     documented = [value for n, hh, kk, value in CELLS if (n, hh, kk) == (loco, h, k_c)]
     assert all(abs(value - v_kmh) <= TOL_KMH for value in documented), (documented, round(v_kmh, 2))
+
+
+def documented_growth_rates() -> list[tuple[int, float, float, float, float]]:
+    """[(locomotive, h in m, co-simulation, Re λ, difference in 1/s)] of the verification table."""
+    lines = (ROOT / "docs/locomotive.md").read_text().splitlines()
+    start = lines.index("| scenario | co-simulation | Re λ | difference |")
+    rows = []
+    for line in lines[start + 2:]:
+        if not line.startswith("|"):
+            break
+        name, *values = (c.strip() for c in line.strip("|").split("|"))
+        loco = int(re.match(r"locomotive (\d)", name).group(1))
+        h = float(re.search(r"h = ([\d.]+)", name).group(1))
+        rows.append((loco, h, *(float(v.split()[0].replace("−", "-")) for v in values)))
+    return rows
+
+
+def test_documented_hunting_growth_rates():
+    """Re λ of the hunting mode (least-damped oscillatory below 5 Hz) at 200 km/h, Table 2 k_c, to the
+    printed 1e-5 1/s (the h = 0 model is checked against the constrained reference above). The
+    difference column is co-simulation − Re λ."""
+    rows = documented_growth_rates()
+    assert {(n, h == 0.0) for n, h, *_ in rows} == {(1, False), (1, True), (2, False), (2, True)}
+    for loco, h, cosim, re_lambda, difference in rows:
+        vehicle = scenario_locomotive(loco, h, 0.34e6)
+        model = locomotive_model(vehicle)
+        rate = least_damped_oscillatory(model, 200 / 3.6, 5.0).eigenvalue.real
+        assert abs(rate - re_lambda) <= 1.5e-5, (loco, h, re_lambda, rate)
+        assert abs(cosim - re_lambda - difference) <= 2e-5 + 0.06 * abs(difference), (loco, h)
