@@ -206,16 +206,30 @@ def build_all(out_dir: Path) -> list[Path]:
     return [build_fmu(model, out_dir) for model in FMUS]
 
 
-def built_hash(fmu: Path) -> str | None:
-    """The source hash an FMU was built from (from its slave module name), or None."""
+#: In a native FMU: the hash of the sources it was generated from (bogie_native.provenance).
+BUILT_FROM = "resources/built_from.txt"
+
+
+def recorded_build(fmu: Path) -> tuple[str, str] | None:
+    """(kind, source hash) an FMU of ours records: ("native", h) from :data:`BUILT_FROM`,
+    ("pythonfmu", h) from its slave module name; None for an FMU that records neither."""
     import zipfile
 
     try:
         with zipfile.ZipFile(fmu) as zf:
+            names = set(zf.namelist())
+            if BUILT_FROM in names:
+                return "native", zf.read(BUILT_FROM).decode().strip()
             module = zf.read("resources/slavemodule.txt").decode().strip()
     except (OSError, KeyError, zipfile.BadZipFile):
         return None
-    return module.rsplit("_", 1)[-1]
+    return "pythonfmu", module.rsplit("_", 1)[-1]
+
+
+def built_hash(fmu: Path) -> str | None:
+    """The source hash a pythonfmu FMU was built from (from its slave module name), or None."""
+    built = recorded_build(fmu)
+    return built[1] if built and built[0] == "pythonfmu" else None
 
 
 def up_to_date(out_dir: Path) -> bool:

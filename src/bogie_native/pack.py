@@ -7,7 +7,9 @@
 * ``sources/``: the runtime (runtime.c, stepper.c, track.c and headers), the
   FMI 2.0 headers, the generated ``<Name>_model.c`` and ``buildDescription.xml``;
 * ``binaries/linux64/<Name>.so`` (system C compiler) and, if mingw-w64 is
-  installed, ``binaries/win64/<Name>.dll``. Only libc and libm are used.
+  installed, ``binaries/win64/<Name>.dll``. Only libc and libm are used;
+* ``resources/built_from.txt``: the hash of the sources it was built from
+  (:func:`bogie_native.provenance.native_source_hash`).
 """
 
 from __future__ import annotations
@@ -22,9 +24,10 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
-from bogie_fmu_base.build import OPTIONS, BuildError
+from bogie_fmu_base.build import BUILT_FROM, OPTIONS, BuildError
 
 from .export import export, slave_instance
+from .provenance import native_source_hash
 from .specs import SPECS
 from .trace import TraceLost
 
@@ -143,6 +146,8 @@ def build_native_fmu(name: str, out_dir: Path, win64: bool | None = None) -> Pat
         root = Path(tmp)
         guid = write_sources(name, root / "sources")
         (root / "modelDescription.xml").write_bytes(model_description(name, guid))
+        (root / BUILT_FROM).parent.mkdir()
+        (root / BUILT_FROM).write_text(native_source_hash(name) + "\n")
         compile_binary(root / "sources", name, root / "binaries/linux64" / f"{name}.so", cc)
         if win64 or (win64 is None and have_mingw()):
             compile_binary(root / "sources", name, root / "binaries/win64" / f"{name}.dll", MINGW, windows=True)

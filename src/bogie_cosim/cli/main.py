@@ -135,6 +135,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     # numpy's floating-point warnings (overflow, invalid value) from the units' arithmetic never reach
     # the user: a unit's non-finite output ends the run as a fault, with one line naming it
     warnings.filterwarnings("ignore", category=RuntimeWarning, message=NUMPY_FLOAT_WARNINGS)
+    warnings.formatwarning = _one_line_warning
     try:
         argv = sys.argv[1:] if argv is None else list(argv)
         args = build_parser(argv).parse_args(argv)
@@ -152,6 +153,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt as e:
         print(f"bogie-cosim: interrupted{f': {e}' if str(e) else ''}", file=sys.stderr)
         return 130
+
+
+def _one_line_warning(message, category, filename, lineno, line=None) -> str:
+    """A warning as the CLI prints it: one line, its category and message, no source line."""
+    return f"bogie-cosim: warning: {category.__name__}: {' '.join(str(message).split())}\n"
 
 
 def _call(args: argparse.Namespace) -> int:

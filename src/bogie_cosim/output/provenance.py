@@ -9,6 +9,8 @@ import subprocess
 from pathlib import Path
 from typing import Any
 
+from .fmu_builds import build_record
+
 #: The packages the numbers depend on.
 PACKAGES = ("bogie-cosim", "numpy", "scipy", "matplotlib", "fmpy", "pythonfmu")
 
@@ -55,9 +57,14 @@ def versions() -> dict[str, Any]:
 
 
 def fmu_record(path: str | Path, guid: str | None = None, identifier: str | None = None) -> dict[str, Any]:
-    """An FMU file: absolute path, model identifier, GUID (instantiation token) and SHA-256."""
+    """An FMU file: absolute path, model identifier, GUID (instantiation token), SHA-256 and, for a
+    bogie FMU of ours, what it was built from (:func:`fmu_builds.build_record`)."""
     path = Path(path).resolve()
-    return {"file": str(path), "model_identifier": identifier, "guid": guid, "sha256": sha256(path)}
+    record = {"file": str(path), "model_identifier": identifier, "guid": guid, "sha256": sha256(path)}
+    build = build_record(path, identifier)
+    if build is not None:
+        record["build"] = build
+    return record
 
 
 def fmu_records(sim: Any) -> dict[str, dict[str, Any]]:

@@ -86,9 +86,11 @@ def _check_inputs(scenarios: Path, fmu_dir: Path, echo) -> str:
             raise ValueError(f"--scenarios {scenarios}: {system} not found")
     from bogie_fmu_base.build import FMUS, build_fmu, up_to_date
 
+    from ..output.fmu_builds import warn_stale_folder
     from ..scenario.native_tracks import is_native
 
     if is_native(fmu_dir):  # native FMUs (docs/native.md) are built by `bogie-cosim build`, never replaced here
+        warn_stale_folder(Path(fmu_dir))  # here: the stages' processes keep their warnings to themselves
         return "native"
     if up_to_date(fmu_dir):
         return "up to date"

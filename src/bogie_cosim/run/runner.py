@@ -11,6 +11,7 @@ from orchestrator.observers import CsvRecorder, MemoryRecorder, Observer, PeakOb
 from orchestrator.summary import run_facts
 
 from ..output.files import write_json
+from ..output.fmu_builds import warn_stale_builds
 from ..output.progress import ProgressBar
 from ..output.provenance import file_record, fmu_records, resolved_parameters, versions
 from ..scenario.load import Scenario
@@ -172,6 +173,7 @@ def run_scenario(scenario: Scenario, out: Path | None, progress: bool = True,
         sim.reset()
     try:
         check_bogie_ports(sim)
+        warn_stale_builds(slave.model for slave in sim.slaves.values())
         if out is not None:
             start_output(out, scenario)
         peaks = PeakObserver(peak_names(sim))
