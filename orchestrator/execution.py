@@ -28,7 +28,7 @@ from .errors import ConfigError, FmiCallError, FmuLoadError, FmuRefusal, Variabl
 from .interrupts import InterruptLatch, LatchedInterrupt
 from .manipulators import Manipulator, ScheduledChange
 from .observers import Observer
-from .retry import RetryingStep
+from .retry import retrying_or_fallback
 from .slave import FmuModel, SlaveAdapter
 from .slave3 import Slave3Adapter
 from .step_control import StepController, controller_or_fallback
@@ -72,6 +72,16 @@ def instantiate_reason(log: list[str]) -> str:
     generic = "Failed to instantiate model"
     reasons = [" ".join(m.split()) for m in log if m.strip() and not m.startswith(generic)]
     return reasons[-1] if reasons else "it returned NULL and logged no reason"
+
+
+def _check_once_per_process(model: FmuModel, name: str, others: list[str]) -> None:
+    """Raise :class:`ConfigError` if ``model`` declares canBeInstantiatedOnlyOncePerProcess and the
+    instances ``others`` of this process use it already."""
+    cs = model.description.coSimulation
+    if others and getattr(cs, "canBeInstantiatedOnlyOncePerProcess", False):
+        raise ConfigError(f"instances.{name}.fmu", f"{model.path.name} can be instantiated only once per process "
+                                                   f"(canBeInstantiatedOnlyOncePerProcess) and instance "
+                                                   f"{others[0]} uses it already")
 
 
 class SimulationFailed(RuntimeError):
@@ -157,6 +167,8 @@ class Simulation:
                     except FmuLoadError as e:
                         raise ConfigError(f"instances.{name}.fmu", str(e)) from None
                 model = self.models[key]
+                _check_once_per_process(model, name, [n for n, i in system.instances.items()
+                                                      if n in self.slaves and str(i.fmu) == key])
                 adapter = Slave3Adapter if model.fmi_version.startswith("3") else SlaveAdapter
                 cwd = os.getcwd()
                 try:
@@ -304,9 +316,11 @@ class Simulation:
         self.algorithm = algorithm = make_algorithm(sys_.algorithm, plans, sys_.implicit_block)
         algorithm.prepare(plans, self.signals, self.prev, sys_.step)
         step = algorithm.step
+        self._retrying = None
         if sys_.retries:
-            step = self._retrying = RetryingStep(algorithm, list(self.slaves.values()), self.signals, self.prev,
-                                                 sys_.retries)
+            self._retrying = retrying_or_fallback(algorithm, list(self.slaves.values()), self.signals, self.prev,
+                                                  sys_.retries)
+            step = self._retrying or step
         for m, indices in zip(self.manipulators, self.layout.manipulated):
             m.start(self.layout, indices)
         self.initialize()

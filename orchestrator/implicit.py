@@ -50,6 +50,7 @@ import warnings
 import numpy as np
 
 from .algorithms import BoundInput, GaussSeidel, InputPlan, interpolation_weights
+from .capabilities import can_save_state
 
 #: How an input polynomial is made from its source's values at t_n (prev) and at the step end (new):
 #: "end-state": the source's Taylor polynomial about its end state, x1 + v1 (τ−h) + a1 (τ−h)²/2
@@ -107,15 +108,6 @@ def compact(W: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 class CouplingFallback(UserWarning):
     """The implicit coupling cannot run with these FMUs; the master uses Gauss–Seidel instead."""
-
-
-def can_save_state(slave) -> bool:
-    """True if the instance declares ``canGetAndSetFMUstate`` (or a test double says ``can_save_state``)."""
-    flag = getattr(slave, "can_save_state", None)
-    if flag is not None:
-        return bool(flag)
-    cs = getattr(getattr(slave.model, "description", None), "coSimulation", None)
-    return bool(getattr(cs, "canGetAndSetFMUstate", False))
 
 
 class LinearlyImplicit:

@@ -11,14 +11,33 @@ other failure, or a discard at the deepest level, ends the run as usual.
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
+from .capabilities import lacking
 from .errors import FmiCallError
 from .slave import SlaveAdapter
 
 DISCARD = 2
 #: Largest number of retry levels (2**10 substeps).
 MAX_RETRIES = 10
+
+
+class RetryFallback(UserWarning):
+    """``simulation.retries`` cannot work with these FMUs; a discarded step then ends the run."""
+
+
+def retrying_or_fallback(algorithm, slaves: list[SlaveAdapter], signals: np.ndarray, prev: np.ndarray,
+                         depth: int) -> RetryingStep | None:
+    """A :class:`RetryingStep`, or None (no retries) with one :class:`RetryFallback` warning naming the
+    instances that cannot save their state or take half steps."""
+    missing = lacking(slaves)
+    if missing:
+        warnings.warn(RetryFallback(f"simulation.retries needs {'; and '.join(missing)}: "
+                                    "a discarded step ends the run instead"), stacklevel=2)
+        return None
+    return RetryingStep(algorithm, slaves, signals, prev, depth)
 
 
 class RetryingStep:

@@ -32,8 +32,8 @@ from collections.abc import Callable
 
 import numpy as np
 
+from .capabilities import lacking
 from .errors import FmiCallError
-from .implicit import can_save_state
 
 DISCARD = 2
 #: Shrink by 4 instead of 2 beyond this multiple of the tolerance; grow by 2 below its inverse.
@@ -153,11 +153,12 @@ class StepController:
 
 def controller_or_fallback(slaves: list, **options) -> StepController | None:
     """A :class:`StepController`, or None (fixed steps of the base tick) with one
-    :class:`StepControlFallback` warning naming the instances that cannot save their state."""
-    missing = [s.name for s in slaves if not can_save_state(s)]
+    :class:`StepControlFallback` warning naming the instances that cannot save their state or
+    cannot take communication steps of varying length."""
+    missing = lacking(slaves)
     if missing:
         warnings.warn(StepControlFallback(
-            f"step-size control needs canGetAndSetFMUstate, which {', '.join(missing)} lack(s): "
-            "taking fixed steps of simulation.step instead"), stacklevel=2)
+            f"step-size control needs {'; and '.join(missing)}: taking fixed steps of simulation.step instead"),
+            stacklevel=2)
         return None
     return StepController(slaves=slaves, **options)

@@ -32,7 +32,7 @@ from .algorithms import BoundInput
 from .errors import ConfigError, FmuLoadError
 from .system import MAX_DER_ORDER, System, der_name
 from .typed_ports import port_order
-from .vartypes import StringCodes, connection_refusal, decode, kind, value_refusal
+from .vartypes import KINDS, StringCodes, connection_refusal, decode, kind, value_refusal
 
 
 class ModelLike(Protocol):
@@ -95,15 +95,23 @@ def check_variable(models: Mapping[str, ModelLike], inst: str, var: str, causali
 
 
 def chain_orders(models: Mapping[str, ModelLike], src: tuple[str, str], dst: tuple[str, str]) -> list[int]:
-    """Derivative orders 0, 1, ... that both ends of a chained connection have (consecutively)."""
+    """Derivative orders 0, 1, ... that both ends of a chained connection have (consecutively): the
+    source's ``der(x)`` an output and the destination's an input, both exchangeable (another tool's
+    FMU may have ``der(x)`` as a local state derivative: that ends the chain)."""
     orders = [0]
     src_vars, dst_vars = models[src[0]].variables, models[dst[0]].variables
     for order in range(1, MAX_DER_ORDER + 1):
-        if der_name(src[1], order) in src_vars and der_name(dst[1], order) in dst_vars:
+        a, b = src_vars.get(der_name(src[1], order)), dst_vars.get(der_name(dst[1], order))
+        if a is not None and b is not None and a.causality == "output" and b.causality == "input" \
+                and _exchangeable(a) and _exchangeable(b):
             orders.append(order)
         else:
             break
     return orders
+
+
+def _exchangeable(var: Any) -> bool:
+    return not getattr(var, "dimensions", 0) and var.type in KINDS
 
 
 def expand_connections(system: System, models: Mapping[str, ModelLike]) -> list[Link]:

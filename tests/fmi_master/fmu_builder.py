@@ -39,8 +39,10 @@ def _stubs(defined: set[str], functions: list[str]) -> str:
     return "".join(f"int {f}(void) {{ return 3; }}\n" for f in functions if f not in defined)
 
 
-def build(identifier: str, source: Path, model_description: str, out: Path, version: str) -> Path:
-    """Compile ``source`` into ``<out>/<identifier>.fmu`` with ``model_description``."""
+def build(identifier: str, source: Path, model_description: str, out: Path, version: str,
+          defines: dict[str, str] | None = None, resources: dict[str, str] | None = None) -> Path:
+    """Compile ``source`` (with the macros ``defines``) into ``<out>/<identifier>.fmu`` with
+    ``model_description`` and the text files ``resources`` (name -> content) in resources/."""
     cc = compiler()
     if cc is None:
         raise RuntimeError("no C compiler")
@@ -48,7 +50,8 @@ def build(identifier: str, source: Path, model_description: str, out: Path, vers
     work.mkdir(parents=True, exist_ok=True)
     functions = sorted(n for n in dir(FMU2Slave if version == "2" else FMU3Slave) if n.startswith(f"fmi{version}"))
     obj = work / f"{identifier}.o"
-    subprocess.run([cc, "-c", "-fPIC", "-O2", f"-I{HEADERS}", str(source), "-o", str(obj)],
+    macros = [f"-D{k}={v}" for k, v in (defines or {}).items()]
+    subprocess.run([cc, "-c", "-fPIC", "-O2", f"-I{HEADERS}", *macros, str(source), "-o", str(obj)],
                    check=True, capture_output=True, text=True)
     stubs = work / "stubs.c"
     stubs.write_text(_stubs(_defined(obj), functions))
@@ -60,6 +63,8 @@ def build(identifier: str, source: Path, model_description: str, out: Path, vers
     with zipfile.ZipFile(fmu, "w") as z:
         z.writestr("modelDescription.xml", model_description)
         z.write(lib, f"binaries/{platform}/{identifier}.so")
+        for name, text in (resources or {}).items():
+            z.writestr(f"resources/{name}", text)
     return fmu
 
 
@@ -118,3 +123,50 @@ def typed3(out: Path, extra: str = "", extra_outputs: tuple[int, ...] = (), iden
     """The FMI 3.0 FMU Typed3 (an input and an output of every scalar type but Binary and Clock)."""
     fmu = build("Typed3", SOURCES / "typed3.c", typed3_description(extra, extra_outputs), out / identifier, "3")
     return fmu
+
+
+#: Real value reference of Ports2's MAX_H parameter (a longer doStep is discarded)
+PORTS2_MAX_H = 1023
+
+
+def ports2_description(identifier: str, variables: list[tuple], capabilities: str = "",
+                       definitions: str = "") -> str:
+    """Ports2's modelDescription.xml: ``variables`` are (name, vr, causality, variability, start,
+    extra attributes of the Real element) rows; the Integer parameters fail_at and fail_status and the
+    Real parameter max_h are added. ``capabilities``: attributes of <CoSimulation>; ``definitions``:
+    <UnitDefinitions> and <TypeDefinitions> elements."""
+    rows = [*variables, ("max_h", PORTS2_MAX_H, "parameter", "tunable", "0", "")]
+    sv = []
+    for name, vr, causality, variability, start, extra in rows:
+        start_attr = f' start="{start}"' if start is not None else ""
+        sv.append(f'<ScalarVariable name="{name}" valueReference="{vr}" causality="{causality}" '
+                  f'variability="{variability}"><Real{start_attr} {extra}/></ScalarVariable>')
+    for name, vr in (("fail_at", 2000), ("fail_status", 2001)):
+        sv.append(f'<ScalarVariable name="{name}" valueReference="{vr}" causality="parameter" '
+                  f'variability="fixed"><Integer start="0"/></ScalarVariable>')
+    outputs = "".join(f'<Unknown index="{k + 1}"/>' for k, r in enumerate(rows) if r[2] == "output")
+    caps = capabilities or 'canHandleVariableCommunicationStepSize="true" canGetAndSetFMUstate="true"'
+    return f"""<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="{identifier}" guid="{{ports2-{identifier}}}"
+                     generationTool="OtherTool 1.0" variableNamingConvention="structured">
+  <CoSimulation modelIdentifier="{identifier}" {caps}/>
+  {definitions}
+  <ModelVariables>
+    {chr(10).join(sv)}
+  </ModelVariables>
+  <ModelStructure><Outputs>{outputs}</Outputs></ModelStructure>
+</fmiModelDescription>
+"""
+
+
+def ports2(out: Path, identifier: str, variables: list[tuple], outs: list[tuple[int, int, float]] = (),
+           capabilities: str = "", resource_vr: int | None = None, resources: dict[str, str] | None = None,
+           definitions: str = "") -> Path:
+    """A Ports2 FMU (see c_fmus/ports2.c) named ``identifier`` in ``out/identifier``: every output vr o of
+    ``outs`` rows (o, i, c) is u_i + c * t after each step."""
+    rows = ", ".join(f"{{{o}, {i}, {c!r}}}" for o, i, c in outs) or "{-1, -1, 0.0}"
+    defines = {"PORTS2_GUID": f'"{{ports2-{identifier}}}"', "PORTS2_OUTS": rows}
+    if resource_vr is not None:
+        defines["PORTS2_RESOURCE"] = str(resource_vr)
+    return build(identifier, SOURCES / "ports2.c", ports2_description(identifier, variables, capabilities, definitions),
+                 out / identifier, "2", defines, resources)

@@ -54,6 +54,9 @@ def ports(inputs: dict[str, str] | None = None, outputs: dict[str, str] | None =
 class MockSlave:
     """One mock instance: ``step(t, h, values)`` returns the new outputs after a step from t by h."""
 
+    #: it saves and restores its state (the capability an FMU declares with canGetAndSetFMUstate)
+    can_save_state = True
+
     def __init__(self, name: str, model: MockModel, step: Callable[[float, float, dict], dict],
                  start: dict | None = None, fail: dict[str, tuple[int, int, str]] | None = None) -> None:
         self.name, self.model, self._step = name, model, step

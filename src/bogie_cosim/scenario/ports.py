@@ -1,8 +1,8 @@
 """The port set the bogie systems need from each of the four bogie FMUs.
 
 An FMU whose model identifier is WheelRail, BogieFrame, DriveUnit or CarBody must have
-every port of the corresponding core unit (:mod:`bogie_core.units`) as a Real
-with the right causality; the runner also reads the axle position ``x`` of a
+every port of the corresponding core unit (:mod:`bogie_core.units`) as a Real (FMI 2.0)
+or Float64 (FMI 3.0) with the right causality; the runner also reads the axle position ``x`` of a
 WheelRail. A stale or foreign FMU under one of these names is refused before
 the run instead of failing (or silently mis-wiring) later.
 """
@@ -12,6 +12,7 @@ from __future__ import annotations
 from bogie_core.units import CarBodyUnit, DriveUnitModel, FrameUnit, WheelsetUnit
 from orchestrator.errors import ConfigError
 from orchestrator.execution import Simulation
+from orchestrator.vartypes import is_real
 
 #: model identifier -> (inputs, outputs, parameters) it must provide.
 REQUIRED_PORTS: dict[str, tuple[list[str], list[str], list[str]]] = {
@@ -32,8 +33,9 @@ def missing_ports(variables: dict, identifier: str) -> list[str]:
             v = variables.get(name)
             if v is None:
                 problems.append(f"no {causality} {name!r}")
-            elif v.causality != causality or v.type != "Real":
-                problems.append(f"{name!r} is a {v.type} {v.causality}, expected a Real {causality}")
+            elif v.causality != causality or not is_real(v.type) or getattr(v, "dimensions", 0):
+                shape = " array" if getattr(v, "dimensions", 0) else ""
+                problems.append(f"{name!r} is a {v.type}{shape} {v.causality}, expected a Real {causality}")
     return problems
 
 
