@@ -418,10 +418,11 @@ class Simulation:
         ``simulation.tolerance_signals`` (globs of "<instance>.<output>"; a glob matching none is a
         :class:`ConfigError`), by default the interface outputs."""
         patterns = self.system.tolerance_signals
-        if not patterns:
+        real = [KINDS[t] == "float" for t in self.layout.types]  # an error estimate of integers, Booleans
+        if not patterns:                                         # or string codes would mean nothing
             return np.array(sorted({b.src for p in self.plans.values() for b in p.inputs
-                                    if b.source is not None and b.order == 0 and b.src < self._n_outputs}),
-                            dtype=np.intp)
+                                    if b.source is not None and b.order == 0 and b.src < self._n_outputs
+                                    and real[b.src]}), dtype=np.intp)
         outputs = self.layout.names[:self._n_outputs]
         hits: set[int] = set()
         for k, pattern in enumerate(patterns):
@@ -430,7 +431,11 @@ class Simulation:
                 near = get_close_matches(pattern, outputs, n=3)
                 hint = f"; close: {', '.join(near)}" if near else " (outputs are named <instance>.<output>)"
                 raise ConfigError(f"simulation.tolerance_signals[{k}]", f"{pattern!r} matches no output{hint}")
-            hits |= matched
+            if not any(real[i] for i in matched):
+                raise ConfigError(f"simulation.tolerance_signals[{k}]",
+                                  f"{pattern!r} matches no floating-point output, only "
+                                  f"{', '.join(sorted({self.layout.types[i] for i in matched}))} ones")
+            hits |= {i for i in matched if real[i]}
         return np.array(sorted(hits), dtype=np.intp)
 
     def _controlled(self, control: StepController, observers: list[Observer],

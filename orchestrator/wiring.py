@@ -22,6 +22,7 @@ object with ``variables`` (name -> :class:`~orchestrator.slave.Variable`) and
 from __future__ import annotations
 
 import fnmatch
+import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol
@@ -33,6 +34,10 @@ from .errors import ConfigError, FmuLoadError
 from .system import MAX_DER_ORDER, System, der_name
 from .typed_ports import port_order
 from .vartypes import KINDS, StringCodes, connection_refusal, decode, kind, value_refusal
+
+
+class UnexchangedOutputs(UserWarning):
+    """Outputs of a type the master cannot exchange (FMI 3.0 arrays, Binary, Clock) are left out."""
 
 
 class ModelLike(Protocol):
@@ -252,9 +257,16 @@ def layout_signals(system: System, models: Mapping[str, ModelLike], targets: Seq
     outputs: dict[str, list[str]] = {}
     for name, model in models.items():
         outs = sorted((v for v in model.variables.values() if v.causality == "output"), key=lambda v: v.vr)
-        for v in outs:
-            check_exchangeable(v, name, f"instances.{name}")
-        outputs[name] = [v.name for v in sorted(outs, key=lambda v: port_order(v.type))]
+        left_out = [v for v in outs if not _exchangeable(v)]
+        if left_out:  # an FMU with, e.g., a Binary output still runs: the others are exchanged
+            shown = ", ".join(f"{v.name} ({v.type}{' array' if getattr(v, 'dimensions', 0) else ''})"
+                              for v in left_out)
+            many = len(left_out) > 1
+            warnings.warn(UnexchangedOutputs(f"instances.{name}: output{'s' * many} {shown} "
+                                             f"{'are' if many else 'is'} not supported by this master: "
+                                             f"{'they are' if many else 'it is'} not recorded and cannot be "
+                                             "connected"), stacklevel=3)
+        outputs[name] = [v.name for v in sorted(outs, key=lambda v: port_order(v.type)) if _exchangeable(v)]
     names: list[str] = []
     types: list[str] = []
     offsets: dict[str, int] = {}

@@ -20,6 +20,7 @@ from orchestrator.errors import ConfigError
 from orchestrator.execution import Simulation, SimulationFailed
 from orchestrator.observers import MemoryRecorder
 from orchestrator.system import Connection, Instance, System
+from orchestrator.wiring import UnexchangedOutputs
 
 from . import fmu_builder
 from .typed_reference import INTEGER_TYPES, source_step, typed2, typed3
@@ -109,19 +110,30 @@ def test_an_integer_beyond_2_53_is_the_masters_limit_not_the_fmus(typed3_fmu):
     assert "refused by the FMU" not in message
 
 
-@pytest.mark.parametrize("extra,vr,what", [
+@pytest.mark.parametrize("extra,vr,what,shown", [
     ('<Float64 name="y_array" valueReference="110" causality="output"><Dimension start="2"/></Float64>', 110,
-     "c.y_array is an array (Float64); array variables are not supported"),
+     "c.y_array is an array (Float64); array variables are not supported", "y_array (Float64 array)"),
     ('<Binary name="y_bytes" valueReference="111" causality="output" variability="discrete"/>', 111,
-     "c.y_bytes is Binary: Binary variables are not supported"),
+     "c.y_bytes is Binary: Binary variables are not supported", "y_bytes (Binary)"),
     ('<Clock name="tick" valueReference="112" causality="output" intervalVariability="triggered"/>', 112,
-     "c.tick is Clock: clocks (FMI 3.0 scheduled execution) are not supported"),
-])
-def test_arrays_binaries_and_clocks_are_refused_clearly(third_party_dir, extra, vr, what):
+     "c.tick is Clock: clocks (FMI 3.0 scheduled execution) are not supported", "tick (Clock)"),
+], ids=["array", "binary", "clock"])
+def test_arrays_binaries_and_clocks_are_left_out_and_refused_when_used(third_party_dir, extra, vr, what, shown):
+    """An FMU with such an output runs (as the Reference FMUs' Feedthrough with its Binary ports): the
+    output is left out with one warning; connecting it is refused with a message naming it."""
     fmu = fmu_builder.typed3(third_party_dir, extra, (vr,), identifier=f"Typed3_{vr}")
-    system = System({"c": Instance("c", fmu)}, [], step=H, stop=STOP)
-    with pytest.raises(ConfigError, match=re.escape(f"instances.c: {what}")):
-        Simulation(system)
+    system = System({"c": Instance("c", fmu, {}, {"u_Float64": 0.5})}, [], step=H, stop=STOP)
+    with pytest.warns(UnexchangedOutputs) as caught:
+        rec = run(system)
+    assert [str(w.message) for w in caught] == [f"instances.c: output {shown} is not supported by this master: it "
+                                                "is not recorded and cannot be connected"]
+    assert f"c.{shown.split()[0]}" not in rec.names and rec["c.y_Float64"][-1] == 0.5 + STOP
+    name = shown.split()[0]
+    wired = System({"c": Instance("c", fmu), "d": Instance("d", fmu)}, [Connection(("c", name), ("d", "u_Float64"))],
+                   step=H, stop=STOP)
+    with pytest.raises(ConfigError, match=re.escape(f"connections[0].from: {what}")), \
+            pytest.warns(UnexchangedOutputs):
+        Simulation(wired)
 
 
 def test_an_fmu_asking_to_terminate_ends_the_run_there(typed3_fmu):

@@ -154,3 +154,26 @@ def test_a_warning_status_does_not_stop_the_run(fmus):
 def test_the_fmu_reads_a_file_of_its_resources(fmus):
     rec, _result, _ = run(System({"a": Instance("a", fmus["resource"])}, [], step=H, stop=STOP))
     assert np.all(rec["a.y"] == 42.5)
+
+
+def typed_chain(typed2_fmu, **options) -> System:
+    """Typed2 a -> b through Integer, String and Real connections; every output is exact for any step
+    (y_r = u_r + k t) but the step counters y_i and y_s, which count the steps taken."""
+    return System({"a": Instance("a", typed2_fmu, {"gain": 3}, {"u_r": 0.5}), "b": Instance("b", typed2_fmu)},
+                  [Connection(("a", "y_i"), ("b", "u_i")), Connection(("a", "y_s"), ("b", "u_s")),
+                   Connection(("a", "y_r"), ("b", "u_r"))], step=0.125, stop=2.0, **options)
+
+
+def test_step_control_estimates_the_error_on_floating_point_signals_only(typed2_fmu):
+    """An Integer step counter or a String's code is no error measure: the Real signal is exact, so the
+    controller takes the largest step after its first doubling (not the base tick throughout)."""
+    _rec, result, caught = run(typed_chain(typed2_fmu, tolerance=1e-3, max_step=0.5))
+    assert caught == []
+    assert result.step_control["max_error"] == 0.0 and result.step_control["max_step_s"] == 0.5
+
+
+def test_tolerance_signals_of_no_floating_point_output_are_refused(typed2_fmu):
+    system = typed_chain(typed2_fmu, tolerance=1e-3, tolerance_signals=["a.y_[is]"])
+    with pytest.raises(ConfigError, match=re.escape("simulation.tolerance_signals[0]: 'a.y_[is]' matches no "
+                                                    "floating-point output, only Integer, String ones")):
+        Simulation(system)
