@@ -90,7 +90,8 @@ class Variable:
     """A model variable: name, value reference, type, causality, variability, start, unit.
 
     ``type`` is the FMI type name (FMI 2.0: Real, Integer, ...; FMI 3.0: Float64, Int32, ...);
-    ``dimensions`` is the number of array dimensions (FMI 3.0; 0 for a scalar).
+    ``dimensions`` is the number of array dimensions (FMI 3.0; 0 for a scalar); ``items`` the
+    (name, value) pairs of an Enumeration's declared type.
     """
 
     name: str
@@ -102,6 +103,7 @@ class Variable:
     unit: str | None
     description: str | None
     dimensions: int = 0
+    items: tuple[tuple[str, int], ...] = ()
 
 
 #: folders this process extracted FMUs to and has not removed yet
@@ -123,6 +125,13 @@ atexit.register(remove_extracted)
 #: loads the same FMU files for every run (read-only use; about 50 ms per parse saved).
 _PARSED: dict[tuple, tuple] = {}
 PARSED_MAX = 64
+
+
+def _items(v) -> tuple[tuple[str, int], ...]:
+    """(name, value) of the items of an Enumeration variable's declared type (() for other types)."""
+    if v.type != "Enumeration" or v.declaredType is None:
+        return ()
+    return tuple((item.name, int(item.value)) for item in getattr(v.declaredType, "items", None) or ())
 
 
 class FmuDescription:
@@ -160,7 +169,7 @@ class FmuDescription:
         variables = {
             v.name: Variable(v.name, v.valueReference, v.type, v.causality, v.variability, v.start,
                              v.unit or (getattr(v.declaredType, "unit", None) if v.declaredType is not None else None),
-                             v.description, len(getattr(v, "dimensions", None) or ()))
+                             v.description, len(getattr(v, "dimensions", None) or ()), _items(v))
             for v in description.modelVariables
         }
         return description, variables

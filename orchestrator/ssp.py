@@ -81,6 +81,8 @@ def _typed_value(parent: ET.Element, ns: str, var_type: str, value: Any, key: st
     ssc = SSC_TYPES.get(KINDS.get(var_type, ""))
     if ssc == "Real":
         ET.SubElement(parent, _q(ns, "Real"), value=_real(value))
+    elif KINDS.get(var_type) == "enumeration" and isinstance(value, str):  # an item name
+        ET.SubElement(parent, _q(ns, "Enumeration"), value=value)
     elif ssc == "Integer":
         if isinstance(value, bool) or float(value) != int(value):
             raise ConfigError(key, f"expected an integer, got {value!r}")
@@ -293,7 +295,9 @@ def _parameter_values(pset: ET.Element, where: str) -> dict[str, Any]:
             try:
                 out[pname] = int(text)
             except ValueError:
-                raise ConfigError(key, f"expected an integer, got {text!r}") from None
+                if kind == "Integer":
+                    raise ConfigError(key, f"expected an integer, got {text!r}") from None
+                out[pname] = text  # SSP: an enumeration's item name, resolved by the FMU's declared type
         elif kind == "Boolean":
             if text not in ("true", "false", "1", "0"):
                 raise ConfigError(key, f"expected true or false, got {text!r}")

@@ -69,11 +69,20 @@ def _a(word: str) -> str:
     return f"an {word}" if word[:1] in "aeiou" else f"a {word}"
 
 
-def check_value_type(var: Any, value: object, key: str) -> None:
-    """Raise :class:`ConfigError` if ``value`` does not fit the FMU variable's type."""
+def check_value_type(var: Any, value: object, key: str) -> Any:
+    """``value`` for the FMU variable (an Enumeration's item name as its value), or :class:`ConfigError`
+    if it does not fit the variable's type."""
+    items = dict(getattr(var, "items", ()))
+    if var.type == "Enumeration" and isinstance(value, str):
+        if value not in items:
+            names = ", ".join(items) or "none declared"
+            raise ConfigError(key, f"{var.name} is Enumeration: expected an integer or an item name "
+                                   f"({names}), got {value!r}")
+        return items[value]
     why = value_refusal(var.type, value)
     if why is not None:
         raise ConfigError(key, f"{var.name} is {var.type}: {why}")
+    return value
 
 
 def check_exchangeable(var: Any, inst: str, key: str) -> None:
@@ -155,8 +164,7 @@ def start_values(system: System, models: Mapping[str, ModelLike],
         for pname, value in system.shared_parameters.items():
             v = model.variables.get(pname)
             if v is not None and v.causality == "parameter":
-                check_value_type(v, value, f"parameters.{pname}")
-                values[pname] = value
+                values[pname] = check_value_type(v, value, f"parameters.{pname}")
         for pname, value in inst.parameters.items():
             key = f"instances.{name}.parameters.{pname}"
             try:
@@ -165,17 +173,16 @@ def start_values(system: System, models: Mapping[str, ModelLike],
                 raise ConfigError(key, str(e)) from None
             if v.causality != "parameter":
                 raise ConfigError(key, f"{pname} is {_a(v.causality)}, not a parameter")
-            check_value_type(v, value, key)
-            values[pname] = value
+            values[pname] = check_value_type(v, value, key)
         for iname, value in system.shared_inputs.items():
             v = model.variables.get(iname)
             if v is not None and v.causality == "input" and (name, iname) not in connected:
-                check_value_type(v, value, f"inputs.{iname}")
+                value = check_value_type(v, value, f"inputs.{iname}")
                 values[iname] = float(value) if kind(v.type) == "float" else value
         for iname, value in inst.inputs.items():
             key = f"instances.{name}.inputs.{iname}"
             v = check_variable(models, name, iname, "input", key)
-            check_value_type(v, value, key)
+            value = check_value_type(v, value, key)
             if (name, iname) in connected:
                 raise ConfigError(key, f"{name}.{iname} is connected; its start value comes from the source")
             values[iname] = float(value) if kind(v.type) == "float" else value
