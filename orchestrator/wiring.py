@@ -33,6 +33,7 @@ from .algorithms import BoundInput
 from .errors import ConfigError, FmuLoadError
 from .system import MAX_DER_ORDER, System, der_name
 from .typed_ports import port_order
+from .units import unit_refusal
 from .vartypes import KINDS, StringCodes, connection_refusal, decode, kind, value_refusal
 
 
@@ -136,7 +137,7 @@ def expand_connections(system: System, models: Mapping[str, ModelLike]) -> list[
         key = f"connections[{c_idx}]"
         src = check_variable(models, *c.src, "output", f"{key}.from")
         dst = check_variable(models, *c.dst, "input", f"{key}.to")
-        why = connection_refusal(src.type, dst.type)
+        why = connection_refusal(src.type, dst.type) or unit_refusal(models[c.src[0]], src, models[c.dst[0]], dst)
         if why is not None:
             raise ConfigError(key, f"{c.src[0]}.{c.src[1]} -> {c.dst[0]}.{c.dst[1]}: {why}")
         orders = chain_orders(models, c.src, c.dst) if c.chain else [0]

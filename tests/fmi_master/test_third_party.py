@@ -177,3 +177,29 @@ def test_tolerance_signals_of_no_floating_point_output_are_refused(typed2_fmu):
     with pytest.raises(ConfigError, match=re.escape("simulation.tolerance_signals[0]: 'a.y_[is]' matches no "
                                                     "floating-point output, only Integer, String ones")):
         Simulation(system)
+
+
+def with_unit(out, identifier: str, causality: str, unit: str, definition: str):
+    """Ports2 with one Real port ``p`` (vr 1, an input or an output y = u) in ``unit``."""
+    rows = [real("p", 1, causality, f'unit="{unit}"'), real("q", 2, "input" if causality == "output" else "output")]
+    return fmu_builder.ports2(out, identifier, rows, [(1, 2, 0.0)] if causality == "output" else [(2, 1, 0.0)],
+                              definitions=f'<UnitDefinitions><Unit name="{unit}">{definition}</Unit></UnitDefinitions>')
+
+
+@pytest.mark.parametrize("unit,definition,why", [
+    ("meter", '<BaseUnit m="1"/>', None),
+    ("mm", '<BaseUnit m="1" factor="0.001"/>', "units differ: mm (0.001 m) into m (m) is another scale"),
+    ("rad", '<BaseUnit rad="1"/>', "units differ: rad (rad) into m (m) is another quantity"),
+])
+def test_a_connection_across_units_defined_differently_is_refused(third_party_dir, unit, definition, why):
+    d = third_party_dir / "units"
+    src = with_unit(d, f"Out_{unit}", "output", unit, definition)
+    dst = with_unit(d, "In_m", "input", "m", '<BaseUnit m="1"/>')
+    system = System({"a": Instance("a", src), "b": Instance("b", dst)}, [Connection(("a", "p"), ("b", "p"))],
+                    step=H, stop=STOP)
+    if why is None:
+        assert run(system)[1].status == "ok"  # another name of the same unit
+        return
+    with pytest.raises(ConfigError, match=re.escape(f"connections[0]: a.p -> b.p: {why}, and the master does "
+                                                    "not convert units")):
+        Simulation(system)
