@@ -37,6 +37,18 @@ class TerminationRequested(FmiCallError):
         return f"{self.instance}: fmi3DoStep from t = {self.time:.6g} s asked to terminate the simulation"
 
 
+class EarlyReturn(FmiCallError):
+    """fmi3DoStep returned early though the instance was created without early return (status 'failed')."""
+
+    def __init__(self, instance: str, t: float, last: float, log: list[str]) -> None:
+        super().__init__(instance, "fmi3DoStep", 3, t, log)
+        self.last = last
+
+    def __str__(self) -> str:
+        return (f"{self.instance}: fmi3DoStep from t = {self.time:.6g} s returned early at {self.last:.6g} s, "
+                "though the master instantiated it without early return")
+
+
 class Slave3Adapter(SlaveAdapter):
     """One instance of an FMI 3.0 co-simulation FMU, stepped by the master."""
 
@@ -119,6 +131,8 @@ class Slave3Adapter(SlaveAdapter):
             raise self._fail("fmi3DoStep", status)
         if self._flags[1].value:
             raise TerminationRequested(self.name, t, self.log)
+        if self._flags[2].value and self._flags[3].value < t + h - 1e-9 * max(1.0, abs(t + h)):
+            raise EarlyReturn(self.name, t, self._flags[3].value, self.log)
 
     # -- FMU state ------------------------------------------------------------------------------
     def save_state(self):

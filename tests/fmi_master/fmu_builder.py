@@ -85,15 +85,19 @@ def _fmi3_variable(var_type: str, name: str, vr: int, causality: str, start: str
             f'{declared}{start_attr}/>')
 
 
-def typed3_description(extra: str = "", extra_outputs: tuple[int, ...] = ()) -> str:
-    """Typed3's modelDescription.xml; ``extra`` variables (with output vrs ``extra_outputs``) are appended."""
+def typed3_description(extra: str = "", extra_outputs: tuple[int, ...] = (),
+                       capabilities: str = 'canHandleVariableCommunicationStepSize="true" '
+                                           'canGetAndSetFMUState="true"') -> str:
+    """Typed3's modelDescription.xml; ``extra`` variables (with output vrs ``extra_outputs``) are appended;
+    ``capabilities``: the attributes of <CoSimulation> but its modelIdentifier."""
     starts = {"Boolean": "false", "String": "", "Enumeration": "1"}
     variables = ['<Float64 name="time" valueReference="0" causality="independent" variability="continuous"/>',
                  '<Float64 name="k" valueReference="100" causality="parameter" variability="fixed" start="1"/>',
                  '<String name="label" valueReference="101" causality="parameter" variability="fixed">'
                  '<Start value="A"/></String>',
                  '<Int32 name="terminate_at" valueReference="102" causality="parameter" variability="fixed" '
-                 'start="0"/>']
+                 'start="0"/>',
+                 '<Int32 name="early_at" valueReference="103" causality="parameter" variability="fixed" start="0"/>']
     outputs = []
     for j, t in enumerate(FMI3_TYPES):
         variables.append(_fmi3_variable(t, f"u_{t}", 2 * j + 1, "input", starts.get(t, "0")))
@@ -104,7 +108,7 @@ def typed3_description(extra: str = "", extra_outputs: tuple[int, ...] = ()) -> 
     return f"""<?xml version="1.0" encoding="UTF-8"?>
 <fmiModelDescription fmiVersion="3.0" modelName="Typed3" instantiationToken="{{typed3-0001}}"
                      generationTool="bogie-cosim tests" variableNamingConvention="structured">
-  <CoSimulation modelIdentifier="Typed3" canHandleVariableCommunicationStepSize="true" canGetAndSetFMUState="true"/>
+  <CoSimulation modelIdentifier="Typed3" {capabilities}/>
   <TypeDefinitions>
     <EnumerationType name="Mode"><Item name="low" value="1"/><Item name="mid" value="2"/><Item name="high" value="3"/>
     </EnumerationType>
@@ -119,9 +123,12 @@ def typed3_description(extra: str = "", extra_outputs: tuple[int, ...] = ()) -> 
 """
 
 
-def typed3(out: Path, extra: str = "", extra_outputs: tuple[int, ...] = (), identifier: str = "Typed3") -> Path:
-    """The FMI 3.0 FMU Typed3 (an input and an output of every scalar type but Binary and Clock)."""
-    fmu = build("Typed3", SOURCES / "typed3.c", typed3_description(extra, extra_outputs), out / identifier, "3")
+def typed3(out: Path, extra: str = "", extra_outputs: tuple[int, ...] = (), identifier: str = "Typed3",
+           **capabilities: str) -> Path:
+    """The FMI 3.0 FMU Typed3 (an input and an output of every scalar type but Binary and Clock);
+    ``capabilities`` (optional keyword ``capabilities``) replace its <CoSimulation> attributes."""
+    fmu = build("Typed3", SOURCES / "typed3.c", typed3_description(extra, extra_outputs, **capabilities),
+                out / identifier, "3")
     return fmu
 
 

@@ -19,6 +19,7 @@ from fmpy import simulate_fmu
 from orchestrator.errors import ConfigError
 from orchestrator.execution import Simulation, SimulationFailed
 from orchestrator.observers import MemoryRecorder
+from orchestrator.step_control import StepControlFallback
 from orchestrator.system import Connection, Instance, System
 from orchestrator.wiring import UnexchangedOutputs
 
@@ -143,3 +144,23 @@ def test_an_fmu_asking_to_terminate_ends_the_run_there(typed3_fmu):
         sim.run([rec])
     assert str(info.value) == "c: fmi3DoStep from t = 0.25 s asked to terminate the simulation"
     assert info.value.result.steps_done == 2 and len(rec.time) == 3
+
+
+def test_an_early_return_the_master_did_not_allow_ends_the_run_there(typed3_fmu):
+    """The instance is created with earlyReturnAllowed = false: an FMU returning early anyway would leave
+    its outputs at another time than the master's clock, so the run stops with the time it reached."""
+    system = System({"c": Instance("c", typed3_fmu, {"early_at": 3})}, [], step=H, stop=STOP)
+    with Simulation(system) as sim, pytest.raises(SimulationFailed) as info:
+        sim.run()
+    assert str(info.value) == ("c: fmi3DoStep from t = 0.25 s returned early at 0.3125 s, though the master "
+                               "instantiated it without early return")
+    assert info.value.result.steps_done == 2
+
+
+def test_step_control_falls_back_for_a_fixed_step_fmi3_fmu(third_party_dir):
+    fmu = fmu_builder.typed3(third_party_dir, identifier="Typed3_fixed",
+                             capabilities='canHandleVariableCommunicationStepSize="false" canGetAndSetFMUState="true"')
+    system = System({"c": Instance("c", fmu, {}, {"u_Float64": 0.5})}, [], step=H, stop=STOP, tolerance=1e-3)
+    with pytest.warns(StepControlFallback, match="canHandleVariableCommunicationStepSize, which c lacks"):
+        rec = run(system)
+    assert np.allclose(np.diff(rec.time), H)

@@ -16,6 +16,7 @@ enum { T_F64, T_F32, T_I8, T_U8, T_I16, T_U16, T_I32, T_U32, T_I64, T_U64, T_BOO
 #define VR_K 100
 #define VR_LABEL 101
 #define VR_TERMINATE 102 /* Int32 parameter: ask to terminate after this many steps (0: never) */
+#define VR_EARLY 103     /* Int32 parameter: return early (at t + h/2) from this step (0: never), allowed or not */
 #define SLEN 256
 
 typedef struct {
@@ -55,6 +56,7 @@ static void defaults(Model *m) {
     m->env = env; m->log = log;
     for (int t = 0; t < NT; t++) { m->type[U(t)] = t + 1; m->type[Y(t)] = t + 1; }
     m->type[VR_K] = T_F64 + 1; m->type[VR_LABEL] = T_STR + 1; m->type[VR_TERMINATE] = T_I32 + 1;
+    m->type[VR_EARLY] = T_I32 + 1;
     m->f64[VR_K] = 1.0; strcpy(m->s[VR_LABEL], "A");
     m->i64[U(T_ENUM)] = 1;
     outputs(m);
@@ -65,7 +67,9 @@ static fmi3Status refuse(Model *m, const char *msg) {
     return fmi3Error;
 }
 
-static int settable(fmi3ValueReference vr) { return vr == VR_K || vr == VR_LABEL || vr == VR_TERMINATE || (vr < NV && vr % 2 == 1); }
+static int settable(fmi3ValueReference vr) {
+    return vr == VR_K || vr == VR_LABEL || vr == VR_TERMINATE || vr == VR_EARLY || (vr < NV && vr % 2 == 1);
+}
 
 #define ACCESS(NAME, CT, FIELD, CODE)                                                                     \
 fmi3Status fmi3Get##NAME(fmi3Instance inst, const fmi3ValueReference vr[], size_t nvr, CT v[], size_t nv) { \
@@ -161,6 +165,7 @@ fmi3Status fmi3DoStep(fmi3Instance inst, fmi3Float64 t, fmi3Float64 h, fmi3Boole
     Model *m = inst;
     m->n += 1; m->t = t + h; outputs(m);
     *eventNeeded = fmi3False; *terminate = m->i32[VR_TERMINATE] > 0 && m->n >= m->i32[VR_TERMINATE]; *early = fmi3False; *last = t + h;
+    if (m->i32[VR_EARLY] > 0 && m->n == m->i32[VR_EARLY]) { *early = fmi3True; *last = t + 0.5 * h; m->t = *last; }
     return fmi3OK;
 }
 fmi3Status fmi3GetFMUState(fmi3Instance inst, fmi3FMUState *s) {
