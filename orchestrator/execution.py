@@ -27,6 +27,7 @@ from .algorithms import InputPlan, make_algorithm
 from .errors import ConfigError, FmiCallError, FmuLoadError, FmuRefusal, VariableError
 from .interrupts import InterruptLatch, LatchedInterrupt
 from .manipulators import Manipulator, ScheduledChange
+from .notes import collecting
 from .observers import Observer
 from .retry import retrying_or_fallback
 from .slave import FmuModel, SlaveAdapter
@@ -134,6 +135,8 @@ class RunResult:
     coupling: dict | None = None  # the implicit coupling's counts (orchestrator.implicit), else None
     step_control: dict | None = None  # the steps taken under a tolerance (orchestrator.step_control)
     simulated_time_s: float | None = None  # end_time - start (set by every run)
+    #: what the master did differently from what the system asked, and why (fallbacks, outputs left out)
+    master_notes: list[str] = field(default_factory=list)
 
 
 class Simulation:
@@ -190,9 +193,17 @@ class Simulation:
         self.setup_time_s = time.perf_counter() - t0
 
     # -- wiring --------------------------------------------------------------------------
+    def _notes(self) -> list[str]:
+        return [*getattr(self, "_resolve_notes", []), *getattr(self, "_run_notes", [])]
+
     def _resolve(self) -> None:
         """Lay out the signals (:func:`~orchestrator.wiring.layout_signals`), bind every slave's
         ports to its slices of the signal vector, and work out parameters and start values."""
+        self._resolve_notes: list[str] = []
+        with collecting(self._resolve_notes):
+            self._resolve_layout()
+
+    def _resolve_layout(self) -> None:
         sys_ = self.system
         models = {n: s.model for n, s in self.slaves.items()}
         self.manipulators: list[Manipulator] = [ScheduledChange(m, f"manipulators[{k}]")
@@ -312,15 +323,17 @@ class Simulation:
              latch: InterruptLatch) -> RunResult:
         sys_ = self.system
         plans = [self.plans[n] for n in sys_.execution_order()]
-        # an implicit algorithm falls back to Gauss–Seidel (one warning) if the FMUs cannot save their state
-        self.algorithm = algorithm = make_algorithm(sys_.algorithm, plans, sys_.implicit_block)
-        algorithm.prepare(plans, self.signals, self.prev, sys_.step)
-        step = algorithm.step
-        self._retrying = None
-        if sys_.retries:
-            self._retrying = retrying_or_fallback(algorithm, list(self.slaves.values()), self.signals, self.prev,
-                                                  sys_.retries)
-            step = self._retrying or step
+        self._run_notes: list[str] = []
+        with collecting(self._run_notes):
+            # an implicit algorithm falls back to Gauss–Seidel (one warning) if the FMUs cannot save their state
+            self.algorithm = algorithm = make_algorithm(sys_.algorithm, plans, sys_.implicit_block)
+            algorithm.prepare(plans, self.signals, self.prev, sys_.step)
+            step = algorithm.step
+            self._retrying = None
+            if sys_.retries:
+                self._retrying = retrying_or_fallback(algorithm, list(self.slaves.values()), self.signals,
+                                                      self.prev, sys_.retries)
+                step = self._retrying or step
         for m, indices in zip(self.manipulators, self.layout.manipulated):
             m.start(self.layout, indices)
         self.initialize()
@@ -337,7 +350,8 @@ class Simulation:
         every = progress_every or max(1, steps // 100)
         wall0 = time.perf_counter()
         done = self._done = 0  # macro steps (with step control: ticks) completed and observed
-        self._controller = control = self._step_controller(step)
+        with collecting(self._run_notes):
+            self._controller = control = self._step_controller(step)
         try:
             if control is None:
                 for n in range(steps):
@@ -396,11 +410,12 @@ class Simulation:
             error = {"time_s": t_end, "message": f"writing the results failed: {e}"}
             result = RunResult(steps, steps, h, algorithm.name, self.setup_time_s, wall, t_end, "failed",
                                error, retried_steps=self._retried(), coupling=self._coupling(),
-                               step_control=self._control_facts(), simulated_time_s=t_end - t0)
+                               master_notes=self._notes(), step_control=self._control_facts(),
+                               simulated_time_s=t_end - t0)
             raise SimulationFailed(e, result) from None
         return RunResult(steps, steps, h, algorithm.name, self.setup_time_s, wall, t_end,
                          retried_steps=self._retried(), coupling=self._coupling(),
-                         step_control=self._control_facts(), simulated_time_s=t_end - t0)
+                         master_notes=self._notes(), step_control=self._control_facts(), simulated_time_s=t_end - t0)
 
     def _step_controller(self, step: Callable[[float, float], None]) -> StepController | None:
         """The step controller of a run with ``simulation.tolerance`` (None: fixed steps). Its error
@@ -512,7 +527,8 @@ class Simulation:
         planned = sys_.steps if self._controller is None else self._steps_taken(done)
         return RunResult(self._steps_taken(done), planned, sys_.step, sys_.algorithm, self.setup_time_s, wall,
                          t_end, status, error, retried_steps=self._retried(), coupling=self._coupling(),
-                         step_control=self._control_facts(), simulated_time_s=t_end - sys_.start)
+                         master_notes=self._notes(), step_control=self._control_facts(),
+                         simulated_time_s=t_end - sys_.start)
 
     def _finish(self, observers: list[Observer], n: int, t: float, signals: np.ndarray | None, ok: bool) -> None:
         """Finish every observer and terminate the instances; then raise the first OSError of an

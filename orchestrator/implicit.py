@@ -45,12 +45,12 @@ from __future__ import annotations
 
 import fnmatch
 import itertools
-import warnings
 
 import numpy as np
 
 from .algorithms import BoundInput, GaussSeidel, InputPlan, interpolation_weights
 from .capabilities import can_save_state
+from .notes import note
 
 #: How an input polynomial is made from its source's values at t_n (prev) and at the step end (new):
 #: "end-state": the source's Taylor polynomial about its end state, x1 + v1 (τ−h) + a1 (τ−h)²/2
@@ -410,7 +410,7 @@ def implicit_or_fallback(plans: list[InputPlan], **options) -> LinearlyImplicit 
     missing = [p.slave.name for p in plans if not can_save_state(p.slave)
                and (not block or any(fnmatch.fnmatchcase(p.slave.name, pat) for pat in block))]
     if missing:
-        warnings.warn(CouplingFallback(
+        note(CouplingFallback(
             f"implicit coupling needs canGetAndSetFMUstate, which {', '.join(missing)} lack(s): "
             "using gauss-seidel instead"), stacklevel=2)
         return GaussSeidel()

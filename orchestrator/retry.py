@@ -11,12 +11,11 @@ other failure, or a discard at the deepest level, ends the run as usual.
 
 from __future__ import annotations
 
-import warnings
-
 import numpy as np
 
 from .capabilities import lacking
 from .errors import FmiCallError
+from .notes import note
 from .slave import SlaveAdapter
 
 DISCARD = 2
@@ -34,7 +33,7 @@ def retrying_or_fallback(algorithm, slaves: list[SlaveAdapter], signals: np.ndar
     instances that cannot save their state or take half steps."""
     missing = lacking(slaves)
     if missing:
-        warnings.warn(RetryFallback(f"simulation.retries needs {'; and '.join(missing)}: "
+        note(RetryFallback(f"simulation.retries needs {'; and '.join(missing)}: "
                                     "a discarded step ends the run instead"), stacklevel=2)
         return None
     return RetryingStep(algorithm, slaves, signals, prev, depth)

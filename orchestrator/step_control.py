@@ -26,7 +26,6 @@ takes fixed steps of the base tick.
 
 from __future__ import annotations
 
-import warnings
 from collections import Counter
 from collections.abc import Callable
 
@@ -34,6 +33,7 @@ import numpy as np
 
 from .capabilities import lacking
 from .errors import FmiCallError
+from .notes import note
 
 DISCARD = 2
 #: Shrink by 4 instead of 2 beyond this multiple of the tolerance; grow by 2 below its inverse.
@@ -157,7 +157,7 @@ def controller_or_fallback(slaves: list, **options) -> StepController | None:
     cannot take communication steps of varying length."""
     missing = lacking(slaves)
     if missing:
-        warnings.warn(StepControlFallback(
+        note(StepControlFallback(
             f"step-size control needs {'; and '.join(missing)}: taking fixed steps of simulation.step instead"),
             stacklevel=2)
         return None

@@ -31,6 +31,8 @@ def run_facts(result: RunResult, ranges: RangeObserver | None = None) -> dict[st
     if ranges is not None and hasattr(ranges, "final"):
         facts["outputs"] = {name: {"final": ranges.final[name], "min": ranges.min[name], "max": ranges.max[name]}
                             for name in ranges.final}
+    if result.master_notes:
+        facts["master_notes"] = list(result.master_notes)
     if result.error:
         facts["error"] = result.error
     return facts

@@ -22,7 +22,6 @@ object with ``variables`` (name -> :class:`~orchestrator.slave.Variable`) and
 from __future__ import annotations
 
 import fnmatch
-import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol
@@ -31,6 +30,7 @@ import numpy as np
 
 from .algorithms import BoundInput
 from .errors import ConfigError, FmuLoadError
+from .notes import note
 from .system import MAX_DER_ORDER, System, der_name
 from .typed_ports import port_order
 from .units import unit_refusal
@@ -270,7 +270,7 @@ def layout_signals(system: System, models: Mapping[str, ModelLike], targets: Seq
             shown = ", ".join(f"{v.name} ({v.type}{' array' if getattr(v, 'dimensions', 0) else ''})"
                               for v in left_out)
             many = len(left_out) > 1
-            warnings.warn(UnexchangedOutputs(f"instances.{name}: output{'s' * many} {shown} "
+            note(UnexchangedOutputs(f"instances.{name}: output{'s' * many} {shown} "
                                              f"{'are' if many else 'is'} not supported by this master: "
                                              f"{'they are' if many else 'it is'} not recorded and cannot be "
                                              "connected"), stacklevel=3)

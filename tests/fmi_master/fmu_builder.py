@@ -161,7 +161,7 @@ def ports2_description(identifier: str, variables: list[tuple], capabilities: st
   <ModelVariables>
     {chr(10).join(sv)}
   </ModelVariables>
-  <ModelStructure><Outputs>{outputs}</Outputs></ModelStructure>
+  <ModelStructure>{f"<Outputs>{outputs}</Outputs>" if outputs else ""}</ModelStructure>
 </fmiModelDescription>
 """
 

@@ -21,6 +21,7 @@ from orchestrator.execution import Simulation, SimulationFailed
 from orchestrator.observers import MemoryRecorder
 from orchestrator.retry import RetryFallback
 from orchestrator.step_control import StepControlFallback
+from orchestrator.summary import run_facts
 from orchestrator.system import Connection, Instance, System
 
 from . import fmu_builder
@@ -97,12 +98,14 @@ def test_step_control_falls_back_to_fixed_steps_naming_the_capability(fmus, whic
     assert caught == [f"step-size control needs {lacks}, which a, b lack: taking fixed steps of "
                       "simulation.step instead"]
     assert result.step_control is None and np.allclose(np.diff(rec.time), H)
+    assert result.master_notes == caught and run_facts(result)["master_notes"] == caught  # in summary.json
 
 
 def test_step_control_varies_the_step_of_capable_fmus(fmus):
     """The control for the fallback test: the same pair with both capabilities is controlled."""
     _rec, result, caught = run(pair(fmus["capable"], tolerance=1e-3, max_step=0.4))
     assert caught == [] and result.step_control is not None
+    assert result.master_notes == [] and "master_notes" not in run_facts(result)
 
 
 @pytest.mark.parametrize("which,lacks", [("fixed", "canHandleVariableCommunicationStepSize"),

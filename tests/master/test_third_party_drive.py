@@ -56,9 +56,10 @@ def test_the_bogie_runs_with_another_tools_drive_unit(scenarios, fmu_dir, other_
                         f"instances.drive_front.fmu={other_drive}"], fmu_dir=fmu_dir)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        result, _summary, rec = run_scenario(sc, None, progress=False, memory=True)
+        result, summary, rec = run_scenario(sc, None, progress=False, memory=True)
     messages = [str(w.message) for w in caught if issubclass(w.category, fallback)]
     assert len(messages) == 1 and "drive_front lack" in messages[0], messages
+    assert summary["master_notes"] == messages  # summary.json says why the algorithm differs
     assert result.status == "ok" and result.algorithm == "gauss-seidel" and result.step_control is None
     # a chained input (x, der(x), der(x,2)) holds x at t_n (the chain's top reaches the new value): the
     # stand-in's y = frame.y after the step is the frame's axle position one step earlier
