@@ -165,7 +165,11 @@ class FmuDescription:
         except Exception as e:  # fmpy raises plain exceptions for corrupt archives
             raise FmuLoadError(f"{self.path}: not a readable FMU ({' '.join(str(e).split())})") from e
         if description.fmiVersion not in ("2.0", "3.0") or description.coSimulation is None:
-            raise FmuLoadError(f"{self.path}: expected an FMI 2.0 or 3.0 co-simulation FMU")
+            has = [what for what, attr in (("Model Exchange", "modelExchange"),
+                                           ("Scheduled Execution", "scheduledExecution"))
+                   if getattr(description, attr, None) is not None]
+            it = f"FMI {description.fmiVersion}" + (f", {' and '.join(has)} only" if has else "")
+            raise FmuLoadError(f"{self.path}: expected an FMI 2.0 or 3.0 co-simulation FMU, not {it}")
         variables = {
             v.name: Variable(v.name, v.valueReference, v.type, v.causality, v.variability, v.start,
                              v.unit or (getattr(v.declaredType, "unit", None) if v.declaredType is not None else None),

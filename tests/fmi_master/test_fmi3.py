@@ -11,6 +11,7 @@ name the variable and its type and do not blame the FMU.
 from __future__ import annotations
 
 import re
+import zipfile
 
 import numpy as np
 import pytest
@@ -164,3 +165,20 @@ def test_step_control_falls_back_for_a_fixed_step_fmi3_fmu(third_party_dir):
     with pytest.warns(StepControlFallback, match="canHandleVariableCommunicationStepSize, which c lacks"):
         rec = run(system)
     assert np.allclose(np.diff(rec.time), H)
+
+
+def test_an_fmu_without_co_simulation_is_refused_saying_what_it_implements(tmp_path):
+    """As the Reference FMUs' Clocks (Model Exchange and Scheduled Execution): one line, no traceback."""
+    xml = fmu_builder.typed3_description().replace(
+        '<CoSimulation modelIdentifier="Typed3" canHandleVariableCommunicationStepSize="true" '
+        'canGetAndSetFMUState="true"/>', '<ModelExchange modelIdentifier="Typed3"/>'
+                                         '<ScheduledExecution modelIdentifier="Typed3"/>')
+    assert "ScheduledExecution" in xml
+    fmu = tmp_path / "Clocks.fmu"
+    with zipfile.ZipFile(fmu, "w") as z:
+        z.writestr("modelDescription.xml", xml)
+    system = System({"c": Instance("c", fmu)}, [], step=H, stop=STOP)
+    with pytest.raises(ConfigError, match=re.escape(f"instances.c.fmu: {fmu}: expected an FMI 2.0 or 3.0 "
+                                                    "co-simulation FMU, not FMI 3.0, Model Exchange and "
+                                                    "Scheduled Execution only")):
+        Simulation(system)
