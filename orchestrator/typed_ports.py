@@ -50,6 +50,7 @@ class TypedGroup:
         self.array = None if self.string else np.ctypeslib.as_array(self.native)
         self.codes = codes
         self.wide = var_type in _WIDE
+        self.float = KINDS[var_type] == "float"  # Float32: converted as it is
         self._keep: list[bytes] = []  # the encoded strings last set (the FMU may read them until the call returns)
 
     def to_signals(self, out: np.ndarray) -> None:
@@ -71,13 +72,17 @@ class TypedGroup:
                                 "signals do not hold exactly")
 
     def from_signals(self, buf: np.ndarray) -> None:
-        """Fill the C buffer from ``buf[lo:hi]`` (before setting it in the FMU)."""
+        """Fill the C buffer from ``buf[lo:hi]`` (before setting it in the FMU). Integers, Booleans and
+        string codes are rounded to the nearest integer first: a value computed by the master (the
+        implicit coupling's correction) may carry a rounding error, which truncation (2.9999 -> 2)
+        or a Boolean's nonzero test (1e-17 -> true) would turn into another value."""
         if self.string:
-            self._keep = [self.codes.text(v).encode("utf-8") for v in buf[self.lo:self.hi]]
+            self._keep = [self.codes.text(round(v)).encode("utf-8") for v in buf[self.lo:self.hi]]
             for i, raw in enumerate(self._keep):
                 self.native[i] = raw
             return
-        self.array[:] = buf[self.lo:self.hi]
+        values = buf[self.lo:self.hi]
+        self.array[:] = values if self.float else np.rint(values)
 
 
 def port_order(var_type: str) -> tuple[bool, str]:
