@@ -40,22 +40,35 @@ class ScheduledChange:
         self.target = spec.target
 
     def start(self, layout, indices: list[int]) -> None:
-        """Check the values against every target's type and encode a step's value once."""
+        """Check the values against every target's type and encode a step's value once (an
+        Enumeration's item name as its value)."""
         self._idx = np.array(indices, dtype=np.intp)
         spec = self.spec
+        to_values = [self._item_value(layout, k, spec.to_value) for k in indices]
         for k in indices:
             var_type = layout.types[k]
             if spec.kind == "ramp" and kind(var_type) != "float":
                 raise ConfigError(f"{self.key}.type", f"{layout.names[k]} is {var_type}: a ramp needs a "
                                                       "Real (float) input; use a step")
             for field in ("from_value", "to_value"):
-                value = getattr(spec, field)
+                value = getattr(spec, field) if field == "from_value" else to_values[indices.index(k)]
                 why = value_refusal(var_type, value)
                 if why is not None and not (field == "from_value" and spec.kind == "step"):
                     raise ConfigError(f"{self.key}.{field}", f"{layout.names[k]} is {var_type}: {why}")
         self._ramp = spec.kind == "ramp" and spec.duration > 0
         if not self._ramp:
-            self._encoded = np.array([encode(layout.types[k], spec.to_value, layout.codes) for k in indices])
+            self._encoded = np.array([encode(layout.types[k], v, layout.codes) for k, v in zip(indices, to_values)])
+
+    def _item_value(self, layout, k: int, value):
+        """``value`` for signal ``k``: an Enumeration's item name as its value (else unchanged)."""
+        if layout.types[k] != "Enumeration" or not isinstance(value, str):
+            return value
+        items = getattr(layout, "items", {}).get(k, {})
+        if value not in items:
+            raise ConfigError(f"{self.key}.to_value", f"{layout.names[k]} is Enumeration: expected an integer or "
+                                                      f"an item name ({', '.join(items) or 'none declared'}), "
+                                                      f"got {value!r}")
+        return items[value]
 
     def before_step(self, n: int, t: float, signals: np.ndarray) -> None:
         spec = self.spec

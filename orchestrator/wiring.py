@@ -220,6 +220,8 @@ class SignalLayout:
     recorded_indices: np.ndarray
     decimation: int
     codes: StringCodes = field(default_factory=StringCodes)
+    #: signal index -> {item name: value} of each Enumeration signal whose type declares items
+    items: dict[int, dict[str, int]] = field(default_factory=dict)
 
     @classmethod
     def of_reals(cls, names: Sequence[str], decimation: int = 1) -> SignalLayout:
@@ -312,8 +314,14 @@ def layout_signals(system: System, models: Mapping[str, ModelLike], targets: Seq
         order = sorted(bound[name], key=lambda var: port_order(model.variables[var].type))
         bound[name] = {var: bound[name][var] for var in order}
     recorded = [n for n in names[:n_outputs] if system.recorded(n)]
+    items = {}
+    for k, name in enumerate(names):
+        inst, var = name.split(".", 1)
+        declared = getattr(models[inst].variables[var], "items", ())
+        if declared:
+            items[k] = dict(declared)
     return SignalLayout(names, index, types, n_outputs, outputs, offsets, bound, manipulated, recorded,
-                        np.array([index[n] for n in recorded], dtype=np.intp), system.decimation)
+                        np.array([index[n] for n in recorded], dtype=np.intp), system.decimation, items=items)
 
 
 def model_inputs(model: ModelLike) -> list[str]:

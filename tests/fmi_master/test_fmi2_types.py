@@ -152,3 +152,17 @@ def test_an_fmu_error_is_the_fmus_and_says_so_with_its_log(typed2_fmu):
     e = info.value
     assert str(e) == "instances.q.inputs.u_e: refused by the FMU of q: u_e = 5: expected an enumeration value 1, 2 or 3"
     assert (e.instance, e.function, e.status, e.variable) == ("q", "fmi2SetInteger", "error", "u_e")
+
+
+def test_a_step_manipulator_sets_an_enumeration_by_item_name(typed2_fmu):
+    def with_step(to_value) -> System:
+        return System({"a": Instance("a", typed2_fmu)}, [], step=H, stop=1.0,
+                      manipulators=[Manipulator("step", "a.u_e", 0.5, 0.0, 0, to_value)])
+
+    by_name, _ = run(with_step("high"))
+    by_value, _ = run(with_step(3))
+    assert np.array_equal(by_name["a.y_e"], by_value["a.y_e"])
+    assert by_name["a.y_e"][5] == (3 - 1 + 5) % 3 + 1  # u_e = 3 from t = 0.5 s on; y_e after step 5
+    with pytest.raises(ConfigError, match=r"manipulators\[0\].to_value: a.u_e is Enumeration: expected an "
+                                          r"integer or an item name \(low, mid, high\), got 'top'"):
+        run(with_step("top"))
