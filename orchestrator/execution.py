@@ -27,8 +27,9 @@ from .algorithms import InputPlan, make_algorithm
 from .errors import ConfigError, FmiCallError, FmuLoadError, FmuRefusal, VariableError
 from .interrupts import InterruptLatch, LatchedInterrupt
 from .manipulators import Manipulator, ScheduledChange
+from .notes import collecting
 from .observers import Observer
-from .retry import RetryingStep
+from .retry import retrying_or_fallback
 from .slave import FmuModel, SlaveAdapter
 from .slave3 import Slave3Adapter
 from .step_control import StepController, controller_or_fallback
@@ -72,6 +73,16 @@ def instantiate_reason(log: list[str]) -> str:
     generic = "Failed to instantiate model"
     reasons = [" ".join(m.split()) for m in log if m.strip() and not m.startswith(generic)]
     return reasons[-1] if reasons else "it returned NULL and logged no reason"
+
+
+def _check_once_per_process(model: FmuModel, name: str, others: list[str]) -> None:
+    """Raise :class:`ConfigError` if ``model`` declares canBeInstantiatedOnlyOncePerProcess and the
+    instances ``others`` of this process use it already."""
+    cs = model.description.coSimulation
+    if others and getattr(cs, "canBeInstantiatedOnlyOncePerProcess", False):
+        raise ConfigError(f"instances.{name}.fmu", f"{model.path.name} can be instantiated only once per process "
+                                                   f"(canBeInstantiatedOnlyOncePerProcess) and instance "
+                                                   f"{others[0]} uses it already")
 
 
 class SimulationFailed(RuntimeError):
@@ -124,6 +135,8 @@ class RunResult:
     coupling: dict | None = None  # the implicit coupling's counts (orchestrator.implicit), else None
     step_control: dict | None = None  # the steps taken under a tolerance (orchestrator.step_control)
     simulated_time_s: float | None = None  # end_time - start (set by every run)
+    #: what the master did differently from what the system asked, and why (fallbacks, outputs left out)
+    master_notes: list[str] = field(default_factory=list)
 
 
 class Simulation:
@@ -157,6 +170,8 @@ class Simulation:
                     except FmuLoadError as e:
                         raise ConfigError(f"instances.{name}.fmu", str(e)) from None
                 model = self.models[key]
+                _check_once_per_process(model, name, [n for n, i in system.instances.items()
+                                                      if n in self.slaves and str(i.fmu) == key])
                 adapter = Slave3Adapter if model.fmi_version.startswith("3") else SlaveAdapter
                 cwd = os.getcwd()
                 try:
@@ -178,9 +193,17 @@ class Simulation:
         self.setup_time_s = time.perf_counter() - t0
 
     # -- wiring --------------------------------------------------------------------------
+    def _notes(self) -> list[str]:
+        return [*getattr(self, "_resolve_notes", []), *getattr(self, "_run_notes", [])]
+
     def _resolve(self) -> None:
         """Lay out the signals (:func:`~orchestrator.wiring.layout_signals`), bind every slave's
         ports to its slices of the signal vector, and work out parameters and start values."""
+        self._resolve_notes: list[str] = []
+        with collecting(self._resolve_notes):
+            self._resolve_layout()
+
+    def _resolve_layout(self) -> None:
         sys_ = self.system
         models = {n: s.model for n, s in self.slaves.items()}
         self.manipulators: list[Manipulator] = [ScheduledChange(m, f"manipulators[{k}]")
@@ -300,13 +323,17 @@ class Simulation:
              latch: InterruptLatch) -> RunResult:
         sys_ = self.system
         plans = [self.plans[n] for n in sys_.execution_order()]
-        # an implicit algorithm falls back to Gauss–Seidel (one warning) if the FMUs cannot save their state
-        self.algorithm = algorithm = make_algorithm(sys_.algorithm, plans, sys_.implicit_block)
-        algorithm.prepare(plans, self.signals, self.prev, sys_.step)
-        step = algorithm.step
-        if sys_.retries:
-            step = self._retrying = RetryingStep(algorithm, list(self.slaves.values()), self.signals, self.prev,
-                                                 sys_.retries)
+        self._run_notes: list[str] = []
+        with collecting(self._run_notes):
+            # an implicit algorithm falls back to Gauss–Seidel (one warning) if the FMUs cannot save their state
+            self.algorithm = algorithm = make_algorithm(sys_.algorithm, plans, sys_.implicit_block)
+            algorithm.prepare(plans, self.signals, self.prev, sys_.step)
+            step = algorithm.step
+            self._retrying = None
+            if sys_.retries:
+                self._retrying = retrying_or_fallback(algorithm, list(self.slaves.values()), self.signals,
+                                                      self.prev, sys_.retries)
+                step = self._retrying or step
         for m, indices in zip(self.manipulators, self.layout.manipulated):
             m.start(self.layout, indices)
         self.initialize()
@@ -323,7 +350,8 @@ class Simulation:
         every = progress_every or max(1, steps // 100)
         wall0 = time.perf_counter()
         done = self._done = 0  # macro steps (with step control: ticks) completed and observed
-        self._controller = control = self._step_controller(step)
+        with collecting(self._run_notes):
+            self._controller = control = self._step_controller(step)
         try:
             if control is None:
                 for n in range(steps):
@@ -382,11 +410,12 @@ class Simulation:
             error = {"time_s": t_end, "message": f"writing the results failed: {e}"}
             result = RunResult(steps, steps, h, algorithm.name, self.setup_time_s, wall, t_end, "failed",
                                error, retried_steps=self._retried(), coupling=self._coupling(),
-                               step_control=self._control_facts(), simulated_time_s=t_end - t0)
+                               master_notes=self._notes(), step_control=self._control_facts(),
+                               simulated_time_s=t_end - t0)
             raise SimulationFailed(e, result) from None
         return RunResult(steps, steps, h, algorithm.name, self.setup_time_s, wall, t_end,
                          retried_steps=self._retried(), coupling=self._coupling(),
-                         step_control=self._control_facts(), simulated_time_s=t_end - t0)
+                         master_notes=self._notes(), step_control=self._control_facts(), simulated_time_s=t_end - t0)
 
     def _step_controller(self, step: Callable[[float, float], None]) -> StepController | None:
         """The step controller of a run with ``simulation.tolerance`` (None: fixed steps). Its error
@@ -404,10 +433,11 @@ class Simulation:
         ``simulation.tolerance_signals`` (globs of "<instance>.<output>"; a glob matching none is a
         :class:`ConfigError`), by default the interface outputs."""
         patterns = self.system.tolerance_signals
-        if not patterns:
+        real = [KINDS[t] == "float" for t in self.layout.types]  # an error estimate of integers, Booleans
+        if not patterns:                                         # or string codes would mean nothing
             return np.array(sorted({b.src for p in self.plans.values() for b in p.inputs
-                                    if b.source is not None and b.order == 0 and b.src < self._n_outputs}),
-                            dtype=np.intp)
+                                    if b.source is not None and b.order == 0 and b.src < self._n_outputs
+                                    and real[b.src]}), dtype=np.intp)
         outputs = self.layout.names[:self._n_outputs]
         hits: set[int] = set()
         for k, pattern in enumerate(patterns):
@@ -416,7 +446,11 @@ class Simulation:
                 near = get_close_matches(pattern, outputs, n=3)
                 hint = f"; close: {', '.join(near)}" if near else " (outputs are named <instance>.<output>)"
                 raise ConfigError(f"simulation.tolerance_signals[{k}]", f"{pattern!r} matches no output{hint}")
-            hits |= matched
+            if not any(real[i] for i in matched):
+                raise ConfigError(f"simulation.tolerance_signals[{k}]",
+                                  f"{pattern!r} matches no floating-point output, only "
+                                  f"{', '.join(sorted({self.layout.types[i] for i in matched}))} ones")
+            hits |= {i for i in matched if real[i]}
         return np.array(sorted(hits), dtype=np.intp)
 
     def _controlled(self, control: StepController, observers: list[Observer],
@@ -493,7 +527,8 @@ class Simulation:
         planned = sys_.steps if self._controller is None else self._steps_taken(done)
         return RunResult(self._steps_taken(done), planned, sys_.step, sys_.algorithm, self.setup_time_s, wall,
                          t_end, status, error, retried_steps=self._retried(), coupling=self._coupling(),
-                         step_control=self._control_facts(), simulated_time_s=t_end - sys_.start)
+                         master_notes=self._notes(), step_control=self._control_facts(),
+                         simulated_time_s=t_end - sys_.start)
 
     def _finish(self, observers: list[Observer], n: int, t: float, signals: np.ndarray | None, ok: bool) -> None:
         """Finish every observer and terminate the instances; then raise the first OSError of an

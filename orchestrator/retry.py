@@ -13,12 +13,30 @@ from __future__ import annotations
 
 import numpy as np
 
+from .capabilities import lacking
 from .errors import FmiCallError
+from .notes import note
 from .slave import SlaveAdapter
 
 DISCARD = 2
 #: Largest number of retry levels (2**10 substeps).
 MAX_RETRIES = 10
+
+
+class RetryFallback(UserWarning):
+    """``simulation.retries`` cannot work with these FMUs; a discarded step then ends the run."""
+
+
+def retrying_or_fallback(algorithm, slaves: list[SlaveAdapter], signals: np.ndarray, prev: np.ndarray,
+                         depth: int) -> RetryingStep | None:
+    """A :class:`RetryingStep`, or None (no retries) with one :class:`RetryFallback` warning naming the
+    instances that cannot save their state or take half steps."""
+    missing = lacking(slaves)
+    if missing:
+        note(RetryFallback(f"simulation.retries needs {'; and '.join(missing)}: "
+                                    "a discarded step ends the run instead"), stacklevel=2)
+        return None
+    return RetryingStep(algorithm, slaves, signals, prev, depth)
 
 
 class RetryingStep:

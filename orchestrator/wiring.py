@@ -30,9 +30,15 @@ import numpy as np
 
 from .algorithms import BoundInput
 from .errors import ConfigError, FmuLoadError
+from .notes import note
 from .system import MAX_DER_ORDER, System, der_name
 from .typed_ports import port_order
-from .vartypes import StringCodes, connection_refusal, decode, kind, value_refusal
+from .units import unit_refusal
+from .vartypes import KINDS, StringCodes, connection_refusal, decode, kind, value_refusal
+
+
+class UnexchangedOutputs(UserWarning):
+    """Outputs of a type the master cannot exchange (FMI 3.0 arrays, Binary, Clock) are left out."""
 
 
 class ModelLike(Protocol):
@@ -64,11 +70,20 @@ def _a(word: str) -> str:
     return f"an {word}" if word[:1] in "aeiou" else f"a {word}"
 
 
-def check_value_type(var: Any, value: object, key: str) -> None:
-    """Raise :class:`ConfigError` if ``value`` does not fit the FMU variable's type."""
+def check_value_type(var: Any, value: object, key: str) -> Any:
+    """``value`` for the FMU variable (an Enumeration's item name as its value), or :class:`ConfigError`
+    if it does not fit the variable's type."""
+    items = dict(getattr(var, "items", ()))
+    if var.type == "Enumeration" and isinstance(value, str):
+        if value not in items:
+            names = ", ".join(items) or "none declared"
+            raise ConfigError(key, f"{var.name} is Enumeration: expected an integer or an item name "
+                                   f"({names}), got {value!r}")
+        return items[value]
     why = value_refusal(var.type, value)
     if why is not None:
         raise ConfigError(key, f"{var.name} is {var.type}: {why}")
+    return value
 
 
 def check_exchangeable(var: Any, inst: str, key: str) -> None:
@@ -95,15 +110,23 @@ def check_variable(models: Mapping[str, ModelLike], inst: str, var: str, causali
 
 
 def chain_orders(models: Mapping[str, ModelLike], src: tuple[str, str], dst: tuple[str, str]) -> list[int]:
-    """Derivative orders 0, 1, ... that both ends of a chained connection have (consecutively)."""
+    """Derivative orders 0, 1, ... that both ends of a chained connection have (consecutively): the
+    source's ``der(x)`` an output and the destination's an input, both exchangeable (another tool's
+    FMU may have ``der(x)`` as a local state derivative: that ends the chain)."""
     orders = [0]
     src_vars, dst_vars = models[src[0]].variables, models[dst[0]].variables
     for order in range(1, MAX_DER_ORDER + 1):
-        if der_name(src[1], order) in src_vars and der_name(dst[1], order) in dst_vars:
+        a, b = src_vars.get(der_name(src[1], order)), dst_vars.get(der_name(dst[1], order))
+        if a is not None and b is not None and a.causality == "output" and b.causality == "input" \
+                and _exchangeable(a) and _exchangeable(b):
             orders.append(order)
         else:
             break
     return orders
+
+
+def _exchangeable(var: Any) -> bool:
+    return not getattr(var, "dimensions", 0) and var.type in KINDS
 
 
 def expand_connections(system: System, models: Mapping[str, ModelLike]) -> list[Link]:
@@ -114,7 +137,7 @@ def expand_connections(system: System, models: Mapping[str, ModelLike]) -> list[
         key = f"connections[{c_idx}]"
         src = check_variable(models, *c.src, "output", f"{key}.from")
         dst = check_variable(models, *c.dst, "input", f"{key}.to")
-        why = connection_refusal(src.type, dst.type)
+        why = connection_refusal(src.type, dst.type) or unit_refusal(models[c.src[0]], src, models[c.dst[0]], dst)
         if why is not None:
             raise ConfigError(key, f"{c.src[0]}.{c.src[1]} -> {c.dst[0]}.{c.dst[1]}: {why}")
         orders = chain_orders(models, c.src, c.dst) if c.chain else [0]
@@ -142,8 +165,7 @@ def start_values(system: System, models: Mapping[str, ModelLike],
         for pname, value in system.shared_parameters.items():
             v = model.variables.get(pname)
             if v is not None and v.causality == "parameter":
-                check_value_type(v, value, f"parameters.{pname}")
-                values[pname] = value
+                values[pname] = check_value_type(v, value, f"parameters.{pname}")
         for pname, value in inst.parameters.items():
             key = f"instances.{name}.parameters.{pname}"
             try:
@@ -152,17 +174,16 @@ def start_values(system: System, models: Mapping[str, ModelLike],
                 raise ConfigError(key, str(e)) from None
             if v.causality != "parameter":
                 raise ConfigError(key, f"{pname} is {_a(v.causality)}, not a parameter")
-            check_value_type(v, value, key)
-            values[pname] = value
+            values[pname] = check_value_type(v, value, key)
         for iname, value in system.shared_inputs.items():
             v = model.variables.get(iname)
             if v is not None and v.causality == "input" and (name, iname) not in connected:
-                check_value_type(v, value, f"inputs.{iname}")
+                value = check_value_type(v, value, f"inputs.{iname}")
                 values[iname] = float(value) if kind(v.type) == "float" else value
         for iname, value in inst.inputs.items():
             key = f"instances.{name}.inputs.{iname}"
             v = check_variable(models, name, iname, "input", key)
-            check_value_type(v, value, key)
+            value = check_value_type(v, value, key)
             if (name, iname) in connected:
                 raise ConfigError(key, f"{name}.{iname} is connected; its start value comes from the source")
             values[iname] = float(value) if kind(v.type) == "float" else value
@@ -199,6 +220,8 @@ class SignalLayout:
     recorded_indices: np.ndarray
     decimation: int
     codes: StringCodes = field(default_factory=StringCodes)
+    #: signal index -> {item name: value} of each Enumeration signal whose type declares items
+    items: dict[int, dict[str, int]] = field(default_factory=dict)
 
     @classmethod
     def of_reals(cls, names: Sequence[str], decimation: int = 1) -> SignalLayout:
@@ -244,9 +267,16 @@ def layout_signals(system: System, models: Mapping[str, ModelLike], targets: Seq
     outputs: dict[str, list[str]] = {}
     for name, model in models.items():
         outs = sorted((v for v in model.variables.values() if v.causality == "output"), key=lambda v: v.vr)
-        for v in outs:
-            check_exchangeable(v, name, f"instances.{name}")
-        outputs[name] = [v.name for v in sorted(outs, key=lambda v: port_order(v.type))]
+        left_out = [v for v in outs if not _exchangeable(v)]
+        if left_out:  # an FMU with, e.g., a Binary output still runs: the others are exchanged
+            shown = ", ".join(f"{v.name} ({v.type}{' array' if getattr(v, 'dimensions', 0) else ''})"
+                              for v in left_out)
+            many = len(left_out) > 1
+            note(UnexchangedOutputs(f"instances.{name}: output{'s' * many} {shown} "
+                                             f"{'are' if many else 'is'} not supported by this master: "
+                                             f"{'they are' if many else 'it is'} not recorded and cannot be "
+                                             "connected"), stacklevel=3)
+        outputs[name] = [v.name for v in sorted(outs, key=lambda v: port_order(v.type)) if _exchangeable(v)]
     names: list[str] = []
     types: list[str] = []
     offsets: dict[str, int] = {}
@@ -284,8 +314,14 @@ def layout_signals(system: System, models: Mapping[str, ModelLike], targets: Seq
         order = sorted(bound[name], key=lambda var: port_order(model.variables[var].type))
         bound[name] = {var: bound[name][var] for var in order}
     recorded = [n for n in names[:n_outputs] if system.recorded(n)]
+    items = {}
+    for k, name in enumerate(names):
+        inst, var = name.split(".", 1)
+        declared = getattr(models[inst].variables[var], "items", ())
+        if declared:
+            items[k] = dict(declared)
     return SignalLayout(names, index, types, n_outputs, outputs, offsets, bound, manipulated, recorded,
-                        np.array([index[n] for n in recorded], dtype=np.intp), system.decimation)
+                        np.array([index[n] for n in recorded], dtype=np.intp), system.decimation, items=items)
 
 
 def model_inputs(model: ModelLike) -> list[str]:

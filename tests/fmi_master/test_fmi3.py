@@ -11,6 +11,7 @@ name the variable and its type and do not blame the FMU.
 from __future__ import annotations
 
 import re
+import zipfile
 
 import numpy as np
 import pytest
@@ -19,7 +20,9 @@ from fmpy import simulate_fmu
 from orchestrator.errors import ConfigError
 from orchestrator.execution import Simulation, SimulationFailed
 from orchestrator.observers import MemoryRecorder
+from orchestrator.step_control import StepControlFallback
 from orchestrator.system import Connection, Instance, System
+from orchestrator.wiring import UnexchangedOutputs
 
 from . import fmu_builder
 from .typed_reference import INTEGER_TYPES, source_step, typed2, typed3
@@ -109,19 +112,30 @@ def test_an_integer_beyond_2_53_is_the_masters_limit_not_the_fmus(typed3_fmu):
     assert "refused by the FMU" not in message
 
 
-@pytest.mark.parametrize("extra,vr,what", [
+@pytest.mark.parametrize("extra,vr,what,shown", [
     ('<Float64 name="y_array" valueReference="110" causality="output"><Dimension start="2"/></Float64>', 110,
-     "c.y_array is an array (Float64); array variables are not supported"),
+     "c.y_array is an array (Float64); array variables are not supported", "y_array (Float64 array)"),
     ('<Binary name="y_bytes" valueReference="111" causality="output" variability="discrete"/>', 111,
-     "c.y_bytes is Binary: Binary variables are not supported"),
+     "c.y_bytes is Binary: Binary variables are not supported", "y_bytes (Binary)"),
     ('<Clock name="tick" valueReference="112" causality="output" intervalVariability="triggered"/>', 112,
-     "c.tick is Clock: clocks (FMI 3.0 scheduled execution) are not supported"),
-])
-def test_arrays_binaries_and_clocks_are_refused_clearly(third_party_dir, extra, vr, what):
+     "c.tick is Clock: clocks (FMI 3.0 scheduled execution) are not supported", "tick (Clock)"),
+], ids=["array", "binary", "clock"])
+def test_arrays_binaries_and_clocks_are_left_out_and_refused_when_used(third_party_dir, extra, vr, what, shown):
+    """An FMU with such an output runs (as the Reference FMUs' Feedthrough with its Binary ports): the
+    output is left out with one warning; connecting it is refused with a message naming it."""
     fmu = fmu_builder.typed3(third_party_dir, extra, (vr,), identifier=f"Typed3_{vr}")
-    system = System({"c": Instance("c", fmu)}, [], step=H, stop=STOP)
-    with pytest.raises(ConfigError, match=re.escape(f"instances.c: {what}")):
-        Simulation(system)
+    system = System({"c": Instance("c", fmu, {}, {"u_Float64": 0.5})}, [], step=H, stop=STOP)
+    with pytest.warns(UnexchangedOutputs) as caught:
+        rec = run(system)
+    assert [str(w.message) for w in caught] == [f"instances.c: output {shown} is not supported by this master: it "
+                                                "is not recorded and cannot be connected"]
+    assert f"c.{shown.split()[0]}" not in rec.names and rec["c.y_Float64"][-1] == 0.5 + STOP
+    name = shown.split()[0]
+    wired = System({"c": Instance("c", fmu), "d": Instance("d", fmu)}, [Connection(("c", name), ("d", "u_Float64"))],
+                   step=H, stop=STOP)
+    with pytest.raises(ConfigError, match=re.escape(f"connections[0].from: {what}")), \
+            pytest.warns(UnexchangedOutputs):
+        Simulation(wired)
 
 
 def test_an_fmu_asking_to_terminate_ends_the_run_there(typed3_fmu):
@@ -131,3 +145,40 @@ def test_an_fmu_asking_to_terminate_ends_the_run_there(typed3_fmu):
         sim.run([rec])
     assert str(info.value) == "c: fmi3DoStep from t = 0.25 s asked to terminate the simulation"
     assert info.value.result.steps_done == 2 and len(rec.time) == 3
+
+
+def test_an_early_return_the_master_did_not_allow_ends_the_run_there(typed3_fmu):
+    """The instance is created with earlyReturnAllowed = false: an FMU returning early anyway would leave
+    its outputs at another time than the master's clock, so the run stops with the time it reached."""
+    system = System({"c": Instance("c", typed3_fmu, {"early_at": 3})}, [], step=H, stop=STOP)
+    with Simulation(system) as sim, pytest.raises(SimulationFailed) as info:
+        sim.run()
+    assert str(info.value) == ("c: fmi3DoStep from t = 0.25 s returned early at 0.3125 s, though the master "
+                               "instantiated it without early return")
+    assert info.value.result.steps_done == 2
+
+
+def test_step_control_falls_back_for_a_fixed_step_fmi3_fmu(third_party_dir):
+    fmu = fmu_builder.typed3(third_party_dir, identifier="Typed3_fixed",
+                             capabilities='canHandleVariableCommunicationStepSize="false" canGetAndSetFMUState="true"')
+    system = System({"c": Instance("c", fmu, {}, {"u_Float64": 0.5})}, [], step=H, stop=STOP, tolerance=1e-3)
+    with pytest.warns(StepControlFallback, match="canHandleVariableCommunicationStepSize, which c lacks"):
+        rec = run(system)
+    assert np.allclose(np.diff(rec.time), H)
+
+
+def test_an_fmu_without_co_simulation_is_refused_saying_what_it_implements(tmp_path):
+    """As the Reference FMUs' Clocks (Model Exchange and Scheduled Execution): one line, no traceback."""
+    xml = fmu_builder.typed3_description().replace(
+        '<CoSimulation modelIdentifier="Typed3" canHandleVariableCommunicationStepSize="true" '
+        'canGetAndSetFMUState="true"/>', '<ModelExchange modelIdentifier="Typed3"/>'
+                                         '<ScheduledExecution modelIdentifier="Typed3"/>')
+    assert "ScheduledExecution" in xml
+    fmu = tmp_path / "Clocks.fmu"
+    with zipfile.ZipFile(fmu, "w") as z:
+        z.writestr("modelDescription.xml", xml)
+    system = System({"c": Instance("c", fmu)}, [], step=H, stop=STOP)
+    with pytest.raises(ConfigError, match=re.escape(f"instances.c.fmu: {fmu}: expected an FMI 2.0 or 3.0 "
+                                                    "co-simulation FMU, not FMI 3.0, Model Exchange and "
+                                                    "Scheduled Execution only")):
+        Simulation(system)
