@@ -268,6 +268,24 @@ static int uri_to_path(const char *uri, char *out, size_t n) {
     return k > 0;
 }
 
+/* The resource location handed to pythonfmu 0.7, which only strips "file://" and turns "%20" into a
+ * space (any other spelling or escape, e.g. file:/p or a non-ASCII folder, made it crash the host):
+ * "file://" and the decoded path. 0 (and why) if the path cannot be spelled so. */
+static int inner_location(const char *uri, char *out, size_t n, char *why, size_t nwhy) {
+    char path[MESSAGE_MAX / 2];
+    if (!uri_to_path(uri, path, sizeof path)) {
+        snprintf(why, nwhy, "no fmuResourceLocation given");
+        return 0;
+    }
+    if (strstr(path, "%20")) {
+        snprintf(why, nwhy, "the FMU's folder %s holds \"%%20\", which pythonfmu 0.7 reads as a space: "
+                 "extract the FMU into another folder", path);
+        return 0;
+    }
+    snprintf(out, n, "file://%s", path);
+    return 1;
+}
+
 /* The first line of <resources>/<name> into text (n bytes); 0 (and why) if missing or empty. */
 static int read_resource_line(const char *resources, const char *name, char *text, size_t n, char *why,
                               size_t nwhy) {
@@ -387,9 +405,17 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         free(s);
         return NULL;
     }
+    char location[MESSAGE_MAX / 2 + 8];
+    if (!inner_location(fmuResourceLocation, location, sizeof location, why, sizeof why)) {
+        functions->logger(functions->componentEnvironment, instanceName, fmi2Error, "logStatusError",
+                          "fmi2Instantiate: %s", why);
+        free(s->name);
+        free(s);
+        return NULL;
+    }
     Shim *prev = current;
     current = s;
-    s->inner = inner.Instantiate(instanceName, fmuType, fmuGUID, fmuResourceLocation, &s->own, visible, fmi2True);
+    s->inner = inner.Instantiate(instanceName, fmuType, fmuGUID, location, &s->own, visible, fmi2True);
     current = prev;
     if (!s->inner) {
         free(s->name);
