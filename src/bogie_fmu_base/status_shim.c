@@ -358,6 +358,11 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                               fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
                               fmi2Boolean visible, fmi2Boolean loggingOn) {
     if (!functions || !functions->logger) return NULL;
+    if (fmuType != fmi2CoSimulation) {
+        functions->logger(functions->componentEnvironment, instanceName, fmi2Error, "logStatusError", "%s",
+                          "fmi2Instantiate: only co-simulation is supported (the FMU has no ModelExchange interface)");
+        return NULL;
+    }
     char python_error[MESSAGE_MAX];
     if (!bogie_python_ready(python_error, sizeof python_error)) {
         /* the line itself as the format (% doubled): also readable by hosts that do not format messages */
@@ -475,49 +480,68 @@ fmi2Status fmi2Terminate(fmi2Component c) { CALL(c, inner.Terminate(INNER(c))); 
 fmi2Status fmi2Reset(fmi2Component c) { CALL(c, inner.Reset(INNER(c))); }
 
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[]) {
+    if (c && nvr && (!vr || !value)) return refuse((Shim *)c, "fmi2GetReal: null array");
     CALL(c, inner.GetReal(INNER(c), vr, nvr, value));
 }
 
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Integer value[]) {
+    if (c && nvr && (!vr || !value)) return refuse((Shim *)c, "fmi2GetInteger: null array");
     CALL(c, inner.GetInteger(INNER(c), vr, nvr, value));
 }
 
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[]) {
+    if (c && nvr && (!vr || !value)) return refuse((Shim *)c, "fmi2GetBoolean: null array");
     CALL(c, inner.GetBoolean(INNER(c), vr, nvr, value));
 }
 
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2String value[]) {
+    if (c && nvr && (!vr || !value)) return refuse((Shim *)c, "fmi2GetString: null array");
     CALL(c, inner.GetString(INNER(c), vr, nvr, value));
 }
 
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[]) {
+    if (c && nvr && (!vr || !value)) return refuse((Shim *)c, "fmi2SetReal: null array");
     CALL(c, inner.SetReal(INNER(c), vr, nvr, value));
 }
 
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer value[]) {
+    if (c && nvr && (!vr || !value)) return refuse((Shim *)c, "fmi2SetInteger: null array");
     CALL(c, inner.SetInteger(INNER(c), vr, nvr, value));
 }
 
 fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Boolean value[]) {
+    if (c && nvr && (!vr || !value)) return refuse((Shim *)c, "fmi2SetBoolean: null array");
     CALL(c, inner.SetBoolean(INNER(c), vr, nvr, value));
 }
 
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2String value[]) {
+    if (c && nvr && (!vr || !value)) return refuse((Shim *)c, "fmi2SetString: null array");
     CALL(c, inner.SetString(INNER(c), vr, nvr, value));
 }
 
-fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) { CALL(c, inner.GetFMUstate(INNER(c), state)); }
+/* pythonfmu 0.7 dereferences the state pointers unchecked (a NULL crashed the host, or gave fmi2Fatal) */
+fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) {
+    if (c && !state) return refuse((Shim *)c, "fmi2GetFMUstate: null state pointer");
+    CALL(c, inner.GetFMUstate(INNER(c), state));
+}
 
-fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) { CALL(c, inner.SetFMUstate(INNER(c), state)); }
+fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
+    if (c && !state) return refuse((Shim *)c, "fmi2SetFMUstate: null state");
+    CALL(c, inner.SetFMUstate(INNER(c), state));
+}
 
-fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) { CALL(c, inner.FreeFMUstate(INNER(c), state)); }
+fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) {
+    if (c && (!state || !*state)) return fmi2OK; /* nothing to free: the call is ignored */
+    CALL(c, inner.FreeFMUstate(INNER(c), state));
+}
 
 static fmi2Status inner_state_size(fmi2Component c, fmi2FMUstate state, size_t *size) {
     CALL(c, inner.SerializedFMUstateSize(INNER(c), state, size));
 }
 
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_t *size) {
-    if (!c || !size) return fmi2Error;
+    if (!c) return fmi2Error;
+    if (!state || !size) return refuse((Shim *)c, "fmi2SerializedFMUstateSize: null %s", state ? "size pointer" : "state");
     size_t payload = 0;
     fmi2Status st = inner_state_size(c, state, &payload);
     if (st <= fmi2Warning) *size = payload + HEADER_LEN;
@@ -531,10 +555,18 @@ static fmi2Status inner_serialize(fmi2Component c, fmi2FMUstate state, fmi2Byte 
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi2Byte bytes[], size_t size) {
     Shim *s = (Shim *)c;
     if (!s) return fmi2Error;
-    if (!bytes || size < HEADER_LEN)
-        return refuse(s, "fmi2SerializeFMUstate: a buffer of %zu bytes is too small", size);
+    if (!state) return refuse(s, "fmi2SerializeFMUstate: null state");
+    /* pythonfmu 0.7 copies ``size`` bytes whatever its state's length: a short buffer gave a truncated state
+       (fmi2Fatal when read back), a longer one bytes read past its end; so the payload length is asked first */
+    size_t payload = 0;
+    fmi2Status st = inner_state_size(c, state, &payload);
+    if (st > fmi2Warning) return st;
+    if (!bytes || size < payload + HEADER_LEN)
+        return refuse(s, "fmi2SerializeFMUstate: a buffer of %zu bytes is too small (fmi2SerializedFMUstateSize: %zu)",
+                      size, payload + HEADER_LEN);
     unsigned char *h = (unsigned char *)bytes;
-    fmi2Status st = inner_serialize(c, state, bytes + HEADER_LEN, size - HEADER_LEN);
+    size = payload + HEADER_LEN;
+    st = inner_serialize(c, state, bytes + HEADER_LEN, payload);
     if (st > fmi2Warning) return st;
     memcpy(h, STATE_MAGIC, MAGIC_LEN);
     put_u(h + MAGIC_LEN, STATE_VERSION, 4);

@@ -49,3 +49,53 @@ def test_any_folder_and_any_file_uri_spelling(report):
         assert 'holds "%20", which pythonfmu 0.7 reads as a space' in report.stdout, report.stdout[-2000:]
     else:
         assert pct20 == ref
+
+
+def test_strict_calling_sequences(report):
+    """Two instances at once give the same results (with and without tolerance and stop time), whatever
+    the order of fmi2FreeInstance; fmi2Reset and re-initialisation give a fresh instance's results;
+    a state got, or serialised and deserialised, continues bit for bit."""
+    seq = _checks(report)["sequence"]
+    for key, value in seq.items():
+        if isinstance(value, bool):
+            assert value, key
+        else:
+            assert value == 0 or value == [0] * len(value), (key, value)
+
+
+#: case -> the status it must return (3 = fmi2Error with a logged line, 0 = fmi2OK)
+POINTER_CASES = {
+    "fmi2GetFMUstate(NULL)": 3, "fmi2SetFMUstate(NULL)": 3, "fmi2FreeFMUstate(NULL)": 0,
+    "fmi2SerializedFMUstateSize(NULL state)": 3, "fmi2SerializedFMUstateSize(NULL size)": 3,
+    "fmi2SerializeFMUstate(NULL state)": 3, "fmi2SerializeFMUstate(short buffer)": 3,
+    "fmi2GetReal(NULL values)": 3, "fmi2GetReal(NULL references)": 3, "fmi2SetBoolean(NULL references)": 3,
+    "fmi2GetDirectionalDerivative": 3, "fmi2SetRealInputDerivatives": 3, "fmi2GetRealOutputDerivatives": 3,
+    "fmi2CancelStep": 3, "fmi2GetStatus": 3,
+}
+
+
+@pytest.mark.parametrize("case", sorted(POINTER_CASES))
+def test_bad_pointers_and_unsupported_calls_are_refused_with_a_message(report, case):
+    """A host's NULL pointer or short buffer, or a call the FMU does not support, gives fmi2Error and one
+    logged line naming the function (fmi2FreeFMUstate(NULL) is ignored, as the standard says); never a
+    crash or fmi2Fatal. Before the fix the pythonfmu FMUs crashed on fmi2GetFMUstate(NULL) and
+    fmi2FreeFMUstate(NULL), gave fmi2Fatal on a NULL state, and accepted a short buffer; the native
+    ones crashed on fmi2GetReal(NULL values)."""
+    status, log = _checks(report)["pointers"][case]
+    assert status == POINTER_CASES[case], (status, log)
+    if status == 3:
+        function = case.split("(")[0].removeprefix("fmi2")  # cppfmu's own messages say "fmiGetReal..."
+        assert any(function in text for _, text in log), log
+
+
+def test_longer_serialisation_buffer_holds_the_state(report):
+    """A buffer longer than fmi2SerializedFMUstateSize: the state is written at its start and reads back."""
+    status, log = _checks(report)["pointers"]["fmi2SerializeFMUstate(longer buffer)"]
+    assert status == [0, 0, 0], log
+
+
+def test_model_exchange_is_refused_and_the_platform_is_fmi2(report):
+    checks = _checks(report)["pointers"]
+    status, log = checks["fmi2Instantiate(fmi2ModelExchange)"]
+    assert status == "NULL" and any("co-simulation" in text for _, text in log), (status, log)
+    assert checks["platform"] == ["default", "2.0"]

@@ -384,10 +384,12 @@ static int readable(inst *c, const bn_var *v)
     return v->kind != 'o' || (c->st.mode != INSTANTIATED);
 }
 
-static fmi2Status check_get(inst *c, const char *function, const fmi2ValueReference vr[], size_t n, char type)
+static fmi2Status check_get(inst *c, const char *function, const fmi2ValueReference vr[], size_t n, char type,
+                            const void *value)
 {
     if (!c) return fmi2Error;
     if (n && !vr) return refuse(c, function, "null value reference array");
+    if (n && !value) return refuse(c, function, "null value array");
     for (size_t k = 0; k < n; k++) {
         const bn_var *v = var_of(c, vr[k]);
         if (!v || v->type != type) return refuse(c, function, "value reference %u is not a%s variable", vr[k],
@@ -402,7 +404,7 @@ static fmi2Status check_get(inst *c, const char *function, const fmi2ValueRefere
 fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t n, fmi2Real value[])
 {
     inst *c = comp;
-    fmi2Status s = check_get(c, "fmi2GetReal", vr, n, 'R');
+    fmi2Status s = check_get(c, "fmi2GetReal", vr, n, 'R', value);
     if (s != fmi2OK) {
         for (size_t k = 0; value && k < n; k++) value[k] = NAN;
         return s;
@@ -417,7 +419,7 @@ fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
 fmi2Status fmi2GetInteger(fmi2Component comp, const fmi2ValueReference vr[], size_t n, fmi2Integer value[])
 {
     inst *c = comp;
-    fmi2Status s = check_get(c, "fmi2GetInteger", vr, n, 'I');
+    fmi2Status s = check_get(c, "fmi2GetInteger", vr, n, 'I', value);
     if (s != fmi2OK) return s;
     for (size_t k = 0; k < n; k++) value[k] = (fmi2Integer)c->st.p[var_of(c, vr[k])->index];
     return fmi2OK;
@@ -425,14 +427,13 @@ fmi2Status fmi2GetInteger(fmi2Component comp, const fmi2ValueReference vr[], siz
 
 fmi2Status fmi2GetBoolean(fmi2Component comp, const fmi2ValueReference vr[], size_t n, fmi2Boolean value[])
 {
-    (void)value;
-    return n ? check_get(comp, "fmi2GetBoolean", vr, n, 'B') : (comp ? fmi2OK : fmi2Error);
+    return n ? check_get(comp, "fmi2GetBoolean", vr, n, 'B', value) : (comp ? fmi2OK : fmi2Error);
 }
 
 fmi2Status fmi2GetString(fmi2Component comp, const fmi2ValueReference vr[], size_t n, fmi2String value[])
 {
     inst *c = comp;
-    fmi2Status s = check_get(c, "fmi2GetString", vr, n, 'S');
+    fmi2Status s = check_get(c, "fmi2GetString", vr, n, 'S', value);
     if (s != fmi2OK) return s;
     for (size_t k = 0; k < n; k++) value[k] = c->st.s[var_of(c, vr[k])->index];
     return fmi2OK;
@@ -483,8 +484,8 @@ fmi2Status fmi2SetInteger(fmi2Component comp, const fmi2ValueReference vr[], siz
 fmi2Status fmi2SetBoolean(fmi2Component comp, const fmi2ValueReference vr[], size_t n, const fmi2Boolean value[])
 {
     inst *c = comp;
-    (void)value;
     if (!c) return fmi2Error;
+    if (n && (!vr || !value)) return refuse(c, "fmi2SetBoolean", "null array");
     for (size_t k = 0; k < n; k++)
         if (check_set(c, "fmi2SetBoolean", var_of(c, vr[k]), vr[k], 'B') != fmi2OK) return fmi2Error;
     return fmi2OK;
@@ -703,7 +704,8 @@ static size_t state_bytes(const inst *c)
 fmi2Status fmi2GetFMUstate(fmi2Component comp, fmi2FMUstate *state)
 {
     inst *c = comp;
-    if (!c || !state) return fmi2Error;
+    if (!c) return fmi2Error;
+    if (!state) return refuse(c, "fmi2GetFMUstate", "null state pointer");
     if (c->st.mode == ERROR_STATE) return refuse(c, "fmi2GetFMUstate", "called in the error state");
     bn_state *s = *state ? (bn_state *)*state : malloc(state_bytes(c));
     if (!s) return refuse(c, "fmi2GetFMUstate", "out of memory");
@@ -740,7 +742,8 @@ static uint64_t checksum(const unsigned char *p, size_t n)
 
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component comp, fmi2FMUstate state, size_t *size)
 {
-    if (!comp || !state || !size) return fmi2Error;
+    if (!comp) return fmi2Error;
+    if (!state || !size) return refuse(comp, "fmi2SerializedFMUstateSize", "null %s", state ? "size pointer" : "state");
     *size = sizeof(state_header) + sizeof(bn_state);
     return fmi2OK;
 }
