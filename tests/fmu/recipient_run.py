@@ -31,8 +31,8 @@ def _opt(text):
 
 def _host_args(host, root, model, md, values, outputs, step, steps):
     by_name = {v.name: v for v in md.modelVariables}
-    args = [host, str(root / "binaries/linux64" / f"{model}.so"), str(root / "resources"), md.guid, repr(step),
-            str(steps)]
+    resources = root / "resources" if (root / "resources").is_dir() else root  # the native FMUs have none
+    args = [host, str(root / "binaries/linux64" / f"{model}.so"), str(resources), md.guid, repr(step), str(steps)]
     for name, value in values.items():
         args += ["-i" if by_name[name].type == "Integer" else "-r", f"{by_name[name].valueReference}={value!r}"]
     for name in outputs:
@@ -79,6 +79,25 @@ def run_fmu(spec, model, out, work):
     return {"returncode": proc.returncode, "stderr": proc.stderr[-3000:], "outputs": outputs}
 
 
+def run_native(spec, model, out, work):
+    """The native ``model`` under fmpy (the same start values), and in the C host with an empty environment."""
+    fmu = Path(spec["native"]) / f"{model}.fmu"
+    if not fmu.is_file():
+        return None
+    md = read_model_description(str(fmu))
+    root = work / f"native-{model}"
+    with zipfile.ZipFile(fmu) as zf:
+        zf.extractall(root)
+    values, step, steps = spec["start_values"][model], spec["step"], spec["steps"]
+    outputs = [v.name for v in md.modelVariables if v.causality == "output"]
+    res = simulate_fmu(str(fmu), start_values=values, stop_time=steps * step, output_interval=step, output=outputs)
+    np.save(out / f"{model}_native_fmpy.npy", res)
+    proc = subprocess.run(_host_args(spec["host"], root, model, md, values, outputs, step, steps),
+                          capture_output=True, text=True, timeout=300, env={})
+    (out / f"{model}_native_host.csv").write_text(proc.stdout)
+    return {"returncode": proc.returncode, "stderr": proc.stderr[-3000:], "outputs": outputs}
+
+
 def refusals(spec, work):
     """Each refusal case: its exit status and everything it wrote to stderr."""
     model = spec["refusal_fmu"]
@@ -99,7 +118,8 @@ def refusals(spec, work):
 def main(spec_path):
     spec = json.loads(Path(spec_path).read_text())
     out = Path(spec["out"])
-    result = {"python": "{}.{}.{}".format(*sys.version_info[:3]), "hidden": hidden(spec["hidden"]), "hosts": {}}
+    result = {"python": "{}.{}.{}".format(*sys.version_info[:3]), "hidden": hidden(spec["hidden"]), "hosts": {},
+              "native": {}}
     try:
         import ctypes
 
@@ -111,6 +131,7 @@ def main(spec_path):
         work = Path(tmp)
         for model in spec["models"]:
             result["hosts"][model] = run_fmu(spec, model, out, work)
+            result["native"][model] = run_native(spec, model, out, work)
         result["refusals"] = refusals(spec, work)
     (out / "result.json").write_text(json.dumps(result, indent=1))
 

@@ -2,17 +2,22 @@
 
 In a private mount namespace (``unshare -m``, as root) empty folders are
 bind-mounted over the building interpreter's prefix (sys.base_prefix), the
-project's venv (sys.prefix), the project's src/ and fmus/, and /dev/null over
-every libpython3.11 file. Then, with copies of the four FMUs and under another
-CPython minor (a venv with only fmpy, numpy, scipy; tests/fmu/hosts.py):
+project's venv (sys.prefix) and the whole checkout (its src/, fmus/, build/:
+the recipient's venvs, cached there, are bind-mounted elsewhere first), and
+/dev/null over every libpython3.11 file. Then, with copies of the four FMUs of
+both kinds and under another CPython minor (a venv with only fmpy, numpy,
+scipy; tests/fmu/hosts.py):
 
 * (a) fmpy replays each FMU's cross-check files (its documentation/<FMU>_in.csv)
   within the RelTol of its _ref.opt against its _ref.csv;
 * (b) the plain C host, with an environment of only PATH and BOGIE_FMU_PYTHON
   (the recipient's venv), gives fmpy's outputs within 1e-12 of each signal's range;
+* (c) the native FMUs under fmpy equal the pythonfmu ones within 1e-9 of range, and in
+  the C host with an empty environment equal fmpy within 1e-12 of range;
 * the refusal cases give one logged line, no crash, fmi2Instantiate NULL (exit
   4): no Python found, numpy missing (a venv without it), Python < 3.10 (3.7), in
-  the C host and in a Python host (ctypes), and scipy missing in fmpy.
+  the C host and in a Python host (ctypes), scipy missing in fmpy, and (C host) a
+  BOGIE_FMU_PYTHON whose shared libpython is gone.
 
 Skipped, with the reason, without root, unshare or a second CPython.
 """
@@ -64,7 +69,7 @@ def _unavailable() -> str | None:
 
 
 @pytest.fixture(scope="module")
-def recipient(tmp_path_factory, fmu_dir, c_host, recipient_python):
+def recipient(tmp_path_factory, fmu_dir, native_dir, c_host, recipient_python):
     """Run tests/fmu/recipient_run.py in the namespace; its output folder (with result.json)."""
     reason = _unavailable()
     if reason:
@@ -80,18 +85,39 @@ def recipient(tmp_path_factory, fmu_dir, c_host, recipient_python):
     fmus, out, empty, no_python = base / "fmus", base / "out", base / "empty", base / "no-python"
     for d in (fmus, out, empty, no_python):
         d.mkdir()
+    native = base / "native"
+    native.mkdir()
     for model in FMUS:
         shutil.copy2(fmu_dir / f"{model}.fmu", fmus)
+        if (native_dir / f"{model}.fmu").is_file():
+            shutil.copy2(native_dir / f"{model}.fmu", native)
+    # the recipient's venvs are bind-mounted here, so that the whole checkout (which caches them) is hidden
+    venvs = {"recipient": Path(recipient_python).parent.parent, "bare": Path(bare).parent.parent}
+    moved = {k: base / "venvs" / k for k in venvs}
+    for d in moved.values():
+        d.mkdir(parents=True)
+    python, bare = moved["recipient"] / "bin" / "python", moved["bare"] / "bin" / "python"
+    taken = {f"{sys.version_info.major}.{sys.version_info.minor}", venvs["recipient"].name.removeprefix("recipient-py")}
+    no_libpython = next((p for m in ("3.13", "3.10") if m not in taken and (p := hosts.pyenv_python(m))), None)
     tools = base / "tools"
     tools.mkdir()
     host = Path(shutil.copy2(c_host, tools / "host"))
     script = Path(shutil.copy2(Path(__file__).with_name("recipient_run.py"), tools))
     ctypes_host = Path(shutil.copy2(hosts.HOST_DIR / "ctypes_host.py", tools))
-    hidden_dirs = sorted({sys.base_prefix, sys.prefix, str(hosts.ROOT / "src"), str(hosts.ROOT / "fmus")})
+    hidden_dirs = sorted(d for d in {sys.base_prefix, sys.prefix, str(hosts.ROOT)}
+                         if not d.startswith(str(hosts.ROOT) + os.sep))  # the checkout's .venv goes with it
     hidden_files = _libpython311_files()
+    refusals = {}
+    if no_libpython is not None:  # a Python whose shared libpython is gone: its probe cannot even start
+        lib = sorted(no_libpython.parent.parent.glob("lib/libpython3.*.so.1.0"))
+        if lib:
+            hidden_files.append(str(lib[0].resolve()))
+            refusals["c host, libpython missing"] = {"host": "c", "env": {"PATH": "/usr/bin:/bin",
+                                                                          "BOGIE_FMU_PYTHON": str(no_libpython)}}
     path = "/usr/bin:/bin"
     spec = {
-        "fmus": str(fmus), "out": str(out), "host": str(host), "ctypes_host": str(ctypes_host), "path": path,
+        "fmus": str(fmus), "native": str(native), "out": str(out), "host": str(host), "ctypes_host": str(ctypes_host),
+        "path": path,
         "models": list(FMUS), "start_values": hosts.START_VALUES, "step": STEP, "steps": STEPS,
         "hidden": hidden_dirs + hidden_files, "refusal_fmu": "WheelRail",
         "refusals": {
@@ -100,13 +126,16 @@ def recipient(tmp_path_factory, fmu_dir, c_host, recipient_python):
             "c host, Python 3.7": {"host": "c", "env": {"PATH": path, "BOGIE_FMU_PYTHON": str(old)}},
             "python host, numpy missing": {"host": "ctypes", "python": str(bare), "env": {"PATH": path}},
             "python host, Python 3.7": {"host": "ctypes", "python": str(old), "env": {"PATH": path}},
+            **refusals,
         },
     }
     (base / "spec.json").write_text(json.dumps(spec))
-    scipy = next(Path(recipient_python).parent.parent.glob("lib/python3.*/site-packages/scipy"))
-    mounts = [f"mount --bind {shlex.quote(str(empty))} {shlex.quote(d)}" for d in hidden_dirs]
+    scipy = moved["recipient"] / next(venvs["recipient"].glob("lib/python3.*/site-packages/scipy")).relative_to(
+        venvs["recipient"])
+    mounts = [f"mount --bind {shlex.quote(str(venvs[k]))} {shlex.quote(str(moved[k]))}" for k in venvs]
+    mounts += [f"mount --bind {shlex.quote(str(empty))} {shlex.quote(d)}" for d in hidden_dirs]
     mounts += [f"mount --bind /dev/null {shlex.quote(f)}" for f in hidden_files]
-    py = shlex.quote(str(recipient_python))
+    py = shlex.quote(str(python))
     shell = " && ".join([
         *mounts, f"{py} {shlex.quote(str(script))} {shlex.quote(str(base / 'spec.json'))}",
         f"mount --bind {shlex.quote(str(empty))} {shlex.quote(str(scipy))}",
@@ -153,6 +182,21 @@ def test_recipient_c_host_matches_fmpy(recipient, model):
     hosts.assert_host_matches((out / f"{model}_host.csv").read_text(), ref, run["outputs"], STEPS)
 
 
+@pytest.mark.parametrize("model", list(FMUS))
+def test_recipient_native_fmus_match_pythonfmu(recipient, model):
+    out, result = recipient
+    run = result["native"].get(model)
+    if run is None:
+        pytest.skip(f"no native {model}.fmu")
+    assert run["returncode"] == 0, run["stderr"]
+    ref = np.load(out / f"{model}_fmpy.npy", allow_pickle=False)
+    native = np.load(out / f"{model}_native_fmpy.npy", allow_pickle=False)
+    for name in run["outputs"]:
+        scale = np.abs(ref[name]).max()
+        np.testing.assert_allclose(native[name], ref[name], rtol=0, atol=1e-9 * scale, err_msg=name)
+    hosts.assert_host_matches((out / f"{model}_native_host.csv").read_text(), native, run["outputs"], STEPS)
+
+
 #: refusal case -> what its one line must say
 REFUSALS = {
     "c host, no Python found": ["no Python runs in the host process", "BOGIE_FMU_PYTHON is not set",
@@ -163,12 +207,16 @@ REFUSALS = {
                                    'pip install "numpy>=1.26" "scipy>=1.11"'],
     "python host, Python 3.7": ["the host process runs Python 3.7.", "older than 3.10",
                                 "run the host with a CPython >= 3.10"],
+    "c host, libpython missing": ["the probe failed (exit 127", "error while loading shared libraries",
+                                  "Fix: set BOGIE_FMU_PYTHON to a CPython >= 3.10 with a shared libpython"],
 }
 
 
 @pytest.mark.parametrize("case", list(REFUSALS))
 def test_refusal_is_one_line_and_no_crash(recipient, case):
     _, result = recipient
+    if case not in result["refusals"]:
+        pytest.skip(f"{case}: no such Python here")
     run = result["refusals"][case]
     assert run["returncode"] == 4, run  # fmi2Instantiate returned NULL; a crash would be negative
     lines = [line for line in run["stderr"].splitlines() if line.startswith("[host]")]
