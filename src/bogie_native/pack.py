@@ -113,7 +113,8 @@ def compile_binary(sources: Path, name: str, out: Path, compiler: str = "cc", wi
     """Compile ``sources/`` into the shared library ``out`` with ``compiler``."""
     files = [str(sources / f) for f in sources_of(name)]
     if windows:
-        cmd = [compiler, *CFLAGS, "-shared", "-static-libgcc", f"-I{sources}", *files, "-o", str(out)]
+        # -s: the static mingw CRT carries debug info naming the toolchain's folders; a DLL ships without it
+        cmd = [compiler, *CFLAGS, "-shared", "-static-libgcc", "-s", f"-I{sources}", *files, "-o", str(out)]
     else:
         cmd = [compiler, *CFLAGS, "-fPIC", "-shared", "-fvisibility=hidden", f"-I{sources}", *files, "-o",
                str(out), "-lm"]

@@ -80,6 +80,20 @@ def test_binaries_need_only_the_c_runtime(native_dir, tmp_path, model):
     assert dlls <= {"KERNEL32.dll", "msvcrt.dll"}, dlls
 
 
+@pytest.mark.parametrize("model", list(SPECS))
+def test_native_fmu_holds_no_path_of_the_building_machine(native_dir, model):
+    """No file of the native FMU (binaries of both platforms included) names the building machine's Python,
+    venv, checkout, build folder or toolchain: the win64 DLL is stripped of the mingw CRT's debug paths."""
+    import tempfile
+
+    marks = {p.encode() for p in (sys.prefix, sys.base_prefix, str(HERE.parents[1]), sys.executable,
+                                  tempfile.gettempdir() + os.sep + "tmp", "/usr/x86_64-w64-mingw32", "mingw-w64-crt")}
+    with zipfile.ZipFile(native_dir / f"{model}.fmu") as zf:
+        for name in zf.namelist():
+            found = [m.decode() for m in marks if m in zf.read(name)]
+            assert not found, f"{model}.fmu:{name} contains {found}"
+
+
 def _extract(fmu: Path, dest: Path) -> Path:
     with zipfile.ZipFile(fmu) as zf:
         zf.extractall(dest)
