@@ -111,11 +111,12 @@ def pyenv_python(minor: str) -> Path | None:
     return Path(found) if found else None
 
 
-def recipient_python() -> Path:
-    """python of a cached venv (another CPython minor, only fmpy, numpy, scipy); made on first use."""
+def recipient_python(minors: tuple[str, ...] = RECIPIENT_MINORS) -> Path:
+    """python of a cached venv (the first of ``minors`` that is not the building CPython minor and is
+    installed; only fmpy, numpy, scipy); made on first use."""
     building = f"{sys.version_info.major}.{sys.version_info.minor}"
-    errors = []
-    for minor in RECIPIENT_MINORS:
+    errors = [f"{m} is the building minor" for m in minors if m == building]
+    for minor in minors:
         if minor == building:
             continue
         base = pyenv_python(minor)

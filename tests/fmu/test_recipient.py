@@ -68,13 +68,20 @@ def _unavailable() -> str | None:
     return None
 
 
-@pytest.fixture(scope="module")
-def recipient(tmp_path_factory, fmu_dir, native_dir, c_host, recipient_python):
+#: the recipient's CPython minor: the default run takes the first other minor installed (hosts.py);
+#: the other minors (a venv each, from PyPI, cached under build/) run with -m slow
+MINORS = [pytest.param(hosts.RECIPIENT_MINORS, id="other-minor"),
+          *(pytest.param((m,), id=m, marks=pytest.mark.slow) for m in ("3.13", "3.10"))]
+
+
+@pytest.fixture(scope="module", params=MINORS)
+def recipient(request, tmp_path_factory, fmu_dir, native_dir, c_host):
     """Run tests/fmu/recipient_run.py in the namespace; its output folder (with result.json)."""
     reason = _unavailable()
     if reason:
         pytest.skip(reason)
     try:
+        recipient_python = hosts.recipient_python(request.param)
         bare = hosts.bare_venv(recipient_python.parent.parent.name.removeprefix("recipient-py"))
     except hosts.HostUnavailable as e:
         pytest.skip(str(e))
