@@ -119,8 +119,9 @@ class Host:
     def __getattr__(self, name):
         return getattr(self.dll, name)
 
-    def new(self, kind=1, name=b"i", tolerance=None, stop=None):
-        """An initialised instance (or None, or the bare instance if ``kind`` is not co-simulation)."""
+    def new(self, kind=1, name=b"i", tolerance=None, stop=None, starts=True):
+        """An initialised instance, with the start values STARTS if ``starts`` (or None, or the bare
+        instance if ``kind`` is not co-simulation)."""
         c = self.fmi2Instantiate(name, kind, self.md.guid.encode(), (self.root / "resources").as_uri().encode(),
                                  ctypes.addressof(self.callbacks), 0, 0)
         if not c or kind != 1:
@@ -129,7 +130,7 @@ class Host:
         assert self.fmi2SetupExperiment(c, tolerance is not None, tolerance or 0.0, 0.0, stop is not None,
                                         stop or 0.0) == 0, self.log
         assert self.fmi2EnterInitializationMode(c) == 0, self.log
-        for vr, value in self.starts:
+        for vr, value in self.starts if starts else ():
             assert self.set(c, [vr], [value]) == 0, self.log
         assert self.fmi2ExitInitializationMode(c) == 0, self.log
         return c
@@ -167,6 +168,13 @@ def sequence(host):
                     host.fmi2EnterInitializationMode(a)]
     out["reset"] += [host.set(a, [vr], [v]) for vr, v in host.starts] + [host.fmi2ExitInitializationMode(a)]
     out["reset equals fresh"] = host.steps(a, 0.0, STEPS_VARIABLE) == ra
+    d = host.new(name=b"d", starts=False)
+    fresh = host.steps(d, 0.0, STEPS_VARIABLE)
+    host.fmi2Terminate(d)
+    host.fmi2FreeInstance(d)
+    out["reset forgets the start values"] = [host.fmi2Reset(a), host.fmi2SetupExperiment(a, 0, 0.0, 0.0, 0, 0.0),
+                                             host.fmi2EnterInitializationMode(a), host.fmi2ExitInitializationMode(a)]
+    out["reset without start values equals fresh"] = host.steps(a, 0.0, STEPS_VARIABLE) == fresh
     host.fmi2Reset(a)
     host.fmi2FreeInstance(a)  # after fmi2Reset
     c = host.new()

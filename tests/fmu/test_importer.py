@@ -53,7 +53,8 @@ def test_any_folder_and_any_file_uri_spelling(report):
 
 def test_strict_calling_sequences(report):
     """Two instances at once give the same results (with and without tolerance and stop time), whatever
-    the order of fmi2FreeInstance; fmi2Reset and re-initialisation give a fresh instance's results;
+    the order of fmi2FreeInstance; fmi2Reset and re-initialisation give a fresh instance's results (and
+    forget the start values set before the reset);
     a state got, or serialised and deserialised, continues bit for bit."""
     seq = _checks(report)["sequence"]
     for key, value in seq.items():
