@@ -27,9 +27,9 @@ from fmpy.fmi2 import FMU2Slave
 
 STEPS = 20
 H = 0.005
-#: start values that move each unit
-STARTS = {"WheelRail": {"y0": 1e-3, "v": 50.0}, "BogieFrame": {"y0": 1e-3}, "DriveUnit": {"y0": 1e-3},
-          "CarBody": {"y0": 1e-3}}
+#: start values that move each unit (those of tests/fmu/hosts.py: this script imports nothing of the project)
+STARTS = {"WheelRail": {"y0": 1e-3, "psi0": 2e-4, "v": 50.0}, "BogieFrame": {"y0": 1e-3, "vpsi0": 1e-3},
+          "DriveUnit": {"y0": 1e-3, "f_y": 2.5}, "CarBody": {"y0": 1e-3, "vpsi0": 1e-3}}
 
 
 def run(slave, md, location):
