@@ -67,8 +67,10 @@ def test_wheel_installs_and_runs_from_an_empty_folder(wheel_venv, tmp_path):
     _cli(wheel_venv, tmp_path, "build", "--out", "fmus")
     assert sorted(p.name for p in (tmp_path / "fmus").glob("*.fmu")) == [
         "BogieFrame.fmu", "CarBody.fmu", "DriveUnit.fmu", "WheelRail.fmu"]
-    _cli(wheel_venv, tmp_path, "run", str(ROOT / "scenarios" / "paper_bogie.toml"), "--fmu-dir", "fmus",
-         "--out", "run")
+    # the scenarios and sweeps ship with the wheel: a user without the repository runs them by path or name
+    _cli(wheel_venv, tmp_path, "run", "scenarios/paper_bogie.toml", "--fmu-dir", "fmus", "--out", "run")
     assert (tmp_path / "run" / "results.csv").stat().st_size > 0
     summary = json.loads((tmp_path / "run" / "summary.json").read_text())
-    assert summary
+    assert Path(summary["provenance"]["scenario_file"]).resolve().is_relative_to(venv_root)
+    assert "18 points" in _cli(wheel_venv, tmp_path, "sweep", "fy_speed", "--dry-run").stdout
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["fmus", "run"]  # nothing written outside --out

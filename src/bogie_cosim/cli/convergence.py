@@ -5,18 +5,18 @@ from __future__ import annotations
 import argparse
 import csv
 import io
-from pathlib import Path
 
 from ..analysis.verify import convergence_table
 from ..output.figures import label_axes
 from ..output.files import atomic_write_text, savefig
 from .commands import add_command
 from .options import add_fmu_dir, add_out, json_results
+from .shipped import scenario_path
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = add_command(sub, "convergence")
-    p.add_argument("scenario", type=Path, nargs="?", default=Path("scenarios/paper_bogie.toml"),
+    p.add_argument("scenario", type=scenario_path, nargs="?", default="scenarios/paper_bogie.toml",
                    help="scenario file (TOML; default scenarios/paper_bogie.toml)")
     p.add_argument("--speeds-kmh", type=float, nargs="+", default=[180.0, 250.0], metavar="KMH",
                    help="running speeds, km/h (default 180 250)")

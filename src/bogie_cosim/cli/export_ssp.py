@@ -10,11 +10,12 @@ from orchestrator.ssp import export_ssp
 from ..scenario.load import load_scenario
 from .commands import add_command
 from .options import add_fmu_dir
+from .shipped import SHIPPED, scenario_path
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = add_command(sub, "export-ssp")
-    p.add_argument("scenario", type=Path, help="scenario file (TOML)")
+    p.add_argument("scenario", type=scenario_path, help=f"scenario file (TOML) or a shipped one by name ({SHIPPED})")
     p.add_argument("-o", "--out", type=Path, required=True, metavar="DIR",
                    help="folder for the archive <scenario name>.ssp (a path ending in .ssp: that file, deprecated)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import json
-from pathlib import Path
 
 from bogie_core.linear import critical_speed
 
@@ -29,13 +28,15 @@ from ..studies.reduction import describe
 from ._track import add_track_arguments, track_spec
 from .commands import add_command
 from .options import add_fmu_dir, add_out, add_study_engine, add_workers, json_results
+from .shipped import scenario_path
 
 DEFAULT_SCENARIOS = list(loco_studies.DEFAULT_SCENARIOS)
 
 
 def _common(p: argparse.ArgumentParser, scenario: bool = True) -> None:
     if scenario:
-        p.add_argument("scenario", type=Path, help="locomotive scenario (TOML)")
+        p.add_argument("scenario", type=scenario_path,
+                       help="locomotive scenario (TOML), or a shipped one by name: locomotive1, locomotive2")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a scenario value by its dotted path (repeatable)")
     p.add_argument("--stop", type=float, default=None, help="stop time of every run, s")
@@ -81,8 +82,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     r = add_command(sub, "loco-reduction")
     _common(r, scenario=False)
     _study(r)
-    r.add_argument("--scenario-files", "--scenarios", dest="scenarios", type=Path, nargs="+",
-                   default=DEFAULT_SCENARIOS, metavar="TOML",
+    r.add_argument("--scenario-files", "--scenarios", dest="scenarios", type=scenario_path, nargs="+",
+                   default=None, metavar="TOML",
                    help="locomotive scenario files (default: locomotive1 and locomotive2; --scenarios: deprecated)")
     r.add_argument("--h", dest="hs", type=float, nargs="+", default=list(LOCO_H_VALUES), help="swing-rod lengths, m")
     json_results(r, "reduction.json")
@@ -141,7 +142,8 @@ def run_critical(args: argparse.Namespace) -> int:
 
 
 def run_reduction(args: argparse.Namespace) -> int:
-    table = loco_studies.loco_reduction(args.out, args.scenarios, args.hs, track_spec(args), _changes(args),
+    scenarios = args.scenarios or [scenario_path(str(p)) for p in DEFAULT_SCENARIOS]
+    table = loco_studies.loco_reduction(args.out, scenarios, args.hs, track_spec(args), _changes(args),
                                         args.fmu_dir, args.workers, args.resume)
     for t in table:
         paper = t["paper_percent"]

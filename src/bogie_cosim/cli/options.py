@@ -17,6 +17,8 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from .shipped import scenario_path
+
 #: Old spelling -> the option that replaces it (accepted for one release, with a warning).
 DEPRECATED: dict[str, str] = {
     "--no-plot": "--no-plots",  # sweep
@@ -86,8 +88,8 @@ def add_fmu_dir(p: argparse.ArgumentParser, default: Path | None = Path("fmus"),
 
 
 def add_scenarios(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--scenarios", type=Path, default=Path("scenarios"), metavar="DIR",
-                   help="folder of the scenario files (default scenarios/)")
+    p.add_argument("--scenarios", type=scenario_path, default="scenarios", metavar="DIR",
+                   help="folder of the scenario files (default scenarios/, else the shipped ones)")
 
 
 def warn_deprecated(command: str | None, argv: Sequence[str], out: Path | None = None,

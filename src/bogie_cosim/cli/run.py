@@ -20,12 +20,14 @@ from ..scenario.load import load_scenario
 from ..scenario.ssp import load_ssp_scenario
 from .commands import add_command
 from .options import add_fmu_dir, add_no_plots, add_out, add_quiet
+from .shipped import SHIPPED, scenario_path
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = add_command(sub, "run")
-    p.add_argument("scenario", type=Path, nargs="?", default=None,
-                   help="scenario file (TOML) or SSP archive (.ssp); not with --from-summary")
+    p.add_argument("scenario", type=scenario_path, nargs="?", default=None,
+                   help=f"scenario file (TOML) or SSP archive (.ssp), or a shipped scenario by name ({SHIPPED}); "
+                        "not with --from-summary")
     add_out(p, "results (results.csv, summary.json, lateral.png, track_shift_force.png)")
     p.add_argument("--from-summary", type=Path, default=None, metavar="SUMMARY.json",
                    help="rerun exactly the run that wrote this summary.json: its scenario file and overrides, "

@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 from ..output.files import atomic_write_text
 from ..studies import STUDIES, StudyOptions, claims_table
 from .commands import add_command
 from .options import add_fmu_dir, add_out, add_quiet, add_study_engine
+from .shipped import scenario_path
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -16,7 +16,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("name", choices=[*STUDIES, "all"], help="which study ('all': every one)")
     add_out(p, "CSV and PNG")
     p.add_argument("--quick", action="store_true", help="fewer points, one track seed, shorter runs")
-    p.add_argument("--scenarios", type=Path, default=Path("scenarios"), metavar="DIR",
+    p.add_argument("--scenarios", type=scenario_path, default="scenarios", metavar="DIR",
                    help="folder with systems/bogie.toml and systems/bogie_no_drive.toml (default scenarios/)")
     add_fmu_dir(p)
     add_quiet(p)

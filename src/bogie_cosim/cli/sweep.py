@@ -9,11 +9,13 @@ from ..sweep.definition import load_sweep
 from ..sweep.engine import SweepRunner
 from .commands import add_command
 from .options import add_out, add_workers
+from .shipped import SHIPPED_SWEEPS, sweep_path
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = add_command(sub, "sweep")
-    p.add_argument("sweep", type=Path, help="sweep definition (TOML, see docs/sweeps.md)")
+    p.add_argument("sweep", type=sweep_path,
+                   help=f"sweep definition (TOML, see docs/sweeps.md), or a shipped one by name ({SHIPPED_SWEEPS})")
     add_out(p, "results.csv, sweep.json, sweep.png", required=False)
     add_workers(p, "points (with --scheduler local: the LocalCluster's workers)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
