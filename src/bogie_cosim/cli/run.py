@@ -20,12 +20,13 @@ from ..scenario.load import load_scenario
 from ..scenario.ssp import load_ssp_scenario
 from .commands import add_command
 from .options import add_fmu_dir, add_no_plots, add_out, add_quiet
-from .shipped import SHIPPED, scenario_path
+from .shipped import SHIPPED
+from .shipped import scenario_path as shipped_scenario
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = add_command(sub, "run")
-    p.add_argument("scenario", type=scenario_path, nargs="?", default=None,
+    p.add_argument("scenario", type=shipped_scenario, nargs="?", default=None,
                    help=f"scenario file (TOML) or SSP archive (.ssp), or a shipped scenario by name ({SHIPPED}); "
                         "not with --from-summary")
     add_out(p, "results (results.csv, summary.json, lateral.png, track_shift_force.png)")
@@ -111,8 +112,7 @@ def run(args: argparse.Namespace) -> int:
             scenario = _with_force_hint(load_scenario, scenario_path, overrides, fmu_dir=fmu_dir)
         args.out.mkdir(parents=True, exist_ok=True)
         result, summary, _ = run_scenario(scenario, args.out, progress=not args.quiet)
-    if not args.no_plots:
-        plot_run(args.out / "results.csv", args.out, summary)
+    plots = [] if args.no_plots else plot_run(args.out / "results.csv", args.out, summary)
     results = args.out / "results.csv"
     if args.format == "npz":
         results = csv_to_npz(results, summary["columns"])
@@ -120,7 +120,7 @@ def run(args: argparse.Namespace) -> int:
         summary["results_file"] = results.name
         write_json(args.out / "summary.json", summary)
     if args.json:
-        print(json.dumps(_result(summary, args.out, results), indent=2))
+        print(json.dumps(_result(summary, args.out, results, plots), indent=2))
         return 0
     metrics = ""
     if "max_abs_track_shift_force_kN" in summary:  # bogie metrics only for systems with wheelsets
@@ -134,11 +134,12 @@ def run(args: argparse.Namespace) -> int:
              f"({control['rejected']} rejected)")
     print(f"{scenario.system.name}: {steps} in {result.wall_time_s:.2f} s "
           f"(real-time factor {summary['real_time_factor']:.1f}){metrics}")
-    print(f"wrote {results}, {args.out / 'summary.json'}")
+    print(f"wrote {', '.join(str(f) for f in (results, args.out / 'summary.json', *plots))}")
     return 0
 
 
-def _result(summary: dict[str, Any], out: Path, results: Path) -> dict[str, Any]:
-    """--json: the summary's numbers without the long provenance, and the files."""
+def _result(summary: dict[str, Any], out: Path, results: Path, plots: list[Path]) -> dict[str, Any]:
+    """--json: the summary's numbers without the long provenance, and the files (with the plots)."""
     brief = {k: v for k, v in summary.items() if k not in ("provenance", "parameters", "columns", "outputs")}
-    return {**brief, "files": {"results": str(results), "summary": str(out / "summary.json")}}
+    return {**brief, "files": {"results": str(results), "summary": str(out / "summary.json"),
+                               "plots": [str(p) for p in plots]}}
