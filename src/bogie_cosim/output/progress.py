@@ -5,7 +5,9 @@ Off a terminal (a log file, CI, a pipe) the bar is replaced by one line every
 variable ``BOGIE_COSIM_HEARTBEAT_S`` changes it) while the work goes on:
 ``<desc>: <done>/<total> <unit>s, elapsed 47 s, ETA 1 min 12 s``. A job shorter than
 one interval prints no heartbeat. A background thread prints the lines, so a long
-step without an update (a reproduce stage) still shows the job is alive.
+step without an update (a reproduce stage) still shows the job is alive. The lines go to the
+stderr of the moment the bar was made: a step that redirects stderr meanwhile (a reproduce
+stage run in this process writes into its log) does not swallow them.
 """
 
 from __future__ import annotations
@@ -45,15 +47,18 @@ def heartbeat_line(desc: str, done: int, total: int, elapsed: float, unit: str =
     return f"{desc}: {done}/{total} {unit}s, elapsed {_duration(elapsed)}, ETA {eta}"
 
 
-def _heartbeat(ref: weakref.ref, stop: threading.Event, interval: float) -> None:
-    """Print the heartbeat of the bar ``ref`` every ``interval`` s until ``stop`` or the bar is gone."""
+def _heartbeat(ref: weakref.ref, stop: threading.Event, interval: float, stream) -> None:
+    """Print the heartbeat of the bar ``ref`` to ``stream`` every ``interval`` s until ``stop`` or the bar is gone."""
     while not stop.wait(interval):
         bar = ref()
         if bar is None:
             return
         line = heartbeat_line(bar.desc, bar.done, bar.total, time.monotonic() - bar._t0, bar.unit)
         del bar
-        print(line, file=sys.stderr, flush=True)
+        try:
+            print(line, file=stream, flush=True)
+        except (OSError, ValueError):  # the stream was closed: nobody to tell
+            return
 
 
 class ProgressBar:
@@ -78,7 +83,7 @@ class ProgressBar:
         else:
             # the thread holds the bar weakly: a bar dropped without close() (an exception) stops beating
             self._beat = threading.Thread(target=_heartbeat, args=(weakref.ref(self), self._stop,
-                                                                   heartbeat_interval()),
+                                                                   heartbeat_interval(), sys.stderr),
                                           name=f"heartbeat {desc}", daemon=True)
             self._beat.start()
 
