@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import shutil
 import tempfile
+from pathlib import Path
 
 from bogie_cosim.cli import main
 
@@ -39,3 +40,23 @@ def test_out_that_is_a_file_is_one_line_error(tmp_path, scenarios, fmu_dir, caps
                  "--quiet", "--stop", "0.05"])
     err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1 and "Traceback" not in err and str(out) in err
+
+
+def test_a_sweep_refused_at_its_backend_leaves_nothing_behind(tmp_path, fmu_dir, monkeypatch, capsys):
+    """No dask, or a scheduler that cannot be reached: exit 2, one line, and no folder with a lock or manifest."""
+    import bogie_cosim.sweep.engine as engine
+
+    def no_backend(*args, **kwargs):
+        raise OSError("--scheduler needs dask.distributed: pip install 'bogie-cosim[dask]'")
+
+    monkeypatch.setattr(engine, "make_backend", no_backend)
+    sweep = Path(__file__).resolve().parents[2] / "sweeps" / "fy_speed.toml"
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    for out in (tmp_path / "new", empty):
+        code = main(["sweep", str(sweep), "--out", str(out), "--fmu-dir", str(fmu_dir), "--scheduler", "tcp://x:1",
+                     "--quiet"])
+        err = capsys.readouterr().err
+        assert code == 2 and err.count("\n") == 1 and "dask" in err, err
+    assert not (tmp_path / "new").exists()
+    assert list(empty.iterdir()) == []

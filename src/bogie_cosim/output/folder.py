@@ -142,19 +142,24 @@ class OutputFolder:
         if self.created and self.path.is_dir():
             shutil.rmtree(self.path, ignore_errors=True)
         elif self._marked:
-            (self.path / MANIFEST).unlink(missing_ok=True)
+            for name in (MANIFEST, *OWN_HIDDEN):
+                if name not in self._before:
+                    (self.path / name).unlink(missing_ok=True)
 
     def _wrote(self) -> bool:
         """True if the command created or rewrote a file in the folder since the claim."""
         after = _snapshot(self.path)
-        return any(rel != MANIFEST and self._before.get(rel) != mtime for rel, mtime in after.items())
+        return any(rel != MANIFEST and Path(rel).name not in OWN_HIDDEN and self._before.get(rel) != mtime
+                   for rel, mtime in after.items())
 
     def __enter__(self) -> OutputFolder:
         return self.claim()
 
     def __exit__(self, kind, value, tb) -> None:
-        if kind is not None and issubclass(kind, ValueError) and not self._wrote():
-            self.release()  # refused before it wrote anything (bad input, exit 2): nothing left behind
+        # refused before it wrote anything (bad input, or an OSError such as no dask or an unreachable
+        # scheduler: exit 2): nothing left behind
+        if kind is not None and issubclass(kind, (ValueError, OSError)) and not self._wrote():
+            self.release()
         else:
             self.commit()
 
