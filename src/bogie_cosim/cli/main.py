@@ -58,8 +58,18 @@ NOT_OWNED = ("build",)
 #: The deprecated --out FILE of these commands (a file, not a folder): warned about, not owned.
 LEGACY_FILE_OUT = {"track": ".csv", "export-ssp": ".ssp"}
 #: Files a command always writes (removed when it runs again and does not write them).
+#: Commands whose studies (this positional argument) share one --out: each study is its own entry of
+#: the manifest, so `drive-study step` keeps what `drive-study vcrit` wrote there (docs/drive.md).
+STUDY_ARGUMENT = {"drive-study": "study", "study": "name"}
 KNOWN_OUTPUTS = {"run": ("results.csv", "results.npz", "results.partial.csv", "summary.json", "lateral.png",
                          "track_shift_force.png")}
+
+
+def _manifest_key(args: argparse.Namespace) -> str:
+    """The command's entry in the manifest of its --out: its name, with the study where studies share a folder."""
+    if args.command in STUDY_ARGUMENT:
+        return f"{args.command} {getattr(args, STUDY_ARGUMENT[args.command])}"
+    return args.command
 
 
 def _output_folder(args: argparse.Namespace):
@@ -69,7 +79,7 @@ def _output_folder(args: argparse.Namespace):
         return contextlib.nullcontext()
     from ..output.folder import OutputFolder
 
-    return OutputFolder(out, args.command, known=KNOWN_OUTPUTS.get(args.command, ()),
+    return OutputFolder(out, _manifest_key(args), known=KNOWN_OUTPUTS.get(args.command, ()),
                         clean=not getattr(args, "resume", False))
 
 
@@ -82,7 +92,7 @@ def _json_result(args: argparse.Namespace, status: int, text: str) -> None:
     files = []
     if out is not None and Path(out).is_dir():
         files = [str(Path(out) / f) for f in (read_manifest(Path(out)) or {"commands": {}})["commands"]
-                 .get(args.command, [])]
+                 .get(_manifest_key(args), [])]
     record = {"command": args.command, "exit_status": status, "out": None if out is None else str(out),
               "files": files, "lines": text.splitlines()}
     if out is not None and getattr(args, "json_results", ()):  # the result values (options.json_results)
