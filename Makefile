@@ -47,7 +47,7 @@ reproduce: $(FMUS)
 	$(BIN)/bogie-cosim reproduce --out runs/reproduce
 
 lint: $(STAMP)
-	$(BIN)/ruff check src orchestrator tests bench
+	$(BIN)/ruff check src orchestrator tests bench examples
 
 bench: $(STAMP) $(FMUS)
 	@for b in bench/bench_*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done

@@ -13,7 +13,7 @@ import importlib
 from collections.abc import Sequence
 
 COMMANDS: dict[str, tuple[str, str]] = {
-    "build": ("build", "build the FMUs with pythonfmu"),
+    "build": ("build", "build the FMUs: pythonfmu (fmus/) and native C (fmus/native/)"),
     "run": ("run", "co-simulate a scenario (TOML) and write results, summary and plots"),
     "stability": ("stability", "linear critical speed (eigenvalues, docs/model.md §7)"),
     "rootlocus": ("rootlocus", "root locus over a speed range (CSV + PNG)"),
