@@ -42,6 +42,14 @@ def test_track_command_rejects_an_unknown_spectrum(tmp_path, capsys):
     assert "irregularity = 'FRA7'" in err and len(err.strip().splitlines()) == 1
 
 
+@pytest.mark.parametrize("seed", ["-1", str(2**31)])
+def test_track_command_names_a_bad_seed(tmp_path, capsys, seed):
+    assert main(["track", "--irregularity", "DB-high", "--seed", seed, "--out", str(tmp_path / "t")]) == 2
+    err = capsys.readouterr().err
+    assert f"--seed {seed}" in err and len(err.strip().splitlines()) == 1, err
+    assert not (tmp_path / "t").exists()
+
+
 def write(tmp_path, scenarios, track_lines, extra=""):
     text = (f'include = "{scenarios / "paper_bogie.toml"}"\n[simulation]\nstop = 0.5\n' + extra
             + "[track]\n" + "\n".join(track_lines) + "\n")

@@ -73,6 +73,8 @@ def plot_psd(s: np.ndarray, y: np.ndarray, spec: irr.Spectrum, band: tuple[float
 
 
 def run(args: argparse.Namespace) -> int:
+    if not 0 <= args.seed < 2**31:  # the seeds of scenarios and studies (track.seed, --seeds) have the same range
+        raise ValueError(f"--seed {args.seed}: expected an integer 0 <= seed < 2**31")
     spec = irr.spectrum(args.irregularity)
     band = irr.check_band(args.wavelength_min, args.wavelength_max)
     track = irr.generated_track(spec.name, args.seed, args.length, args.wavelength_min, args.wavelength_max,
