@@ -52,6 +52,25 @@ def test_a_study_resumes_and_keeps_its_failed_point(tmp_path, scenarios, fmu_dir
     assert [r["skipped"] for r in runs] == [0, 3] and runs[-1]["computed"] == 0
 
 
+def test_a_study_is_the_same_sweep_after_a_restart():
+    """--resume compares the study's digest with sweep.json's: a reducer holding a function (at another address
+    in the next process) must give the same digest, or every resume is refused as 'changed'."""
+    from bogie_cosim.studies.common import RunReducer
+    from bogie_cosim.studies.engine import StudySweep, reducer_name
+
+    def make():
+        def _row(run, summary, mem):
+            return {}
+        return _row
+
+    first, restarted = RunReducer(make(), {}), RunReducer(make(), {})
+    assert repr(first) != repr(restarted)  # the same function, at another address
+    assert (StudySweep("s", [], {}, reducer_name(first)).base_digest()
+            == StudySweep("s", [], {}, reducer_name(restarted)).base_digest())
+    other = RunReducer(make(), {}, memory=True)
+    assert reducer_name(other) != reducer_name(first)  # a different reducer is still a different study
+
+
 def _layout(names):
     return SimpleNamespace(recorded_names=list(names), recorded_indices=list(range(len(names))))
 

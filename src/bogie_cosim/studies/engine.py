@@ -14,6 +14,7 @@ SCENARIO --set PATH=VALUE ...`` with the point's columns of results.csv.
 
 from __future__ import annotations
 
+import re
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -89,6 +90,12 @@ class StudySweep:
                 "reducer": self.reducer_name, "metrics": self.metrics, "points": self.size}
 
 
+def reducer_name(reducer: PointReducer) -> str:
+    """The reducer's repr without memory addresses (``<function _row at 0x7f...>`` -> ``<function _row>``):
+    the same in every process, so ``--resume`` of a study, which compares it, works after a restart."""
+    return re.sub(r" at 0x[0-9a-fA-F]+", "", repr(reducer))
+
+
 def run_study(name: str, points: Sequence[StudyPoint], reducer: PointReducer, out: str | Path,
               fmu_dir: str | Path, fixed: ChangesLike = None, workers: int = 1, resume: bool = False,
               progress: bool = True) -> list[dict[str, Any]]:
@@ -102,7 +109,7 @@ def run_study(name: str, points: Sequence[StudyPoint], reducer: PointReducer, ou
     if not resume:
         for file in ENGINE_FILES:
             (where / file).unlink(missing_ok=True)
-    sweep = StudySweep(name, list(points), ScenarioChanges.of(fixed).as_dict(), repr(reducer))
+    sweep = StudySweep(name, list(points), ScenarioChanges.of(fixed).as_dict(), reducer_name(reducer))
     runner = SweepRunner(sweep, where, Path(fmu_dir), workers=workers, progress=progress, reducer=reducer)
     runner.run(resume=resume, plot=False)
     _, rows = read_results(where / "results.csv")

@@ -125,6 +125,7 @@ class ResultsFile:
         row = dict(zip(self.header, cells))
         if row[STATUS] not in (OK, FAILED):
             return f"status {row[STATUS]!r} is neither {OK!r} nor {FAILED!r}"
+        want: dict[str, str] = {}
         if expected is not None:
             want = expected.get(row[POINT_ID])
             if want is None:
@@ -133,7 +134,7 @@ class ResultsFile:
             if wrong:
                 return f"{wrong[0]} = {row.get(wrong[0])!r} does not match point {row[POINT_ID]} ({want[wrong[0]]!r})"
         for c, text in row.items():
-            if c in TEXT_COLUMNS or text == "":
+            if c in TEXT_COLUMNS or c in want or text == "":  # a swept cell matched its point's value (may be text)
                 continue
             value = decode(text)
             if isinstance(value, str) or (isinstance(value, float) and not math.isfinite(value)):
