@@ -243,8 +243,8 @@ def system_from_dict(data: dict[str, Any], base: Path, fmu_dir: Path | None = No
         if "fmu" not in spec:  # a misspelt instance name in --set or an include makes a new, FMU-less one
             others = [n for n, v in data["instances"].items() if isinstance(v, dict) and "fmu" in v]
             hint = get_close_matches(name, others, n=1)
-            if hint:
-                raise ConfigError(where, f"unknown instance (it has no 'fmu'); did you mean {hint[0]!r}?")
+            tip = f"did you mean {hint[0]!r}?" if hint else f"the instances are {', '.join(sorted(others))}"
+            raise ConfigError(where, f"unknown instance (it has no 'fmu'); {tip}")
         fmu = resolve_fmu(C.string(spec, "fmu", where), base, aliases, fmu_dir)
         params = {k: C.scalar(v, f"{where}.parameters.{k}") for k, v in C.table(spec, "parameters", where).items()}
         inputs = {k: C.scalar(v, f"{where}.inputs.{k}") for k, v in C.table(spec, "inputs", where).items()}

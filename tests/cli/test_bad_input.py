@@ -69,6 +69,11 @@ CASES = [
      "instances.wheelset_front.parameters.track_file", "expected a readable track CSV"),
     ("missing FMU", ["--set", 'instances.frame.fmu="nonexistent.fmu"'], "instances.frame.fmu", "FMU not found"),
     ("malformed --set", ["--set", "simulation.step"], "simulation.step", "expected dotted.key=VALUE"),
+    ("misspelt instance", ["--set", "instances.fram.parameters.m_f=7500"], "instances.fram",
+     "unknown instance (it has no 'fmu'); did you mean 'frame'?"),
+    ("unknown instance", ["--set", "instances.nobody.parameters.f_y=2"], "instances.nobody",
+     "unknown instance (it has no 'fmu'); the instances are drive_front, drive_rear, frame, wheelset_front, "
+     "wheelset_rear"),
 ]
 
 
