@@ -19,7 +19,7 @@ import numpy as np
 from bogie_core.decay import modal_decay_rate
 from bogie_core.linear import Mode, least_damped_oscillatory
 from bogie_core.multibody import Model
-from orchestrator.execution import Simulation
+from orchestrator.execution import Simulation, SimulationFailed
 from orchestrator.observers import MemoryRecorder
 
 from ..scenario.core_model import bogie_of
@@ -126,7 +126,10 @@ def normalised_error(r: CosimResponse) -> float:
 def convergence_table(path: str | Path, speeds_kmh: list[float], steps: list[float], stop: float = 8.0,
                       fmu_dir: str | Path = "fmus", progress: Callable[[str], None] | None = None,
                       algorithms: tuple[str, ...] = ("jacobi", "gauss-seidel")) -> list[dict]:
-    """Decay-rate error (1/s) and normalised time-history error against the macro step, per algorithm."""
+    """Decay-rate error (1/s) and normalised time-history error against the macro step, per algorithm.
+
+    A step at which the co-simulation fails (goes unstable) is a row with ``status`` "failed: <reason>"
+    and no errors (None), so one step too large does not lose the others."""
     rows = []
     for v in speeds_kmh:
         for algorithm in algorithms:
@@ -135,13 +138,21 @@ def convergence_table(path: str | Path, speeds_kmh: list[float], steps: list[flo
                 scenario = load_scenario(path, [f"speed.kmh={v}", f'simulation.algorithm="{algorithm}"',
                                                 f"simulation.step={h}", f"simulation.stop={stop}",
                                                 f"output.interval={interval}"], fmu_dir=fmu_dir)
-                r = cosim_response(scenario)
+                try:
+                    r = cosim_response(scenario)
+                except SimulationFailed as e:
+                    rows.append({"speed_kmh": v, "algorithm": algorithm, "step_s": h, "decay_rate_1_per_s": None,
+                                 "eigenvalue_real_1_per_s": None, "decay_rate_error_1_per_s": None,
+                                 "normalised_error": None, "status": f"failed: {e}"})
+                    if progress:
+                        progress(f"{v:g} km/h {algorithm} h = {h:g} s: failed ({e})")
+                    continue
                 mode = least_damped_oscillatory(r.model, r.speed)
                 rate = linear_growth_rate(r, mode, 2.0)
                 rows.append({"speed_kmh": v, "algorithm": algorithm, "step_s": h,
                              "decay_rate_1_per_s": rate, "eigenvalue_real_1_per_s": mode.eigenvalue.real,
                              "decay_rate_error_1_per_s": rate - mode.eigenvalue.real,
-                             "normalised_error": normalised_error(r)})
+                             "normalised_error": normalised_error(r), "status": "ok"})
                 if progress:
                     err = rows[-1]["decay_rate_error_1_per_s"]
                     progress(f"{v:g} km/h {algorithm} h = {h:g} s: error {err:+.2e} 1/s")

@@ -45,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
     fig, ax = plt.subplots(figsize=(7, 5))
     for v in args.speeds_kmh:
         for algorithm, marker in (("jacobi", "s--"), ("gauss-seidel", "o-")):
-            sel = [r for r in rows if r["speed_kmh"] == v and r["algorithm"] == algorithm]
+            sel = [r for r in rows if r["speed_kmh"] == v and r["algorithm"] == algorithm and r["status"] == "ok"]
             ax.loglog([r["step_s"] * 1e3 for r in sel], [abs(r["decay_rate_error_1_per_s"]) for r in sel], marker,
                       label=f"{algorithm}, {v:g} km/h")
     ax.axhline(0.005, color="r", lw=0.8, label="tolerance 0.005 1/s")
