@@ -19,6 +19,7 @@ import json
 from bogie_core.linear import critical_speed
 
 from ..analysis.locomotive import decay_rate
+from ..output.progress import ProgressBar
 from ..scenario.changes import ScenarioChanges
 from ..scenario.core_model import locomotive_of_scenario
 from ..scenario.load import load_scenario
@@ -27,7 +28,7 @@ from ..studies.loco_sweep import CY_VALUES, LOCO_H_VALUES
 from ..studies.reduction import describe
 from ._track import add_track_arguments, track_spec
 from .commands import add_command
-from .options import add_fmu_dir, add_out, add_study_engine, add_workers, json_results
+from .options import add_fmu_dir, add_out, add_quiet, add_study_engine, add_workers, json_results
 from .shipped import scenario_path
 
 DEFAULT_SCENARIOS = list(loco_studies.DEFAULT_SCENARIOS)
@@ -52,6 +53,7 @@ def _study(p: argparse.ArgumentParser) -> None:
 def register(sub: argparse._SubParsersAction) -> None:
     v = add_command(sub, "loco-verify")
     _common(v)
+    add_quiet(v)
     v.set_defaults(func=run_verify, native_json=True)
     h = add_command(sub, "loco-h")
     _common(h)
@@ -102,7 +104,11 @@ def _changes(args: argparse.Namespace) -> ScenarioChanges:
 
 def run_verify(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario, fmu_dir=args.fmu_dir, changes=_changes(args))
-    rate, mode = decay_rate(scenario)
+    bar = ProgressBar(1, "loco-verify", enabled=not args.quiet, unit="run")  # the co-simulation: 10-30 s
+    try:
+        rate, mode = decay_rate(scenario)
+    finally:
+        bar.close()
     cs = critical_speed(locomotive_of_scenario(scenario), 600 / 3.6)
     record = {"scenario": scenario.system.name, "speed_kmh": scenario.speed_ms * 3.6,
               "instances": len(scenario.system.instances), "step_s": scenario.system.step,
