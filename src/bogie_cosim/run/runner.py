@@ -15,7 +15,7 @@ from ..output.fmu_builds import warn_stale_builds
 from ..output.progress import ProgressBar
 from ..output.provenance import file_record, fmu_records, resolved_parameters, versions
 from ..scenario.load import Scenario
-from ..scenario.ports import check_bogie_ports
+from ..scenario.ports import check_bogie_fmus_built, check_bogie_ports
 from .observers import TrackShiftObserver, signal_peaks, with_extrema
 
 
@@ -168,6 +168,7 @@ def run_scenario(scenario: Scenario, out: Path | None, progress: bool = True,
     """
     own = sim is None
     if own:
+        check_bogie_fmus_built(scenario.system)
         sim = Simulation(scenario.system, models)
     else:
         sim.reset()

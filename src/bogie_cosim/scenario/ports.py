@@ -9,10 +9,14 @@ the run instead of failing (or silently mis-wiring) later.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from bogie_core.units import CarBodyUnit, DriveUnitModel, FrameUnit, WheelsetUnit
 from orchestrator.errors import ConfigError
 from orchestrator.execution import Simulation
 from orchestrator.vartypes import is_real
+
+from ..output.fmu_builds import rebuild_command
 
 #: model identifier -> (inputs, outputs, parameters) it must provide.
 REQUIRED_PORTS: dict[str, tuple[list[str], list[str], list[str]]] = {
@@ -48,3 +52,16 @@ def check_bogie_ports(sim: Simulation) -> None:
             shown = "; ".join(problems[:3]) + (f"; and {len(problems) - 3} more" if len(problems) > 3 else "")
             raise ConfigError(f"instances.{name}.fmu", f"{model.path.name} (model {model.identifier}) lacks "
                                                       f"the ports the bogie systems need: {shown}")
+
+
+def check_bogie_fmus_built(system) -> None:
+    """Raise :class:`ConfigError` (key ``instances.<name>.fmu``) for a missing FMU that
+    ``bogie-cosim build`` makes, with the command that builds it."""
+    from bogie_fmu_base.build import FMUS
+
+    for name, inst in system.instances.items():
+        path = Path(inst.fmu)
+        if path.suffix == ".fmu" and path.stem in FMUS and not path.is_file():
+            kind = "native" if path.parent.name == "native" else "pythonfmu"
+            raise ConfigError(f"instances.{name}.fmu",
+                              f"FMU not found: {path}; build it: {rebuild_command(path.parent, kind)}")

@@ -1,4 +1,4 @@
-"""A run names FMUs of ours built from other sources (one warning line), and summary.json says so."""
+"""FMUs of ours built from other sources (one warning, recorded in summary.json), and missing ones."""
 
 from __future__ import annotations
 
@@ -111,3 +111,13 @@ def test_reproduce_names_stale_native_fmus_before_its_stages(native_dir, scenari
         assert _check_inputs(scenarios, folder, print) == "native"
     [message] = _stale_warnings(record)
     assert f"{folder / 'DriveUnit.fmu'}" in message and message.endswith(f"--kind native --out {tmp_path}")
+
+
+@pytest.mark.parametrize("sub, command", [("fmus", "--kind pythonfmu --out {d}/fmus"),
+                                          ("fmus/native", "--kind native --out {d}/fmus")])
+def test_a_missing_fmu_of_ours_says_how_to_build_it(scenarios, tmp_path, capsys, sub, command):
+    (tmp_path / sub).mkdir(parents=True)
+    assert _run(scenarios, tmp_path / sub, tmp_path / "out") == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].endswith(f"build it: bogie-cosim build {command.format(d=tmp_path)}")
+    assert "instances.wheelset_front.fmu: FMU not found" in err[0]
