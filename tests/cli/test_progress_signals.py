@@ -83,7 +83,10 @@ def test_reproduce_interrupted_writes_a_partial_report(sig, tmp_path, scenarios,
     assert all(len(f["sha256"]) == 64 and f["guid"] for f in record["fmu_files"].values())
     status = {s["name"]: s["status"] for s in record["stages"]}
     assert sorted(status.values()) == ["interrupted", "ok"], status
+    interrupted = [n for n, s in status.items() if s == "interrupted"]
+    assert record["failed_stages"] == [] and record["unfinished_stages"] == interrupted  # not run is not failed
     assert (out / "report.html").is_file() and (out / "claims.json").is_file()
+    assert f"not run</span> stage(s): {interrupted[0]}" in (out / "report.html").read_text()
 
 
 def _kill_leftovers(process, marker: str) -> None:

@@ -64,7 +64,7 @@ def render(record: dict[str, Any], stages: list[dict[str, Any]], root: Path) -> 
     v = record["versions"]
     counts = record["claims"]
     mode = "quick" if record["options"]["quick"] else "full"
-    failed = record["failed_stages"]
+    failed, unfinished = record["failed_stages"], record.get("unfinished_stages", [])
     parts = [
         "<!doctype html>", '<html lang="en"><head><meta charset="utf-8">',
         '<meta name="viewport" content="width=device-width, initial-scale=1">',
@@ -79,7 +79,9 @@ def render(record: dict[str, Any], stages: list[dict[str, Any]], root: Path) -> 
         f'{_e(v.get("fmpy"))}; load average {_e(record["load_average"]["start"])} at the start.</p>',
         '<p class="summary">' + " ".join(f'<span class="v {_cls(k)}">{counts[k]} {_e(WORDS[k])}</span>'
                                          for k in counts)
-        + (f' &nbsp; {_badge("failed")} stage(s): {_e(", ".join(failed))}' if failed else " &nbsp; every stage ran")
+        + (f' &nbsp; {_badge("failed")} stage(s): {_e(", ".join(failed))}' if failed else "")
+        + (f' &nbsp; {_badge("not run")} stage(s): {_e(", ".join(unfinished))}' if unfinished else "")
+        + ("" if failed or unfinished else " &nbsp; every stage ran")
         + (" &nbsp; (interrupted)" if record.get("interrupted") else "") + "</p>",
         "<p class=\"note\">A verdict applies the stated criterion to our numbers: it says whether the paper's "
         "statement holds <em>in this model</em> (docs/model.md: linear creep with a flange spring, car body fixed for "

@@ -189,13 +189,14 @@ def _finish(out: Path, names: list[str], results: dict[str, dict[str, Any]], qui
         stages.append({**r, "title": STAGES[n].title})
     claims = [{"stage": s["name"], **v} for s in stages for v in s["verdicts"]]
     counts = {k: sum(1 for c in claims if c["verdict"] == k) for k in ("holds", "does not hold", "reported")}
-    failed = [s["name"] for s in stages if s["status"] != "ok"]
+    failed = [s["name"] for s in stages if s["status"] == "failed"]
+    unfinished = [s["name"] for s in stages if s["status"] in ("interrupted", "not run")]
     record = {
         "command": "bogie-cosim reproduce", "argv": sys.argv[1:],
         "options": {"quick": quick, "workers": workers, "stages": names, "out": str(out)},
         "started": started.isoformat(timespec="seconds"), "wall_s": time.perf_counter() - t0,
         "load_average": {"start": load0, "end": _load()}, "fmus": fmus, "interrupted": interrupted,
-        "versions": versions(), "failed_stages": failed, "claims": counts,
+        "versions": versions(), "failed_stages": failed, "unfinished_stages": unfinished, "claims": counts,
         "fmu_files": inputs_provenance({}, fmu_dir)["fmus"],  # GUID and SHA-256 of every FMU used
         "stages": [{k: s[k] for k in ("name", "title", "status", "error", "wall_s", "log")}
                    | {"pid": s.get("pid"), "claims": len(s["verdicts"])} for s in stages],
