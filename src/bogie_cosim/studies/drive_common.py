@@ -60,5 +60,6 @@ def scenario_for(drive: str, scenarios_dir: str | Path = "scenarios") -> Path:
     """The physical-drive scenario of Table 2 drive ``drive`` (scenarios/physical_drive_<drive>.toml)."""
     path = Path(scenarios_dir) / f"physical_drive_{drive}.toml"
     if not path.is_file():
-        raise ValueError(f"{path}: no such scenario (run from the repository root or pass --scenarios)")
+        raise ValueError(f"{path}: no such scenario (--scenarios {scenarios_dir} has no {path.name}; "
+                         f"without --scenarios the shipped ones are used)")
     return path
