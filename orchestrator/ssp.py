@@ -73,20 +73,54 @@ def _real(value: float) -> str:
 
 
 #: SSP 1.0 type of each kind of FMI type (FMI 3.0 Float32/Int8/... map to Real/Integer).
-SSC_TYPES = {"float": "Real", "integer": "Integer", "enumeration": "Integer", "boolean": "Boolean", "string": "String"}
+SSC_TYPES = {"float": "Real", "integer": "Integer", "enumeration": "Enumeration", "boolean": "Boolean",
+             "string": "String"}
+#: Range of SSP 1.0's ssv:Integer and of an ssc:Item value (xs:int: 32-bit signed).
+SSP_INT = (-2 ** 31, 2 ** 31 - 1)
 
 
-def _typed_value(parent: ET.Element, ns: str, var_type: str, value: Any, key: str) -> None:
-    """Append <ns:Real value=...> (or Integer, Boolean, String) for ``value`` of an FMU variable type."""
+def _ssp_int(value: Any, var_type: str, key: str) -> int:
+    """``value`` as an integer SSP 1.0 can hold (xs:int); ConfigError naming ``key`` otherwise.
+
+    SSP 1.0 has no 64-bit integer: an Int64/UInt64/UInt32 value outside 32 bits is refused,
+    not wrapped or rounded.
+    """
+    if isinstance(value, bool) or float(value) != int(value):
+        raise ConfigError(key, f"expected an integer, got {value!r}")
+    lo, hi = SSP_INT
+    if not lo <= int(value) <= hi:
+        raise ConfigError(key, f"{var_type} value {int(value)} does not fit SSP 1.0's 32-bit ssv:Integer "
+                               f"({lo} to {hi}); SSP 1.0 has no 64-bit integer type")
+    return int(value)
+
+
+def _typed_value(parent: ET.Element, ns: str, var: Any, value: Any, key: str, enum_name: str | None = None) -> None:
+    """Append <ns:Real value=...> (or Integer, Boolean, String, Enumeration) for ``value`` of the
+    FMU variable ``var``.
+
+    An Enumeration value is written by its item name (SSP 1.0: ssv:Enumeration holds the name;
+    ``enum_name`` is its ssc:Enumeration in ``ssd:Enumerations``).
+    """
+    var_type = var.type
     ssc = SSC_TYPES.get(KINDS.get(var_type, ""))
     if ssc == "Real":
         ET.SubElement(parent, _q(ns, "Real"), value=_real(value))
-    elif KINDS.get(var_type) == "enumeration" and isinstance(value, str):  # an item name
-        ET.SubElement(parent, _q(ns, "Enumeration"), value=value)
+    elif ssc == "Enumeration" and not var.items:  # no declared items to name the value by
+        ET.SubElement(parent, _q(ns, "Integer"), value=str(_ssp_int(value, var_type, key)))
+    elif ssc == "Enumeration":
+        items = dict(var.items)
+        if isinstance(value, str):
+            name = value if value in items else None
+        else:
+            number = _ssp_int(value, var_type, key)
+            name = next((n for n, v in var.items if v == number), None)
+        if name is None:
+            raise ConfigError(key, f"{value!r} is no item of {var.name}'s Enumeration type "
+                                   f"({', '.join(f'{n}={v}' for n, v in var.items) or 'no items declared'})")
+        attrib = {"value": name} if enum_name is None else {"value": name, "name": enum_name}
+        ET.SubElement(parent, _q(ns, "Enumeration"), attrib)
     elif ssc == "Integer":
-        if isinstance(value, bool) or float(value) != int(value):
-            raise ConfigError(key, f"expected an integer, got {value!r}")
-        ET.SubElement(parent, _q(ns, "Integer"), value=str(int(value)))
+        ET.SubElement(parent, _q(ns, "Integer"), value=str(_ssp_int(value, var_type, key)))
     elif ssc == "Boolean":
         ET.SubElement(parent, _q(ns, "Boolean"), value="true" if value else "false")
     elif ssc == "String":
@@ -112,6 +146,48 @@ def _archive_names(system: System) -> dict[str, str]:
         used.add(name)
         names[key] = f"resources/{name}"
     return names
+
+
+def _enumeration_names(models: Mapping[str, FmuModel]) -> dict[tuple[str, str], str]:
+    """(instance, variable) -> the name of its ssc:Enumeration in ``ssd:Enumerations``.
+
+    The name is the FMU's declared type name; types of the same name with other items
+    (from different FMUs) get ``_2``, ``_3``, ... so that names stay unique in the SSD.
+    """
+    by_items: dict[tuple[str, tuple[tuple[str, int], ...]], str] = {}
+    used: set[str] = set()
+    out: dict[tuple[str, str], str] = {}
+    for inst, model in models.items():
+        declared = {v.name: v.declaredType.name for v in model.description.modelVariables
+                    if v.type == "Enumeration" and v.declaredType is not None}
+        for var in model.variables.values():
+            if var.type != "Enumeration" or not var.items or var.name not in declared:
+                continue
+            key = (declared[var.name], var.items)
+            if key not in by_items:
+                name, k = key[0], 1
+                while name in used:
+                    k += 1
+                    name = f"{key[0]}_{k}"
+                used.add(name)
+                by_items[key] = name
+            out[(inst, var.name)] = by_items[key]
+    return out
+
+
+def _enumerations(models: Mapping[str, FmuModel], names: Mapping[tuple[str, str], str]) -> ET.Element | None:
+    """The ``ssd:Enumerations`` element: each named type once, with its items."""
+    items = {}
+    for (inst, var), name in names.items():
+        items.setdefault(name, models[inst].variables[var].items)
+    if not items:
+        return None
+    root = ET.Element(_q("ssd", "Enumerations"))
+    for name, pairs in items.items():
+        el = ET.SubElement(root, _q("ssc", "Enumeration"), name=name)
+        for item, value in pairs:
+            ET.SubElement(el, _q("ssc", "Item"), name=item, value=str(value))
+    return root
 
 
 def _units(models: Mapping[str, FmuModel]) -> ET.Element | None:
@@ -147,6 +223,7 @@ def system_structure(system: System, models: Mapping[str, FmuModel], sources: Ma
     links = expand_connections(system, models)
     connected = {link.dst for link in links}
     values = start_values(system, models, connected)
+    enum_names = _enumeration_names(models)
 
     root = ET.Element(_q("ssd", "SystemStructureDescription"), name=system.name, version="1.0",
                       generationTool=generator)
@@ -166,10 +243,14 @@ def system_structure(system: System, models: Mapping[str, FmuModel], sources: Ma
             ssc = SSC_TYPES.get(KINDS.get(var.type, ""))
             if ssc is None or var.dimensions:
                 continue  # Binary, Clock, arrays: not exchanged by this master
+            if ssc == "Enumeration" and (name, var.name) not in enum_names:
+                ssc = "Integer"  # no declared type with items to reference
             con = ET.SubElement(connectors, _q("ssd", "Connector"), name=var.name, kind=kind)
             typ = ET.SubElement(con, _q("ssc", ssc))
             if ssc == "Real" and var.unit:
                 typ.set("unit", var.unit)
+            elif ssc == "Enumeration":
+                typ.set("name", enum_names[(name, var.name)])
         if values[name]:
             bindings = ET.SubElement(comp, _q("ssd", "ParameterBindings"))
             binding = ET.SubElement(bindings, _q("ssd", "ParameterBinding"))
@@ -178,14 +259,15 @@ def system_structure(system: System, models: Mapping[str, FmuModel], sources: Ma
             params = ET.SubElement(pset, _q("ssv", "Parameters"))
             for pname, value in values[name].items():
                 p = ET.SubElement(params, _q("ssv", "Parameter"), name=pname)
-                _typed_value(p, "ssv", model.variable(pname).type, value, f"instances.{name}.{pname}")
+                _typed_value(p, "ssv", model.variable(pname), value, f"instances.{name}.{pname}",
+                             enum_names.get((name, pname)))
     connections = ET.SubElement(sys_el, _q("ssd", "Connections"))
     for link in links:
         ET.SubElement(connections, _q("ssd", "Connection"), startElement=link.src[0], startConnector=link.src[1],
                       endElement=link.dst[0], endConnector=link.dst[1])
-    units = _units(models)
-    if units is not None:
-        root.append(units)
+    for extra in (_enumerations(models, enum_names), _units(models)):  # the SSD's order: after System
+        if extra is not None:
+            root.append(extra)
     experiment = ET.SubElement(root, _q("ssd", "DefaultExperiment"), startTime=_real(system.start),
                                stopTime=_real(system.stop))
     annotations = ET.SubElement(experiment, _q("ssd", "Annotations"))
@@ -285,19 +367,20 @@ def _parameter_values(pset: ET.Element, where: str) -> dict[str, Any]:
         pname = _attr(p, "name", where)
         key = f"{where}.{pname}"
         if len(p) != 1:
-            raise ConfigError(key, "expected one typed value (ssv:Real, ssv:Integer, ssv:Boolean, ssv:String)")
+            raise ConfigError(key, "expected one typed value (ssv:Real, ssv:Integer, ssv:Boolean, ssv:String, "
+                                   "ssv:Enumeration)")
         el = p[0]
         text = _attr(el, "value", key)
         kind = el.tag.rpartition("}")[2]
         if kind == "Real":
             out[pname] = _float(text, key)
-        elif kind in ("Integer", "Enumeration"):
+        elif kind == "Integer":
             try:
                 out[pname] = int(text)
             except ValueError:
-                if kind == "Integer":
-                    raise ConfigError(key, f"expected an integer, got {text!r}") from None
-                out[pname] = text  # SSP: an enumeration's item name, resolved by the FMU's declared type
+                raise ConfigError(key, f"expected an integer, got {text!r}") from None
+        elif kind == "Enumeration":
+            out[pname] = _ItemName(text)  # resolved by the FMU's declared type in read_ssp
         elif kind == "Boolean":
             if text not in ("true", "false", "1", "0"):
                 raise ConfigError(key, f"expected true or false, got {text!r}")
@@ -307,6 +390,27 @@ def _parameter_values(pset: ET.Element, where: str) -> dict[str, Any]:
         else:
             raise ConfigError(key, f"unsupported parameter type {kind}")
     return out
+
+
+class _ItemName(str):
+    """The value of an ssv:Enumeration: an item name of the parameterized variable's type."""
+
+
+def _item_value(var: Any, text: str, key: str) -> int:
+    """The value of item ``text`` of the fmpy Enumeration variable ``var``'s declared type.
+
+    SSP 1.0: the numeric value is the one of the variable's own type (not of the SSD's
+    ssc:Enumeration). An integer text that names no item is taken as the value itself.
+    """
+    items = [] if var.declaredType is None else (getattr(var.declaredType, "items", None) or [])
+    for item in items:
+        if item.name == text:
+            return int(item.value)
+    try:
+        return int(text)
+    except ValueError:
+        raise ConfigError(key, f"{text!r} is no item of {var.name}'s Enumeration type "
+                               f"({', '.join(i.name for i in items) or 'no items declared'})") from None
 
 
 def _bindings(comp: ET.Element, base: Path, where: str) -> dict[str, Any]:
@@ -425,6 +529,10 @@ def read_ssp(path: str | Path, dest: str | Path) -> dict[str, Any]:
             var = variables[name].variables.get(pname)
             if var is None:
                 raise ConfigError(f"{where}.{pname}", f"{Path(source).name} has no variable {pname!r}")
+            if isinstance(value, _ItemName):
+                if var.type != "Enumeration":
+                    raise ConfigError(f"{where}.{pname}", f"an ssv:Enumeration cannot set a {var.type} variable")
+                value = _item_value(var, str(value), f"{where}.{pname}")
             if var.causality == "input":
                 inputs[pname] = value
             elif var.causality == "parameter":

@@ -4,7 +4,9 @@ read it back and run it: the same results as the system it came from."""
 from __future__ import annotations
 
 import re
+import xml.etree.ElementTree as ET
 import zipfile
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,7 +14,7 @@ import pytest
 from orchestrator.errors import ConfigError
 from orchestrator.execution import Simulation
 from orchestrator.observers import MemoryRecorder
-from orchestrator.ssp import export_ssp, read_ssp
+from orchestrator.ssp import NAMESPACES, export_ssp, read_ssp
 from orchestrator.system import Connection, Instance, System, system_from_dict
 
 
@@ -58,18 +60,77 @@ def test_enumeration_values_by_item_name_in_toml_and_ssp(typed2_fmu, typed3_fmu,
     assert np.array_equal(by_name["a.y_e"], by_value["a.y_e"]) and by_name["a.y_e"][0] == 3
     assert np.array_equal(by_name["c.y_Enumeration"], by_value["c.y_Enumeration"])
     table["instances"]["a"]["inputs"]["u_e"] = "high"
-    exported = export_ssp(system_from_dict(table, tmp_path), tmp_path / "enum.ssp")  # writes the value, 3
+    exported = export_ssp(system_from_dict(table, tmp_path), tmp_path / "enum.ssp")
     with zipfile.ZipFile(exported) as z:
         ssd = z.read("SystemStructure.ssd").decode()
-        named = re.sub(r'(<ssv:Parameter name="u_e">\s*)<ssv:Integer value="3" />',
-                       r'\1<ssv:Enumeration value="high" />', ssd)
-        assert named != ssd
-        with zipfile.ZipFile(tmp_path / "named.ssp", "w") as out:
+        assert re.search(r'<ssv:Parameter name="u_e">\s*<ssv:Enumeration value="high" name="Mode" />', ssd)
+        numbered = ssd.replace('<ssv:Enumeration value="high" name="Mode" />', '<ssv:Integer value="3" />', 1)
+        assert numbered != ssd  # what exports before the fix wrote, and other tools may write
+        with zipfile.ZipFile(tmp_path / "numbered.ssp", "w") as out:
             for name in z.namelist():
-                out.writestr(name, named if name == "SystemStructure.ssd" else z.read(name))
-    again = read_ssp(tmp_path / "named.ssp", tmp_path / "unpacked")
-    assert again["instances"]["a"]["inputs"]["u_e"] == "high"
-    assert np.array_equal(record(system_from_dict(again, tmp_path / "unpacked"))["a.y_e"], by_value["a.y_e"])
+                out.writestr(name, numbered if name == "SystemStructure.ssd" else z.read(name))
+    for archive in (exported, tmp_path / "numbered.ssp"):
+        again = read_ssp(archive, tmp_path / archive.stem)
+        assert again["instances"]["a"]["inputs"]["u_e"] == 3  # the value of item high in Typed2's Mode
+        assert np.array_equal(record(system_from_dict(again, tmp_path / archive.stem))["a.y_e"], by_value["a.y_e"])
+
+
+def _ssd_of(path):
+    with zipfile.ZipFile(path) as z:
+        return z.read("SystemStructure.ssd")
+
+
+def test_enumerations_export_as_ssp_1_0_enumerations(typed2_fmu, typed3_fmu, tmp_path):
+    """SSP 1.0: an Enumeration connector is ssc:Enumeration naming an ssc:Enumeration of
+    ssd:Enumerations (with the FMU's items), a bound value is ssv:Enumeration holding the item name;
+    the SSD and each inline ssv:ParameterSet are valid against fmpy's copy of the SSP 1.0 schemas."""
+    etree = pytest.importorskip("lxml.etree")
+    import fmpy
+
+    schemas = Path(fmpy.__file__).parent / "ssp" / "schema"
+    system = System({"a": Instance("a", typed2_fmu, {}, {"u_i": 1}),
+                     "c": Instance("c", typed3_fmu, {}, {"u_Enumeration": 3, "u_Int64": -2 ** 31,
+                                                         "u_UInt64": 2 ** 31 - 1})},
+                    [Connection(("c", "y_Enumeration"), ("a", "u_e"))], step=0.125, stop=0.5)
+    path = export_ssp(system, tmp_path / "enum.ssp")
+    doc = etree.fromstring(_ssd_of(path))
+    ssd_schema = etree.XMLSchema(etree.parse(str(schemas / "SystemStructureDescription.xsd")))
+    assert ssd_schema.validate(doc), ssd_schema.error_log
+    ssv_schema = etree.XMLSchema(etree.parse(str(schemas / "SystemStructureParameterValues.xsd")))
+    psets = doc.findall(".//ssv:ParameterSet", NAMESPACES)
+    assert len(psets) == 2  # the SSD schema skips inline parameter sets (xs:any): validate them here
+    for pset in psets:
+        assert ssv_schema.validate(etree.ElementTree(pset)), ssv_schema.error_log
+
+    root = ET.fromstring(_ssd_of(path))
+    enums = root.findall("ssd:Enumerations/ssc:Enumeration", NAMESPACES)
+    assert [(e.get("name"), [(i.get("name"), int(i.get("value"))) for i in e]) for e in enums] == \
+        [("Mode", [("low", 1), ("mid", 2), ("high", 3)])]  # both FMUs declare the same Mode: listed once
+    connectors = {(comp.get("name"), con.get("name")): con[0]
+                  for comp in root.iterfind(".//ssd:Component", NAMESPACES)
+                  for con in comp.iterfind("ssd:Connectors/ssd:Connector", NAMESPACES)}
+    for key in (("a", "u_e"), ("a", "y_e"), ("c", "u_Enumeration"), ("c", "y_Enumeration")):
+        assert connectors[key].tag == f"{{{NAMESPACES['ssc']}}}Enumeration" and connectors[key].get("name") == "Mode"
+    assert connectors[("c", "u_Int64")].tag == f"{{{NAMESPACES['ssc']}}}Integer"
+    value = root.find(".//ssd:Component[@name='c']//ssv:Parameter[@name='u_Enumeration']/*", NAMESPACES)
+    assert (value.tag.rpartition("}")[2], value.get("value"), value.get("name")) == ("Enumeration", "high", "Mode")
+
+    table = read_ssp(path, tmp_path / "unpacked")
+    assert table["instances"]["c"]["inputs"] == {"u_Enumeration": 3, "u_Int64": -2 ** 31, "u_UInt64": 2 ** 31 - 1}
+    assert table["instances"]["a"]["inputs"] == {"u_i": 1}
+    ours, theirs = record(system), record(system_from_dict(table, tmp_path / "unpacked"))
+    for name in ("a.y_e", "c.y_Enumeration", "c.y_Int64", "c.y_UInt64"):
+        assert np.array_equal(ours[name], theirs[name]), name
+
+
+@pytest.mark.parametrize("var, value", [("u_Int64", 2 ** 31), ("u_Int64", -2 ** 31 - 1),
+                                        ("u_UInt64", 2 ** 40), ("u_UInt32", 2 ** 32 - 1)])
+def test_an_integer_beyond_32_bits_is_refused_naming_it(typed3_fmu, tmp_path, var, value):
+    """SSP 1.0's ssv:Integer is xs:int: a wider value would be rejected or misread by other tools."""
+    system = System({"c": Instance("c", typed3_fmu, {}, {var: value})}, [], step=0.125, stop=0.5)
+    with pytest.raises(ConfigError, match=re.escape(f"instances.c.{var}: ") + r".*32-bit ssv:Integer"):
+        export_ssp(system, tmp_path / "wide.ssp")
+    assert not (tmp_path / "wide.ssp").exists()
 
 
 def test_an_unknown_enumeration_item_is_refused_naming_the_items(typed2_fmu, tmp_path):
