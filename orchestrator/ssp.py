@@ -4,12 +4,14 @@ Export (:func:`export_ssp`) writes ``SystemStructure.ssd`` and the FMUs under
 ``resources/`` into a zip archive:
 
 * every component with all its connectors (inputs, outputs, parameters; Real
-  connectors carry their unit, defined in ``ssd:Units``);
+  connectors carry their unit, defined in ``ssd:Units``; Enumeration connectors
+  name their type, defined with its items in ``ssd:Enumerations``);
 * every variable connection explicitly: a chained connection of the system
   (``x`` with ``der(x)``, ``der(x,2)``) becomes one SSP connection per member;
 * a parameter binding per component with exactly the values our master sets
   (shared and per-instance parameters, start values of unconnected inputs),
-  from :func:`orchestrator.wiring.start_values`;
+  from :func:`orchestrator.wiring.start_values` (an Enumeration by item name; an
+  integer outside SSP 1.0's 32-bit ``ssv:Integer`` is refused, never wrapped);
 * the DefaultExperiment with two annotations: the OSP one
   (``osp:FixedStepAlgorithm``) so that libcosim runs it with the macro step,
   and ours (``bc:Master``: algorithm, order, output interval, recorded
@@ -531,7 +533,8 @@ def read_ssp(path: str | Path, dest: str | Path) -> dict[str, Any]:
                 raise ConfigError(f"{where}.{pname}", f"{Path(source).name} has no variable {pname!r}")
             if isinstance(value, _ItemName):
                 if var.type != "Enumeration":
-                    raise ConfigError(f"{where}.{pname}", f"an ssv:Enumeration cannot set a {var.type} variable")
+                    raise ConfigError(f"{where}.{pname}",
+                                      f"an ssv:Enumeration cannot set the {var.type} variable {pname}")
                 value = _item_value(var, str(value), f"{where}.{pname}")
             if var.causality == "input":
                 inputs[pname] = value

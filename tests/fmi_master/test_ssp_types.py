@@ -139,3 +139,51 @@ def test_an_unknown_enumeration_item_is_refused_naming_the_items(typed2_fmu, tmp
     with pytest.raises(ConfigError, match=re.escape("instances.a.inputs.u_e: u_e is Enumeration: expected an "
                                                     "integer or an item name (low, mid, high), got 'top'")):
         Simulation(system_from_dict(table, tmp_path))
+
+
+def _with_md(src: Path, dst: Path, edit) -> Path:
+    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w") as zout:
+        for name in zin.namelist():
+            data = zin.read(name)
+            zout.writestr(name, edit(data.decode()).encode() if name == "modelDescription.xml" else data)
+    return dst
+
+
+def test_same_named_enumeration_types_with_other_items_stay_apart(typed3_fmu, tmp_path):
+    """A second FMU's Mode with other items is its own ssc:Enumeration (names are unique in an SSD)."""
+    other = _with_md(typed3_fmu, tmp_path / "Other.fmu", lambda t: t.replace(
+        '<Item name="low" value="1"/><Item name="mid" value="2"/><Item name="high" value="3"/>',
+        '<Item name="off" value="0"/><Item name="on" value="1"/>'))
+    system = System({"c": Instance("c", typed3_fmu, {}, {"u_Enumeration": 2}),
+                     "d": Instance("d", other, {}, {"u_Enumeration": 0})}, [], step=0.125, stop=0.5)
+    root = ET.fromstring(_ssd_of(export_ssp(system, tmp_path / "two.ssp")))
+    enums = {e.get("name"): [i.get("name") for i in e] for e in root.iterfind(".//ssc:Enumeration", NAMESPACES)
+             if e.find("ssc:Item", NAMESPACES) is not None}
+    assert enums == {"Mode": ["low", "mid", "high"], "Mode_2": ["off", "on"]}
+    for inst, enum, item in (("c", "Mode", "mid"), ("d", "Mode_2", "off")):
+        comp = root.find(f".//ssd:Component[@name='{inst}']", NAMESPACES)
+        assert comp.find("ssd:Connectors/ssd:Connector[@name='y_Enumeration']/ssc:Enumeration",
+                         NAMESPACES).get("name") == enum
+        value = comp.find(".//ssv:Parameter[@name='u_Enumeration']/ssv:Enumeration", NAMESPACES)
+        assert (value.get("value"), value.get("name")) == (item, enum)
+
+
+def test_an_ssv_enumeration_is_read_by_the_variables_own_type(typed2_fmu, tmp_path):
+    """The item name maps through the FMU's Mode; an unknown name or a non-Enumeration target is refused."""
+    system = System({"a": Instance("a", typed2_fmu, {}, {"u_e": 1, "u_i": 4})}, [], step=0.125, stop=0.5)
+    path = export_ssp(system, tmp_path / "a.ssp")
+    ssd = _ssd_of(path).decode()
+
+    def read(text: str):
+        with zipfile.ZipFile(path) as z, zipfile.ZipFile(tmp_path / "x.ssp", "w") as out:
+            for name in z.namelist():
+                out.writestr(name, text if name == "SystemStructure.ssd" else z.read(name))
+        return read_ssp(tmp_path / "x.ssp", tmp_path / "x")
+
+    assert read(ssd.replace('value="low" name="Mode"', 'value="mid"'))["instances"]["a"]["inputs"]["u_e"] == 2
+    with pytest.raises(ConfigError, match=re.escape("Elements.a.u_e: 'top' is no item of u_e's Enumeration type "
+                                                    "(low, mid, high)")):
+        read(ssd.replace('value="low" name="Mode"', 'value="top"'))
+    with pytest.raises(ConfigError, match=re.escape("Elements.a.u_i: an ssv:Enumeration cannot set the Integer "
+                                                    "variable u_i")):
+        read(re.sub(r'<ssv:Integer value="4" />', '<ssv:Enumeration value="high" />', ssd))
