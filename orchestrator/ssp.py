@@ -225,7 +225,11 @@ def system_structure(system: System, models: Mapping[str, FmuModel], sources: Ma
     links = expand_connections(system, models)
     connected = {link.dst for link in links}
     values = start_values(system, models, connected)
-    enum_names = _enumeration_names(models)
+    # Enumeration connectors only where a connection or binding uses them: OSP libcosim aborts on any
+    # ssc:Enumeration, so a system whose FMUs merely declare Enumeration variables stays readable there
+    used = {end for link in links for end in (link.src, link.dst)} | {(n, p) for n in values for p in values[n]}
+    declared = _enumeration_names(models)
+    enum_names = {key: enum for key, enum in declared.items() if key in used}
 
     root = ET.Element(_q("ssd", "SystemStructureDescription"), name=system.name, version="1.0",
                       generationTool=generator)
@@ -245,6 +249,8 @@ def system_structure(system: System, models: Mapping[str, FmuModel], sources: Ma
             ssc = SSC_TYPES.get(KINDS.get(var.type, ""))
             if ssc is None or var.dimensions:
                 continue  # Binary, Clock, arrays: not exchanged by this master
+            if ssc == "Enumeration" and (name, var.name) in declared and (name, var.name) not in used:
+                continue  # an unused Enumeration (see above)
             if ssc == "Enumeration" and (name, var.name) not in enum_names:
                 ssc = "Integer"  # no declared type with items to reference
             con = ET.SubElement(connectors, _q("ssd", "Connector"), name=var.name, kind=kind)

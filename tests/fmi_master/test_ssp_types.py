@@ -109,8 +109,9 @@ def test_enumerations_export_as_ssp_1_0_enumerations(typed2_fmu, typed3_fmu, tmp
     connectors = {(comp.get("name"), con.get("name")): con[0]
                   for comp in root.iterfind(".//ssd:Component", NAMESPACES)
                   for con in comp.iterfind("ssd:Connectors/ssd:Connector", NAMESPACES)}
-    for key in (("a", "u_e"), ("a", "y_e"), ("c", "u_Enumeration"), ("c", "y_Enumeration")):
+    for key in (("a", "u_e"), ("c", "u_Enumeration"), ("c", "y_Enumeration")):
         assert connectors[key].tag == f"{{{NAMESPACES['ssc']}}}Enumeration" and connectors[key].get("name") == "Mode"
+    assert ("a", "y_e") not in connectors  # an Enumeration neither connected nor bound: left out (libcosim)
     assert connectors[("c", "u_Int64")].tag == f"{{{NAMESPACES['ssc']}}}Integer"
     value = root.find(".//ssd:Component[@name='c']//ssv:Parameter[@name='u_Enumeration']/*", NAMESPACES)
     assert (value.tag.rpartition("}")[2], value.get("value"), value.get("name")) == ("Enumeration", "high", "Mode")
@@ -162,7 +163,7 @@ def test_same_named_enumeration_types_with_other_items_stay_apart(typed3_fmu, tm
     assert enums == {"Mode": ["low", "mid", "high"], "Mode_2": ["off", "on"]}
     for inst, enum, item in (("c", "Mode", "mid"), ("d", "Mode_2", "off")):
         comp = root.find(f".//ssd:Component[@name='{inst}']", NAMESPACES)
-        assert comp.find("ssd:Connectors/ssd:Connector[@name='y_Enumeration']/ssc:Enumeration",
+        assert comp.find("ssd:Connectors/ssd:Connector[@name='u_Enumeration']/ssc:Enumeration",
                          NAMESPACES).get("name") == enum
         value = comp.find(".//ssv:Parameter[@name='u_Enumeration']/ssv:Enumeration", NAMESPACES)
         assert (value.get("value"), value.get("name")) == (item, enum)
@@ -187,3 +188,20 @@ def test_an_ssv_enumeration_is_read_by_the_variables_own_type(typed2_fmu, tmp_pa
     with pytest.raises(ConfigError, match=re.escape("Elements.a.u_i: an ssv:Enumeration cannot set the Integer "
                                                     "variable u_i")):
         read(re.sub(r'<ssv:Integer value="4" />', '<ssv:Enumeration value="high" />', ssd))
+
+
+def test_libcosim_reads_a_system_whose_fmus_declare_unused_enumerations(typed2_fmu, tmp_path):
+    """OSP libcosim aborts on any ssc:Enumeration connector; an Enumeration neither connected nor bound
+    is left out, so a system of such FMUs still runs there (tests/interop/libcosim_runner.py)."""
+    pytest.importorskip("libcosimpy")
+    import subprocess
+    import sys
+
+    runner = Path(__file__).parents[1] / "interop" / "libcosim_runner.py"
+    system = System({"a": Instance("a", typed2_fmu, {}, {"u_r": 0.5}), "b": Instance("b", typed2_fmu, {}, {})},
+                    [Connection(("a", "y_r"), ("b", "u_r"))], step=0.125, stop=0.5)
+    ssp = export_ssp(system, tmp_path / "plain.ssp")
+    assert b"ssc:Enumeration" not in _ssd_of(ssp)
+    proc = subprocess.run([sys.executable, str(runner), str(ssp), "4", str(tmp_path / "out.csv")],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr[-2000:]
