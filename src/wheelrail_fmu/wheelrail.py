@@ -12,7 +12,7 @@ See fmus/README.md for the port table and how to connect it.
 
 from pythonfmu.enums import Fmi2Status
 
-from bogie_core import irregularity, parameters, saturation, units
+from bogie_core import irregularity, parameters, resource_files, saturation, units
 from bogie_core.limits import derailment
 from bogie_core.numeric import PLAIN, Numbers
 
@@ -95,7 +95,7 @@ class WheelRail(UnitSlave):
         p = parameters.BogieParams(**self.values_of(WHEELSET_FIELDS))
         try:
             track = irregularity.track_from_parameters(
-                self.value("irregularity"), self.value("track_file"), self.value("seed"),
+                self.value("irregularity"), self.file_value("track_file"), self.value("seed"),
                 self.value("track_length_m"), self.value("wavelength_min_m"), self.value("wavelength_max_m"),
                 self.value("track_taper_m"), self.value("track_fade_in_m"))
         except OSError as e:
@@ -116,7 +116,7 @@ class WheelRail(UnitSlave):
             if law is not None:
                 raise parameters.ParameterError("creep_model", self.value("creep_model"),
                                                 "'linear' with contact_model = 'profile' (its creep is profile_creep)")
-            chosen = settings.settings_of({name: self.value(name) for name in settings.PARAMETERS.values()})
+            chosen = settings.settings_of({name: self.file_value(name) for name in settings.PARAMETERS.values()})
             profile = settings.profile_law(chosen, p.P_0, p.r_0, p.l_0, p.f_xi, p.f_eta)
             unit = units.WheelsetUnit(p, self.value("x"), track, None, self.value("rk4_step_s"),
                                       self.value("samples_per_wavelength"), self.value("sample_step_max_s"), numbers,
@@ -124,6 +124,13 @@ class WheelRail(UnitSlave):
         unit.initial_state(*self.initial_state())
         self._delta = p.delta
         return unit
+
+    def file_value(self, name: str):
+        """The value of parameter ``name``; for a file parameter the file it names, a resource reference
+        resolved against this FMU's resources folder (:func:`bogie_core.resource_files.resolve`)."""
+        value = self.value(name)
+        return resource_files.resolve(name, value, self.resources) if name in resource_files.FILE_PARAMETERS \
+            else value
 
     def violation(self, out):
         """Beyond the body bounds, or derailed (flange climbed: |y - y_track| > delta + flange height)."""

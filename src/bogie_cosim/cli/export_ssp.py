@@ -1,12 +1,15 @@
-"""``bogie-cosim export-ssp``: write a scenario as an SSP 1.0 archive (SSD + FMUs)."""
+"""``bogie-cosim export-ssp``: write a scenario as an SSP 1.0 archive (SSD + FMUs, the files its units
+name carried inside the FMUs: :mod:`bogie_cosim.scenario.carried`)."""
 
 from __future__ import annotations
 
 import argparse
+import tempfile
 from pathlib import Path
 
 from orchestrator.ssp import export_ssp
 
+from ..scenario.carried import carry_files
 from ..scenario.load import load_scenario
 from .commands import add_command
 from .options import add_fmu_dir
@@ -26,6 +29,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario, args.overrides, fmu_dir=args.fmu_dir)
-    path = export_ssp(scenario.system, args.out / f"{args.scenario.stem}.ssp")
+    args.out.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix=".carried-", dir=args.out) as work:  # the FMU copies, inside --out
+        path = export_ssp(carry_files(scenario.system, Path(work)), args.out / f"{args.scenario.stem}.ssp")
     print(path)
     return 0

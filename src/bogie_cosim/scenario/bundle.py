@@ -7,7 +7,9 @@ The bundle folder holds
   on request (``fmi3``) also ``fmus/native3/<Model>.fmu``, the native units as FMI 3.0 co-simulation and
   Model Exchange FMUs;
 * ``<scenario>.ssp`` (native FMUs) and ``<scenario>_pythonfmu.ssp``: the scenario as SSP 1.0 archives,
-  written by :func:`orchestrator.ssp.export_ssp` with the bundled FMUs inside;
+  written by :func:`orchestrator.ssp.export_ssp` with the bundled FMUs inside; the files the units name
+  (track, profiles, contact table) are carried inside the bundled FMUs and bound as resource references
+  (:mod:`bogie_cosim.scenario.carried`);
 * ``parameters.csv`` and ``parameters.md``: every instance's parameters (the values the master sets,
   else the FMU's default) and the start values of unconnected inputs, with unit and description;
 * ``ports.md``: the port tables of every bundled FMU (:mod:`bogie_fmu_base.portdoc`);
@@ -18,7 +20,7 @@ from __future__ import annotations
 
 import csv
 import io
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -29,7 +31,8 @@ from orchestrator.ssp import export_ssp
 from orchestrator.wiring import expand_connections, start_values
 
 from ..output.files import atomic_write_text
-from .load import Scenario, load_scenario, read_with_includes
+from .carried import carry_files
+from .load import Scenario, load_scenario
 from .record import descriptions, parameter_record
 
 #: Platforms a bundle can carry, and the compiler each needs for the native FMUs.
@@ -64,10 +67,6 @@ def check_platforms(platforms: tuple[str, ...]) -> None:
 
 def scenario_models(path: Path, overrides: list[str]) -> list[str]:
     """The bogie FMU models (pythonfmu/native pairs) the scenario's instances use, in instance order."""
-    data = read_with_includes(Path(path))
-    if data.get("track") or any(o.split("=", 1)[0].strip().startswith("track.") for o in overrides):
-        raise BundleError(f"track: {path} has a track; a bundle carries ideal-track scenarios only "
-                          "(SSP 1.0 has no place for the track file)")
     placeholder = Path("fmus")  # model names resolve to placeholder/<Model>.fmu; nothing is read there
     scenario = load_scenario(path, overrides, fmu_dir=placeholder)
     models: list[str] = []
@@ -265,7 +264,8 @@ def make_bundle(path: Path, out: Path, overrides: list[str], platforms: tuple[st
     written = [p for kind in built for p in built[kind].values()]
     scenarios = {}
     for kind, ssp in (("native", out / f"{name}.ssp"), ("pythonfmu", out / f"{name}_pythonfmu.ssp")):
-        scenarios[kind] = load_scenario(path, overrides, fmu_dir=out / "fmus" / kind)
+        scenario = load_scenario(path, overrides, fmu_dir=out / "fmus" / kind)
+        scenarios[kind] = replace(scenario, system=carry_files(scenario.system, out / "fmus" / kind))
         written.append(export_ssp(scenarios[kind].system, ssp))
     rows = parameter_sheet(scenarios["native"])
     written.append(atomic_write_text(out / "parameters.csv", sheet_csv(rows)))

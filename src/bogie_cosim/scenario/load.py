@@ -34,6 +34,7 @@ from orchestrator import config as C
 from orchestrator.errors import ConfigError
 from orchestrator.system import TOP_KEYS, System, system_from_dict
 
+from .carried import absolute_files
 from .changes import SPEED_REPLACES, ChangesLike, ScenarioChanges
 from .checks import check_scenario
 from .drives import apply_drives
@@ -269,6 +270,7 @@ def load_scenario(path: str | Path, overrides: list[str] = (), fmu_dir: str | Pa
     if declared is not None:
         generate_system(data, declared)
     checked = check_scenario(data, {*typed[0].paths(), *typed[1].paths()}, declared)
+    absolute_files(data)
     track = apply_track(data, path.parent)
     if track and fmu_dir is not None:  # native FMUs take a generated irregularity as its track file
         from .native_tracks import as_track_file

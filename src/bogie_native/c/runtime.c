@@ -20,6 +20,7 @@
 #include "assess.h"
 #include "stepper.h"
 #include "track.h"
+#include "resource.h"
 #include "me.h"
 
 #define MAX_P 64
@@ -61,6 +62,7 @@ typedef struct {
     bn_lp_maps lp_maps;
     double lambda_min;
     char track_loaded[MAX_STR];
+    char resources[MAX_STR]; /* the folder of fmuResourceLocation ("" if none: bn_resource_dir) */
     /* the parameters the stepper's matrices were built from (see restored) */
     int built_ok;
     double built_p[MAX_P];
@@ -225,8 +227,13 @@ static int build(inst *c, const char *function)
         if (strcmp(file, c->track_loaded) != 0 || (file[0] && !c->track.n)) {
             bn_track_free(&c->track);
             c->track_loaded[0] = '\0';
+            char path[2 * MAX_STR];
+            if (bn_resource_path(c->resources, "track_file", file, path, sizeof path, msg, sizeof msg)) {
+                refuse(c, function, "%s", msg);
+                return -1;
+            }
             if (file[0]) {
-                if (bn_track_load(&c->track, file, u->uniform_rtol, u->run_in, msg, sizeof msg)) {
+                if (bn_track_load(&c->track, path, u->uniform_rtol, u->run_in, msg, sizeof msg)) {
                     refuse(c, function, "%s", msg);
                     return -1;
                 }
@@ -483,7 +490,6 @@ const char *fmi2GetVersion(void) { return fmi2Version; }
 fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, fmi2String resources,
                               const fmi2CallbackFunctions *functions, fmi2Boolean visible, fmi2Boolean logging)
 {
-    (void)resources;
     (void)visible;
     if (!functions || (type != fmi2CoSimulation && type != fmi2ModelExchange) || !guid || strcmp(guid, BN_UNIT.guid) != 0) {
         if (functions && functions->logger)
@@ -506,6 +512,7 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, f
     c->cb = *functions;
     c->logging = logging;
     snprintf(c->name, sizeof c->name, "%s", name ? name : "");
+    bn_resource_dir(resources, c->resources, sizeof c->resources);
     c->stepper.def = u;
     derivative_maps(c);
     shift_columns(c);
