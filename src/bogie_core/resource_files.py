@@ -18,9 +18,11 @@ absolute (against the current folder) before a unit sees it.
 from __future__ import annotations
 
 import os
+import stat
 from pathlib import PurePosixPath
 
 from .errors import ParameterError
+from .track import MAX_TRACK_BYTES
 from .wheelrail.profile_files import BUILT_IN
 
 #: parameters that name a file -> the built-in names the parameter also takes (any case)
@@ -28,6 +30,8 @@ FILE_PARAMETERS: dict[str, tuple[str, ...]] = {"track_file": (), "wheel_profile"
                                                "rail_profile": BUILT_IN["rail"], "contact_table": ()}
 #: the folder under an FMU's resources/ that holds the files carried in it
 CARRIED = "files"
+#: the largest file a file parameter may name (bytes)
+MAX_FILE_BYTES = MAX_TRACK_BYTES
 
 
 def names_file(parameter: str, value: object) -> bool:
@@ -47,11 +51,27 @@ def reference_problem(reference: str) -> str | None:
 
 def resolve(parameter: str, value: str, resources: str | None) -> str:
     """The file a unit reads for ``value`` of ``parameter``, given its FMU's resources folder
-    (``None``: a unit outside an FMU). Values that name no file (empty, built-in names) and
-    absolute paths are returned unchanged; a resource reference is joined to ``resources``.
-    A reference that leaves the folder raises :class:`ParameterError` naming the parameter."""
-    if not names_file(parameter, value) or os.path.isabs(value):
+    (``None``: a unit outside an FMU). Values that name no file (empty, built-in names) are returned
+    unchanged, an absolute path is that file, a resource reference is joined to ``resources``.
+    :class:`ParameterError` naming the parameter for a reference that leaves the folder and for a
+    file that is no regular file (a FIFO would block the read, /dev/zero never ends) or is larger
+    than :data:`MAX_FILE_BYTES`; a missing file is left to its reader."""
+    if not names_file(parameter, value):
         return value
+    path = value if os.path.isabs(value) else _in_resources(parameter, value, resources)
+    try:
+        st = os.stat(path)
+    except OSError:
+        return path
+    if not stat.S_ISREG(st.st_mode):
+        raise ParameterError(parameter, value, "a file (this is not a regular file)")
+    if st.st_size > MAX_FILE_BYTES:
+        raise ParameterError(parameter, value, f"a file of at most {MAX_FILE_BYTES} bytes")
+    return path
+
+
+def _in_resources(parameter: str, value: str, resources: str | None) -> str:
+    """The file of the resource reference ``value`` in the folder ``resources`` (:func:`resolve`)."""
     problem = reference_problem(value)
     if problem is not None:
         raise ParameterError(parameter, value, f"an absolute path or a path relative to the FMU's resources "

@@ -65,13 +65,16 @@ def read_carried(path: str, key: str) -> bytes:
         fd = os.open(path, flags)
     except OSError as e:
         raise ConfigError(key, f"{path}: cannot carry it into the FMU ({e.strerror})") from None
-    with os.fdopen(fd, "rb") as fh:
-        st = os.fstat(fh.fileno())
+    try:
+        st = os.fstat(fd)
         if not stat.S_ISREG(st.st_mode):
             raise ConfigError(key, f"{path} is not a regular file (a file to carry into the FMU)")
         if st.st_size > MAX_CARRIED_BYTES:
             raise ConfigError(key, f"{path}: file larger than {MAX_CARRIED_BYTES} bytes")
-        data = fh.read(MAX_CARRIED_BYTES + 1)
+        with os.fdopen(os.dup(fd), "rb") as fh:
+            data = fh.read(MAX_CARRIED_BYTES + 1)
+    finally:
+        os.close(fd)
     if len(data) > MAX_CARRIED_BYTES:
         raise ConfigError(key, f"{path}: file larger than {MAX_CARRIED_BYTES} bytes")
     return data
