@@ -1,0 +1,55 @@
+"""The native runtime's twin of bogie_core.resource_files.resolve (resource.c): a relative track_file is the file
+in the folder of the fmuResourceLocation the host passes (a file: URI, percent-encoded), and nowhere else."""
+
+from __future__ import annotations
+
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import simulate_fmu
+
+from bogie_core.irregularity import generated_track
+from bogie_core.track import track_csv_text
+
+RUN = {"stop_time": 0.2, "output_interval": 0.01, "output": ["y", "y_track", "H"],
+       "start_values": {"x": 1.25, "y0": 0.001, "v": 55.0}}
+
+
+@pytest.fixture
+def unzipped(native_dir, tmp_path) -> Path:
+    """The native WheelRail extracted into a folder whose URI needs percent-encoding, with a track in
+    resources/files/track.csv."""
+    folder = tmp_path / "un zipped 100%"
+    with zipfile.ZipFile(native_dir / "WheelRail.fmu") as zf:
+        zf.extractall(folder)
+    track = generated_track("DB-high", 1, 100.0, 1.0, 80.0, 10.0)
+    (folder / "resources" / "files").mkdir(parents=True, exist_ok=True)
+    (folder / "resources" / "files" / "track.csv").write_text(track_csv_text(track.s, track.y, track.wavelength_min))
+    return folder
+
+
+def _run(folder: Path, track_file: str, **kw):
+    return simulate_fmu(str(folder), **{**RUN, "start_values": {**RUN["start_values"], "track_file": track_file}},
+                        **kw)
+
+
+def test_a_relative_track_file_is_read_from_the_resources_folder(unzipped):
+    absolute = _run(unzipped, str(unzipped / "resources" / "files" / "track.csv"))
+    relative = _run(unzipped, "files/track.csv")
+    assert np.abs(absolute["y_track"]).max() > 1e-4
+    for name in RUN["output"]:
+        assert np.array_equal(relative[name], absolute[name]), name
+
+
+@pytest.mark.parametrize("value,why", [("files/../files/track.csv", "'..'"), ("files\\track.csv", "'\\'"),
+                                       ("outside.csv", "leaves it through a link")])
+def test_a_reference_that_leaves_the_resources_folder_is_refused(unzipped, tmp_path, value, why):
+    (tmp_path / "secret.csv").write_text("0,0\n1,0\n2,0\n3,0\n")
+    (unzipped / "resources" / "outside.csv").symlink_to(tmp_path / "secret.csv")
+    log: list[str] = []
+    with pytest.raises(Exception):
+        _run(unzipped, value, logger=lambda *args: log.append(args[-1].decode()), debug_logging=True)
+    refusal = [m for m in log if "track_file" in m]
+    assert refusal and f"track_file = '{value}'" in refusal[0] and why in refusal[0], log
