@@ -183,6 +183,7 @@ def test_a_hostile_file_is_refused_in_one_line_naming_key_and_value(hostile, fmu
     assert _export(scenarios / "paper_bogie.toml", fmu_dir, tmp_path / "ssp", "--set", f"{key}={path}") == 2
     err = capsys.readouterr().err.strip()
     assert "\n" not in err and key in err and str(path) in err and "Traceback" not in err, err
+    assert ("is a symbolic link" if hostile == "symlink" else "is not a regular file") in err, err
     assert not (tmp_path / "ssp").exists() or os.listdir(tmp_path / "ssp") == []  # no FMU copies are left
 
 
