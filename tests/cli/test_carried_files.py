@@ -218,3 +218,27 @@ def test_a_reference_leaving_the_resources_is_refused_naming_it(kind, parameter,
     assert main(["run", str(ssp), "--out", str(tmp_path / "run"), *SHORT]) == 2
     err = capsys.readouterr().err.strip()
     assert "\n" not in err and parameter in err and reference in err and "'..'" in err, err
+
+
+def test_a_bundle_carries_the_track_in_both_kinds_of_fmu(scenarios, tmp_path, monkeypatch):
+    """One wheelset on a track file, bundled for linux64: both bundled WheelRail FMUs carry the track, the sheet
+    gives the reference, and the native SSP runs without the file as the scenario did with it."""
+    work = tmp_path / "work"
+    originals = _write_files(work)
+    scenario = _scenario(work, scenarios, profile=False)
+    monkeypatch.chdir(work)
+    assert main(["bundle", str(scenario), "--out", str(tmp_path / "bundle"), "--platforms", "linux64"]) == 0
+    bundle = tmp_path / "bundle"
+    assert main(["run", str(scenario), "--fmu-dir", str(bundle / "fmus" / "native"), "--out", str(tmp_path / "toml"),
+                 *SHORT]) == 0
+    monkeypatch.chdir(tmp_path)
+    shutil.rmtree(work)
+    for kind in ("native", "pythonfmu"):
+        with zipfile.ZipFile(bundle / "fmus" / kind / "WheelRail.fmu") as fmu:
+            assert fmu.read("resources/files/track.csv") == originals["track.csv"], kind
+    with open(bundle / "parameters.csv", newline="") as fh:
+        sheet = {(r["instance"], r["name"]): r for r in csv.DictReader(fh)}
+    assert sheet[("wheelset_front", "track_file")]["value"] == "files/track.csv"
+    assert sheet[("wheelset_front", "track_file")]["source"] == "scenario"
+    assert main(["run", str(bundle / "scenario.ssp"), "--out", str(tmp_path / "ssp"), *SHORT]) == 0
+    assert (tmp_path / "ssp" / "results.csv").read_bytes() == (tmp_path / "toml" / "results.csv").read_bytes()

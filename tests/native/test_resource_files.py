@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from fmpy import simulate_fmu
+from fmpy.fmi1 import FMICallException
 
 from bogie_core.irregularity import generated_track
 from bogie_core.track import track_csv_text
@@ -49,7 +50,7 @@ def test_a_reference_that_leaves_the_resources_folder_is_refused(unzipped, tmp_p
     (tmp_path / "secret.csv").write_text("0,0\n1,0\n2,0\n3,0\n")
     (unzipped / "resources" / "outside.csv").symlink_to(tmp_path / "secret.csv")
     log: list[str] = []
-    with pytest.raises(Exception):
+    with pytest.raises(FMICallException):
         _run(unzipped, value, logger=lambda *args: log.append(args[-1].decode()), debug_logging=True)
     refusal = [m for m in log if "track_file" in m]
     assert refusal and f"track_file = '{value}'" in refusal[0] and why in refusal[0], log
