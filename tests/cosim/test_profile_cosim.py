@@ -99,7 +99,7 @@ def test_profile_peaks_do_not_move_with_the_macro_step(scenarios, fmu_dir, fine_
     (['parameters.contact_model="bogus"'], "parameters.contact_model",
      "contact_model = 'bogus': expected 'conicity' or 'profile'"),
     (['parameters.contact_model="profile"', 'parameters.wheel_profile="missing.csv"'], "parameters.wheel_profile",
-     "wheel_profile = 'missing.csv': expected a usable wheel profile (missing.csv: cannot read the profile"),
+     "missing.csv': expected a usable wheel profile ("),  # the path made absolute against the current folder
     (['parameters.contact_model="profile"', 'parameters.profile_creep="fastsim"'], "parameters.profile_creep",
      "profile_creep = 'fastsim': expected 'linear' or 'polach'"),
 ])

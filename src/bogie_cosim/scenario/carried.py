@@ -27,6 +27,7 @@ from typing import Any
 from bogie_core.resource_files import CARRIED, FILE_PARAMETERS, names_file
 from bogie_core.track import MAX_TRACK_BYTES
 from bogie_fmu_base.archives import replacing
+from orchestrator.config import read_regular_file
 from orchestrator.errors import ConfigError
 from orchestrator.system import System
 
@@ -58,26 +59,13 @@ class Carried:
 def read_carried(path: str, key: str) -> bytes:
     """The bytes of the regular file ``path`` (the value of ``key``); ConfigError naming both for a
     symbolic link, a FIFO, a device, a directory, a missing or too large file. Never blocks."""
-    flags = os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0)
     try:
-        if stat.S_ISLNK(os.lstat(path).st_mode):
-            raise ConfigError(key, f"{path} is a symbolic link; give the file itself to carry it into the FMU")
-        fd = os.open(path, flags)
+        link = stat.S_ISLNK(os.lstat(path).st_mode)
     except OSError as e:
         raise ConfigError(key, f"{path}: cannot carry it into the FMU ({e.strerror})") from None
-    try:
-        st = os.fstat(fd)
-        if not stat.S_ISREG(st.st_mode):
-            raise ConfigError(key, f"{path} is not a regular file (a file to carry into the FMU)")
-        if st.st_size > MAX_CARRIED_BYTES:
-            raise ConfigError(key, f"{path}: file larger than {MAX_CARRIED_BYTES} bytes")
-        with os.fdopen(os.dup(fd), "rb") as fh:
-            data = fh.read(MAX_CARRIED_BYTES + 1)
-    finally:
-        os.close(fd)
-    if len(data) > MAX_CARRIED_BYTES:
-        raise ConfigError(key, f"{path}: file larger than {MAX_CARRIED_BYTES} bytes")
-    return data
+    if link:
+        raise ConfigError(key, f"{path} is a symbolic link; give the file itself to carry it into the FMU")
+    return read_regular_file(path, MAX_CARRIED_BYTES, key)
 
 
 def _file_name(path: str) -> str:
