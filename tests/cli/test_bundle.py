@@ -221,7 +221,8 @@ def test_missing_cross_compiler_is_a_one_line_error_and_writes_nothing(scenarios
 @pytest.mark.parametrize("args,key", [
     (["--platforms", "win64"], "--platforms"),
     (["--platforms", "linux64,mac"], "--platforms"),
-    (["--set", "track.irregularity=\"FRA5\""], "track: "),
+    (["--set", "instances.wheelset_front.parameters.wheel_profile=\"/dev/zero\""],
+     "instances.wheelset_front.parameters.wheel_profile: /dev/zero is not a regular file"),  # before any build
 ])
 def test_bad_bundles_are_one_line_errors(scenarios, tmp_path, capsys, args, key):
     out = tmp_path / "b"

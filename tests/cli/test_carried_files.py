@@ -47,14 +47,17 @@ def _write_files(folder: Path) -> dict[str, bytes]:
     return {name: text.encode() for name, text in texts.items()}
 
 
-def _scenario(folder: Path, scenarios: Path, profile: bool) -> Path:
+#: the profile contact model on the profile files, or on a contact table
+PROFILES = {"contact_model": "profile", "wheel_profile": "wheel.csv", "rail_profile": "rail.csv"}
+TABLE = {"contact_model": "profile", "contact_table": "contact_geometry.csv"}
+
+
+def _scenario(folder: Path, scenarios: Path, wheelset: dict[str, str] | None = None) -> Path:
     """One wheelset (configuration 3) on track.csv (relative to the current folder, as --set gives it), with
-    the profile contact model on wheel.csv / rail.csv if ``profile``."""
+    the ``wheelset`` parameters (file names relative as well)."""
     text = f'include = "{scenarios / "config3_single_wheelset.toml"}"\n[simulation]\nstop = {STOP}\n'
-    text += '[parameters]\ntrack_file = "track.csv"\n'
-    if profile:
-        text += ('[instances.wheelset_front.parameters]\ncontact_model = "profile"\n'
-                 'wheel_profile = "wheel.csv"\nrail_profile = "rail.csv"\n')
+    text += '[parameters]\ntrack_file = "track.csv"\n[instances.wheelset_front.parameters]\n'
+    text += "".join(f'{k} = "{v}"\n' for k, v in (wheelset or {}).items())
     path = folder / "scenario.toml"
     path.write_text(text)
     return path
@@ -80,15 +83,19 @@ def _export(scenario: Path, fmus: Path, out: Path, *extra: str) -> int:
     return main(["export-ssp", str(scenario), "-o", str(out), "--fmu-dir", str(fmus), *extra])
 
 
-@pytest.mark.parametrize("kind", ["pythonfmu", "native"])
-def test_the_exported_ssp_runs_elsewhere_without_the_files(kind, fmu_dir, native_dir, scenarios, tmp_path,
+@pytest.mark.parametrize("kind,wheelset", [("pythonfmu", PROFILES), ("pythonfmu", TABLE), ("native", {})],
+                         ids=["pythonfmu-profiles", "pythonfmu-table", "native"])
+def test_the_exported_ssp_runs_elsewhere_without_the_files(kind, wheelset, fmu_dir, native_dir, scenarios, tmp_path,
                                                            monkeypatch):
-    """pythonfmu: profile files and a track file; native (no profile model): the track file."""
+    """pythonfmu: profile files or a contact table, and a track file; native (no profile model): the track file."""
     fmus = fmu_dir if kind == "pythonfmu" else native_dir
     work = tmp_path / "work"
     originals = _write_files(work)
-    scenario = _scenario(work, scenarios, profile=kind == "pythonfmu")
+    scenario = _scenario(work, scenarios, wheelset)
     monkeypatch.chdir(work)
+    if "contact_table" in wheelset:
+        assert main(["contact", "--out", str(work), "--no-plots"]) == 0
+        originals["contact_geometry.csv"] = (work / "contact_geometry.csv").read_bytes()
     assert main(["run", str(scenario), "--fmu-dir", str(fmus), "--out", str(tmp_path / "before"), *SHORT]) == 0
     assert _export(scenario, fmus, work / "ssp") == 0
     elsewhere = tmp_path / "elsewhere"
@@ -97,13 +104,13 @@ def test_the_exported_ssp_runs_elsewhere_without_the_files(kind, fmu_dir, native
     monkeypatch.chdir(elsewhere)
     shutil.rmtree(work)
 
-    carried = {"track.csv", "wheel.csv", "rail.csv"} if kind == "pythonfmu" else {"track.csv"}
+    carried = {"track.csv", *(v for k, v in wheelset.items() if k != "contact_model")}
     with _nested(ssp) as fmu:
         inside = {n.removeprefix("resources/files/"): fmu.read(n) for n in fmu.namelist()
                   if n.startswith("resources/files/")}
     assert inside == {name: originals[name] for name in carried}
     values = _ssv_values(ssp, "wheelset_front")
-    assert {values[p] for p in ("track_file", "wheel_profile", "rail_profile") if p in values} \
+    assert {values[p] for p in ("track_file", "wheel_profile", "rail_profile", "contact_table") if p in values} \
         >= {f"files/{name}" for name in carried}
 
     assert main(["run", str(ssp), "--out", str(elsewhere / "after"), *SHORT]) == 0
@@ -121,7 +128,7 @@ def test_fmpy_runs_the_carried_fmu_alone_as_the_original(kind, fmu_dir, native_d
     work = tmp_path / "work"
     _write_files(work)
     monkeypatch.chdir(work)
-    assert _export(_scenario(work, scenarios, profile=False), fmus, tmp_path / "ssp") == 0
+    assert _export(_scenario(work, scenarios), fmus, tmp_path / "ssp") == 0
     ssp = tmp_path / "ssp" / "scenario.ssp"
     values = _ssv_values(ssp, "wheelset_front")
     assert values["track_file"] == "files/track.csv"
@@ -210,7 +217,7 @@ def test_a_reference_leaving_the_resources_is_refused_naming_it(kind, parameter,
     work = tmp_path / "work"
     _write_files(work)
     monkeypatch.chdir(work)
-    assert _export(_scenario(work, scenarios, profile=kind == "pythonfmu"), fmus, tmp_path / "ssp") == 0
+    assert _export(_scenario(work, scenarios, PROFILES if kind == "pythonfmu" else {}), fmus, tmp_path / "ssp") == 0
     ssp = tmp_path / "ssp" / "scenario.ssp"
     reference = "files/../../../work/track.csv"
     _with_value(ssp, "wheelset_front", parameter, reference)
@@ -225,7 +232,7 @@ def test_a_bundle_carries_the_track_in_both_kinds_of_fmu(scenarios, tmp_path, mo
     gives the reference, and the native SSP runs without the file as the scenario did with it."""
     work = tmp_path / "work"
     originals = _write_files(work)
-    scenario = _scenario(work, scenarios, profile=False)
+    scenario = _scenario(work, scenarios)
     monkeypatch.chdir(work)
     assert main(["bundle", str(scenario), "--out", str(tmp_path / "bundle"), "--platforms", "linux64"]) == 0
     bundle = tmp_path / "bundle"

@@ -31,7 +31,7 @@ from orchestrator.ssp import export_ssp
 from orchestrator.wiring import expand_connections, start_values
 
 from ..output.files import atomic_write_text
-from .carried import carry_files
+from .carried import carry_files, check_carried
 from .load import Scenario, load_scenario
 from .record import descriptions, parameter_record
 
@@ -69,6 +69,7 @@ def scenario_models(path: Path, overrides: list[str]) -> list[str]:
     """The bogie FMU models (pythonfmu/native pairs) the scenario's instances use, in instance order."""
     placeholder = Path("fmus")  # model names resolve to placeholder/<Model>.fmu; nothing is read there
     scenario = load_scenario(path, overrides, fmu_dir=placeholder)
+    check_carried(scenario.data)
     models: list[str] = []
     for name, inst in scenario.system.instances.items():
         model = Path(inst.fmu).stem
@@ -215,7 +216,9 @@ Files
 parameters.csv
     Every instance's parameters and the start values of its unconnected inputs: instance, causality,
     name, type (FMI), value, unit, source, description. source "scenario": bound in the SSP;
-    "FMU default": the FMU's own start value, not bound.
+    "FMU default": the FMU's own start value, not bound. A file parameter (track_file, wheel_profile,
+    rail_profile, contact_table) holds "files/<name>": the file carried inside the FMU as
+    resources/files/<name>, which the FMU finds in its own resources folder.
 parameters.md
     The same as Markdown tables, one per instance.
 ports.md

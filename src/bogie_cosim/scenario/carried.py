@@ -48,6 +48,15 @@ def absolute_files(data: dict[str, Any]) -> None:
                 table[name] = os.path.abspath(value)
 
 
+def check_carried(data: dict[str, Any]) -> None:
+    """Refuse, before anything is built, a file parameter of the loaded scenario table ``data`` whose file
+    cannot be carried (:func:`read_carried`)."""
+    for where, table in parameter_tables(data):
+        for name in FILE_PARAMETERS:
+            if names_file(name, table.get(name)):
+                read_carried(table[name], f"{where}.{name}")
+
+
 @dataclass(frozen=True)
 class Carried:
     """A file to carry: its bytes and the reference the units get (``files/<name>``)."""
