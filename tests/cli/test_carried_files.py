@@ -94,7 +94,8 @@ def test_the_exported_ssp_runs_elsewhere_without_the_files(kind, wheelset, fmu_d
     scenario = _scenario(work, scenarios, wheelset)
     monkeypatch.chdir(work)
     if "contact_table" in wheelset:
-        assert main(["contact", "--out", str(work), "--no-plots"]) == 0
+        assert main(["contact", "--out", str(tmp_path / "contact"), "--no-plots"]) == 0
+        shutil.copy(tmp_path / "contact" / "contact_geometry.csv", work)
         originals["contact_geometry.csv"] = (work / "contact_geometry.csv").read_bytes()
     assert main(["run", str(scenario), "--fmu-dir", str(fmus), "--out", str(tmp_path / "before"), *SHORT]) == 0
     assert _export(scenario, fmus, work / "ssp") == 0
