@@ -1,5 +1,6 @@
 """The native runtime's twin of bogie_core.resource_files.resolve (resource.c): a relative track_file is the file
-in the folder of the fmuResourceLocation the host passes (a file: URI, percent-encoded), and nowhere else."""
+in the folder of the resource location the host passes (FMI 2.0: a file: URI, percent-encoded; FMI 3.0: the
+path), and nowhere else."""
 
 from __future__ import annotations
 
@@ -18,12 +19,19 @@ RUN = {"stop_time": 0.2, "output_interval": 0.01, "output": ["y", "y_track", "H"
        "start_values": {"x": 1.25, "y0": 0.001, "v": 55.0}}
 
 
-@pytest.fixture
-def unzipped(native_dir, tmp_path) -> Path:
-    """The native WheelRail extracted into a folder whose URI needs percent-encoding, with a track in
+@pytest.fixture(scope="module")
+def wheelrail3(tmp_path_factory) -> Path:
+    """The native WheelRail as an FMI 3.0 FMU (linux64 only): its host passes the resource path itself."""
+    from bogie_native.pack import build_native_fmu
+
+    return build_native_fmu("WheelRail", tmp_path_factory.mktemp("native3"), win64=False, fmi=3)
+
+
+def _extract(fmu: Path, tmp_path: Path) -> Path:
+    """``fmu`` extracted into a folder whose URI needs percent-encoding, with a track in
     resources/files/track.csv."""
     folder = tmp_path / "un zipped 100%"
-    with zipfile.ZipFile(native_dir / "WheelRail.fmu") as zf:
+    with zipfile.ZipFile(fmu) as zf:
         zf.extractall(folder)
     track = generated_track("DB-high", 1, 100.0, 1.0, 80.0, 10.0)
     (folder / "resources" / "files").mkdir(parents=True, exist_ok=True)
@@ -31,12 +39,19 @@ def unzipped(native_dir, tmp_path) -> Path:
     return folder
 
 
+@pytest.fixture
+def unzipped(native_dir, tmp_path) -> Path:
+    return _extract(native_dir / "WheelRail.fmu", tmp_path)
+
+
 def _run(folder: Path, track_file: str, **kw):
     return simulate_fmu(str(folder), **{**RUN, "start_values": {**RUN["start_values"], "track_file": track_file}},
                         **kw)
 
 
-def test_a_relative_track_file_is_read_from_the_resources_folder(unzipped):
+@pytest.mark.parametrize("fmi", [2, 3])
+def test_a_relative_track_file_is_read_from_the_resources_folder(fmi, native_dir, tmp_path, request):
+    unzipped = _extract(native_dir / "WheelRail.fmu" if fmi == 2 else request.getfixturevalue("wheelrail3"), tmp_path)
     absolute = _run(unzipped, str(unzipped / "resources" / "files" / "track.csv"))
     relative = _run(unzipped, "files/track.csv")
     assert np.abs(absolute["y_track"]).max() > 1e-4
