@@ -14,6 +14,8 @@ import csv
 import io
 import os
 import shutil
+import subprocess
+import sys
 import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
@@ -29,6 +31,7 @@ from bogie_cosim.cli import main
 
 SSV = "{http://ssp-standard.org/SSP1/SystemStructureParameterValues}"
 SHORT = ["--quiet", "--no-plots"]
+LIBCOSIM_RUNNER = Path(__file__).resolve().parents[1] / "interop" / "libcosim_runner.py"
 STOP = 0.3
 
 
@@ -250,3 +253,32 @@ def test_a_bundle_carries_the_track_in_both_kinds_of_fmu(scenarios, tmp_path, mo
     assert sheet[("wheelset_front", "track_file")]["source"] == "scenario"
     assert main(["run", str(bundle / "scenario.ssp"), "--out", str(tmp_path / "ssp"), *SHORT]) == 0
     assert (tmp_path / "ssp" / "results.csv").read_bytes() == (tmp_path / "toml" / "results.csv").read_bytes()
+
+
+def test_libcosim_runs_the_carried_track_elsewhere_as_our_master(native_dir, scenarios, tmp_path, monkeypatch):
+    """OSP libcosim (its own FMI library and resource location) on the moved SSP: the outputs of our master's
+    run before the export, within 1e-9 of each signal's largest magnitude, on the carried track."""
+    pytest.importorskip("libcosimpy")
+    work = tmp_path / "work"
+    _write_files(work)
+    scenario = _scenario(work, scenarios)
+    monkeypatch.chdir(work)
+    assert main(["run", str(scenario), "--fmu-dir", str(native_dir), "--out", str(tmp_path / "before"), *SHORT]) == 0
+    assert _export(scenario, native_dir, work / "ssp") == 0
+    ssp = Path(shutil.move(work / "ssp" / "scenario.ssp", tmp_path / "scenario.ssp"))
+    monkeypatch.chdir(tmp_path)
+    shutil.rmtree(work)
+    out = tmp_path / "libcosim.csv"
+    done = subprocess.run([sys.executable, str(LIBCOSIM_RUNNER), str(ssp), str(round(STOP / 0.01)), str(out)],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    with open(out, newline="") as fh:
+        libcosim = list(csv.DictReader(fh))
+    with open(tmp_path / "before" / "results.csv", newline="") as fh:
+        ours = {round(float(r["time"]), 9): r for r in csv.DictReader(fh)}
+    assert len(libcosim) == round(STOP / 0.01)
+    for name in ("wheelset_front.y", "wheelset_front.y_track", "wheelset_front.H"):
+        a = np.array([float(r[name]) for r in libcosim])
+        b = np.array([float(ours[round(float(r["time"]), 9)][name]) for r in libcosim])
+        assert np.abs(b).max() > 0 and np.abs(a - b).max() <= 1e-9 * np.abs(b).max(), name
+    assert max(abs(float(r["wheelset_front.y_track"])) for r in libcosim) > 1e-4  # on the carried track
