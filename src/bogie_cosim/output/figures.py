@@ -1,6 +1,12 @@
-"""Figures: matplotlib on the Agg backend, and the axis finish shared by the study and analysis plots."""
+"""Figures: matplotlib on the Agg backend, the area a PNG keeps, and the axis finish shared by the study
+and analysis plots."""
 
 from __future__ import annotations
+
+from typing import Any
+
+#: Resolution of every PNG written, dots per inch.
+PNG_DPI = 120
 
 
 def plot_setup():
@@ -11,6 +17,25 @@ def plot_setup():
     import matplotlib.pyplot as plt
 
     return plt
+
+
+def tight_bbox(fig: Any, dpi: float = PNG_DPI) -> Any:
+    """The area, in inches, that ``fig.savefig(dpi=dpi, bbox_inches="tight")`` keeps: the figure's
+    tight bounding box at ``dpi``, padded by ``savefig.pad_inches``. Saving with this box gives the same
+    PNG, byte for byte, without the full layout pass matplotlib draws first for "tight". None where
+    that pass is needed: a figure with a layout engine, whose layout runs at the draw, or a canvas
+    without a renderer of its own."""
+    import matplotlib
+
+    if fig.get_layout_engine() is not None or not hasattr(fig.canvas, "get_renderer"):
+        return None
+    kept = fig.dpi
+    fig.dpi = dpi  # the text extents at the saved resolution
+    try:
+        box = fig.get_tightbbox(fig.canvas.get_renderer())
+    finally:
+        fig.dpi = kept
+    return box.padded(matplotlib.rcParams["savefig.pad_inches"])
 
 
 def label_axes(ax, xlabel: str, ylabel: str, title: str | None = None, legend: bool = True,

@@ -82,14 +82,18 @@ def write_json(path: str | Path, data: Any) -> Path:
 
 
 def savefig(fig: Any, path: str | Path) -> Path:
-    """Save a matplotlib figure atomically (PNG) and close it."""
+    """Save a matplotlib figure atomically (PNG at :data:`~bogie_cosim.output.figures.PNG_DPI`, cropped
+    to its tight bounding box) and close it."""
     import matplotlib.pyplot as plt
+
+    from .figures import PNG_DPI, tight_bbox
 
     path = prepare_target(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
     os.close(fd)
     try:
-        fig.savefig(tmp, dpi=120, bbox_inches="tight")
+        box = tight_bbox(fig)
+        fig.savefig(tmp, dpi=PNG_DPI, bbox_inches="tight" if box is None else box)
         user_mode(tmp)
         os.replace(tmp, path)
     finally:
