@@ -81,3 +81,20 @@ def test_a_figure_with_a_layout_engine_is_saved_as_matplotlib_saves_it(tmp_path)
     assert tight_bbox(fig) is None  # its layout runs at the draw: matplotlib's own "tight" pass
     savefig(fig, tmp_path / "saved.png")
     assert (tmp_path / "saved.png").read_bytes() == (tmp_path / "reference.png").read_bytes()
+
+
+def test_a_figure_without_a_renderer_of_its_own_is_saved_as_matplotlib_saves_it(tmp_path):
+    from matplotlib.figure import Figure
+
+    def build():
+        fig = Figure(figsize=(6, 4))  # not made by pyplot: a base canvas, no renderer
+        ax = fig.add_subplot()
+        ax.plot([0.0, 1.0, 2.0], [1.0, -1.0, 0.5], label="a line")
+        ax.legend()
+        return fig
+
+    build().savefig(tmp_path / "reference.png", dpi=PNG_DPI, bbox_inches="tight")
+    fig = build()
+    assert tight_bbox(fig) is None
+    savefig(fig, tmp_path / "saved.png")
+    assert (tmp_path / "saved.png").read_bytes() == (tmp_path / "reference.png").read_bytes()
