@@ -196,17 +196,17 @@ class UnitSlave(Fmi2Slave):
         """{name: current value} of registered parameters."""
         return {name: self.value(name) for name in names}
 
-    def initial_state_parameters(self, body: str, rates: bool = True, at: str = "") -> None:
-        """y0, psi0 (and with ``rates`` vy0, vpsi0): the initial state of ``body`` (lateral motion ``at`` a point)."""
+    def initial_state_parameters(self, body: str, at: str = "") -> None:
+        """y0, psi0, vy0, vpsi0: the initial state of ``body`` (lateral motion ``at`` a point), the start
+        values of its outputs y, psi, der(y), der(psi)."""
         self.parameter("y0", 0.0, "m", f"initial lateral displacement of {body}{at}")
         self.parameter("psi0", 0.0, "rad", f"initial yaw angle of {body}")
-        if rates:
-            self.parameter("vy0", 0.0, "m/s", f"initial lateral velocity of {body}{at}")
-            self.parameter("vpsi0", 0.0, "rad/s", f"initial yaw rate of {body}")
+        self.parameter("vy0", 0.0, "m/s", f"initial lateral velocity of {body}{at}")
+        self.parameter("vpsi0", 0.0, "rad/s", f"initial yaw rate of {body}")
 
     def initial_state(self) -> tuple[float, ...]:
-        """(y0, psi0[, vy0, vpsi0]) as registered by :meth:`initial_state_parameters`."""
-        return tuple(self.value(n) for n in ("y0", "psi0", "vy0", "vpsi0") if n in self._names)
+        """(y0, psi0, vy0, vpsi0) as registered by :meth:`initial_state_parameters`."""
+        return tuple(self.value(n) for n in ("y0", "psi0", "vy0", "vpsi0"))
 
     def string_parameter(self, name: str, start: str, description: str) -> int:
         """Register a String parameter (fixed); returns its value reference."""

@@ -31,7 +31,7 @@ class DriveUnit(UnitSlave):
         self.dataclass_parameters(parameters.PhysicalDrive, PHYSICAL_FIELDS, " (physical; defaults: Table 2 drive A)")
         self.integer_parameter("sigma", settings["sigma"],
                                "+1: swing rods ahead of the rubber joint, -1: behind (physical)")
-        self.initial_state_parameters("the drive's centre of mass", rates=False)
+        self.initial_state_parameters("the drive's centre of mass")
         docs_port = units.DriveUnitModel.DOCS
         self.inputs(units.DriveUnitModel.INPUTS, lambda n: units.describe_port(n, docs_port))
         self.outputs(units.DriveUnitModel.OUTPUTS, lambda n: units.describe_port(n, docs_port))

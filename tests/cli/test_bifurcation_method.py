@@ -54,9 +54,10 @@ def cycles(v: float) -> tuple[float, float]:
 
 
 def normal_form_run(probe: Probe, stop: float) -> tuple[np.ndarray, np.ndarray]:
+    """(t, y) of the normal form from the probe's end state r (a continued run) or from r = y0."""
     t = np.arange(0.0, stop + DT / 2, DT)
     r = np.empty_like(t)
-    r[0] = probe.y0
+    r[0] = dict(probe.start).get("r", probe.y0)
     m = mu(probe.speed_kmh)
     for k in range(1, len(t)):  # RK2 on a step far below the normal form's time scale
         def f(x):
@@ -64,7 +65,7 @@ def normal_form_run(probe: Probe, stop: float) -> tuple[np.ndarray, np.ndarray]:
             return S * x * (m + q - q * q)
         half = r[k - 1] + 0.5 * DT * f(r[k - 1])
         r[k] = r[k - 1] + DT * f(half)
-    return t, r * np.cos(2 * math.pi * F_HZ * t)
+    return t, r * np.cos(2 * math.pi * F_HZ * t), r[-1]
 
 
 def test_continuation_finds_both_branches_and_the_fold_of_a_subcritical_hopf_bifurcation():
@@ -75,8 +76,10 @@ def test_continuation_finds_both_branches_and_the_fold_of_a_subcritical_hopf_bif
         asked.extend(probes)
         rows = []
         for p in probes:
-            m = measure(*normal_form_run(p, stop), window)
-            rows.append({"status": "ok", "state": m.state, "amplitude": m.amplitude, "rate": m.rate, "peak": m.peak})
+            t, y, r_end = normal_form_run(p, stop)
+            m = measure(t, y, window)
+            rows.append({"status": "ok", "state": m.state, "amplitude": m.amplitude, "rate": m.rate, "peak": m.peak,
+                         "last": m.last, "end": {"r": r_end}})
         return rows
 
     speeds = np.arange(195.0, 235.1, 5.0)
@@ -92,11 +95,12 @@ def test_continuation_finds_both_branches_and_the_fold_of_a_subcritical_hopf_bif
             assert p.measured.state == LIMIT_CYCLE and p.measured.amplitude == pytest.approx(cycles(v)[0], rel=0.01)
         else:
             assert p.measured.state == DECAYS and p.measured.amplitude == 0.0
-    # the continuation: below the top, each large run starts where its neighbour ended (while it persists)
+    # the continuation: below the top, each large run starts on its neighbour's end state (while it persists)
     large = sorted(diagram.large, key=lambda p: -p.probe.speed_kmh)
     for upper, lower in itertools.pairwise(large):
         if upper.measured.persists:
-            assert lower.probe.y0 == upper.measured.peak
+            assert lower.probe.start == upper.end and lower.probe.from_kmh == upper.probe.speed_kmh
+            assert lower.probe.y0 == upper.measured.last
     # the unstable branch lies between the initial displacements that decay and persist, where both coexist
     bistable = [v for v in speeds if V_FOLD < v < V_LIN]
     assert [p.probe.speed_kmh for p in diagram.unstable] == bistable

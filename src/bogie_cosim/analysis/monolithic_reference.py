@@ -20,14 +20,15 @@ from bogie_core.multibody import Model
 from bogie_core.track import Track, read_track_csv
 
 from ..scenario.core_model import core_model, creep_saturation, profile_law, start_values
+from ..scenario.end_state import STATE_OUTPUTS
 from ..scenario.load import Scenario
 from ..scenario.native_tracks import cached_track_file
 from ..scenario.vehicle import WHEELSET
 
 #: solve_ivp tolerances of the reference (relative, absolute in m and rad).
 RTOL, ATOL = 1e-10, 1e-13
-#: The initial-state parameters of every unit (bogie_fmu_base.unit_slave.initial_state_parameters).
-INITIAL_STATE = {"y0": 0.0, "psi0": 0.0, "vy0": 0.0, "vpsi0": 0.0}
+#: The initial-state parameters of every unit at their defaults (bogie_fmu_base.unit_slave.initial_state_parameters).
+INITIAL_STATE = dict.fromkeys(STATE_OUTPUTS, 0.0)
 
 
 @dataclass

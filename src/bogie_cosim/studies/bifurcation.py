@@ -10,9 +10,11 @@ The method (docs/studies.md, "Bifurcation diagram of a scenario"), for any scena
   whose rate is below −:data:`RATE_TOL` **decays** (amplitude reported 0, with its rate), above
   +RATE_TOL it still **grows** at its end (the amplitude is a lower bound), else it is on a **limit cycle**;
 * the **large** branch is a continuation from the top speed down: the top speed starts from the large
-  disturbance (the leading wheelset's flange clearance), each lower speed from the amplitude its
-  neighbour ended on; once a speed decays the branch has ended and the lower speeds start from the
-  large disturbance again, all at once;
+  disturbance (the leading wheelset's flange clearance), each lower speed from the full state its
+  neighbour ended on (every body's displacement, yaw and their rates: wheelsets, frames, car body and
+  drives, :mod:`~bogie_cosim.scenario.end_state`), so it starts on the neighbour's limit cycle;
+  once a speed decays the branch has ended and the lower speeds start from the large disturbance
+  again, all at once;
 * the **small** branch starts every speed from a small disturbance (the centred running's stability);
 * where the large branch persists and the small one decays, the two attractors coexist (a subcritical
   bifurcation) and the **unstable** branch lies between them: the initial displacement that separates
@@ -48,6 +50,7 @@ from orchestrator.execution import SimulationFailed
 
 from ..analysis.linear import STABILITY_VMAX_KMH, stability_record
 from ..scenario.core_model import linear_model
+from ..scenario.end_state import end_state, state_variables
 from ..scenario.load import Scenario, load_scenario
 from .study_points import StudyPoint, run_study, shared_workers
 
@@ -84,13 +87,14 @@ def window_of(stop_s: float) -> float:
 @dataclass(frozen=True)
 class Measured:
     """One run's end: ``state`` (limit cycle, decays, grows), amplitude max |y| over the window (m;
-    0 for a decaying run), the envelope's rate (1/s; NaN without an oscillation or drift to fit) and the
-    raw max |y| over the window (m: where the next run of a continuation starts)."""
+    0 for a decaying run), the envelope's rate (1/s; NaN without an oscillation or drift to fit), the
+    raw max |y| over the window (m) and y at the run's end (m)."""
 
     state: str
     amplitude: float
     rate: float
     peak: float
+    last: float
 
     @property
     def persists(self) -> bool:
@@ -106,33 +110,43 @@ def measure(t: np.ndarray, y: np.ndarray, window_s: float) -> Measured:
     an offset at rest) decays."""
     t0 = float(t[-1]) - window_s
     window = t >= t0
-    peak = float(np.abs(y[window]).max())
+    peak, last = float(np.abs(y[window]).max()), float(y[-1])
     try:
         rate = envelope_decay_rate(t, y, t0=t0)
     except ValueError:  # fewer than 3 peaks
         yw = np.abs(y[window])
         drift = float(np.polyfit(t[window], np.log(yw), 1)[0]) if yw.min() > 0 else math.nan
         if drift > RATE_TOL:
-            return Measured(GROWS, peak, drift, peak)
-        return Measured(DECAYS, 0.0, math.nan, peak)
+            return Measured(GROWS, peak, drift, peak, last)
+        return Measured(DECAYS, 0.0, math.nan, peak, last)
     state = DECAYS if rate < -RATE_TOL else GROWS if rate > RATE_TOL else LIMIT_CYCLE
-    return Measured(state, 0.0 if state == DECAYS else peak, rate, peak)
+    return Measured(state, 0.0 if state == DECAYS else peak, rate, peak, last)
 
 
 # -- the continuation, on any way of running points ----------------------------------------------------
+#: A run's end state: (name, value) pairs that start another run on it (the runner's names: the
+#: scenario's initial-state changes, :func:`~bogie_cosim.scenario.end_state.end_state`).
+End = tuple[tuple[str, float], ...]
+
+
 @dataclass(frozen=True)
 class Probe:
     """A run asked for: ``branch`` (large, small, unstable; ramp-down: from this speed down), speed km/h,
-    the leading wheelset's initial displacement y0, m."""
+    the leading wheelset's initial displacement y0, m; a continued run also starts every body on the end
+    state of the run at ``from_kmh`` (``start``: its :data:`End`), all other runs from rest but y0."""
 
     branch: str
     speed_kmh: float
     y0: float
+    start: End = ()
+    from_kmh: float | None = None
+
 
 
 #: Runs a round of probes (the round's name, its probes) and returns each one's row in order: a
-#: constant-speed run's {"status": "ok", "state", "amplitude", "rate", "peak"} (:func:`measure`), a
-#: ramp-down's :func:`ramp_row`, or {"status": "failed", "error": ...}.
+#: constant-speed run's {"status": "ok", "state", "amplitude", "rate", "peak", "last"} (:func:`measure`)
+#: with "end", its end state ({name: value}, what :attr:`Probe.start` takes), a ramp-down's
+#: :func:`ramp_row`, or {"status": "failed", "error": ...}.
 RoundRunner = Callable[[str, Sequence[Probe]], list[dict[str, Any]]]
 
 
@@ -140,7 +154,7 @@ def measured_of(row: dict[str, Any]) -> Measured | None:
     """The :class:`Measured` of a constant-speed run's row (None: the run failed)."""
     if row.get("status") != "ok":
         return None
-    return Measured(row["state"], row["amplitude"], _nan(row["rate"]), row["peak"])
+    return Measured(row["state"], row["amplitude"], _nan(row["rate"]), row["peak"], row["last"])
 
 
 def _nan(x: float | None) -> float:
@@ -156,16 +170,19 @@ class BranchPoint:
     measured: Measured | None
     error: str = ""
     bracket: tuple[float, float] | None = None
+    end: End = ()
 
     @classmethod
     def of(cls, probe: Probe, row: dict[str, Any]) -> BranchPoint:
-        return cls(probe, measured_of(row), "" if row.get("status") == "ok" else str(row.get("error", "")))
+        ok = row.get("status") == "ok"
+        return cls(probe, measured_of(row), "" if ok else str(row.get("error", "")),
+                   end=tuple(row.get("end", {}).items()) if ok else ())
 
     def row(self) -> dict[str, Any]:
         m = self.measured
         lo, hi = self.bracket or (None, None)
         return {"speed_kmh": self.probe.speed_kmh, "branch": self.probe.branch,
-                "initial_displacement_mm": self.probe.y0 * 1e3,
+                "initial_displacement_mm": self.probe.y0 * 1e3, "started_from_kmh": self.probe.from_kmh,
                 "amplitude_mm": None if m is None else m.amplitude * 1e3,
                 "decay_rate_1_per_s": None if m is None or math.isnan(m.rate) else m.rate,
                 "state": ("failed" if self.error else "bracket") if m is None else m.state,
@@ -214,11 +231,11 @@ def continuation(speeds_kmh: Sequence[float], run_round: RoundRunner, large_y0: 
     say(f"round 0: small disturbance at {len(speeds)} speeds, large at {speeds[-1]:g} km/h")
     k, rnd = len(speeds) - 2, 1
     while k >= 0:
-        prev = large[speeds[k + 1]].measured
-        if prev is not None and prev.persists:  # follow the branch down: start from the neighbour's amplitude
-            probe = Probe("large", speeds[k], max(prev.peak, small_y0))
+        prev = large[speeds[k + 1]]
+        if prev.measured is not None and prev.measured.persists:  # follow the branch down from where it ended
+            probe = Probe("large", speeds[k], prev.measured.last, prev.end, speeds[k + 1])
             large[speeds[k]] = BranchPoint.of(probe, run_round(f"round_{rnd:02d}", [probe])[0])
-            say(f"round {rnd}: large branch at {speeds[k]:g} km/h from {probe.y0 * 1e3:.3g} mm")
+            say(f"round {rnd}: large branch at {speeds[k]:g} km/h from the end state at {speeds[k + 1]:g} km/h")
             k -= 1
         else:  # the branch has ended: the speeds below from the large disturbance, all in one round
             rest = [Probe("large", v, large_y0) for v in speeds[:k + 1]]
@@ -286,10 +303,12 @@ def leading_wheelset(scenario: Scenario) -> Lead:
 @dataclass(frozen=True)
 class Reducer:
     """The study's :class:`~bogie_cosim.sweep.worker.PointReducer`: a constant-speed run's :func:`measure` of
-    the leading wheelset, or a ramp-down's :func:`ramp_row`."""
+    the leading wheelset with its end state ("end": the initial-state changes of ``state``, change path ->
+    output variable, at the run's last output), or a ramp-down's :func:`ramp_row`."""
 
     variable: str
     window_s: float
+    state: tuple[tuple[str, str], ...] = ()
     memory: bool = True
 
     def observers(self, scenario) -> list:
@@ -300,8 +319,10 @@ class Reducer:
         if "speed.from_kmh" in changes:
             return ramp_row(t, y, tuple(float(changes[f"speed.{k}"]) for k in RAMP_KEYS))
         m = measure(t, y, self.window_s)
+        final = {v: mem[v][-1] for _, v in self.state}
         return {"status": "ok", "state": m.state, "amplitude": m.amplitude,
-                "rate": None if math.isnan(m.rate) else m.rate, "peak": m.peak}
+                "rate": None if math.isnan(m.rate) else m.rate, "peak": m.peak, "last": m.last,
+                "end": end_state(dict(self.state), final)}
 
     def failed(self, changes, scenario, error, observers) -> dict[str, Any] | None:
         return {"status": "failed", "error": str(error)} if isinstance(error, SimulationFailed) else None
@@ -392,6 +413,7 @@ class Bifurcation:
         self.settings.check()
         loaded = load_scenario(self.scenario, changes=self.changes or None)
         self.lead = leading_wheelset(loaded)
+        self.state = tuple(state_variables(loaded).items())
         self.model, self.linear_note, self.contact_note = None, "", ""
         try:  # a profile contact linearised at the equivalent conicity of 3 mm (the note says which)
             self.model, self.contact_note = linear_model(loaded)
@@ -416,14 +438,16 @@ class Bifurcation:
             speed, stop = dict(zip(RAMP_KEYS, ramp)), ramp[2] + ramp[3] + RAMP_WINDOW_S
         else:
             speed, stop = {"kmh": probe.speed_kmh}, s.stop_s
+        recorded = list(dict.fromkeys([self.lead.variable, *(v for _, v in self.state)]))
         return StudyPoint.of(self.scenario, {**self.changes, **self.sampling, "simulation.stop": stop,
-                                             "output.variables": [self.lead.variable],
+                                             "output.variables": recorded,
                                              f"instances.{self.lead.instance}.parameters.y0": probe.y0,
-                                             **{f"speed.{k}": v for k, v in speed.items()}})
+                                             **dict(probe.start), **{f"speed.{k}": v for k, v in speed.items()}})
 
     def _round(self, name: str, probes: Sequence[Probe]) -> list[dict[str, Any]]:
-        return run_study(name, [self._point(p) for p in probes], Reducer(self.lead.variable, self.settings.window_s),
-                         self.out, self.fmu_dir, workers=self.workers, resume=self.resume, progress=self.progress)
+        reducer = Reducer(self.lead.variable, self.settings.window_s, self.state)
+        return run_study(name, [self._point(p) for p in probes], reducer, self.out, self.fmu_dir,
+                         workers=self.workers, resume=self.resume, progress=self.progress)
 
     def run(self, say: Callable[[str], None] | None = None) -> dict[str, Any]:
         """Run every round; the diagram, the ramp-down's row, both critical speeds and the linear rates."""
