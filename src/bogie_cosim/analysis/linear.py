@@ -38,18 +38,21 @@ def swept_drive(base: Drive, f_y: float, xi_y: float) -> ModalDrive:
 
 def fy_sweep(p: BogieParams, xis: Sequence[float], fys: Sequence[float], v_max: float = 200.0,
              progress: Callable[[int, int], None] | None = None,
-             drives: tuple[Drive, Drive] = (ModalDrive(), ModalDrive())) -> list[dict]:
+             drives: tuple[Drive, Drive] = (ModalDrive(), ModalDrive()),
+             linearise: Callable[[Model], Model] | None = None) -> list[dict]:
     """Rows {xi_y, f_y_hz, critical_speed_kmh, hunting_frequency_hz, unstable_mode, drive_lateral_ratio,
     frame_lateral_ratio, drive_frame_relative_ratio} (None: stable up to v_max, m/s) of the bogie ``p``
     with both drives at each (f_y, ξ_y) (:func:`swept_drive` of ``drives``, front and rear); the ratios
-    are :func:`mode_amplitudes` of the mode that goes unstable, at the critical speed."""
+    are :func:`mode_amplitudes` of the mode that goes unstable, at the critical speed. ``linearise``
+    maps each model to the one analysed (a profile contact linearised; None: the conicity model)."""
+    contact = linearise or _same
     rows = []
     total, done = len(xis) * len(fys), 0
     none = dict.fromkeys(("drive_lateral_ratio", "frame_lateral_ratio", "drive_frame_relative_ratio"))
     for xi in xis:
         for fy in fys:
             front, rear = (swept_drive(d, fy, xi) for d in drives)
-            cs = critical_speed(bogie_model(p, "flexible", front, rear), v_max)
+            cs = critical_speed(contact(bogie_model(p, "flexible", front, rear)), v_max)
             rows.append({"xi_y": xi, "f_y_hz": fy, "critical_speed_kmh": cs.speed_kmh,
                          "hunting_frequency_hz": cs.mode.frequency_hz if cs.mode else None,
                          "unstable_mode": cs.mode.label if cs.mode else None,
@@ -60,10 +63,17 @@ def fy_sweep(p: BogieParams, xis: Sequence[float], fys: Sequence[float], v_max: 
     return rows
 
 
-def limits(p: BogieParams, v_max: float = 200.0,
-           drives: tuple[Drive, Drive] = (ModalDrive(), ModalDrive())) -> dict[str, float | None]:
-    """Critical speeds (km/h) of the bogie ``p`` without drives and with ``drives`` fixed to the frame."""
-    return {case: critical_speed(bogie_model(p, case, *drives), v_max).speed_kmh for case in ("none", "rigid")}
+def limits(p: BogieParams, v_max: float = 200.0, drives: tuple[Drive, Drive] = (ModalDrive(), ModalDrive()),
+           linearise: Callable[[Model], Model] | None = None) -> dict[str, float | None]:
+    """Critical speeds (km/h) of the bogie ``p`` without drives and with ``drives`` fixed to the frame
+    (``linearise``: as for :func:`fy_sweep`)."""
+    contact = linearise or _same
+    return {case: critical_speed(contact(bogie_model(p, case, *drives)), v_max).speed_kmh
+            for case in ("none", "rigid")}
+
+
+def _same(model: Model) -> Model:
+    return model
 
 
 def hunting_frequency_map(p: BogieParams, speeds_kmh: Sequence[float], conicities: Sequence[float]) -> list[dict]:

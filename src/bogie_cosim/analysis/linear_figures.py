@@ -8,11 +8,12 @@ from __future__ import annotations
 
 import csv
 import io
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
 
+from bogie_core.multibody import Model
 from bogie_core.parameters import BogieParams, Drive, ModalDrive
 
 from ..output.figures import label_axes
@@ -36,9 +37,11 @@ def _write_csv(path: Path, rows: list[dict]) -> Path:
 
 def write_fy_sweep(p: BogieParams, out: Path, xis: Sequence[float] = FY_SWEEP_XIS,
                    fys: Sequence[float] | None = None, vmax_kmh: float = FY_SWEEP_VMAX_KMH,
-                   drives: tuple[Drive, Drive] = (ModalDrive(), ModalDrive())) -> tuple[Path, Path]:
+                   drives: tuple[Drive, Drive] = (ModalDrive(), ModalDrive()),
+                   linearise: Callable[[Model], Model] | None = None, contact: str = "") -> tuple[Path, Path]:
     """fy_sweep.csv/.png in ``out``: the linear critical speed against f_y (Hz; default 0.5-15) per ξ_y (Fig. 2)
-    of the bogie ``p`` with ``drives`` (their masses and inertias kept, :func:`~.linear.fy_sweep`)."""
+    of the bogie ``p`` with ``drives`` (their masses and inertias kept, :func:`~.linear.fy_sweep`);
+    ``linearise`` and ``contact``: a profile contact's linearisation and its label (in the title)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -49,9 +52,9 @@ def write_fy_sweep(p: BogieParams, out: Path, xis: Sequence[float] = FY_SWEEP_XI
         raise ValueError("--fy must be > 0 Hz and --xi >= 0")
     v_max = vmax_kmh / 3.6
     bar = ProgressBar(len(fys) * len(xis), "fy-sweep", unit="model")
-    rows = fy_sweep(p, xis, fys, v_max, progress=bar.update, drives=drives)
+    rows = fy_sweep(p, xis, fys, v_max, progress=bar.update, drives=drives, linearise=linearise)
     bar.close()
-    lim = limits(p, v_max, drives)
+    lim = limits(p, v_max, drives, linearise)
     csv_path = _write_csv(out / "fy_sweep.csv", rows)
     fig, ax = plt.subplots(figsize=(8, 5))
     for xi in xis:
@@ -63,7 +66,8 @@ def write_fy_sweep(p: BogieParams, out: Path, xis: Sequence[float] = FY_SWEEP_XI
             ax.axhline(lim[case], ls=style[1:], color="k", label=f"{case}: {lim[case]:.0f} km/h")
     ax.set_xscale("log")
     label_axes(ax, "drive suspension frequency f_y, Hz", "linear critical speed, km/h",
-               "Critical speed against the drive suspension frequency", grid="both")
+               "Critical speed against the drive suspension frequency" + (f"\n{contact}" if contact else ""),
+               grid="both")
     return csv_path, savefig(fig, out / "fy_sweep.png")
 
 

@@ -8,14 +8,22 @@ from __future__ import annotations
 
 import argparse
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import TypeVar
 
 from bogie_core.errors import ParameterError
 from bogie_core.multibody import Model
 from orchestrator.errors import ConfigError
 
-from ..run.plots import vehicle_title
-from ..scenario.core_model import LINEARISATION_AMPLITUDE, BogieParts, bogie_parts, linear_model
+from ..run.plots import profile_contact, vehicle_title
+from ..scenario.core_model import (
+    LINEARISATION_AMPLITUDE,
+    BogieParts,
+    bogie_parts,
+    contact_values,
+    linear_model,
+    profile_linearisation,
+)
 from ..scenario.load import Scenario, load_scenario
 from ..scenario.vehicle import Vehicle, parameter_tables
 from .shipped import scenario_path
@@ -54,21 +62,48 @@ def _model(scenario: Scenario, build: Callable[[Vehicle], T]) -> T:
         raise ConfigError(str(scenario.path), str(e)) from None
 
 
-def scenario_models(args: argparse.Namespace) -> list[tuple[str, str, Model]]:
-    """[(scenario name, label, core model of its vehicle)] of the SCENARIO arguments."""
+def _amplitude(args: argparse.Namespace) -> float:
+    """--amplitude-mm in m (ValueError naming it outside (0, 15] mm)."""
     amplitude = getattr(args, "amplitude_mm", LINEARISATION_AMPLITUDE * 1e3)
     if not 0.0 < amplitude <= 15.0:
         raise ValueError(f"--amplitude-mm = {amplitude:g}: expected an amplitude in (0, 15] mm")
+    return amplitude * 1e-3
+
+
+def contact_label(scenario: Scenario, note: str) -> str:
+    """The label of the contact a linear command analysed: for a profile contact its profiles and the
+    linearisation's ``note`` (the λ_e it used), "" for the conicity model (its parameter lambda_e is used)."""
+    return f"{profile_contact({'axles': scenario.vehicle.wheelsets}, contact_values(scenario))}, {note}" if note else ""
+
+
+def scenario_models(args: argparse.Namespace) -> list[tuple[str, str, Model]]:
+    """[(scenario name, label, core model of its vehicle)] of the SCENARIO arguments."""
+    amplitude = _amplitude(args)
     out = []
     for path in args.scenarios:
         scenario = load_scenario(path, args.overrides)
-        model, note = _model(scenario, lambda _vehicle, s=scenario: linear_model(s, amplitude * 1e-3))
-        label = vehicle_title(scenario.system.name, scenario.vehicle)
-        out.append((scenario.system.name, f"{label}; {note}" if note else label, model))
+        model, note = _model(scenario, lambda _vehicle, s=scenario: linear_model(s, amplitude))
+        name = scenario.system.name
+        out.append((name, vehicle_title(name, scenario.vehicle, contact_label(scenario, note)), model))
     return out
 
 
-def scenario_bogie(args: argparse.Namespace) -> BogieParts:
-    """The core's parameter objects of the bogie of the one SCENARIO argument (one two-axle bogie)."""
+@dataclass(frozen=True)
+class ScenarioBogie:
+    """The bogie of a linear study: the core's parameter objects, the map that linearises a profile
+    contact in a model of it (None: the conicity model) and the label of that contact ("" for the
+    conicity model)."""
+
+    parts: BogieParts
+    linearise: Callable[[Model], Model] | None
+    contact: str
+
+
+def scenario_bogie(args: argparse.Namespace) -> ScenarioBogie:
+    """The :class:`ScenarioBogie` of the one SCENARIO argument (one two-axle bogie)."""
     (path,) = args.scenarios
-    return _model(load_scenario(path, args.overrides), bogie_parts)
+    amplitude = _amplitude(args)
+    scenario = load_scenario(path, args.overrides)
+    parts = _model(scenario, bogie_parts)
+    linearise, note = _model(scenario, lambda _vehicle: profile_linearisation(scenario, amplitude))
+    return ScenarioBogie(parts, linearise, contact_label(scenario, note))

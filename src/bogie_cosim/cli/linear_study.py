@@ -43,19 +43,28 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run_fy_sweep(args: argparse.Namespace) -> int:
-    """The scenario's bogie with both drives swept over f_y and xi_y (their masses and inertias kept)."""
-    parts = scenario_bogie(args)
+    """The scenario's bogie with both drives swept over f_y and xi_y (their masses and inertias kept); a profile
+    contact linearised at --amplitude-mm."""
+    bogie = scenario_bogie(args)
+    parts = bogie.parts
     if parts.drives is None or parts.frame is not None:
         raise ConfigError(str(args.scenarios[0]), "fy-sweep needs a bogie with a flexibly suspended drive on "
                                                   "each axle (e.g. paper_bogie)")
-    for path in write_fy_sweep(parts.params, args.out, args.xis, args.fys, args.vmax_kmh, parts.drives):
+    for path in write_fy_sweep(parts.params, args.out, args.xis, args.fys, args.vmax_kmh, parts.drives,
+                               bogie.linearise, bogie.contact):
         print(path)
     return 0
 
 
 def run_hunting(args: argparse.Namespace) -> int:
-    """The hunting frequency of the scenario's bogie, which has no drives (paper Fig. 12)."""
-    parts = scenario_bogie(args)
+    """The hunting frequency of the scenario's bogie, which has no drives (paper Fig. 12), at conicities of the
+    conicity model (a scenario on the profile contact model is refused: its λ_e follows from its profiles)."""
+    bogie = scenario_bogie(args)
+    parts = bogie.parts
+    if bogie.linearise is not None:
+        raise ConfigError(str(args.scenarios[0]), "hunting-frequency maps the conicity model at --conicities; "
+                                                  "this scenario's wheelsets run contact_model = \"profile\" "
+                                                  "(use rootlocus: its linearisation, at --amplitude-mm)")
     if parts.drives is not None:
         raise ConfigError(str(args.scenarios[0]), "hunting-frequency maps a bogie without drives "
                                                   "(e.g. config1_no_drive)")

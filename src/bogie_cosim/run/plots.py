@@ -42,10 +42,11 @@ LIMIT_IN_VIEW = 0.25
 PHYSICAL_TITLE = (("h", 1.0, "m"), ("k_c", 1e-6, "MN/m"), ("c_y", 1e-3, "kN·s/m"))
 
 
-def profile_contact(summary: dict[str, Any]) -> str:
-    """"S1002 on 60E1 1:40" when every axle of summary.json's parameter record runs the profile contact
-    model with the same profiles (a contact table: its file name), else "" (the conicity model)."""
-    record = summary.get("parameters", {})
+def profile_contact(summary: dict[str, Any], params: dict[str, Any] | None = None) -> str:
+    """"S1002 on 60E1 1:40" when every axle of summary.json runs the profile contact model with the same
+    profiles (a contact table: its file name), else "" (the conicity model); the axles' values from
+    ``params`` (instance -> parameters), else from summary.json's parameter record."""
+    record = summary.get("parameters", {}) if params is None else params
     axles = [record.get(n, {}) for n in summary.get("axles", [])]
     if not axles or any(p.get("contact_model") != "profile" for p in axles):
         return ""
@@ -61,16 +62,17 @@ def profile_contact(summary: dict[str, Any]) -> str:
     return texts.pop() if len(texts) == 1 else "profile contact"
 
 
-def run_title(summary: dict[str, Any], vehicle: Vehicle | None = None) -> str:
+def run_title(summary: dict[str, Any], vehicle: Vehicle | None = None, contact: str = "") -> str:
     """A plot title from the values the run used: the scenario, the speed, the conicity (or the profiles of
-    a profile contact model, :func:`profile_contact`) and the drive suspension (f_y, xi_y; or h, k_c of a
-    physical drive), each unit's from ``vehicle``'s values, else from summary.json's parameter record
-    (which holds the vehicle's values)."""
+    a profile contact model, :func:`profile_contact`; or ``contact``, the text of the contact the caller
+    used, e.g. a linearisation's) and the drive suspension (f_y, xi_y; or h, k_c of a physical drive), each
+    unit's from ``vehicle``'s values, else from summary.json's parameter record (which holds the vehicle's
+    values)."""
     params = summary.get("parameters", {}) if vehicle is None else vehicle.values
     parts = []
     if summary.get("speed_kmh") is not None:
         parts.append(f"{summary['speed_kmh']:.4g} km/h")
-    contact = profile_contact(summary)
+    contact = contact or profile_contact(summary)
     cones = {p.get("lambda_e") for n, p in params.items() if n in summary.get("axles", [])}
     if contact:
         parts.append(contact)
@@ -95,9 +97,10 @@ def run_title(summary: dict[str, Any], vehicle: Vehicle | None = None) -> str:
     return f"{name}: {', '.join(parts)}" if parts else name
 
 
-def vehicle_title(name: str, vehicle: Vehicle) -> str:
-    """:func:`run_title` of a vehicle at its values, without a run (no speed): the linear commands' label."""
-    return run_title({"scenario": name, "axles": vehicle.wheelsets, "bogies": vehicle.summary()}, vehicle)
+def vehicle_title(name: str, vehicle: Vehicle, contact: str = "") -> str:
+    """:func:`run_title` of a vehicle at its values, without a run (no speed): the linear commands' label
+    (``contact``: the text of the contact they analysed, in place of the conicity parameter)."""
+    return run_title({"scenario": name, "axles": vehicle.wheelsets, "bogies": vehicle.summary()}, vehicle, contact)
 
 
 def _panels(names: list[str], summary: dict[str, Any]) -> list[tuple[str, list[tuple[int, str, str]]]]:

@@ -185,6 +185,13 @@ def _one_law(scenario: Scenario, defaults: dict[str, Any], make: Callable[[str, 
     return laws[0] if laws else None
 
 
+def contact_values(scenario: Scenario) -> dict[str, dict[str, Any]]:
+    """wheelset -> its contact parameters (``contact_model``, the profiles, inclination, gauge, ...) at the
+    values the master sets (the vehicle's values hold the core model's parameters only)."""
+    return {name: start_values(scenario, name, contact_settings.parameter_defaults())
+            for name in scenario.vehicle.wheelsets}
+
+
 def profile_law(scenario: Scenario):
     """The profile contact law of the scenario's wheelsets when they run ``contact_model = "profile"``
     (:func:`bogie_core.wheelrail.settings.profile_law` of their parameters, as the WheelRail unit builds
@@ -216,15 +223,24 @@ def creep_saturation(scenario: Scenario) -> CreepSaturation | None:
 
 def linear_model(scenario: Scenario, amplitude: float = LINEARISATION_AMPLITUDE) -> tuple[Model, str]:
     """(the model of the eigenvalue analysis, a note of its contact linearisation): the core model
-    (:func:`core_model`), with a profile contact linearised about the centred position at the
-    equivalent conicity of ``amplitude`` (m; :func:`bogie_core.monolithic.profile_linearised`).
+    (:func:`core_model`), with a profile contact linearised by :func:`profile_linearisation`.
     The note is empty for the conicity model."""
+    model = core_model(scenario.vehicle)
+    linearise, note = profile_linearisation(scenario, amplitude)
+    return (model if linearise is None else linearise(model)), note
+
+
+def profile_linearisation(scenario: Scenario, amplitude: float = LINEARISATION_AMPLITUDE
+                          ) -> tuple[Callable[[Model], Model] | None, str]:
+    """(the map of a core model of the scenario's bogie to the same model with the wheelsets' profile
+    contact linearised about the centred position at the equivalent conicity of ``amplitude`` (m;
+    :func:`bogie_core.monolithic.profile_linearised`), the note of the λ_e that gave); (None, "") for
+    the conicity model."""
     from bogie_core.monolithic import profile_linearised
 
-    model = core_model(scenario.vehicle)
     law = profile_law(scenario)
     if law is None:
-        return model, ""
+        return None, ""
     lam = law.equivalent_conicity(amplitude)
-    return profile_linearised(model, law, amplitude), (
+    return (lambda model: profile_linearised(model, law, amplitude)), (
         f"profile contact linearised at lambda_e = {lam:.4f} (EN 15302, amplitude {amplitude * 1e3:g} mm)")
