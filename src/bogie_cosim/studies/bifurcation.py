@@ -142,7 +142,6 @@ class Probe:
     from_kmh: float | None = None
 
 
-
 #: Runs a round of probes (the round's name, its probes) and returns each one's row in order: a
 #: constant-speed run's {"status": "ok", "state", "amplitude", "rate", "peak", "last"} (:func:`measure`)
 #: with "end", its end state ({name: value}, what :attr:`Probe.start` takes), a ramp-down's
