@@ -121,3 +121,28 @@ def test_a_window_without_peaks_decays_unless_it_drifts_away():
     assert settled.state == DECAYS and settled.amplitude == 0.0 and math.isnan(settled.rate)
     diverging = measure(t, 1e-4 * np.exp(0.5 * t), 2.0)
     assert diverging.state == GROWS and diverging.rate == pytest.approx(0.5, rel=0.02)
+
+
+def test_the_unstable_bracket_of_a_continued_speed_has_no_upper_end_until_a_start_persists():
+    """Runs of a model where only a continued start (on the neighbour's end state) or the top speed's large
+    disturbance reach the cycle: a start from y0 alone, other bodies at rest, decays below the top speed.
+    The continued speed's bracket then has no upper end: the large disturbance alone was never run there,
+    and a signed end displacement (y < 0 at the end) does not enter the bisection."""
+    top, lower, large_y0, small_y0 = 250.0, 240.0, 8e-3, 0.5e-3
+
+    def run_round(name, probes):
+        rows = []
+        for p in probes:
+            persists = bool(p.start) or (p.speed_kmh == top and p.y0 >= 4e-3)
+            state, amp = ("limit cycle", 8.5e-3) if persists else ("decays", 0.0)
+            rows.append({"status": "ok", "state": state, "amplitude": amp, "rate": 0.0 if persists else -0.5,
+                         "peak": 8.5e-3 if persists else 1e-5, "last": -7.9e-3, "end": {"r": p.speed_kmh}})
+        return rows
+
+    diagram, _ = continuation([lower, top], run_round, large_y0, small_y0, unstable_steps=4)
+    assert [p.probe.from_kmh for p in diagram.large] == [top, None]
+    assert diagram.large[0].probe.y0 == -7.9e-3 and diagram.large[0].probe.start == (("r", top),)
+    brackets = {p.probe.speed_kmh: p.bracket for p in diagram.unstable}
+    lo, hi = brackets[top]
+    assert lo < 4e-3 <= hi and hi / lo < 1.2  # the top speed: bracketed within the disturbances
+    assert brackets[lower][1] is None and brackets[lower][0] > large_y0 / 1.2  # every start decayed

@@ -18,8 +18,9 @@ The method (docs/studies.md, "Bifurcation diagram of a scenario"), for any scena
 * the **small** branch starts every speed from a small disturbance (the centred running's stability);
 * where the large branch persists and the small one decays, the two attractors coexist (a subcritical
   bifurcation) and the **unstable** branch lies between them: the initial displacement that separates
-  decay from the limit cycle is bracketed by bisection (geometric, :data:`UNSTABLE_STEPS` rounds; a run
-  goes to the cycle when its envelope still rises at its end or it reached 90 % of the cycle);
+  decay from the limit cycle is bracketed between the small and the large disturbance by bisection
+  (geometric, :data:`UNSTABLE_STEPS` rounds; a run goes to the cycle when its envelope still rises at
+  its end or it reached 90 % of the cycle);
 * the **nonlinear critical speed** is the lowest speed of the grid on which an oscillation persists
   (limit cycle or growth), bracketed by the grid speed below it;
 * **ramp-down** (the EN 14363 check): from the top speed after the large disturbance and
@@ -168,7 +169,7 @@ class BranchPoint:
     probe: Probe
     measured: Measured | None
     error: str = ""
-    bracket: tuple[float, float] | None = None
+    bracket: tuple[float, float | None] | None = None
     end: End = ()
 
     @classmethod
@@ -244,23 +245,27 @@ def continuation(speeds_kmh: Sequence[float], run_round: RoundRunner, large_y0: 
             k = -1
         rnd += 1
     diagram.large = [large[v] for v in speeds]
-    diagram.unstable = _unstable_branch(diagram, run_round, small_y0, unstable_steps, rnd, say)
+    diagram.unstable = _unstable_branch(diagram, run_round, (small_y0, large_y0), unstable_steps, rnd, say)
     return diagram, extra
 
 
-def _unstable_branch(diagram: Diagram, run_round: RoundRunner, small_y0: float, steps: int, rnd: int,
+def _unstable_branch(diagram: Diagram, run_round: RoundRunner, bounds: tuple[float, float], steps: int, rnd: int,
                      say: Callable[[str], None]) -> list[BranchPoint]:
-    """Bisect the initial displacement between decay (small) and the limit cycle (large) where both coexist.
+    """Bisect the initial displacement between decay (small) and the limit cycle (large) where both coexist,
+    within ``bounds`` (the small and the large disturbance, m).
 
     A run goes to the cycle when its envelope still rises at its end or it has reached 90 % of the large
     branch's amplitude: near the unstable cycle the motion is slow, and only the sign of the rate tells
-    which side of it a run started on (a rate within RATE_TOL would read as a cycle of its own)."""
+    which side of it a run started on (a rate within RATE_TOL would read as a cycle of its own). Where the
+    large branch's run was continued from its neighbour's state, the large disturbance alone was not run:
+    if no run of the bisection goes to the cycle, the bracket's upper end is unknown (None)."""
     brackets: dict[float, tuple[float, float]] = {}
     cycle: dict[float, float] = {}
+    known: dict[float, bool] = {}  # a start from the upper bound alone is known to persist
     for lg, sm in zip(diagram.large, diagram.small):
         if lg.measured and sm.measured and lg.measured.persists and not sm.measured.persists:
-            brackets[lg.probe.speed_kmh] = (small_y0, lg.probe.y0)
-            cycle[lg.probe.speed_kmh] = lg.measured.peak
+            v = lg.probe.speed_kmh
+            brackets[v], cycle[v], known[v] = bounds, lg.measured.peak, lg.probe.from_kmh is None
     if not brackets:
         return []
     for step in range(steps):
@@ -271,8 +276,10 @@ def _unstable_branch(diagram: Diagram, run_round: RoundRunner, small_y0: float, 
             if m is not None:
                 to_cycle = m.rate > 0 or m.peak >= 0.9 * cycle[p.speed_kmh]
                 brackets[p.speed_kmh] = (lo, p.y0) if to_cycle else (p.y0, hi)
+                known[p.speed_kmh] |= to_cycle
         say(f"round {rnd + step}: unstable branch, bisection {step + 1}/{steps} at {len(probes)} speeds")
-    return [BranchPoint(Probe("unstable", v, math.sqrt(lo * hi)), None, bracket=(lo, hi))
+    return [BranchPoint(Probe("unstable", v, math.sqrt(lo * hi) if known[v] else lo), None,
+                        bracket=(lo, hi if known[v] else None))
             for v, (lo, hi) in sorted(brackets.items())]
 
 
