@@ -83,6 +83,16 @@ def test_driveunit_matches_core(fmu_dir, drive, params):
              {"frame.y": 1e-3, "frame.psi": 1e-4, "wheelset.y": 2e-3})
 
 
+def test_driveunit_starts_on_its_initial_rates(fmu_dir):
+    """vy0 and vpsi0 (m/s, rad/s) start the drive's body moving, as the core's initial_state does."""
+    unit = DriveUnitModel(ModalDrive(2.0, 0.2), 1.25)
+    unit.initial_state(1e-3, -2e-4, 4e-2, 3e-3)
+    params = {"x": 1.25, "f_y": 2.0, "xi_y": 0.2, "y0": 1e-3, "psi0": -2e-4, "vy0": 4e-2, "vpsi0": 3e-3}
+    with hosted(fmu_dir / "DriveUnit.fmu", params) as h:
+        assert h.get(["der(y)", "der(psi)"]) == [4e-2, 3e-3]
+    _compare(fmu_dir / "DriveUnit.fmu", unit, params, DriveUnitModel.INPUTS, {"frame.y": 1e-3, "wheelset.y": 2e-3})
+
+
 @pytest.mark.parametrize("model,params,inputs", [
     ("WheelRail", {"y0": 3e-3}, {"v": 60.0}),
     ("BogieFrame", {"y0": 1e-3, "vpsi0": 1e-3}, {}),
