@@ -134,7 +134,8 @@ End = tuple[tuple[str, float], ...]
 class Probe:
     """A run asked for: ``branch`` (large, small, unstable; ramp-down: from this speed down), speed km/h,
     the leading wheelset's initial displacement y0, m; a continued run also starts every body on the end
-    state of the run at ``from_kmh`` (``start``: its :data:`End`), all other runs from rest but y0."""
+    state of the run at ``from_kmh`` (``start``: its :data:`End`), every other run from the scenario's
+    initial values with the leading wheelset at y0."""
 
     branch: str
     speed_kmh: float
