@@ -147,10 +147,9 @@ def _build(model: str, source: str, stem: str, tag: str, out_dir: Path, docs: Pa
     from pythonfmu.builder import FmuBuilder
 
     if not FmuBuilder.has_binary():
-        import pythonfmu
-
-        raise BuildError(f"pythonfmu was imported from {Path(pythonfmu.__file__).parent}, which has no binaries "
-                         "(an FMU's bundled copy, while that FMU is loaded); build in a fresh process")
+        # the pythonfmu of this process is an FMU's bundled copy (a pythonfmu FMU loaded in this process put
+        # its resources first on sys.path): build with the installed one, in a fresh interpreter
+        return _build_in_fresh_process(model, source, stem, tag, out_dir, docs, packages, structure_of)
 
     names = {v: f"_{v.replace('_', '')}_{tag}" for v in packages}
     out_dir = Path(out_dir)
@@ -187,6 +186,38 @@ def _build(model: str, source: str, stem: str, tag: str, out_dir: Path, docs: Pa
             for mod in [m for m in sys.modules if m.startswith(tuple([*names.values(), slave.stem]))]:
                 del sys.modules[mod]
     return Path(path)
+
+
+def _build_in_fresh_process(model: str, source: str, stem: str, tag: str, out_dir: Path, docs: Path | None,
+                            packages: tuple[str, ...], structure_of: str | None) -> Path:
+    """:func:`_build` in a fresh interpreter (same arguments, passed as JSON on stdin); its BuildError here."""
+    import json
+    import subprocess
+
+    request = json.dumps({"model": model, "source": source, "stem": stem, "tag": tag, "out_dir": str(out_dir),
+                          "docs": None if docs is None else str(docs), "packages": list(packages),
+                          "structure_of": structure_of})
+    done = subprocess.run([sys.executable, "-c", _FRESH_BUILD], input=request, capture_output=True, text=True)
+    if done.returncode != 0:
+        lines = done.stderr.strip().splitlines()
+        raise BuildError(lines[-1] if lines else f"building {model}: the build process exited with "
+                                                 f"{done.returncode}")
+    return Path(done.stdout.strip().splitlines()[-1])
+
+
+#: the script of :func:`_build_in_fresh_process`: one build, the FMU's path on stdout, a BuildError on stderr
+_FRESH_BUILD = """
+import json, sys
+from pathlib import Path
+from bogie_fmu_base.build import BuildError, _build
+a = json.loads(sys.stdin.read())
+try:
+    path = _build(a["model"], a["source"], a["stem"], a["tag"], Path(a["out_dir"]),
+                  None if a["docs"] is None else Path(a["docs"]), tuple(a["packages"]), a["structure_of"])
+except BuildError as e:
+    sys.exit(str(e))
+print(path)
+"""
 
 
 def declare_structure(fmu: Path, model: str) -> None:
