@@ -1,13 +1,17 @@
 """Run a sweep: probe the first point, stream one row per point to results.csv, resume, plot.
 
-Before anything is computed, the first point is loaded on every worker and run
-for one macro step (the *probe*, which also starts the workers and loads their
-FMUs in parallel, while the runner loads the scenario of every axis value): a
-wrong path, instance or parameter name stops the sweep with one precise message,
-and the probe's summary tells which metrics are per axle (one column per axle).
-Points are then submitted in a window of twice the backend's worker slots and
-written as they finish, in completion order.
-Points lost with a worker process that died run again, one at a time.
+The first point is loaded and run for one macro step (the *probe*): a wrong path,
+instance or parameter name stops the sweep with one precise message before any row
+is written, and the probe's summary tells which metrics are per axle (one column per
+axle). In a new sweep the probe runs in the first point's task, just before the point
+itself on the same loaded FMUs, and every worker starts on points at once; while the
+workers load their FMUs and compute, this process checks the scenario of every axis
+value and gathers sweep.json's provenance, refilling the window in between. The rows
+of the points finished before the probe's answer are written once the file is open.
+On ``--resume`` (the rows to keep are known only once the file is open) the probe
+runs alone first, on every worker. Points are submitted in a window of twice the
+backend's worker slots (:mod:`.dispatch`) and written as they finish, in completion
+order. Points lost with a worker process that died run again, one at a time.
 """
 
 from __future__ import annotations
@@ -19,7 +23,8 @@ import json
 import platform
 import time
 from collections import deque
-from dataclasses import dataclass, field
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
 from difflib import get_close_matches
 from pathlib import Path
 from typing import Any
@@ -28,16 +33,16 @@ from orchestrator.errors import ConfigError
 
 from ..output.files import write_json
 from ..output.progress import ProgressBar
-from ..output.provenance import inputs_provenance
+from ..output.provenance import inputs_provenance, versions
 from ..scenario.load import Scenario, load_scenario
 from ..scenario.record import scenario_record
 from .backends import Backend, WorkerLost, make_backend
 from .definition import LINEAR_METRICS, Point, Sweep
+from .dispatch import Dispatch, Finished
 from .lock import FolderLock
 from .plot import plot_sweep
 from .results import (
     ERROR,
-    FAILED,
     LEADING,
     OK,
     POINT_ID,
@@ -141,11 +146,12 @@ class SweepRunner:
         with contextlib.redirect_stderr(io.StringIO()):  # track warnings: the workers say them
             return [load_scenario(f, fmu_dir=self.fmu_dir, changes=self.sweep.fixed) for f in files]
 
-    def validate(self) -> None:
+    def validate(self, between: Callable[[], None] = lambda: None) -> None:
         """Load the scenario of every value of every axis (the other axes at their first value) in this
         process, before any worker starts: an unknown key or a bad value stops the sweep with one line.
         (Combinations of valid values that fail, e.g. a step that does not divide the stop time, fail
-        as their points, in results.csv.)"""
+        as their points, in results.csv.) ``between`` is called after each load (the workers' window
+        is refilled meanwhile)."""
         first = {p: a.values[0][i] for a in self.sweep.axes for i, p in enumerate(a.paths)}
         seen: set[tuple] = set()
         for a in self.sweep.axes:
@@ -161,6 +167,7 @@ class SweepRunner:
                         load_scenario(self.sweep.scenario, fmu_dir=self.fmu_dir, changes={**self.sweep.fixed, **values})
                 except ValueError as e:
                     raise ConfigError(f"sweep axis {a.name!r} ({label})", str(e)) from None
+                between()
 
     # -- the probe ---------------------------------------------------------------------------
     def _start_probe(self, backend) -> list[Any]:
@@ -168,16 +175,20 @@ class SweepRunner:
         and load their FMUs in parallel (while this process checks the axes)."""
         return [backend.submit(self.task(self.points[0], probe=True)) for _ in range(backend.slots)]
 
-    def _probe(self, backend, started: list[Any]) -> dict[str, Any] | None:
-        """The first good record of the probe (``started``: :meth:`_start_probe`) gives the columns. A
-        definition error stops the sweep; a point that fails to run is not one: the next point is probed."""
+    def _probe(self, backend, started: list[Any], first_record: dict[str, Any] | None = None) -> dict[str, Any] | None:
+        """The first good record of the probe (``started``: :meth:`_start_probe`; or ``first_record``, the
+        first point's probe that ran with it) gives the columns. A definition error stops the sweep; a
+        point that fails to run is not one: the next point is probed."""
         for k, point in enumerate(self.points[:PROBE_TRIES]):
-            futures = started if k == 0 else [backend.submit(self.task(point, probe=True))]
             records = []
-            for future in futures:
-                backend.wait_any([future])
-                with contextlib.suppress(WorkerLost):  # the point kills its worker: the sweep records that
-                    records.append(backend.result(future))
+            if k == 0 and first_record is not None:
+                records.append(first_record)
+            else:
+                futures = started if k == 0 else [backend.submit(self.task(point, probe=True))]
+                for future in futures:
+                    backend.wait_any([future])
+                    with contextlib.suppress(WorkerLost):  # the point kills its worker: the sweep records that
+                        records.append(backend.result(future))
             for record in records:
                 if record["status"] == OK:
                     return record
@@ -211,11 +222,24 @@ class SweepRunner:
                                          "sweep was started; use another --out")
         return list(old.get("runs", []))
 
+    def _prepare_provenance(self, between: Callable[[], None] = lambda: None) -> None:
+        """sweep.json's provenance (output.provenance): the input files, the FMUs, the versions and the
+        base scenarios' resolved parameters; ``between`` is called after each part."""
+        if hasattr(self, "_provenance"):
+            return
+        versions()
+        between()
+        provenance = inputs_provenance({"sweep_file": self.sweep.path, "scenario_file": self.sweep.scenario},
+                                       self.fmu_dir)
+        between()
+        provenance["base_scenarios"] = []
+        for scenario in self.base_scenarios():
+            provenance["base_scenarios"].append(scenario_record(scenario))
+            between()
+        self._provenance = provenance
+
     def _write_json(self, status: str, runs: list[dict], header: list[str]) -> Path:
-        if not hasattr(self, "_provenance"):  # provenance (output.provenance): input files, FMUs, versions
-            self._provenance = inputs_provenance({"sweep_file": self.sweep.path, "scenario_file": self.sweep.scenario},
-                                                 self.fmu_dir)
-            self._provenance["base_scenarios"] = [scenario_record(s) for s in self.base_scenarios()]
+        self._prepare_provenance()
         return write_json(self.out / "sweep.json", {
             "status": status, "definition": self.sweep.as_dict(), "base_digest": self.sweep.base_digest(),
             "columns": header, "results_csv": "results.csv", "runs": runs, "provenance": self._provenance})
@@ -248,9 +272,13 @@ class SweepRunner:
         outcome.backend = backend.description
         records: list[dict[str, Any]] = []
         try:
-            started_probe = self._start_probe(backend) if self.points else []
-            self.validate()
-            probe = self._probe(backend, started_probe)
+            if resume:  # the rows to keep are known once the file is open: the probe runs first, alone
+                dispatch, early = None, []
+                started_probe = self._start_probe(backend) if self.points else []
+                self.validate()
+                probe = self._probe(backend, started_probe)
+            else:  # every point is to compute: the points start at once, the first one with the probe
+                dispatch, early, probe = self._start_points(backend)
             self._warn_unknown_metrics(probe, warn)
             columns = metric_columns(self.sweep.metrics, probe)
             header = header_of(self.sweep, columns)
@@ -260,14 +288,16 @@ class SweepRunner:
                     shown = "; ".join(results.problems[:3]) + ("; ..." if len(results.problems) > 3 else "")
                     warn(f"results.csv: dropped {results.discarded} damaged or foreign line(s), their points "
                          f"run again ({shown})")
-                todo = deque(p for p in self.points if p.id not in done)
-                outcome.skipped = len(self.points) - len(todo)
+                if dispatch is None:
+                    dispatch = Dispatch(backend, self.task, deque(p for p in self.points if p.id not in done),
+                                        self.window(backend))
+                outcome.skipped = sum(p.id in done for p in self.points)
                 run = {"started": started.isoformat(timespec="seconds"), "backend": backend.description,
                        "backend_kind": backend.kind,
                        "host": platform.node(), "skipped": outcome.skipped}
                 self._write_json("running", [*runs, run], header)
                 try:
-                    self._loop(backend, todo, results, columns, outcome, records, bar, say)
+                    self._loop(dispatch, early, results, columns, outcome, records, bar, say)
                 except KeyboardInterrupt:
                     run.update(computed=outcome.computed, ok=outcome.ok, failed=outcome.failed)
                     self._write_json("interrupted", [*runs, run], header)
@@ -292,14 +322,39 @@ class SweepRunner:
         self._check_metrics(records, done)
         return outcome
 
-    def _loop(self, backend, todo: deque, results: ResultsFile, columns: list[Column], outcome: SweepOutcome,
-              records: list, bar: ProgressBar, say) -> None:
-        """Submit in a window, write rows as points finish. Points whose worker died run again one at a
-        time (*suspects*), so a point that kills its worker is identified and only it fails."""
-        pending: dict[Any, Point] = {}
-        suspects: deque[Point] = deque()
-        alone: set[str] = set()
-        window = 2 * backend.slots
+    @staticmethod
+    def window(backend: Backend) -> int:
+        """Points in flight: twice the backend's worker slots (a worker never waits for the next point)."""
+        return 2 * backend.slots
+
+    def _start_points(self, backend: Backend) -> tuple[Dispatch, list[Finished], dict[str, Any] | None]:
+        """Start every point of a new sweep at once, the first one with its probe
+        (:attr:`PointTask.with_probe`), and do this process's own work while the workers load their
+        FMUs and compute: the axes' check and sweep.json's provenance, the window refilled in between.
+        Returns the dispatch, the points finished meanwhile and the probe's record (:meth:`_probe`)."""
+        dispatch = Dispatch(backend, self.task, deque(self.points), self.window(backend))
+        early: list[Finished] = []
+        if not dispatch.todo:
+            return dispatch, early, None
+        first = dispatch.todo.popleft()
+        dispatch.submit(first, replace(self.task(first), with_probe=True))
+        dispatch.fill()
+
+        def between() -> None:
+            early.extend(dispatch.finished(wait=False))
+
+        self.validate(between)
+        self._prepare_provenance(between)
+        while dispatch.running(first):
+            early.extend(dispatch.finished())
+        record = next((r for p, r in early if p.id == first.id), {})
+        return dispatch, early, self._probe(backend, [], first_record=record.pop("probe", None))
+
+    # -- the run -----------------------------------------------------------------------------
+    def _loop(self, dispatch: Dispatch, early: list[Finished], results: ResultsFile, columns: list[Column],
+              outcome: SweepOutcome, records: list, bar: ProgressBar, say) -> None:
+        """Write the rows of the points finished before the file was open (``early``), then keep the
+        window full and write rows as points finish (:class:`Dispatch`)."""
 
         def show() -> None:
             done = outcome.skipped + outcome.computed
@@ -307,26 +362,9 @@ class SweepRunner:
             bar.postfix(f"ok {outcome.ok}, failed {outcome.failed}, remaining {outcome.total - done}")
 
         show()
-        while todo or pending or suspects:
-            if suspects:
-                if not pending:
-                    point = suspects.popleft()
-                    alone.add(point.id)
-                    pending[backend.submit(self.task(point))] = point
-            else:
-                while todo and len(pending) < window:
-                    point = todo.popleft()
-                    pending[backend.submit(self.task(point))] = point
-            for future in backend.wait_any(list(pending)):
-                point = pending.pop(future)
-                try:
-                    record = backend.result(future)
-                except WorkerLost as e:
-                    if point.id not in alone:
-                        suspects.append(point)
-                        continue
-                    record = {"point_id": point.id, "status": FAILED,
-                              "error": f"the worker process died running this point alone: {e}"}
+        finished = early
+        while True:
+            for point, record in finished:
                 results.append(row_of(point, record, columns))
                 records.append(record)
                 outcome.computed += 1
@@ -336,6 +374,9 @@ class SweepRunner:
                     outcome.failed += 1
                     say(f"point {point.index} ({point.label()}) failed: {record['error']}")
                 show()
+            if not dispatch.busy:
+                return
+            finished = dispatch.finished()
 
     @staticmethod
     def _stats(records: list[dict[str, Any]], outcome: SweepOutcome, slots: int) -> dict[str, Any]:

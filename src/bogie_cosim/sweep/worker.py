@@ -24,7 +24,7 @@ import socket
 import sys
 import threading
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Protocol
 
 from bogie_core.linear import critical_speed
@@ -58,6 +58,7 @@ class PointTask:
     v_max_kmh: float = 600.0
     probe: bool = False  # one macro step only, no linear metrics: to learn the summary's shape
     reducer: Any = None  # a study's PointReducer (its observers and its row), see below
+    with_probe: bool = False  # the probe first, then the point: its record holds the probe's as "probe"
 
 
 def structure_key(system: System) -> tuple:
@@ -235,7 +236,16 @@ def _reduced(task: PointTask, scenario: Scenario | None, record: dict[str, Any],
 
 
 def run_point(task: PointTask) -> dict[str, Any]:
-    """Simulate one point and collect its metrics; returns a plain record (never raises for the point)."""
+    """Simulate one point and collect its metrics; returns a plain record (never raises for the point).
+    With ``task.with_probe`` the probe of the point runs first, on the same loaded FMUs, and the
+    point's record holds the probe's record as ``probe`` (the sweep's first point: no separate task)."""
+    if task.with_probe:
+        probe = _run_point(replace(task, probe=True, with_probe=False))
+        return {**_run_point(replace(task, with_probe=False)), "probe": probe}
+    return _run_point(task)
+
+
+def _run_point(task: PointTask) -> dict[str, Any]:
     with _LOCK:
         t0 = time.perf_counter()
         record: dict[str, Any] = {"point_id": task.point_id, "status": "failed", "error": "", "phase": "load",
@@ -251,12 +261,13 @@ def run_point(task: PointTask) -> dict[str, Any]:
             record["phase"] = "run"
             study = task.reducer is not None and not task.probe
             extra = task.reducer.observers(scenario) if study else []
-            # the summary's records (provenance, parameters, columns) only where a metric collects one
-            records = task.probe or any(m in RECORD_KEYS for m in task.metrics)
+            # the summary's records (provenance, parameters, columns) only where a metric collects one;
+            # the probe names them among the summary's keys without making them
+            records = any(m in RECORD_KEYS for m in task.metrics)
             result, summary, mem = run_scenario(scenario, None, progress=False, sim=sim, extra=extra,
                                                 memory=study and task.reducer.memory, records=records)
             record["axles"] = list(summary.get("axles", []))
-            record["summary_keys"] = list(summary)
+            record["summary_keys"] = list(dict.fromkeys([*summary, *RECORD_KEYS])) if task.probe else list(summary)
             record["run_wall_s"] = summary.get("wall_time_s")
             record["metrics"] = {m: summary[m] for m in task.metrics if m in summary}
             if task.reducer is not None:
