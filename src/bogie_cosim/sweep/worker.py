@@ -27,13 +27,11 @@ import time
 from dataclasses import dataclass, field, replace
 from typing import Any, Protocol
 
-from bogie_core.linear import critical_speed
 from orchestrator.execution import RunResult, Simulation, SimulationFailed
 from orchestrator.observers import MemoryRecorder, Observer
 from orchestrator.system import System
 
 from ..run.runner import RECORD_KEYS, run_scenario
-from ..scenario.core_model import bogie_of_scenario
 from ..scenario.load import Scenario, load_scenario
 from .definition import LINEAR_METRICS
 
@@ -170,7 +168,12 @@ register_cleanup()
 def linear_metrics(scenario: Scenario, v_max_kmh: float) -> dict[str, float | None]:
     """Linear critical speed (km/h, None: stable up to v_max) and the unstable mode's frequency (Hz)
     of the bogie's core model with the parameters the master sets (:func:`bogie_of_scenario`: the
-    scenario's vehicle, no FMU read). A vehicle that is not one two-axle bogie raises ValueError."""
+    scenario's vehicle, no FMU read). A vehicle that is not one two-axle bogie raises ValueError.
+    (The core model is imported here: a sweep without linear metrics never needs it.)"""
+    from bogie_core.linear import critical_speed
+
+    from ..scenario.core_model import bogie_of_scenario
+
     model = bogie_of_scenario(scenario)
     cs = critical_speed(model, v_max_kmh / 3.6)
     return {"linear_critical_speed_kmh": cs.speed_kmh,
