@@ -32,6 +32,7 @@ import numpy as np
 from .interfaces import EndPoint, Observer
 from .kernel.csvtext import row_text
 from .outfiles import check_writable, make_folder, open_text
+from .vartypes import decode
 
 BLOCK_ROWS = 2048
 #: Rows formatted and written at a time.
@@ -353,8 +354,13 @@ class RangeObserver(_BlockReducer):
     def _values(self, column: np.ndarray, strings: bool) -> dict[str, float | int | bool | str | None]:
         """Typed values by name; None where there is none (no step observed, or a string's min/max)."""
         layout = self.layout
+        n = layout.n_outputs
+        finite, values = np.isfinite(column[:n]).tolist(), column[:n].tolist()  # Python floats, as float(x)
         out: dict[str, float | int | bool | str | None] = {}
-        for k, name in enumerate(layout.names[:layout.n_outputs]):
-            usable = np.isfinite(column[k]) and (strings or layout.types[k] != "String")
-            out[name] = layout.value(name, column) if usable else None
+        for k, name in enumerate(layout.names[:n]):
+            kind = layout.types[k]
+            if not finite[k] or (not strings and kind == "String"):
+                out[name] = None
+            else:  # SignalLayout.value without the look-up per name (a Real is its float)
+                out[name] = values[k] if kind == "Real" else decode(kind, values[k], layout.codes)
         return out
