@@ -99,7 +99,7 @@ def test_the_first_points_task_gives_the_probe_and_the_point_of_separate_tasks(s
 
     def steady(record: dict) -> dict:
         return {k: v for k, v in record.items()
-                if k not in ("point_time_s", "setup_s", "run_wall_s", "loads", "reuses", "reused")}
+                if k not in ("point_time_s", "point_cpu_s", "setup_s", "run_wall_s", "loads", "reuses", "reused")}
 
     assert steady(first) == steady(probe) and steady(both) == steady(alone)
     frame = "max_abs_frame_lateral_mm"

@@ -48,6 +48,11 @@ class WorkerLost(RuntimeError):
     """The process running a point died (the point may be retried)."""
 
 
+def run_chunk(fn: Callable[[PointTask], dict[str, Any]], tasks: list[PointTask]) -> list[dict[str, Any]]:
+    """``fn`` of each task in turn, as one task of a backend (a chunk of short points: one round trip)."""
+    return [fn(task) for task in tasks]
+
+
 class LocalProcesses:
     """``workers`` local processes (:data:`START_METHOD`; each runs BLAS on one thread).
 
@@ -73,6 +78,12 @@ class LocalProcesses:
 
     def submit(self, task: PointTask) -> Any:
         future = self._pool.submit(self._fn, task)
+        future.generation = self._generation
+        return future
+
+    def submit_chunk(self, tasks: list[PointTask]) -> Any:
+        """One future for ``tasks`` run in turn by one worker; its result is their records' list."""
+        future = self._pool.submit(run_chunk, self._fn, tasks)
         future.generation = self._generation
         return future
 
@@ -186,6 +197,10 @@ class DaskCluster:
 
     def submit(self, task: PointTask) -> Any:
         return self.client.submit(run_point, task, pure=False)
+
+    def submit_chunk(self, tasks: list[PointTask]) -> Any:
+        """One future for ``tasks`` run in turn by one worker; its result is their records' list."""
+        return self.client.submit(run_chunk, run_point, tasks, pure=False)
 
     def wait_any(self, futures: list[Any]) -> set[Any]:
         from distributed import wait

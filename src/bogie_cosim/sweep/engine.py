@@ -311,7 +311,7 @@ class SweepRunner:
         if own:
             backend.close()
         outcome.elapsed_s = time.perf_counter() - t0
-        outcome.stats = self._stats(records, outcome, backend.slots)
+        outcome.stats = {**self._stats(records, outcome, backend.slots), "tasks": dispatch.tasks}
         run.update(finished=dt.datetime.now(dt.UTC).isoformat(timespec="seconds"),
                    elapsed_s=outcome.elapsed_s, computed=outcome.computed, ok=outcome.ok, failed=outcome.failed,
                    **outcome.stats)

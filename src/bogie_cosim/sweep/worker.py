@@ -250,7 +250,7 @@ def run_point(task: PointTask) -> dict[str, Any]:
 
 def _run_point(task: PointTask) -> dict[str, Any]:
     with _LOCK:
-        t0 = time.perf_counter()
+        t0, cpu0 = time.perf_counter(), time.process_time()
         record: dict[str, Any] = {"point_id": task.point_id, "status": "failed", "error": "", "phase": "load",
                                   "metrics": {}, "axles": [], "summary_keys": [], "reused": False,
                                   "setup_s": None, "worker": worker_name()}
@@ -294,5 +294,6 @@ def _run_point(task: PointTask) -> dict[str, Any]:
             if task.reducer is not None and record["phase"] == "run":
                 _reduced(task, scenario, record, error=e, observers=extra)
         record["point_time_s"] = time.perf_counter() - t0
+        record["point_cpu_s"] = time.process_time() - cpu0  # this process's CPU (s), whatever the load
         record["loads"], record["reuses"] = STATS["loads"], STATS["reuses"]
         return record
