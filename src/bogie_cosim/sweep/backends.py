@@ -149,16 +149,18 @@ def _exit_now(signum: int, frame: Any) -> None:
 
 def _init_worker(parent_pid: int | None = None) -> None:
     """Workers leave Ctrl-C to the runner, which stops them (no traceback from every process), die
-    with the runner (:func:`die_with_parent`), and run BLAS on one thread whatever the runner's BLAS
-    was started with."""
+    with the runner (:func:`die_with_parent`), leave the FMUs a forked worker inherited to the runner
+    (:func:`~bogie_cosim.sweep.worker.forget_inherited`), and run BLAS on one thread whatever the
+    runner's BLAS was started with."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _exit_now)
     if parent_pid is not None:
         die_with_parent(parent_pid)
     from orchestrator import single_threaded_blas
 
-    from .worker import register_cleanup
+    from .worker import forget_inherited, register_cleanup
 
+    forget_inherited()
     register_cleanup()
     single_threaded_blas()
 

@@ -146,6 +146,19 @@ def drop_cached(models: bool = False, extra: dict[str, Any] | None = None) -> No
                 model.close()
 
 
+def forget_inherited() -> None:
+    """In a forked worker: the cached simulation, the kept extracted FMUs and the folders of
+    :data:`~orchestrator.slave.EXTRACTED` that the parent process had are the parent's; the worker
+    neither reuses nor frees nor removes them (its exit removed the parent's folders before, and the
+    parent could then no longer instantiate the FMUs it had extracted). Its copies of the parent's
+    instances are left untouched."""
+    from orchestrator.slave import EXTRACTED
+
+    _CACHE.update(key=None, sim=None)
+    _MODELS.clear()
+    EXTRACTED.clear()
+
+
 def register_cleanup() -> None:
     """Free the cached simulation and remove every extracted FMU when this process exits. Called at
     import (atexit: dask workers, the runner) and again in each process-pool worker: a forked worker
