@@ -8,9 +8,10 @@ wall time, and CPU of the process and its workers. The runs alternate (older, 2 
 then again), and the load (``uptime``) is printed with each. It prints the ratios asked of a sweep:
 older / this with 2 workers, and this on 1 worker / on 2; beside them the machine's capacity at that
 moment (two independent CPU-bound processes against one; 2.0 on two idle cores, measured after each
-repeat), which bounds the second ratio. Each checkout sweeps its own copy of the scenario (the
-scenario files' format may differ between them). The rows of the two checkouts are compared
-(equal, apart from the timing columns).
+repeat), which bounds the second ratio. On a loaded machine the CPU ratio (of the process and its
+workers, medians) is the steadier figure; it is printed beside the wall ratio. Each checkout
+sweeps its own copy of the scenario (the scenario files' format may differ between them). The rows
+of the two checkouts are compared (equal, apart from the timing columns).
 
     .venv/bin/python bench/bench_sweep_points.py [--points 200] [--stop 2] [--repeat 1]
         [--fmu-dir fmus/native] [--against OLD_CHECKOUT --against-fmu-dir OLD_CHECKOUT/fmus/native]
@@ -90,6 +91,7 @@ def main() -> int:
     cases["this, 1 worker"] = (None, args.fmu_dir, 1)
     print(f"{args.points} points x {args.stop:g} s, paper bogie, native FMUs, f_y 1-8 Hz; {os.cpu_count()} CPUs")
     walls: dict[str, list[float]] = {k: [] for k in cases}
+    cpus: dict[str, list[float]] = {k: [] for k in cases}
     with tempfile.TemporaryDirectory(prefix="bench_points_") as tmp:
         sweep_files = {label: definition(Path(tmp) / f"points{k}.toml", args.points, args.stop,
                                          SCENARIO if tree is None else tree / SCENARIO.relative_to(ROOT))
@@ -102,6 +104,7 @@ def main() -> int:
                 load_before = uptime()
                 wall, cpu = sweep(tree, fmu_dir, sweep_files[label], workers, out)
                 walls[label].append(wall)
+                cpus[label].append(cpu)
                 seen[label] = rows(out)
                 print(f"  {label:18s} {wall:7.2f} s wall {cpu:7.2f} s CPU ({wall / args.points * 1e3:6.1f} ms per "
                       f"point)   before: {load_before}")
@@ -115,9 +118,12 @@ def main() -> int:
     first = next(iter(seen.values()))
     print("rows of all cases equal (timing columns apart):", all(v == first for v in seen.values()))
     w = {k: median(v) for k, v in walls.items()}
+    c = {k: median(v) for k, v in cpus.items()}
     print(f"medians of {args.repeat} repeat(s):")
     if args.against:
-        print(f"older / this, 2 workers: {w['older, 2 workers'] / w['this, 2 workers']:.2f}x (target >= 3x)")
+        print(f"older / this, 2 workers: {w['older, 2 workers'] / w['this, 2 workers']:.2f}x (target >= 3x); "
+              f"CPU (process and workers) {c['older, 2 workers']:.2f} / {c['this, 2 workers']:.2f} s = "
+              f"{c['older, 2 workers'] / c['this, 2 workers']:.2f}x")
     print(f"this, 1 worker / 2 workers: {w['this, 1 worker'] / w['this, 2 workers']:.2f}x (target >= 1.6x); "
           f"machine capacity: {median(caps):.2f}x (2 CPU-bound processes against 1, after each repeat)")
     return 0
