@@ -151,12 +151,13 @@ def forget_inherited() -> None:
     :data:`~orchestrator.slave.EXTRACTED` that the parent process had are the parent's; the worker
     neither reuses nor frees nor removes them (its exit removed the parent's folders before, and the
     parent could then no longer instantiate the FMUs it had extracted). Its copies of the parent's
-    instances are left untouched."""
+    instances are left untouched, and its :data:`STATS` count from 0."""
     from orchestrator.slave import EXTRACTED
 
     _CACHE.update(key=None, sim=None)
     _MODELS.clear()
     EXTRACTED.clear()
+    STATS.update(loads=0, reuses=0)
 
 
 def register_cleanup() -> None:
