@@ -148,7 +148,7 @@ class SweepRunner:
 
     def validate(self, between: Callable[[], None] = lambda: None) -> None:
         """Load the scenario of every value of every axis (the other axes at their first value) in this
-        process, before any worker starts: an unknown key or a bad value stops the sweep with one line.
+        process, before any row is written: an unknown key or a bad value stops the sweep with one line.
         (Combinations of valid values that fail, e.g. a step that does not divide the stop time, fail
         as their points, in results.csv.) ``between`` is called after each load (the workers' window
         is refilled meanwhile)."""
@@ -324,7 +324,7 @@ class SweepRunner:
 
     @staticmethod
     def window(backend: Backend) -> int:
-        """Points in flight: twice the backend's worker slots (a worker never waits for the next point)."""
+        """Tasks in flight: twice the backend's worker slots (a worker never waits for its next task)."""
         return 2 * backend.slots
 
     def _start_points(self, backend: Backend) -> tuple[Dispatch, list[Finished], dict[str, Any] | None]:
