@@ -55,7 +55,8 @@ def main() -> int:
         return call
 
     for name in ("validate", "_prepare_provenance", "_start_points", "_loop"):
-        setattr(engine.SweepRunner, name, timed(name))
+        if hasattr(engine.SweepRunner, name):  # an older checkout (PYTHONPATH) may lack some
+            setattr(engine.SweepRunner, name, timed(name))
     records: list[dict] = []
     result = backends.LocalProcesses.result
 
@@ -76,10 +77,11 @@ def main() -> int:
     workers = resource.getrusage(resource.RUSAGE_CHILDREN)
 
     def ms(a: str, b: str) -> float:
-        return (cpu[b] - cpu[a]) * 1e3
+        return (cpu[b] - cpu[a]) * 1e3 if a in cpu and b in cpu else float("nan")
 
-    first = sorted(r["point_cpu_s"] * 1e3 for r in records if not r.get("reused") and "point_cpu_s" in r)
-    steady = sorted(r["point_cpu_s"] * 1e3 for r in records if r.get("reused"))
+    key = "point_cpu_s" if any("point_cpu_s" in r for r in records) else "point_time_s"  # older: wall only
+    first = sorted(r[key] * 1e3 for r in records if not r.get("reused") and key in r)
+    steady = sorted(r[key] * 1e3 for r in records if r.get("reused") and key in r)
     print(f"{args.points} points x {args.stop:g} s on {args.workers} worker(s): {wall:.2f} s wall (the command)")
     print(f"runner CPU {(own.ru_utime + own.ru_stime) * 1e3:.0f} ms: interpreter {T0_CPU * 1e3:.0f}, imports "
           f"{ms('start', 'imported'):.0f}, while the workers start {ms('> _start_points', '< _start_points'):.0f} "
