@@ -319,6 +319,8 @@ class BlockStepper:
         self._single = len(self._contacts) == 1
         self._delta = self._contacts[0][2].delta if self._single else 0.0
         self._regions: OrderedDict[tuple, _RegionData] = OrderedDict()
+        self._exp_cache: OrderedDict[tuple, ExponentialMaps] = OrderedDict()
+        self._out_rows: OrderedDict[tuple, np.ndarray] = OrderedDict()
         self._rel = self._relative_rows() @ self._E
         #: the region- and speed-independent tables (what a stepper outside Python needs besides the
         #: region matrices, :meth:`region_matrices`)
@@ -845,6 +847,101 @@ class BlockStepper:
         self.v_last = v
         out = self._outputs(self.region, v) @ self.basis_matrix(self.region, v) @ np.concatenate([z, x_end])
         return out, x_end
+
+    # -- exponential stepping (a nonlinear residual on an exact linear part) ----------------------------
+    def exponential_maps(self, region: Region, v: float, h: float) -> ExponentialMaps:
+        """The cached :class:`ExponentialMaps` of a step of h (s) in ``region`` at speed v (m/s)."""
+        key = (region, v, h)
+        hit = self._exp_cache.get(key)
+        if hit is not None:
+            self._exp_cache.move_to_end(key)
+            return hit
+        n = self.n
+        rd = self._region_data(region, v)
+        Phi, Gam = step_maps(rd.aug, 2 * n, h)
+        minv = self._minv
+        maps = ExponentialMaps(Phi, Gam @ rd.L, Gam[:, :n] * minv, Gam[:, n:2 * n] * (minv / h),
+                               self._shift_matrix(h))
+        self._exp_cache[key] = maps
+        if len(self._exp_cache) > CACHE_SIZE:
+            self._exp_cache.popitem(last=False)
+        return maps
+
+    def step_exponential(self, v: float, h: float, residual: Callable[[np.ndarray, np.ndarray], np.ndarray],
+                         tol: np.ndarray, max_halvings: int) -> tuple[np.ndarray, np.ndarray, int]:
+        """Advance by h (s) with the exponential Runge–Kutta method ETD2RK (Cox & Matthews 2002).
+
+        The block's linear equations (region and speed as :meth:`step`, the inputs on their Taylor
+        polynomials) are stepped exactly with cached matrix exponentials (:meth:`exponential_maps`); the
+        generalised force ``residual(z, x_in)`` (n,) beyond them is taken linear in time between its
+        values at the start and at an Euler predictor of the end, each integrated exactly:
+
+            r0 = r(z0, x0),  z_E = Φ z0 + GL x0 + G0 r0,  r1 = r(z_E, S x0),  z(h) = z_E + G1 (r1 - r0)
+
+        (two evaluations of r). The correction δ = G1 (r1 - r0) is the embedded estimate of the local
+        error of the first-order z_E; a step whose max |δ_i| / tol_i exceeds 1 is done as two halves
+        instead, each tested the same way, at most ``max_halvings`` times deep (then accepted as it is).
+        The block's region must not change inside the step (no piecewise-linear contact: k_r = 0).
+        Returns (the linear part of the outputs at the end, the inputs x_in at the end, the number of
+        halvings done); ``z`` and ``region`` are updated.
+        """
+        region = self.region
+        x0 = self.x_in()
+        halvings = 0
+
+        def advance(z: np.ndarray, x: np.ndarray, tau: float, depth: int) -> tuple[np.ndarray, np.ndarray]:
+            nonlocal halvings
+            maps = self.exponential_maps(region, v, tau)
+            r0 = residual(z, x)
+            z_e = maps.Phi @ z + maps.GL @ x + maps.G0 @ r0
+            x1 = maps.S @ x
+            delta = maps.G1 @ (residual(z_e, x1) - r0)
+            if depth < max_halvings and exponential_error(delta, tol) > 1.0:
+                halvings += 1
+                z_m, x_m = advance(z, x, 0.5 * tau, depth + 1)
+                return advance(z_m, x_m, 0.5 * tau, depth + 1)
+            return z_e + delta, x1
+
+        z, x_end = advance(self.z.copy(), x0, h, 0)
+        if not np.all(np.isfinite(z)):
+            raise StepError("non-finite state")
+        self.z[:] = z
+        self.v_last = v
+        out = self._output_rows(region, v) @ np.concatenate([z, x_end])
+        return out, x_end, halvings
+
+    def _output_rows(self, region: Region, v: float) -> np.ndarray:
+        """The unit's outputs over [z; x_in] at τ = 0 in ``region`` (cached with the region data)."""
+        key = (region, v)
+        hit = self._out_rows.get(key)
+        if hit is None:
+            hit = self._out_rows[key] = self._outputs(region, v) @ self.basis_matrix(region, v)
+            if len(self._out_rows) > CACHE_SIZE:
+                self._out_rows.popitem(last=False)
+        return hit
+
+
+@dataclass(frozen=True, eq=False)
+class ExponentialMaps:
+    """The cached maps of one exponential step of h (s) in one region at one speed (z = [q, q̇]):
+
+    ``Phi`` (2n × 2n) = e^{Ah}, ``GL`` (2n × n_in): the exact response to the inputs' Taylor
+    polynomials, z_lin(h) = Φ z0 + GL x_in; ``G0``, ``G1`` (2n × n): the response to a generalised
+    force r(τ) = r0 + τ/h (r1 - r0) on the own coordinates, z(h) = z_lin(h) + G0 r0 + G1 (r1 - r0)
+    (G0 = Γ0 M⁻¹, G1 = Γ1 M⁻¹ / h, Γk of :mod:`bogie_core.discrete`); ``S`` (n_in × n_in): the
+    inputs' shift to τ = h, x_in(h) = S x_in.
+    """
+
+    Phi: np.ndarray
+    GL: np.ndarray
+    G0: np.ndarray
+    G1: np.ndarray
+    S: np.ndarray
+
+
+def exponential_error(delta: np.ndarray, tol: np.ndarray) -> float:
+    """The error measure of an exponential step: max |δ_i| / tol_i of its embedded estimate δ."""
+    return float(np.max(np.abs(delta) / tol))
 
 
 def energy(model: Model, z: np.ndarray) -> float:

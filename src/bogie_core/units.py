@@ -25,7 +25,6 @@ import numpy as np
 
 from .assessment import DistanceWindowMean, ExactLowPass
 from .bogie import drive_elements, primary_elements, secondary_elements, wheelset_elements
-from .contact import ContactLaw
 from .macro_step import CACHE_SIZE as MACRO_CACHE_SIZE
 from .macro_step import MacroStep, substep_extrema
 from .multibody import Body, Contact, ForceInput, Model
@@ -38,6 +37,11 @@ from .track import Track
 
 if TYPE_CHECKING:
     from .wheelrail.wheelset import ProfileContactLaw
+
+#: Integrators of the wheelset unit with the profile contact law: "exponential" (ETD2RK on the exact
+#: linear part with the law's Jacobian at the centre, :meth:`BlockStepper.step_exponential`) or "rk4"
+#: (classical Runge–Kutta sub-steps of at most ``rk4_step``, :meth:`BlockStepper.step_nonlinear`).
+PROFILE_INTEGRATORS = ("exponential", "rk4")
 
 
 def extrema(names: Sequence[str]) -> list[str]:
@@ -300,8 +304,14 @@ class WheelsetUnit(_Unit):
                       "while shorter)"),
     }
 
-    #: Longest Runge–Kutta substep of the nonlinear path (creep saturation), s.
+    #: Longest Runge–Kutta substep of the nonlinear path (creep saturation; the profile law with
+    #: ``profile_integrator = "rk4"``), s.
     RK4_STEP = 0.5e-3
+    #: Tolerances of the exponential integrator's embedded error estimate per sub-step (profile law):
+    #: y (m), ψ (rad), ẏ (m/s), ψ̇ (rad/s).
+    EXPONENTIAL_TOL = (5e-8, 5e-8, 2e-4, 2e-4)
+    #: Most halvings deep of one sub-step by the exponential integrator's error control.
+    EXPONENTIAL_HALVINGS = 6
     #: Sub-steps per shortest wavelength of the track input (fmus/README.md, "In-step extrema").
     SAMPLES_PER_WAVELENGTH = 8
     #: Longest sub-step, s: resolves the wheelset's own fastest motion (about 25 Hz).
@@ -310,14 +320,19 @@ class WheelsetUnit(_Unit):
     def __init__(self, p: BogieParams, x: float = 0.0, track: Track | None = None,
                  saturation: CreepSaturation | None = None, rk4_step: float | None = None,
                  samples_per_wavelength: int | None = None, sample_step_max: float | None = None,
-                 numbers: Numbers = PLAIN, profile: ProfileContactLaw | None = None) -> None:
+                 numbers: Numbers = PLAIN, profile: ProfileContactLaw | None = None,
+                 profile_integrator: str = "exponential") -> None:
         bodies, elements = wheelset_elements(p, "unit", x, "frame")
         if profile is not None:
             if saturation is not None:
                 raise ValueError("saturation: the profile contact law has its own creep law (creep='polach')")
-            # the contact's forces all come from the profile law, on the Runge–Kutta path
-            null = ContactLaw(0.0, 0.0, p.l_0, p.r_0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0)
-            elements = [replace(e, law=null) if isinstance(e, Contact) else e for e in elements]
+            if profile_integrator not in PROFILE_INTEGRATORS:
+                raise ValueError(f"profile_integrator = {profile_integrator!r}: expected one of "
+                                 f"{', '.join(PROFILE_INTEGRATORS)}")
+            # the contact's linear law is the profile law's Jacobian at the centre (no flange spring): the
+            # exact linear part of the exponential integrator; the rest of the law is the residual
+            centred = profile.centred()
+            elements = [replace(e, law=centred) if isinstance(e, Contact) else e for e in elements]
         model = Model(bodies, elements, prescribed=[Body("rail_unit", x, 1, 1), Body("frame", x, 1, 1)],
                       forces=[ForceInput("wheelset_unit", x, "drive")], numbers=numbers)
         self.law = model.contacts[0].law
@@ -336,6 +351,9 @@ class WheelsetUnit(_Unit):
         self._track_now = self.track.derivatives(self.s)
         self.saturation = saturation
         self.profile = profile
+        self.profile_integrator = profile_integrator
+        #: halvings of sub-steps done by the exponential integrator's error control so far
+        self.halvings = 0
         self._nonlinear = saturation is not None or profile is not None
         self.rk4_step = self.RK4_STEP if rk4_step is None else _real(rk4_step)
         if not self.rk4_step > 0:
@@ -353,6 +371,8 @@ class WheelsetUnit(_Unit):
         self._h2m = 0.0
         self._sat_prev = np.zeros(len(self.TRACKED))
         self._macro: OrderedDict[tuple, MacroStep] = OrderedDict()
+        self._exp_tol = np.array(self.EXPONENTIAL_TOL)
+        self._memo: tuple = ((), ())
 
     def assessment(self) -> InStepAssessment:
         """The tracked outputs, the sub-steps' port shift, the 20 Hz low-pass and its 2 m mean."""
@@ -405,12 +425,24 @@ class WheelsetUnit(_Unit):
         lay = self.lay
         return z[0] - x[lay.u(0).start], z[2] - x[lay.u(1).start], z[1], z[3]
 
+    def _profile_components(self, rel: tuple[float, float, float, float], v: float) -> tuple[float, ...]:
+        """The profile law's :meth:`~bogie_core.wheelrail.wheelset.ProfileContactLaw.components` at
+        (y_r, ẏ_r, ψ, ψ̇) = ``rel`` and speed v (m/s); the last evaluation is reused for the same
+        arguments (a sub-step starts where the previous one's outputs were evaluated)."""
+        key = (*rel, v)
+        if key != self._memo[0]:
+            self._memo = (key, self.profile.fast_components(*rel, v))
+        return self._memo[1]
+
     def _creep_correction(self, z: np.ndarray, x: np.ndarray, v: float) -> tuple[float, float]:
-        """(ΔF, ΔM) on the wheelset beyond the linear law: the saturation's correction, or all of the
-        profile law's force and moment (the unit's linear contact law is then zero)."""
+        """(ΔF, ΔM) on the wheelset beyond the linear law: the saturation's correction, or the profile
+        law's force and moment less those of its Jacobian at the centre (the unit's linear law then)."""
+        rel = self._relative(z, x)
+        F, M = self.law.creep(*rel, v)
         if self.profile is not None:
-            return self.profile.forces(*self._relative(z, x), v)
-        F, M = self.law.creep(*self._relative(z, x), v)
+            F_c, M_c, F_n, M_n = self._profile_components(rel, v)
+            F_g, M_g = self.law.gravity(rel[0], rel[2])
+            return F_c + F_n - (F + F_g), M_c + M_n - (M + M_g)
         return self.saturation.correction(F, M, self.law.l_0)
 
     def _saturate_outputs(self, out: np.ndarray, z: np.ndarray, x: np.ndarray, v: float) -> np.ndarray:
@@ -419,14 +451,19 @@ class WheelsetUnit(_Unit):
         out = out.copy()
         at = self.OUTPUTS.index
         if self.profile is not None:
-            F_c, M_c, F_n, M_n = self.profile.components(*self._relative(z, x), v)
-            out[at("der(y,2)")] += (F_c + F_n) / self.p.m_w
-            out[at("der(psi,2)")] += (M_c + M_n) / self.p.I_w
-            out[at("H")] -= F_c + F_n
-            out[at("F_creep")] += F_c
-            out[at("M_creep")] += M_c
-            out[at("F_gravity")] += F_n
-            out[at("M_gravity")] += M_n
+            rel = self._relative(z, x)
+            F_c, M_c, F_n, M_n = self._profile_components(rel, v)
+            F_l, M_l = self.law.creep(*rel, v)
+            F_g, M_g = self.law.gravity(rel[0], rel[2])
+            # the linear outputs hold the Jacobian's forces: add the residual to the accelerations and
+            # replace the forces by the law's (F_flange stays 0: the flange forces are in the normal forces)
+            out[at("der(y,2)")] += (F_c + F_n - (F_l + F_g)) / self.p.m_w
+            out[at("der(psi,2)")] += (M_c + M_n - (M_l + M_g)) / self.p.I_w
+            out[at("H")] = -(F_c + F_n)
+            out[at("F_creep")] = F_c
+            out[at("M_creep")] = M_c
+            out[at("F_gravity")] = F_n
+            out[at("M_gravity")] = M_n
             return out
         dF, dM = self._creep_correction(z, x, v)
         out[at("der(y,2)")] += dF / self.p.m_w
@@ -446,14 +483,18 @@ class WheelsetUnit(_Unit):
             lin, events = self.stepper.step(v, h)
             self.events += events
             return lin
-        substeps = max(1, math.ceil(h / self.rk4_step - 1e-9))
-
         def extra(z: np.ndarray, x: np.ndarray) -> np.ndarray:
             return np.array(self._creep_correction(z, x, v))
 
         idx = list(self._tracked)
         before = self._sat_prev
-        out, x_end = self.stepper.step_nonlinear(v, h, extra, substeps)
+        if self.profile is not None and self.profile_integrator == "exponential":
+            out, x_end, halvings = self.stepper.step_exponential(v, h, extra, self._exp_tol,
+                                                                  self.EXPONENTIAL_HALVINGS)
+            self.halvings += halvings
+        else:
+            substeps = max(1, math.ceil(h / self.rk4_step - 1e-9))
+            out, x_end = self.stepper.step_nonlinear(v, h, extra, substeps)
         lin = self._saturate_outputs(out, self.stepper.z, x_end, v)
         after = self._sat_prev = lin[idx]
         slope = (after - before) / h

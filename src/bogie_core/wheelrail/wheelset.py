@@ -21,6 +21,7 @@ about the centred position at the equivalent conicity of a stated amplitude (EN 
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -42,6 +43,8 @@ SHEAR_MODULUS = YOUNG / (2.0 * (1.0 + POISSON))
 #: Smallest lateral relative curvature of a Hertz contact as a fraction of the rolling one: a
 #: nearly conformal contact (B → 0) is treated as this elongated ellipse (docs/contact.md §6).
 MIN_CURVATURE_RATIO = 0.02
+#: Half width (m) of the central differences of :meth:`ProfileContactLaw.centred`.
+CENTRED_DY = 1e-6
 #: Nodes of the describing-function integrals of :meth:`ProfileContactLaw.linearised`.
 _HARMONIC_NODES = 256
 
@@ -71,6 +74,7 @@ class ProfileContactLaw:
     mu: float = 0.4
     name: str = "profile"
     _uniform: bool = field(init=False, repr=False, compare=False)
+    _lists: tuple = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if self.creep not in CREEP_LAWS:
@@ -86,6 +90,8 @@ class ProfileContactLaw:
         if not np.all(np.isfinite(self.columns)):
             raise ContactTableError(f"{self.name}: the table holds a value that is not a finite number")
         object.__setattr__(self, "_uniform", bool(np.allclose(dy, dy[0], rtol=1e-9, atol=0.0)))
+        # the table as Python floats, for the fast path of the law (fast_components)
+        object.__setattr__(self, "_lists", (self.y.tolist(), *self.columns.tolist()))
 
     # -- construction ------------------------------------------------------------------------
     @classmethod
@@ -193,6 +199,38 @@ class ProfileContactLaw:
         return (float(fyl + fyr), float(self.l_0 * (fxr - fxl)), float(Q * (c[_TR] - c[_TL])),
                 float(Q * self.l_0 * (c[_TL] + c[_TR]) * psi))
 
+    def fast_components(self, y: float, yd: float, psi: float, psid: float,
+                        v: float) -> tuple[float, float, float, float]:
+        """Fast path of :meth:`components` (same values, same arguments and units): the table row, the
+        creepages and the forces of :meth:`row` and :meth:`wheel_forces` inlined on Python floats instead
+        of 9-element numpy rows, about 5× faster; tests/core/test_profile_contact.py checks it against
+        :meth:`components` to 1e-12 over a grid that includes the flange rows."""
+        ys, dr, tl, tr, fxl, fxr, fel, fer, nl, nr = self._lists
+        if not ys[0] <= y <= ys[-1]:
+            self.row(y)  # raises the one-line error
+        if self._uniform:
+            u = (y - ys[0]) / (ys[1] - ys[0])
+            k = min(int(u), len(ys) - 2)
+            w = u - k
+        else:
+            k = min(bisect.bisect_right(ys, y) - 1, len(ys) - 2)
+            w = (y - ys[k]) / (ys[k + 1] - ys[k])
+        a, j = 1.0 - w, k + 1
+        nu_xl = -(dr[k] * a + dr[j] * w) / (2.0 * self.r_0) - self.l_0 * psid / v
+        nu_y = yd / v - psi
+        c_fxl, c_fxr = fxl[k] * a + fxl[j] * w, fxr[k] * a + fxr[j] * w
+        c_fel, c_fer = fel[k] * a + fel[j] * w, fer[k] * a + fer[j] * w
+        if self.creep == "linear":
+            fx_l, fy_l = -c_fxl * nu_xl, -c_fel * nu_y
+            fx_r, fy_r = c_fxr * nu_xl, -c_fer * nu_y
+        else:
+            mu = self.mu
+            fx_l, fy_l = translational_forces(c_fxl, c_fel, mu * (nl[k] * a + nl[j] * w), nu_xl, nu_y)
+            fx_r, fy_r = translational_forces(c_fxr, c_fer, mu * (nr[k] * a + nr[j] * w), -nu_xl, nu_y)
+        t_l, t_r = tl[k] * a + tl[j] * w, tr[k] * a + tr[j] * w
+        Q = 0.5 * self.axle_load
+        return fy_l + fy_r, self.l_0 * (fx_r - fx_l), Q * (t_r - t_l), Q * self.l_0 * (t_l + t_r) * psi
+
     def forces(self, y: float, yd: float, psi: float, psid: float, v: float) -> tuple[float, float]:
         """Lateral force F (N) and yaw moment M (N m) of both contacts on the wheelset at the relative
         lateral displacement y (m) and velocity ẏ (m/s), yaw ψ (rad), yaw rate ψ̇ (rad/s), speed v (m/s)."""
@@ -212,6 +250,21 @@ class ProfileContactLaw:
     def equivalent_conicity(self, amplitude: float) -> float:
         """λ_e at ``amplitude`` (m) of the table's Δr by EN 15302 (e = l_0, r_0)."""
         return float(equivalent_conicity(self.y, self.columns[_DR], amplitude, self.l_0, self.r_0)[0])
+
+    def centred(self) -> ContactLaw:
+        """The law's Jacobian about the centred position (y = ψ = ẏ = ψ̇ = 0) in the form of docs/model.md
+        §3: λ = dΔr/dy / 2 and k_gy = -Q d(tan γ_r - tan γ_l)/dy by central differences over
+        :data:`CENTRED_DY` (the table's slope, averaged over the two rows beside y = 0 if it is a row),
+        k_gψ = -Q l_0 (tan γ_l + tan γ_r) at 0, f_ξ, f_η the mean of both wheels at 0 (for Polach, its
+        slope at vanishing creepage along each axis), no flange spring (k_r = 0, δ = 1 m). The exact
+        linear part of the profile wheelset unit's exponential integrator (units.WheelsetUnit)."""
+        lo, c0, hi = self.row(-CENTRED_DY), self.row(0.0), self.row(CENTRED_DY)
+        Q = 0.5 * self.axle_load
+        lam = float(hi[_DR] - lo[_DR]) / (4.0 * CENTRED_DY)
+        k_gy = -Q * float((hi[_TR] - hi[_TL]) - (lo[_TR] - lo[_TL])) / (2.0 * CENTRED_DY)
+        k_gpsi = -Q * self.l_0 * float(c0[_TL] + c0[_TR])
+        f_xi, f_eta = 0.5 * float(c0[_FXL] + c0[_FXR]), 0.5 * float(c0[_FEL] + c0[_FER])
+        return ContactLaw(f_xi, f_eta, self.l_0, self.r_0, lam, k_gy, k_gpsi, 0.0, 1.0, 0.0)
 
     def linearised(self, amplitude: float) -> ContactLaw:
         """The linear law of docs/model.md §3 about the centred position for a lateral oscillation of
