@@ -138,3 +138,50 @@ def test_bad_tables_and_states_are_refused_in_one_line(tmp_path):
     law = _cone("lift")
     with pytest.raises(ContactTableError, match=r"y = 10\.5 mm is outside the contact table \(-10 \.\. 10 mm\)"):
         law.forces(10.5e-3, 0.0, 0.0, 0.0, 50.0)
+
+
+@pytest.mark.parametrize("creep", ["polach", "linear"])
+def test_fast_components_equal_the_components(creep):
+    """The fast path on Python floats against :meth:`components` to 1e-12 on S1002/60E1 over ±10 mm
+    (the flange rows beyond 6.3 mm included), at random creepages; on a uniform and a non-uniform table."""
+    uniform = _s1002(creep)
+    keep = np.sort(np.unique(np.r_[0, RNG.choice(uniform.y.size, 300, replace=False), uniform.y.size - 1]))
+    irregular = ProfileContactLaw(uniform.y[keep], uniform.columns[:, keep], P0, uniform.l_0, uniform.r_0, creep)
+    assert uniform._uniform and not irregular._uniform
+    rng = np.random.default_rng(3)
+    for law in (uniform, irregular):
+        scale = 0.5 * P0  # the forces' scale: Q (and Q l_0 for the moments)
+        for y in np.r_[np.linspace(-10e-3, 10e-3, 801), law.y[[0, -1]]]:
+            state = (y, rng.uniform(-0.1, 0.1), rng.uniform(-5e-3, 5e-3), rng.uniform(-0.1, 0.1), rng.uniform(20, 80))
+            got, ref = law.fast_components(*state), law.components(*state)
+            assert got == pytest.approx(ref, rel=1e-12, abs=1e-12 * scale)
+    with pytest.raises(ContactTableError, match=r"y = 10\.5 mm is outside the contact table"):
+        uniform.fast_components(10.5e-3, 0.0, 0.0, 0.0, 50.0)
+
+
+def test_centred_law_of_the_lowered_cone_is_the_linear_law():
+    """The lowered cone on knife edges is linear: its Jacobian at the centre is docs/model.md §3 with
+    λ, k_gy = 0 and k_gψ = -P_0 λ l_0 (test_cone_on_knife_edges_is_the_linear_law_to_round_off)."""
+    law = _cone("lift")
+    c = law.centred()
+    assert (c.f_xi, c.f_eta, c.l_0, c.r_0) == (F_XI, F_ETA, law.l_0, law.r_0)
+    assert c.lambda_e == pytest.approx(LAM, rel=1e-9)
+    assert c.k_gy == pytest.approx(0.0, abs=1e-6 * P0)
+    assert c.k_gpsi == pytest.approx(-P0 * LAM * law.l_0, rel=1e-12)
+    assert c.k_r == 0.0
+
+
+def test_centred_law_is_the_jacobian_of_the_rolled_cone():
+    """Rigid coned wheelset (roll included): the centred law's stiffness and damping are the law's
+    Jacobian at the centre by central differences (the same as :meth:`linearised` at a small amplitude)."""
+    law = _cone("rigid", LAM_RIGID)
+    c = law.centred()
+    v, h = 40.0, np.array([1e-6, 1e-5, 1e-6, 1e-5])
+    J = np.empty((2, 4))
+    for j in range(4):
+        d = np.zeros(4)
+        d[j] = h[j]
+        J[:, j] = (np.array(law.forces(*d, v)) - np.array(law.forces(*-d, v))) / (2 * h[j])
+    K, C = c.stiffness(), c.damping_times_speed() / v
+    expected = -np.array([[K[0, 0], C[0, 0], K[0, 1], C[0, 1]], [K[1, 0], C[1, 0], K[1, 1], C[1, 1]]])
+    assert pytest.approx(expected, rel=1e-6, abs=1e-3) == J

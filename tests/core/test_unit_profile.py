@@ -3,6 +3,9 @@ model: a wheelset on the DB-high track at 200 km/h with the frame held."""
 
 from __future__ import annotations
 
+import math
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -12,8 +15,8 @@ from bogie_core.monolithic import simulate
 from bogie_core.parameters import BogieParams
 from bogie_core.saturation import creep_law
 from bogie_core.units import WheelsetUnit
-from bogie_core.wheelrail.geometry import Track
-from bogie_core.wheelrail.profiles import rail_60e1, s1002
+from bogie_core.wheelrail.geometry import Track, contact_geometry
+from bogie_core.wheelrail.profiles import conical_wheel, knife_edge_rail, rail_60e1, s1002
 from bogie_core.wheelrail.wheelset import ProfileContactLaw
 
 P = BogieParams()
@@ -60,3 +63,78 @@ def test_profile_unit_equals_the_monolithic_profile_model(law, reference, h):
 def test_profile_unit_has_no_creep_saturation(law):
     with pytest.raises(ValueError, match="the profile contact law has its own creep law"):
         WheelsetUnit(P, P.b, TRACK, creep_law("shen-hedrick-elkins", 0.3, P.P_0), profile=law)
+
+
+def _lowered_cone(lam: float = 0.15) -> ProfileContactLaw:
+    """Coned wheels lowered onto knife-edge rails: a linear profile law (docs/contact.md §8)."""
+    track = Track(conical_wheel(lam), knife_edge_rail(), 1.435, 1.360, 0.0, P.r_0)
+    geometry = contact_geometry(track, np.arange(-200, 201) * 0.05e-3, kinematics="lift")
+    return ProfileContactLaw.from_geometry(geometry, P.P_0, coefficients=(P.f_xi, P.f_eta), l_0=P.l_0, r_0=P.r_0)
+
+
+def _run(unit: WheelsetUnit, h: float, t_end: float) -> dict[str, np.ndarray]:
+    ports = [V] + [0.0] * 8
+    rows = [unit.start(ports).copy()]
+    for _ in range(round(t_end / h)):
+        rows.append(unit.step(ports, h).copy())
+    return {name: np.array(rows)[:, k] for k, name in enumerate(unit.OUTPUTS)}
+
+
+def test_a_linear_profile_law_is_stepped_exactly():
+    """A lowered cone's law is its own Jacobian at the centre, so the exponential integrator has no
+    residual and must equal the conicity unit of the same law (exact steps) to round-off, 2 s on DB-high
+    (the outputs at the step ends: the nonlinear path's in-step extrema and low-pass take the secant
+    between the sub-step ends, the conicity unit's the exact rates)."""
+    lam = 0.15
+    law = _lowered_cone(lam)
+    p = replace(P, lambda_e=lam, k_gy=0.0, k_gpsi=-P.P_0 * lam * P.l_0, delta=1.0)
+    for h in (0.002, 0.01):
+        got, ref = _run(WheelsetUnit(P, P.b, TRACK, profile=law), h, 2.0), _run(WheelsetUnit(p, P.b, TRACK), h, 2.0)
+        assert np.abs(ref["y"]).max() > 1e-3
+        for name in ("y", "der(y)", "der(psi,2)", "y_r", "H", "F_creep", "M_gravity", "F_primary"):
+            assert np.abs(got[name] - ref[name]).max() <= 1e-9 * np.abs(ref[name]).max(), name
+
+
+def _cubic_spring_run(h: float, t_end: float, method: str, tol: float = math.inf) -> tuple[np.ndarray, int]:
+    """The unit's block (the lowered cone's linear law) with a hardening lateral spring -k y_r³ as the
+    residual, from y = 3 mm on straight track: (state at t_end, halvings)."""
+    unit = WheelsetUnit(P, P.b, profile=_lowered_cone())
+    st = unit.stepper
+    st.ext[:] = 0.0
+    st.ext[-1] = 1.0
+    st.z[:] = (3e-3, 0.0, 0.0, 0.0)
+    k3 = 4e11  # N/m³: 10.8 kN at 3 mm
+
+    def residual(z: np.ndarray, x: np.ndarray) -> np.ndarray:
+        return np.array([-k3 * z[0] ** 3, 0.0])
+
+    halvings = 0
+    for _ in range(round(t_end / h)):
+        if method == "rk4":
+            st.step_nonlinear(V, h, residual, 1)
+        else:
+            halvings += st.step_exponential(V, h, residual, np.full(4, tol), 8)[2]
+    return st.z.copy(), halvings
+
+
+def test_exponential_step_is_second_order_and_its_error_control_works():
+    """ETD2RK on a smooth nonlinear residual against fine classical RK4 (0.05 ms): the error falls by
+    about 4 per halved step (second order), and with a tolerance the error control halves sub-steps
+    until the error is far below the uncontrolled one."""
+    t_end = 0.2
+    ref, _ = _cubic_spring_run(0.05e-3, t_end, "rk4")
+    scale = np.abs(ref)
+    err = {}
+    for h in (4e-3, 2e-3, 1e-3):
+        z, halvings = _cubic_spring_run(h, t_end, "exponential")
+        assert halvings == 0
+        err[h] = float(np.max(np.abs(z - ref) / scale))
+    assert err[4e-3] / err[2e-3] > 3.0 and err[2e-3] / err[1e-3] > 3.0, err
+    z, halvings = _cubic_spring_run(4e-3, t_end, "exponential", tol=1e-9)
+    assert halvings > 0
+    assert float(np.max(np.abs(z - ref) / scale)) < 0.1 * err[4e-3]
+
+
+def test_profile_integrator_is_checked():
+    with pytest.raises(ValueError, match="profile_integrator = 'euler': expected one of exponential, rk4"):
+        WheelsetUnit(P, P.b, TRACK, profile=_lowered_cone(), profile_integrator="euler")
