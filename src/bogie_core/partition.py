@@ -36,7 +36,7 @@ from __future__ import annotations
 import itertools
 import math
 from collections import OrderedDict
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -320,6 +320,7 @@ class BlockStepper:
         self._delta = self._contacts[0][2].delta if self._single else 0.0
         self._regions: OrderedDict[tuple, _RegionData] = OrderedDict()
         self._exp_cache: OrderedDict[tuple, ExponentialMaps] = OrderedDict()
+        self._exp_last: tuple = (None, None)  # (key, maps) of the last exponential_maps call
         self._out_rows: OrderedDict[tuple, np.ndarray] = OrderedDict()
         self._rel = self._relative_rows() @ self._E
         #: the region- and speed-independent tables (what a stepper outside Python needs besides the
@@ -852,9 +853,13 @@ class BlockStepper:
     def exponential_maps(self, region: Region, v: float, h: float) -> ExponentialMaps:
         """The cached :class:`ExponentialMaps` of a step of h (s) in ``region`` at speed v (m/s)."""
         key = (region, v, h)
+        last = self._exp_last
+        if last[0] == key:
+            return last[1]
         hit = self._exp_cache.get(key)
         if hit is not None:
             self._exp_cache.move_to_end(key)
+            self._exp_last = (key, hit)
             return hit
         n = self.n
         rd = self._region_data(region, v)
@@ -863,18 +868,20 @@ class BlockStepper:
         maps = ExponentialMaps(Phi, Gam @ rd.L, Gam[:, :n] * minv, Gam[:, n:2 * n] * (minv / h),
                                self._shift_matrix(h))
         self._exp_cache[key] = maps
+        self._exp_last = (key, maps)
         if len(self._exp_cache) > CACHE_SIZE:
             self._exp_cache.popitem(last=False)
         return maps
 
-    def step_exponential(self, v: float, h: float, residual: Callable[[np.ndarray, np.ndarray], np.ndarray],
-                         tol: np.ndarray, max_halvings: int) -> tuple[np.ndarray, np.ndarray, int]:
+    def step_exponential(self, v: float, h: float, residual: Callable[[list[float], list[float]], Sequence[float]],
+                         tol: Sequence[float], max_halvings: int) -> tuple[np.ndarray, np.ndarray, int]:
         """Advance by h (s) with the exponential Runge–Kutta method ETD2RK (Cox & Matthews 2002).
 
         The block's linear equations (region and speed as :meth:`step`, the inputs on their Taylor
         polynomials) are stepped exactly with cached matrix exponentials (:meth:`exponential_maps`); the
-        generalised force ``residual(z, x_in)`` (n,) beyond them is taken linear in time between its
-        values at the start and at an Euler predictor of the end, each integrated exactly:
+        generalised force ``residual(z, x_in)`` (n values; z and x_in as lists of floats) beyond them is
+        taken linear in time between its values at the start and at an Euler predictor of the end, each
+        integrated exactly:
 
             r0 = r(z0, x0),  z_E = Φ z0 + GL x0 + G0 r0,  r1 = r(z_E, S x0),  z(h) = z_E + G1 (r1 - r0)
 
@@ -886,28 +893,32 @@ class BlockStepper:
         halvings done); ``z`` and ``region`` are updated.
         """
         region = self.region
-        x0 = self.x_in()
+        n2 = 2 * self.n
         halvings = 0
 
-        def advance(z: np.ndarray, x: np.ndarray, tau: float, depth: int) -> tuple[np.ndarray, np.ndarray]:
+        def advance(w: np.ndarray, tau: float, depth: int) -> np.ndarray:
+            """[z; x_in] at τ from w = [z; x_in] at 0 (the products on Python floats where they are small)."""
             nonlocal halvings
             maps = self.exponential_maps(region, v, tau)
-            r0 = residual(z, x)
-            z_e = maps.Phi @ z + maps.GL @ x + maps.G0 @ r0
-            x1 = maps.S @ x
-            delta = maps.G1 @ (residual(z_e, x1) - r0)
+            start = w.tolist()
+            r0 = residual(start[:n2], start[n2:])
+            lin = (maps.flow @ w).tolist()  # [Φ z0 + GL x0; S x0]
+            z_e = [a + sum(g * r for g, r in zip(row, r0)) for a, row in zip(lin[:n2], maps.g0)]
+            x1 = lin[n2:]
+            dr = [b - a for a, b in zip(r0, residual(z_e, x1))]
+            delta = [sum(g * d for g, d in zip(row, dr)) for row in maps.g1]
             if depth < max_halvings and exponential_error(delta, tol) > 1.0:
                 halvings += 1
-                z_m, x_m = advance(z, x, 0.5 * tau, depth + 1)
-                return advance(z_m, x_m, 0.5 * tau, depth + 1)
-            return z_e + delta, x1
+                return advance(advance(w, 0.5 * tau, depth + 1), 0.5 * tau, depth + 1)
+            return np.array([a + d for a, d in zip(z_e, delta)] + x1)
 
-        z, x_end = advance(self.z.copy(), x0, h, 0)
+        w = advance(np.concatenate([self.z, self.x_in()]), h, 0)
+        z, x_end = w[:n2], w[n2:]
         if not np.all(np.isfinite(z)):
             raise StepError("non-finite state")
         self.z[:] = z
         self.v_last = v
-        out = self._output_rows(region, v) @ np.concatenate([z, x_end])
+        out = self._output_rows(region, v) @ w
         return out, x_end, halvings
 
     def _output_rows(self, region: Region, v: float) -> np.ndarray:
@@ -929,7 +940,8 @@ class ExponentialMaps:
     polynomials, z_lin(h) = Φ z0 + GL x_in; ``G0``, ``G1`` (2n × n): the response to a generalised
     force r(τ) = r0 + τ/h (r1 - r0) on the own coordinates, z(h) = z_lin(h) + G0 r0 + G1 (r1 - r0)
     (G0 = Γ0 M⁻¹, G1 = Γ1 M⁻¹ / h, Γk of :mod:`bogie_core.discrete`); ``S`` (n_in × n_in): the
-    inputs' shift to τ = h, x_in(h) = S x_in.
+    inputs' shift to τ = h, x_in(h) = S x_in. ``flow`` = [[Φ, GL], [0, S]] does both on [z; x_in] in one
+    product; ``g0``, ``g1`` are G0, G1 as nested lists (rows) for the small products on Python floats.
     """
 
     Phi: np.ndarray
@@ -938,10 +950,18 @@ class ExponentialMaps:
     G1: np.ndarray
     S: np.ndarray
 
+    def __post_init__(self) -> None:
+        n2, n_in = self.Phi.shape[0], self.S.shape[0]
+        flow = np.zeros((n2 + n_in, n2 + n_in))
+        flow[:n2, :n2], flow[:n2, n2:], flow[n2:, n2:] = self.Phi, self.GL, self.S
+        object.__setattr__(self, "flow", flow)
+        object.__setattr__(self, "g0", self.G0.tolist())
+        object.__setattr__(self, "g1", self.G1.tolist())
 
-def exponential_error(delta: np.ndarray, tol: np.ndarray) -> float:
+
+def exponential_error(delta: Sequence[float], tol: Sequence[float]) -> float:
     """The error measure of an exponential step: max |δ_i| / tol_i of its embedded estimate δ."""
-    return float(np.max(np.abs(delta) / tol))
+    return max(abs(d) / t for d, t in zip(delta, tol))
 
 
 def energy(model: Model, z: np.ndarray) -> float:

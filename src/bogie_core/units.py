@@ -371,7 +371,9 @@ class WheelsetUnit(_Unit):
         self._h2m = 0.0
         self._sat_prev = np.zeros(len(self.TRACKED))
         self._macro: OrderedDict[tuple, MacroStep] = OrderedDict()
-        self._exp_tol = np.array(self.EXPONENTIAL_TOL)
+        self._exp_tol = tuple(float(t) for t in self.EXPONENTIAL_TOL)
+        self._rail_at = (lay.u(0).start, lay.u(1).start)  # x_in indices of the rail's y and ẏ
+        self._at = {name: k for k, name in enumerate(self.OUTPUTS)}
         self._memo: tuple = ((), ())
 
     def assessment(self) -> InStepAssessment:
@@ -422,8 +424,8 @@ class WheelsetUnit(_Unit):
     # -- nonlinear path: optional creep saturation, or the profile contact law ------------------
     def _relative(self, z: np.ndarray, x: np.ndarray) -> tuple[float, float, float, float]:
         """(y_r, ẏ_r, ψ, ψ̇) at state z and inputs x_in (rail at index 0 of u)."""
-        lay = self.lay
-        return z[0] - x[lay.u(0).start], z[2] - x[lay.u(1).start], z[1], z[3]
+        i, j = self._rail_at
+        return float(z[0]) - float(x[i]), float(z[2]) - float(x[j]), float(z[1]), float(z[3])
 
     def _profile_components(self, rel: tuple[float, float, float, float], v: float) -> tuple[float, ...]:
         """The profile law's :meth:`~bogie_core.wheelrail.wheelset.ProfileContactLaw.components` at
@@ -449,7 +451,7 @@ class WheelsetUnit(_Unit):
         """Add the nonlinear forces to the linear outputs (accelerations, H, creep and, with the profile
         law, gravitational force and moment; its flange forces are in the normal forces)."""
         out = out.copy()
-        at = self.OUTPUTS.index
+        at = self._at.__getitem__
         if self.profile is not None:
             rel = self._relative(z, x)
             F_c, M_c, F_n, M_n = self._profile_components(rel, v)
@@ -489,7 +491,8 @@ class WheelsetUnit(_Unit):
         idx = list(self._tracked)
         before = self._sat_prev
         if self.profile is not None and self.profile_integrator == "exponential":
-            out, x_end, halvings = self.stepper.step_exponential(v, h, extra, self._exp_tol,
+            out, x_end, halvings = self.stepper.step_exponential(v, h, lambda z, x: self._creep_correction(z, x, v),
+                                                                  self._exp_tol,
                                                                   self.EXPONENTIAL_HALVINGS)
             self.halvings += halvings
         else:
