@@ -38,6 +38,7 @@ import math
 from collections import OrderedDict
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from operator import add, mul, sub, truediv
 
 import numpy as np
 
@@ -896,23 +897,21 @@ class BlockStepper:
         n2 = 2 * self.n
         halvings = 0
 
-        def advance(w: np.ndarray, tau: float, depth: int) -> np.ndarray:
+        def advance(w: list[float], tau: float, depth: int) -> list[float]:
             """[z; x_in] at τ from w = [z; x_in] at 0 (the products on Python floats where they are small)."""
             nonlocal halvings
             maps = self.exponential_maps(region, v, tau)
-            start = w.tolist()
-            r0 = residual(start[:n2], start[n2:])
-            lin = (maps.flow @ w).tolist()  # [Φ z0 + GL x0; S x0]
-            z_e = [a + sum(g * r for g, r in zip(row, r0)) for a, row in zip(lin[:n2], maps.g0)]
-            x1 = lin[n2:]
-            dr = [b - a for a, b in zip(r0, residual(z_e, x1))]
-            delta = [sum(g * d for g, d in zip(row, dr)) for row in maps.g1]
+            r0 = list(residual(w[:n2], w[n2:]))
+            lin = (maps.flow @ np.array(w + r0)).tolist()  # [Φ z0 + GL x0 + G0 r0; S x0]
+            z_e, x1 = lin[:n2], lin[n2:]
+            dr = list(map(sub, residual(z_e, x1), r0))
+            delta = [sum(map(mul, row, dr)) for row in maps.g1]
             if depth < max_halvings and exponential_error(delta, tol) > 1.0:
                 halvings += 1
                 return advance(advance(w, 0.5 * tau, depth + 1), 0.5 * tau, depth + 1)
-            return np.array([a + d for a, d in zip(z_e, delta)] + x1)
+            return list(map(add, z_e, delta)) + x1
 
-        w = advance(np.concatenate([self.z, self.x_in()]), h, 0)
+        w = np.array(advance(self.z.tolist() + self.x_in().tolist(), h, 0))
         z, x_end = w[:n2], w[n2:]
         if not np.all(np.isfinite(z)):
             raise StepError("non-finite state")
@@ -940,8 +939,8 @@ class ExponentialMaps:
     polynomials, z_lin(h) = Φ z0 + GL x_in; ``G0``, ``G1`` (2n × n): the response to a generalised
     force r(τ) = r0 + τ/h (r1 - r0) on the own coordinates, z(h) = z_lin(h) + G0 r0 + G1 (r1 - r0)
     (G0 = Γ0 M⁻¹, G1 = Γ1 M⁻¹ / h, Γk of :mod:`bogie_core.discrete`); ``S`` (n_in × n_in): the
-    inputs' shift to τ = h, x_in(h) = S x_in. ``flow`` = [[Φ, GL], [0, S]] does both on [z; x_in] in one
-    product; ``g0``, ``g1`` are G0, G1 as nested lists (rows) for the small products on Python floats.
+    inputs' shift to τ = h, x_in(h) = S x_in. ``flow`` = [[Φ, GL, G0], [0, S, 0]] does all three on
+    [z; x_in; r0] in one product; ``g1`` is G1 as nested lists (rows), for its product on Python floats.
     """
 
     Phi: np.ndarray
@@ -952,16 +951,16 @@ class ExponentialMaps:
 
     def __post_init__(self) -> None:
         n2, n_in = self.Phi.shape[0], self.S.shape[0]
-        flow = np.zeros((n2 + n_in, n2 + n_in))
-        flow[:n2, :n2], flow[:n2, n2:], flow[n2:, n2:] = self.Phi, self.GL, self.S
+        flow = np.zeros((n2 + n_in, n2 + n_in + self.G0.shape[1]))
+        flow[:n2, :n2], flow[:n2, n2:n2 + n_in], flow[:n2, n2 + n_in:] = self.Phi, self.GL, self.G0
+        flow[n2:, n2:n2 + n_in] = self.S
         object.__setattr__(self, "flow", flow)
-        object.__setattr__(self, "g0", self.G0.tolist())
         object.__setattr__(self, "g1", self.G1.tolist())
 
 
 def exponential_error(delta: Sequence[float], tol: Sequence[float]) -> float:
     """The error measure of an exponential step: max |δ_i| / tol_i of its embedded estimate δ."""
-    return max(abs(d) / t for d, t in zip(delta, tol))
+    return max(map(truediv, map(abs, delta), tol))
 
 
 def energy(model: Model, z: np.ndarray) -> float:
