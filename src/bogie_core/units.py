@@ -374,7 +374,7 @@ class WheelsetUnit(_Unit):
         self._exp_tol = tuple(float(t) for t in self.EXPONENTIAL_TOL)
         self._rail_at = (lay.u(0).start, lay.u(1).start)  # x_in indices of the rail's y and ẏ
         self._at = {name: k for k, name in enumerate(self.OUTPUTS)}
-        self._memo: tuple = ((), ())
+        self._memo: tuple = ((), None, ())
 
     def assessment(self) -> InStepAssessment:
         """The tracked outputs, the sub-steps' port shift, the 20 Hz low-pass and its 2 m mean."""
@@ -430,21 +430,28 @@ class WheelsetUnit(_Unit):
     def _profile_components(self, rel: tuple[float, float, float, float], v: float) -> tuple[float, ...]:
         """The profile law's :meth:`~bogie_core.wheelrail.wheelset.ProfileContactLaw.components` at
         (y_r, ẏ_r, ψ, ψ̇) = ``rel`` and speed v (m/s); the last evaluation is reused for the same
-        arguments (a sub-step starts where the previous one's outputs were evaluated)."""
-        key = (*rel, v)
-        if key != self._memo[0]:
-            self._memo = (key, self.profile.fast_components(*rel, v))
-        return self._memo[1]
+        arguments (the first half of a halved sub-step starts where the sub-step started)."""
+        memo = self._memo
+        if rel != memo[0] or v != memo[1]:
+            memo = self._memo = (rel, v, self.profile.fast_components(*rel, v))
+        return memo[2]
+
+    def _profile_residual(self, z: Sequence[float], x: Sequence[float], v: float) -> tuple[float, float]:
+        """(ΔF, ΔM): the profile law's force and moment less those of its Jacobian at the centre (the
+        unit's linear law) at state z and inputs x_in, speed v (m/s)."""
+        i, j = self._rail_at
+        y, yd, psi, psid = float(z[0]) - float(x[i]), float(z[2]) - float(x[j]), float(z[1]), float(z[3])
+        F_c, M_c, F_n, M_n = self._profile_components((y, yd, psi, psid), v)
+        F, M = self.law.creep(y, yd, psi, psid, v)
+        F_g, M_g = self.law.gravity(y, psi)
+        return F_c + F_n - (F + F_g), M_c + M_n - (M + M_g)
 
     def _creep_correction(self, z: np.ndarray, x: np.ndarray, v: float) -> tuple[float, float]:
         """(ΔF, ΔM) on the wheelset beyond the linear law: the saturation's correction, or the profile
-        law's force and moment less those of its Jacobian at the centre (the unit's linear law then)."""
-        rel = self._relative(z, x)
-        F, M = self.law.creep(*rel, v)
+        law's beyond its Jacobian at the centre (:meth:`_profile_residual`)."""
         if self.profile is not None:
-            F_c, M_c, F_n, M_n = self._profile_components(rel, v)
-            F_g, M_g = self.law.gravity(rel[0], rel[2])
-            return F_c + F_n - (F + F_g), M_c + M_n - (M + M_g)
+            return self._profile_residual(z, x, v)
+        F, M = self.law.creep(*self._relative(z, x), v)
         return self.saturation.correction(F, M, self.law.l_0)
 
     def _saturate_outputs(self, out: np.ndarray, z: np.ndarray, x: np.ndarray, v: float) -> np.ndarray:
@@ -491,7 +498,7 @@ class WheelsetUnit(_Unit):
         idx = list(self._tracked)
         before = self._sat_prev
         if self.profile is not None and self.profile_integrator == "exponential":
-            out, x_end, halvings = self.stepper.step_exponential(v, h, lambda z, x: self._creep_correction(z, x, v),
+            out, x_end, halvings = self.stepper.step_exponential(v, h, lambda z, x: self._profile_residual(z, x, v),
                                                                   self._exp_tol,
                                                                   self.EXPONENTIAL_HALVINGS)
             self.halvings += halvings
