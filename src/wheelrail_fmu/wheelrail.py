@@ -63,7 +63,8 @@ class WheelRail(UnitSlave):
         default = settings.ProfileSettings()
         self.string_parameter("contact_model", "conicity",
                               "'conicity' (docs/model.md §3, default) or 'profile' (the profile contact law of "
-                              "wheel_profile on rail_profile, docs/contact.md §8, integrated by Runge-Kutta substeps)")
+                              "wheel_profile on rail_profile, docs/contact.md §8, integrated by an exponential "
+                              "integrator)")
         self.string_parameter("wheel_profile", default.wheel, "profile contact model: wheel profile S1002, JM3 or a "
                                                               "file (.csv, .prw)")
         self.string_parameter("rail_profile", default.rail,
@@ -79,7 +80,7 @@ class WheelRail(UnitSlave):
         self.string_parameter("profile_creep", default.creep, "profile contact model: 'polach' (Hertz-Kalker "
                                                               "coefficients, friction mu) or 'linear' (f_xi, f_eta)")
         self.parameter("rk4_step_s", units.WheelsetUnit.RK4_STEP, "s",
-                       "longest Runge-Kutta substep of the saturated creep model and of the profile contact model")
+                       "longest Runge-Kutta substep of the saturated creep model")
         self.integer_parameter("samples_per_wavelength", units.WheelsetUnit.SAMPLES_PER_WAVELENGTH,
                                "sub-steps per shortest track wavelength: a step is done as ceil(h/D) sub-steps, "
                                "D = min(wavelength_min/(samples_per_wavelength v), sample_step_max_s)")
