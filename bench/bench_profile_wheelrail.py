@@ -4,18 +4,26 @@ One pythonfmu WheelRail instance (``fmus/WheelRail.fmu``) driven through fmpy on
 200 km/h with ``contact_model = "conicity"`` and ``"profile"`` (S1002 on 60E1 1:40, Polach), macro
 steps of 2, 5 and 10 ms, the frame input ±1 mm at 3 Hz (no flange contact); the time of set inputs
 + doStep + get outputs, medians of interleaved repeats (bench_wheelrail_step.Instance). Target:
-the profile model at most 3× the conicity model. The native WheelRail has the conicity model only
+the profile model at most 3× the conicity model. ``--clock cpu`` takes the process's CPU time
+instead of the wall time (the FMUs run in this process): on a loaded machine the wall time also
+counts the other processes' time slices. ``--where`` adds where the profile unit's time goes
+(cProfile of the core unit at 10 ms, by function). The native WheelRail has the conicity model only
 (it refuses the profile model), so there is no native ratio to print.
 
-    .venv/bin/python bench/bench_profile_wheelrail.py [--repeats 5]
+    .venv/bin/python bench/bench_profile_wheelrail.py [--repeats 5] [--clock wall|cpu] [--where]
 """
 
 from __future__ import annotations
 
 import argparse
+import cProfile
 import functools
+import io
+import math
+import pstats
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
@@ -23,25 +31,61 @@ from _common import FMU_DIR, interleaved, load, median
 from bench_wheelrail_step import STEPS, Instance
 
 TARGET = 3.0
+CLOCKS = {"wall": time.perf_counter, "cpu": time.process_time}
+
+
+def where_the_time_goes(h: float = 0.01, duration: float = 1.0, rows: int = 14) -> str:
+    """cProfile of the core profile unit (the FMU's) stepping ``duration`` s at h, by own time."""
+    from bogie_core.irregularity import generated_track
+    from bogie_core.parameters import BogieParams
+    from bogie_core.units import WheelsetUnit
+    from bogie_core.wheelrail.settings import ProfileSettings, profile_law
+
+    p = BogieParams()
+    law = profile_law(ProfileSettings(), p.P_0, p.r_0, p.l_0, p.f_xi, p.f_eta)
+    unit = WheelsetUnit(p, 1.25, generated_track("DB-high", 1, 300.0), profile=law)
+    v, w = 200 / 3.6, 2 * math.pi * 3.0
+    ports = [v] + [0.0] * 8
+    unit.start(ports)
+    unit.step(ports, h)  # the matrix exponentials, once
+
+    def run() -> None:
+        for k in range(round(duration / h)):
+            s, c = math.sin(w * k * h), math.cos(w * k * h)
+            ports[1:4] = [1e-3 * s, 1e-3 * w * c, -1e-3 * w * w * s]
+            unit.step(ports, h)
+
+    prof = cProfile.Profile()
+    prof.runcall(run)
+    out = io.StringIO()
+    pstats.Stats(prof, stream=out).sort_stats("tottime").print_stats(rows)
+    return f"halvings per sub-step {unit.halvings / (unit.substeps(v, h) * round(duration / h)):.2f}\n" + out.getvalue()
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--clock", choices=tuple(CLOCKS), default="wall")
+    ap.add_argument("--where", action="store_true", help="where the profile unit's time goes (cProfile)")
     args = ap.parse_args()
     fmu = FMU_DIR / "WheelRail.fmu"
-    print(f"per doStep of one pythonfmu WheelRail (set + doStep + get), DB-high, 200 km/h, µs; {load()}")
+    clock = CLOCKS[args.clock]
+    print(f"per doStep of one pythonfmu WheelRail (set + doStep + get), DB-high, 200 km/h, µs ({args.clock} "
+          f"time); {load()}")
     with tempfile.TemporaryDirectory() as tmp:
         inst = {model: Instance(fmu, Path(tmp), model, {"contact_model": model}) for model in ("conicity", "profile")}
         worst = 0.0
         for h in STEPS:
             for i in inst.values():  # warm the caches (step matrices, the contact table)
                 i.per_step(h, 0.0, 1e-3, 0.2)
-            vals = interleaved({k: functools.partial(i.per_step, h, 0.0, 1e-3) for k, i in inst.items()}, args.repeats)
+            vals = interleaved({k: functools.partial(i.per_step, h, 0.0, 1e-3, clock=clock) for k, i in inst.items()},
+                               args.repeats)
             c, p = median(vals["conicity"]), median(vals["profile"])
             worst = max(worst, p / c)
             print(f"  {h * 1e3:4g} ms: conicity {c:8.1f}  profile {p:8.1f}  profile/conicity {p / c:6.2f}", flush=True)
     print(f"  worst ratio {worst:.2f} (target ≤ {TARGET:g}: {'met' if worst <= TARGET else 'NOT met'}); {load()}")
+    if args.where:
+        print(where_the_time_goes())
 
 
 if __name__ == "__main__":

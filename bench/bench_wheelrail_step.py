@@ -25,6 +25,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
@@ -88,13 +89,15 @@ class Instance:
         self.state = self.fmu.getFMUstate()
         self.outputs = [self.vr[n] for n in WheelsetUnit.OUTPUTS]
 
-    def per_step(self, h: float, offset: float, amp: float, duration: float = 1.0) -> float:
-        """Mean wall time (µs) of set inputs + doStep + get outputs over ``duration`` s from the initial state."""
+    def per_step(self, h: float, offset: float, amp: float, duration: float = 1.0,
+                 clock: Callable[[], float] = time.perf_counter) -> float:
+        """Mean time (µs, wall by default, or of ``clock``) of set inputs + doStep + get outputs over
+        ``duration`` s from the initial state."""
         self.fmu.setFMUstate(self.state)
         n = round(duration / h)
         w = 2 * math.pi * 3.0
         f = self.fmu
-        t0 = time.perf_counter()
+        t0 = clock()
         for k in range(n):
             t = k * h
             s, c = math.sin(w * t), math.cos(w * t)
@@ -102,7 +105,7 @@ class Instance:
                                     300.0 * s, 300.0 * w * c])
             f.doStep(t, h)
             f.getReal(self.outputs)
-        return (time.perf_counter() - t0) / n * 1e6
+        return (clock() - t0) / n * 1e6
 
 
 def per_step_table(old: Path, new: Path, work: Path, repeats: int) -> None:

@@ -70,20 +70,30 @@ def test_gravitational_force_follows_from_the_rolled_contact_angles(y):
     assert pytest.approx(expected, rel=1e-9) == F
 
 
-def test_small_amplitude_linearisation_is_the_linear_law_at_the_equivalent_conicity():
-    """The Jacobian of the law at the centred position equals the stiffness and damping of
-    :meth:`linearised` at a small amplitude (rigid coned wheelset: smooth Δr, roll included)."""
-    law = _cone("rigid", LAM_RIGID)
-    lin = law.linearised(0.2e-3)
-    v, h = 40.0, np.array([1e-6, 1e-5, 1e-6, 1e-5])
+def _central_jacobian(law: ProfileContactLaw, v: float) -> np.ndarray:
+    """d(F, M)/d(y, ẏ, ψ, ψ̇) of ``law`` at the centre and speed v by central differences."""
+    h = np.array([1e-6, 1e-5, 1e-6, 1e-5])
     J = np.empty((2, 4))
     for j in range(4):
         d = np.zeros(4)
         d[j] = h[j]
         J[:, j] = (np.array(law.forces(*d, v)) - np.array(law.forces(*-d, v))) / (2 * h[j])
+    return J
+
+
+def _linear_jacobian(lin: ContactLaw, v: float) -> np.ndarray:
+    """d(F, M)/d(y, ẏ, ψ, ψ̇) of the linear law ``lin`` (creep and gravity) at speed v."""
     K, C = lin.stiffness(), lin.damping_times_speed() / v
-    expected = -np.array([[K[0, 0], C[0, 0], K[0, 1], C[0, 1]], [K[1, 0], C[1, 0], K[1, 1], C[1, 1]]])
-    assert pytest.approx(expected, rel=2e-4, abs=1e-3) == J
+    return -np.array([[K[0, 0], C[0, 0], K[0, 1], C[0, 1]], [K[1, 0], C[1, 0], K[1, 1], C[1, 1]]])
+
+
+def test_small_amplitude_linearisation_is_the_linear_law_at_the_equivalent_conicity():
+    """The Jacobian of the law at the centred position equals the stiffness and damping of
+    :meth:`linearised` at a small amplitude (rigid coned wheelset: smooth Δr, roll included)."""
+    law = _cone("rigid", LAM_RIGID)
+    lin = law.linearised(0.2e-3)
+    v = 40.0
+    assert pytest.approx(_linear_jacobian(lin, v), rel=2e-4, abs=1e-3) == _central_jacobian(law, v)
     # and the conicity is the rolled cone's: Δr = 2λ(y + r sin φ)/cos φ ≈ 2λy / (1 - λ r_0 / e)
     assert lin.lambda_e == pytest.approx(LAM_RIGID * (1 + R0 * _cone_roll(1e-4) / 1e-4), rel=2e-3)
 
@@ -175,13 +185,5 @@ def test_centred_law_is_the_jacobian_of_the_rolled_cone():
     """Rigid coned wheelset (roll included): the centred law's stiffness and damping are the law's
     Jacobian at the centre by central differences (the same as :meth:`linearised` at a small amplitude)."""
     law = _cone("rigid", LAM_RIGID)
-    c = law.centred()
-    v, h = 40.0, np.array([1e-6, 1e-5, 1e-6, 1e-5])
-    J = np.empty((2, 4))
-    for j in range(4):
-        d = np.zeros(4)
-        d[j] = h[j]
-        J[:, j] = (np.array(law.forces(*d, v)) - np.array(law.forces(*-d, v))) / (2 * h[j])
-    K, C = c.stiffness(), c.damping_times_speed() / v
-    expected = -np.array([[K[0, 0], C[0, 0], K[0, 1], C[0, 1]], [K[1, 0], C[1, 0], K[1, 1], C[1, 1]]])
-    assert pytest.approx(expected, rel=1e-6, abs=1e-3) == J
+    v = 40.0
+    assert pytest.approx(_linear_jacobian(law.centred(), v), rel=1e-6, abs=1e-3) == _central_jacobian(law, v)
