@@ -7,10 +7,11 @@ steps of 2, 5 and 10 ms, the frame input ±1 mm at 3 Hz (no flange contact); the
 the profile model at most 3× the conicity model. ``--clock cpu`` takes the process's CPU time
 instead of the wall time (the FMUs run in this process): on a loaded machine the wall time also
 counts the other processes' time slices. ``--where`` adds where the profile unit's time goes
-(cProfile of the core unit at 10 ms, by function). The native WheelRail has the conicity model only
-(it refuses the profile model), so there is no native ratio to print.
+(cProfile of the core unit at 10 ms, by function); ``--old REV`` adds the profile model of the
+WheelRail built from the sources of git revision REV, interleaved with the others. The native WheelRail
+has the conicity model only (it refuses the profile model), so there is no native ratio to print.
 
-    .venv/bin/python bench/bench_profile_wheelrail.py [--repeats 5] [--clock wall|cpu] [--where]
+    .venv/bin/python bench/bench_profile_wheelrail.py [--repeats 5] [--clock wall|cpu] [--where] [--old REV]
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
 from _common import FMU_DIR, interleaved, load, median
-from bench_wheelrail_step import STEPS, Instance
+from bench_wheelrail_step import STEPS, Instance, build_old_wheelrail
 
 TARGET = 3.0
 CLOCKS = {"wall": time.perf_counter, "cpu": time.process_time}
@@ -67,6 +68,7 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--clock", choices=tuple(CLOCKS), default="wall")
     ap.add_argument("--where", action="store_true", help="where the profile unit's time goes (cProfile)")
+    ap.add_argument("--old", metavar="REV", help="add the profile model of the WheelRail of git revision REV")
     args = ap.parse_args()
     fmu = FMU_DIR / "WheelRail.fmu"
     clock = CLOCKS[args.clock]
@@ -74,6 +76,9 @@ def main() -> None:
           f"time); {load()}")
     with tempfile.TemporaryDirectory() as tmp:
         inst = {model: Instance(fmu, Path(tmp), model, {"contact_model": model}) for model in ("conicity", "profile")}
+        if args.old:
+            old = build_old_wheelrail(args.old, Path(tmp))
+            inst["old"] = Instance(old, Path(tmp), "old", {"contact_model": "profile"})
         worst = 0.0
         for h in STEPS:
             for i in inst.values():  # warm the caches (step matrices, the contact table)
@@ -82,7 +87,11 @@ def main() -> None:
                                args.repeats)
             c, p = median(vals["conicity"]), median(vals["profile"])
             worst = max(worst, p / c)
-            print(f"  {h * 1e3:4g} ms: conicity {c:8.1f}  profile {p:8.1f}  profile/conicity {p / c:6.2f}", flush=True)
+            line = f"  {h * 1e3:4g} ms: conicity {c:8.1f}  profile {p:8.1f}  profile/conicity {p / c:6.2f}"
+            if args.old:
+                o = median(vals["old"])
+                line += f"  profile at {args.old} {o:8.1f} ({o / c:.2f}×, {o / p:.2f}× this one)"
+            print(line, flush=True)
     print(f"  worst ratio {worst:.2f} (target ≤ {TARGET:g}: {'met' if worst <= TARGET else 'NOT met'}); {load()}")
     if args.where:
         print(where_the_time_goes())

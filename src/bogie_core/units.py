@@ -486,12 +486,13 @@ class WheelsetUnit(_Unit):
         """One exact (sub-)step of h (s) with the current inputs; the linear outputs at its end.
 
         Leaves the stepper's ``pieces`` and ``trk_min``/``trk_max`` for the step (with creep
-        saturation: one piece between the end values, with their secant as the rates).
+        saturation or the profile law: one piece between the end values, with their secant as the rates).
         """
         if not self._nonlinear:
             lin, events = self.stepper.step(v, h)
             self.events += events
             return lin
+
         def extra(z: np.ndarray, x: np.ndarray) -> np.ndarray:
             return np.array(self._creep_correction(z, x, v))
 
