@@ -53,6 +53,12 @@ MAX_EVENTS_PER_STEP = 50
 CACHE_SIZE = 64
 #: Relative spacing of the speeds between which step matrices are interpolated while v changes.
 SPEED_GRID = 1e-3
+
+
+def grid_speed(v: float, spacing: float = SPEED_GRID) -> float:
+    """The node nearest to v (m/s) of the speed grid with nodes ``spacing`` (relative) apart in log v."""
+    g = math.log1p(spacing)
+    return math.exp(round(math.log(v) / g) * g)
 #: Depth (m) by which a suspected graze must pass the flange clearance to be resolved; shallower
 #: excursions between two samples of the exact solution (flange force < k_r · 1e-7 m) are ignored.
 GRAZE_MARGIN = 1e-7

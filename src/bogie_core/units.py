@@ -31,7 +31,7 @@ from .multibody import Body, Contact, ForceInput, Model
 from .numeric import PLAIN, Numbers
 from .parameters import V_MIN, BogieParams, Drive, check_speed
 from .parameters import real as _real
-from .partition import BlockStepper, Layout, Region, shift_inputs
+from .partition import BlockStepper, Layout, Region, grid_speed, shift_inputs
 from .saturation import CreepSaturation
 from .track import Track
 
@@ -312,6 +312,9 @@ class WheelsetUnit(_Unit):
     EXPONENTIAL_TOL = (5e-8, 5e-8, 2e-4, 2e-4)
     #: Most halvings deep of one sub-step by the exponential integrator's error control.
     EXPONENTIAL_HALVINGS = 6
+    #: Relative spacing of the speeds the exponential integrator's linear part takes while the speed
+    #: changes (the nearest node; the residual takes the difference to the speed itself).
+    EXPONENTIAL_SPEED_GRID = 1e-2
     #: Sub-steps per shortest wavelength of the track input (fmus/README.md, "In-step extrema").
     SAMPLES_PER_WAVELENGTH = 8
     #: Longest sub-step, s: resolves the wheelset's own fastest motion (about 25 Hz).
@@ -436,38 +439,45 @@ class WheelsetUnit(_Unit):
             memo = self._memo = (rel, v, self.profile.fast_components(*rel, v))
         return memo[2]
 
-    def _profile_residual(self, z: Sequence[float], x: Sequence[float], v: float) -> tuple[float, float]:
-        """(ΔF, ΔM): the profile law's force and moment less those of its Jacobian at the centre (the
-        unit's linear law) at state z and inputs x_in, speed v (m/s)."""
+    def _profile_split(self, rel: tuple[float, float, float, float], v: float,
+                       v_linear: float) -> tuple[float, ...]:
+        """(F_creep, M_creep, F_normal, M_normal) of the profile law at (y_r, ẏ_r, ψ, ψ̇) = ``rel`` and
+        speed v (m/s), then (ΔF, ΔM): its force and moment less those of the unit's linear law (its
+        Jacobian at the centre) taken at the speed ``v_linear`` of the linear equations (m/s)."""
+        F_c, M_c, F_n, M_n = self._profile_components(rel, v)
+        F, M = self.law.creep(*rel, v_linear)
+        F_g, M_g = self.law.gravity(rel[0], rel[2])
+        return F_c, M_c, F_n, M_n, F_c + F_n - (F + F_g), M_c + M_n - (M + M_g)
+
+    def _profile_residual(self, z: Sequence[float], x: Sequence[float], v: float,
+                          v_linear: float) -> tuple[float, float]:
+        """(ΔF, ΔM) of :meth:`_profile_split` at state z and inputs x_in."""
         i, j = self._rail_at
-        y, yd, psi, psid = float(z[0]) - float(x[i]), float(z[2]) - float(x[j]), float(z[1]), float(z[3])
-        F_c, M_c, F_n, M_n = self._profile_components((y, yd, psi, psid), v)
-        F, M = self.law.creep(y, yd, psi, psid, v)
-        F_g, M_g = self.law.gravity(y, psi)
-        return F_c + F_n - (F + F_g), M_c + M_n - (M + M_g)
+        rel = (float(z[0]) - float(x[i]), float(z[2]) - float(x[j]), float(z[1]), float(z[3]))
+        return self._profile_split(rel, v, v_linear)[4:]
 
     def _creep_correction(self, z: np.ndarray, x: np.ndarray, v: float) -> tuple[float, float]:
         """(ΔF, ΔM) on the wheelset beyond the linear law: the saturation's correction, or the profile
         law's beyond its Jacobian at the centre (:meth:`_profile_residual`)."""
         if self.profile is not None:
-            return self._profile_residual(z, x, v)
+            return self._profile_residual(z, x, v, v)
         F, M = self.law.creep(*self._relative(z, x), v)
         return self.saturation.correction(F, M, self.law.l_0)
 
-    def _saturate_outputs(self, out: np.ndarray, z: np.ndarray, x: np.ndarray, v: float) -> np.ndarray:
+    def _saturate_outputs(self, out: np.ndarray, z: np.ndarray, x: np.ndarray, v: float,
+                          v_linear: float | None = None) -> np.ndarray:
         """Add the nonlinear forces to the linear outputs (accelerations, H, creep and, with the profile
-        law, gravitational force and moment; its flange forces are in the normal forces)."""
+        law, gravitational force and moment; its flange forces are in the normal forces). ``v_linear``:
+        the speed (m/s) the linear outputs were evaluated at (default v)."""
         out = out.copy()
         at = self._at.__getitem__
         if self.profile is not None:
-            rel = self._relative(z, x)
-            F_c, M_c, F_n, M_n = self._profile_components(rel, v)
-            F_l, M_l = self.law.creep(*rel, v)
-            F_g, M_g = self.law.gravity(rel[0], rel[2])
+            F_c, M_c, F_n, M_n, dF, dM = self._profile_split(self._relative(z, x), v,
+                                                             v if v_linear is None else v_linear)
             # the linear outputs hold the Jacobian's forces: add the residual to the accelerations and
             # replace the forces by the law's (F_flange stays 0: the flange forces are in the normal forces)
-            out[at("der(y,2)")] += (F_c + F_n - (F_l + F_g)) / self.p.m_w
-            out[at("der(psi,2)")] += (M_c + M_n - (M_l + M_g)) / self.p.I_w
+            out[at("der(y,2)")] += dF / self.p.m_w
+            out[at("der(psi,2)")] += dM / self.p.I_w
             out[at("H")] = -(F_c + F_n)
             out[at("F_creep")] = F_c
             out[at("M_creep")] = M_c
@@ -498,18 +508,23 @@ class WheelsetUnit(_Unit):
 
         idx = list(self._tracked)
         before = self._sat_prev
+        st = self.stepper
+        v_lin = v
         if self.profile is not None and self.profile_integrator == "exponential":
-            out, x_end, halvings = self.stepper.step_exponential(v, h, lambda z, x: self._profile_residual(z, x, v),
-                                                                  self._exp_tol,
-                                                                  self.EXPONENTIAL_HALVINGS)
+            # while the speed changes, the linear part at the nearest node of the speed grid (its matrix
+            # exponentials cached per node), the residual at the speed itself: the same equations
+            if st.v_last is not None and st.v_last != v:
+                v_lin = grid_speed(v, self.EXPONENTIAL_SPEED_GRID)
+            out, x_end, halvings = st.step_exponential(v_lin, h, lambda z, x: self._profile_residual(z, x, v, v_lin),
+                                                       self._exp_tol, self.EXPONENTIAL_HALVINGS)
+            st.v_last = v
             self.halvings += halvings
         else:
             substeps = max(1, math.ceil(h / self.rk4_step - 1e-9))
-            out, x_end = self.stepper.step_nonlinear(v, h, extra, substeps)
-        lin = self._saturate_outputs(out, self.stepper.z, x_end, v)
+            out, x_end = st.step_nonlinear(v, h, extra, substeps)
+        lin = self._saturate_outputs(out, st.z, x_end, v, v_lin)
         after = self._sat_prev = lin[idx]
         slope = (after - before) / h
-        st = self.stepper
         st.pieces = [(h, np.concatenate([before, slope]), np.concatenate([after, slope]))]
         np.minimum(before, after, out=st.trk_min)
         np.maximum(before, after, out=st.trk_max)

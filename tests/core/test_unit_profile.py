@@ -138,3 +138,34 @@ def test_exponential_step_is_second_order_and_its_error_control_works():
 def test_profile_integrator_is_checked():
     with pytest.raises(ValueError, match="profile_integrator = 'euler': expected one of exponential, rk4"):
         WheelsetUnit(P, P.b, TRACK, profile=_lowered_cone(), profile_integrator="euler")
+
+
+def test_a_speed_ramp_steps_the_linear_part_on_a_speed_grid(law, monkeypatch):
+    """While the speed changes (20 km/h/s down from 200 km/h, 2 s on DB-high), the exponential
+    integrator takes its linear part at the nearest 1 % node of a speed grid and the rest in the
+    residual: the same response as the RK4 sub-steps (y within 1 µm, max |H| within 0.1 %), and matrix
+    exponentials only per node (at most 8 sub-step lengths each), not per step."""
+    import bogie_core.partition as partition
+
+    calls = []
+    step_maps = partition.step_maps
+    monkeypatch.setattr(partition, "step_maps", lambda *a: calls.append(a[2]) or step_maps(*a))
+    h, n, rate = 0.002, 1000, 20 / 3.6
+    runs = {}
+    for integrator in ("exponential", "rk4"):
+        unit = WheelsetUnit(P, P.b, TRACK, profile=law, profile_integrator=integrator)
+        ports = [V] + [0.0] * 8
+        rows = [unit.start(ports).copy()]
+        for k in range(n):
+            ports[0] = V - rate * k * h
+            rows.append(unit.step(ports, h).copy())
+        runs[integrator] = {name: np.array(rows)[:, j] for j, name in enumerate(unit.OUTPUTS)}
+        if integrator == "exponential":
+            exponentials = len(calls)
+    got, ref = runs["exponential"], runs["rk4"]
+    assert np.abs(ref["y"]).max() > 3e-3
+    assert np.abs(got["y"] - ref["y"]).max() < 1e-6
+    peak = {k: max(np.abs(r["H_max"]).max(), np.abs(r["H_min"]).max()) for k, r in runs.items()}
+    assert peak["exponential"] == pytest.approx(peak["rk4"], rel=1e-3)
+    nodes = math.log(V / (V - rate * n * h)) / math.log1p(WheelsetUnit.EXPONENTIAL_SPEED_GRID)
+    assert exponentials <= 8 * (math.ceil(nodes) + 2)
