@@ -917,11 +917,12 @@ class BlockStepper:
                 return advance(advance(w, 0.5 * tau, depth + 1), 0.5 * tau, depth + 1)
             return list(map(add, z_e, delta)) + x1
 
-        w = np.array(advance(self.z.tolist() + self.x_in().tolist(), h, 0))
-        z, x_end = w[:n2], w[n2:]
-        if not np.all(np.isfinite(z)):
+        end = advance(self.z.tolist() + self.x_in().tolist(), h, 0)
+        if not all(map(math.isfinite, end[:n2])):
             raise StepError("non-finite state")
-        self.z[:] = z
+        w = np.array(end)
+        x_end = w[n2:]
+        self.z[:] = w[:n2]
         self.v_last = v
         out = self._output_rows(region, v) @ w
         return out, x_end, halvings

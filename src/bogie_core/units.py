@@ -470,7 +470,7 @@ class WheelsetUnit(_Unit):
         law, gravitational force and moment; its flange forces are in the normal forces). ``v_linear``:
         the speed (m/s) the linear outputs were evaluated at (default v)."""
         out = out.copy()
-        at = self._at.__getitem__
+        at = self._at.__getitem__  # an output's index
         if self.profile is not None:
             F_c, M_c, F_n, M_n, dF, dM = self._profile_split(self._relative(z, x), v,
                                                              v if v_linear is None else v_linear)
