@@ -146,12 +146,12 @@ def _build(model: str, source: str, stem: str, tag: str, out_dir: Path, docs: Pa
            packages: tuple[str, ...] = _VENDORED, structure_of: str | None = None) -> Path:
     from pythonfmu.builder import FmuBuilder
 
-    if not FmuBuilder.has_binary():
-        # the pythonfmu of this process is an FMU's bundled copy (a pythonfmu FMU loaded in this process put
-        # its resources first on sys.path): build with the installed one, in a fresh interpreter
-        return _build_in_fresh_process(model, source, stem, tag, out_dir, docs, packages, structure_of)
-
     names = {v: f"_{v.replace('_', '')}_{tag}" for v in packages}
+    if not FmuBuilder.has_binary() or _pythonfmu_fmu_loaded(tuple(names.values())):
+        # a pythonfmu FMU loaded in this process left its modules in the process's one module cache (and its
+        # resources, with their own pythonfmu, on sys.path): the build would pick up that copy's modules or
+        # builder. Build in a fresh interpreter.
+        return _build_in_fresh_process(model, source, stem, tag, out_dir, docs, packages, structure_of)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="bogie_fmu_") as tmp:
@@ -186,6 +186,13 @@ def _build(model: str, source: str, stem: str, tag: str, out_dir: Path, docs: Pa
             for mod in [m for m in sys.modules if m.startswith(tuple([*names.values(), slave.stem]))]:
                 del sys.modules[mod]
     return Path(path)
+
+
+def _pythonfmu_fmu_loaded(vendored: tuple[str, ...]) -> bool:
+    """Whether a pythonfmu FMU was loaded in this process: a module of the ``vendored`` package names
+    is cached, or an FMU's resources folder (which holds ``slavemodule.txt``) is on sys.path."""
+    return (any(name.split(".")[0] in vendored for name in sys.modules)
+            or any(Path(entry, "slavemodule.txt").is_file() for entry in sys.path if entry))
 
 
 def _build_in_fresh_process(model: str, source: str, stem: str, tag: str, out_dir: Path, docs: Path | None,
