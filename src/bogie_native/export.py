@@ -29,7 +29,10 @@ from __future__ import annotations
 import functools
 import hashlib
 import re
+import tempfile
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -45,11 +48,16 @@ from .trace import Emitter, Graph, Sym
 
 @dataclass
 class Refusal:
-    """A String parameter value the native FMU does not support: ``supported`` or the message."""
+    """A String parameter value the native FMU does not support: one of ``supported`` or the message."""
 
     parameter: str
-    supported: str
+    supported: str | tuple[str, ...]
     message: str
+
+    @property
+    def values(self) -> tuple[str, ...]:
+        """The supported values."""
+        return (self.supported,) if isinstance(self.supported, str) else tuple(self.supported)
 
 
 @dataclass
@@ -67,6 +75,11 @@ class NativeSpec:
     #: parameters the runtime reads itself (the sub-step rule: samples per wavelength, longest sub-step);
     #: traced as plain values, validated by the runtime as the core does
     runtime: tuple[str, ...] = ()
+    #: String parameters that name a file the runtime reads itself (the profile law's table): traced with the
+    #: file the function writes into the given folder (its numbers are the runtime's input, not traced)
+    placeholders: dict[str, Callable[[Path], Path]] = field(default_factory=dict)
+    #: the variant fixed value that selects the nonlinear path of the profile contact law (WheelRail)
+    profile: tuple[str, str] | None = None
 
 
 @dataclass
@@ -90,6 +103,8 @@ class Variant:
     law: list
     guards: list[trace.Guard]
     plan: dict[str, Any] = field(default_factory=dict)  # in-step assessment (see _assessment_plan)
+    #: the profile contact law's variant: the inverse masses of the nonlinear path's extra force
+    minv: list | None = None
 
 
 @dataclass
@@ -134,6 +149,11 @@ def traced_numbers(graph: Graph) -> Numbers:
 
 def trace_variant(spec: NativeSpec, fixed: dict[str, Any]) -> Variant:
     """Run the slave's ``build_unit`` with traced parameters (``fixed`` ones as given) and collect the matrices."""
+    with tempfile.TemporaryDirectory(prefix="bogie-native-") as folder:
+        return _trace_variant(spec, fixed, Path(folder))
+
+
+def _trace_variant(spec: NativeSpec, fixed: dict[str, Any], folder: Path) -> Variant:
     slave = slave_instance(spec.slave)
     graph = Graph()
     with trace.tracing(graph):
@@ -141,7 +161,9 @@ def trace_variant(spec: NativeSpec, fixed: dict[str, Any]) -> Variant:
             if var.kind != "p":
                 continue
             value = fixed.get(var.name, var.start)
-            if var.type == "S":
+            if var.type == "S" and var.name in spec.placeholders and var.name not in fixed:
+                slave.assign(var.vr, str(spec.placeholders[var.name](folder)))
+            elif var.type == "S":
                 slave.assign(var.vr, value)
             elif var.name in spec.runtime or var.name == TIMING_PARAMETER:
                 slave.assign(var.vr, value)  # read by the runtime at every step, not part of any matrix
@@ -165,11 +187,32 @@ def trace_variant(spec: NativeSpec, fixed: dict[str, Any]) -> Variant:
             OB = unit.output_matrix(region, v) @ m.B
             mats[region] = {"A": m.A, "L": m.L, "OB": OB, "SW": m.SW}
         z0 = list(st.z)
+        minv = _profile_masses(spec, fixed, unit, contacts)
     plan = _assessment_plan(spec, unit, unit.assessment(), OB.shape[0])
     return Variant(fixed, graph, n, lay.n_e, lay.n_F, lay.n_in, tables.n_ext, contacts,
                    _as_float_table(tables.P, "input map"), _as_float_table(tables.D, "shift generator"),
                    _as_float_table(tables.REL, "relative rows"), list(tables.regions), mats, z0,
-                   [x for c in contacts for x in c[2]], list(graph.guards), plan)
+                   [x for c in contacts for x in c[2]], list(graph.guards), plan, minv)
+
+
+def is_profile(spec: NativeSpec, fixed: dict[str, Any]) -> bool:
+    """Is the variant ``fixed`` the one of the profile contact law (the runtime's nonlinear path)?"""
+    return spec.profile is not None and fixed.get(spec.profile[0]) == spec.profile[1]
+
+
+def _profile_masses(spec: NativeSpec, fixed: dict[str, Any], unit: Any, contacts: list) -> list | None:
+    """The inverse masses (traced) of the profile variant, whose unit has the zero linear contact law (the
+    runtime's nonlinear path, profile.c, adds all of the contact's forces); None for another variant."""
+    if not is_profile(spec, fixed):
+        return None
+    if getattr(unit, "profile", None) is None:
+        raise NotImplementedError(f"{spec.name}: {spec.profile[0]} = {spec.profile[1]!r} does not build the "
+                                  "unit of a profile contact law")
+    laws = [x for c in contacts for x in c[2]]
+    if len(contacts) != 1 or any(isinstance(x, Sym) for x in laws) or laws[0] != 0.0 or laws[1] != 0.0:
+        raise NotImplementedError(f"{spec.name}: the profile variant's unit has a flange law; the native runtime "
+                                  "steps it without one")
+    return list(unit.stepper._minv)
 
 
 def _assessment_plan(spec: NativeSpec, unit: Any, assessment: InStepAssessment, n_lin: int) -> dict[str, Any]:
@@ -194,9 +237,9 @@ def _assessment_plan(spec: NativeSpec, unit: Any, assessment: InStepAssessment, 
         plan["out_lp"] = [outputs.index(n) for n in ("H_lp", "H_2m", "H_2m_max", "H_2m_min")]
         covered |= {"H_lp", "H_2m", "H_2m_max", "H_2m_min"}
     if assessment.substeps:
-        if tuple(spec.runtime) != ("samples_per_wavelength", "sample_step_max_s"):
+        if tuple(spec.runtime[:2]) != ("samples_per_wavelength", "sample_step_max_s"):
             raise NotImplementedError(f"{spec.name}: sub-steps need runtime = (samples_per_wavelength, "
-                                      "sample_step_max_s)")
+                                      "sample_step_max_s, ...)")
         plan["substeps"] = True
         plan["port_D"] = assessment.port_shift
     missing = [n for n in outputs if n not in covered]
@@ -313,7 +356,8 @@ def emit_unit(spec: NativeSpec, variants: list[Variant], vars_: list[Var], guid:
           "    int first = 1;", "    char scratch[256];", "    (void)s;"]
     for ref in spec.refusals:
         i = s_names.index(ref.parameter)
-        L.append(f"    if (strcmp(s[{i}], {_c_string(ref.supported)}) != 0) {{ snprintf(msg, len, "
+        known = " && ".join(f"strcmp(s[{i}], {_c_string(value)}) != 0" for value in ref.values)
+        L.append(f"    if ({known}) {{ snprintf(msg, len, "
                  f"\"{ref.parameter} = '%s': %s\", s[{i}], {_c_string(ref.message)}); return -1; }}")
     # a parameter the pythonfmu FMU has and the traced core does not use: only its start value is the same model
     p_start = {v.name: float(v.start) for v in vars_ if v.kind == "p" and v.type != "S"}
@@ -330,6 +374,15 @@ def emit_unit(spec: NativeSpec, variants: list[Variant], vars_: list[Var], guid:
     none = _c_string("no native variant for these values; supported: " + labels)
     L += [f"    if (first) snprintf(msg, len, \"%s\", {none});",
           "    return -1;", "}", ""]
+    # the profile variant's inverse masses (the nonlinear path's extra force, profile.c)
+    L += ["static void inverse_mass(int variant, const double *p, double *w)", "{", "    (void)p; (void)w;",
+          "    switch (variant) {"]
+    for k, var in enumerate(variants):
+        if var.minv is not None:
+            em = Emitter(var.graph, sym_expr)
+            body = [f"        w[{j}] = {em.expr(x)};" for j, x in enumerate(var.minv)]
+            L += [f"    case {k}: {{", *("    " + line for line in em.lines), *body, "        break;", "    }"]
+    L += ["    default: break;", "    }", "}", ""]
     # layouts
     L.append("static const bn_layout LAYOUTS[] = {")
     for k, var in enumerate(variants):
@@ -337,6 +390,7 @@ def emit_unit(spec: NativeSpec, variants: list[Variant], vars_: list[Var], guid:
         L.append("    " + _designated([
             ("n", var.n), ("n_e", var.n_e), ("n_F", var.n_F), ("n_in", var.n_in), ("n_ext", var.n_ext),
             ("nc", len(var.contacts)), ("iy", iy), ("ir", ir), ("n_regions", len(var.regions)),
+            ("profile", 1 if var.minv is not None else 0),
             ("P", f"P{k}"), ("D", f"D{k}"), ("REL", f"REL{k}")]) + ",")
     L += ["};", ""]
     L += ["static void matrices(int variant, int region, const double *p, double v, double *A, double *L, double *OB,",
@@ -402,7 +456,7 @@ def emit_unit(spec: NativeSpec, variants: list[Variant], vars_: list[Var], guid:
         ("s_track_file", s_index("track_file")), ("p_x", p_index("x")),
         ("out_y", out_index("y")), ("out_psi", out_index("psi")), ("out_y_track", out_index("y_track")),
         ("n_variants", len(variants)), ("layouts", "LAYOUTS"), ("select", "select_variant"),
-        ("matrices", "matrices"), ("initial", "initial"),
+        ("matrices", "matrices"), ("initial", "initial"), ("inverse_mass", "inverse_mass"),
         ("v_min", c(parameters.V_MIN)), ("y_max", c(limits.Y_MAX)), ("psi_max", c(limits.PSI_MAX)),
         ("flange_height", c(limits.FLANGE_HEIGHT)),
         ("speed_grid", c(partition.SPEED_GRID)), ("graze_margin", c(partition.GRAZE_MARGIN)),
@@ -415,9 +469,32 @@ def emit_unit(spec: NativeSpec, variants: list[Variant], vars_: list[Var], guid:
         ("p_step_max", p_index("sample_step_max_s")), ("port_D", "PORT_D"), ("lp_aug", "LP_AUG"),
         ("window", c(plan["window"])),
         ("reaches", "REACHES"),
+        *_profile_fields(spec, outputs, p_index, s_index),
     ]
+    if spec.profile is not None:
+        L += [f"static const int P_PROFILE[] = {{{', '.join(str(p_index(n)) for n in PROFILE_P)}}};",
+              f"static const int OUT_NL[] = {{{', '.join(str(out_index(n)) for n in PROFILE_OUT)}}};"]
     L += ["", "const bn_unit_def BN_UNIT = {", *(f"    .{name} = {value}," for name, value in unit), "};", ""]
     return "\n".join(L)
+
+
+#: The parameters the profile law's runtime reads (profile.c): friction, Runge-Kutta step, the law's axle
+#: load, creep coefficients (without their table columns), lever arm, rolling radius, the masses of
+#: WheelsetUnit._saturate_outputs and the flange clearance of the derailment bound.
+PROFILE_P = ("mu", "rk4_step_s", "P_0", "f_xi", "f_eta", "l_0", "r_0", "m_w", "I_w", "delta")
+#: The outputs the profile law adds to (WheelsetUnit._saturate_outputs), in profile.h's BN_NL_* order.
+PROFILE_OUT = ("der(y,2)", "der(psi,2)", "H", "F_creep", "M_creep", "F_gravity", "M_gravity")
+
+
+def _profile_fields(spec: NativeSpec, outputs: list[str], p_index, s_index) -> list[tuple[str, Any]]:
+    """The unit definition's fields of the profile law's runtime (-1 where the unit has none)."""
+    if spec.profile is None:
+        return [("p_profile", "NULL"), ("out_nl", "NULL"), ("s_contact_table", -1), ("s_profile_creep", -1)]
+    missing = [n for n in PROFILE_P if p_index(n) < 0] + [n for n in PROFILE_OUT if n not in outputs]
+    if missing or s_index("contact_table") < 0 or s_index("profile_creep") < 0:
+        raise NotImplementedError(f"{spec.name}: the profile law's runtime needs {missing or 'its strings'}")
+    return [("p_profile", "P_PROFILE"), ("out_nl", "OUT_NL"), ("s_contact_table", s_index("contact_table")),
+            ("s_profile_creep", s_index("profile_creep"))]
 
 
 def _uniform_rtol() -> float:

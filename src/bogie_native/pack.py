@@ -42,9 +42,9 @@ from .specs import SPECS
 from .trace import TraceLost
 
 C_DIR = Path(__file__).with_name("c")
-RUNTIME_SOURCES = ("runtime.c", "stepper.c", "track.c", "assess.c", "me.c")
-HEADERS = ("bogie_native.h", "stepper.h", "track.h", "assess.h", "me.h", "fmi2Functions.h", "fmi2FunctionTypes.h",
-           "fmi2TypesPlatform.h")
+RUNTIME_SOURCES = ("runtime.c", "stepper.c", "track.c", "assess.c", "profile.c", "me.c")
+HEADERS = ("bogie_native.h", "stepper.h", "track.h", "assess.h", "profile.h", "me.h", "fmi2Functions.h",
+           "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
 #: what an FMI 3.0 FMU adds to the FMI 2.0 runtime
 FMI3_SOURCES = ("fmi3.c", "fmi3_me.c")
 FMI3_HEADERS = ("runtime.h", "fmi3_bridge.h", "fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h")

@@ -45,6 +45,12 @@ MIN_CURVATURE_RATIO = 0.02
 #: Nodes of the describing-function integrals of :meth:`ProfileContactLaw.linearised`.
 _HARMONIC_NODES = 256
 
+#: Columns of a contact table that every law table has (the contact_geometry.csv of ``bogie-cosim contact``).
+TABLE_COLUMNS = ("y_m", "delta_r_m", "gamma_left_rad", "gamma_right_rad")
+#: Optional columns of a law table (:meth:`ProfileContactLaw.to_csv`): tan γ, creep coefficients and
+#: normal forces per wheel (N).
+LAW_COLUMNS = ("tan_gamma_left", "tan_gamma_right", "f_xi_left_N", "f_xi_right_N", "f_eta_left_N",
+               "f_eta_right_N", "N_left_N", "N_right_N")
 # columns of the interpolated table rows
 _DR, _TL, _TR, _FXL, _FXR, _FEL, _FER, _NL, _NR = range(9)
 
@@ -120,8 +126,10 @@ class ProfileContactLaw:
     def from_csv(cls, path: Path | str, axle_load: float, coefficients: tuple[float, float], l_0: float,
                  r_0: float, creep: str = "linear", mu: float = 0.4) -> ProfileContactLaw:
         """The law of a table in the ``contact_geometry.csv`` format of ``bogie-cosim contact``
-        (columns y_m, delta_r_m, gamma_left_rad, gamma_right_rad used; the others may be absent).
-        The file carries no curvatures, so the creep ``coefficients`` (f_ξ, f_η, N) are given."""
+        (columns y_m, delta_r_m, gamma_left_rad, gamma_right_rad used; the others may be absent),
+        extended by the optional columns of :data:`LAW_COLUMNS` that :meth:`to_csv` writes: tan γ
+        per wheel (else the tan of the angle), the creep coefficients f_ξ, f_η per wheel (N; else the
+        given ``coefficients`` (f_ξ, f_η)) and the normal forces (N; else Q / cos γ, Q = P_0/2)."""
         path = Path(path)
         try:
             lines = path.read_text().splitlines()
@@ -130,12 +138,12 @@ class ProfileContactLaw:
         if not lines:
             raise ContactTableError(f"{path}: empty contact table")
         header = [h.strip() for h in lines[0].split(",")]
-        need = ("y_m", "delta_r_m", "gamma_left_rad", "gamma_right_rad")
-        missing = [c for c in need if c not in header]
+        missing = [c for c in TABLE_COLUMNS if c not in header]
         if missing:
             raise ContactTableError(f"{path}: missing column(s) {', '.join(missing)} (the format of "
                                     f"contact_geometry.csv: {', '.join(GEOMETRY_COLUMNS)})")
-        idx = [header.index(c) for c in need]
+        optional = [c for c in LAW_COLUMNS if c in header]
+        idx = [header.index(c) for c in (*TABLE_COLUMNS, *optional)]
         rows = []
         for k, line in enumerate(lines[1:], start=2):
             if not line.strip():
@@ -145,13 +153,34 @@ class ProfileContactLaw:
                 rows.append([float(cells[i]) for i in idx])
             except (ValueError, IndexError):
                 raise ContactTableError(f"{path}: line {k} is not a row of {len(header)} numbers") from None
-        a = np.array(rows, dtype=float).reshape(-1, 4)
+        a = np.array(rows, dtype=float).reshape(-1, len(idx))
+        got = {c: a[:, j] for j, c in enumerate((*TABLE_COLUMNS, *optional))}
         n = a.shape[0]
         Q = 0.5 * axle_load
-        normals = [Q / np.cos(a[:, 2]), Q / np.cos(a[:, 3])]
-        fx, fe = (np.full(n, float(c)) for c in coefficients)
-        cols = np.vstack([a[:, 1], np.tan(a[:, 2]), np.tan(a[:, 3]), fx, fx, fe, fe, *normals])
-        return cls(a[:, 0], cols, axle_load, l_0, r_0, creep, mu, str(path))
+
+        def column(name: str, default):
+            return got[name] if name in got else default()
+
+        cols = [got["delta_r_m"],
+                column("tan_gamma_left", lambda: np.tan(got["gamma_left_rad"])),
+                column("tan_gamma_right", lambda: np.tan(got["gamma_right_rad"])),
+                column("f_xi_left_N", lambda: np.full(n, float(coefficients[0]))),
+                column("f_xi_right_N", lambda: np.full(n, float(coefficients[0]))),
+                column("f_eta_left_N", lambda: np.full(n, float(coefficients[1]))),
+                column("f_eta_right_N", lambda: np.full(n, float(coefficients[1]))),
+                column("N_left_N", lambda: Q / np.cos(got["gamma_left_rad"])),
+                column("N_right_N", lambda: Q / np.cos(got["gamma_right_rad"]))]
+        return cls(got["y_m"], np.vstack(cols), axle_load, l_0, r_0, creep, mu, str(path))
+
+    def to_csv(self, path: Path | str) -> None:
+        """Write the law's table: y_m, delta_r_m, the contact angles gamma_left_rad, gamma_right_rad
+        (atan of the law's tan γ) and :data:`LAW_COLUMNS`, every number as repr (17 significant
+        digits): :meth:`from_csv` of the file rebuilds the same columns bit for bit."""
+        c = self.columns
+        table = [self.y, c[_DR], np.arctan(c[_TL]), np.arctan(c[_TR]), c[_TL], c[_TR], *c[_FXL:]]
+        head = ",".join((*TABLE_COLUMNS, *LAW_COLUMNS))
+        body = "".join(",".join(repr(float(x)) for x in row) + "\n" for row in np.array(table).T)
+        Path(path).write_text(head + "\n" + body)
 
     # -- evaluation ----------------------------------------------------------------------------
     def row(self, y: float) -> np.ndarray:

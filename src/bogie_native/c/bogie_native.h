@@ -22,6 +22,7 @@ typedef struct {
 
 typedef struct {
     int n, n_e, n_F, n_in, n_ext, nc, iy, ir, n_regions;
+    int profile;       /* 1: the profile contact law's variant (the nonlinear path, profile.c) */
     const double *P;   /* n_in x n_ext: x_in = P ext */
     const double *D;   /* n_in x n_in: shift generator of the input polynomials */
     const double *REL; /* 2 nc x (2n + n_ext): (y_r, dy_r) of the contact from vec */
@@ -47,6 +48,8 @@ typedef struct bn_unit_def {
     void (*matrices)(int variant, int region, const double *p, double v, double *A, double *L, double *OB,
                      double *SW, double *law);
     void (*initial)(int variant, const double *p, double *z);
+    /* the profile variant's inverse masses (n) of the nonlinear path's extra force */
+    void (*inverse_mass)(int variant, const double *p, double *w);
     double v_min, y_max, psi_max, flange_height;
     double speed_grid, graze_margin, event_rtol;
     int max_events, max_refine;
@@ -61,6 +64,11 @@ typedef struct bn_unit_def {
     const double *lp_aug;  /* the 20 Hz low-pass's augmented matrix (bogie_core.assessment.ExactLowPass) */
     double window;         /* H_2m window (m) */
     const unsigned char *reaches; /* n_ports x n_out: 1 where an input reaches an output directly (structure) */
+    /* the profile law's runtime (NULL / -1 where absent): p[] indices of export.PROFILE_P (mu, rk4_step_s, P_0,
+       f_xi, f_eta, l_0, r_0, m_w, I_w, delta), out[] indices of export.PROFILE_OUT (profile.h BN_NL_*), the
+       String parameters contact_table and profile_creep */
+    const int *p_profile, *out_nl;
+    int s_contact_table, s_profile_creep;
 } bn_unit_def;
 
 extern const bn_unit_def BN_UNIT;

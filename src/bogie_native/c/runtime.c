@@ -8,6 +8,7 @@
  * model's bounds (bogie_core.limits) or with a non-finite result gives
  * fmi2Discard. The unit's physics is the generated file's (BN_UNIT).
  */
+#include <ctype.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -18,6 +19,7 @@
 
 #include "fmi2Functions.h"
 #include "assess.h"
+#include "profile.h"
 #include "stepper.h"
 #include "track.h"
 #include "me.h"
@@ -26,7 +28,7 @@
 #define MAX_S 8
 #define MAX_STR 1024
 #define STATE_MAGIC 0x53464e42u /* "BNFS" */
-#define STATE_VERSION 3u
+#define STATE_VERSION 4u
 /* Input extrapolation for hosts that pass no derivatives: bogie_core.extrapolation (ORDER, KEEP) */
 #define EXTRAPOLATION_ORDER 1
 #define EXTRAPOLATION_KEEP (EXTRAPOLATION_ORDER + 1)
@@ -50,6 +52,7 @@ typedef struct {
     double hist[BN_MAX_EXT][2 * EXTRAPOLATION_KEEP];
     int hist_n[BN_MAX_EXT];
     unsigned char given[BN_MAX_EXT];
+    double sat_prev[BN_MAX_TRK]; /* the profile law: the tracked outputs at the last sub-step's end */
     bn_window win;
 } bn_state;
 
@@ -61,6 +64,13 @@ typedef struct {
     bn_lp_maps lp_maps;
     double lambda_min;
     char track_loaded[MAX_STR];
+    /* the profile law's table (profile.c), the file and the parameters it was read with, the inverse masses */
+    bn_law law;
+    char law_loaded[2 * MAX_STR + 2];
+    double law_read_with[3];
+    double minv[BN_MAX_NZ];
+    char resources[MAX_STR]; /* the FMU's resources folder ("" if not given) */
+    int model_exchange;
     /* the parameters the stepper's matrices were built from (see restored) */
     int built_ok;
     double built_p[MAX_P];
@@ -208,6 +218,106 @@ static void set_ports(inst *c)
     ext[c->stepper.lay->n_ext - 1] = 1.0;
 }
 
+/* The folder of the resources location (FMI 2.0: a file URI; FMI 3.0: a path), "" if there is none. */
+static void resources_folder(const char *location, char *out, size_t len)
+{
+    out[0] = '\0';
+    if (!location || !location[0]) return;
+    const char *p = location;
+    if (strncmp(p, "file://", 7) == 0) {
+        p += 7;
+        if (strncmp(p, "localhost/", 10) == 0) p += 9;
+#ifdef _WIN32
+        if (p[0] == '/' && isalpha((unsigned char)p[1]) && p[2] == ':') p++;
+#endif
+    } else if (strncmp(p, "file:", 5) == 0) {
+        p += 5;
+    }
+    size_t k = 0;
+    for (; *p && k + 1 < len; p++) { /* percent-decoding */
+        int hi, lo;
+        if (p[0] == '%' && sscanf(p + 1, "%1x%1x", (unsigned *)&hi, (unsigned *)&lo) == 2) {
+            out[k++] = (char)(hi * 16 + lo);
+            p += 2;
+        } else {
+            out[k++] = *p;
+        }
+    }
+    out[k] = '\0';
+}
+
+/* ``file`` as opened: an absolute path as it is, a relative one in the resources folder (where there is one). */
+static void resolve(const inst *c, const char *file, char *out, size_t len)
+{
+    int absolute = file[0] == '/' || file[0] == '\\' || (isalpha((unsigned char)file[0]) && file[1] == ':');
+    if (absolute || !c->resources[0]) snprintf(out, len, "%s", file);
+    else {
+        size_t n = strlen(c->resources);
+        int sep = n && (c->resources[n - 1] == '/' || c->resources[n - 1] == '\\');
+        snprintf(out, len, "%s%s%s", c->resources, sep ? "" : "/", file);
+    }
+}
+
+/* The profile variant's law: its table read (once per file and parameters), its settings from the parameters
+   (the slave's settings.profile_law with a contact_table). 0, or -1 with msg. */
+static int build_law(inst *c, int variant, char *msg, size_t len)
+{
+    const bn_unit_def *u = c->u;
+    const int *pp = u->p_profile;
+    const double *p = c->st.p;
+    const char *file = c->st.s[u->s_contact_table], *creep = c->st.s[u->s_profile_creep];
+    char path[2 * MAX_STR + 2];
+    if (c->model_exchange) {
+        snprintf(msg, len, "contact_model = 'profile': the native WheelRail's Model Exchange interface has the "
+                 "conicity model only; use its co-simulation interface");
+        return -1;
+    }
+    if (strcmp(creep, "linear") != 0 && strcmp(creep, "polach") != 0) {
+        snprintf(msg, len, "profile_creep = '%s': expected 'linear' or 'polach'", creep);
+        return -1;
+    }
+    if (!(p[pp[1]] > 0.0)) {
+        snprintf(msg, len, "rk4_step_s = %.17g: expected a substep > 0 s", p[pp[1]]);
+        return -1;
+    }
+    if (!file[0]) {
+        snprintf(msg, len, "contact_table = '': the native WheelRail's profile model reads a law table "
+                 "(ProfileContactLaw.to_csv, or contact_geometry.csv of bogie-cosim contact); set contact_table");
+        return -1;
+    }
+    resolve(c, file, path, sizeof path);
+    double with[3] = {p[pp[2]], p[pp[3]], p[pp[4]]};
+    if (!c->law.n || strcmp(path, c->law_loaded) != 0 || memcmp(with, c->law_read_with, sizeof with) != 0) {
+        c->law_loaded[0] = '\0';
+        if (bn_law_load(&c->law, path, "contact_table", with[0], with[1], with[2], msg, len)) return -1;
+        snprintf(c->law_loaded, sizeof c->law_loaded, "%s", path);
+        memcpy(c->law_read_with, with, sizeof with);
+    }
+    c->law.mu = p[pp[0]];
+    c->law.axle_load = p[pp[2]];
+    c->law.l_0 = p[pp[5]];
+    c->law.r_0 = p[pp[6]];
+    c->law.polach = strcmp(creep, "polach") == 0;
+    if (!(isfinite(c->law.mu) && c->law.mu > 0.0)) { /* ProfileContactLaw.__post_init__ */
+        snprintf(msg, len, "mu = %.17g: expected a number > 0", c->law.mu);
+        return -1;
+    }
+    u->inverse_mass(variant, p, c->minv);
+    return 0;
+}
+
+static int is_profile(const inst *c) { return c->stepper.lay && c->stepper.lay->profile; }
+
+/* The profile law's forces added to the linear outputs at the state and inputs of vec (WheelsetUnit._outputs_now):
+   0, or -1 outside the table. */
+static int saturate_now(inst *c, const double *vec, double v, double *out)
+{
+    double x[BN_MAX_IN];
+    const int *pp = c->u->p_profile;
+    bn_x_in(&c->stepper, vec, x);
+    return bn_law_saturate(&c->law, &c->stepper, c->u->out_nl, c->st.p[pp[7]], c->st.p[pp[8]], vec, x, v, out);
+}
+
 /* Select the variant, load the track, set the initial state (the slave's build_unit). */
 static int build(inst *c, const char *function)
 {
@@ -244,6 +354,10 @@ static int build(inst *c, const char *function)
             refuse(c, function, "sample_step_max_s = %.17g: expected a sub-step > 0 s", dmax);
             return -1;
         }
+    }
+    if (u->layouts[variant].profile && build_law(c, variant, msg, sizeof msg)) {
+        refuse(c, function, "%s", msg);
+        return -1;
     }
     c->lambda_min = bn_track_shortest_wavelength(&c->track);
     bn_stepper_clear(&c->stepper); /* the step matrices belong to the parameters */
@@ -316,9 +430,14 @@ static int refresh(inst *c, const char *function)
     track_exact(c, c->st.vec, v);
     c->st.region = bn_region_now(&c->stepper, c->st.vec);
     bn_outputs_now(&c->stepper, c->st.vec, c->st.region, v, c->st.out);
+    if (is_profile(c) && saturate_now(c, c->st.vec, v, c->st.out)) {
+        refuse(c, function, "contact_table = '%s': the initial lateral displacement is outside the table (%g .. %g "
+               "mm)", c->law_loaded, c->law.y[0] * 1e3, c->law.y[c->law.n - 1] * 1e3);
+        return -1;
+    }
     clear_changed(c);
     double now[BN_MAX_TRK];
-    for (int k = 0; k < c->u->n_trk; k++) now[k] = c->st.out[c->u->trk[k]];
+    for (int k = 0; k < c->u->n_trk; k++) now[k] = c->st.sat_prev[k] = c->st.out[c->u->trk[k]];
     double H0 = c->u->n_trk ? now[0] : 0.0;
     memset(c->st.lp, 0, sizeof c->st.lp);
     memset(&c->st.win, 0, sizeof c->st.win);
@@ -342,7 +461,9 @@ static const char *violation(inst *c, const double *out, char *buf, size_t len)
         return buf;
     }
     if (u->out_y_track >= 0) {
-        double y_r = y - out[u->out_y_track], limit = c->stepper.law[2] + u->flange_height;
+        /* the flange clearance delta: the parameter (the profile variant's linear law has none) */
+        double delta = u->p_profile ? c->st.p[u->p_profile[9]] : c->stepper.law[2];
+        double y_r = y - out[u->out_y_track], limit = delta + u->flange_height;
         if (!(-limit <= y_r && y_r <= limit)) {
             snprintf(buf, len, "wheelset derailed: |y - y_track| = %.4g mm exceeds flange clearance + flange height "
                      "= %.4g mm", fabs(y_r) * 1e3, limit * 1e3);
@@ -483,7 +604,6 @@ const char *fmi2GetVersion(void) { return fmi2Version; }
 fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, fmi2String resources,
                               const fmi2CallbackFunctions *functions, fmi2Boolean visible, fmi2Boolean logging)
 {
-    (void)resources;
     (void)visible;
     if (!functions || (type != fmi2CoSimulation && type != fmi2ModelExchange) || !guid || strcmp(guid, BN_UNIT.guid) != 0) {
         if (functions && functions->logger)
@@ -507,6 +627,8 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, f
     c->logging = logging;
     snprintf(c->name, sizeof c->name, "%s", name ? name : "");
     c->stepper.def = u;
+    c->model_exchange = type == fmi2ModelExchange;
+    resources_folder(resources, c->resources, sizeof c->resources);
     derivative_maps(c);
     shift_columns(c);
     const bn_var *at_end = var_named(c, "inputs_at_step_end", 'p');
@@ -521,6 +643,7 @@ void fmi2FreeInstance(fmi2Component comp)
     inst *c = comp;
     if (!c || !live_remove(c)) return; /* NULL, or freed already */
     bn_track_free(&c->track);
+    bn_law_free(&c->law);
     free(c);
 }
 
@@ -717,6 +840,7 @@ static void feed_through(inst *c)
     memcpy(vec + 2 * c->stepper.lay->n, c->st.in, sizeof(double) * u->n_ports);
     track_exact(c, vec, v);
     bn_outputs_now(&c->stepper, vec, bn_region_now(&c->stepper, vec), v, lin);
+    if (is_profile(c)) saturate_now(c, vec, v, lin); /* outside the table: the linear part (the step refuses it) */
     for (int k = 0; k < u->n_lin; k++)
         for (int j = 0; j < u->n_ports; j++)
             if (changed[j] && u->reaches[j * u->n_out + k]) {
@@ -797,6 +921,36 @@ fmi2Status fmi2SetString(fmi2Component comp, const fmi2ValueReference vr[], size
 }
 
 /* ---- stepping -------------------------------------------------------------------------------------------------- */
+/* One sub-step of hs (s) of the profile law (WheelsetUnit._advance, nonlinear path): Runge-Kutta steps of at most
+   rk4_step_s, the law's forces added to the outputs, the in-step extremes and the low-pass's piece as one linear
+   piece from the last sub-step's end (its secant as the rates). */
+static int profile_substep(inst *c, double v, double hs, double *out, double *lo, double *hi)
+{
+    const bn_unit_def *u = c->u;
+    bn_stepper *s = &c->stepper;
+    double x_end[BN_MAX_IN], m = ceil(hs / c->st.p[u->p_profile[1]] - 1e-9);
+    int substeps = m > 1.0 ? (m < 1e6 ? (int)m : -1) : 1, nt = u->n_trk;
+    if (substeps < 0) return BN_STEP_FAILED;
+    int rc = bn_law_step(s, &c->law, c->minv, c->st.vec, v, hs, substeps, out, x_end);
+    if (rc == BN_STEP_OK && bn_law_saturate(&c->law, s, u->out_nl, c->st.p[u->p_profile[7]], c->st.p[u->p_profile[8]],
+                                            c->st.vec, x_end, v, out))
+        rc = BN_STEP_OUTSIDE;
+    if (rc != BN_STEP_OK) return rc;
+    s->n_pieces = 1;
+    s->piece_tau[0] = hs;
+    for (int k = 0; k < nt; k++) {
+        double before = c->st.sat_prev[k], after = out[u->trk[k]], slope = (after - before) / hs;
+        s->piece_a[0][k] = before;
+        s->piece_a[0][nt + k] = slope;
+        s->piece_b[0][k] = after;
+        s->piece_b[0][nt + k] = slope;
+        lo[k] = before < after ? before : after;
+        hi[k] = before < after ? after : before;
+        c->st.sat_prev[k] = after;
+    }
+    return BN_STEP_OK;
+}
+
 fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean no_prior)
 {
     inst *c = comp;
@@ -813,6 +967,7 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean no
     if (check_speed(c, "fmi2DoStep", v)) return fmi2Error;
     const bn_unit_def *u = c->u;
     int n_ports = u->n_ports, irregular = u->track && c->track.n, nt = u->n_trk, rc = BN_STEP_OK;
+    int profile = is_profile(c);
     int m = u->substeps ? bn_substeps(c->lambda_min, c->st.p[u->p_spw], c->st.p[u->p_step_max], v, h) : 1;
     if (m < 0) return refuse(c, "fmi2DoStep", "communication step size %g needs too many sub-steps", h);
     double hs = h / m, ports[BN_MAX_EXT], d1[BN_MAX_EXT], d2[BN_MAX_EXT], next[3];
@@ -845,9 +1000,13 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean no
             bn_track_derivatives(&c->track, c->st.s_pos + v * hs, next);
             bn_track_hermite(c->st.track_now, next, v, hs, ext + n_ports);
         }
-        c->stepper.v_last = c->st.v_last; /* every sub-step takes the path of a speed change since the last step */
-        c->stepper.has_v_last = c->st.has_v_last;
-        rc = bn_step(&c->stepper, c->st.vec, &c->st.region, v, hs, out, &ev);
+        if (profile) {
+            rc = profile_substep(c, v, hs, out, plo, phi);
+        } else {
+            c->stepper.v_last = c->st.v_last; /* every sub-step takes the path of a speed change since the last step */
+            c->stepper.has_v_last = c->st.has_v_last;
+            rc = bn_step(&c->stepper, c->st.vec, &c->st.region, v, hs, out, &ev);
+        }
         if (rc != BN_STEP_OK) break;
         events += ev;
         if (u->track) {
@@ -855,7 +1014,7 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean no
             if (irregular) memcpy(c->st.track_now, next, sizeof next);
         }
         if (!nt) continue;
-        bn_extrema(&c->stepper, plo, phi);
+        if (!profile) bn_extrema(&c->stepper, plo, phi);
         for (int k = 0; k < nt; k++) {
             if (plo[k] < lo[k]) lo[k] = plo[k];
             if (phi[k] > hi[k]) hi[k] = phi[k];
@@ -886,6 +1045,11 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean no
     c->st.has_v_last = 1;
     const char *why = NULL;
     if (rc == BN_STEP_FAILED) why = "non-finite state or output";
+    else if (rc == BN_STEP_OUTSIDE) {
+        snprintf(buf, sizeof buf, "the wheelset left the contact table: y - y_track outside %g .. %g mm (flange "
+                 "climbing, or a too short table)", c->law.y[0] * 1e3, c->law.y[c->law.n - 1] * 1e3);
+        why = buf;
+    }
     else if (rc == BN_STEP_TOO_MANY_EVENTS) {
         snprintf(buf, sizeof buf, "more than %d contact events in one step of %g s", c->u->max_events, h);
         why = buf;
@@ -1029,6 +1193,7 @@ static void dd_linear(inst *c, const double *ports, double v, double *out)
     memcpy(vec, c->st.vec, sizeof vec);
     memcpy(vec + 2 * c->stepper.lay->n, ports, sizeof(double) * c->u->n_ports);
     bn_outputs_now(&c->stepper, vec, c->st.region, v, out);
+    if (is_profile(c)) saturate_now(c, vec, v, out);
 }
 
 static void dd_outputs(inst *c, const double *dports, double *dout)

@@ -389,6 +389,8 @@ void bn_stepper_law(bn_stepper *s)
     region_mats(s, 0, s->def->v_port >= 0 ? 55.0 : 1.0); /* the law does not depend on v */
 }
 
+void bn_region_matrices(bn_stepper *s, int region, double v) { region_mats(s, region, v); }
+
 void bn_x_in(const bn_stepper *s, const double *vec, double *x)
 {
     matvec(s->lay->n_in, s->lay->n_ext, s->lay->P, vec + 2 * s->lay->n, x);

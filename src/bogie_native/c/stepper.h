@@ -16,7 +16,8 @@
 #define BN_MAX_PIECES 64                       /* pieces of one region in a step (events + 1) */
 #define BN_CACHE 8
 
-enum { BN_STEP_OK = 0, BN_STEP_FAILED = 1, BN_STEP_TOO_MANY_EVENTS = 2 };
+/* BN_STEP_OUTSIDE: the profile law's wheelset left its contact table (profile.c) */
+enum { BN_STEP_OK = 0, BN_STEP_FAILED = 1, BN_STEP_TOO_MANY_EVENTS = 2, BN_STEP_OUTSIDE = 3 };
 
 #define BN_MAX_ROWS4 ((BN_MAX_ROWS + 3) / 4 * 4) /* rows padded to a multiple of four */
 
@@ -54,6 +55,8 @@ typedef struct {
 void bn_stepper_clear(bn_stepper *s);
 void bn_stepper_law(bn_stepper *s);
 void bn_x_in(const bn_stepper *s, const double *vec, double *x);
+/* the generated matrices A, L, OB, SW and law of contact region ``region`` (-1, 0, 1) at speed v into s */
+void bn_region_matrices(bn_stepper *s, int region, double v);
 int bn_region_now(const bn_stepper *s, const double *vec);
 void bn_outputs_now(bn_stepper *s, const double *vec, int region, double v, double *out);
 /* (min, max) of the tracked outputs over the last step's pieces (BlockStepper._extrema) */

@@ -98,20 +98,20 @@ static int wavelength_line(const char *p, double *lam)
     return (end != p + 1 && *end == '\0' && isfinite(*lam) && *lam > 0) ? 1 : -1;
 }
 
-/* The track file opened for reading if it is a regular file of at most BN_TRACK_MAX_BYTES, else NULL with
-   msg set: a FIFO would block the opening and the read, /dev/zero never ends (never opened blocking). */
-static FILE *open_track(const char *path, char *msg, size_t len)
+/* The file opened for reading if it is a regular file of at most max_bytes, else NULL with msg set: a FIFO would
+   block the opening and the read, /dev/zero never ends (never opened blocking). */
+FILE *bn_open_regular(const char *path, const char *key, const char *what, long max_bytes, char *msg, size_t len)
 {
     struct stat st;
 #ifdef _WIN32
     if (stat(path, &st) == 0 && !S_ISREG(st.st_mode)) {
-        snprintf(msg, len, "track_file = '%s': not a regular file (expected a track CSV)", path);
+        snprintf(msg, len, "%s = '%s': not a regular file (expected a %s)", key, path, what);
         return NULL;
     }
     FILE *f = fopen(path, "r");
-    if (f && fstat(fileno(f), &st) == 0 && st.st_size > BN_TRACK_MAX_BYTES) {
+    if (f && fstat(fileno(f), &st) == 0 && st.st_size > max_bytes) {
         fclose(f);
-        snprintf(msg, len, "track_file = '%s': file larger than %ld bytes", path, BN_TRACK_MAX_BYTES);
+        snprintf(msg, len, "%s = '%s': file larger than %ld bytes", key, path, max_bytes);
         return NULL;
     }
 #else
@@ -119,19 +119,24 @@ static FILE *open_track(const char *path, char *msg, size_t len)
     FILE *f = NULL;
     if (fd >= 0 && (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode))) {
         close(fd);
-        snprintf(msg, len, "track_file = '%s': not a regular file (expected a track CSV)", path);
+        snprintf(msg, len, "%s = '%s': not a regular file (expected a %s)", key, path, what);
         return NULL;
     }
-    if (fd >= 0 && st.st_size > BN_TRACK_MAX_BYTES) {
+    if (fd >= 0 && st.st_size > max_bytes) {
         close(fd);
-        snprintf(msg, len, "track_file = '%s': file larger than %ld bytes", path, BN_TRACK_MAX_BYTES);
+        snprintf(msg, len, "%s = '%s': file larger than %ld bytes", key, path, max_bytes);
         return NULL;
     }
     if (fd >= 0 && fcntl(fd, F_SETFL, fcntl(fd, F_GETFL) & ~O_NONBLOCK) == 0) f = fdopen(fd, "r");
     if (fd >= 0 && !f) close(fd);
 #endif
-    if (!f) snprintf(msg, len, "track_file = '%s': expected a readable track CSV (%s)", path, strerror(errno));
+    if (!f) snprintf(msg, len, "%s = '%s': expected a readable %s (%s)", key, path, what, strerror(errno));
     return f;
+}
+
+static FILE *open_track(const char *path, char *msg, size_t len)
+{
+    return bn_open_regular(path, "track_file", "track CSV", BN_TRACK_MAX_BYTES, msg, len);
 }
 
 int bn_track_load(bn_track *t, const char *path, double uniform_rtol, double run_in, char *msg, size_t len)

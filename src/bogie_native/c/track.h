@@ -14,6 +14,11 @@ typedef struct {
     double run_in;     /* length (m) over which they fade to zero outside the data */
 } bn_track;
 
+#include <stdio.h>
+
+/* ``path`` opened for reading if it is a regular file of at most max_bytes (a symbolic link is followed to what
+   it names), else NULL with a one-line msg "key = 'path': ..." naming what the file should be (``what``: "track CSV") */
+FILE *bn_open_regular(const char *path, const char *key, const char *what, long max_bytes, char *msg, size_t len);
 int bn_track_load(bn_track *t, const char *path, double uniform_rtol, double run_in, char *msg, size_t len);
 void bn_track_free(bn_track *t);
 /* shortest wavelength (m) of the alignment: the file's wavelength_min_m, else twice the largest spacing;
