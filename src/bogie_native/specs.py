@@ -35,8 +35,8 @@ SPECS: dict[str, NativeSpec] = {
         variants=[{"contact_model": "conicity"}, {"contact_model": "profile"}],
         runtime=("samples_per_wavelength", "sample_step_max_s", "rk4_step_s"),
         # the generated track's parameters, refused below; the profiles, which the runtime takes as a law table
-        # (contact_table); mu, read by the profile law's runtime
-        ignored=("seed", "wavelength_min_m", "wavelength_max_m", "track_length_m", "track_taper_m", "mu",
+        # (contact_table)
+        ignored=("seed", "wavelength_min_m", "wavelength_max_m", "track_length_m", "track_taper_m",
                  *PROFILE_PARAMETERS),
         placeholders={"contact_table": placeholder_table},
         profile=("contact_model", "profile"),

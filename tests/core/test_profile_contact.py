@@ -138,3 +138,31 @@ def test_bad_tables_and_states_are_refused_in_one_line(tmp_path):
     law = _cone("lift")
     with pytest.raises(ContactTableError, match=r"y = 10\.5 mm is outside the contact table \(-10 \.\. 10 mm\)"):
         law.forces(10.5e-3, 0.0, 0.0, 0.0, 50.0)
+
+
+@pytest.mark.parametrize("creep", ["linear", "polach"])
+def test_a_law_table_written_by_to_csv_reads_back_bit_for_bit(tmp_path, creep):
+    """to_csv then from_csv: the same y and columns (tan γ, Hertz coefficients and normal forces per row, not
+    the given coefficients), so the same forces, whatever the coefficients passed to from_csv."""
+    track = Track(s1002(), rail_60e1(), GAUGE, FLANGE_BACK, 1.0 / 40.0, 0.46)
+    a = ProfileContactLaw.from_track(track, P0, y_max=10e-3, y_step=0.25e-3, creep=creep, mu=0.35)
+    path = tmp_path / "law.csv"
+    a.to_csv(path)
+    b = ProfileContactLaw.from_csv(path, P0, (1.0, 2.0), a.l_0, a.r_0, creep, 0.35)
+    assert np.array_equal(b.y, a.y) and np.array_equal(b.columns, a.columns)
+    assert len(set(a.columns[3])) > 1  # Hertz coefficients vary per row: they come from the file
+    for state in STATES:
+        assert b.forces(*state) == a.forces(*state)
+
+
+def test_a_contact_table_without_the_law_columns_takes_the_given_coefficients(tmp_path):
+    """The contact_geometry.csv columns only: tan of the angle, the given f_ξ, f_η, Q / cos γ."""
+    path = tmp_path / "geometry.csv"
+    gamma = np.array([-0.02, 0.001, 0.03])
+    rows = zip((-1e-3, 0.0, 1e-3), (-1e-4, 0.0, 1e-4), gamma)
+    path.write_text("y_m,delta_r_m,gamma_left_rad,gamma_right_rad\n"
+                    + "".join(f"{y!r},{d!r},{float(g)!r},{float(-g)!r}\n" for y, d, g in rows))
+    law = ProfileContactLaw.from_csv(path, P0, (F_XI, F_ETA), 0.75, 0.46)
+    np.testing.assert_array_equal(law.columns[1], np.tan(gamma))
+    np.testing.assert_array_equal(law.columns[3:7], np.repeat([[F_XI], [F_XI], [F_ETA], [F_ETA]], 3, axis=1))
+    np.testing.assert_array_equal(law.columns[8], 0.5 * P0 / np.cos(-gamma))

@@ -40,10 +40,15 @@ def _unit(model: str, fixed: dict, extra: dict):
     return slave.build_unit()
 
 
-def _cases(model: str) -> list[dict]:
-    """Extra parameters: free running, and (WheelRail) in flange contact on an irregular track."""
+def _cases(model: str, fixed: dict) -> list[dict]:
+    """Extra parameters: free running, and (WheelRail) in flange contact on an irregular track (with the profile
+    contact law, whose table ends at 15 mm: starting near the centre, and where its flange contact begins,
+    S1002 on 60E1 at about 7 mm)."""
     if model != "WheelRail":
         return [{}]
+    if fixed.get("contact_model") == "profile":
+        return [{"y0": 1e-3, "psi0": 1e-3}, {"irregularity": "DB-high", "track_length_m": 200.0, "y0": 0.0075,
+                                            "psi0": 1e-3, "x": 1.25}]
     return [{}, {"irregularity": "DB-high", "track_length_m": 200.0, "y0": 0.0125, "x": 1.25}]
 
 
@@ -54,7 +59,7 @@ def test_declared_dependencies_are_exactly_the_cores(model):
     seen: set[tuple[str, str]] = set()
     rng = np.random.default_rng(11)
     for fixed in SPECS[model].variants:
-        for extra in _cases(model):
+        for extra in _cases(model, fixed):
             unit = _unit(model, fixed, extra)
             linear = list(type(unit).LINEAR)
             values = np.array([55.0 if p == "v" else 1e-4 * rng.normal() for p in ports])
