@@ -160,3 +160,30 @@ def test_a_relative_law_table_is_read_from_the_fmu_resources(native_dir, law_tab
     assert status == OK, log
     status, log = _refusal(model, {"contact_model": "profile", "contact_table": "other_law.csv"})
     assert status == ERROR and "resources" in log[-1] and "other_law.csv" in log[-1], log
+
+
+def test_model_exchange_refuses_the_profile_law_in_one_line(native_dir, law_table, tmp_path):
+    """The Model Exchange interface integrates the linear generator only: the profile law is refused there."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Model
+
+    from orchestrator.slave import fmi2_callbacks, forget_log
+
+    fmu = native_dir / "WheelRail.fmu"
+    md = read_model_description(str(fmu))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    model = FMU2Model(guid=md.guid, unzipDirectory=extract(str(fmu), str(tmp_path / "me")),
+                      modelIdentifier=md.modelExchange.modelIdentifier, instanceName="me")
+    log: list[str] = []
+    callbacks, key = fmi2_callbacks(log)
+    model.instantiate(callbacks=callbacks)
+    try:
+        model.setString([vr["contact_model"], vr["contact_table"]], ["profile", str(law_table)])
+        model.setupExperiment()
+        model.enterInitializationMode()
+        with pytest.raises(Exception, match="fmi2ExitInitializationMode"):
+            model.exitInitializationMode()
+        assert "Model Exchange" in log[-1] and "contact_model = 'profile'" in log[-1] and "\n" not in log[-1], log
+    finally:
+        model.freeInstance()
+        forget_log(key)
