@@ -166,3 +166,15 @@ def test_a_contact_table_without_the_law_columns_takes_the_given_coefficients(tm
     np.testing.assert_array_equal(law.columns[1], np.tan(gamma))
     np.testing.assert_array_equal(law.columns[3:7], np.repeat([[F_XI], [F_XI], [F_ETA], [F_ETA]], 3, axis=1))
     np.testing.assert_array_equal(law.columns[8], 0.5 * P0 / np.cos(-gamma))
+
+
+def test_a_law_table_keeps_tan_gamma_where_the_tan_of_its_angle_would_round(tmp_path):
+    """tan(atan(t)) != t for about one in five numbers: the table stores tan γ beside the angle."""
+    rng = np.random.default_rng(1)
+    y = np.linspace(-5e-3, 5e-3, 101)
+    columns = np.vstack([1e-3 * rng.normal(size=(1, y.size)), rng.uniform(-1.5, 1.5, (2, y.size)),
+                         rng.uniform(1e6, 1e7, (4, y.size)), rng.uniform(1e5, 2e5, (2, y.size))])
+    assert np.any(np.tan(np.arctan(columns[1])) != columns[1])
+    path = tmp_path / "law.csv"
+    ProfileContactLaw(y, columns, P0, 0.75, 0.46).to_csv(path)
+    assert np.array_equal(ProfileContactLaw.from_csv(path, P0, (F_XI, F_ETA), 0.75, 0.46).columns, columns)
