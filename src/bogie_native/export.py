@@ -237,9 +237,9 @@ def _assessment_plan(spec: NativeSpec, unit: Any, assessment: InStepAssessment, 
         plan["out_lp"] = [outputs.index(n) for n in ("H_lp", "H_2m", "H_2m_max", "H_2m_min")]
         covered |= {"H_lp", "H_2m", "H_2m_max", "H_2m_min"}
     if assessment.substeps:
-        if tuple(spec.runtime[:2]) != ("samples_per_wavelength", "sample_step_max_s"):
+        if tuple(spec.runtime) != ("samples_per_wavelength", "sample_step_max_s"):
             raise NotImplementedError(f"{spec.name}: sub-steps need runtime = (samples_per_wavelength, "
-                                      "sample_step_max_s, ...)")
+                                      "sample_step_max_s)")
         plan["substeps"] = True
         plan["port_D"] = assessment.port_shift
     missing = [n for n in outputs if n not in covered]

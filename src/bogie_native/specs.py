@@ -33,7 +33,7 @@ SPECS: dict[str, NativeSpec] = {
     "WheelRail": NativeSpec(
         "WheelRail", WheelRail, speed_port="v", track=True,
         variants=[{"contact_model": "conicity"}, {"contact_model": "profile"}],
-        runtime=("samples_per_wavelength", "sample_step_max_s", "rk4_step_s"),
+        runtime=("samples_per_wavelength", "sample_step_max_s"),
         # the generated track's parameters, refused below; the profiles, which the runtime takes as a law table
         # (contact_table)
         ignored=("seed", "wavelength_min_m", "wavelength_max_m", "track_length_m", "track_taper_m",

@@ -89,7 +89,8 @@ def test_invalid_parameter_is_refused_at_initialisation(models, model, name, val
 @pytest.mark.parametrize(("name", "value", "words"), [
     ("irregularity", "DB-high", ("irregularity = 'DB-high'", "bogie-cosim track", "track_file")),
     ("creep_model", "shen-hedrick-elkins", ("creep_model", "linear creep only", "fmus/WheelRail.fmu")),
-    ("contact_model", "profile", ("contact_model = 'profile'", "conicity contact model only", "fmus/WheelRail.fmu")),
+    ("contact_model", "profile", ("contact_table = ''", "law table", "set contact_table")),
+    ("contact_model", "wheel", ("contact_model = 'wheel'", "expected 'conicity' or 'profile'")),
     ("track_file", "/nonexistent/track.csv", ("track_file = '/nonexistent/track.csv'", "readable")),
 ])
 def test_unsupported_feature_is_refused_naming_the_alternative(wheelrail, name, value, words):

@@ -276,10 +276,6 @@ static int build_law(inst *c, int variant, char *msg, size_t len)
         snprintf(msg, len, "profile_creep = '%s': expected 'linear' or 'polach'", creep);
         return -1;
     }
-    if (!(p[pp[1]] > 0.0)) {
-        snprintf(msg, len, "rk4_step_s = %.17g: expected a substep > 0 s", p[pp[1]]);
-        return -1;
-    }
     if (!file[0]) {
         snprintf(msg, len, "contact_table = '': the native WheelRail's profile model reads a law table "
                  "(ProfileContactLaw.to_csv, or contact_geometry.csv of bogie-cosim contact); set contact_table");
@@ -298,10 +294,6 @@ static int build_law(inst *c, int variant, char *msg, size_t len)
     c->law.l_0 = p[pp[5]];
     c->law.r_0 = p[pp[6]];
     c->law.polach = strcmp(creep, "polach") == 0;
-    if (!(isfinite(c->law.mu) && c->law.mu > 0.0)) { /* ProfileContactLaw.__post_init__ */
-        snprintf(msg, len, "mu = %.17g: expected a number > 0", c->law.mu);
-        return -1;
-    }
     u->inverse_mass(variant, p, c->minv);
     return 0;
 }
