@@ -5,10 +5,11 @@ on DB-high (seed 1, written as a track file: the native unit reads no generated 
 ``contact_model = "conicity"`` and ``"profile"`` (the law table of S1002 on 60E1 1:40 with Polach creep,
 ``ProfileContactLaw.to_csv``, as the pythonfmu unit builds it by default), macro steps of 2, 5 and 10 ms,
 the frame input ±1 mm at 3 Hz (no flange contact); the time of set inputs + doStep + get outputs,
-medians of interleaved repeats (bench_wheelrail_step.Instance). Target: the profile model at most 3×
+medians of interleaved repeats (bench_wheelrail_step.Instance), and the fastest repeats (the less
+disturbed by a loaded machine). Target: the profile model at most 3×
 the conicity model.
 
-    .venv/bin/python bench/bench_native_profile.py [--repeats 5]
+    .venv/bin/python bench/bench_native_profile.py [--repeats 5] [--fmu fmus/native/WheelRail.fmu]
 """
 
 from __future__ import annotations
@@ -44,8 +45,9 @@ def write_inputs(folder: Path) -> tuple[Path, Path]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--fmu", type=Path, default=FMU_DIR / "native" / "WheelRail.fmu", help="the native WheelRail")
     args = ap.parse_args()
-    fmu = FMU_DIR / "native" / "WheelRail.fmu"
+    fmu = args.fmu
     print(f"per doStep of one native WheelRail (set + doStep + get), DB-high, 200 km/h, µs; {load()}")
     with tempfile.TemporaryDirectory() as tmp:
         track_file, table = write_inputs(Path(tmp))
@@ -60,8 +62,10 @@ def main() -> None:
                 i.per_step(h, 0.0, 1e-3, 0.2)
             vals = interleaved({k: functools.partial(i.per_step, h, 0.0, 1e-3) for k, i in inst.items()}, args.repeats)
             c, p = median(vals["conicity"]), median(vals["profile"])
+            c_min, p_min = min(vals["conicity"]), min(vals["profile"])
             worst = max(worst, p / c)
-            print(f"  {h * 1e3:4g} ms: conicity {c:8.1f}  profile {p:8.1f}  profile/conicity {p / c:6.2f}", flush=True)
+            print(f"  {h * 1e3:4g} ms: conicity {c:8.1f}  profile {p:8.1f}  profile/conicity {p / c:6.2f}  "
+                  f"(fastest repeats: {c_min:.1f}, {p_min:.1f}, {p_min / c_min:.2f})", flush=True)
     print(f"  worst ratio {worst:.2f} (target ≤ {TARGET:g}: {'met' if worst <= TARGET else 'NOT met'}); {load()}")
 
 

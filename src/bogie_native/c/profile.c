@@ -264,26 +264,30 @@ int bn_law_saturate(const bn_law *law, const bn_stepper *s, const int *out_nl, d
 
 typedef struct {
     const bn_stepper *s;
+    const bn_law_mats *m;
     const bn_law *law;
     const double *minv;
     double x0[BN_MAX_IN], d1[BN_MAX_IN], d2[BN_MAX_IN], d3[BN_MAX_IN], v;
     int outside;
 } rhs_t;
 
-/* step_nonlinear's inputs(tau): x0 + tau (d1 + tau (d2/2 + tau/6 d3)) */
-static void inputs(const rhs_t *q, double tau, double *x)
+/* step_nonlinear's inputs(tau) = x0 + tau (d1 + tau (d2/2 + tau/6 d3)), entry i */
+static double input(const rhs_t *q, double tau, int i)
 {
-    for (int i = 0; i < q->s->lay->n_in; i++)
-        x[i] = q->x0[i] + tau * (q->d1[i] + tau * (0.5 * q->d2[i] + (tau / 6.0) * q->d3[i]));
+    return q->x0[i] + tau * (q->d1[i] + tau * (0.5 * q->d2[i] + (tau / 6.0) * q->d3[i]));
 }
 
-/* step_nonlinear's rhs(tau, z): [q'; A_lower z + L0 x(tau) + minv F] (the free region: no flange term) */
+/* step_nonlinear's rhs(tau, z): [q'; A_lower z + L0 x(tau) + minv F] (the free region: no flange term). Only the
+   inputs with a column in L0 and the rail's are evaluated: a zero column adds nothing to the sums. */
 static void rhs(rhs_t *q, double tau, const double *z, double *dz)
 {
     const bn_stepper *s = q->s;
-    int n = s->lay->n, nz = 2 * n, n_in = s->lay->n_in;
+    const bn_law_mats *m = q->m;
+    int n = s->lay->n, nz = 2 * n, n_in = s->lay->n_in, n_e = s->lay->n_e;
     double x[BN_MAX_IN], r[4], k[4], extra[2] = {0.0, 0.0};
-    inputs(q, tau, x);
+    for (int c = 0; c < m->n_cols; c++) x[m->cols[c]] = input(q, tau, m->cols[c]);
+    x[0] = input(q, tau, 0);
+    x[n_e] = input(q, tau, n_e);
     relative(s, z, x, r);
     if (bn_law_components(q->law, r[0], r[1], r[2], r[3], q->v, k)) q->outside = 1;
     else {
@@ -293,10 +297,30 @@ static void rhs(rhs_t *q, double tau, const double *z, double *dz)
     for (int i = 0; i < n; i++) dz[i] = z[n + i];
     for (int i = 0; i < n; i++) {
         double acc = 0.0;
-        for (int j = 0; j < nz; j++) acc += s->A[(n + i) * nz + j] * z[j];
-        for (int j = 0; j < n_in; j++) acc += s->L[i * n_in + j] * x[j];
+        for (int j = 0; j < nz; j++) acc += m->A[i * nz + j] * z[j];
+        for (int c = 0; c < m->n_cols; c++) acc += m->L0[i * n_in + m->cols[c]] * x[m->cols[c]];
         dz[n + i] = acc + q->minv[i] * (i < 2 ? extra[i] : 0.0);
     }
+}
+
+/* The free region's matrices at v into mats (once per speed and parameters). */
+static void fill(bn_stepper *s, bn_law_mats *m, double v)
+{
+    const bn_layout *L = s->lay;
+    int n = L->n, nz = 2 * n, n_in = L->n_in;
+    if (m->valid && m->v == v) return;
+    bn_region_matrices(s, 0, v);
+    memcpy(m->A, s->A + n * nz, sizeof(double) * n * nz);
+    memcpy(m->L0, s->L, sizeof(double) * n * n_in);
+    memcpy(m->OB, s->OB, sizeof(double) * s->def->n_lin * (nz + n_in));
+    m->n_cols = 0;
+    for (int j = 0; j < n_in; j++) {
+        int used = 0;
+        for (int i = 0; i < n; i++) used |= m->L0[i * n_in + j] != 0.0;
+        if (used) m->cols[m->n_cols++] = j;
+    }
+    m->v = v;
+    m->valid = 1;
 }
 
 static void matvec(int rows, int cols, const double *M, const double *x, double *y)
@@ -308,19 +332,19 @@ static void matvec(int rows, int cols, const double *M, const double *x, double 
     }
 }
 
-int bn_law_step(bn_stepper *s, const bn_law *law, const double *minv, double *vec, double v, double h,
-                int substeps, double *out, double *x_end)
+int bn_law_step(bn_stepper *s, bn_law_mats *mats, const bn_law *law, const double *minv, double *vec, double v,
+                double h, int substeps, double *out, double *x_end)
 {
     const bn_layout *L = s->lay;
     int n = L->n, nz = 2 * n, n_in = L->n_in;
-    rhs_t q = {.s = s, .law = law, .minv = minv, .v = v, .outside = 0};
+    rhs_t q = {.s = s, .m = mats, .law = law, .minv = minv, .v = v, .outside = 0};
     double z[BN_MAX_NZ], t1[BN_MAX_NZ], k1[BN_MAX_NZ], k2[BN_MAX_NZ], k3[BN_MAX_NZ], k4[BN_MAX_NZ];
     double zx[BN_MAX_COLS];
+    fill(s, mats, v);
     bn_x_in(s, vec, q.x0);
     matvec(n_in, n_in, L->D, q.x0, q.d1);
     matvec(n_in, n_in, L->D, q.d1, q.d2);
     matvec(n_in, n_in, L->D, q.d2, q.d3);
-    bn_region_matrices(s, 0, v);
     memcpy(z, vec, sizeof(double) * nz);
     double dt = h / substeps;
     for (int k = 0; k < substeps; k++) {
@@ -337,14 +361,18 @@ int bn_law_step(bn_stepper *s, const bn_law *law, const double *minv, double *ve
     }
     for (int i = 0; i < nz; i++)
         if (!isfinite(z[i])) return BN_STEP_FAILED;
-    inputs(&q, h, x_end);
+    for (int i = 0; i < n_in; i++) x_end[i] = input(&q, h, i);
     memcpy(vec, z, sizeof(double) * nz);
-    /* the outputs in the region of the end (region_of; the null law's free region in practice) */
-    double y_r = z[L->iy] - x_end[L->ir], yd_r = z[n + L->iy] - x_end[L->n_e + L->ir];
-    int region = L->nc ? bn_classify(y_r, yd_r, s->law[0], s->law[1], s->law[2]) : 0;
-    if (region) bn_region_matrices(s, region, v);
     memcpy(zx, z, sizeof(double) * nz);
     memcpy(zx + nz, x_end, sizeof(double) * n_in);
-    matvec(s->def->n_lin, nz + n_in, s->OB, zx, out);
+    /* the outputs in the region of the end (region_of): the zero law's free region unless |y_r| > delta */
+    double y_r = z[L->iy] - x_end[L->ir], yd_r = z[n + L->iy] - x_end[L->n_e + L->ir];
+    int region = L->nc ? bn_classify(y_r, yd_r, s->law[0], s->law[1], s->law[2]) : 0;
+    if (region) {
+        bn_region_matrices(s, region, v);
+        matvec(s->def->n_lin, nz + n_in, s->OB, zx, out);
+    } else {
+        matvec(s->def->n_lin, nz + n_in, mats->OB, zx, out);
+    }
     return 0;
 }

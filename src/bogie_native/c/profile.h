@@ -41,11 +41,21 @@ enum { BN_NL_YDD, BN_NL_PSIDD, BN_NL_H, BN_NL_FC, BN_NL_MC, BN_NL_FG, BN_NL_MG, 
    m_w, I_w (kg, kg m^2); -1 outside the table */
 int bn_law_saturate(const bn_law *law, const bn_stepper *s, const int *out_nl, double m_w, double I_w,
                     const double *z, const double *x, double v, double *out);
+/* The free region's matrices at one speed as the Runge-Kutta steps use them: the acceleration rows of A, the
+   forcing L0 and the output matrix OB (valid = 0 after the parameters changed), and the columns of L0 that are
+   not zero in any row (the inputs the right-hand side reads besides the rail's). */
+typedef struct {
+    int valid, n_cols;
+    double v;
+    double A[BN_MAX_NZ * BN_MAX_NZ / 2], L0[BN_MAX_NZ / 2 * BN_MAX_IN], OB[BN_MAX_OUT * BN_MAX_COLS];
+    int cols[BN_MAX_IN];
+} bn_law_mats;
+
 /* BlockStepper.step_nonlinear with the law's force as the extra force (WheelsetUnit._advance): substeps
    classical Runge-Kutta steps over h (s) of z' = A z + [0; L0 x(tau) + minv F(z, x(tau))] from vec = [z; ext]
-   in the free region; z updated in vec, the linear outputs at the end in out and the inputs x_in at the end in
+   in the free region (its matrices from mats, filled at a new v); z updated in vec, the linear outputs at the end in out and the inputs x_in at the end in
    x_end. BN_STEP_OK, BN_STEP_FAILED (non-finite) or BN_STEP_OUTSIDE (beyond the table). */
-int bn_law_step(bn_stepper *s, const bn_law *law, const double *minv, double *vec, double v, double h,
-                int substeps, double *out, double *x_end);
+int bn_law_step(bn_stepper *s, bn_law_mats *mats, const bn_law *law, const double *minv, double *vec, double v,
+                double h, int substeps, double *out, double *x_end);
 
 #endif

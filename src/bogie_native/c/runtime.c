@@ -69,6 +69,7 @@ typedef struct {
     char law_loaded[2 * MAX_STR + 2];
     double law_read_with[3];
     double minv[BN_MAX_NZ];
+    bn_law_mats law_mats;
     char resources[MAX_STR]; /* the FMU's resources folder ("" if not given) */
     int model_exchange;
     /* the parameters the stepper's matrices were built from (see restored) */
@@ -295,6 +296,7 @@ static int build_law(inst *c, int variant, char *msg, size_t len)
     c->law.r_0 = p[pp[6]];
     c->law.polach = strcmp(creep, "polach") == 0;
     u->inverse_mass(variant, p, c->minv);
+    c->law_mats.valid = 0; /* the matrices belong to the parameters */
     return 0;
 }
 
@@ -923,7 +925,7 @@ static int profile_substep(inst *c, double v, double hs, double *out, double *lo
     double x_end[BN_MAX_IN], m = ceil(hs / c->st.p[u->p_profile[1]] - 1e-9);
     int substeps = m > 1.0 ? (m < 1e6 ? (int)m : -1) : 1, nt = u->n_trk;
     if (substeps < 0) return BN_STEP_FAILED;
-    int rc = bn_law_step(s, &c->law, c->minv, c->st.vec, v, hs, substeps, out, x_end);
+    int rc = bn_law_step(s, &c->law_mats, &c->law, c->minv, c->st.vec, v, hs, substeps, out, x_end);
     if (rc == BN_STEP_OK && bn_law_saturate(&c->law, s, u->out_nl, c->st.p[u->p_profile[7]], c->st.p[u->p_profile[8]],
                                             c->st.vec, x_end, v, out))
         rc = BN_STEP_OUTSIDE;
