@@ -39,15 +39,20 @@ class Track(ctypes.Structure):
                 ("inv_ds", D), ("ds_max", D), ("lambda_min", D), ("y_lo", D), ("y_hi", D), ("run_in", D)]
 
 
-@pytest.fixture(scope="module")
-def lib(tmp_path_factory):
+def compiled(tmp_path_factory, sources: tuple[str, ...]) -> ctypes.CDLL:
+    """The runtime's C files ``sources`` as one shared library (the test skips without a C compiler)."""
     cc = shutil.which("cc") or shutil.which("gcc")
     if cc is None:
         pytest.skip("no C compiler")
     out = tmp_path_factory.mktemp("formulas") / "libformulas.so"
-    subprocess.run([cc, *CFLAGS, "-fPIC", "-shared", f"-I{C_DIR}", str(C_DIR / "stepper.c"), str(C_DIR / "track.c"),
-                    str(C_DIR / "assess.c"), "-o", str(out), "-lm"], check=True)
-    so = ctypes.CDLL(str(out))
+    subprocess.run([cc, *CFLAGS, "-fPIC", "-shared", f"-I{C_DIR}", *(str(C_DIR / f) for f in sources),
+                    "-o", str(out), "-lm"], check=True)
+    return ctypes.CDLL(str(out))
+
+
+@pytest.fixture(scope="module")
+def lib(tmp_path_factory):
+    so = compiled(tmp_path_factory, ("stepper.c", "track.c", "assess.c"))
     so.bn_hermite_max.restype = D
     so.bn_hermite_max.argtypes = [D] * 5
     so.bn_classify.restype = ctypes.c_int

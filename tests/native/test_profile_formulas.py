@@ -10,8 +10,6 @@ creepage) and the forces and moments on the wheelset (``components``, linear and
 from __future__ import annotations
 
 import ctypes
-import shutil
-import subprocess
 
 import numpy as np
 import pytest
@@ -20,7 +18,7 @@ from bogie_core.wheelrail.geometry import Track
 from bogie_core.wheelrail.polach import translational_forces
 from bogie_core.wheelrail.profiles import conical_wheel, knife_edge_rail
 from bogie_core.wheelrail.wheelset import ProfileContactLaw
-from bogie_native.pack import C_DIR, CFLAGS
+from tests.native.test_formulas import compiled
 
 D = ctypes.c_double
 P0, F_XI, F_ETA, L0, R0 = 206.0e3, 8.624e6, 8.144e6, 0.75, 0.46
@@ -35,13 +33,7 @@ class Law(ctypes.Structure):
 
 @pytest.fixture(scope="module")
 def lib(tmp_path_factory):
-    cc = shutil.which("cc") or shutil.which("gcc")
-    if cc is None:
-        pytest.skip("no C compiler")
-    out = tmp_path_factory.mktemp("profile") / "libprofile.so"
-    subprocess.run([cc, *CFLAGS, "-fPIC", "-shared", f"-I{C_DIR}", *(str(C_DIR / f) for f in
-                    ("profile.c", "stepper.c", "track.c", "assess.c")), "-o", str(out), "-lm"], check=True)
-    so = ctypes.CDLL(str(out))
+    so = compiled(tmp_path_factory, ("profile.c", "stepper.c", "track.c", "assess.c"))
     so.bn_law_load.argtypes = [ctypes.POINTER(Law), ctypes.c_char_p, ctypes.c_char_p, D, D, D, ctypes.c_char_p,
                                ctypes.c_size_t]
     so.bn_law_row.argtypes = [ctypes.POINTER(Law), D, ctypes.POINTER(D)]
