@@ -36,7 +36,7 @@ from __future__ import annotations
 import itertools
 import math
 from collections import OrderedDict
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -319,6 +319,9 @@ class BlockStepper:
         self._single = len(self._contacts) == 1
         self._delta = self._contacts[0][2].delta if self._single else 0.0
         self._regions: OrderedDict[tuple, _RegionData] = OrderedDict()
+        self._exp_cache: OrderedDict[tuple, ExponentialMaps] = OrderedDict()
+        self._exp_last: tuple = (None, None)  # (key, maps) of the last exponential_maps call
+        self._out_rows: OrderedDict[tuple, np.ndarray] = OrderedDict()
         self._rel = self._relative_rows() @ self._E
         #: the region- and speed-independent tables (what a stepper outside Python needs besides the
         #: region matrices, :meth:`region_matrices`)
@@ -845,6 +848,120 @@ class BlockStepper:
         self.v_last = v
         out = self._outputs(self.region, v) @ self.basis_matrix(self.region, v) @ np.concatenate([z, x_end])
         return out, x_end
+
+    # -- exponential stepping (a nonlinear residual on an exact linear part) ----------------------------
+    def exponential_maps(self, region: Region, v: float, h: float) -> ExponentialMaps:
+        """The cached :class:`ExponentialMaps` of a step of h (s) in ``region`` at speed v (m/s)."""
+        key = (region, v, h)
+        last = self._exp_last
+        if last[0] == key:
+            return last[1]
+        hit = self._exp_cache.get(key)
+        if hit is not None:
+            self._exp_cache.move_to_end(key)
+            self._exp_last = (key, hit)
+            return hit
+        n = self.n
+        rd = self._region_data(region, v)
+        Phi, Gam = step_maps(rd.aug, 2 * n, h)
+        minv = self._minv
+        maps = ExponentialMaps(Phi, Gam @ rd.L, Gam[:, :n] * minv, Gam[:, n:2 * n] * (minv / h),
+                               self._shift_matrix(h))
+        self._exp_cache[key] = maps
+        self._exp_last = (key, maps)
+        if len(self._exp_cache) > CACHE_SIZE:
+            self._exp_cache.popitem(last=False)
+        return maps
+
+    def step_exponential(self, v: float, h: float, residual: Callable[[list[float], list[float]], Sequence[float]],
+                         tol: Sequence[float], max_halvings: int) -> tuple[np.ndarray, np.ndarray, int]:
+        """Advance by h (s) with the exponential Runge–Kutta method ETD2RK (Cox & Matthews 2002).
+
+        The block's linear equations (region and speed as :meth:`step`, the inputs on their Taylor
+        polynomials) are stepped exactly with cached matrix exponentials (:meth:`exponential_maps`); the
+        generalised force ``residual(z, x_in)`` (n values; z and x_in as lists of floats) beyond them is
+        taken linear in time between its values at the start and at an Euler predictor of the end, each
+        integrated exactly:
+
+            r0 = r(z0, x0),  z_E = Φ z0 + GL x0 + G0 r0,  r1 = r(z_E, S x0),  z(h) = z_E + G1 (r1 - r0)
+
+        (two evaluations of r). The correction δ = G1 (r1 - r0) is the embedded estimate of the local
+        error of the first-order z_E; a step whose max |δ_i| / tol_i exceeds 1 is done as two halves
+        instead, each tested the same way, at most ``max_halvings`` times deep (then accepted as it is).
+        The block's region must not change inside the step (no piecewise-linear contact: k_r = 0).
+        Returns (the linear part of the outputs at the end, the inputs x_in at the end, the number of
+        halvings done); ``z`` and ``region`` are updated.
+        """
+        region = self.region
+        n2 = 2 * self.n
+        halvings = 0
+
+        def advance(w: np.ndarray, tau: float, depth: int) -> np.ndarray:
+            """[z; x_in] at τ from w = [z; x_in] at 0 (the products on Python floats where they are small)."""
+            nonlocal halvings
+            maps = self.exponential_maps(region, v, tau)
+            start = w.tolist()
+            r0 = residual(start[:n2], start[n2:])
+            lin = (maps.flow @ w).tolist()  # [Φ z0 + GL x0; S x0]
+            z_e = [a + sum(g * r for g, r in zip(row, r0)) for a, row in zip(lin[:n2], maps.g0)]
+            x1 = lin[n2:]
+            dr = [b - a for a, b in zip(r0, residual(z_e, x1))]
+            delta = [sum(g * d for g, d in zip(row, dr)) for row in maps.g1]
+            if depth < max_halvings and exponential_error(delta, tol) > 1.0:
+                halvings += 1
+                return advance(advance(w, 0.5 * tau, depth + 1), 0.5 * tau, depth + 1)
+            return np.array([a + d for a, d in zip(z_e, delta)] + x1)
+
+        w = advance(np.concatenate([self.z, self.x_in()]), h, 0)
+        z, x_end = w[:n2], w[n2:]
+        if not np.all(np.isfinite(z)):
+            raise StepError("non-finite state")
+        self.z[:] = z
+        self.v_last = v
+        out = self._output_rows(region, v) @ w
+        return out, x_end, halvings
+
+    def _output_rows(self, region: Region, v: float) -> np.ndarray:
+        """The unit's outputs over [z; x_in] at τ = 0 in ``region`` (cached with the region data)."""
+        key = (region, v)
+        hit = self._out_rows.get(key)
+        if hit is None:
+            hit = self._out_rows[key] = self._outputs(region, v) @ self.basis_matrix(region, v)
+            if len(self._out_rows) > CACHE_SIZE:
+                self._out_rows.popitem(last=False)
+        return hit
+
+
+@dataclass(frozen=True, eq=False)
+class ExponentialMaps:
+    """The cached maps of one exponential step of h (s) in one region at one speed (z = [q, q̇]):
+
+    ``Phi`` (2n × 2n) = e^{Ah}, ``GL`` (2n × n_in): the exact response to the inputs' Taylor
+    polynomials, z_lin(h) = Φ z0 + GL x_in; ``G0``, ``G1`` (2n × n): the response to a generalised
+    force r(τ) = r0 + τ/h (r1 - r0) on the own coordinates, z(h) = z_lin(h) + G0 r0 + G1 (r1 - r0)
+    (G0 = Γ0 M⁻¹, G1 = Γ1 M⁻¹ / h, Γk of :mod:`bogie_core.discrete`); ``S`` (n_in × n_in): the
+    inputs' shift to τ = h, x_in(h) = S x_in. ``flow`` = [[Φ, GL], [0, S]] does both on [z; x_in] in one
+    product; ``g0``, ``g1`` are G0, G1 as nested lists (rows) for the small products on Python floats.
+    """
+
+    Phi: np.ndarray
+    GL: np.ndarray
+    G0: np.ndarray
+    G1: np.ndarray
+    S: np.ndarray
+
+    def __post_init__(self) -> None:
+        n2, n_in = self.Phi.shape[0], self.S.shape[0]
+        flow = np.zeros((n2 + n_in, n2 + n_in))
+        flow[:n2, :n2], flow[:n2, n2:], flow[n2:, n2:] = self.Phi, self.GL, self.S
+        object.__setattr__(self, "flow", flow)
+        object.__setattr__(self, "g0", self.G0.tolist())
+        object.__setattr__(self, "g1", self.G1.tolist())
+
+
+def exponential_error(delta: Sequence[float], tol: Sequence[float]) -> float:
+    """The error measure of an exponential step: max |δ_i| / tol_i of its embedded estimate δ."""
+    return max(abs(d) / t for d, t in zip(delta, tol))
 
 
 def energy(model: Model, z: np.ndarray) -> float:

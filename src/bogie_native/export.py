@@ -78,8 +78,10 @@ class NativeSpec:
     #: String parameters that name a file the runtime reads itself (the profile law's table): traced with the
     #: file the function writes into the given folder (its numbers are the runtime's input, not traced)
     placeholders: dict[str, Callable[[Path], Path]] = field(default_factory=dict)
-    #: the variant fixed value that selects the nonlinear path of the profile contact law (WheelRail)
-    profile: tuple[str, str] | None = None
+    #: (parameter, value, linear value): the variant fixed value that selects the nonlinear path of the profile
+    #: contact law (WheelRail), and the value of the variant whose matrices are its linear part at the law's
+    #: Jacobian (the contact law's parameters set to those of ProfileContactLaw.centred by the runtime)
+    profile: tuple[str, str, str] | None = None
 
 
 @dataclass
@@ -103,8 +105,12 @@ class Variant:
     law: list
     guards: list[trace.Guard]
     plan: dict[str, Any] = field(default_factory=dict)  # in-step assessment (see _assessment_plan)
-    #: the profile contact law's variant: the inverse masses of the nonlinear path's extra force
+    #: the profile contact law's variant: the inverse masses of the nonlinear path's extra force, and its unit's
+    #: linear contact law (LINEAR_LAW order)
     minv: list | None = None
+    linear_law: list | None = None
+    #: the symbols' traced values (graph.symbols order)
+    values: list[float] = field(default_factory=list)
 
 
 @dataclass
@@ -156,6 +162,12 @@ def trace_variant(spec: NativeSpec, fixed: dict[str, Any]) -> Variant:
 def _trace_variant(spec: NativeSpec, fixed: dict[str, Any], folder: Path) -> Variant:
     slave = slave_instance(spec.slave)
     graph = Graph()
+    values: list[float] = []
+
+    def symbol(name: str, value: float) -> Sym:
+        values.append(float(value))
+        return trace.symbol(graph, name, value)
+
     with trace.tracing(graph):
         for var in variables(slave):
             if var.kind != "p":
@@ -167,13 +179,13 @@ def _trace_variant(spec: NativeSpec, fixed: dict[str, Any], folder: Path) -> Var
                 slave.assign(var.vr, value)
             elif var.name in spec.runtime or var.name == TIMING_PARAMETER:
                 slave.assign(var.vr, value)  # read by the runtime at every step, not part of any matrix
-                trace.symbol(graph, var.name, value)  # keeps symbol index == p index
+                symbol(var.name, value)  # keeps symbol index == p index
             elif var.name in fixed and isinstance(value, int) and var.type == "I":
                 slave.assign(var.vr, value)  # structural: traced as this plain integer
-                trace.symbol(graph, var.name, value)  # keeps symbol index == p index
+                symbol(var.name, value)  # keeps symbol index == p index
             else:
-                slave.assign(var.vr, trace.symbol(graph, var.name, value))
-        v = trace.symbol(graph, "v", 55.0) if spec.speed_port else 1.0
+                slave.assign(var.vr, symbol(var.name, value))
+        v = symbol("v", 55.0) if spec.speed_port else 1.0
         unit = slave.build_unit(traced_numbers(graph))
         st = unit.stepper
         tables, n = st.tables, st.n
@@ -187,12 +199,12 @@ def _trace_variant(spec: NativeSpec, fixed: dict[str, Any], folder: Path) -> Var
             OB = unit.output_matrix(region, v) @ m.B
             mats[region] = {"A": m.A, "L": m.L, "OB": OB, "SW": m.SW}
         z0 = list(st.z)
-        minv = _profile_masses(spec, fixed, unit, contacts)
+        minv, linear_law = _profile_data(spec, fixed, unit, contacts)
     plan = _assessment_plan(spec, unit, unit.assessment(), OB.shape[0])
     return Variant(fixed, graph, n, lay.n_e, lay.n_F, lay.n_in, tables.n_ext, contacts,
                    _as_float_table(tables.P, "input map"), _as_float_table(tables.D, "shift generator"),
                    _as_float_table(tables.REL, "relative rows"), list(tables.regions), mats, z0,
-                   [x for c in contacts for x in c[2]], list(graph.guards), plan, minv)
+                   [x for c in contacts for x in c[2]], list(graph.guards), plan, minv, linear_law, values)
 
 
 def is_profile(spec: NativeSpec, fixed: dict[str, Any]) -> bool:
@@ -200,11 +212,17 @@ def is_profile(spec: NativeSpec, fixed: dict[str, Any]) -> bool:
     return spec.profile is not None and fixed.get(spec.profile[0]) == spec.profile[1]
 
 
-def _profile_masses(spec: NativeSpec, fixed: dict[str, Any], unit: Any, contacts: list) -> list | None:
-    """The inverse masses (traced) of the profile variant, whose unit has the zero linear contact law (the
-    runtime's nonlinear path, profile.c, adds all of the contact's forces); None for another variant."""
+#: The contact law's fields that are parameters of the conicity model (ContactLaw.from_params), which the profile
+#: model's linear part sets to the centred law's (ProfileContactLaw.centred): its linear part is the conicity
+#: variant's matrices at those values (checked by :func:`check_linear_part`).
+LINEAR_LAW = ("f_xi", "f_eta", "lambda_e", "k_gy", "k_gpsi", "k_r", "delta", "c_r")
+
+
+def _profile_data(spec: NativeSpec, fixed: dict[str, Any], unit: Any, contacts: list) -> tuple[list, list] | tuple:
+    """(the inverse masses, the unit's linear contact law) of the profile variant, traced; (None, None) for another
+    variant. The runtime adds the rest of the law (profile.c)."""
     if not is_profile(spec, fixed):
-        return None
+        return None, None
     if getattr(unit, "profile", None) is None:
         raise NotImplementedError(f"{spec.name}: {spec.profile[0]} = {spec.profile[1]!r} does not build the "
                                   "unit of a profile contact law")
@@ -212,7 +230,32 @@ def _profile_masses(spec: NativeSpec, fixed: dict[str, Any], unit: Any, contacts
     if len(contacts) != 1 or any(isinstance(x, Sym) for x in laws) or laws[0] != 0.0 or laws[1] != 0.0:
         raise NotImplementedError(f"{spec.name}: the profile variant's unit has a flange law; the native runtime "
                                   "steps it without one")
-    return list(unit.stepper._minv)
+    return list(unit.stepper._minv), [getattr(unit.law, name) for name in LINEAR_LAW]
+
+
+def linear_variant(spec: NativeSpec, variants: list[Variant], k: int) -> int:
+    """The index of the variant whose matrices are the linear part of the profile variant k."""
+    want = {**variants[k].fixed, spec.profile[0]: spec.profile[2]}
+    return next(j for j, var in enumerate(variants) if var.fixed == want)
+
+
+def check_linear_part(spec: NativeSpec, variants: list[Variant], k: int, rtol: float = 1e-12) -> None:
+    """The profile variant k's traced matrices (its unit's linear contact law the placeholder table's centred
+    law) equal those of its linear variant with the contact law's parameters set to that law: so the runtime
+    may step the linear variant's matrices at the centred law of any table."""
+    prof, lin = variants[k], variants[linear_variant(spec, variants, k)]
+    if prof.graph.symbols != lin.graph.symbols or prof.regions != lin.regions:
+        raise NotImplementedError(f"{spec.name}: the profile variant's parameters differ from its linear variant's")
+    values = list(prof.values)
+    for name, x in zip(LINEAR_LAW, trace.evaluate(prof.graph, prof.linear_law, prof.values)):
+        values[lin.graph.symbols.index(name)] = x
+    for region in prof.regions:
+        for key, mat in prof.mats[region].items():
+            want = np.array(trace.evaluate(prof.graph, list(np.ravel(mat)), prof.values))
+            got = np.array(trace.evaluate(lin.graph, list(np.ravel(lin.mats[region][key])), values))
+            if not np.allclose(got, want, rtol=rtol, atol=rtol * max(np.abs(want).max(initial=0.0), 1e-300)):
+                raise NotImplementedError(f"{spec.name}: the profile variant's {key} in region {region} is not its "
+                                          "linear variant's at the centred law")
 
 
 def _assessment_plan(spec: NativeSpec, unit: Any, assessment: InStepAssessment, n_lin: int) -> dict[str, Any]:
@@ -312,7 +355,13 @@ def emit_unit(spec: NativeSpec, variants: list[Variant], vars_: list[Var], guid:
          '#include "bogie_native.h"', "#include <math.h>", "#include <stdio.h>", "#include <string.h>", ""]
     for k, var in enumerate(variants):
         L += [_table(f"P{k}", var.P), _table(f"D{k}", var.D), _table(f"REL{k}", var.REL)]
-        for r, region in enumerate(var.regions):
+        if var.minv is not None:  # the profile variant: its linear variant's matrices at the runtime's parameters
+            check_linear_part(spec, variants, k)
+            j = linear_variant(spec, variants, k)
+            for r in range(len(var.regions)):
+                L += [f"static void mats{k}_{r}(const double *p, double v, double *A, double *L, double *OB, "
+                      "double *SW, double *law)", "{", f"    mats{j}_{r}(p, v, A, L, OB, SW, law);", "}", ""]
+        for r, region in enumerate(var.regions if var.minv is None else ()):
             em = Emitter(var.graph, sym_expr)
             body: list[str] = []
             m = var.mats[region]
@@ -472,29 +521,41 @@ def emit_unit(spec: NativeSpec, variants: list[Variant], vars_: list[Var], guid:
         *_profile_fields(spec, outputs, p_index, s_index),
     ]
     if spec.profile is not None:
+        from bogie_core.units import WheelsetUnit
+
         L += [f"static const int P_PROFILE[] = {{{', '.join(str(p_index(n)) for n in PROFILE_P)}}};",
-              f"static const int OUT_NL[] = {{{', '.join(str(out_index(n)) for n in PROFILE_OUT)}}};"]
+              f"static const int OUT_NL[] = {{{', '.join(str(out_index(n)) for n in PROFILE_OUT)}}};",
+              f"static const int P_LINEAR_LAW[] = {{{', '.join(str(p_index(n)) for n in LINEAR_LAW)}}};",
+              _table("EXP_TOL", np.array(WheelsetUnit.EXPONENTIAL_TOL, dtype=float))]
     L += ["", "const bn_unit_def BN_UNIT = {", *(f"    .{name} = {value}," for name, value in unit), "};", ""]
     return "\n".join(L)
 
 
-#: The parameters the profile law's runtime reads (profile.c): friction, Runge-Kutta step, the law's axle
+#: The parameters the profile law's runtime reads (profile.c, bogie_native.h BN_PP_*): friction, the law's axle
 #: load, creep coefficients (without their table columns), lever arm, rolling radius, the masses of
 #: WheelsetUnit._saturate_outputs and the flange clearance of the derailment bound.
-PROFILE_P = ("mu", "rk4_step_s", "P_0", "f_xi", "f_eta", "l_0", "r_0", "m_w", "I_w", "delta")
+PROFILE_P = ("mu", "P_0", "f_xi", "f_eta", "l_0", "r_0", "m_w", "I_w", "delta")
 #: The outputs the profile law adds to (WheelsetUnit._saturate_outputs), in profile.h's BN_NL_* order.
 PROFILE_OUT = ("der(y,2)", "der(psi,2)", "H", "F_creep", "M_creep", "F_gravity", "M_gravity")
 
 
 def _profile_fields(spec: NativeSpec, outputs: list[str], p_index, s_index) -> list[tuple[str, Any]]:
     """The unit definition's fields of the profile law's runtime (-1 where the unit has none)."""
+    from bogie_core.units import WheelsetUnit
+    from bogie_core.wheelrail.wheelset import CENTRED_DY
+
     if spec.profile is None:
-        return [("p_profile", "NULL"), ("out_nl", "NULL"), ("s_contact_table", -1), ("s_profile_creep", -1)]
-    missing = [n for n in PROFILE_P if p_index(n) < 0] + [n for n in PROFILE_OUT if n not in outputs]
+        return [("p_profile", "NULL"), ("out_nl", "NULL"), ("s_contact_table", -1), ("s_profile_creep", -1),
+                ("p_linear_law", "NULL"), ("centred_dy", "0.0"), ("exp_tol", "NULL"), ("exp_halvings", 0)]
+    missing = [n for n in (*PROFILE_P, *LINEAR_LAW) if p_index(n) < 0] + [n for n in PROFILE_OUT if n not in outputs]
     if missing or s_index("contact_table") < 0 or s_index("profile_creep") < 0:
         raise NotImplementedError(f"{spec.name}: the profile law's runtime needs {missing or 'its strings'}")
+    if len(WheelsetUnit.EXPONENTIAL_TOL) != 4:
+        raise NotImplementedError(f"{spec.name}: the exponential integrator's tolerances are not one per state")
     return [("p_profile", "P_PROFILE"), ("out_nl", "OUT_NL"), ("s_contact_table", s_index("contact_table")),
-            ("s_profile_creep", s_index("profile_creep"))]
+            ("s_profile_creep", s_index("profile_creep")), ("p_linear_law", "P_LINEAR_LAW"),
+            ("centred_dy", trace.c_literal(CENTRED_DY)), ("exp_tol", "EXP_TOL"),
+            ("exp_halvings", int(WheelsetUnit.EXPONENTIAL_HALVINGS))]
 
 
 def _uniform_rtol() -> float:

@@ -39,7 +39,7 @@ SPECS: dict[str, NativeSpec] = {
         ignored=("seed", "wavelength_min_m", "wavelength_max_m", "track_length_m", "track_taper_m",
                  *PROFILE_PARAMETERS),
         placeholders={"contact_table": placeholder_table},
-        profile=("contact_model", "profile"),
+        profile=("contact_model", "profile", "conicity"),
         refusals=[
             Refusal("irregularity", "", "a generated irregularity is not computed by the native WheelRail; write "
                                         "the track with `bogie-cosim track` and give its CSV as track_file"),

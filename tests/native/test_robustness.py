@@ -186,7 +186,7 @@ def test_state_restores_bit_for_bit_through_serialisation(models):
     (lambda b: b"XXXX" + b[4:], "not a serialised state"),
     (lambda b: b[:200] + bytes([b[200] ^ 1]) + b[201:], "checksum"),
     (lambda b: b[:4] + b"\x07" + b[5:], "version"),
-    (lambda b: b[:8] + b"{0" + b[10:], "another FMU"),
+    (lambda b: b[:9] + (b"1" if b[9:10] == b"0" else b"0") + b[10:], "another FMU"),  # a GUID digit changed
 ])
 def test_damaged_state_bytes_are_refused(models, damage, words):
     inst = RawInstance(models["WheelRail"])

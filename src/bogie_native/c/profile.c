@@ -1,9 +1,11 @@
 /*
- * The profile contact law of a law table and the Runge-Kutta sub-steps of the nonlinear path: the C twins of
- * bogie_core.wheelrail.wheelset.ProfileContactLaw (from_csv, row, components), of
- * bogie_core.wheelrail.polach.translational_forces, of bogie_core.units.WheelsetUnit._saturate_outputs and of
- * bogie_core.partition.BlockStepper.step_nonlinear. C cannot compute wheel/rail geometry: the table is the
- * unit's input (ProfileContactLaw.to_csv writes it). Tested against the core in tests/native/test_profile.py.
+ * The profile contact law of a law table and the exponential sub-steps of the nonlinear path: the C twins of
+ * bogie_core.wheelrail.wheelset.ProfileContactLaw (from_csv, row, components, centred), of
+ * bogie_core.wheelrail.polach.translational_forces, of bogie_core.contact.ContactLaw.creep and .gravity, of
+ * bogie_core.units.WheelsetUnit._creep_correction and _saturate_outputs and of
+ * bogie_core.partition.BlockStepper.step_exponential and exponential_maps. C cannot compute wheel/rail geometry:
+ * the table is the unit's input (ProfileContactLaw.to_csv writes it). Tested against the core in
+ * tests/native/test_profile_formulas.py and, as a whole, against the pythonfmu unit in test_profile_fmu.py.
  */
 #include "profile.h"
 
@@ -236,6 +238,19 @@ int bn_law_components(const bn_law *law, double y, double yd, double psi, double
     return 0;
 }
 
+int bn_law_centred(const bn_law *law, double dy, bn_centred *out)
+{
+    double lo[BN_LAW_COLS], c0[BN_LAW_COLS], hi[BN_LAW_COLS];
+    if (bn_law_row(law, -dy, lo) || bn_law_row(law, 0.0, c0) || bn_law_row(law, dy, hi)) return -1;
+    double Q = 0.5 * law->axle_load;
+    out->lambda_e = (hi[0] - lo[0]) / (4.0 * dy);
+    out->k_gy = -Q * ((hi[2] - hi[1]) - (lo[2] - lo[1])) / (2.0 * dy);
+    out->k_gpsi = -Q * law->l_0 * (c0[1] + c0[2]);
+    out->f_xi = 0.5 * (c0[3] + c0[4]);
+    out->f_eta = 0.5 * (c0[5] + c0[6]);
+    return 0;
+}
+
 /* (y_r, y_r', psi, psi') at state z and inputs x (WheelsetUnit._relative: the rail at index 0 of u) */
 static void relative(const bn_stepper *s, const double *z, const double *x, double *r)
 {
@@ -246,133 +261,179 @@ static void relative(const bn_stepper *s, const double *z, const double *x, doub
     r[3] = z[3];
 }
 
-int bn_law_saturate(const bn_law *law, const bn_stepper *s, const int *out_nl, double m_w, double I_w,
-                    const double *z, const double *x, double v, double *out)
+/* ContactLaw.creep and .gravity of the centred law at r = (y_r, y_r', psi, psi'): (F, M, F_g, M_g) */
+static void centred_forces(const bn_centred *cl, const bn_law *law, const double *r, double v, double *f)
 {
-    double r[4], k[4];
+    f[0] = -2.0 * cl->f_eta * (r[1] / v - r[2]);
+    f[1] = -2.0 * cl->f_xi * law->l_0 * (cl->lambda_e * r[0] / law->r_0 + law->l_0 * r[3] / v);
+    f[2] = -cl->k_gy * r[0];
+    f[3] = -cl->k_gpsi * r[2];
+}
+
+int bn_law_saturate(const bn_law *law, const bn_centred *cl, const bn_stepper *s, const int *out_nl, double m_w,
+                    double I_w, const double *z, const double *x, double v, double *out)
+{
+    double r[4], k[4], f[4];
     relative(s, z, x, r);
     if (bn_law_components(law, r[0], r[1], r[2], r[3], v, k)) return -1;
-    out[out_nl[BN_NL_YDD]] += (k[0] + k[2]) / m_w;
-    out[out_nl[BN_NL_PSIDD]] += (k[1] + k[3]) / I_w;
-    out[out_nl[BN_NL_H]] -= k[0] + k[2];
-    out[out_nl[BN_NL_FC]] += k[0];
-    out[out_nl[BN_NL_MC]] += k[1];
-    out[out_nl[BN_NL_FG]] += k[2];
-    out[out_nl[BN_NL_MG]] += k[3];
+    centred_forces(cl, law, r, v, f);
+    out[out_nl[BN_NL_YDD]] += (k[0] + k[2] - (f[0] + f[2])) / m_w;
+    out[out_nl[BN_NL_PSIDD]] += (k[1] + k[3] - (f[1] + f[3])) / I_w;
+    out[out_nl[BN_NL_H]] = -(k[0] + k[2]);
+    out[out_nl[BN_NL_FC]] = k[0];
+    out[out_nl[BN_NL_MC]] = k[1];
+    out[out_nl[BN_NL_FG]] = k[2];
+    out[out_nl[BN_NL_MG]] = k[3];
     return 0;
 }
 
 typedef struct {
-    const bn_stepper *s;
-    const bn_law_mats *m;
+    bn_stepper *s;
+    bn_exp_cache *cache;
     const bn_law *law;
-    const double *minv;
-    double x0[BN_MAX_IN], d1[BN_MAX_IN], d2[BN_MAX_IN], d3[BN_MAX_IN], v;
-    int outside;
-} rhs_t;
+    const bn_centred *cl;
+    const double *minv, *tol;
+    double v;
+    int max_halvings, outside, failed;
+    long halvings;
+} exp_t;
 
-/* step_nonlinear's inputs(tau) = x0 + tau (d1 + tau (d2/2 + tau/6 d3)), entry i */
-static double input(const rhs_t *q, double tau, int i)
+/* WheelsetUnit._creep_correction of the profile law: its force and moment less the centred law's (creep and
+   gravity) at state z and inputs x */
+static void residual(exp_t *q, const double *z, const double *x, double *res)
 {
-    return q->x0[i] + tau * (q->d1[i] + tau * (0.5 * q->d2[i] + (tau / 6.0) * q->d3[i]));
+    double r[4], k[4], f[4];
+    relative(q->s, z, x, r);
+    if (bn_law_components(q->law, r[0], r[1], r[2], r[3], q->v, k)) {
+        q->outside = 1;
+        res[0] = res[1] = 0.0;
+        return;
+    }
+    centred_forces(q->cl, q->law, r, q->v, f);
+    res[0] = k[0] + k[2] - (f[0] + f[2]);
+    res[1] = k[1] + k[3] - (f[1] + f[3]);
 }
 
-/* step_nonlinear's rhs(tau, z): [q'; A_lower z + L0 x(tau) + minv F] (the free region: no flange term). Only the
-   inputs with a column in L0 and the rail's are evaluated: a zero column adds nothing to the sums. */
-static void rhs(rhs_t *q, double tau, const double *z, double *dz)
+static void matmul(int n, int k, int m, const double *A, const double *B, double *C)
 {
-    const bn_stepper *s = q->s;
-    const bn_law_mats *m = q->m;
-    int n = s->lay->n, nz = 2 * n, n_in = s->lay->n_in, n_e = s->lay->n_e;
-    double x[BN_MAX_IN], r[4], k[4], extra[2] = {0.0, 0.0};
-    for (int c = 0; c < m->n_cols; c++) x[m->cols[c]] = input(q, tau, m->cols[c]);
-    x[0] = input(q, tau, 0);
-    x[n_e] = input(q, tau, n_e);
-    relative(s, z, x, r);
-    if (bn_law_components(q->law, r[0], r[1], r[2], r[3], q->v, k)) q->outside = 1;
-    else {
-        extra[0] = k[0] + k[2];
-        extra[1] = k[1] + k[3];
+    for (int i = 0; i < n; i++)
+        for (int j = 0; j < m; j++) {
+            double acc = 0.0;
+            for (int l = 0; l < k; l++) acc += A[i * k + l] * B[l * m + j];
+            C[i * m + j] = acc;
+        }
+}
+
+/* BlockStepper.exponential_maps of a step of tau at v (the free region's matrices in s), cached. */
+static const bn_exp_maps *exp_maps(exp_t *q, double tau)
+{
+    bn_stepper *s = q->s;
+    bn_exp_cache *c = q->cache;
+    const bn_layout *L = s->lay;
+    int n = L->n, nz = 2 * n, n_in = L->n_in, k = -1;
+    for (int i = 0; i < BN_EXP_CACHE; i++)
+        if (c->maps[i].valid && c->maps[i].v == q->v && c->maps[i].tau == tau) k = i;
+    if (k < 0) {
+        double Gam[BN_MAX_NZ * 2 * BN_MAX_NZ], D2[BN_MAX_IN * BN_MAX_IN], D3[BN_MAX_IN * BN_MAX_IN];
+        k = 0;
+        for (int i = 1; i < BN_EXP_CACHE; i++)
+            if (!c->maps[i].valid || c->maps[i].used < c->maps[k].used) k = i;
+        bn_exp_maps *m = &c->maps[k];
+        m->valid = 0;
+        bn_region_matrices(s, 0, q->v);
+        if (bn_phi_gamma(s, tau, m->Phi, Gam)) {
+            q->failed = 1;
+            return NULL;
+        }
+        matmul(nz, 4 * n, n_in, Gam, s->L, m->GL);
+        for (int i = 0; i < nz; i++)
+            for (int j = 0; j < n; j++) {
+                m->G0[i * n + j] = Gam[i * 4 * n + j] * q->minv[j];
+                m->G1[i * n + j] = Gam[i * 4 * n + n + j] * (q->minv[j] / tau);
+            }
+        /* _shift_matrix: I + tau D + tau^2/2 D^2 + tau^3/6 D^2 D */
+        matmul(n_in, n_in, n_in, L->D, L->D, D2);
+        matmul(n_in, n_in, n_in, D2, L->D, D3);
+        for (int i = 0; i < n_in * n_in; i++)
+            m->S[i] = (i % (n_in + 1) == 0 ? 1.0 : 0.0) + tau * L->D[i] + (tau * tau / 2.0) * D2[i]
+                      + (tau * tau * tau / 6.0) * D3[i];
+        m->v = q->v;
+        m->tau = tau;
+        m->valid = 1;
     }
-    for (int i = 0; i < n; i++) dz[i] = z[n + i];
-    for (int i = 0; i < n; i++) {
+    c->maps[k].used = ++c->tick;
+    return &c->maps[k];
+}
+
+/* step_exponential's advance: w = [z; x_in] at tau from w at 0, halved where the error estimate asks for it */
+static void advance(exp_t *q, double *w, double tau, int depth)
+{
+    const bn_layout *L = q->s->lay;
+    int n = L->n, nz = 2 * n, n_in = L->n_in;
+    const bn_exp_maps *m = exp_maps(q, tau);
+    double r0[2], r1[2], ze[BN_MAX_NZ], x1[BN_MAX_IN], delta[BN_MAX_NZ];
+    if (!m) return;
+    residual(q, w, w + nz, r0);
+    for (int i = 0; i < nz; i++) {
         double acc = 0.0;
-        for (int j = 0; j < nz; j++) acc += m->A[i * nz + j] * z[j];
-        for (int c = 0; c < m->n_cols; c++) acc += m->L0[i * n_in + m->cols[c]] * x[m->cols[c]];
-        dz[n + i] = acc + q->minv[i] * (i < 2 ? extra[i] : 0.0);
+        for (int j = 0; j < nz; j++) acc += m->Phi[i * nz + j] * w[j];
+        for (int j = 0; j < n_in; j++) acc += m->GL[i * n_in + j] * w[nz + j];
+        double g = 0.0;
+        for (int j = 0; j < n; j++) g += m->G0[i * n + j] * r0[j];
+        ze[i] = acc + g;
     }
+    for (int i = 0; i < n_in; i++) {
+        double acc = 0.0;
+        for (int j = 0; j < n_in; j++) acc += m->S[i * n_in + j] * w[nz + j];
+        x1[i] = acc;
+    }
+    residual(q, ze, x1, r1);
+    double err = 0.0, dr[2] = {r1[0] - r0[0], r1[1] - r0[1]};
+    for (int i = 0; i < nz; i++) {
+        double d = 0.0;
+        for (int j = 0; j < n; j++) d += m->G1[i * n + j] * dr[j];
+        delta[i] = d;
+        double e = fabs(d) / q->tol[i];
+        if (e > err || e != e) err = e;
+    }
+    if (depth < q->max_halvings && err > 1.0) { /* exponential_error */
+        q->halvings++;
+        advance(q, w, 0.5 * tau, depth + 1);
+        advance(q, w, 0.5 * tau, depth + 1);
+        return;
+    }
+    for (int i = 0; i < nz; i++) w[i] = ze[i] + delta[i];
+    memcpy(w + nz, x1, sizeof(double) * n_in);
 }
 
-/* The free region's matrices at v into mats (once per speed and parameters). */
-static void fill(bn_stepper *s, bn_law_mats *m, double v)
+int bn_law_exp_step(bn_stepper *s, bn_exp_cache *cache, const bn_law *law, const bn_centred *cl, const double *minv,
+                    double *vec, double v, double h, const double *tol, int max_halvings, double *out, double *x_end,
+                    long *halvings)
 {
     const bn_layout *L = s->lay;
-    int n = L->n, nz = 2 * n, n_in = L->n_in;
-    if (m->valid && m->v == v) return;
-    bn_region_matrices(s, 0, v);
-    memcpy(m->A, s->A + n * nz, sizeof(double) * n * nz);
-    memcpy(m->L0, s->L, sizeof(double) * n * n_in);
-    memcpy(m->OB, s->OB, sizeof(double) * s->def->n_lin * (nz + n_in));
-    m->n_cols = 0;
-    for (int j = 0; j < n_in; j++) {
-        int used = 0;
-        for (int i = 0; i < n; i++) used |= m->L0[i * n_in + j] != 0.0;
-        if (used) m->cols[m->n_cols++] = j;
-    }
-    m->v = v;
-    m->valid = 1;
-}
-
-static void matvec(int rows, int cols, const double *M, const double *x, double *y)
-{
-    for (int i = 0; i < rows; i++) {
-        double acc = 0.0;
-        for (int j = 0; j < cols; j++) acc += M[i * cols + j] * x[j];
-        y[i] = acc;
-    }
-}
-
-int bn_law_step(bn_stepper *s, bn_law_mats *mats, const bn_law *law, const double *minv, double *vec, double v,
-                double h, int substeps, double *out, double *x_end)
-{
-    const bn_layout *L = s->lay;
-    int n = L->n, nz = 2 * n, n_in = L->n_in;
-    rhs_t q = {.s = s, .m = mats, .law = law, .minv = minv, .v = v, .outside = 0};
-    double z[BN_MAX_NZ], t1[BN_MAX_NZ], k1[BN_MAX_NZ], k2[BN_MAX_NZ], k3[BN_MAX_NZ], k4[BN_MAX_NZ];
-    double zx[BN_MAX_COLS];
-    fill(s, mats, v);
-    bn_x_in(s, vec, q.x0);
-    matvec(n_in, n_in, L->D, q.x0, q.d1);
-    matvec(n_in, n_in, L->D, q.d1, q.d2);
-    matvec(n_in, n_in, L->D, q.d2, q.d3);
-    memcpy(z, vec, sizeof(double) * nz);
-    double dt = h / substeps;
-    for (int k = 0; k < substeps; k++) {
-        double t = k * dt;
-        rhs(&q, t, z, k1);
-        for (int i = 0; i < nz; i++) t1[i] = z[i] + 0.5 * dt * k1[i];
-        rhs(&q, t + 0.5 * dt, t1, k2);
-        for (int i = 0; i < nz; i++) t1[i] = z[i] + 0.5 * dt * k2[i];
-        rhs(&q, t + 0.5 * dt, t1, k3);
-        for (int i = 0; i < nz; i++) t1[i] = z[i] + dt * k3[i];
-        rhs(&q, t + dt, t1, k4);
-        for (int i = 0; i < nz; i++) z[i] = z[i] + (dt / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-        if (q.outside) return BN_STEP_OUTSIDE;
-    }
+    int nz = 2 * L->n, n_in = L->n_in;
+    exp_t q = {.s = s, .cache = cache, .law = law, .cl = cl, .minv = minv, .tol = tol, .v = v,
+               .max_halvings = max_halvings, .outside = 0, .failed = 0, .halvings = 0};
+    double w[BN_MAX_COLS];
+    memcpy(w, vec, sizeof(double) * nz);
+    bn_x_in(s, vec, w + nz);
+    advance(&q, w, h, 0);
+    *halvings += q.halvings;
+    if (q.outside) return BN_STEP_OUTSIDE;
     for (int i = 0; i < nz; i++)
-        if (!isfinite(z[i])) return BN_STEP_FAILED;
-    for (int i = 0; i < n_in; i++) x_end[i] = input(&q, h, i);
-    memcpy(vec, z, sizeof(double) * nz);
-    memcpy(zx, z, sizeof(double) * nz);
-    memcpy(zx + nz, x_end, sizeof(double) * n_in);
-    /* the outputs in the region of the end (region_of): the zero law's free region unless |y_r| > delta */
-    double y_r = z[L->iy] - x_end[L->ir], yd_r = z[n + L->iy] - x_end[L->n_e + L->ir];
-    int region = L->nc ? bn_classify(y_r, yd_r, s->law[0], s->law[1], s->law[2]) : 0;
-    if (region) {
-        bn_region_matrices(s, region, v);
-        matvec(s->def->n_lin, nz + n_in, s->OB, zx, out);
-    } else {
-        matvec(s->def->n_lin, nz + n_in, mats->OB, zx, out);
+        if (q.failed || !isfinite(w[i])) return BN_STEP_FAILED;
+    memcpy(vec, w, sizeof(double) * nz);
+    memcpy(x_end, w + nz, sizeof(double) * n_in);
+    if (!cache->ob_valid || cache->ob_v != v) { /* _output_rows of the free region */
+        bn_region_matrices(s, 0, v);
+        memcpy(cache->OB, s->OB, sizeof(double) * s->def->n_lin * (nz + n_in));
+        cache->ob_v = v;
+        cache->ob_valid = 1;
     }
-    return 0;
+    for (int i = 0; i < s->def->n_lin; i++) {
+        double acc = 0.0;
+        for (int j = 0; j < nz + n_in; j++) acc += cache->OB[i * (nz + n_in) + j] * w[j];
+        out[i] = acc;
+    }
+    return BN_STEP_OK;
 }

@@ -1,6 +1,6 @@
-/* The profile contact law of a law table and its Runge-Kutta sub-steps (profile.c): the C twins of
+/* The profile contact law of a law table and its exponential sub-steps (profile.c): the C twins of
    bogie_core.wheelrail.wheelset.ProfileContactLaw, polach.translational_forces and
-   bogie_core.partition.BlockStepper.step_nonlinear. */
+   bogie_core.partition.BlockStepper.step_exponential. */
 #ifndef BN_PROFILE_H
 #define BN_PROFILE_H
 
@@ -33,29 +33,48 @@ void bn_polach(double f_xi, double f_eta, double mu_n, double nu_x, double nu_y,
 /* ProfileContactLaw.components: (F_creep, M_creep, F_normal, M_normal); -1 outside the table */
 int bn_law_components(const bn_law *law, double y, double yd, double psi, double psid, double v, double *out);
 
-/* The outputs of the nonlinear path that the law adds to (WheelsetUnit._saturate_outputs): der(y,2),
-   der(psi,2), H, F_creep, M_creep, F_gravity, M_gravity */
+/* ProfileContactLaw.centred: the law's Jacobian at the centre as a linear contact law (docs/model.md section 3),
+   central differences over dy (m, wheelset.CENTRED_DY); -1 if the table does not reach +-dy */
+typedef struct {
+    double f_xi, f_eta, lambda_e, k_gy, k_gpsi;
+} bn_centred;
+int bn_law_centred(const bn_law *law, double dy, bn_centred *out);
+
+/* The outputs the profile law sets (WheelsetUnit._saturate_outputs): der(y,2), der(psi,2), H, F_creep, M_creep,
+   F_gravity, M_gravity */
 enum { BN_NL_YDD, BN_NL_PSIDD, BN_NL_H, BN_NL_FC, BN_NL_MC, BN_NL_FG, BN_NL_MG, BN_NL_N };
 
-/* WheelsetUnit._saturate_outputs: the law's forces at state z and inputs x added to the linear outputs; masses
-   m_w, I_w (kg, kg m^2); -1 outside the table */
-int bn_law_saturate(const bn_law *law, const bn_stepper *s, const int *out_nl, double m_w, double I_w,
-                    const double *z, const double *x, double v, double *out);
-/* The free region's matrices at one speed as the Runge-Kutta steps use them: the acceleration rows of A, the
-   forcing L0 and the output matrix OB (valid = 0 after the parameters changed), and the columns of L0 that are
-   not zero in any row (the inputs the right-hand side reads besides the rail's). */
-typedef struct {
-    int valid, n_cols;
-    double v;
-    double A[BN_MAX_NZ * BN_MAX_NZ / 2], L0[BN_MAX_NZ / 2 * BN_MAX_IN], OB[BN_MAX_OUT * BN_MAX_COLS];
-    int cols[BN_MAX_IN];
-} bn_law_mats;
+/* WheelsetUnit._saturate_outputs: at state z and inputs x, the residual of the law beyond its centred Jacobian
+   added to the accelerations (masses m_w, I_w: kg, kg m^2), the law's forces in place of the linear ones;
+   -1 outside the table */
+int bn_law_saturate(const bn_law *law, const bn_centred *cl, const bn_stepper *s, const int *out_nl, double m_w,
+                    double I_w, const double *z, const double *x, double v, double *out);
 
-/* BlockStepper.step_nonlinear with the law's force as the extra force (WheelsetUnit._advance): substeps
-   classical Runge-Kutta steps over h (s) of z' = A z + [0; L0 x(tau) + minv F(z, x(tau))] from vec = [z; ext]
-   in the free region (its matrices from mats, filled at a new v); z updated in vec, the linear outputs at the end in out and the inputs x_in at the end in
-   x_end. BN_STEP_OK, BN_STEP_FAILED (non-finite) or BN_STEP_OUTSIDE (beyond the table). */
-int bn_law_step(bn_stepper *s, bn_law_mats *mats, const bn_law *law, const double *minv, double *vec, double v,
-                double h, int substeps, double *out, double *x_end);
+#define BN_EXP_CACHE 8
+/* The maps of exponential steps of tau at one speed (partition.ExponentialMaps): Phi (2n x 2n), GL (2n x n_in),
+   G0, G1 (2n x n), S (n_in x n_in); and the output matrix OB of the free region at that speed. */
+typedef struct {
+    int valid;
+    double v, tau;
+    unsigned long used;
+    double Phi[BN_MAX_NZ * BN_MAX_NZ], GL[BN_MAX_NZ * BN_MAX_IN], G0[BN_MAX_NZ * BN_MAX_NZ / 2],
+        G1[BN_MAX_NZ * BN_MAX_NZ / 2], S[BN_MAX_IN * BN_MAX_IN];
+} bn_exp_maps;
+
+typedef struct {
+    bn_exp_maps maps[BN_EXP_CACHE];
+    unsigned long tick;
+    int ob_valid;
+    double ob_v, OB[BN_MAX_OUT * BN_MAX_COLS];
+} bn_exp_cache;
+
+/* BlockStepper.step_exponential with WheelsetUnit._creep_correction as the residual (WheelsetUnit._advance of the
+   profile law): ETD2RK over h (s) on the exact linear part (the free region's matrices in s, at the centred law's
+   parameters), a step whose embedded error max |delta_i| / tol_i exceeds 1 done as two halves, at most
+   max_halvings deep. z updated in vec, the linear outputs at the end in out, x_in at the end in x_end, the
+   halvings added to *halvings. BN_STEP_OK, BN_STEP_FAILED (non-finite) or BN_STEP_OUTSIDE (beyond the table). */
+int bn_law_exp_step(bn_stepper *s, bn_exp_cache *cache, const bn_law *law, const bn_centred *cl, const double *minv,
+                    double *vec, double v, double h, const double *tol, int max_halvings, double *out, double *x_end,
+                    long *halvings);
 
 #endif

@@ -69,7 +69,10 @@ typedef struct {
     char law_loaded[2 * MAX_STR + 2];
     double law_read_with[3];
     double minv[BN_MAX_NZ];
-    bn_law_mats law_mats;
+    bn_centred centred;   /* the law's Jacobian at the centre: the unit's linear contact law */
+    double law_p[MAX_P];  /* the parameters with the centred law's in place of the contact's (the linear part) */
+    bn_exp_cache exp_cache;
+    long halvings;
     char resources[MAX_STR]; /* the FMU's resources folder ("" if not given) */
     int model_exchange;
     /* the parameters the stepper's matrices were built from (see restored) */
@@ -283,20 +286,31 @@ static int build_law(inst *c, int variant, char *msg, size_t len)
         return -1;
     }
     resolve(c, file, path, sizeof path);
-    double with[3] = {p[pp[2]], p[pp[3]], p[pp[4]]};
+    double with[3] = {p[pp[BN_PP_P0]], p[pp[BN_PP_FXI]], p[pp[BN_PP_FETA]]};
     if (!c->law.n || strcmp(path, c->law_loaded) != 0 || memcmp(with, c->law_read_with, sizeof with) != 0) {
         c->law_loaded[0] = '\0';
         if (bn_law_load(&c->law, path, "contact_table", with[0], with[1], with[2], msg, len)) return -1;
         snprintf(c->law_loaded, sizeof c->law_loaded, "%s", path);
         memcpy(c->law_read_with, with, sizeof with);
     }
-    c->law.mu = p[pp[0]];
-    c->law.axle_load = p[pp[2]];
-    c->law.l_0 = p[pp[5]];
-    c->law.r_0 = p[pp[6]];
+    c->law.mu = p[pp[BN_PP_MU]];
+    c->law.axle_load = p[pp[BN_PP_P0]];
+    c->law.l_0 = p[pp[BN_PP_L0]];
+    c->law.r_0 = p[pp[BN_PP_R0]];
     c->law.polach = strcmp(creep, "polach") == 0;
+    if (bn_law_centred(&c->law, u->centred_dy, &c->centred)) {
+        snprintf(msg, len, "contact_table = '%s': the table does not reach y = +-%g m around the centre", file,
+                 u->centred_dy);
+        return -1;
+    }
+    /* the linear part: the contact's parameters of the conicity model set to the centred law (export.py checks
+       that this is the profile unit's linear part) */
+    memcpy(c->law_p, p, sizeof c->law_p);
+    const double law[8] = {c->centred.f_xi, c->centred.f_eta, c->centred.lambda_e, c->centred.k_gy,
+                           c->centred.k_gpsi, 0.0, 1.0, 0.0};
+    for (int k = 0; k < 8; k++) c->law_p[u->p_linear_law[k]] = law[k];
     u->inverse_mass(variant, p, c->minv);
-    c->law_mats.valid = 0; /* the matrices belong to the parameters */
+    memset(&c->exp_cache, 0, sizeof c->exp_cache); /* the maps belong to the parameters */
     return 0;
 }
 
@@ -309,7 +323,8 @@ static int saturate_now(inst *c, const double *vec, double v, double *out)
     double x[BN_MAX_IN];
     const int *pp = c->u->p_profile;
     bn_x_in(&c->stepper, vec, x);
-    return bn_law_saturate(&c->law, &c->stepper, c->u->out_nl, c->st.p[pp[7]], c->st.p[pp[8]], vec, x, v, out);
+    return bn_law_saturate(&c->law, &c->centred, &c->stepper, c->u->out_nl, c->st.p[pp[BN_PP_MW]],
+                           c->st.p[pp[BN_PP_IW]], vec, x, v, out);
 }
 
 /* Select the variant, load the track, set the initial state (the slave's build_unit). */
@@ -358,7 +373,7 @@ static int build(inst *c, const char *function)
     c->st.variant = variant;
     c->stepper.variant = variant;
     c->stepper.lay = &u->layouts[variant];
-    c->stepper.p = c->st.p;
+    c->stepper.p = u->layouts[variant].profile ? c->law_p : c->st.p;
     c->stepper.has_v_last = 0;
     bn_stepper_law(&c->stepper);
     memset(c->st.vec, 0, sizeof c->st.vec);
@@ -456,7 +471,7 @@ static const char *violation(inst *c, const double *out, char *buf, size_t len)
     }
     if (u->out_y_track >= 0) {
         /* the flange clearance delta: the parameter (the profile variant's linear law has none) */
-        double delta = u->p_profile ? c->st.p[u->p_profile[9]] : c->stepper.law[2];
+        double delta = u->p_profile ? c->st.p[u->p_profile[BN_PP_DELTA]] : c->stepper.law[2];
         double y_r = y - out[u->out_y_track], limit = delta + u->flange_height;
         if (!(-limit <= y_r && y_r <= limit)) {
             snprintf(buf, len, "wheelset derailed: |y - y_track| = %.4g mm exceeds flange clearance + flange height "
@@ -915,19 +930,19 @@ fmi2Status fmi2SetString(fmi2Component comp, const fmi2ValueReference vr[], size
 }
 
 /* ---- stepping -------------------------------------------------------------------------------------------------- */
-/* One sub-step of hs (s) of the profile law (WheelsetUnit._advance, nonlinear path): Runge-Kutta steps of at most
-   rk4_step_s, the law's forces added to the outputs, the in-step extremes and the low-pass's piece as one linear
-   piece from the last sub-step's end (its secant as the rates). */
+/* One sub-step of hs (s) of the profile law (WheelsetUnit._advance, nonlinear path): an exponential step with error
+   control, the law's forces in the outputs, the in-step extremes and the low-pass's piece as one linear piece from
+   the last sub-step's end (its secant as the rates). */
 static int profile_substep(inst *c, double v, double hs, double *out, double *lo, double *hi)
 {
     const bn_unit_def *u = c->u;
     bn_stepper *s = &c->stepper;
-    double x_end[BN_MAX_IN], m = ceil(hs / c->st.p[u->p_profile[1]] - 1e-9);
-    int substeps = m > 1.0 ? (m < 1e6 ? (int)m : -1) : 1, nt = u->n_trk;
-    if (substeps < 0) return BN_STEP_FAILED;
-    int rc = bn_law_step(s, &c->law_mats, &c->law, c->minv, c->st.vec, v, hs, substeps, out, x_end);
-    if (rc == BN_STEP_OK && bn_law_saturate(&c->law, s, u->out_nl, c->st.p[u->p_profile[7]], c->st.p[u->p_profile[8]],
-                                            c->st.vec, x_end, v, out))
+    double x_end[BN_MAX_IN];
+    int nt = u->n_trk;
+    int rc = bn_law_exp_step(s, &c->exp_cache, &c->law, &c->centred, c->minv, c->st.vec, v, hs, u->exp_tol,
+                             u->exp_halvings, out, x_end, &c->halvings);
+    if (rc == BN_STEP_OK && bn_law_saturate(&c->law, &c->centred, s, u->out_nl, c->st.p[u->p_profile[BN_PP_MW]],
+                                            c->st.p[u->p_profile[BN_PP_IW]], c->st.vec, x_end, v, out))
         rc = BN_STEP_OUTSIDE;
     if (rc != BN_STEP_OK) return rc;
     s->n_pieces = 1;

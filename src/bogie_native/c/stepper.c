@@ -391,6 +391,8 @@ void bn_stepper_law(bn_stepper *s)
 
 void bn_region_matrices(bn_stepper *s, int region, double v) { region_mats(s, region, v); }
 
+int bn_phi_gamma(bn_stepper *s, double tau, double *Phi, double *Gam) { return phi_gamma(s, tau, Phi, Gam); }
+
 void bn_x_in(const bn_stepper *s, const double *vec, double *x)
 {
     matvec(s->lay->n_in, s->lay->n_ext, s->lay->P, vec + 2 * s->lay->n, x);

@@ -57,6 +57,8 @@ void bn_stepper_law(bn_stepper *s);
 void bn_x_in(const bn_stepper *s, const double *vec, double *x);
 /* the generated matrices A, L, OB, SW and law of contact region ``region`` (-1, 0, 1) at speed v into s */
 void bn_region_matrices(bn_stepper *s, int region, double v);
+/* Phi (2n x 2n) and Gam (2n x 4n: Gamma_0..Gamma_3) of a step of tau from the matrices in s (Van Loan) */
+int bn_phi_gamma(bn_stepper *s, double tau, double *Phi, double *Gam);
 int bn_region_now(const bn_stepper *s, const double *vec);
 void bn_outputs_now(bn_stepper *s, const double *vec, int region, double v, double *out);
 /* (min, max) of the tracked outputs over the last step's pieces (BlockStepper._extrema) */
