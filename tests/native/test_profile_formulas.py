@@ -4,7 +4,8 @@ The native profile WheelRail reads its law table (ProfileContactLaw.to_csv) and 
 the table's rows (bogie_core.wheelrail.wheelset.ProfileContactLaw.from_csv), the interpolation between
 them (``row``, uniform and non-uniform tables: the same arithmetic, so the same bits), Polach's creep forces
 (bogie_core.wheelrail.polach.translational_forces, to 1e-13 relative on a grid over seven decades of
-creepage) and the forces and moments on the wheelset (``components``, linear and Polach creep).
+creepage) and the forces and moments on the wheelset (``components``, linear and Polach creep) and the law's Jacobian at the centre (``centred``, the linear part
+of the exponential integrator), bit for bit.
 """
 
 from __future__ import annotations
@@ -26,6 +27,10 @@ P0, F_XI, F_ETA, L0, R0 = 206.0e3, 8.624e6, 8.144e6, 0.75, 0.46
 POLACH_RTOL = 1e-13
 
 
+class Centred(ctypes.Structure):
+    _fields_ = [("f_xi", D), ("f_eta", D), ("lambda_e", D), ("k_gy", D), ("k_gpsi", D)]
+
+
 class Law(ctypes.Structure):
     _fields_ = [("n", ctypes.c_long), ("y", ctypes.POINTER(D)), ("c", ctypes.POINTER(D)), ("uniform", ctypes.c_int),
                 ("axle_load", D), ("l_0", D), ("r_0", D), ("mu", D), ("polach", ctypes.c_int)]
@@ -40,6 +45,7 @@ def lib(tmp_path_factory):
     so.bn_polach.argtypes = [D, D, D, D, D, ctypes.POINTER(D), ctypes.POINTER(D)]
     so.bn_law_components.argtypes = [ctypes.POINTER(Law), D, D, D, D, D, ctypes.POINTER(D)]
     so.bn_law_free.argtypes = [ctypes.POINTER(Law)]
+    so.bn_law_centred.argtypes = [ctypes.POINTER(Law), D, ctypes.POINTER(Centred)]
     return so
 
 
@@ -122,3 +128,20 @@ def test_forces_and_moments_in_c_equal_the_core(lib, tmp_path, creep):
             np.testing.assert_allclose(np.array(out[:]), want, rtol=0, atol=POLACH_RTOL * scale, err_msg=str(state))
     finally:
         lib.bn_law_free(ctypes.byref(c))
+
+
+@pytest.mark.parametrize("y", [None, _nonuniform()], ids=["uniform", "non-uniform"])
+def test_the_centred_law_in_c_is_the_core_one_bit_for_bit(lib, tmp_path, y):
+    from bogie_core.wheelrail.wheelset import CENTRED_DY
+
+    law = _cone_law("polach", y=y)
+    c = _load(lib, law, tmp_path / "law.csv")
+    got = Centred()
+    try:
+        assert lib.bn_law_centred(ctypes.byref(c), CENTRED_DY, ctypes.byref(got)) == 0
+    finally:
+        lib.bn_law_free(ctypes.byref(c))
+    want = law.centred()
+    for name in ("f_xi", "f_eta", "lambda_e", "k_gy", "k_gpsi"):
+        assert getattr(got, name) == getattr(want, name), name
+    assert want.lambda_e > 0.1 and want.k_gy != 0.0 and want.k_gpsi != 0.0  # not trivially zero
