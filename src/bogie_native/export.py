@@ -218,7 +218,8 @@ def is_profile(spec: NativeSpec, fixed: dict[str, Any]) -> bool:
 LINEAR_LAW = ("f_xi", "f_eta", "lambda_e", "k_gy", "k_gpsi", "k_r", "delta", "c_r")
 
 
-def _profile_data(spec: NativeSpec, fixed: dict[str, Any], unit: Any, contacts: list) -> tuple[list, list] | tuple:
+def _profile_data(spec: NativeSpec, fixed: dict[str, Any], unit: Any,
+                  contacts: list) -> tuple[list | None, list | None]:
     """(the inverse masses, the unit's linear contact law) of the profile variant, traced; (None, None) for another
     variant. The runtime adds the rest of the law (profile.c)."""
     if not is_profile(spec, fixed):

@@ -1,8 +1,8 @@
 """The native WheelRail with the profile contact law equals the pythonfmu one, and refuses a bad law table.
 
 Both FMUs read the same law table (ProfileContactLaw.to_csv of S1002 on 60E1 1:40 with Hertz-Kalker creep
-coefficients, as the pythonfmu unit builds it by default) and step the same discretisation (Runge-Kutta
-sub-steps of rk4_step_s inside each sample sub-step), so they differ by rounding only: every output within
+coefficients, as the pythonfmu unit builds it by default) and step the same discretisation (the exponential
+integrator with error control inside each sample sub-step), so they differ by rounding only: every output within
 1e-9 of its range on the cross-check replay (free oscillation from y0 = 3 mm, FMI 2.0 and 3.0, Polach and
 linear creep), on a DB-high track at 200 km/h and in flange contact. The table is the native unit's input:
 missing, unreadable, not a regular file or not a law table, it is refused in one line naming contact_table.

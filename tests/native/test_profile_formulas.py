@@ -4,8 +4,8 @@ The native profile WheelRail reads its law table (ProfileContactLaw.to_csv) and 
 the table's rows (bogie_core.wheelrail.wheelset.ProfileContactLaw.from_csv), the interpolation between
 them (``row``, uniform and non-uniform tables: the same arithmetic, so the same bits), Polach's creep forces
 (bogie_core.wheelrail.polach.translational_forces, to 1e-13 relative on a grid over seven decades of
-creepage) and the forces and moments on the wheelset (``components``, linear and Polach creep) and the law's Jacobian at the centre (``centred``, the linear part
-of the exponential integrator), bit for bit.
+creepage), the forces and moments on the wheelset (``components``, linear and Polach creep) and the law's
+Jacobian at the centre (``centred``, the linear part of the exponential integrator, bit for bit).
 """
 
 from __future__ import annotations

@@ -314,16 +314,6 @@ static void residual(exp_t *q, const double *z, const double *x, double *res)
     res[1] = k[1] + k[3] - (f[1] + f[3]);
 }
 
-static void matmul(int n, int k, int m, const double *A, const double *B, double *C)
-{
-    for (int i = 0; i < n; i++)
-        for (int j = 0; j < m; j++) {
-            double acc = 0.0;
-            for (int l = 0; l < k; l++) acc += A[i * k + l] * B[l * m + j];
-            C[i * m + j] = acc;
-        }
-}
-
 /* BlockStepper.exponential_maps of a step of tau at v (the free region's matrices in s), cached. */
 static const bn_exp_maps *exp_maps(exp_t *q, double tau)
 {
@@ -345,15 +335,15 @@ static const bn_exp_maps *exp_maps(exp_t *q, double tau)
             q->failed = 1;
             return NULL;
         }
-        matmul(nz, 4 * n, n_in, Gam, s->L, m->GL);
+        bn_matmul(nz, 4 * n, n_in, Gam, s->L, m->GL);
         for (int i = 0; i < nz; i++)
             for (int j = 0; j < n; j++) {
                 m->G0[i * n + j] = Gam[i * 4 * n + j] * q->minv[j];
                 m->G1[i * n + j] = Gam[i * 4 * n + n + j] * (q->minv[j] / tau);
             }
         /* _shift_matrix: I + tau D + tau^2/2 D^2 + tau^3/6 D^2 D */
-        matmul(n_in, n_in, n_in, L->D, L->D, D2);
-        matmul(n_in, n_in, n_in, D2, L->D, D3);
+        bn_matmul(n_in, n_in, n_in, L->D, L->D, D2);
+        bn_matmul(n_in, n_in, n_in, D2, L->D, D3);
         for (int i = 0; i < n_in * n_in; i++)
             m->S[i] = (i % (n_in + 1) == 0 ? 1.0 : 0.0) + tau * L->D[i] + (tau * tau / 2.0) * D2[i]
                       + (tau * tau * tau / 6.0) * D3[i];

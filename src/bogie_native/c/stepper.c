@@ -22,7 +22,7 @@
 #endif
 
 /* ---- small dense linear algebra (row-major) ---------------------------------------------------- */
-static void matmul(int n, int k, int m, const double *A, const double *B, double *C)
+void bn_matmul(int n, int k, int m, const double *A, const double *B, double *C)
 {
     for (int i = 0; i < n; i++)
         for (int j = 0; j < m; j++) {
@@ -134,16 +134,16 @@ int bn_expm(int n, const double *A_in, double *out)
     if (s < 0) s = 0;
     double scale = ldexp(1.0, -s);
     for (int k = 0; k < nn; k++) S[k] = A[k] * scale;
-    matmul(n, n, n, S, S, A2);
-    matmul(n, n, n, A2, A2, A4);
-    matmul(n, n, n, A4, A2, A6);
+    bn_matmul(n, n, n, S, S, A2);
+    bn_matmul(n, n, n, A2, A2, A4);
+    bn_matmul(n, n, n, A4, A2, A6);
     for (int k = 0; k < nn; k++) T[k] = b[13] * A6[k] + b[11] * A4[k] + b[9] * A2[k];
-    matmul(n, n, n, A6, T, U);
+    bn_matmul(n, n, n, A6, T, U);
     for (int k = 0; k < nn; k++) U[k] += b[7] * A6[k] + b[5] * A4[k] + b[3] * A2[k];
     for (int i = 0; i < n; i++) U[i * n + i] += b[1];
-    matmul(n, n, n, S, U, T); /* T = U (odd part) */
+    bn_matmul(n, n, n, S, U, T); /* T = U (odd part) */
     for (int k = 0; k < nn; k++) U[k] = b[12] * A6[k] + b[10] * A4[k] + b[8] * A2[k];
-    matmul(n, n, n, A6, U, V);
+    bn_matmul(n, n, n, A6, U, V);
     for (int k = 0; k < nn; k++) V[k] += b[6] * A6[k] + b[4] * A4[k] + b[2] * A2[k];
     for (int i = 0; i < n; i++) V[i * n + i] += b[0];
     /* (V - U)^-1 (V + U) */
@@ -153,7 +153,7 @@ int bn_expm(int n, const double *A_in, double *out)
     }
     if (solve(n, A2, out)) return -1;
     for (int q = 0; q < s; q++) {
-        matmul(n, n, n, out, out, A4);
+        bn_matmul(n, n, n, out, out, A4);
         memcpy(out, A4, sizeof(double) * nn);
     }
     for (int i = 0; i < n; i++) /* e^A = D e^B D^-1 */
@@ -260,7 +260,7 @@ static int flow(bn_stepper *s, double tau, double *F)
     memset(F, 0, sizeof(double) * m * m);
     if (nz) {
         if (phi_gamma(s, tau, Phi, Gam)) return -1;
-        matmul(nz, 4 * n, ni, Gam, s->L, G);
+        bn_matmul(nz, 4 * n, ni, Gam, s->L, G);
         for (int i = 0; i < nz; i++) {
             memcpy(F + i * m, Phi + i * nz, sizeof(double) * nz);
             memcpy(F + i * m + nz, G + i * ni, sizeof(double) * ni);
@@ -269,8 +269,8 @@ static int flow(bn_stepper *s, double tau, double *F)
     /* S = I + tau D + tau^2/2 D^2 + tau^3/6 D^2 D */
     const double *D = L->D;
     double *D2 = s->work1, *D3 = s->work2;
-    matmul(ni, ni, ni, D, D, D2);
-    matmul(ni, ni, ni, D2, D, D3);
+    bn_matmul(ni, ni, ni, D, D, D2);
+    bn_matmul(ni, ni, ni, D2, D, D3);
     double c2 = tau * tau / 2, c3 = tau * tau * tau / 6;
     for (int i = 0; i < ni; i++)
         for (int j = 0; j < ni; j++)
@@ -345,19 +345,19 @@ static bn_entry *step_matrix(bn_stepper *s, int region, double v, double h)
     if (flow(s, h, F)) return NULL;
     /* R = [F[:nz]; OB F; SW; SW F(h/2); SW F] over [z; x_in] */
     memcpy(R, F, sizeof(double) * nz * m);
-    matmul(no, m, m, s->OB, F, R + nz * m);
+    bn_matmul(no, m, m, s->OB, F, R + nz * m);
     if (L->nc) {
         double *sw = R + (nz + no) * m;
         memcpy(sw, s->SW, sizeof(double) * 3 * m);
         if (flow(s, 0.5 * h, Fh)) return NULL;
-        matmul(3, m, m, s->SW, Fh, sw + 3 * m);
-        matmul(3, m, m, s->SW, F, sw + 6 * m);
+        bn_matmul(3, m, m, s->SW, Fh, sw + 3 * m);
+        bn_matmul(3, m, m, s->SW, F, sw + 6 * m);
     }
     if (nt) { /* tracked values and rates at 0 and at h */
         double *tr = R + (nz + no + 9 * L->nc) * m;
         tracked_rows(s);
         memcpy(tr, s->TR, sizeof(double) * 2 * nt * m);
-        matmul(2 * nt, m, m, s->TR, F, tr + 2 * nt * m);
+        bn_matmul(2 * nt, m, m, s->TR, F, tr + 2 * nt * m);
     }
     /* T = R E, E = blockdiag(I, P): over vec = [z, ext], in panels of four rows (product) */
     memset(e->T, 0, sizeof(double) * (size_t)((rows + 3) / 4 * 4 * cols));

@@ -52,6 +52,8 @@ typedef struct {
     double piece_tau[BN_MAX_PIECES], piece_a[BN_MAX_PIECES][2 * BN_MAX_TRK], piece_b[BN_MAX_PIECES][2 * BN_MAX_TRK];
 } bn_stepper;
 
+/* C = A B, row-major: A n x k, B k x m */
+void bn_matmul(int n, int k, int m, const double *A, const double *B, double *C);
 void bn_stepper_clear(bn_stepper *s);
 void bn_stepper_law(bn_stepper *s);
 void bn_x_in(const bn_stepper *s, const double *vec, double *x);
