@@ -54,9 +54,10 @@ def cycles(v: float) -> tuple[float, float]:
 
 
 def normal_form_run(probe: Probe, stop: float) -> tuple[np.ndarray, np.ndarray]:
+    """(t, y) of the normal form from the probe's end state r (a continued run) or from r = y0."""
     t = np.arange(0.0, stop + DT / 2, DT)
     r = np.empty_like(t)
-    r[0] = probe.y0
+    r[0] = dict(probe.start).get("r", probe.y0)
     m = mu(probe.speed_kmh)
     for k in range(1, len(t)):  # RK2 on a step far below the normal form's time scale
         def f(x):
@@ -64,7 +65,7 @@ def normal_form_run(probe: Probe, stop: float) -> tuple[np.ndarray, np.ndarray]:
             return S * x * (m + q - q * q)
         half = r[k - 1] + 0.5 * DT * f(r[k - 1])
         r[k] = r[k - 1] + DT * f(half)
-    return t, r * np.cos(2 * math.pi * F_HZ * t)
+    return t, r * np.cos(2 * math.pi * F_HZ * t), r[-1]
 
 
 def test_continuation_finds_both_branches_and_the_fold_of_a_subcritical_hopf_bifurcation():
@@ -75,8 +76,10 @@ def test_continuation_finds_both_branches_and_the_fold_of_a_subcritical_hopf_bif
         asked.extend(probes)
         rows = []
         for p in probes:
-            m = measure(*normal_form_run(p, stop), window)
-            rows.append({"status": "ok", "state": m.state, "amplitude": m.amplitude, "rate": m.rate, "peak": m.peak})
+            t, y, r_end = normal_form_run(p, stop)
+            m = measure(t, y, window)
+            rows.append({"status": "ok", "state": m.state, "amplitude": m.amplitude, "rate": m.rate, "peak": m.peak,
+                         "last": m.last, "end": {"r": r_end}})
         return rows
 
     speeds = np.arange(195.0, 235.1, 5.0)
@@ -92,11 +95,12 @@ def test_continuation_finds_both_branches_and_the_fold_of_a_subcritical_hopf_bif
             assert p.measured.state == LIMIT_CYCLE and p.measured.amplitude == pytest.approx(cycles(v)[0], rel=0.01)
         else:
             assert p.measured.state == DECAYS and p.measured.amplitude == 0.0
-    # the continuation: below the top, each large run starts where its neighbour ended (while it persists)
+    # the continuation: below the top, each large run starts on its neighbour's end state (while it persists)
     large = sorted(diagram.large, key=lambda p: -p.probe.speed_kmh)
     for upper, lower in itertools.pairwise(large):
         if upper.measured.persists:
-            assert lower.probe.y0 == upper.measured.peak
+            assert lower.probe.start == upper.end and lower.probe.from_kmh == upper.probe.speed_kmh
+            assert lower.probe.y0 == upper.measured.last
     # the unstable branch lies between the initial displacements that decay and persist, where both coexist
     bistable = [v for v in speeds if V_FOLD < v < V_LIN]
     assert [p.probe.speed_kmh for p in diagram.unstable] == bistable
@@ -117,3 +121,28 @@ def test_a_window_without_peaks_decays_unless_it_drifts_away():
     assert settled.state == DECAYS and settled.amplitude == 0.0 and math.isnan(settled.rate)
     diverging = measure(t, 1e-4 * np.exp(0.5 * t), 2.0)
     assert diverging.state == GROWS and diverging.rate == pytest.approx(0.5, rel=0.02)
+
+
+def test_the_unstable_bracket_of_a_continued_speed_has_no_upper_end_until_a_start_persists():
+    """Runs of a model where only a continued start (on the neighbour's end state) or the top speed's large
+    disturbance reach the cycle: a start from y0 alone, other bodies at rest, decays below the top speed.
+    The continued speed's bracket then has no upper end: the large disturbance alone was never run there,
+    and a signed end displacement (y < 0 at the end) does not enter the bisection."""
+    top, lower, large_y0, small_y0 = 250.0, 240.0, 8e-3, 0.5e-3
+
+    def run_round(name, probes):
+        rows = []
+        for p in probes:
+            persists = bool(p.start) or (p.speed_kmh == top and p.y0 >= 4e-3)
+            state, amp = ("limit cycle", 8.5e-3) if persists else ("decays", 0.0)
+            rows.append({"status": "ok", "state": state, "amplitude": amp, "rate": 0.0 if persists else -0.5,
+                         "peak": 8.5e-3 if persists else 1e-5, "last": -7.9e-3, "end": {"r": p.speed_kmh}})
+        return rows
+
+    diagram, _ = continuation([lower, top], run_round, large_y0, small_y0, unstable_steps=4)
+    assert [p.probe.from_kmh for p in diagram.large] == [top, None]
+    assert diagram.large[0].probe.y0 == -7.9e-3 and diagram.large[0].probe.start == (("r", top),)
+    brackets = {p.probe.speed_kmh: p.bracket for p in diagram.unstable}
+    lo, hi = brackets[top]
+    assert lo < 4e-3 <= hi and hi / lo < 1.2  # the top speed: bracketed within the disturbances
+    assert brackets[lower][1] is None and brackets[lower][0] > large_y0 / 1.2  # every start decayed

@@ -10,14 +10,17 @@ The method (docs/studies.md, "Bifurcation diagram of a scenario"), for any scena
   whose rate is below −:data:`RATE_TOL` **decays** (amplitude reported 0, with its rate), above
   +RATE_TOL it still **grows** at its end (the amplitude is a lower bound), else it is on a **limit cycle**;
 * the **large** branch is a continuation from the top speed down: the top speed starts from the large
-  disturbance (the leading wheelset's flange clearance), each lower speed from the amplitude its
-  neighbour ended on; once a speed decays the branch has ended and the lower speeds start from the
-  large disturbance again, all at once;
+  disturbance (the leading wheelset's flange clearance), each lower speed from the full state its
+  neighbour ended on (every body's displacement, yaw and their rates: wheelsets, frames, car body and
+  drives, :mod:`~bogie_cosim.scenario.end_state`), so it starts on the neighbour's limit cycle;
+  once a speed decays the branch has ended and the lower speeds start from the large disturbance
+  again, all at once;
 * the **small** branch starts every speed from a small disturbance (the centred running's stability);
 * where the large branch persists and the small one decays, the two attractors coexist (a subcritical
   bifurcation) and the **unstable** branch lies between them: the initial displacement that separates
-  decay from the limit cycle is bracketed by bisection (geometric, :data:`UNSTABLE_STEPS` rounds; a run
-  goes to the cycle when its envelope still rises at its end or it reached 90 % of the cycle);
+  decay from the limit cycle is bracketed between the small and the large disturbance by bisection
+  (geometric, :data:`UNSTABLE_STEPS` rounds; a run goes to the cycle when its envelope still rises at
+  its end or it reached 90 % of the cycle);
 * the **nonlinear critical speed** is the lowest speed of the grid on which an oscillation persists
   (limit cycle or growth), bracketed by the grid speed below it;
 * **ramp-down** (the EN 14363 check): from the top speed after the large disturbance and
@@ -48,6 +51,7 @@ from orchestrator.execution import SimulationFailed
 
 from ..analysis.linear import STABILITY_VMAX_KMH, stability_record
 from ..scenario.core_model import linear_model
+from ..scenario.end_state import end_state, state_variables
 from ..scenario.load import Scenario, load_scenario
 from .study_points import StudyPoint, run_study, shared_workers
 
@@ -84,13 +88,14 @@ def window_of(stop_s: float) -> float:
 @dataclass(frozen=True)
 class Measured:
     """One run's end: ``state`` (limit cycle, decays, grows), amplitude max |y| over the window (m;
-    0 for a decaying run), the envelope's rate (1/s; NaN without an oscillation or drift to fit) and the
-    raw max |y| over the window (m: where the next run of a continuation starts)."""
+    0 for a decaying run), the envelope's rate (1/s; NaN without an oscillation or drift to fit), the
+    raw max |y| over the window (m) and y at the run's end (m)."""
 
     state: str
     amplitude: float
     rate: float
     peak: float
+    last: float
 
     @property
     def persists(self) -> bool:
@@ -106,33 +111,43 @@ def measure(t: np.ndarray, y: np.ndarray, window_s: float) -> Measured:
     an offset at rest) decays."""
     t0 = float(t[-1]) - window_s
     window = t >= t0
-    peak = float(np.abs(y[window]).max())
+    peak, last = float(np.abs(y[window]).max()), float(y[-1])
     try:
         rate = envelope_decay_rate(t, y, t0=t0)
     except ValueError:  # fewer than 3 peaks
         yw = np.abs(y[window])
         drift = float(np.polyfit(t[window], np.log(yw), 1)[0]) if yw.min() > 0 else math.nan
         if drift > RATE_TOL:
-            return Measured(GROWS, peak, drift, peak)
-        return Measured(DECAYS, 0.0, math.nan, peak)
+            return Measured(GROWS, peak, drift, peak, last)
+        return Measured(DECAYS, 0.0, math.nan, peak, last)
     state = DECAYS if rate < -RATE_TOL else GROWS if rate > RATE_TOL else LIMIT_CYCLE
-    return Measured(state, 0.0 if state == DECAYS else peak, rate, peak)
+    return Measured(state, 0.0 if state == DECAYS else peak, rate, peak, last)
 
 
 # -- the continuation, on any way of running points ----------------------------------------------------
+#: A run's end state: (name, value) pairs that start another run on it (the runner's names: the
+#: scenario's initial-state changes, :func:`~bogie_cosim.scenario.end_state.end_state`).
+End = tuple[tuple[str, float], ...]
+
+
 @dataclass(frozen=True)
 class Probe:
     """A run asked for: ``branch`` (large, small, unstable; ramp-down: from this speed down), speed km/h,
-    the leading wheelset's initial displacement y0, m."""
+    the leading wheelset's initial displacement y0, m; a continued run also starts every body on the end
+    state of the run at ``from_kmh`` (``start``: its :data:`End`), every other run from the scenario's
+    initial values with the leading wheelset at y0."""
 
     branch: str
     speed_kmh: float
     y0: float
+    start: End = ()
+    from_kmh: float | None = None
 
 
 #: Runs a round of probes (the round's name, its probes) and returns each one's row in order: a
-#: constant-speed run's {"status": "ok", "state", "amplitude", "rate", "peak"} (:func:`measure`), a
-#: ramp-down's :func:`ramp_row`, or {"status": "failed", "error": ...}.
+#: constant-speed run's {"status": "ok", "state", "amplitude", "rate", "peak", "last"} (:func:`measure`)
+#: with "end", its end state ({name: value}, what :attr:`Probe.start` takes), a ramp-down's
+#: :func:`ramp_row`, or {"status": "failed", "error": ...}.
 RoundRunner = Callable[[str, Sequence[Probe]], list[dict[str, Any]]]
 
 
@@ -140,7 +155,7 @@ def measured_of(row: dict[str, Any]) -> Measured | None:
     """The :class:`Measured` of a constant-speed run's row (None: the run failed)."""
     if row.get("status") != "ok":
         return None
-    return Measured(row["state"], row["amplitude"], _nan(row["rate"]), row["peak"])
+    return Measured(row["state"], row["amplitude"], _nan(row["rate"]), row["peak"], row["last"])
 
 
 def _nan(x: float | None) -> float:
@@ -155,17 +170,20 @@ class BranchPoint:
     probe: Probe
     measured: Measured | None
     error: str = ""
-    bracket: tuple[float, float] | None = None
+    bracket: tuple[float, float | None] | None = None
+    end: End = ()
 
     @classmethod
     def of(cls, probe: Probe, row: dict[str, Any]) -> BranchPoint:
-        return cls(probe, measured_of(row), "" if row.get("status") == "ok" else str(row.get("error", "")))
+        ok = row.get("status") == "ok"
+        return cls(probe, measured_of(row), "" if ok else str(row.get("error", "")),
+                   end=tuple(row.get("end", {}).items()) if ok else ())
 
     def row(self) -> dict[str, Any]:
         m = self.measured
         lo, hi = self.bracket or (None, None)
         return {"speed_kmh": self.probe.speed_kmh, "branch": self.probe.branch,
-                "initial_displacement_mm": self.probe.y0 * 1e3,
+                "initial_displacement_mm": self.probe.y0 * 1e3, "started_from_kmh": self.probe.from_kmh,
                 "amplitude_mm": None if m is None else m.amplitude * 1e3,
                 "decay_rate_1_per_s": None if m is None or math.isnan(m.rate) else m.rate,
                 "state": ("failed" if self.error else "bracket") if m is None else m.state,
@@ -214,11 +232,11 @@ def continuation(speeds_kmh: Sequence[float], run_round: RoundRunner, large_y0: 
     say(f"round 0: small disturbance at {len(speeds)} speeds, large at {speeds[-1]:g} km/h")
     k, rnd = len(speeds) - 2, 1
     while k >= 0:
-        prev = large[speeds[k + 1]].measured
-        if prev is not None and prev.persists:  # follow the branch down: start from the neighbour's amplitude
-            probe = Probe("large", speeds[k], max(prev.peak, small_y0))
+        prev = large[speeds[k + 1]]
+        if prev.measured is not None and prev.measured.persists:  # follow the branch down from where it ended
+            probe = Probe("large", speeds[k], prev.measured.last, prev.end, speeds[k + 1])
             large[speeds[k]] = BranchPoint.of(probe, run_round(f"round_{rnd:02d}", [probe])[0])
-            say(f"round {rnd}: large branch at {speeds[k]:g} km/h from {probe.y0 * 1e3:.3g} mm")
+            say(f"round {rnd}: large branch at {speeds[k]:g} km/h from the end state at {speeds[k + 1]:g} km/h")
             k -= 1
         else:  # the branch has ended: the speeds below from the large disturbance, all in one round
             rest = [Probe("large", v, large_y0) for v in speeds[:k + 1]]
@@ -228,23 +246,27 @@ def continuation(speeds_kmh: Sequence[float], run_round: RoundRunner, large_y0: 
             k = -1
         rnd += 1
     diagram.large = [large[v] for v in speeds]
-    diagram.unstable = _unstable_branch(diagram, run_round, small_y0, unstable_steps, rnd, say)
+    diagram.unstable = _unstable_branch(diagram, run_round, (small_y0, large_y0), unstable_steps, rnd, say)
     return diagram, extra
 
 
-def _unstable_branch(diagram: Diagram, run_round: RoundRunner, small_y0: float, steps: int, rnd: int,
+def _unstable_branch(diagram: Diagram, run_round: RoundRunner, bounds: tuple[float, float], steps: int, rnd: int,
                      say: Callable[[str], None]) -> list[BranchPoint]:
-    """Bisect the initial displacement between decay (small) and the limit cycle (large) where both coexist.
+    """Bisect the initial displacement between decay (small) and the limit cycle (large) where both coexist,
+    within ``bounds`` (the small and the large disturbance, m).
 
     A run goes to the cycle when its envelope still rises at its end or it has reached 90 % of the large
     branch's amplitude: near the unstable cycle the motion is slow, and only the sign of the rate tells
-    which side of it a run started on (a rate within RATE_TOL would read as a cycle of its own)."""
+    which side of it a run started on (a rate within RATE_TOL would read as a cycle of its own). Where the
+    large branch's run was continued from its neighbour's state, the large disturbance alone was not run:
+    if no run of the bisection goes to the cycle, the bracket's upper end is unknown (None)."""
     brackets: dict[float, tuple[float, float]] = {}
     cycle: dict[float, float] = {}
+    known: dict[float, bool] = {}  # a start from the upper bound alone is known to persist
     for lg, sm in zip(diagram.large, diagram.small):
         if lg.measured and sm.measured and lg.measured.persists and not sm.measured.persists:
-            brackets[lg.probe.speed_kmh] = (small_y0, lg.probe.y0)
-            cycle[lg.probe.speed_kmh] = lg.measured.peak
+            v = lg.probe.speed_kmh
+            brackets[v], cycle[v], known[v] = bounds, lg.measured.peak, lg.probe.from_kmh is None
     if not brackets:
         return []
     for step in range(steps):
@@ -255,8 +277,10 @@ def _unstable_branch(diagram: Diagram, run_round: RoundRunner, small_y0: float, 
             if m is not None:
                 to_cycle = m.rate > 0 or m.peak >= 0.9 * cycle[p.speed_kmh]
                 brackets[p.speed_kmh] = (lo, p.y0) if to_cycle else (p.y0, hi)
+                known[p.speed_kmh] |= to_cycle
         say(f"round {rnd + step}: unstable branch, bisection {step + 1}/{steps} at {len(probes)} speeds")
-    return [BranchPoint(Probe("unstable", v, math.sqrt(lo * hi)), None, bracket=(lo, hi))
+    return [BranchPoint(Probe("unstable", v, math.sqrt(lo * hi) if known[v] else lo), None,
+                        bracket=(lo, hi if known[v] else None))
             for v, (lo, hi) in sorted(brackets.items())]
 
 
@@ -286,10 +310,12 @@ def leading_wheelset(scenario: Scenario) -> Lead:
 @dataclass(frozen=True)
 class Reducer:
     """The study's :class:`~bogie_cosim.sweep.worker.PointReducer`: a constant-speed run's :func:`measure` of
-    the leading wheelset, or a ramp-down's :func:`ramp_row`."""
+    the leading wheelset with its end state ("end": the initial-state changes of ``state``, change path ->
+    output variable, at the run's last output), or a ramp-down's :func:`ramp_row`."""
 
     variable: str
     window_s: float
+    state: tuple[tuple[str, str], ...] = ()
     memory: bool = True
 
     def observers(self, scenario) -> list:
@@ -300,8 +326,10 @@ class Reducer:
         if "speed.from_kmh" in changes:
             return ramp_row(t, y, tuple(float(changes[f"speed.{k}"]) for k in RAMP_KEYS))
         m = measure(t, y, self.window_s)
+        final = {v: mem[v][-1] for _, v in self.state}
         return {"status": "ok", "state": m.state, "amplitude": m.amplitude,
-                "rate": None if math.isnan(m.rate) else m.rate, "peak": m.peak}
+                "rate": None if math.isnan(m.rate) else m.rate, "peak": m.peak, "last": m.last,
+                "end": end_state(dict(self.state), final)}
 
     def failed(self, changes, scenario, error, observers) -> dict[str, Any] | None:
         return {"status": "failed", "error": str(error)} if isinstance(error, SimulationFailed) else None
@@ -392,6 +420,7 @@ class Bifurcation:
         self.settings.check()
         loaded = load_scenario(self.scenario, changes=self.changes or None)
         self.lead = leading_wheelset(loaded)
+        self.state = tuple(state_variables(loaded).items())
         self.model, self.linear_note, self.contact_note = None, "", ""
         try:  # a profile contact linearised at the equivalent conicity of 3 mm (the note says which)
             self.model, self.contact_note = linear_model(loaded)
@@ -416,14 +445,16 @@ class Bifurcation:
             speed, stop = dict(zip(RAMP_KEYS, ramp)), ramp[2] + ramp[3] + RAMP_WINDOW_S
         else:
             speed, stop = {"kmh": probe.speed_kmh}, s.stop_s
+        recorded = list(dict.fromkeys([self.lead.variable, *(v for _, v in self.state)]))
         return StudyPoint.of(self.scenario, {**self.changes, **self.sampling, "simulation.stop": stop,
-                                             "output.variables": [self.lead.variable],
+                                             "output.variables": recorded,
                                              f"instances.{self.lead.instance}.parameters.y0": probe.y0,
-                                             **{f"speed.{k}": v for k, v in speed.items()}})
+                                             **dict(probe.start), **{f"speed.{k}": v for k, v in speed.items()}})
 
     def _round(self, name: str, probes: Sequence[Probe]) -> list[dict[str, Any]]:
-        return run_study(name, [self._point(p) for p in probes], Reducer(self.lead.variable, self.settings.window_s),
-                         self.out, self.fmu_dir, workers=self.workers, resume=self.resume, progress=self.progress)
+        reducer = Reducer(self.lead.variable, self.settings.window_s, self.state)
+        return run_study(name, [self._point(p) for p in probes], reducer, self.out, self.fmu_dir,
+                         workers=self.workers, resume=self.resume, progress=self.progress)
 
     def run(self, say: Callable[[str], None] | None = None) -> dict[str, Any]:
         """Run every round; the diagram, the ramp-down's row, both critical speeds and the linear rates."""

@@ -8,7 +8,6 @@
  * model's bounds (bogie_core.limits) or with a non-finite result gives
  * fmi2Discard. The unit's physics is the generated file's (BN_UNIT).
  */
-#include <ctype.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -22,6 +21,7 @@
 #include "profile.h"
 #include "stepper.h"
 #include "track.h"
+#include "resource.h"
 #include "me.h"
 
 #define MAX_P 64
@@ -73,8 +73,8 @@ typedef struct {
     double law_p[MAX_P];  /* the parameters with the centred law's in place of the contact's (the linear part) */
     bn_exp_cache exp_cache;
     long halvings;
-    char resources[MAX_STR]; /* the FMU's resources folder ("" if not given) */
     int model_exchange;
+    char resources[MAX_STR]; /* the folder of fmuResourceLocation ("" if none: bn_resource_dir) */
     /* the parameters the stepper's matrices were built from (see restored) */
     int built_ok;
     double built_p[MAX_P];
@@ -222,46 +222,6 @@ static void set_ports(inst *c)
     ext[c->stepper.lay->n_ext - 1] = 1.0;
 }
 
-/* The folder of the resources location (FMI 2.0: a file URI; FMI 3.0: a path), "" if there is none. */
-static void resources_folder(const char *location, char *out, size_t len)
-{
-    out[0] = '\0';
-    if (!location || !location[0]) return;
-    const char *p = location;
-    if (strncmp(p, "file://", 7) == 0) {
-        p += 7;
-        if (strncmp(p, "localhost/", 10) == 0) p += 9;
-#ifdef _WIN32
-        if (p[0] == '/' && isalpha((unsigned char)p[1]) && p[2] == ':') p++;
-#endif
-    } else if (strncmp(p, "file:", 5) == 0) {
-        p += 5;
-    }
-    size_t k = 0;
-    for (; *p && k + 1 < len; p++) { /* percent-decoding */
-        int hi, lo;
-        if (p[0] == '%' && sscanf(p + 1, "%1x%1x", (unsigned *)&hi, (unsigned *)&lo) == 2) {
-            out[k++] = (char)(hi * 16 + lo);
-            p += 2;
-        } else {
-            out[k++] = *p;
-        }
-    }
-    out[k] = '\0';
-}
-
-/* ``file`` as opened: an absolute path as it is, a relative one in the resources folder (where there is one). */
-static void resolve(const inst *c, const char *file, char *out, size_t len)
-{
-    int absolute = file[0] == '/' || file[0] == '\\' || (isalpha((unsigned char)file[0]) && file[1] == ':');
-    if (absolute || !c->resources[0]) snprintf(out, len, "%s", file);
-    else {
-        size_t n = strlen(c->resources);
-        int sep = n && (c->resources[n - 1] == '/' || c->resources[n - 1] == '\\');
-        snprintf(out, len, "%s%s%s", c->resources, sep ? "" : "/", file);
-    }
-}
-
 /* The profile variant's law: its table read (once per file and parameters), its settings from the parameters
    (the slave's settings.profile_law with a contact_table). 0, or -1 with msg. */
 static int build_law(inst *c, int variant, char *msg, size_t len)
@@ -285,7 +245,7 @@ static int build_law(inst *c, int variant, char *msg, size_t len)
                  "(ProfileContactLaw.to_csv, or contact_geometry.csv of bogie-cosim contact); set contact_table");
         return -1;
     }
-    resolve(c, file, path, sizeof path);
+    if (bn_resource_path(c->resources, "contact_table", file, path, sizeof path, msg, len)) return -1;
     double with[3] = {p[pp[BN_PP_P0]], p[pp[BN_PP_FXI]], p[pp[BN_PP_FETA]]};
     if (!c->law.n || strcmp(path, c->law_loaded) != 0 || memcmp(with, c->law_read_with, sizeof with) != 0) {
         c->law_loaded[0] = '\0';
@@ -344,8 +304,13 @@ static int build(inst *c, const char *function)
         if (strcmp(file, c->track_loaded) != 0 || (file[0] && !c->track.n)) {
             bn_track_free(&c->track);
             c->track_loaded[0] = '\0';
+            char path[2 * MAX_STR];
+            if (bn_resource_path(c->resources, "track_file", file, path, sizeof path, msg, sizeof msg)) {
+                refuse(c, function, "%s", msg);
+                return -1;
+            }
             if (file[0]) {
-                if (bn_track_load(&c->track, file, u->uniform_rtol, u->run_in, msg, sizeof msg)) {
+                if (bn_track_load(&c->track, path, u->uniform_rtol, u->run_in, msg, sizeof msg)) {
                     refuse(c, function, "%s", msg);
                     return -1;
                 }
@@ -635,9 +600,9 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, f
     c->cb = *functions;
     c->logging = logging;
     snprintf(c->name, sizeof c->name, "%s", name ? name : "");
+    bn_resource_dir(resources, c->resources, sizeof c->resources);
     c->stepper.def = u;
     c->model_exchange = type == fmi2ModelExchange;
-    resources_folder(resources, c->resources, sizeof c->resources);
     derivative_maps(c);
     shift_columns(c);
     const bn_var *at_end = var_named(c, "inputs_at_step_end", 'p');
