@@ -136,7 +136,7 @@ def test_the_build_instructions_of_docs_native_md_hold(native_dir, tmp_path):
     if shutil.which("cmake") is None and not (Path(sys.executable).parent / "cmake").exists():
         pytest.skip("no cmake")
     text = (HERE.parents[1] / "docs" / "native.md").read_text()
-    words = {"four": 4, "five": 5, "six": 6, "seven": 7}
+    words = {"four": 4, "five": 5, "six": 6, "seven": 7, "eight": 8, "nine": 9}
     (count,) = re.findall(r"compile the (\w+) C files of `sources/`", text)
     root = _extract(native_dir / "CarBody.fmu", tmp_path / "unzipped_fmu_dir")
     assert words[count] == len(list((root / "sources").glob("*.c")))
