@@ -547,7 +547,8 @@ def _profile_fields(spec: NativeSpec, outputs: list[str], p_index, s_index) -> l
 
     if spec.profile is None:
         return [("p_profile", "NULL"), ("out_nl", "NULL"), ("s_contact_table", -1), ("s_profile_creep", -1),
-                ("p_linear_law", "NULL"), ("centred_dy", "0.0"), ("exp_tol", "NULL"), ("exp_halvings", 0)]
+                ("p_linear_law", "NULL"), ("centred_dy", "0.0"), ("exp_tol", "NULL"), ("exp_halvings", 0),
+                ("exp_speed_grid", "0.0")]
     missing = [n for n in (*PROFILE_P, *LINEAR_LAW) if p_index(n) < 0] + [n for n in PROFILE_OUT if n not in outputs]
     if missing or s_index("contact_table") < 0 or s_index("profile_creep") < 0:
         raise NotImplementedError(f"{spec.name}: the profile law's runtime needs {missing or 'its strings'}")
@@ -556,7 +557,8 @@ def _profile_fields(spec: NativeSpec, outputs: list[str], p_index, s_index) -> l
     return [("p_profile", "P_PROFILE"), ("out_nl", "OUT_NL"), ("s_contact_table", s_index("contact_table")),
             ("s_profile_creep", s_index("profile_creep")), ("p_linear_law", "P_LINEAR_LAW"),
             ("centred_dy", trace.c_literal(CENTRED_DY)), ("exp_tol", "EXP_TOL"),
-            ("exp_halvings", int(WheelsetUnit.EXPONENTIAL_HALVINGS))]
+            ("exp_halvings", int(WheelsetUnit.EXPONENTIAL_HALVINGS)),
+            ("exp_speed_grid", trace.c_literal(WheelsetUnit.EXPONENTIAL_SPEED_GRID))]
 
 
 def _uniform_rtol() -> float:

@@ -4,8 +4,9 @@ Both FMUs read the same law table (ProfileContactLaw.to_csv of S1002 on 60E1 1:4
 coefficients, as the pythonfmu unit builds it by default) and step the same discretisation (the exponential
 integrator with error control inside each sample sub-step), so they differ by rounding only: every output within
 1e-9 of its range on the cross-check replay (free oscillation from y0 = 3 mm, FMI 2.0 and 3.0, Polach and
-linear creep), on a DB-high track at 200 km/h and in flange contact. The table is the native unit's input:
-missing, unreadable, not a regular file or not a law table, it is refused in one line naming contact_table.
+linear creep), on a DB-high track at 200 km/h, on a speed ramp and in flange contact. The table is the native
+unit's input: missing, unreadable, not a regular file or not a law table, it is refused in one line naming
+contact_table.
 """
 
 from __future__ import annotations
@@ -89,6 +90,17 @@ def test_native_profile_unit_equals_pythonfmu_on_db_high_at_200_kmh(native_dir, 
     py = _run(fmu_dir / "WheelRail.fmu", start, inputs, t_end)
     _assert_same(nat, py)
     assert np.ptp(py["H"]) > 5e3 and np.ptp(py["H_2m"]) > 0.0  # the track excites the wheelset
+
+
+def test_native_profile_unit_equals_pythonfmu_on_a_speed_ramp(native_dir, fmu_dir, law_table):
+    """50 to 60 m/s in 1 s after y0 = 3 mm: while the speed changes the linear part is taken at the speed grid's
+    nearest node, the law at the speed itself."""
+    start = {"contact_model": "profile", "contact_table": str(law_table), "y0": 3e-3}
+    inputs = np.array([(0.0, 50.0, 0.0, 0.0), (1.0, 60.0, 0.0, 0.0)],
+                      dtype=[("time", float), ("v", float), ("F_drive", float), ("der(F_drive)", float)])
+    nat = _run(native_dir / "WheelRail.fmu", start, inputs, 1.0)
+    py = _run(fmu_dir / "WheelRail.fmu", start, inputs, 1.0)
+    _assert_same(nat, py)
 
 
 def test_native_profile_unit_equals_pythonfmu_in_flange_contact(native_dir, fmu_dir, law_table):

@@ -77,6 +77,7 @@ typedef struct bn_unit_def {
     double centred_dy;     /* wheelset.CENTRED_DY (m) */
     const double *exp_tol; /* WheelsetUnit.EXPONENTIAL_TOL on (y, psi, y', psi') */
     int exp_halvings;      /* WheelsetUnit.EXPONENTIAL_HALVINGS */
+    double exp_speed_grid; /* WheelsetUnit.EXPONENTIAL_SPEED_GRID (relative) */
 } bn_unit_def;
 
 extern const bn_unit_def BN_UNIT;

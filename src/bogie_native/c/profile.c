@@ -271,12 +271,12 @@ static void centred_forces(const bn_centred *cl, const bn_law *law, const double
 }
 
 int bn_law_saturate(const bn_law *law, const bn_centred *cl, const bn_stepper *s, const int *out_nl, double m_w,
-                    double I_w, const double *z, const double *x, double v, double *out)
+                    double I_w, const double *z, const double *x, double v, double v_lin, double *out)
 {
     double r[4], k[4], f[4];
     relative(s, z, x, r);
     if (bn_law_components(law, r[0], r[1], r[2], r[3], v, k)) return -1;
-    centred_forces(cl, law, r, v, f);
+    centred_forces(cl, law, r, v_lin, f);
     out[out_nl[BN_NL_YDD]] += (k[0] + k[2] - (f[0] + f[2])) / m_w;
     out[out_nl[BN_NL_PSIDD]] += (k[1] + k[3] - (f[1] + f[3])) / I_w;
     out[out_nl[BN_NL_H]] = -(k[0] + k[2]);
@@ -293,7 +293,7 @@ typedef struct {
     const bn_law *law;
     const bn_centred *cl;
     const double *minv, *tol;
-    double v;
+    double v, v_lin; /* the law's speed, the linear part's */
     int max_halvings, outside, failed;
     long halvings;
 } exp_t;
@@ -309,7 +309,7 @@ static void residual(exp_t *q, const double *z, const double *x, double *res)
         res[0] = res[1] = 0.0;
         return;
     }
-    centred_forces(q->cl, q->law, r, q->v, f);
+    centred_forces(q->cl, q->law, r, q->v_lin, f);
     res[0] = k[0] + k[2] - (f[0] + f[2]);
     res[1] = k[1] + k[3] - (f[1] + f[3]);
 }
@@ -322,7 +322,7 @@ static const bn_exp_maps *exp_maps(exp_t *q, double tau)
     const bn_layout *L = s->lay;
     int n = L->n, nz = 2 * n, n_in = L->n_in, k = -1;
     for (int i = 0; i < BN_EXP_CACHE; i++)
-        if (c->maps[i].valid && c->maps[i].v == q->v && c->maps[i].tau == tau) k = i;
+        if (c->maps[i].valid && c->maps[i].v == q->v_lin && c->maps[i].tau == tau) k = i;
     if (k < 0) {
         double Gam[BN_MAX_NZ * 2 * BN_MAX_NZ], D2[BN_MAX_IN * BN_MAX_IN], D3[BN_MAX_IN * BN_MAX_IN];
         k = 0;
@@ -330,7 +330,7 @@ static const bn_exp_maps *exp_maps(exp_t *q, double tau)
             if (!c->maps[i].valid || c->maps[i].used < c->maps[k].used) k = i;
         bn_exp_maps *m = &c->maps[k];
         m->valid = 0;
-        bn_region_matrices(s, 0, q->v);
+        bn_region_matrices(s, 0, q->v_lin);
         if (bn_phi_gamma(s, tau, m->Phi, Gam)) {
             q->failed = 1;
             return NULL;
@@ -347,7 +347,7 @@ static const bn_exp_maps *exp_maps(exp_t *q, double tau)
         for (int i = 0; i < n_in * n_in; i++)
             m->S[i] = (i % (n_in + 1) == 0 ? 1.0 : 0.0) + tau * L->D[i] + (tau * tau / 2.0) * D2[i]
                       + (tau * tau * tau / 6.0) * D3[i];
-        m->v = q->v;
+        m->v = q->v_lin;
         m->tau = tau;
         m->valid = 1;
     }
@@ -397,12 +397,12 @@ static void advance(exp_t *q, double *w, double tau, int depth)
 }
 
 int bn_law_exp_step(bn_stepper *s, bn_exp_cache *cache, const bn_law *law, const bn_centred *cl, const double *minv,
-                    double *vec, double v, double h, const double *tol, int max_halvings, double *out, double *x_end,
-                    long *halvings)
+                    double *vec, double v, double v_lin, double h, const double *tol, int max_halvings, double *out,
+                    double *x_end, long *halvings)
 {
     const bn_layout *L = s->lay;
     int nz = 2 * L->n, n_in = L->n_in;
-    exp_t q = {.s = s, .cache = cache, .law = law, .cl = cl, .minv = minv, .tol = tol, .v = v,
+    exp_t q = {.s = s, .cache = cache, .law = law, .cl = cl, .minv = minv, .tol = tol, .v = v, .v_lin = v_lin,
                .max_halvings = max_halvings, .outside = 0, .failed = 0, .halvings = 0};
     double w[BN_MAX_COLS];
     memcpy(w, vec, sizeof(double) * nz);
@@ -414,10 +414,10 @@ int bn_law_exp_step(bn_stepper *s, bn_exp_cache *cache, const bn_law *law, const
         if (q.failed || !isfinite(w[i])) return BN_STEP_FAILED;
     memcpy(vec, w, sizeof(double) * nz);
     memcpy(x_end, w + nz, sizeof(double) * n_in);
-    if (!cache->ob_valid || cache->ob_v != v) { /* _output_rows of the free region */
-        bn_region_matrices(s, 0, v);
+    if (!cache->ob_valid || cache->ob_v != v_lin) { /* _output_rows of the free region */
+        bn_region_matrices(s, 0, v_lin);
         memcpy(cache->OB, s->OB, sizeof(double) * s->def->n_lin * (nz + n_in));
-        cache->ob_v = v;
+        cache->ob_v = v_lin;
         cache->ob_valid = 1;
     }
     for (int i = 0; i < s->def->n_lin; i++) {

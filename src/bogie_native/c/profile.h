@@ -44,11 +44,11 @@ int bn_law_centred(const bn_law *law, double dy, bn_centred *out);
    F_gravity, M_gravity */
 enum { BN_NL_YDD, BN_NL_PSIDD, BN_NL_H, BN_NL_FC, BN_NL_MC, BN_NL_FG, BN_NL_MG, BN_NL_N };
 
-/* WheelsetUnit._saturate_outputs: at state z and inputs x, the residual of the law beyond its centred Jacobian
-   added to the accelerations (masses m_w, I_w: kg, kg m^2), the law's forces in place of the linear ones;
-   -1 outside the table */
+/* WheelsetUnit._saturate_outputs: at state z and inputs x, the residual of the law (at speed v) beyond its centred
+   Jacobian (at v_lin, the speed of the linear outputs) added to the accelerations (masses m_w, I_w: kg, kg m^2),
+   the law's forces in place of the linear ones; -1 outside the table */
 int bn_law_saturate(const bn_law *law, const bn_centred *cl, const bn_stepper *s, const int *out_nl, double m_w,
-                    double I_w, const double *z, const double *x, double v, double *out);
+                    double I_w, const double *z, const double *x, double v, double v_lin, double *out);
 
 #define BN_EXP_CACHE 8
 /* The maps of exponential steps of tau at one speed (partition.ExponentialMaps): Phi (2n x 2n), GL (2n x n_in),
@@ -69,12 +69,12 @@ typedef struct {
 } bn_exp_cache;
 
 /* BlockStepper.step_exponential with WheelsetUnit._creep_correction as the residual (WheelsetUnit._advance of the
-   profile law): ETD2RK over h (s) on the exact linear part (the free region's matrices in s, at the centred law's
-   parameters), a step whose embedded error max |delta_i| / tol_i exceeds 1 done as two halves, at most
+   profile law): ETD2RK over h (s) on the exact linear part (the free region's matrices in s at speed v_lin, at the
+   centred law's parameters; the law's residual at v and the centred law's at v_lin), a step whose embedded error max |delta_i| / tol_i exceeds 1 done as two halves, at most
    max_halvings deep. z updated in vec, the linear outputs at the end in out, x_in at the end in x_end, the
    halvings added to *halvings. BN_STEP_OK, BN_STEP_FAILED (non-finite) or BN_STEP_OUTSIDE (beyond the table). */
 int bn_law_exp_step(bn_stepper *s, bn_exp_cache *cache, const bn_law *law, const bn_centred *cl, const double *minv,
-                    double *vec, double v, double h, const double *tol, int max_halvings, double *out, double *x_end,
-                    long *halvings);
+                    double *vec, double v, double v_lin, double h, const double *tol, int max_halvings, double *out,
+                    double *x_end, long *halvings);
 
 #endif

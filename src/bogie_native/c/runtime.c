@@ -284,7 +284,7 @@ static int saturate_now(inst *c, const double *vec, double v, double *out)
     const int *pp = c->u->p_profile;
     bn_x_in(&c->stepper, vec, x);
     return bn_law_saturate(&c->law, &c->centred, &c->stepper, c->u->out_nl, c->st.p[pp[BN_PP_MW]],
-                           c->st.p[pp[BN_PP_IW]], vec, x, v, out);
+                           c->st.p[pp[BN_PP_IW]], vec, x, v, v, out);
 }
 
 /* Select the variant, load the track, set the initial state (the slave's build_unit). */
@@ -904,10 +904,14 @@ static int profile_substep(inst *c, double v, double hs, double *out, double *lo
     bn_stepper *s = &c->stepper;
     double x_end[BN_MAX_IN];
     int nt = u->n_trk;
-    int rc = bn_law_exp_step(s, &c->exp_cache, &c->law, &c->centred, c->minv, c->st.vec, v, hs, u->exp_tol,
+    /* while the speed changes (since the last step), the linear part at the nearest node of the speed grid
+       (partition.grid_speed, round half to even), the law at the speed itself */
+    double g = log1p(u->exp_speed_grid);
+    double v_lin = c->st.has_v_last && c->st.v_last != v ? exp(nearbyint(log(v) / g) * g) : v;
+    int rc = bn_law_exp_step(s, &c->exp_cache, &c->law, &c->centred, c->minv, c->st.vec, v, v_lin, hs, u->exp_tol,
                              u->exp_halvings, out, x_end, &c->halvings);
     if (rc == BN_STEP_OK && bn_law_saturate(&c->law, &c->centred, s, u->out_nl, c->st.p[u->p_profile[BN_PP_MW]],
-                                            c->st.p[u->p_profile[BN_PP_IW]], c->st.vec, x_end, v, out))
+                                            c->st.p[u->p_profile[BN_PP_IW]], c->st.vec, x_end, v, v_lin, out))
         rc = BN_STEP_OUTSIDE;
     if (rc != BN_STEP_OK) return rc;
     s->n_pieces = 1;
