@@ -29,7 +29,10 @@ from __future__ import annotations
 import functools
 import hashlib
 import re
+import tempfile
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -45,11 +48,16 @@ from .trace import Emitter, Graph, Sym
 
 @dataclass
 class Refusal:
-    """A String parameter value the native FMU does not support: ``supported`` or the message."""
+    """A String parameter value the native FMU does not support: one of ``supported`` or the message."""
 
     parameter: str
-    supported: str
+    supported: str | tuple[str, ...]
     message: str
+
+    @property
+    def values(self) -> tuple[str, ...]:
+        """The supported values."""
+        return (self.supported,) if isinstance(self.supported, str) else tuple(self.supported)
 
 
 @dataclass
@@ -67,6 +75,13 @@ class NativeSpec:
     #: parameters the runtime reads itself (the sub-step rule: samples per wavelength, longest sub-step);
     #: traced as plain values, validated by the runtime as the core does
     runtime: tuple[str, ...] = ()
+    #: String parameters that name a file the runtime reads itself (the profile law's table): traced with the
+    #: file the function writes into the given folder (its numbers are the runtime's input, not traced)
+    placeholders: dict[str, Callable[[Path], Path]] = field(default_factory=dict)
+    #: (parameter, value, linear value): the variant fixed value that selects the nonlinear path of the profile
+    #: contact law (WheelRail), and the value of the variant whose matrices are its linear part at the law's
+    #: Jacobian (the contact law's parameters set to those of ProfileContactLaw.centred by the runtime)
+    profile: tuple[str, str, str] | None = None
 
 
 @dataclass
@@ -90,6 +105,12 @@ class Variant:
     law: list
     guards: list[trace.Guard]
     plan: dict[str, Any] = field(default_factory=dict)  # in-step assessment (see _assessment_plan)
+    #: the profile contact law's variant: the inverse masses of the nonlinear path's extra force, and its unit's
+    #: linear contact law (LINEAR_LAW order)
+    minv: list | None = None
+    linear_law: list | None = None
+    #: the symbols' traced values (graph.symbols order)
+    values: list[float] = field(default_factory=list)
 
 
 @dataclass
@@ -134,24 +155,37 @@ def traced_numbers(graph: Graph) -> Numbers:
 
 def trace_variant(spec: NativeSpec, fixed: dict[str, Any]) -> Variant:
     """Run the slave's ``build_unit`` with traced parameters (``fixed`` ones as given) and collect the matrices."""
+    with tempfile.TemporaryDirectory(prefix="bogie-native-") as folder:
+        return _trace_variant(spec, fixed, Path(folder))
+
+
+def _trace_variant(spec: NativeSpec, fixed: dict[str, Any], folder: Path) -> Variant:
     slave = slave_instance(spec.slave)
     graph = Graph()
+    values: list[float] = []
+
+    def symbol(name: str, value: float) -> Sym:
+        values.append(float(value))
+        return trace.symbol(graph, name, value)
+
     with trace.tracing(graph):
         for var in variables(slave):
             if var.kind != "p":
                 continue
             value = fixed.get(var.name, var.start)
-            if var.type == "S":
+            if var.type == "S" and var.name in spec.placeholders and var.name not in fixed:
+                slave.assign(var.vr, str(spec.placeholders[var.name](folder)))
+            elif var.type == "S":
                 slave.assign(var.vr, value)
             elif var.name in spec.runtime or var.name == TIMING_PARAMETER:
                 slave.assign(var.vr, value)  # read by the runtime at every step, not part of any matrix
-                trace.symbol(graph, var.name, value)  # keeps symbol index == p index
+                symbol(var.name, value)  # keeps symbol index == p index
             elif var.name in fixed and isinstance(value, int) and var.type == "I":
                 slave.assign(var.vr, value)  # structural: traced as this plain integer
-                trace.symbol(graph, var.name, value)  # keeps symbol index == p index
+                symbol(var.name, value)  # keeps symbol index == p index
             else:
-                slave.assign(var.vr, trace.symbol(graph, var.name, value))
-        v = trace.symbol(graph, "v", 55.0) if spec.speed_port else 1.0
+                slave.assign(var.vr, symbol(var.name, value))
+        v = symbol("v", 55.0) if spec.speed_port else 1.0
         unit = slave.build_unit(traced_numbers(graph))
         st = unit.stepper
         tables, n = st.tables, st.n
@@ -165,11 +199,64 @@ def trace_variant(spec: NativeSpec, fixed: dict[str, Any]) -> Variant:
             OB = unit.output_matrix(region, v) @ m.B
             mats[region] = {"A": m.A, "L": m.L, "OB": OB, "SW": m.SW}
         z0 = list(st.z)
+        minv, linear_law = _profile_data(spec, fixed, unit, contacts)
     plan = _assessment_plan(spec, unit, unit.assessment(), OB.shape[0])
     return Variant(fixed, graph, n, lay.n_e, lay.n_F, lay.n_in, tables.n_ext, contacts,
                    _as_float_table(tables.P, "input map"), _as_float_table(tables.D, "shift generator"),
                    _as_float_table(tables.REL, "relative rows"), list(tables.regions), mats, z0,
-                   [x for c in contacts for x in c[2]], list(graph.guards), plan)
+                   [x for c in contacts for x in c[2]], list(graph.guards), plan, minv, linear_law, values)
+
+
+def is_profile(spec: NativeSpec, fixed: dict[str, Any]) -> bool:
+    """Is the variant ``fixed`` the one of the profile contact law (the runtime's nonlinear path)?"""
+    return spec.profile is not None and fixed.get(spec.profile[0]) == spec.profile[1]
+
+
+#: The contact law's fields that are parameters of the conicity model (ContactLaw.from_params), which the profile
+#: model's linear part sets to the centred law's (ProfileContactLaw.centred): its linear part is the conicity
+#: variant's matrices at those values (checked by :func:`check_linear_part`).
+LINEAR_LAW = ("f_xi", "f_eta", "lambda_e", "k_gy", "k_gpsi", "k_r", "delta", "c_r")
+
+
+def _profile_data(spec: NativeSpec, fixed: dict[str, Any], unit: Any,
+                  contacts: list) -> tuple[list | None, list | None]:
+    """(the inverse masses, the unit's linear contact law) of the profile variant, traced; (None, None) for another
+    variant. The runtime adds the rest of the law (profile.c)."""
+    if not is_profile(spec, fixed):
+        return None, None
+    if getattr(unit, "profile", None) is None:
+        raise NotImplementedError(f"{spec.name}: {spec.profile[0]} = {spec.profile[1]!r} does not build the "
+                                  "unit of a profile contact law")
+    laws = [x for c in contacts for x in c[2]]
+    if len(contacts) != 1 or any(isinstance(x, Sym) for x in laws) or laws[0] != 0.0 or laws[1] != 0.0:
+        raise NotImplementedError(f"{spec.name}: the profile variant's unit has a flange law; the native runtime "
+                                  "steps it without one")
+    return list(unit.stepper._minv), [getattr(unit.law, name) for name in LINEAR_LAW]
+
+
+def linear_variant(spec: NativeSpec, variants: list[Variant], k: int) -> int:
+    """The index of the variant whose matrices are the linear part of the profile variant k."""
+    want = {**variants[k].fixed, spec.profile[0]: spec.profile[2]}
+    return next(j for j, var in enumerate(variants) if var.fixed == want)
+
+
+def check_linear_part(spec: NativeSpec, variants: list[Variant], k: int, rtol: float = 1e-12) -> None:
+    """The profile variant k's traced matrices (its unit's linear contact law the placeholder table's centred
+    law) equal those of its linear variant with the contact law's parameters set to that law: so the runtime
+    may step the linear variant's matrices at the centred law of any table."""
+    prof, lin = variants[k], variants[linear_variant(spec, variants, k)]
+    if prof.graph.symbols != lin.graph.symbols or prof.regions != lin.regions:
+        raise NotImplementedError(f"{spec.name}: the profile variant's parameters differ from its linear variant's")
+    values = list(prof.values)
+    for name, x in zip(LINEAR_LAW, trace.evaluate(prof.graph, prof.linear_law, prof.values)):
+        values[lin.graph.symbols.index(name)] = x
+    for region in prof.regions:
+        for key, mat in prof.mats[region].items():
+            want = np.array(trace.evaluate(prof.graph, list(np.ravel(mat)), prof.values))
+            got = np.array(trace.evaluate(lin.graph, list(np.ravel(lin.mats[region][key])), values))
+            if not np.allclose(got, want, rtol=rtol, atol=rtol * max(np.abs(want).max(initial=0.0), 1e-300)):
+                raise NotImplementedError(f"{spec.name}: the profile variant's {key} in region {region} is not its "
+                                          "linear variant's at the centred law")
 
 
 def _assessment_plan(spec: NativeSpec, unit: Any, assessment: InStepAssessment, n_lin: int) -> dict[str, Any]:
@@ -269,7 +356,13 @@ def emit_unit(spec: NativeSpec, variants: list[Variant], vars_: list[Var], guid:
          '#include "bogie_native.h"', "#include <math.h>", "#include <stdio.h>", "#include <string.h>", ""]
     for k, var in enumerate(variants):
         L += [_table(f"P{k}", var.P), _table(f"D{k}", var.D), _table(f"REL{k}", var.REL)]
-        for r, region in enumerate(var.regions):
+        if var.minv is not None:  # the profile variant: its linear variant's matrices at the runtime's parameters
+            check_linear_part(spec, variants, k)
+            j = linear_variant(spec, variants, k)
+            for r in range(len(var.regions)):
+                L += [f"static void mats{k}_{r}(const double *p, double v, double *A, double *L, double *OB, "
+                      "double *SW, double *law)", "{", f"    mats{j}_{r}(p, v, A, L, OB, SW, law);", "}", ""]
+        for r, region in enumerate(var.regions if var.minv is None else ()):
             em = Emitter(var.graph, sym_expr)
             body: list[str] = []
             m = var.mats[region]
@@ -313,7 +406,8 @@ def emit_unit(spec: NativeSpec, variants: list[Variant], vars_: list[Var], guid:
           "    int first = 1;", "    char scratch[256];", "    (void)s;"]
     for ref in spec.refusals:
         i = s_names.index(ref.parameter)
-        L.append(f"    if (strcmp(s[{i}], {_c_string(ref.supported)}) != 0) {{ snprintf(msg, len, "
+        known = " && ".join(f"strcmp(s[{i}], {_c_string(value)}) != 0" for value in ref.values)
+        L.append(f"    if ({known}) {{ snprintf(msg, len, "
                  f"\"{ref.parameter} = '%s': %s\", s[{i}], {_c_string(ref.message)}); return -1; }}")
     # a parameter the pythonfmu FMU has and the traced core does not use: only its start value is the same model
     p_start = {v.name: float(v.start) for v in vars_ if v.kind == "p" and v.type != "S"}
@@ -330,6 +424,15 @@ def emit_unit(spec: NativeSpec, variants: list[Variant], vars_: list[Var], guid:
     none = _c_string("no native variant for these values; supported: " + labels)
     L += [f"    if (first) snprintf(msg, len, \"%s\", {none});",
           "    return -1;", "}", ""]
+    # the profile variant's inverse masses (the nonlinear path's extra force, profile.c)
+    L += ["static void inverse_mass(int variant, const double *p, double *w)", "{", "    (void)p; (void)w;",
+          "    switch (variant) {"]
+    for k, var in enumerate(variants):
+        if var.minv is not None:
+            em = Emitter(var.graph, sym_expr)
+            body = [f"        w[{j}] = {em.expr(x)};" for j, x in enumerate(var.minv)]
+            L += [f"    case {k}: {{", *("    " + line for line in em.lines), *body, "        break;", "    }"]
+    L += ["    default: break;", "    }", "}", ""]
     # layouts
     L.append("static const bn_layout LAYOUTS[] = {")
     for k, var in enumerate(variants):
@@ -337,6 +440,7 @@ def emit_unit(spec: NativeSpec, variants: list[Variant], vars_: list[Var], guid:
         L.append("    " + _designated([
             ("n", var.n), ("n_e", var.n_e), ("n_F", var.n_F), ("n_in", var.n_in), ("n_ext", var.n_ext),
             ("nc", len(var.contacts)), ("iy", iy), ("ir", ir), ("n_regions", len(var.regions)),
+            ("profile", 1 if var.minv is not None else 0),
             ("P", f"P{k}"), ("D", f"D{k}"), ("REL", f"REL{k}")]) + ",")
     L += ["};", ""]
     L += ["static void matrices(int variant, int region, const double *p, double v, double *A, double *L, double *OB,",
@@ -402,7 +506,7 @@ def emit_unit(spec: NativeSpec, variants: list[Variant], vars_: list[Var], guid:
         ("s_track_file", s_index("track_file")), ("p_x", p_index("x")),
         ("out_y", out_index("y")), ("out_psi", out_index("psi")), ("out_y_track", out_index("y_track")),
         ("n_variants", len(variants)), ("layouts", "LAYOUTS"), ("select", "select_variant"),
-        ("matrices", "matrices"), ("initial", "initial"),
+        ("matrices", "matrices"), ("initial", "initial"), ("inverse_mass", "inverse_mass"),
         ("v_min", c(parameters.V_MIN)), ("y_max", c(limits.Y_MAX)), ("psi_max", c(limits.PSI_MAX)),
         ("flange_height", c(limits.FLANGE_HEIGHT)),
         ("speed_grid", c(partition.SPEED_GRID)), ("graze_margin", c(partition.GRAZE_MARGIN)),
@@ -415,9 +519,46 @@ def emit_unit(spec: NativeSpec, variants: list[Variant], vars_: list[Var], guid:
         ("p_step_max", p_index("sample_step_max_s")), ("port_D", "PORT_D"), ("lp_aug", "LP_AUG"),
         ("window", c(plan["window"])),
         ("reaches", "REACHES"),
+        *_profile_fields(spec, outputs, p_index, s_index),
     ]
+    if spec.profile is not None:
+        from bogie_core.units import WheelsetUnit
+
+        L += [f"static const int P_PROFILE[] = {{{', '.join(str(p_index(n)) for n in PROFILE_P)}}};",
+              f"static const int OUT_NL[] = {{{', '.join(str(out_index(n)) for n in PROFILE_OUT)}}};",
+              f"static const int P_LINEAR_LAW[] = {{{', '.join(str(p_index(n)) for n in LINEAR_LAW)}}};",
+              _table("EXP_TOL", np.array(WheelsetUnit.EXPONENTIAL_TOL, dtype=float))]
     L += ["", "const bn_unit_def BN_UNIT = {", *(f"    .{name} = {value}," for name, value in unit), "};", ""]
     return "\n".join(L)
+
+
+#: The parameters the profile law's runtime reads (profile.c, bogie_native.h BN_PP_*): friction, the law's axle
+#: load, creep coefficients (without their table columns), lever arm, rolling radius, the masses of
+#: WheelsetUnit._saturate_outputs and the flange clearance of the derailment bound.
+PROFILE_P = ("mu", "P_0", "f_xi", "f_eta", "l_0", "r_0", "m_w", "I_w", "delta")
+#: The outputs the profile law adds to (WheelsetUnit._saturate_outputs), in profile.h's BN_NL_* order.
+PROFILE_OUT = ("der(y,2)", "der(psi,2)", "H", "F_creep", "M_creep", "F_gravity", "M_gravity")
+
+
+def _profile_fields(spec: NativeSpec, outputs: list[str], p_index, s_index) -> list[tuple[str, Any]]:
+    """The unit definition's fields of the profile law's runtime (-1 where the unit has none)."""
+    from bogie_core.units import WheelsetUnit
+    from bogie_core.wheelrail.wheelset import CENTRED_DY
+
+    if spec.profile is None:
+        return [("p_profile", "NULL"), ("out_nl", "NULL"), ("s_contact_table", -1), ("s_profile_creep", -1),
+                ("p_linear_law", "NULL"), ("centred_dy", "0.0"), ("exp_tol", "NULL"), ("exp_halvings", 0),
+                ("exp_speed_grid", "0.0")]
+    missing = [n for n in (*PROFILE_P, *LINEAR_LAW) if p_index(n) < 0] + [n for n in PROFILE_OUT if n not in outputs]
+    if missing or s_index("contact_table") < 0 or s_index("profile_creep") < 0:
+        raise NotImplementedError(f"{spec.name}: the profile law's runtime needs {missing or 'its strings'}")
+    if len(WheelsetUnit.EXPONENTIAL_TOL) != 4:
+        raise NotImplementedError(f"{spec.name}: the exponential integrator's tolerances are not one per state")
+    return [("p_profile", "P_PROFILE"), ("out_nl", "OUT_NL"), ("s_contact_table", s_index("contact_table")),
+            ("s_profile_creep", s_index("profile_creep")), ("p_linear_law", "P_LINEAR_LAW"),
+            ("centred_dy", trace.c_literal(CENTRED_DY)), ("exp_tol", "EXP_TOL"),
+            ("exp_halvings", int(WheelsetUnit.EXPONENTIAL_HALVINGS)),
+            ("exp_speed_grid", trace.c_literal(WheelsetUnit.EXPONENTIAL_SPEED_GRID))]
 
 
 def _uniform_rtol() -> float:

@@ -43,14 +43,17 @@ def random_values(spec, variant, rng):
     return values
 
 
-def core_matrices(spec, variant, values):
-    """The same matrices from the core with plain floats (the slave's build_unit at these values)."""
+def core_matrices(spec, variant, values, folder):
+    """The same matrices from the core with plain floats (the slave's build_unit at these values; a file the
+    runtime reads itself, such as the profile law's table, is the exporter's placeholder, written into folder)."""
     slave = export.slave_instance(spec.slave)
     names = variant.graph.symbols
     for var in export.variables(slave):
         if var.kind != "p":
             continue
-        if var.type == "S":
+        if var.type == "S" and var.name in spec.placeholders and var.name not in variant.fixed:
+            slave._strings[var.vr] = str(spec.placeholders[var.name](folder))
+        elif var.type == "S":
             slave._strings[var.vr] = variant.fixed.get(var.name, var.start)
         elif var.type == "I":
             slave._ints[var.vr] = int(values[names.index(var.name)])
@@ -87,13 +90,13 @@ def traced():
 
 
 @pytest.mark.parametrize(("name", "k"), VARIANTS, ids=[f"{n}-{k}" for n, k in VARIANTS])
-def test_traced_graph_is_the_core_at_other_parameters(traced, name, k):
+def test_traced_graph_is_the_core_at_other_parameters(traced, tmp_path, name, k):
     spec, variant = SPECS[name], traced[name][k]
     rng = np.random.default_rng(RNG_SEED + k)
     for _ in range(3):
         values = random_values(spec, variant, rng)
         assert all(trace.guard_holds(variant.graph, g, values) for g in variant.guards)
-        ref, law, z0 = core_matrices(spec, variant, values)
+        ref, law, z0 = core_matrices(spec, variant, values, tmp_path)
         for region in variant.regions:
             for key, mat in variant.mats[region].items():
                 got = np.array(trace.evaluate(variant.graph, list(np.ravel(mat)), values)).reshape(mat.shape)
@@ -104,14 +107,14 @@ def test_traced_graph_is_the_core_at_other_parameters(traced, name, k):
         assert trace.evaluate(variant.graph, variant.z0, values) == pytest.approx(z0, rel=1e-12, abs=1e-300)
 
 
-def test_a_frozen_parameter_is_caught(traced):
+def test_a_frozen_parameter_is_caught(traced, tmp_path):
     """Guard of the test above: a graph that lost a parameter (here: f_eta frozen) differs from the core."""
     spec, variant = SPECS["WheelRail"], traced["WheelRail"][0]
     values = random_values(spec, variant, np.random.default_rng(1))
     frozen = list(values)
     frozen[variant.graph.symbols.index("f_eta")] = spec.slave and export.variables(
         export.slave_instance(spec.slave))[variant.graph.symbols.index("f_eta")].start
-    ref, _, _ = core_matrices(spec, variant, values)
+    ref, _, _ = core_matrices(spec, variant, values, tmp_path)
     mat = variant.mats[(0,)]["OB"]
     got = np.array(trace.evaluate(variant.graph, list(np.ravel(mat)), frozen)).reshape(mat.shape)
     assert np.abs(got - ref[(0,)]["OB"]).max() > 1e-6 * np.abs(ref[(0,)]["OB"]).max()

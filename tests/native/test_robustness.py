@@ -89,7 +89,8 @@ def test_invalid_parameter_is_refused_at_initialisation(models, model, name, val
 @pytest.mark.parametrize(("name", "value", "words"), [
     ("irregularity", "DB-high", ("irregularity = 'DB-high'", "bogie-cosim track", "track_file")),
     ("creep_model", "shen-hedrick-elkins", ("creep_model", "linear creep only", "fmus/WheelRail.fmu")),
-    ("contact_model", "profile", ("contact_model = 'profile'", "conicity contact model only", "fmus/WheelRail.fmu")),
+    ("contact_model", "profile", ("contact_table = ''", "law table", "set contact_table")),
+    ("contact_model", "wheel", ("contact_model = 'wheel'", "expected 'conicity' or 'profile'")),
     ("track_file", "/nonexistent/track.csv", ("track_file = '/nonexistent/track.csv'", "readable")),
 ])
 def test_unsupported_feature_is_refused_naming_the_alternative(wheelrail, name, value, words):
@@ -185,7 +186,7 @@ def test_state_restores_bit_for_bit_through_serialisation(models):
     (lambda b: b"XXXX" + b[4:], "not a serialised state"),
     (lambda b: b[:200] + bytes([b[200] ^ 1]) + b[201:], "checksum"),
     (lambda b: b[:4] + b"\x07" + b[5:], "version"),
-    (lambda b: b[:8] + b"{0" + b[10:], "another FMU"),
+    (lambda b: b[:9] + (b"1" if b[9:10] == b"0" else b"0") + b[10:], "another FMU"),  # a GUID digit changed
 ])
 def test_damaged_state_bytes_are_refused(models, damage, words):
     inst = RawInstance(models["WheelRail"])

@@ -22,10 +22,14 @@ typedef struct {
 
 typedef struct {
     int n, n_e, n_F, n_in, n_ext, nc, iy, ir, n_regions;
+    int profile;       /* 1: the profile contact law's variant (the nonlinear path, profile.c) */
     const double *P;   /* n_in x n_ext: x_in = P ext */
     const double *D;   /* n_in x n_in: shift generator of the input polynomials */
     const double *REL; /* 2 nc x (2n + n_ext): (y_r, dy_r) of the contact from vec */
 } bn_layout;
+
+/* the parameters the profile law's runtime reads (p_profile: export.PROFILE_P in this order) */
+enum { BN_PP_MU, BN_PP_P0, BN_PP_FXI, BN_PP_FETA, BN_PP_L0, BN_PP_R0, BN_PP_MW, BN_PP_IW, BN_PP_DELTA, BN_PP_N };
 
 typedef struct bn_unit_def {
     const char *name, *guid;
@@ -47,6 +51,8 @@ typedef struct bn_unit_def {
     void (*matrices)(int variant, int region, const double *p, double v, double *A, double *L, double *OB,
                      double *SW, double *law);
     void (*initial)(int variant, const double *p, double *z);
+    /* the profile variant's inverse masses (n) of the nonlinear path's extra force */
+    void (*inverse_mass)(int variant, const double *p, double *w);
     double v_min, y_max, psi_max, flange_height;
     double speed_grid, graze_margin, event_rtol;
     int max_events, max_refine;
@@ -61,6 +67,17 @@ typedef struct bn_unit_def {
     const double *lp_aug;  /* the 20 Hz low-pass's augmented matrix (bogie_core.assessment.ExactLowPass) */
     double window;         /* H_2m window (m) */
     const unsigned char *reaches; /* n_ports x n_out: 1 where an input reaches an output directly (structure) */
+    /* the profile law's runtime (NULL / -1 where absent): p[] indices of export.PROFILE_P (BN_PP_*), out[]
+       indices of export.PROFILE_OUT (profile.h BN_NL_*), the String parameters contact_table and profile_creep */
+    const int *p_profile, *out_nl;
+    int s_contact_table, s_profile_creep;
+    /* p[] indices of the contact law's parameters of the conicity model that the centred law replaces in the
+       profile model's linear part: f_xi, f_eta, lambda_e, k_gy, k_gpsi, k_r, delta, c_r (export.LINEAR_LAW) */
+    const int *p_linear_law;
+    double centred_dy;     /* wheelset.CENTRED_DY (m) */
+    const double *exp_tol; /* WheelsetUnit.EXPONENTIAL_TOL on (y, psi, y', psi') */
+    int exp_halvings;      /* WheelsetUnit.EXPONENTIAL_HALVINGS */
+    double exp_speed_grid; /* WheelsetUnit.EXPONENTIAL_SPEED_GRID (relative) */
 } bn_unit_def;
 
 extern const bn_unit_def BN_UNIT;

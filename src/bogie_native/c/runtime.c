@@ -18,6 +18,7 @@
 
 #include "fmi2Functions.h"
 #include "assess.h"
+#include "profile.h"
 #include "stepper.h"
 #include "track.h"
 #include "resource.h"
@@ -27,7 +28,7 @@
 #define MAX_S 8
 #define MAX_STR 1024
 #define STATE_MAGIC 0x53464e42u /* "BNFS" */
-#define STATE_VERSION 3u
+#define STATE_VERSION 4u
 /* Input extrapolation for hosts that pass no derivatives: bogie_core.extrapolation (ORDER, KEEP) */
 #define EXTRAPOLATION_ORDER 1
 #define EXTRAPOLATION_KEEP (EXTRAPOLATION_ORDER + 1)
@@ -51,6 +52,7 @@ typedef struct {
     double hist[BN_MAX_EXT][2 * EXTRAPOLATION_KEEP];
     int hist_n[BN_MAX_EXT];
     unsigned char given[BN_MAX_EXT];
+    double sat_prev[BN_MAX_TRK]; /* the profile law: the tracked outputs at the last sub-step's end */
     bn_window win;
 } bn_state;
 
@@ -62,6 +64,16 @@ typedef struct {
     bn_lp_maps lp_maps;
     double lambda_min;
     char track_loaded[MAX_STR];
+    /* the profile law's table (profile.c), the file and the parameters it was read with, the inverse masses */
+    bn_law law;
+    char law_loaded[2 * MAX_STR + 2];
+    double law_read_with[3];
+    double minv[BN_MAX_NZ];
+    bn_centred centred;   /* the law's Jacobian at the centre: the unit's linear contact law */
+    double law_p[MAX_P];  /* the parameters with the centred law's in place of the contact's (the linear part) */
+    bn_exp_cache exp_cache;
+    long halvings;
+    int model_exchange;
     char resources[MAX_STR]; /* the folder of fmuResourceLocation ("" if none: bn_resource_dir) */
     /* the parameters the stepper's matrices were built from (see restored) */
     int built_ok;
@@ -210,6 +222,71 @@ static void set_ports(inst *c)
     ext[c->stepper.lay->n_ext - 1] = 1.0;
 }
 
+/* The profile variant's law: its table read (once per file and parameters), its settings from the parameters
+   (the slave's settings.profile_law with a contact_table). 0, or -1 with msg. */
+static int build_law(inst *c, int variant, char *msg, size_t len)
+{
+    const bn_unit_def *u = c->u;
+    const int *pp = u->p_profile;
+    const double *p = c->st.p;
+    const char *file = c->st.s[u->s_contact_table], *creep = c->st.s[u->s_profile_creep];
+    char path[2 * MAX_STR + 2];
+    if (c->model_exchange) {
+        snprintf(msg, len, "contact_model = 'profile': the native WheelRail's Model Exchange interface has the "
+                 "conicity model only; use its co-simulation interface");
+        return -1;
+    }
+    if (strcmp(creep, "linear") != 0 && strcmp(creep, "polach") != 0) {
+        snprintf(msg, len, "profile_creep = '%s': expected 'linear' or 'polach'", creep);
+        return -1;
+    }
+    if (!file[0]) {
+        snprintf(msg, len, "contact_table = '': the native WheelRail's profile model reads a law table "
+                 "(ProfileContactLaw.to_csv, or contact_geometry.csv of bogie-cosim contact); set contact_table");
+        return -1;
+    }
+    if (bn_resource_path(c->resources, "contact_table", file, path, sizeof path, msg, len)) return -1;
+    double with[3] = {p[pp[BN_PP_P0]], p[pp[BN_PP_FXI]], p[pp[BN_PP_FETA]]};
+    if (!c->law.n || strcmp(path, c->law_loaded) != 0 || memcmp(with, c->law_read_with, sizeof with) != 0) {
+        c->law_loaded[0] = '\0';
+        if (bn_law_load(&c->law, path, "contact_table", with[0], with[1], with[2], msg, len)) return -1;
+        snprintf(c->law_loaded, sizeof c->law_loaded, "%s", path);
+        memcpy(c->law_read_with, with, sizeof with);
+    }
+    c->law.mu = p[pp[BN_PP_MU]];
+    c->law.axle_load = p[pp[BN_PP_P0]];
+    c->law.l_0 = p[pp[BN_PP_L0]];
+    c->law.r_0 = p[pp[BN_PP_R0]];
+    c->law.polach = strcmp(creep, "polach") == 0;
+    if (bn_law_centred(&c->law, u->centred_dy, &c->centred)) {
+        snprintf(msg, len, "contact_table = '%s': the table does not reach y = +-%g m around the centre", file,
+                 u->centred_dy);
+        return -1;
+    }
+    /* the linear part: the contact's parameters of the conicity model set to the centred law (export.py checks
+       that this is the profile unit's linear part) */
+    memcpy(c->law_p, p, sizeof c->law_p);
+    const double law[8] = {c->centred.f_xi, c->centred.f_eta, c->centred.lambda_e, c->centred.k_gy,
+                           c->centred.k_gpsi, 0.0, 1.0, 0.0};
+    for (int k = 0; k < 8; k++) c->law_p[u->p_linear_law[k]] = law[k];
+    u->inverse_mass(variant, p, c->minv);
+    memset(&c->exp_cache, 0, sizeof c->exp_cache); /* the maps belong to the parameters */
+    return 0;
+}
+
+static int is_profile(const inst *c) { return c->stepper.lay && c->stepper.lay->profile; }
+
+/* The profile law's forces added to the linear outputs at the state and inputs of vec (WheelsetUnit._outputs_now):
+   0, or -1 outside the table. */
+static int saturate_now(inst *c, const double *vec, double v, double *out)
+{
+    double x[BN_MAX_IN];
+    const int *pp = c->u->p_profile;
+    bn_x_in(&c->stepper, vec, x);
+    return bn_law_saturate(&c->law, &c->centred, &c->stepper, c->u->out_nl, c->st.p[pp[BN_PP_MW]],
+                           c->st.p[pp[BN_PP_IW]], vec, x, v, v, out);
+}
+
 /* Select the variant, load the track, set the initial state (the slave's build_unit). */
 static int build(inst *c, const char *function)
 {
@@ -252,12 +329,16 @@ static int build(inst *c, const char *function)
             return -1;
         }
     }
+    if (u->layouts[variant].profile && build_law(c, variant, msg, sizeof msg)) {
+        refuse(c, function, "%s", msg);
+        return -1;
+    }
     c->lambda_min = bn_track_shortest_wavelength(&c->track);
     bn_stepper_clear(&c->stepper); /* the step matrices belong to the parameters */
     c->st.variant = variant;
     c->stepper.variant = variant;
     c->stepper.lay = &u->layouts[variant];
-    c->stepper.p = c->st.p;
+    c->stepper.p = u->layouts[variant].profile ? c->law_p : c->st.p;
     c->stepper.has_v_last = 0;
     bn_stepper_law(&c->stepper);
     memset(c->st.vec, 0, sizeof c->st.vec);
@@ -323,9 +404,14 @@ static int refresh(inst *c, const char *function)
     track_exact(c, c->st.vec, v);
     c->st.region = bn_region_now(&c->stepper, c->st.vec);
     bn_outputs_now(&c->stepper, c->st.vec, c->st.region, v, c->st.out);
+    if (is_profile(c) && saturate_now(c, c->st.vec, v, c->st.out)) {
+        refuse(c, function, "contact_table = '%s': the initial lateral displacement is outside the table (%g .. %g "
+               "mm)", c->law_loaded, c->law.y[0] * 1e3, c->law.y[c->law.n - 1] * 1e3);
+        return -1;
+    }
     clear_changed(c);
     double now[BN_MAX_TRK];
-    for (int k = 0; k < c->u->n_trk; k++) now[k] = c->st.out[c->u->trk[k]];
+    for (int k = 0; k < c->u->n_trk; k++) now[k] = c->st.sat_prev[k] = c->st.out[c->u->trk[k]];
     double H0 = c->u->n_trk ? now[0] : 0.0;
     memset(c->st.lp, 0, sizeof c->st.lp);
     memset(&c->st.win, 0, sizeof c->st.win);
@@ -349,7 +435,9 @@ static const char *violation(inst *c, const double *out, char *buf, size_t len)
         return buf;
     }
     if (u->out_y_track >= 0) {
-        double y_r = y - out[u->out_y_track], limit = c->stepper.law[2] + u->flange_height;
+        /* the flange clearance delta: the parameter (the profile variant's linear law has none) */
+        double delta = u->p_profile ? c->st.p[u->p_profile[BN_PP_DELTA]] : c->stepper.law[2];
+        double y_r = y - out[u->out_y_track], limit = delta + u->flange_height;
         if (!(-limit <= y_r && y_r <= limit)) {
             snprintf(buf, len, "wheelset derailed: |y - y_track| = %.4g mm exceeds flange clearance + flange height "
                      "= %.4g mm", fabs(y_r) * 1e3, limit * 1e3);
@@ -514,6 +602,7 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, f
     snprintf(c->name, sizeof c->name, "%s", name ? name : "");
     bn_resource_dir(resources, c->resources, sizeof c->resources);
     c->stepper.def = u;
+    c->model_exchange = type == fmi2ModelExchange;
     derivative_maps(c);
     shift_columns(c);
     const bn_var *at_end = var_named(c, "inputs_at_step_end", 'p');
@@ -528,6 +617,7 @@ void fmi2FreeInstance(fmi2Component comp)
     inst *c = comp;
     if (!c || !live_remove(c)) return; /* NULL, or freed already */
     bn_track_free(&c->track);
+    bn_law_free(&c->law);
     free(c);
 }
 
@@ -724,6 +814,7 @@ static void feed_through(inst *c)
     memcpy(vec + 2 * c->stepper.lay->n, c->st.in, sizeof(double) * u->n_ports);
     track_exact(c, vec, v);
     bn_outputs_now(&c->stepper, vec, bn_region_now(&c->stepper, vec), v, lin);
+    if (is_profile(c)) saturate_now(c, vec, v, lin); /* outside the table: the linear part (the step refuses it) */
     for (int k = 0; k < u->n_lin; k++)
         for (int j = 0; j < u->n_ports; j++)
             if (changed[j] && u->reaches[j * u->n_out + k]) {
@@ -804,6 +895,40 @@ fmi2Status fmi2SetString(fmi2Component comp, const fmi2ValueReference vr[], size
 }
 
 /* ---- stepping -------------------------------------------------------------------------------------------------- */
+/* One sub-step of hs (s) of the profile law (WheelsetUnit._advance, nonlinear path): an exponential step with error
+   control, the law's forces in the outputs, the in-step extremes and the low-pass's piece as one linear piece from
+   the last sub-step's end (its secant as the rates). */
+static int profile_substep(inst *c, double v, double hs, double *out, double *lo, double *hi)
+{
+    const bn_unit_def *u = c->u;
+    bn_stepper *s = &c->stepper;
+    double x_end[BN_MAX_IN];
+    int nt = u->n_trk;
+    /* while the speed changes (since the last step), the linear part at the nearest node of the speed grid
+       (partition.grid_speed, round half to even), the law at the speed itself */
+    double g = log1p(u->exp_speed_grid);
+    double v_lin = c->st.has_v_last && c->st.v_last != v ? exp(nearbyint(log(v) / g) * g) : v;
+    int rc = bn_law_exp_step(s, &c->exp_cache, &c->law, &c->centred, c->minv, c->st.vec, v, v_lin, hs, u->exp_tol,
+                             u->exp_halvings, out, x_end, &c->halvings);
+    if (rc == BN_STEP_OK && bn_law_saturate(&c->law, &c->centred, s, u->out_nl, c->st.p[u->p_profile[BN_PP_MW]],
+                                            c->st.p[u->p_profile[BN_PP_IW]], c->st.vec, x_end, v, v_lin, out))
+        rc = BN_STEP_OUTSIDE;
+    if (rc != BN_STEP_OK) return rc;
+    s->n_pieces = 1;
+    s->piece_tau[0] = hs;
+    for (int k = 0; k < nt; k++) {
+        double before = c->st.sat_prev[k], after = out[u->trk[k]], slope = (after - before) / hs;
+        s->piece_a[0][k] = before;
+        s->piece_a[0][nt + k] = slope;
+        s->piece_b[0][k] = after;
+        s->piece_b[0][nt + k] = slope;
+        lo[k] = before < after ? before : after;
+        hi[k] = before < after ? after : before;
+        c->st.sat_prev[k] = after;
+    }
+    return BN_STEP_OK;
+}
+
 fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean no_prior)
 {
     inst *c = comp;
@@ -820,6 +945,7 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean no
     if (check_speed(c, "fmi2DoStep", v)) return fmi2Error;
     const bn_unit_def *u = c->u;
     int n_ports = u->n_ports, irregular = u->track && c->track.n, nt = u->n_trk, rc = BN_STEP_OK;
+    int profile = is_profile(c);
     int m = u->substeps ? bn_substeps(c->lambda_min, c->st.p[u->p_spw], c->st.p[u->p_step_max], v, h) : 1;
     if (m < 0) return refuse(c, "fmi2DoStep", "communication step size %g needs too many sub-steps", h);
     double hs = h / m, ports[BN_MAX_EXT], d1[BN_MAX_EXT], d2[BN_MAX_EXT], next[3];
@@ -852,9 +978,13 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean no
             bn_track_derivatives(&c->track, c->st.s_pos + v * hs, next);
             bn_track_hermite(c->st.track_now, next, v, hs, ext + n_ports);
         }
-        c->stepper.v_last = c->st.v_last; /* every sub-step takes the path of a speed change since the last step */
-        c->stepper.has_v_last = c->st.has_v_last;
-        rc = bn_step(&c->stepper, c->st.vec, &c->st.region, v, hs, out, &ev);
+        if (profile) {
+            rc = profile_substep(c, v, hs, out, plo, phi);
+        } else {
+            c->stepper.v_last = c->st.v_last; /* every sub-step takes the path of a speed change since the last step */
+            c->stepper.has_v_last = c->st.has_v_last;
+            rc = bn_step(&c->stepper, c->st.vec, &c->st.region, v, hs, out, &ev);
+        }
         if (rc != BN_STEP_OK) break;
         events += ev;
         if (u->track) {
@@ -862,7 +992,7 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean no
             if (irregular) memcpy(c->st.track_now, next, sizeof next);
         }
         if (!nt) continue;
-        bn_extrema(&c->stepper, plo, phi);
+        if (!profile) bn_extrema(&c->stepper, plo, phi);
         for (int k = 0; k < nt; k++) {
             if (plo[k] < lo[k]) lo[k] = plo[k];
             if (phi[k] > hi[k]) hi[k] = phi[k];
@@ -893,6 +1023,11 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean no
     c->st.has_v_last = 1;
     const char *why = NULL;
     if (rc == BN_STEP_FAILED) why = "non-finite state or output";
+    else if (rc == BN_STEP_OUTSIDE) {
+        snprintf(buf, sizeof buf, "the wheelset left the contact table: y - y_track outside %g .. %g mm (flange "
+                 "climbing, or a too short table)", c->law.y[0] * 1e3, c->law.y[c->law.n - 1] * 1e3);
+        why = buf;
+    }
     else if (rc == BN_STEP_TOO_MANY_EVENTS) {
         snprintf(buf, sizeof buf, "more than %d contact events in one step of %g s", c->u->max_events, h);
         why = buf;
@@ -1036,6 +1171,7 @@ static void dd_linear(inst *c, const double *ports, double v, double *out)
     memcpy(vec, c->st.vec, sizeof vec);
     memcpy(vec + 2 * c->stepper.lay->n, ports, sizeof(double) * c->u->n_ports);
     bn_outputs_now(&c->stepper, vec, c->st.region, v, out);
+    if (is_profile(c)) saturate_now(c, vec, v, out);
 }
 
 static void dd_outputs(inst *c, const double *dports, double *dout)
