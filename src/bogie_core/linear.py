@@ -120,6 +120,22 @@ def max_real_part(model: Model, v: float) -> float:
     return float(eigenvalues(model, v)[0].real)
 
 
+def growth_rates(model: Model, speeds: np.ndarray) -> np.ndarray:
+    """:func:`max_real_part` (1/s) at each speed (m/s), the state matrices' eigenvalues in one stacked call.
+
+    ``np.linalg.eigvals`` calls LAPACK once per matrix of the stack, so each rate has the bits of
+    :func:`max_real_part` at that speed.
+    """
+    A = np.stack([model.state_matrix(check_speed(v)) for v in speeds])
+    re = np.linalg.eigvals(A).real
+    first = np.argsort(-re, axis=1)[:, :1]  # eigenvalues' order, as eigenvalues() sorts them
+    return np.take_along_axis(re, first, axis=1)[:, 0]
+
+
+#: Grid speeds whose growth rates critical_speed computes at once, until the first crossing.
+GRID_CHUNK = 8
+
+
 def root_locus(model: Model, speeds: np.ndarray) -> np.ndarray:
     """Eigenvalues at every speed: array (len(speeds), 2n), each row sorted by real part."""
     return np.array([eigenvalues(model, v) for v in speeds])
@@ -151,16 +167,32 @@ def critical_speed(model: Model, v_max: float, v_min: float = V_MIN, n_grid: int
     if not v_max > v_min:
         raise StabilityRangeError(f"v_max = {v_max} m/s must exceed v_min = {v_min} m/s")
     grid = np.linspace(v_min, v_max, n_grid)
-    growth = [max_real_part(model, v) for v in grid]
+    growth = growth_rates(model, grid[:1])
     if growth[0] > 0:
         return CriticalSpeed(v_min, v_max, modes(model, v_min)[0])
-    for (v0, g0), (v1, g1) in zip(zip(grid, growth), zip(grid[1:], growth[1:])):
-        if g0 <= 0 < g1:
-            from scipy.optimize import brentq  # here: importing scipy.optimize costs most of a second
+    bracket = _first_crossing(model, grid, float(growth[0]))
+    if bracket is None:
+        return CriticalSpeed(None, v_max, None)
+    from scipy.optimize import brentq  # here: importing scipy.optimize costs most of a second
 
-            vc = brentq(lambda v: max_real_part(model, v), v0, v1, xtol=xtol)
-            return CriticalSpeed(vc, v_max, modes(model, vc)[0])
-    return CriticalSpeed(None, v_max, None)
+    vc = brentq(lambda v: max_real_part(model, v), *bracket, xtol=xtol)
+    return CriticalSpeed(vc, v_max, modes(model, vc)[0])
+
+
+def _first_crossing(model: Model, grid: np.ndarray, g_first: float) -> tuple[float, float] | None:
+    """The first grid interval (m/s) where max Re λ goes from ≤ 0 to > 0, or None.
+
+    ``g_first``: the growth rate at grid[0]. The rates are computed :data:`GRID_CHUNK` speeds at a
+    time and no further than the crossing.
+    """
+    g_prev = g_first
+    for start in range(1, len(grid), GRID_CHUNK):
+        speeds = grid[start:start + GRID_CHUNK]
+        for i, g in enumerate(growth_rates(model, speeds), start):
+            if g_prev <= 0 < g:
+                return float(grid[i - 1]), float(grid[i])
+            g_prev = g
+    return None
 
 
 def klingel_wavelength(p: BogieParams, bogie: bool = False) -> float:
