@@ -26,6 +26,7 @@ from ..scenario.load import load_scenario
 from ..studies import loco as loco_study
 from ..studies import loco_critical
 from ..studies.loco import CY_VALUES, LOCO_H_VALUES
+from ..studies.loco_contact import CONICITY, CONTACT_MODELS, WORN_WHEEL, Contact
 from ..studies.reduction import describe
 from ._track import add_track_arguments, track_spec
 from .commands import add_command
@@ -45,7 +46,17 @@ def _common(p: argparse.ArgumentParser, scenario: bool = True) -> None:
     add_fmu_dir(p)
 
 
+def _contact(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--contact", choices=CONTACT_MODELS, default=CONICITY,
+                   help="wheel-rail contact model of every WheelRail unit (default: the scenario's conicity model; "
+                        "profile: real profiles, pythonfmu FMUs only)")
+    p.add_argument("--wheel-profile", default="", metavar="NAME",
+                   help=f"wheel profile of --contact profile: a built-in name or a .csv/.prw file (default "
+                        f"{WORN_WHEEL}, the worn profile)")
+
+
 def _study(p: argparse.ArgumentParser) -> None:
+    _contact(p)
     add_track_arguments(p)
     add_out(p, "CSV and PNG")
     add_study_engine(p)
@@ -73,6 +84,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     c.set_defaults(func=run_cy)
     k = add_command(sub, "loco-critical")
     _common(k)
+    _contact(k)
     add_out(k, "CSV and PNG")
     add_workers(k, "study's runs")
     k.add_argument("--h", dest="hs", type=float, nargs="+", default=list(LOCO_H_VALUES), help="swing-rod lengths, m")
@@ -94,8 +106,10 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _changes(args: argparse.Namespace) -> ScenarioChanges:
-    """The user's --set changes (typed here, once) and --stop."""
-    changes = ScenarioChanges.parse(args.overrides)
+    """The contact model's changes (--contact, --wheel-profile), then the user's --set changes (typed here,
+    once) and --stop."""
+    contact = Contact(getattr(args, "contact", CONICITY), getattr(args, "wheel_profile", ""))
+    changes = ScenarioChanges.of(contact.changes()) | ScenarioChanges.parse(args.overrides)
     if args.stop is not None:
         if not args.stop > 0:
             raise ValueError(f"--stop = {args.stop:g}: expected a time > 0 s")

@@ -13,6 +13,7 @@ import itertools
 import json
 import math
 from collections.abc import Callable
+from dataclasses import replace
 from typing import Any
 
 from bogie_core.linear import OperatingPoint, critical_speed, operating_point
@@ -20,10 +21,12 @@ from bogie_core.parameters import BogieParams
 
 from ..studies import STUDIES, StudyOptions, conicity, critical, fy_sweep
 from ..studies import loco as loco_study
-from ..studies.common import NO_DRIVE, RIGID, flexible
+from ..studies.common import NO_DRIVE, RIGID, Claim, flexible
 from ..studies.loco import CY_VALUES, LOCO_H_VALUES
-from ..studies.loco_critical import linear_operating_point
+from ..studies.loco_contact import Contact
+from ..studies.loco_critical import linear_operating_point, optimal_rods
 from ..studies.loco_critical import loco_critical as loco_critical_study
+from ..studies.track_seeds import TrackSpec
 from .drive import CUT_TOL, hunting_context, study_track, track_note
 from .stage import Figure, StageContext, StageOutput, argbest, coupling, finite, fmt, read_csv, verdict
 
@@ -214,23 +217,50 @@ EXPLAIN: dict[str, dict[int, Callable[[dict[str, Any], StageContext], str]]] = {
 LOCOS = {"locomotive1": ("A", 45.0), "locomotive2": ("B", 34.0)}
 K_C = 0.34e6
 NEAR_H = 0.05
+#: The conicity model of the shipped locomotive scenarios.
+CONICITY_CONTACT = Contact()
+
+# The profile WheelRail costs 16–47× the conicity one per step (pythonfmu kind, docs/contact.md §8), so the
+# stages on the worn profile run fewer points: the h values below, one track seed, shorter runs.
+#: Swing-rod lengths of the stages on the worn profile, m (loco-h and loco-critical).
+WORN_H_VALUES = (0.0, 0.1, 0.2, 0.5)
+#: Simulated time per run on the worn profile, s (loco-h; a loco-critical trial's two 2 s windows after 2 s).
+WORN_STOP_S = 6.0
+#: The bisection of loco-critical on the worn profile: lowest and highest speed, tolerance, km/h.
+WORN_BRACKET = (150.0, 400.0, 10.0)
+#: The conicity model's loco-critical: h values (quick, full) and bisection (lowest, highest, tolerance), km/h.
+CRITICAL_H = ((0.0, 0.1, 0.3), (0.0, 0.05, 0.1, 0.2, 0.3, 0.5))
+CRITICAL_BRACKET = (100.0, 400.0, 5.0)
 
 
-def loco_stop(quick: bool) -> float:
+def loco_stop(quick: bool, contact: Contact = CONICITY_CONTACT) -> float:
     """Simulated time per locomotive run, s (200 km/h)."""
+    if contact.model != CONICITY_CONTACT.model:
+        return WORN_STOP_S
     return 6.0 if quick else 10.0
 
 
-def _loco_changes(ctx: StageContext) -> dict[str, float]:
-    return {"simulation.stop": loco_stop(ctx.quick)}
+def _loco_changes(ctx: StageContext, contact: Contact = CONICITY_CONTACT) -> dict[str, Any]:
+    return {"simulation.stop": loco_stop(ctx.quick, contact), **contact.changes()}
 
 
-def loco_h(loco: str, ctx: StageContext) -> StageOutput:
-    """Figs. 21/22 (locomotive 1) or 24/25 (locomotive 2): max |H| and frame against h for k_c = 0 and 0.34."""
+def _loco_track(ctx: StageContext, contact: Contact) -> TrackSpec:
+    """The stage's track: the studies' (:func:`~.drive.study_track`); one seed on a profile contact."""
+    return study_track(ctx) if contact == CONICITY_CONTACT else TrackSpec(seeds=(1,))
+
+
+def _loco_track_note(ctx: StageContext, contact: Contact) -> str:
+    return track_note(ctx) if contact == CONICITY_CONTACT else track_note(replace(ctx, quick=True))
+
+
+def loco_h(loco: str, ctx: StageContext, contact: Contact = CONICITY_CONTACT) -> StageOutput:
+    """Figs. 21/22 (locomotive 1) or 24/25 (locomotive 2): max |H| and frame against h for k_c = 0 and 0.34,
+    on ``contact`` (the scenario's conicity model, or a profile with the fewer points of the worn stages)."""
     out = ctx.out
-    hs = (0.0, 0.1, 0.2, 0.3, 0.5) if ctx.quick else LOCO_H_VALUES
-    loco_study.loco_h(ctx.scenarios / f"{loco}.toml", out, hs, track=study_track(ctx), changes=_loco_changes(ctx),
-                        fmu_dir=ctx.fmu_dir, progress=False)
+    worn = contact != CONICITY_CONTACT
+    hs = WORN_H_VALUES if worn else (0.0, 0.1, 0.2, 0.3, 0.5) if ctx.quick else LOCO_H_VALUES
+    loco_study.loco_h(ctx.scenarios / f"{loco}.toml", out, hs, track=_loco_track(ctx, contact),
+                      changes=_loco_changes(ctx, contact), fmu_dir=ctx.fmu_dir, progress=False)
     rows = read_csv(out / "loco_h.csv")
     runs = [r for r in read_csv(out / "loco_h_runs.csv") if r["status"] == "ok"]
     reds = {r["k_c"]: r for r in json.loads((out / "reduction.json").read_text())["reductions"]}
@@ -241,8 +271,9 @@ def loco_h(loco: str, ctx: StageContext) -> StageOutput:
     cut = red["reduction_percent"] if red else math.nan
     path = ctx.scenarios / f"{loco}.toml"
     h_best = red["best_h"] if red else 0.1
-    ops = [linear_operating_point(path, {"parameters.h": h, "parameters.k_c": K_C}, 200.0, fmu_dir=ctx.fmu_dir)
-           for h in (0.0, h_best)]
+    ops = [linear_operating_point(path, {"parameters.h": h, "parameters.k_c": K_C}, 200.0, contact.changes(),
+                                  fmu_dir=ctx.fmu_dir) for h in (0.0, h_best)]
+    label = contact.label()
     v0, vb = (op.critical_speed_kmh for op in ops)
     verdicts.append(verdict(
         f"{ctx.name}.1", "§5", f"locomotive {number} (drive {drive}): the flexible suspension cuts the track shift "
@@ -257,7 +288,8 @@ def loco_h(loco: str, ctx: StageContext) -> StageOutput:
         {"reductions": list(reds.values()), "critical_speed_h0_kmh": v0, "critical_speed_best_kmh": vb,
          "speed_ratio_h0": ops[0].ratio, "speed_ratio_best": ops[1].ratio,
          "damping_ratio_h0": ops[0].damping_ratio, "damping_ratio_best": ops[1].damping_ratio},
-        f"{ops[0].describe('h = 0')}; {ops[1].describe(f'h = {h_best:g} m')}; not checked at another speed"))
+        f"{ops[0].describe('h = 0')}; {ops[1].describe(f'h = {h_best:g} m')}; not checked at another speed",
+        label))
 
     def curve(kc):
         return sorted((r for r in rows if r["k_c"] == kc and r["h"] > 0), key=lambda r: r["h"])
@@ -278,7 +310,7 @@ def loco_h(loco: str, ctx: StageContext) -> StageOutput:
         f"{ctx.name}.2", "§5", f"locomotive {number}: {claim}",
         "; ".join(f"k_c {kc / 1e6:g}: lowest {b['max_H_kN']:.1f} kN at h = {b['h']:g} m" for kc, b in best.items()
                   if b), crit, ok, "As the paper says." if ok else "The optimum lies elsewhere.",
-        {str(kc): b for kc, b in best.items()}))
+        {str(kc): b for kc, b in best.items()}, contact=label))
     if number == "1":
         pairs = [(r["bogie1_rear_H_kN"] > r["bogie1_front_H_kN"]) for r in runs] + \
                 [(r["bogie2_rear_H_kN"] > r["bogie2_front_H_kN"]) for r in runs]
@@ -288,14 +320,22 @@ def loco_h(loco: str, ctx: StageContext) -> StageOutput:
                                        "one's in a bogie", f"rear > front in {100 * share:.0f} % of bogie-runs",
             "rear > front in more than half of the bogie-runs", share > 0.5,
             "As the paper says." if share > 0.5 else "In our locomotive the leading axle of each bogie carries "
-                                                     "the larger force more often.", {"share_rear_bigger": share}))
+                                                     "the larger force more often.", {"share_rear_bigger": share},
+            contact=label))
     return StageOutput(
         figures=[Figure(ctx.rel(out / "loco_h.png"), f"Figs. {'21, 22' if number == '1' else '24, 25'}: "
-                        f"locomotive {number} against the swing-rod length, k_c = 0 and 0.34 kN/mm")],
+                        f"locomotive {number} against the swing-rod length, k_c = 0 and 0.34 kN/mm, {label}")],
         data=[ctx.rel(out / "loco_h.csv"), ctx.rel(out / "loco_h_runs.csv"), ctx.rel(out / "reduction.json")],
         verdicts=verdicts, notes=[f"15 FMU instances, {coupling(path, ctx.fmu_dir)}, 200 km/h, "
-                                  f"{loco_stop(ctx.quick):g} s per run on {track_note(ctx)}; assumptions in "
-                                  "docs/locomotive.md."])
+                                  f"{loco_stop(ctx.quick, contact):g} s per run on {_loco_track_note(ctx, contact)}; "
+                                  f"contact model {label}; assumptions in docs/locomotive.md."]
+        + ([_worn_note("h = " + ", ".join(f"{h:g}" for h in hs) + " m")] if worn else []))
+
+
+def _worn_note(grid: str) -> str:
+    return (f"On the worn profile (docs/contact.md §1.2, the JM3 stand-in) fewer points than on the conicity model: "
+            f"{grid}, since the profile WheelRail unit costs 16–47× the conicity one per step (docs/locomotive.md, "
+            "\"The locomotives on the worn profile\").")
 
 
 def loco_cy(ctx: StageContext) -> StageOutput:
@@ -338,26 +378,57 @@ def loco_cy(ctx: StageContext) -> StageOutput:
                               "h = 0.47 / 0.485 m and k_c as Table 2."])
 
 
-def loco_critical(ctx: StageContext) -> StageOutput:
-    """Fig. 27: nonlinear critical speed against h for both locomotives (bisection, ideal track)."""
-    hs = (0.0, 0.1, 0.3) if ctx.quick else (0.0, 0.05, 0.1, 0.2, 0.3, 0.5)
-    best, figures, data = {}, [], []
+def loco_critical(ctx: StageContext, contact: Contact = CONICITY_CONTACT) -> StageOutput:
+    """Fig. 27: nonlinear critical speed against h for both locomotives (bisection, ideal track) on ``contact``.
+
+    The paper's claim is judged on the worn profile; the conicity model's row is reported for comparison."""
+    worn = contact != CONICITY_CONTACT
+    hs = WORN_H_VALUES if worn else CRITICAL_H[0 if ctx.quick else 1]
+    lo, hi, tol = WORN_BRACKET if worn else CRITICAL_BRACKET
+    rows, figures, data = {}, [], []
+    label = contact.label()
     for loco in LOCOS:
         out = ctx.out / loco
-        loco_critical_study(ctx.scenarios / f"{loco}.toml", out, hs, fmu_dir=ctx.fmu_dir)
-        rows = read_csv(out / "loco_critical.csv")
-        best[loco] = argbest(rows, "nonlinear_critical_speed_kmh", largest=True)
-        figures.append(Figure(ctx.rel(out / "loco_critical.png"), f"Fig. 27: {loco}, critical speed against h"))
+        loco_critical_study(ctx.scenarios / f"{loco}.toml", out, hs, lo, hi, tol,
+                            stop=WORN_STOP_S if worn else None, changes=contact.changes(), fmu_dir=ctx.fmu_dir)
+        rows[loco] = read_csv(out / "loco_critical.csv")
+        figures.append(Figure(ctx.rel(out / "loco_critical.png"), f"Fig. 27: {loco}, critical speed against h, "
+                                                                   f"{label}"))
         data.append(ctx.rel(out / "loco_critical.csv"))
-    h1, h2 = (best[k]["h"] if best[k] else None for k in LOCOS)
-    ok = h1 is not None and h2 is not None and h1 != h2
-    claim = verdict(
-        "loco-critical.1", "27", "the optimal swing-rod lengths of locomotives 1 and 2 are different",
-        "; ".join(f"{k}: highest {fmt(b['nonlinear_critical_speed_kmh'], 'km/h')} at h = {b['h']:g} m (linear "
-                  f"{fmt(b['linear_critical_speed_kmh'], 'km/h')})" for k, b in best.items() if b),
-        "h of the highest nonlinear critical speed differs", ok,
-        "The two drive layouts favour different rods." if ok else "Both peak at the same h on this grid.",
-        {k: b for k, b in best.items()})
+    claim = fig27_claim(f"{ctx.name}.1", rows, hi, tol, label, judged=worn)
+    note = (f"Bisection on constant-speed runs after a 5 mm disturbance, ideal track, {lo:g}–{hi:g} km/h to "
+            f"{tol:g} km/h (docs/locomotive.md); contact model {label}; h = " + ", ".join(f"{h:g}" for h in hs) + " m.")
     return StageOutput(figures=figures, data=data, verdicts=[claim],
-                       notes=["Bisection on constant-speed runs after a 5 mm disturbance, ideal track, tolerance "
-                              "5 km/h (docs/locomotive.md); h = " + ", ".join(f"{h:g}" for h in hs) + " m."])
+                       notes=[note] + ([_worn_note(f"{WORN_STOP_S:g} s trials, {tol:g} km/h")] if worn else []))
+
+
+def fig27_claim(id: str, rows: dict[str, list[dict[str, Any]]], hi_kmh: float, tol_kmh: float, contact: str,
+                judged: bool) -> Claim:
+    """Fig. 27's claim (the locomotives' optimal rod lengths differ) from each locomotive's loco_critical rows:
+    the h values of the highest *nonlinear* critical speed (:func:`~bogie_cosim.studies.loco_critical.optimal_rods`,
+    ties within ``tol_kmh``) must not overlap. ``judged``: the verdict; else reported for comparison."""
+    optima = {loco: optimal_rods(r, hi_kmh, tol_kmh) for loco, r in rows.items()}
+    sets = [set(hs) for hs, _ in optima.values()]
+    ok = all(sets) and not set.intersection(*sets)
+    lin = {loco: {r["h"]: r["linear_critical_speed_kmh"] for r in r_} for loco, r_ in rows.items()}
+
+    def ours(loco: str) -> str:
+        hs, v = optima[loco]
+        if not hs:
+            return f"{loco}: no nonlinear critical speed in the search"
+        at = f"≥ {v:g} km/h (stable up to the search's top)" if v >= hi_kmh else fmt(v, "km/h")
+        return (f"{loco}: highest {at} at h = {', '.join(f'{h:g}' for h in hs)} m (linear "
+                + ", ".join(fmt(lin[loco][h], "km/h") for h in hs) + ")")
+
+    why = ("The two drive layouts favour different rods." if ok else
+           "The optima overlap (or one is missing) within the bisection's resolution.")
+    if not judged:
+        why = ("Reported for comparison: the claim is judged on the worn profile (loco-critical-worn). "
+               "With the same criterion: " + why[0].lower() + why[1:])
+    return verdict(id, "27", "the optimal swing-rod lengths of locomotives 1 and 2 are different",
+                   "; ".join(ours(loco) for loco in rows),
+                   f"the h values of the highest nonlinear critical speed (ties within {tol_kmh:g} km/h) do not "
+                   "overlap",
+                   ok if judged else None, why,
+                   {loco: {"optimal_h": hs, "nonlinear_critical_speed_kmh": v, "rows": rows[loco]}
+                    for loco, (hs, v) in optima.items()}, contact=contact)

@@ -100,22 +100,23 @@ def render(record: dict[str, Any], stages: list[dict[str, Any]], root: Path) -> 
 
 
 def _claims_table(stages: list[dict[str, Any]]) -> str:
-    rows = ['<table class="claims"><colgroup><col style="width:8%"><col style="width:5%"><col style="width:18%">'
-            '<col style="width:20%"><col style="width:12%"><col style="width:7%"><col style="width:17%">'
-            '<col style="width:13%"></colgroup>'
+    rows = ['<table class="claims"><colgroup><col style="width:8%"><col style="width:5%"><col style="width:17%">'
+            '<col style="width:19%"><col style="width:11%"><col style="width:7%"><col style="width:7%">'
+            '<col style="width:15%"><col style="width:11%"></colgroup>'
             "<thead><tr><th>#</th><th>fig.</th><th>paper's claim</th><th>our result</th>"
-            "<th>criterion</th><th>verdict</th><th>why</th><th>operating point (v / v_crit)</th></tr></thead>"
-            "<tbody>"]
+            "<th>criterion</th><th>contact model</th><th>verdict</th><th>why</th>"
+            "<th>operating point (v / v_crit)</th></tr></thead><tbody>"]
     for s in stages:
         for c in s["verdicts"]:
             rows.append(f'<tr class="claim" id="claim-{_e(c["id"])}" data-verdict="{_e(c["verdict"])}">'
                         f'<td><a href="#stage-{_e(s["name"])}">{_e(c["id"])}</a></td><td>{_e(c["figure"])}</td>'
                         f'<td>{_e(c["paper"])}</td><td>{_e(c["ours"])}</td><td>{_e(c["criterion"])}</td>'
+                        f'<td class="contact">{_e(c.get("contact") or "conicity")}</td>'
                         f'<td>{_badge(c["verdict"])}</td><td>{_e(c["explanation"])}</td>'
                         f'<td>{_e(c.get("operating_point") or "—")}</td></tr>')
         if s["status"] != "ok":
             rows.append(f'<tr class="stage-missing"><td><a href="#stage-{_e(s["name"])}">{_e(s["name"])}</a></td>'
-                        f'<td colspan="4">{_e(s["title"])}: no claims, the stage {_e(s["status"])}</td>'
+                        f'<td colspan="5">{_e(s["title"])}: no claims, the stage {_e(s["status"])}</td>'
                         f'<td>{_badge(s["status"])}</td><td>{_e(s["error"] or "")}</td></tr>')
     rows.append("</tbody></table>")
     return "\n".join(rows)

@@ -43,10 +43,10 @@ class StageContext:
 
 
 def verdict(id: str, figure: str, paper: str, ours: str, criterion: str, holds: bool | None, explanation: str,
-            numbers: dict[str, Any] | None = None, operating_point: str = "") -> Claim:
-    """A stage's :class:`~bogie_cosim.studies.common.Claim` (the one claim type), with its id and the
-    sentence why it holds or not."""
-    return Claim(figure, paper, ours, criterion, holds, numbers or {}, id, explanation, operating_point)
+            numbers: dict[str, Any] | None = None, operating_point: str = "", contact: str = "conicity") -> Claim:
+    """A stage's :class:`~bogie_cosim.studies.common.Claim` (the one claim type), with its id, the
+    sentence why it holds or not and the contact model of its numbers."""
+    return Claim(figure, paper, ours, criterion, holds, numbers or {}, id, explanation, operating_point, contact)
 
 
 @dataclass

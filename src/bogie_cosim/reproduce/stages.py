@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from functools import partial
 
+from ..studies.loco_contact import WORN
 from . import cosim, drive, linear
 from .stage import Stage
 
@@ -34,11 +35,17 @@ _ALL = [
     Stage("s4-cy", "§4: co-simulated track shift force and drive displacement against c_y", drive.s4_cy, 13, 34),
     Stage("loco1-h", "§5, Figs. 21 and 22: locomotive 1 against h", partial(cosim.loco_h, "locomotive1"),
           16, 170, full_only=True),
+    Stage("loco1-h-worn", "§5, Figs. 21 and 22: locomotive 1 against h on the worn profile",
+          partial(cosim.loco_h, "locomotive1", contact=WORN), 200, 200, full_only=True),
     Stage("loco2-h", "§5, Figs. 24 and 25: locomotive 2 against h", partial(cosim.loco_h, "locomotive2"),
           19, 170, full_only=True),
+    Stage("loco2-h-worn", "§5, Figs. 24 and 25: locomotive 2 against h on the worn profile",
+          partial(cosim.loco_h, "locomotive2", contact=WORN), 200, 200, full_only=True),
     Stage("loco-cy", "§5, Figs. 23 and 26: both locomotives against c_y", cosim.loco_cy, 21, 65, full_only=True),
     Stage("loco-critical", "§5, Fig. 27: nonlinear critical speed of both locomotives against h",
           cosim.loco_critical, 62, 120, full_only=True),
+    Stage("loco-critical-worn", "§5, Fig. 27: nonlinear critical speed of both locomotives against h on the worn "
+                                "profile", partial(cosim.loco_critical, contact=WORN), 1000, 1000, full_only=True),
 ]
 
 #: name -> stage, in the paper's order.

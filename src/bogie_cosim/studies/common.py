@@ -224,7 +224,8 @@ class Claim:
     ``holds`` is None for numbers the paper only reports (no claim to test). A study makes
     the first six fields; ``bogie-cosim reproduce`` adds its ``id``, the sentence that
     ``explanation`` gives why, and, for a comparison of configurations at a running speed,
-    the ``operating_point`` (each one's speed against its linear critical speed).
+    the ``operating_point`` (each one's speed against its linear critical speed) and the wheel–rail
+    ``contact`` model the claim's numbers come from ("conicity", or the profiles of a profile contact).
     """
 
     figure: str
@@ -236,6 +237,7 @@ class Claim:
     id: str = ""
     explanation: str = ""
     operating_point: str = ""
+    contact: str = "conicity"
 
     @property
     def verdict(self) -> str:
@@ -251,7 +253,7 @@ class Claim:
         return {"id": self.id, "figure": self.figure, "paper": self.paper, "ours": self.ours,
                 "criterion": self.criterion, "holds": None if self.holds is None else bool(self.holds),
                 "explanation": self.explanation, "numbers": jsonable(self.numbers),
-                "operating_point": self.operating_point, "verdict": self.verdict}
+                "operating_point": self.operating_point, "contact": self.contact, "verdict": self.verdict}
 
 
 def write_claims(path: Path, claims: list[Claim]) -> Path:

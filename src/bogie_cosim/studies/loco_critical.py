@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from bogie_core.linear import OperatingPoint, critical_speed, operating_point
+from bogie_core.multibody import Model
 from orchestrator.execution import SimulationFailed
 from orchestrator.observers import Observer
 
@@ -28,7 +29,7 @@ from ..output.figures import plot_setup
 from ..output.files import savefig
 from ..run.peaks import Peak, PeakTracker
 from ..scenario.changes import ChangesLike, ScenarioChanges
-from ..scenario.core_model import locomotive_of_scenario
+from ..scenario.core_model import linear_model
 from ..scenario.load import Scenario, load_scenario
 from .common import write_csv
 from .loco import LOCO_H_VALUES, Point, lumped_point
@@ -40,6 +41,8 @@ METHOD = "bisection on constant-speed runs after an initial disturbance (ideal t
 SUSTAINED = 0.95
 #: ... and at least this share of the initial disturbance.
 FLOOR = 0.1
+#: How a bracket starts whose top speed is still stable (its critical speed is above the search).
+STABLE_UP_TO = "stable up to"
 
 
 @dataclass(frozen=True)
@@ -89,7 +92,7 @@ def _bisection(lo_kmh: float, hi_kmh: float, tol_kmh: float) -> Generator[float,
     if (yield lo_kmh):
         return None, f"hunting already at {lo_kmh:g} km/h"
     if not (yield hi_kmh):
-        return None, f"stable up to {hi_kmh:g} km/h"
+        return None, f"{STABLE_UP_TO} {hi_kmh:g} km/h"
     while hi_kmh - lo_kmh > tol_kmh:
         mid = 0.5 * (lo_kmh + hi_kmh)
         if (yield mid):
@@ -158,21 +161,23 @@ def trial(path: str | Path, speed_kmh: float, point: Point, overrides: ChangesLi
 def linear_critical_speed_kmh(path: str | Path, point: Point, overrides: ChangesLike = None,
                               fmu_dir: str | Path = "fmus", v_max_kmh: float = 600.0) -> float | None:
     """Linear critical speed (km/h) of the monolithic model with the scenario's parameters."""
-    return critical_speed(_linear_model(path, point, overrides, fmu_dir), v_max_kmh / 3.6).speed_kmh
+    return critical_speed(linear_model_of(path, point, overrides, fmu_dir)[0], v_max_kmh / 3.6).speed_kmh
 
 
-def _linear_model(path: str | Path, point: Point, overrides: ChangesLike, fmu_dir: str | Path):
-    """The monolithic model of the scenario ``path`` with ``point``'s changes (a rigid drive lumped),
-    from its start values (no FMU is loaded)."""
+def linear_model_of(path: str | Path, point: Point, overrides: ChangesLike = None,
+                    fmu_dir: str | Path = "fmus") -> tuple[Model, str]:
+    """The monolithic model of the scenario ``path`` with ``point``'s changes (a rigid drive lumped), from its
+    start values (no FMU is loaded), and the note of its contact linearisation: a profile contact is
+    linearised at the equivalent conicity of 3 mm (:func:`~bogie_cosim.scenario.core_model.linear_model`)."""
     fixed = ScenarioChanges.of(overrides)
     scenario = load_scenario(path, fmu_dir=fmu_dir, changes=fixed | lumped_point(path, point, fixed, fmu_dir).changes)
-    return locomotive_of_scenario(scenario)
+    return linear_model(scenario)
 
 
 def linear_operating_point(path: str | Path, point: Point, speed_kmh: float, overrides: ChangesLike = None,
                            fmu_dir: str | Path = "fmus", v_max_kmh: float = 600.0) -> OperatingPoint:
     """The monolithic model's operating point at ``speed_kmh``: linear critical speed and least damping."""
-    return operating_point(_linear_model(path, point, overrides, fmu_dir), speed_kmh / 3.6, v_max_kmh / 3.6)
+    return operating_point(linear_model_of(path, point, overrides, fmu_dir)[0], speed_kmh / 3.6, v_max_kmh / 3.6)
 
 
 def critical_speed_vs_h(path: str | Path, hs: Sequence[float] = LOCO_H_VALUES, lo_kmh: float = 100.0,
@@ -210,7 +215,9 @@ def loco_critical(scenario: Path, out: Path, hs: Sequence[float] = LOCO_H_VALUES
     fig, ax = plt.subplots(figsize=(7, 4.5))
     h = [r["h"] for r in rows]
     ax.plot(h, [r["nonlinear_critical_speed_kmh"] or math.nan for r in rows], "o-", label="nonlinear (co-simulation)")
-    ax.plot(h, [r["linear_critical_speed_kmh"] or math.nan for r in rows], "s--", label="linear (eigenvalues)")
+    note = linear_model_of(scenario, {"parameters.h": float(hs[0])}, changes, fmu_dir)[1] if hs else ""
+    ax.plot(h, [r["linear_critical_speed_kmh"] or math.nan for r in rows], "s--",
+            label="linear (eigenvalues" + (f"; {note})" if note else ")"))
     ax.set_xlabel("swing-rod length h, m")
     ax.set_ylabel("critical speed, km/h")
     ax.set_title(f"{scenario.stem}: critical speed against h\n({METHOD})", fontsize=9)
@@ -218,3 +225,21 @@ def loco_critical(scenario: Path, out: Path, hs: Sequence[float] = LOCO_H_VALUES
     ax.legend(fontsize=8)
     savefig(fig, out / "loco_critical.png")
     return rows
+
+
+def optimal_rods(rows: Sequence[dict[str, Any]], hi_kmh: float, tol_kmh: float) -> tuple[list[float], float | None]:
+    """(the swing-rod lengths h of the highest nonlinear critical speed, that speed in km/h) of
+    :func:`critical_speed_vs_h`'s rows: every h within ``tol_kmh`` (the bisection's resolution) of the
+    highest, since the bisection cannot order them. A row stable up to the search's top counts as ``hi_kmh``
+    (a lower bound); a row hunting already at its bottom, or failed, has no speed. ([], None): no speed."""
+    speeds = {}
+    for r in rows:
+        v = r.get("nonlinear_critical_speed_kmh")
+        if v is None and str(r.get("bracket", "")).startswith(STABLE_UP_TO):
+            v = hi_kmh
+        if isinstance(v, (int, float)) and math.isfinite(v):
+            speeds[float(r["h"])] = float(v)
+    if not speeds:
+        return [], None
+    best = max(speeds.values())
+    return sorted(h for h, v in speeds.items() if v >= best - tol_kmh), best
