@@ -122,3 +122,38 @@ def test_loco_critical_stage_on_the_worn_profile(tmp_path, scenarios, fmu_dir, m
         assert int(row["trials"]) <= 2
     (row,) = _csv(ctx.out / "locomotive1" / "loco_critical.csv")
     assert row["linear_critical_speed_kmh"] == ""
+
+
+def test_claims_table_names_each_claims_contact_model(tmp_path):
+    """report.html's claims table has a contact-model cell per claim: the worn stage's profile, the others
+    the conicity model."""
+    from html.parser import HTMLParser
+
+    from bogie_cosim.reproduce import report
+    from bogie_cosim.reproduce.stage import verdict
+
+    class Cells(HTMLParser):
+        def __init__(self):
+            super().__init__()
+            self.contact, self._in = [], False
+
+        def handle_starttag(self, tag, attrs):
+            self._in = tag == "td" and ("class", "contact") in attrs
+
+        def handle_data(self, data):
+            if self._in:
+                self.contact.append(data)
+                self._in = False
+
+    worn = verdict("loco-critical-worn.1", "27", "p", "o", "c", True, "w", contact=WORN.label())
+    cone = verdict("loco-critical.1", "27", "p", "o", "c", None, "w")
+    stages = [{"name": n, "title": n, "status": "ok", "error": None, "wall_s": 1.0, "log": None, "notes": [],
+               "figures": [], "data": [], "verdicts": [c.as_dict()]}
+              for n, c in (("loco-critical", cone), ("loco-critical-worn", worn))]
+    record = {"versions": {"python": "3"}, "claims": {"holds": 1, "does not hold": 0, "reported": 1},
+              "options": {"quick": False, "workers": 1}, "failed_stages": [], "started": "now", "wall_s": 1.0,
+              "load_average": {"start": 1.0}}
+    page = Cells()
+    page.feed(report.render(record, stages, tmp_path))
+    assert page.contact == ["conicity", "profile: JM3 on 60E1 1:40"]
+    assert cone.as_dict()["contact"] == "conicity" and worn.as_dict()["contact"] == WORN.label()

@@ -120,7 +120,8 @@ def test_stages_run_on_worker_processes(tmp_path, scenarios, fmu_dir):
 def test_stage_selection(capsys):
     assert select(None, quick=True) == [n for n, s in STAGES.items() if not s.full_only]
     assert select(None, quick=False) == list(STAGES)
-    assert select(["loco", "fig2"], quick=True) == ["fig2", "loco1-h", "loco2-h", "loco-cy", "loco-critical"]
+    assert select(["loco", "fig2"], quick=True) == ["fig2", "loco1-h", "loco1-h-worn", "loco2-h", "loco2-h-worn",
+                                                    "loco-cy", "loco-critical", "loco-critical-worn"]
     with pytest.raises(ValueError, match="fig99"):
         select(["fig99"], quick=True)
     assert main(["reproduce", "--out", "/nonexistent/x", "--stages", "fig99"]) == 2

@@ -6,6 +6,8 @@
 * ``loco-critical SCENARIO --out DIR``: nonlinear (and linear) critical speed against h (ideal track);
 * ``loco-reduction --out DIR``: the cut of max track shift force at the best h against h = 0.
 
+loco-h, loco-cy, loco-critical and loco-reduction run the scenario's conicity model, or with ``--contact profile``
+every WheelRail unit on real profiles (``--wheel-profile``, default the worn JM3 stand-in; pythonfmu FMUs).
 loco-h, loco-cy and loco-reduction run on DB-high track over seeds 1–5 by default
 (:mod:`~bogie_cosim.studies.track_seeds`) and write every run (``*_runs.csv``) and
 the mean and spread over the seeds (``*.csv``).

@@ -85,7 +85,8 @@ def render(record: dict[str, Any], stages: list[dict[str, Any]], root: Path) -> 
         + (" &nbsp; (interrupted)" if record.get("interrupted") else "") + "</p>",
         "<p class=\"note\">A verdict applies the stated criterion to our numbers: it says whether the paper's "
         "statement holds <em>in this model</em> (docs/model.md: linear creep with a flange spring, car body fixed for "
-        "the bogie, one conicity), not whether the paper is right. Where the paper gives no number the criterion "
+        "the bogie, one conicity; the column \"contact model\" names the stages on the worn profile instead, "
+        "docs/contact.md §8), not whether the paper is right. Where the paper gives no number the criterion "
         "is ours and stated. "
         + ("The quick run uses coarse grids, one track seed and short runs: read the numbers, not only the "
            "verdicts, and rerun without <code>--quick</code> for the full settings. " if mode == "quick" else "")
