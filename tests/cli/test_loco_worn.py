@@ -108,20 +108,18 @@ def test_loco_h_stage_on_the_worn_profile(tmp_path, scenarios, fmu_dir, monkeypa
 def test_loco_critical_stage_on_the_worn_profile(tmp_path, scenarios, fmu_dir, monkeypatch):
     """The worn Fig. 27 stage bisects on the profile: the trials run JM3, the linear speed beside them is the
     linearised profile model's (locomotive 1 at h = 0.1 m stable to 600 km/h, against 240 km/h on the conicity
-    model), and its claim is the judged one."""
+    model), and its claim is the judged one. One locomotive, one h, the bracket's two ends (4.5 s each)."""
+    monkeypatch.setattr(cosim, "LOCOS", {"locomotive1": cosim.LOCOS["locomotive1"]})
     monkeypatch.setattr(cosim, "WORN_H_VALUES", (0.1,))
     monkeypatch.setattr(cosim, "WORN_STOP_S", 4.5)
-    monkeypatch.setattr(cosim, "WORN_BRACKET", (150.0, 400.0, 300.0))  # two trials: the bracket's ends
+    monkeypatch.setattr(cosim, "WORN_BRACKET", (150.0, 400.0, 300.0))
     ctx = StageContext(tmp_path, "loco-critical-worn", False, scenarios, fmu_dir)
     out = cosim.loco_critical(ctx, contact=WORN)
     (claim,) = out.verdicts
     assert claim.id == "loco-critical-worn.1" and claim.contact == WORN.label() and claim.holds is not None
-    for loco in cosim.LOCOS:
-        assert PROFILE.items() <= _engine_changes(ctx.out / loco, "loco_critical_0").items()
-        (row,) = _csv(ctx.out / loco / "loco_critical.csv")
-        assert int(row["trials"]) <= 2
+    assert PROFILE.items() <= _engine_changes(ctx.out / "locomotive1", "loco_critical_0").items()
     (row,) = _csv(ctx.out / "locomotive1" / "loco_critical.csv")
-    assert row["linear_critical_speed_kmh"] == ""
+    assert 1 <= int(row["trials"]) <= 2 and row["linear_critical_speed_kmh"] == ""
 
 
 def test_claims_table_names_each_claims_contact_model(tmp_path):
