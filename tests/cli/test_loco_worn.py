@@ -102,6 +102,12 @@ def test_loco_h_stage_on_the_worn_profile(tmp_path, scenarios, fmu_dir, monkeypa
     # the operating point of the claim is the profile model's: linearised on JM3 the h = 0.1 m locomotive 1
     # is stable to 600 km/h (the conicity model: 240 km/h)
     assert out.verdicts[0].numbers["critical_speed_best_kmh"] is None
+    # the cut of the first claim is that of max |H| at the Table 2 k_c, from the table's rows
+    table = [r for r in _csv(ctx.out / "loco_h.csv") if float(r["k_c"]) == cosim.K_C]
+    h0 = next(float(r["max_H_kN"]) for r in table if float(r["h"]) == 0)
+    cut = 100 * (1 - min(float(r["max_H_kN"]) for r in table if float(r["h"]) > 0) / h0)
+    assert f"k_c 0.34 kN/mm: {cut:.0f} %" in out.verdicts[0].ours
+    assert out.verdicts[0].holds == (abs(cut - 45.0) <= 10.0)
 
 
 @pytest.mark.slow

@@ -263,7 +263,8 @@ def loco_h(loco: str, ctx: StageContext, contact: Contact = CONICITY_CONTACT) ->
                       changes=_loco_changes(ctx, contact), fmu_dir=ctx.fmu_dir, progress=False)
     rows = read_csv(out / "loco_h.csv")
     runs = [r for r in read_csv(out / "loco_h_runs.csv") if r["status"] == "ok"]
-    reds = {r["k_c"]: r for r in json.loads((out / "reduction.json").read_text())["reductions"]}
+    cuts = json.loads((out / "reduction.json").read_text())["reductions"]
+    reds = {r["k_c"]: r for r in cuts if r["metric"] == "max_H_kN"}  # the claim's force: max |H|
     drive, paper = LOCOS[loco]
     number = loco[-1]
     verdicts = []
@@ -278,14 +279,14 @@ def loco_h(loco: str, ctx: StageContext, contact: Contact = CONICITY_CONTACT) ->
     verdicts.append(verdict(
         f"{ctx.name}.1", "§5", f"locomotive {number} (drive {drive}): the flexible suspension cuts the track shift "
                                f"force by {paper:g} % against the non-elastic connection",
-        "; ".join(f"k_c {kc / 1e6:g} kN/mm: {r['reduction_percent']:.0f} % ({r['h0_value']:.1f} → "
-                  f"{r['best_value']:.1f} kN at h = {r['best_h']:g} m)" for kc, r in reds.items()),
+        "max |H|, " + "; ".join(f"k_c {kc / 1e6:g} kN/mm: {r['reduction_percent']:.0f} % ({r['h0_value']:.1f} → "
+                                f"{r['best_value']:.1f} kN at h = {r['best_h']:g} m)" for kc, r in reds.items()),
         f"cut with the Table 2 k_c within ±{CUT_TOL:g} points of {paper:g} %",
         finite(cut) and abs(cut - paper) <= CUT_TOL,
-        f"Linear critical speed {fmt(v0, 'km/h')} at h = 0 and {fmt(vb, 'km/h')} at the best h (Table 2 k_c): "
+        f"Linear critical speed {_vcrit(ops[0])} at h = 0 and {_vcrit(ops[1])} at the best h (Table 2 k_c): "
         + hunting_context(v0, vb, 200.0) + " Our locomotive is rebuilt from the paper's partial data "
         "(docs/locomotive.md).",
-        {"reductions": list(reds.values()), "critical_speed_h0_kmh": v0, "critical_speed_best_kmh": vb,
+        {"reductions": cuts, "critical_speed_h0_kmh": v0, "critical_speed_best_kmh": vb,
          "speed_ratio_h0": ops[0].ratio, "speed_ratio_best": ops[1].ratio,
          "damping_ratio_h0": ops[0].damping_ratio, "damping_ratio_best": ops[1].damping_ratio},
         f"{ops[0].describe('h = 0')}; {ops[1].describe(f'h = {h_best:g} m')}; not checked at another speed",
@@ -330,6 +331,12 @@ def loco_h(loco: str, ctx: StageContext, contact: Contact = CONICITY_CONTACT) ->
                                   f"{loco_stop(ctx.quick, contact):g} s per run on {_loco_track_note(ctx, contact)}; "
                                   f"contact model {label}; assumptions in docs/locomotive.md."]
         + ([_worn_note("h = " + ", ".join(f"{h:g}" for h in hs) + " m")] if worn else []))
+
+
+def _vcrit(op: OperatingPoint) -> str:
+    """The linear critical speed of ``op``, or "none up to V km/h"."""
+    v = op.critical_speed_kmh
+    return fmt(v, "km/h") if finite(v) else f"none up to {op.v_max_kmh:g} km/h"
 
 
 def _worn_note(grid: str) -> str:
