@@ -425,10 +425,14 @@ def fig27_claim(id: str, rows: dict[str, list[dict[str, Any]]], hi_kmh: float, t
             return f"{loco}: no nonlinear critical speed in the search"
         at = f"≥ {v:g} km/h (stable up to the search's top)" if v >= hi_kmh else fmt(v, "km/h")
         return (f"{loco}: highest {at} at h = {', '.join(f'{h:g}' for h in hs)} m (linear "
-                + ", ".join(fmt(lin[loco][h], "km/h") for h in hs) + ")")
+                + ", ".join(fmt(lin[loco][h], "km/h") if finite(lin[loco][h]) else "stable" for h in hs) + ")")
 
     why = ("The two drive layouts favour different rods." if ok else
            "The optima overlap (or one is missing) within the bisection's resolution.")
+    unresolved = [loco for loco, (hs, v) in optima.items() if len(hs) > 1 and v is not None and v >= hi_kmh]
+    if unresolved:
+        why += (f" {' and '.join(unresolved)} is still stable at {hi_kmh:g} km/h at several h, so its optimum is not "
+                "resolved within the search.")
     if not judged:
         why = ("Reported for comparison: the claim is judged on the worn profile (loco-critical-worn). "
                "With the same criterion: " + why[0].lower() + why[1:])

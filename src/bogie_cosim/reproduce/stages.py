@@ -47,7 +47,7 @@ _ALL = [
     Stage("loco-critical", "§5, Fig. 27: nonlinear critical speed of both locomotives against h",
           cosim.loco_critical, 62, 120, full_only=True),
     Stage("loco-critical-worn", "§5, Fig. 27: nonlinear critical speed of both locomotives against h on the worn "
-                                "profile", partial(cosim.loco_critical, contact=WORN), 820, 820, full_only=True),
+                                "profile", partial(cosim.loco_critical, contact=WORN), 770, 770, full_only=True),
 ]
 
 #: name -> stage, in the paper's order.
