@@ -25,19 +25,23 @@ import numpy as np
 
 from .assessment import DistanceWindowMean, ExactLowPass
 from .bogie import drive_elements, primary_elements, secondary_elements, wheelset_elements
-from .contact import ContactLaw
 from .macro_step import CACHE_SIZE as MACRO_CACHE_SIZE
 from .macro_step import MacroStep, substep_extrema
 from .multibody import Body, Contact, ForceInput, Model
 from .numeric import PLAIN, Numbers
 from .parameters import V_MIN, BogieParams, Drive, check_speed
 from .parameters import real as _real
-from .partition import BlockStepper, Layout, Region, shift_inputs
+from .partition import BlockStepper, Layout, Region, grid_speed, shift_inputs
 from .saturation import CreepSaturation
 from .track import Track
 
 if TYPE_CHECKING:
     from .wheelrail.wheelset import ProfileContactLaw
+
+#: Integrators of the wheelset unit with the profile contact law: "exponential" (ETD2RK on the exact
+#: linear part with the law's Jacobian at the centre, :meth:`BlockStepper.step_exponential`) or "rk4"
+#: (classical Runge–Kutta sub-steps of at most ``rk4_step``, :meth:`BlockStepper.step_nonlinear`).
+PROFILE_INTEGRATORS = ("exponential", "rk4")
 
 
 def extrema(names: Sequence[str]) -> list[str]:
@@ -300,8 +304,17 @@ class WheelsetUnit(_Unit):
                       "while shorter)"),
     }
 
-    #: Longest Runge–Kutta substep of the nonlinear path (creep saturation), s.
+    #: Longest Runge–Kutta substep of the nonlinear path (creep saturation; the profile law with
+    #: ``profile_integrator = "rk4"``), s.
     RK4_STEP = 0.5e-3
+    #: Tolerances of the exponential integrator's embedded error estimate per sub-step (profile law):
+    #: y (m), ψ (rad), ẏ (m/s), ψ̇ (rad/s).
+    EXPONENTIAL_TOL = (5e-8, 5e-8, 2e-4, 2e-4)
+    #: Most halvings deep of one sub-step by the exponential integrator's error control.
+    EXPONENTIAL_HALVINGS = 6
+    #: Relative spacing of the speeds the exponential integrator's linear part takes while the speed
+    #: changes (the nearest node; the residual takes the difference to the speed itself).
+    EXPONENTIAL_SPEED_GRID = 1e-2
     #: Sub-steps per shortest wavelength of the track input (fmus/README.md, "In-step extrema").
     SAMPLES_PER_WAVELENGTH = 8
     #: Longest sub-step, s: resolves the wheelset's own fastest motion (about 25 Hz).
@@ -310,14 +323,19 @@ class WheelsetUnit(_Unit):
     def __init__(self, p: BogieParams, x: float = 0.0, track: Track | None = None,
                  saturation: CreepSaturation | None = None, rk4_step: float | None = None,
                  samples_per_wavelength: int | None = None, sample_step_max: float | None = None,
-                 numbers: Numbers = PLAIN, profile: ProfileContactLaw | None = None) -> None:
+                 numbers: Numbers = PLAIN, profile: ProfileContactLaw | None = None,
+                 profile_integrator: str = "exponential") -> None:
         bodies, elements = wheelset_elements(p, "unit", x, "frame")
         if profile is not None:
             if saturation is not None:
                 raise ValueError("saturation: the profile contact law has its own creep law (creep='polach')")
-            # the contact's forces all come from the profile law, on the Runge–Kutta path
-            null = ContactLaw(0.0, 0.0, p.l_0, p.r_0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0)
-            elements = [replace(e, law=null) if isinstance(e, Contact) else e for e in elements]
+            if profile_integrator not in PROFILE_INTEGRATORS:
+                raise ValueError(f"profile_integrator = {profile_integrator!r}: expected one of "
+                                 f"{', '.join(PROFILE_INTEGRATORS)}")
+            # the contact's linear law is the profile law's Jacobian at the centre (no flange spring): the
+            # exact linear part of the exponential integrator; the rest of the law is the residual
+            centred = profile.centred()
+            elements = [replace(e, law=centred) if isinstance(e, Contact) else e for e in elements]
         model = Model(bodies, elements, prescribed=[Body("rail_unit", x, 1, 1), Body("frame", x, 1, 1)],
                       forces=[ForceInput("wheelset_unit", x, "drive")], numbers=numbers)
         self.law = model.contacts[0].law
@@ -336,6 +354,9 @@ class WheelsetUnit(_Unit):
         self._track_now = self.track.derivatives(self.s)
         self.saturation = saturation
         self.profile = profile
+        self.profile_integrator = profile_integrator
+        #: halvings of sub-steps done by the exponential integrator's error control so far
+        self.halvings = 0
         self._nonlinear = saturation is not None or profile is not None
         self.rk4_step = self.RK4_STEP if rk4_step is None else _real(rk4_step)
         if not self.rk4_step > 0:
@@ -353,6 +374,10 @@ class WheelsetUnit(_Unit):
         self._h2m = 0.0
         self._sat_prev = np.zeros(len(self.TRACKED))
         self._macro: OrderedDict[tuple, MacroStep] = OrderedDict()
+        self._exp_tol = tuple(float(t) for t in self.EXPONENTIAL_TOL)
+        self._rail_at = (lay.u(0).start, lay.u(1).start)  # x_in indices of the rail's y and ẏ
+        self._at = {name: k for k, name in enumerate(self.OUTPUTS)}
+        self._memo: tuple = ((), None, ())
 
     def assessment(self) -> InStepAssessment:
         """The tracked outputs, the sub-steps' port shift, the 20 Hz low-pass and its 2 m mean."""
@@ -402,31 +427,62 @@ class WheelsetUnit(_Unit):
     # -- nonlinear path: optional creep saturation, or the profile contact law ------------------
     def _relative(self, z: np.ndarray, x: np.ndarray) -> tuple[float, float, float, float]:
         """(y_r, ẏ_r, ψ, ψ̇) at state z and inputs x_in (rail at index 0 of u)."""
-        lay = self.lay
-        return z[0] - x[lay.u(0).start], z[2] - x[lay.u(1).start], z[1], z[3]
+        i, j = self._rail_at
+        return float(z[0]) - float(x[i]), float(z[2]) - float(x[j]), float(z[1]), float(z[3])
+
+    def _profile_components(self, rel: tuple[float, float, float, float], v: float) -> tuple[float, ...]:
+        """The profile law's :meth:`~bogie_core.wheelrail.wheelset.ProfileContactLaw.components` at
+        (y_r, ẏ_r, ψ, ψ̇) = ``rel`` and speed v (m/s); the last evaluation is reused for the same
+        arguments (the first half of a halved sub-step starts where the sub-step started)."""
+        memo = self._memo
+        if rel != memo[0] or v != memo[1]:
+            memo = self._memo = (rel, v, self.profile.fast_components(*rel, v))
+        return memo[2]
+
+    def _profile_split(self, rel: tuple[float, float, float, float], v: float,
+                       v_linear: float) -> tuple[float, ...]:
+        """(F_creep, M_creep, F_normal, M_normal) of the profile law at (y_r, ẏ_r, ψ, ψ̇) = ``rel`` and
+        speed v (m/s), then (ΔF, ΔM): its force and moment less those of the unit's linear law (its
+        Jacobian at the centre) taken at the speed ``v_linear`` of the linear equations (m/s)."""
+        F_c, M_c, F_n, M_n = self._profile_components(rel, v)
+        F, M = self.law.creep(*rel, v_linear)
+        F_g, M_g = self.law.gravity(rel[0], rel[2])
+        return F_c, M_c, F_n, M_n, F_c + F_n - (F + F_g), M_c + M_n - (M + M_g)
+
+    def _profile_residual(self, z: Sequence[float], x: Sequence[float], v: float,
+                          v_linear: float) -> tuple[float, float]:
+        """(ΔF, ΔM) of :meth:`_profile_split` at state z and inputs x_in."""
+        i, j = self._rail_at
+        rel = (float(z[0]) - float(x[i]), float(z[2]) - float(x[j]), float(z[1]), float(z[3]))
+        return self._profile_split(rel, v, v_linear)[4:]
 
     def _creep_correction(self, z: np.ndarray, x: np.ndarray, v: float) -> tuple[float, float]:
-        """(ΔF, ΔM) on the wheelset beyond the linear law: the saturation's correction, or all of the
-        profile law's force and moment (the unit's linear contact law is then zero)."""
+        """(ΔF, ΔM) on the wheelset beyond the linear law: the saturation's correction, or the profile
+        law's beyond its Jacobian at the centre (:meth:`_profile_residual`)."""
         if self.profile is not None:
-            return self.profile.forces(*self._relative(z, x), v)
+            return self._profile_residual(z, x, v, v)
         F, M = self.law.creep(*self._relative(z, x), v)
         return self.saturation.correction(F, M, self.law.l_0)
 
-    def _saturate_outputs(self, out: np.ndarray, z: np.ndarray, x: np.ndarray, v: float) -> np.ndarray:
+    def _saturate_outputs(self, out: np.ndarray, z: np.ndarray, x: np.ndarray, v: float,
+                          v_linear: float | None = None) -> np.ndarray:
         """Add the nonlinear forces to the linear outputs (accelerations, H, creep and, with the profile
-        law, gravitational force and moment; its flange forces are in the normal forces)."""
+        law, gravitational force and moment; its flange forces are in the normal forces). ``v_linear``:
+        the speed (m/s) the linear outputs were evaluated at (default v)."""
         out = out.copy()
-        at = self.OUTPUTS.index
+        at = self._at.__getitem__  # an output's index
         if self.profile is not None:
-            F_c, M_c, F_n, M_n = self.profile.components(*self._relative(z, x), v)
-            out[at("der(y,2)")] += (F_c + F_n) / self.p.m_w
-            out[at("der(psi,2)")] += (M_c + M_n) / self.p.I_w
-            out[at("H")] -= F_c + F_n
-            out[at("F_creep")] += F_c
-            out[at("M_creep")] += M_c
-            out[at("F_gravity")] += F_n
-            out[at("M_gravity")] += M_n
+            F_c, M_c, F_n, M_n, dF, dM = self._profile_split(self._relative(z, x), v,
+                                                             v if v_linear is None else v_linear)
+            # the linear outputs hold the Jacobian's forces: add the residual to the accelerations and
+            # replace the forces by the law's (F_flange stays 0: the flange forces are in the normal forces)
+            out[at("der(y,2)")] += dF / self.p.m_w
+            out[at("der(psi,2)")] += dM / self.p.I_w
+            out[at("H")] = -(F_c + F_n)
+            out[at("F_creep")] = F_c
+            out[at("M_creep")] = M_c
+            out[at("F_gravity")] = F_n
+            out[at("M_gravity")] = M_n
             return out
         dF, dM = self._creep_correction(z, x, v)
         out[at("der(y,2)")] += dF / self.p.m_w
@@ -440,24 +496,35 @@ class WheelsetUnit(_Unit):
         """One exact (sub-)step of h (s) with the current inputs; the linear outputs at its end.
 
         Leaves the stepper's ``pieces`` and ``trk_min``/``trk_max`` for the step (with creep
-        saturation: one piece between the end values, with their secant as the rates).
+        saturation or the profile law: one piece between the end values, with their secant as the rates).
         """
         if not self._nonlinear:
             lin, events = self.stepper.step(v, h)
             self.events += events
             return lin
-        substeps = max(1, math.ceil(h / self.rk4_step - 1e-9))
 
         def extra(z: np.ndarray, x: np.ndarray) -> np.ndarray:
             return np.array(self._creep_correction(z, x, v))
 
         idx = list(self._tracked)
         before = self._sat_prev
-        out, x_end = self.stepper.step_nonlinear(v, h, extra, substeps)
-        lin = self._saturate_outputs(out, self.stepper.z, x_end, v)
+        st = self.stepper
+        v_lin = v
+        if self.profile is not None and self.profile_integrator == "exponential":
+            # while the speed changes, the linear part at the nearest node of the speed grid (its matrix
+            # exponentials cached per node), the residual at the speed itself: the same equations
+            if st.v_last is not None and st.v_last != v:
+                v_lin = grid_speed(v, self.EXPONENTIAL_SPEED_GRID)
+            out, x_end, halvings = st.step_exponential(v_lin, h, lambda z, x: self._profile_residual(z, x, v, v_lin),
+                                                       self._exp_tol, self.EXPONENTIAL_HALVINGS)
+            st.v_last = v
+            self.halvings += halvings
+        else:
+            substeps = max(1, math.ceil(h / self.rk4_step - 1e-9))
+            out, x_end = st.step_nonlinear(v, h, extra, substeps)
+        lin = self._saturate_outputs(out, st.z, x_end, v, v_lin)
         after = self._sat_prev = lin[idx]
         slope = (after - before) / h
-        st = self.stepper
         st.pieces = [(h, np.concatenate([before, slope]), np.concatenate([after, slope]))]
         np.minimum(before, after, out=st.trk_min)
         np.maximum(before, after, out=st.trk_max)

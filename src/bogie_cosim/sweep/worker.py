@@ -24,16 +24,14 @@ import socket
 import sys
 import threading
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Protocol
 
-from bogie_core.linear import critical_speed
 from orchestrator.execution import RunResult, Simulation, SimulationFailed
 from orchestrator.observers import MemoryRecorder, Observer
 from orchestrator.system import System
 
 from ..run.runner import RECORD_KEYS, run_scenario
-from ..scenario.core_model import bogie_of_scenario
 from ..scenario.load import Scenario, load_scenario
 from .definition import LINEAR_METRICS
 
@@ -58,6 +56,7 @@ class PointTask:
     v_max_kmh: float = 600.0
     probe: bool = False  # one macro step only, no linear metrics: to learn the summary's shape
     reducer: Any = None  # a study's PointReducer (its observers and its row), see below
+    with_probe: bool = False  # the probe first, then the point: its record holds the probe's as "probe"
 
 
 def structure_key(system: System) -> tuple:
@@ -147,6 +146,20 @@ def drop_cached(models: bool = False, extra: dict[str, Any] | None = None) -> No
                 model.close()
 
 
+def forget_inherited() -> None:
+    """In a forked worker: the cached simulation, the kept extracted FMUs and the folders of
+    :data:`~orchestrator.slave.EXTRACTED` that the parent process had are the parent's; the worker
+    neither reuses nor frees nor removes them (its exit removed the parent's folders before, and the
+    parent could then no longer instantiate the FMUs it had extracted). Its copies of the parent's
+    instances are left untouched, and its :data:`STATS` count from 0."""
+    from orchestrator.slave import EXTRACTED
+
+    _CACHE.update(key=None, sim=None)
+    _MODELS.clear()
+    EXTRACTED.clear()
+    STATS.update(loads=0, reuses=0)
+
+
 def register_cleanup() -> None:
     """Free the cached simulation and remove every extracted FMU when this process exits. Called at
     import (atexit: dask workers, the runner) and again in each process-pool worker: a forked worker
@@ -169,7 +182,12 @@ register_cleanup()
 def linear_metrics(scenario: Scenario, v_max_kmh: float) -> dict[str, float | None]:
     """Linear critical speed (km/h, None: stable up to v_max) and the unstable mode's frequency (Hz)
     of the bogie's core model with the parameters the master sets (:func:`bogie_of_scenario`: the
-    scenario's vehicle, no FMU read). A vehicle that is not one two-axle bogie raises ValueError."""
+    scenario's vehicle, no FMU read). A vehicle that is not one two-axle bogie raises ValueError.
+    (The core model is imported here: a sweep without linear metrics never needs it.)"""
+    from bogie_core.linear import critical_speed
+
+    from ..scenario.core_model import bogie_of_scenario
+
     model = bogie_of_scenario(scenario)
     cs = critical_speed(model, v_max_kmh / 3.6)
     return {"linear_critical_speed_kmh": cs.speed_kmh,
@@ -235,9 +253,18 @@ def _reduced(task: PointTask, scenario: Scenario | None, record: dict[str, Any],
 
 
 def run_point(task: PointTask) -> dict[str, Any]:
-    """Simulate one point and collect its metrics; returns a plain record (never raises for the point)."""
+    """Simulate one point and collect its metrics; returns a plain record (never raises for the point).
+    With ``task.with_probe`` the probe of the point runs first, on the same loaded FMUs, and the
+    point's record holds the probe's record as ``probe`` (the sweep's first point: no separate task)."""
+    if task.with_probe:
+        probe = _run_point(replace(task, probe=True, with_probe=False))
+        return {**_run_point(replace(task, with_probe=False)), "probe": probe}
+    return _run_point(task)
+
+
+def _run_point(task: PointTask) -> dict[str, Any]:
     with _LOCK:
-        t0 = time.perf_counter()
+        t0, cpu0 = time.perf_counter(), time.process_time()
         record: dict[str, Any] = {"point_id": task.point_id, "status": "failed", "error": "", "phase": "load",
                                   "metrics": {}, "axles": [], "summary_keys": [], "reused": False,
                                   "setup_s": None, "worker": worker_name()}
@@ -251,12 +278,13 @@ def run_point(task: PointTask) -> dict[str, Any]:
             record["phase"] = "run"
             study = task.reducer is not None and not task.probe
             extra = task.reducer.observers(scenario) if study else []
-            # the summary's records (provenance, parameters, columns) only where a metric collects one
-            records = task.probe or any(m in RECORD_KEYS for m in task.metrics)
+            # the summary's records (provenance, parameters, columns) only where a metric collects one;
+            # the probe names them among the summary's keys without making them
+            records = any(m in RECORD_KEYS for m in task.metrics)
             result, summary, mem = run_scenario(scenario, None, progress=False, sim=sim, extra=extra,
                                                 memory=study and task.reducer.memory, records=records)
             record["axles"] = list(summary.get("axles", []))
-            record["summary_keys"] = list(summary)
+            record["summary_keys"] = list(dict.fromkeys([*summary, *RECORD_KEYS])) if task.probe else list(summary)
             record["run_wall_s"] = summary.get("wall_time_s")
             record["metrics"] = {m: summary[m] for m in task.metrics if m in summary}
             if task.reducer is not None:
@@ -280,5 +308,6 @@ def run_point(task: PointTask) -> dict[str, Any]:
             if task.reducer is not None and record["phase"] == "run":
                 _reduced(task, scenario, record, error=e, observers=extra)
         record["point_time_s"] = time.perf_counter() - t0
+        record["point_cpu_s"] = time.process_time() - cpu0  # this process's CPU (s), whatever the load
         record["loads"], record["reuses"] = STATS["loads"], STATS["reuses"]
         return record
