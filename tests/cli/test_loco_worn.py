@@ -161,3 +161,16 @@ def test_claims_table_names_each_claims_contact_model(tmp_path):
     page.feed(report.render(record, stages, tmp_path))
     assert page.contact == ["conicity", "profile: JM3 on 60E1 1:40"]
     assert cone.as_dict()["contact"] == "conicity" and worn.as_dict()["contact"] == WORN.label()
+
+
+def test_a_trial_still_beyond_its_disturbance_is_hunting():
+    """Locomotive 2 at h = 0, 400 km/h on the worn profile: a flange-contact oscillation of 10.4 then 9.7 mm
+    after a 5 mm disturbance has not decayed although it fell by more than 5 % between the windows; one of
+    0.23 then 0.16 mm has."""
+    from bogie_cosim.studies.loco_critical import _verdict
+
+    y0 = 5e-3
+    assert _verdict(400.0, {"early_m": 10.41e-3, "late_m": 9.68e-3}, y0).hunting
+    assert _verdict(400.0, {"early_m": 6.48e-3, "late_m": 6.47e-3}, y0).hunting
+    assert not _verdict(212.5, {"early_m": 0.225e-3, "late_m": 0.158e-3}, y0).hunting
+    assert not _verdict(150.0, {"early_m": 4.9e-6, "late_m": 1.1e-7}, y0).hunting

@@ -5,7 +5,9 @@ ideal track after a large initial disturbance y0 of the leading wheelset. A run
 counts as hunting when the largest wheelset lateral amplitude over the last
 ``window`` seconds is still at least 10 % of y0 and has fallen by less than 5 %
 against the ``window`` seconds before (an envelope decay rate above
-ln(0.95)/window ≈ -0.026 1/s for 2 s): a growing oscillation or a limit cycle.
+ln(0.95)/window ≈ -0.026 1/s for 2 s): a growing oscillation or a limit cycle;
+or when it is still at least y0 (an oscillation in flange contact whose amplitude
+wanders by more than 5 % between the windows has not decayed).
 The linear critical speed of the same parameter object (monolithic
 eigenvalues) is reported beside it.
 """
@@ -84,7 +86,7 @@ def _verdict(speed_kmh: float, row: dict[str, Any], y0: float) -> Trial:
         raise RuntimeError(f"hunting trial at {speed_kmh:g} km/h: {row.get('error', 'no result')}")
     if math.isinf(late):
         return Trial(float(speed_kmh), early, late, True)
-    return Trial(float(speed_kmh), early, late, late >= SUSTAINED * early and late >= FLOOR * y0)
+    return Trial(float(speed_kmh), early, late, late >= y0 or (late >= SUSTAINED * early and late >= FLOOR * y0))
 
 
 def _bisection(lo_kmh: float, hi_kmh: float, tol_kmh: float) -> Generator[float, bool, tuple[float | None, str]]:
