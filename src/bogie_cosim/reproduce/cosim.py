@@ -220,7 +220,7 @@ NEAR_H = 0.05
 #: The conicity model of the shipped locomotive scenarios.
 CONICITY_CONTACT = Contact()
 
-# The profile WheelRail costs 16–47× the conicity one per step (pythonfmu kind, docs/contact.md §8), so the
+# The profile WheelRail costs several times the conicity one per step (pythonfmu kind, docs/contact.md §8), so the
 # stages on the worn profile run fewer points: the h values below, one track seed, shorter runs.
 #: Swing-rod lengths of the stages on the worn profile, m (loco-h and loco-critical).
 WORN_H_VALUES = (0.0, 0.1, 0.2, 0.5)
@@ -341,8 +341,8 @@ def _vcrit(op: OperatingPoint) -> str:
 
 def _worn_note(grid: str) -> str:
     return (f"On the worn profile (docs/contact.md §1.2, the JM3 stand-in) fewer points than on the conicity model: "
-            f"{grid}, since the profile WheelRail unit costs 16–47× the conicity one per step (docs/locomotive.md, "
-            "\"The locomotives on the worn profile\").")
+            f"{grid}, since the profile WheelRail unit costs several times the conicity one per step "
+            "(docs/locomotive.md, \"The locomotives on the worn profile\").")
 
 
 def loco_cy(ctx: StageContext) -> StageOutput:
