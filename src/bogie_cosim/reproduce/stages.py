@@ -4,8 +4,7 @@ Costs are wall seconds of one stage on this 2-core machine (quick / full), measu
 with the machine quiet, and scaled by the stage's measured ratio when the default coupling
 steps changed (bench/bench_reproduce_schemes.py, docs/coupling.md "Speed"); the runner starts
 the dearest first so that two workers finish together. The stages on the worn profile (pythonfmu
-kind only) were timed on a loaded machine; theirs are its CPU seconds (docs/locomotive.md, "The
-locomotives on the worn profile").
+kind only) were timed at load 2.5–7 (docs/locomotive.md, "The locomotives on the worn profile").
 """
 
 from __future__ import annotations
@@ -38,16 +37,16 @@ _ALL = [
     Stage("loco1-h", "§5, Figs. 21 and 22: locomotive 1 against h", partial(cosim.loco_h, "locomotive1"),
           16, 170, full_only=True),
     Stage("loco1-h-worn", "§5, Figs. 21 and 22: locomotive 1 against h on the worn profile",
-          partial(cosim.loco_h, "locomotive1", contact=WORN), 160, 160, full_only=True),
+          partial(cosim.loco_h, "locomotive1", contact=WORN), 120, 120, full_only=True),
     Stage("loco2-h", "§5, Figs. 24 and 25: locomotive 2 against h", partial(cosim.loco_h, "locomotive2"),
           19, 170, full_only=True),
     Stage("loco2-h-worn", "§5, Figs. 24 and 25: locomotive 2 against h on the worn profile",
-          partial(cosim.loco_h, "locomotive2", contact=WORN), 160, 160, full_only=True),
+          partial(cosim.loco_h, "locomotive2", contact=WORN), 125, 125, full_only=True),
     Stage("loco-cy", "§5, Figs. 23 and 26: both locomotives against c_y", cosim.loco_cy, 21, 65, full_only=True),
     Stage("loco-critical", "§5, Fig. 27: nonlinear critical speed of both locomotives against h",
           cosim.loco_critical, 62, 120, full_only=True),
     Stage("loco-critical-worn", "§5, Fig. 27: nonlinear critical speed of both locomotives against h on the worn "
-                                "profile", partial(cosim.loco_critical, contact=WORN), 770, 770, full_only=True),
+                                "profile", partial(cosim.loco_critical, contact=WORN), 135, 135, full_only=True),
 ]
 
 #: name -> stage, in the paper's order.
