@@ -25,7 +25,7 @@ from bogie_fmu_base.unit_slave import UnitSlave
 WHEELSET_FIELDS = parameters.WHEELSET_FIELDS
 #: Contact models of the unit.
 CONTACT_MODELS = settings.CONTACT_MODELS
-#: Parameters of the profile contact model only (the native WheelRail refuses that model).
+#: Parameters of the profile contact model only (the native WheelRail takes them in its law table).
 PROFILE_PARAMETERS = ("rail_inclination", "gauge_m", "flange_back_m")
 
 

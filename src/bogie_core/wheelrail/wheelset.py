@@ -179,14 +179,17 @@ class ProfileContactLaw:
         return cls(got["y_m"], np.vstack(cols), axle_load, l_0, r_0, creep, mu, str(path))
 
     def to_csv(self, path: Path | str) -> None:
-        """Write the law's table: y_m, delta_r_m, the contact angles gamma_left_rad, gamma_right_rad
-        (atan of the law's tan γ) and :data:`LAW_COLUMNS`, every number as repr (17 significant
-        digits): :meth:`from_csv` of the file rebuilds the same columns bit for bit."""
+        """Write the law's table (:meth:`to_csv_text`) to ``path``."""
+        Path(path).write_text(self.to_csv_text())
+
+    def to_csv_text(self) -> str:
+        """The law's table: y_m, delta_r_m, the contact angles gamma_left_rad, gamma_right_rad (atan of
+        the law's tan γ) and :data:`LAW_COLUMNS`, every number as repr (17 significant digits):
+        :meth:`from_csv` of it rebuilds the same columns bit for bit."""
         c = self.columns
         table = [self.y, c[_DR], np.arctan(c[_TL]), np.arctan(c[_TR]), c[_TL], c[_TR], *c[_FXL:]]
         head = ",".join((*TABLE_COLUMNS, *LAW_COLUMNS))
-        body = "".join(",".join(repr(float(x)) for x in row) + "\n" for row in np.array(table).T)
-        Path(path).write_text(head + "\n" + body)
+        return head + "\n" + "".join(",".join(repr(float(x)) for x in row) + "\n" for row in np.array(table).T)
 
     # -- evaluation ----------------------------------------------------------------------------
     def row(self, y: float) -> np.ndarray:

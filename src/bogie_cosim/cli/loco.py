@@ -51,7 +51,7 @@ def _common(p: argparse.ArgumentParser, scenario: bool = True) -> None:
 def _contact(p: argparse.ArgumentParser) -> None:
     p.add_argument("--contact", choices=CONTACT_MODELS, default=CONICITY,
                    help="wheel-rail contact model of every WheelRail unit (default: the scenario's conicity model; "
-                        "profile: real profiles, pythonfmu FMUs only)")
+                        "profile: real profiles; with native FMUs each WheelRail gets the law's table)")
     p.add_argument("--wheel-profile", default="", metavar="NAME",
                    help=f"wheel profile of --contact profile: a built-in name or a .csv/.prw file (default "
                         f"{WORN_WHEEL}, the worn profile)")

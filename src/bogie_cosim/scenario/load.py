@@ -276,6 +276,10 @@ def load_scenario(path: str | Path, overrides: list[str] = (), fmu_dir: str | Pa
         from .native_tracks import as_track_file
 
         track = as_track_file(data, track, Path(fmu_dir))
+    if fmu_dir is not None:  # native FMUs take the profile contact law as its table file
+        from .native_contact import as_law_tables
+
+        as_law_tables(data, Path(fmu_dir))
     speed = apply_speed(data)
     notes = replaced + apply_drives(data, checked.drives) + checked.notes
     if track and track.get("warning"):
