@@ -344,6 +344,11 @@ class BlockStepper:
         E[n2:, n2:] = self.P
         return E
 
+    @property
+    def inverse_masses(self) -> np.ndarray:
+        """1 / diag(M) of the block's coordinates (1/kg, 1/(kg m²)), as its steps divide by them."""
+        return self._minv
+
     def x_in(self) -> np.ndarray:
         """The input vector x_in of the current ``ext``."""
         return self.P @ self.ext

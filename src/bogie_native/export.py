@@ -231,7 +231,7 @@ def _profile_data(spec: NativeSpec, fixed: dict[str, Any], unit: Any,
     if len(contacts) != 1 or any(isinstance(x, Sym) for x in laws) or laws[0] != 0.0 or laws[1] != 0.0:
         raise NotImplementedError(f"{spec.name}: the profile variant's unit has a flange law; the native runtime "
                                   "steps it without one")
-    return list(unit.stepper._minv), [getattr(unit.law, name) for name in LINEAR_LAW]
+    return list(unit.stepper.inverse_masses), [getattr(unit.law, name) for name in LINEAR_LAW]
 
 
 def linear_variant(spec: NativeSpec, variants: list[Variant], k: int) -> int:

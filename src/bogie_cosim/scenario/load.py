@@ -276,10 +276,6 @@ def load_scenario(path: str | Path, overrides: list[str] = (), fmu_dir: str | Pa
         from .native_tracks import as_track_file
 
         track = as_track_file(data, track, Path(fmu_dir))
-    if fmu_dir is not None:  # native FMUs take the profile contact law as its table file
-        from .native_contact import as_law_tables
-
-        as_law_tables(data, Path(fmu_dir))
     speed = apply_speed(data)
     notes = replaced + apply_drives(data, checked.drives) + checked.notes
     if track and track.get("warning"):
@@ -288,6 +284,12 @@ def load_scenario(path: str | Path, overrides: list[str] = (), fmu_dir: str | Pa
         print(f"warning: {warning}", file=sys.stderr)
     system = system_from_dict(data, path.parent, Path(fmu_dir) if fmu_dir is not None else None)
     vehicle = vehicle_of(system) if declared is None else vehicle_of_table(declared, data)
+    if fmu_dir is not None:  # native FMUs take the profile contact law as its table file
+        from .native_contact import as_law_tables
+
+        if as_law_tables(data, vehicle, Path(fmu_dir)):
+            system = system_from_dict(data, path.parent, Path(fmu_dir))
+            vehicle = vehicle_of(system) if declared is None else vehicle_of_table(declared, data)
     return Scenario(system, data, vehicle, path, speed, notes, track=track,
                     overrides=list(overrides), changes=changes_record(changes))
 

@@ -24,26 +24,25 @@ from typing import Any
 
 from .native_tracks import is_native, track_cache
 
-#: the WheelRail FMU's name in a scenario's instances
-WHEELRAIL = "WheelRail"
 
-
-def as_law_tables(data: dict[str, Any], fmu_dir: Path) -> list[str]:
-    """For native FMUs, give every WheelRail instance of ``data`` on the profile model without a
-    ``contact_table`` its law's table file; the names of the instances given one."""
+def as_law_tables(data: dict[str, Any], vehicle: Any, fmu_dir: Path) -> list[str]:
+    """For native FMUs, give every wheelset of ``vehicle`` (a :class:`~.vehicle.Vehicle` at its values) on
+    the profile model without a ``contact_table`` its law's table file, in the scenario table ``data``;
+    the names of the wheelsets given one."""
     if not is_native(fmu_dir):
         return []
-    shared = data.get("parameters", {})
+    from bogie_core.wheelrail.settings import parameter_defaults
+
+    contact = parameter_defaults()  # the contact parameters, which the vehicle's values do not type
     given = []
-    for name, instance in data.get("instances", {}).items():
-        if instance.get("fmu") != WHEELRAIL:
+    for name in vehicle.wheelsets:
+        own = data["instances"][name].setdefault("parameters", {})
+        set_here = {**data.get("parameters", {}), **own}
+        values = {**vehicle.values[name], **contact, **{k: v for k, v in set_here.items() if k in contact}}
+        if values["contact_model"] != "profile" or values["contact_table"]:
             continue
-        values = {**shared, **instance.get("parameters", {})}
-        if values.get("contact_model") != "profile" or values.get("contact_table"):
-            continue
-        law = _law(name, values, instance.get("parameters", {}))
-        instance.setdefault("parameters", {}).update(
-            {"contact_table": str(cached_law_table(law.to_csv_text())), "l_0": law.l_0, "r_0": law.r_0})
+        law = _law(name, values, own)
+        own.update({"contact_table": str(cached_law_table(law.to_csv_text())), "l_0": law.l_0, "r_0": law.r_0})
         given.append(name)
     return given
 
