@@ -18,11 +18,10 @@ from __future__ import annotations
 import hashlib
 import os
 import stat
-import tempfile
 from pathlib import Path
 from typing import Any
 
-from .native_tracks import is_native, track_cache
+from .native_tracks import is_native, track_cache, write_cache_file
 
 
 def as_law_tables(data: dict[str, Any], vehicle: Any, fmu_dir: Path) -> list[str]:
@@ -63,20 +62,12 @@ def _law(name: str, values: dict[str, Any], instance_values: dict[str, Any]):
 
 
 def cached_law_table(text: str) -> Path:
-    """The cache file holding ``text`` (a law table), written on first use under an unpredictable
-    temporary name and renamed into place."""
+    """The cache file holding ``text`` (a law table), written on first use (:func:`.native_tracks.write_cache_file`)."""
     digest = hashlib.sha256(text.encode()).hexdigest()
     cache = track_cache()
     path = cache / f"law_{digest[:24]}.csv"
     if not _holds(path, digest):
-        fd, partial = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".part", dir=cache)  # O_EXCL, 0600
-        try:
-            with os.fdopen(fd, "w") as fh:
-                fh.write(text)
-            os.replace(partial, path)  # atomic: concurrent workers write the same bytes
-        except BaseException:
-            Path(partial).unlink(missing_ok=True)
-            raise
+        write_cache_file(path, text)
     return path
 
 

@@ -64,15 +64,21 @@ def cached_track_file(params: dict[str, Any]) -> Path:
         track = generated_track(spec["irregularity"], spec["seed"], spec["track_length_m"], spec["wavelength_min_m"],
                                 spec["wavelength_max_m"], spec["track_taper_m"])
         text = track_csv_text(track.s, track.y, track.wavelength_min)
-        fd, partial = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".part", dir=cache)  # O_EXCL, 0600
-        try:
-            with os.fdopen(fd, "w") as fh:
-                fh.write(text + _digest_line(text))
-            os.replace(partial, path)  # atomic: concurrent workers write the same bytes
-        except BaseException:
-            Path(partial).unlink(missing_ok=True)
-            raise
+        write_cache_file(path, text + _digest_line(text))
     return path
+
+
+def write_cache_file(path: Path, text: str) -> None:
+    """Write ``text`` to the cache file ``path`` under an unpredictable temporary name (``O_EXCL``, 0600)
+    in its folder, renamed into place: atomic, so concurrent workers writing the same bytes cannot clash."""
+    fd, partial = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".part", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+        os.replace(partial, path)
+    except BaseException:
+        Path(partial).unlink(missing_ok=True)
+        raise
 
 
 def user_cache_root() -> Path:
