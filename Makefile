@@ -23,14 +23,21 @@ $(STAMP): $(DEMO_STAMP)
 $(FMUS) &: $(DEMO_STAMP) $(SOURCES)
 	$(BIN)/bogie-cosim build --out fmus
 
-fmus: $(FMUS)
+## The package's bytecode, compiled once: a command then starts without compiling its modules, also
+## where the environment forbids writing bytecode (PYTHONDONTWRITEBYTECODE), about 0.2 s per start.
+BYTECODE := $(VENV)/.bytecode-stamp
+$(BYTECODE): $(DEMO_STAMP) $(SOURCES)
+	$(BIN)/python -m compileall -q src orchestrator > /dev/null
+	touch $(BYTECODE)
+
+fmus: $(FMUS) $(BYTECODE)
 
 ## The paper's six configurations (docs/model.md §6) as shipped scenarios.
 PAPER_CONFIGURATIONS = config1_no_drive config2_rigid_drive config3_single_wheelset config4_flexible_fy3_xi1 \
 	paper_bogie config6_flexible_fy4_xi03
 
 ## Main job: install, build the FMUs, run the paper bogie, write results and plots to runs/demo.
-demo: $(FMUS)
+demo: $(FMUS) $(BYTECODE)
 	$(BIN)/bogie-cosim run scenarios/paper_bogie.toml --out runs/demo
 	$(BIN)/bogie-cosim stability $(PAPER_CONFIGURATIONS:%=scenarios/%.toml) > runs/demo/stability.txt && cat runs/demo/stability.txt
 	$(BIN)/bogie-cosim rootlocus $(PAPER_CONFIGURATIONS:%=scenarios/%.toml) --out runs/demo
@@ -38,7 +45,7 @@ demo: $(FMUS)
 ## Tests (the default, fast set; CI runs this) on TEST_WORKERS pytest-xdist workers, each test file on
 ## one worker (its module fixtures built once); the expensive artefacts are shared (tests/shared_cache.py).
 TEST_WORKERS ?= 2
-test: $(STAMP) $(FMUS)
+test: $(STAMP) $(FMUS) $(BYTECODE)
 	$(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist loadfile
 
 ## Long studies, on demand.
@@ -46,10 +53,10 @@ test-slow: $(STAMP) $(FMUS)
 	$(BIN)/python -m pytest -q -m slow -n $(TEST_WORKERS) --dist loadfile
 
 ## The paper's analysis into one report.html (quick: minutes; full: a slow job).
-reproduce-quick: $(FMUS)
+reproduce-quick: $(FMUS) $(BYTECODE)
 	$(BIN)/bogie-cosim reproduce --quick --out runs/reproduce-quick
 
-reproduce: $(FMUS)
+reproduce: $(FMUS) $(BYTECODE)
 	$(BIN)/bogie-cosim reproduce --out runs/reproduce
 
 lint: $(STAMP)

@@ -316,15 +316,19 @@ class TrackShiftAssessor:
 
     ``f0`` (Hz) is the centre of the instability band; None skips the indicator. ``sections``
     designs and runs the filters (scipy.signal by default).
-    Feed blocks with :meth:`push` (H in N, speed in m/s per sample).
+    Feed blocks with :meth:`push` (H in N, speed in m/s per sample). ``maxima`` False: the caller
+    has max |H| and the 2 m mean's maximum from elsewhere (the units' in-step extrema), and only the
+    instability indicator is computed; :meth:`result` then gives NaN for those two.
     """
 
     def __init__(self, dt: float, f0: float | None = None, window: float = WINDOW_M,
-                 rms_window: float = RMS_WINDOW_M, sections: Sections = SCIPY_SECTIONS) -> None:
+                 rms_window: float = RMS_WINDOW_M, sections: Sections = SCIPY_SECTIONS,
+                 maxima: bool = True) -> None:
         if not dt > 0:
             raise ValueError(f"dt = {dt!r}: expected a sampling interval > 0 s")
         self.dt = dt
-        sos = lowpass_sos(1.0 / dt, sections=sections)
+        self.maxima = maxima
+        sos = lowpass_sos(1.0 / dt, sections=sections) if maxima else None
         self._low = _CausalFilter(sos, sections) if sos is not None else None
         self._mean = SlidingDistanceMean(window)
         self._band = _CausalFilter(bandpass_sos(1.0 / dt, f0, sections=sections), sections) if f0 else None
@@ -341,13 +345,14 @@ class TrackShiftAssessor:
         if not len(H):
             return
         ds = np.broadcast_to(np.asarray(v, dtype=float) * self.dt, H.shape)
-        self.max_abs = max(self.max_abs, float(np.abs(H).max()))
-        low = self._low.push(H) if self._low is not None else H
-        means, full = self._mean.push(low, ds)
-        a = np.abs(means)
-        if full.any():
-            self.sliding_max = max(self.sliding_max, float(a[full].max()))
-        self._sliding_partial = max(self._sliding_partial, float(a.max()))
+        if self.maxima:
+            self.max_abs = max(self.max_abs, float(np.abs(H).max()))
+            low = self._low.push(H) if self._low is not None else H
+            means, full = self._mean.push(low, ds)
+            a = np.abs(means)
+            if full.any():
+                self.sliding_max = max(self.sliding_max, float(a[full].max()))
+            self._sliding_partial = max(self._sliding_partial, float(a.max()))
         if self._band is not None:
             ms, full = self._rms.push(self._band.push(H) ** 2, ds)
             rms = np.sqrt(np.maximum(ms, 0.0))
@@ -361,6 +366,8 @@ class TrackShiftAssessor:
         rms = None
         if self._rms is not None:
             rms = self.rms_max if self._rms.distance >= self._rms.window else self._rms_partial
+        if not self.maxima:
+            return AxleAssessment(math.nan, math.nan, rms)
         return AxleAssessment(self.max_abs, sliding, rms)
 
 

@@ -8,6 +8,7 @@ wheel base (2b = 2.5 m), ``l_0``, ``l_1``, ``l_2`` are half the lateral spacings
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields, replace
@@ -42,22 +43,29 @@ def describe(cls: type) -> dict[str, tuple[str, str]]:
     return {f.name: (f.metadata.get("unit", ""), f.metadata.get("doc", "")) for f in fields(cls)}
 
 
-def _check(obj: Any) -> None:
-    for f in fields(obj):
+@functools.cache
+def _rules(cls: type) -> tuple[tuple[str, str, str], ...]:
+    """(field, rule, " in UNIT" or "") of the fields of a parameter dataclass that carry a rule."""
+    rules = []
+    for f in fields(cls):
         rule = f.metadata.get("rule")
-        if rule is None:
-            continue
-        value = getattr(obj, f.name)
-        unit = f.metadata.get("unit", "")
-        where = f" in {unit}" if unit else ""
+        if rule is not None:
+            unit = f.metadata.get("unit", "")
+            rules.append((f.name, rule, f" in {unit}" if unit else ""))
+    return tuple(rules)
+
+
+def _check(obj: Any) -> None:
+    for name, rule, where in _rules(type(obj)):
+        value = getattr(obj, name)
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ParameterError(f.name, value, f"a number{where}")
+            raise ParameterError(name, value, f"a number{where}")
         if not math.isfinite(value):
-            raise ParameterError(f.name, value, f"a finite number{where}")
+            raise ParameterError(name, value, f"a finite number{where}")
         if rule == "pos" and value <= 0:
-            raise ParameterError(f.name, value, f"a value > 0{where}")
+            raise ParameterError(name, value, f"a value > 0{where}")
         if rule == "nonneg" and value < 0:
-            raise ParameterError(f.name, value, f"a value >= 0{where}")
+            raise ParameterError(name, value, f"a value >= 0{where}")
 
 
 def check_speed(v: float) -> float:

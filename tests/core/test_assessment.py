@@ -73,6 +73,24 @@ def test_instability_indicator_of_a_sinusoid_at_the_hunting_frequency():
     assert r2.sliding_2m_max == pytest.approx(res.sliding_2m_max, rel=1e-12)
 
 
+def test_indicator_alone_equals_the_full_assessment_bit_for_bit():
+    """Without its maxima (a caller with the units' in-step extrema) the assessor gives the same
+    instability indicator, bit for bit, at a varying speed and in blocks; its maxima are NaN."""
+    dt, f0 = 0.005, 2.0
+    t = np.arange(0, 12.0, dt)
+    rng = np.random.default_rng(5)
+    H = 8e3 * np.sin(2 * np.pi * f0 * t) + 1e3 * rng.normal(size=t.size)
+    v = 50.0 + 5.0 * np.sin(0.3 * t)
+    full, alone = A.TrackShiftAssessor(dt, f0), A.TrackShiftAssessor(dt, f0, maxima=False)
+    for k in range(0, len(H), 700):
+        full.push(H[k:k + 700], v[k:k + 700])
+        alone.push(H[k:k + 700], v[k:k + 700])
+    a, b = full.result(), alone.result()
+    assert b.instability_rms_max == a.instability_rms_max
+    assert a.instability_rms_max > 1e3
+    assert math.isnan(b.max_abs) and math.isnan(b.sliding_2m_max)
+
+
 def test_cross_phase():
     dt = 0.01
     t = np.arange(0, 30, dt)

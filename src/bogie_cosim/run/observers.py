@@ -101,7 +101,9 @@ class TrackShiftObserver(Observer):
         b = max(xs) if xs and max(xs) > 0 else BogieParams().b
         self.f0 = hunting_frequency_estimate(values[0], self._v0, b) if axles and self._v0 > 0 else None
         self.P_0 = float(values[0]["P_0"]) if axles else BogieParams().P_0
-        self._assessors = [TrackShiftAssessor(self.dt, self.f0, sections=run_sections()) for _ in axles]
+        # with the units' in-step extrema the maxima are the observer's own: the assessors give the indicator
+        self._assessors = [TrackShiftAssessor(self.dt, self.f0, sections=run_sections(), maxima=not self.fine)
+                           for _ in axles]
         self._buf = np.zeros((BLOCK, len(axles)))
         self._vbuf = np.zeros(BLOCK)
         self._k = 0
