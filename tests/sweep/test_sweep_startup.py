@@ -104,3 +104,32 @@ def test_the_first_points_task_gives_the_probe_and_the_point_of_separate_tasks(s
     assert steady(first) == steady(probe) and steady(both) == steady(alone)
     frame = "max_abs_frame_lateral_mm"
     assert both["metrics"][frame] > first["metrics"][frame]  # the point ran 0.2 s, the probe one step
+
+
+PRELOAD_CHECK = """
+import json, sys
+from bogie_cosim.sweep import engine  # noqa: F401  (the runner's modules)
+from bogie_cosim.sweep.worker import PointTask, preload, run_point
+preload()
+before = set(sys.modules)
+task = PointTask("0", sys.argv[1], sys.argv[2], {"simulation.stop": 0.1, sys.argv[3]: 2.0},
+                 ("max_abs_track_shift_force_kN",), with_probe=True)
+record = run_point(task)
+print(json.dumps([record["status"], sorted(set(sys.modules) - before)]))
+"""
+
+
+def test_preload_imports_what_a_point_needs(tmp_path, scenarios, native_dir):
+    """After :func:`preload` (before workers fork), a native point imports none of the package's
+    modules, numpy's, fmpy's or the XML parsers': each forked worker inherits them."""
+    import json
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-c", PRELOAD_CHECK, str(scenarios / "paper_bogie.toml"), str(native_dir),
+                           FRONT], capture_output=True, text=True, cwd=tmp_path, check=True)
+    status, new = json.loads(done.stdout.strip().splitlines()[-1])
+    assert status == "ok"
+    ours = [m for m in new if m.split(".")[0] in {"bogie_cosim", "bogie_core", "bogie_native", "orchestrator",
+                                                   "numpy", "fmpy", "lxml", "defusedxml", "threadpoolctl"}]
+    assert ours == []

@@ -31,7 +31,7 @@ from concurrent.futures import wait as wait_futures
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
-from .worker import PointTask, run_point
+from .worker import PointTask, preload, run_point
 
 #: seconds to wait for the first dask worker
 DASK_WORKER_TIMEOUT_S = 60.0
@@ -73,6 +73,8 @@ class LocalProcesses:
     def _new_pool(self) -> ProcessPoolExecutor:
         for key, value in SINGLE_THREADED_BLAS.items():  # inherited by the spawned workers (unless set)
             os.environ.setdefault(key, value)
+        if START_METHOD == "fork":
+            preload()
         return ProcessPoolExecutor(self.slots, mp_context=multiprocessing.get_context(START_METHOD),
                                    initializer=_init_worker, initargs=(os.getpid(),))
 

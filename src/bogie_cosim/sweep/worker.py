@@ -59,6 +59,23 @@ class PointTask:
     with_probe: bool = False  # the probe first, then the point: its record holds the probe's as "probe"
 
 
+#: modules a point imports on its first run (the native law tables, the compiled loop, the FMUs'
+#: model descriptions, the BLAS limit, the build check): :func:`preload` imports them before workers fork
+POINT_MODULES = ("bogie_cosim.scenario.native_contact", "bogie_core.wheelrail.settings", "bogie_core.irregularity",
+                 "orchestrator.kernel.blocks", "bogie_native.provenance", "fmpy.validation", "lxml.etree",
+                 "defusedxml.ElementTree", "numpy.random", "threadpoolctl")
+
+
+def preload() -> None:
+    """Import :data:`POINT_MODULES` here, so that forked workers inherit them instead of each importing
+    them for its first point (about 50 ms per process); a module that is not installed is skipped."""
+    import importlib
+
+    for name in POINT_MODULES:
+        with contextlib.suppress(ImportError):
+            importlib.import_module(name)
+
+
 def structure_key(system: System) -> tuple:
     """What must be equal for loaded instances to be reused: names and FMU files (path, inode, size, mtime)."""
     key = []
