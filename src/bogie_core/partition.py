@@ -904,33 +904,52 @@ class BlockStepper:
         Returns (the linear part of the outputs at the end, the inputs x_in at the end, the number of
         halvings done); ``z`` and ``region`` are updated.
         """
-        region = self.region
         n2 = 2 * self.n
-        halvings = 0
-
-        def advance(w: list[float], tau: float, depth: int) -> list[float]:
-            """[z; x_in] at τ from w = [z; x_in] at 0 (the products on Python floats where they are small)."""
-            nonlocal halvings
-            maps = self.exponential_maps(region, v, tau)
-            r0 = list(residual(w[:n2], w[n2:]))
-            lin = (maps.flow @ np.array(w + r0)).tolist()  # [Φ z0 + GL x0 + G0 r0; S x0]
-            z_e, x1 = lin[:n2], lin[n2:]
-            dr = list(map(sub, residual(z_e, x1), r0))
-            delta = [sum(map(mul, row, dr)) for row in maps.g1]
-            if depth < max_halvings and exponential_error(delta, tol) > 1.0:
-                halvings += 1
-                return advance(advance(w, 0.5 * tau, depth + 1), 0.5 * tau, depth + 1)
-            return list(map(add, z_e, delta)) + x1
-
-        end = advance(self.z.tolist() + self.x_in().tolist(), h, 0)
+        end, halvings = self.exponential_advance(self.z.tolist() + self.x_in().tolist(), v, h, residual, tol,
+                                                 max_halvings)
         if not all(map(math.isfinite, end[:n2])):
             raise StepError("non-finite state")
         w = np.array(end)
         x_end = w[n2:]
         self.z[:] = w[:n2]
         self.v_last = v
-        out = self._output_rows(region, v) @ w
+        out = self._output_rows(self.region, v) @ w
         return out, x_end, halvings
+
+    def exponential_advance(self, w: list[float], v: float, h: float,
+                            residual: Callable[[list[float], list[float]], Sequence[float]],
+                            tol: Sequence[float], max_halvings: int) -> tuple[list[float], int]:
+        """The arithmetic of :meth:`step_exponential` on Python floats: ([z; x_in] at h, halvings done)
+        from w = [z; x_in] at the step start, in the current region; nothing of the stepper is changed
+        (the caller checks the end for finiteness). The first half of a halved step reuses the whole
+        step's r0 (the same value: the residual is a function of its arguments)."""
+        region = self.region
+        n2 = 2 * self.n
+        halvings = 0
+        maps_of = self.exponential_maps
+        pair = self.n == 2  # G1 (r1 - r0) written out: the sum() of the products in the same order
+
+        def advance(w: list[float], tau: float, depth: int, r0: Sequence[float] | None = None) -> list[float]:
+            """[z; x_in] at τ from w = [z; x_in] at 0 (the products on Python floats where they are small)."""
+            nonlocal halvings
+            maps = maps_of(region, v, tau)
+            if r0 is None:
+                r0 = residual(w[:n2], w[n2:])
+            lin = (maps.flow @ np.array(w + list(r0))).tolist()  # [Φ z0 + GL x0 + G0 r0; S x0]
+            z_e, x1 = lin[:n2], lin[n2:]
+            if pair:
+                a, b = residual(z_e, x1)
+                d0, d1 = a - r0[0], b - r0[1]
+                delta = [0.0 + g0 * d0 + g1 * d1 for g0, g1 in maps.g1]
+            else:
+                dr = list(map(sub, residual(z_e, x1), r0))
+                delta = [sum(map(mul, row, dr)) for row in maps.g1]
+            if depth < max_halvings and max(map(truediv, map(abs, delta), tol)) > 1.0:  # exponential_error
+                halvings += 1
+                return advance(advance(w, 0.5 * tau, depth + 1, r0), 0.5 * tau, depth + 1)
+            return list(map(add, z_e, delta)) + x1
+
+        return advance(w, h, 0), halvings
 
     def _output_rows(self, region: Region, v: float) -> np.ndarray:
         """The unit's outputs over [z; x_in] at τ = 0 in ``region`` (cached with the region data)."""

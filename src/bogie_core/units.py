@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 from collections import OrderedDict
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
@@ -31,7 +31,7 @@ from .multibody import Body, Contact, ForceInput, Model
 from .numeric import PLAIN, Numbers
 from .parameters import V_MIN, BogieParams, Drive, check_speed
 from .parameters import real as _real
-from .partition import BlockStepper, Layout, Region, grid_speed, shift_inputs
+from .partition import BlockStepper, Layout, Region, StepError, grid_speed, shift_inputs
 from .saturation import CreepSaturation
 from .track import Track
 
@@ -266,6 +266,17 @@ def _input_map(lay: Layout, n_ext: int, pairs: list[tuple[int, int]], numbers: N
     return P
 
 
+def _selection(P: np.ndarray) -> list[int]:
+    """For a selection matrix P (each row zero or one 1): per row the column of its 1, or -1."""
+    picks = []
+    for row in P:
+        cols = np.flatnonzero(row)
+        if len(cols) > 1 or (len(cols) == 1 and row[cols[0]] != 1.0):
+            raise ValueError("the input map is not a selection")
+        picks.append(int(cols[0]) if len(cols) else -1)
+    return picks
+
+
 class WheelsetUnit(_Unit):
     """One wheelset on track (docs/model.md §3) with its primary suspension to the frame.
 
@@ -377,6 +388,7 @@ class WheelsetUnit(_Unit):
         self._exp_tol = tuple(float(t) for t in self.EXPONENTIAL_TOL)
         self._rail_at = (lay.u(0).start, lay.u(1).start)  # x_in indices of the rail's y and ẏ
         self._at = {name: k for k, name in enumerate(self.OUTPUTS)}
+        self._input_picks = _selection(self.stepper.P)
         self._memo: tuple = ((), None, ())
 
     def assessment(self) -> InStepAssessment:
@@ -558,13 +570,19 @@ class WheelsetUnit(_Unit):
 
     def _set_rail(self, start: tuple[float, float, float], end: tuple[float, float, float], v: float,
                   hs: float) -> None:
+        """Rail inputs of a sub-step of hs (s): :meth:`_rail_coefficients`."""
+        self._set_track(self._rail_coefficients(start, end, v, hs))
+
+    @staticmethod
+    def _rail_coefficients(start: tuple[float, float, float], end: tuple[float, float, float], v: float,
+                           hs: float) -> tuple[float, float, float, float]:
         """Rail inputs of a sub-step of hs (s): the cubic Hermite through the track's (y_t, dy_t/ds) at its
         ends (``track.derivatives``) run at v (m/s), as Taylor coefficients (MacroStep composes the same)."""
         y0, d0, _ = start
         y1, d1, _ = end
         yd0, yd1 = v * d0, v * d1
-        self._set_track((y0, yd0, 2 * (3 * (y1 - y0) / hs - 2 * yd0 - yd1) / hs,
-                         6 * (2 * (y0 - y1) / hs + yd0 + yd1) / (hs * hs)))
+        return (y0, yd0, 2 * (3 * (y1 - y0) / hs - 2 * yd0 - yd1) / hs,
+                6 * (2 * (y0 - y1) / hs + yd0 + yd1) / (hs * hs))
 
     def speed(self) -> float:
         """The running speed input v (m/s)."""
@@ -598,14 +616,14 @@ class WheelsetUnit(_Unit):
 
     def _shift_ports(self, ports: Sequence[float], tau: float) -> None:
         """The ports re-expanded about τ (s) into the step: frame.y, frame.psi triples, F_drive pair."""
-        P = self._ports
-        for i in (1, 4):
-            y, d, dd = ports[i], ports[i + 1], ports[i + 2]
-            P[i] = y + tau * (d + 0.5 * tau * dd)
-            P[i + 1] = d + tau * dd
-            P[i + 2] = dd
-        P[7] = ports[7] + tau * ports[8]
-        P[8] = ports[8]
+        self._ports[1:9] = self._shifted_ports(ports, tau)
+
+    @staticmethod
+    def _shifted_ports(ports: Sequence[float], tau: float) -> list[float]:
+        """Ports 1..8 (frame.y, frame.psi triples, F_drive pair) re-expanded about τ (s) into the step."""
+        y, d, dd, p, pd, pdd, f, fd = ports[1:9]
+        return [y + tau * (d + 0.5 * tau * dd), d + tau * dd, dd,
+                p + tau * (pd + 0.5 * tau * pdd), pd + tau * pdd, pdd, f + tau * fd, fd]
 
     def step(self, ports: Sequence[float], h: float) -> np.ndarray:
         """Advance by h (s) with the inputs ``ports`` (layout INPUTS); return the outputs.
@@ -617,6 +635,8 @@ class WheelsetUnit(_Unit):
         (:mod:`bogie_core.macro_step`); if any sub-step may leave the contact region (a flange
         event to locate) or a value is not finite, the step is done by :meth:`step_substeps`,
         the sub-step loop itself, which is also the reference the composed path is tested against.
+        With the profile law's exponential integrator the step is :meth:`_step_profile`, the same
+        sub-step loop on Python floats (tested bit for bit against :meth:`step_substeps`).
         """
         v = ports[0]
         if not v >= V_MIN:
@@ -627,6 +647,8 @@ class WheelsetUnit(_Unit):
             out = self._step_composed(list(ports), v, h, m)
             if out is not None:
                 return out
+        if self.profile is not None and self.profile_integrator == "exponential":
+            return self._step_profile(ports, v, h, m)
         return self._step_loop(ports, v, h, m)
 
     def step_substeps(self, ports: Sequence[float], h: float) -> np.ndarray:
@@ -759,6 +781,122 @@ class WheelsetUnit(_Unit):
         if h2_lo > h2_hi:
             h2_lo = h2_hi = self._h2m
         self.out = self._compose(lin, lo, hi, h2_lo, h2_hi)
+        return self.out
+
+    def _profile_residual_fn(self, v: float, v_linear: float) -> Callable[[list[float], list[float]], tuple]:
+        """r(z, x_in) → (F_c, M_c, F_n, M_n, ΔF, ΔM) of :meth:`_profile_split` at speed v (m/s), the linear
+        law at ``v_linear`` (m/s), on Python floats. Inlines ContactLaw.creep and ContactLaw.gravity of the
+        unit's centred law (contact.py) in the same order of operations: the results are bit for bit those
+        of :meth:`_profile_split` (tests/core/test_unit_profile.py compares :meth:`_step_profile`, which
+        uses it, with :meth:`step_substeps`, which uses :meth:`_profile_split`)."""
+        c = self.law
+        i, j = self._rail_at
+        fast = self.profile.fast_components
+        c_f = -2.0 * c.f_eta  # -2.0 * f_eta * (...) is evaluated as (-2.0 * f_eta) * (...)
+        c_m = -2.0 * c.f_xi * c.l_0
+        lam, r_0, l_0, k_gy, k_gpsi = c.lambda_e, c.r_0, c.l_0, -c.k_gy, -c.k_gpsi
+
+        def split(z: list[float], x: list[float]) -> tuple[float, ...]:
+            y_r, yd_r, psi, psid = z[0] - x[i], z[2] - x[j], z[1], z[3]
+            F_c, M_c, F_n, M_n = fast(y_r, yd_r, psi, psid, v)
+            F = c_f * (yd_r / v_linear - psi)
+            M = c_m * (lam * y_r / r_0 + l_0 * psid / v_linear)
+            return F_c, M_c, F_n, M_n, F_c + F_n - (F + k_gy * y_r), M_c + M_n - (M + k_gpsi * psi)
+
+        return split
+
+    def _step_profile(self, ports: Sequence[float], v: float, h: float, m: int) -> np.ndarray:
+        """:meth:`_step_loop` with the profile law's exponential integrator (:meth:`_advance`,
+        :meth:`_saturate_outputs`, the low-pass, the 2 m mean) on Python floats: the same operations on
+        the same values in the same order, so the same bits, with the numpy products where the
+        reference has them (the exponential maps, the output rows, the low-pass maps); fewer
+        conversions, copies and calls. The unit is left as the loop leaves it (a step that raises
+        StepError leaves the state of the last completed sub-step undefined)."""
+        hs = h / m
+        ports = list(ports)
+        st = self.stepper
+        v_lin = v
+        if st.v_last is not None and st.v_last != v:
+            v_lin = grid_speed(v, self.EXPONENTIAL_SPEED_GRID)
+        split = self._profile_residual_fn(v, v_lin)
+
+        def residual(z: list[float], x: list[float]) -> tuple[float, float]:
+            return split(z, x)[4:]
+
+        rows = st._output_rows(st.region, v_lin)
+        at = self._at
+        a_ydd, a_psidd, a_H = at["der(y,2)"], at["der(psi,2)"], at["H"]
+        a_fc, a_mc, a_fg, a_mg = at["F_creep"], at["M_creep"], at["F_gravity"], at["M_gravity"]
+        m_w, I_w = self.p.m_w, self.p.I_w
+        idx, k = self._tracked, len(self._tracked)
+        tol, depth = self._exp_tol, self.EXPONENTIAL_HALVINGS
+        lowpass, mean = self._lowpass, self._mean
+        n2 = 2 * st.n
+        before = self._sat_prev.tolist()
+        lo, hi = [math.inf] * k, [-math.inf] * k
+        h2_lo, h2_hi = math.inf, -math.inf
+        I0 = lowpass.integral
+        z = st.z.tolist()
+        ds = v * hs
+        halvings = 0
+        # ext = [ports, rail coefficients, 1] on Python floats; x_in = P ext picked from it (P selects: the
+        # product's value, a -0.0 made +0.0 as the product's sum makes it)
+        picks = self._input_picks
+        e = [float(q) for q in ports] + st.ext[self._track_at:].tolist()
+        r = self._track_at
+        for jj in range(m):
+            if jj:
+                e[1:9] = self._shifted_ports(ports, jj * hs)
+            track_next = None
+            if self._irregular:
+                track_next = self.track.derivatives(self.s + ds)
+                e[r:r + 4] = self._rail_coefficients(self._track_now, track_next, v, hs)
+            x = [e[c] + 0.0 if c >= 0 else 0.0 for c in picks]
+            end, n_h = st.exponential_advance(z + x, v_lin, hs, residual, tol, depth)
+            if not all(map(math.isfinite, end[:n2])):
+                raise StepError("non-finite state")
+            halvings += n_h
+            z, x_end = end[:n2], end[n2:]
+            lin = (rows @ np.array(end)).tolist()
+            F_c, M_c, F_n, M_n, dF, dM = split(z, x_end)
+            lin[a_ydd] += dF / m_w
+            lin[a_psidd] += dM / I_w
+            lin[a_H] = -(F_c + F_n)
+            lin[a_fc], lin[a_mc], lin[a_fg], lin[a_mg] = F_c, M_c, F_n, M_n
+            self.s += ds
+            if track_next is not None:
+                self._track_now = track_next
+            after = [lin[t] for t in idx]
+            slope = [(b - a) / hs for a, b in zip(before, after)]
+            for t in range(k):
+                a, b = before[t], after[t]
+                lo[t] = min(lo[t], min(a, b))
+                hi[t] = max(hi[t], max(a, b))
+            lowpass.advance(hs, before[0], slope[0], after[0], slope[0])
+            I1 = lowpass.integral
+            mean.push(ds, v * (I1 - I0))
+            I0 = I1
+            self._h2m = mean.mean(lowpass.value)
+            if mean.full:
+                h2_lo, h2_hi = min(h2_lo, self._h2m), max(h2_hi, self._h2m)
+            if jj < m - 1:
+                before = after
+        st.z[:] = z
+        st.ext[:] = e
+        st.v_last = v
+        self.halvings += halvings
+        self._sat_prev = np.array(after)
+        st.pieces = [(hs, np.array(before + slope), np.array(after + slope))]
+        st.trk_min[:] = [min(a, b) for a, b in zip(before, after)]
+        st.trk_max[:] = [max(a, b) for a, b in zip(before, after)]
+        self.t += h
+        if h2_lo > h2_hi:
+            h2_lo = h2_hi = self._h2m
+        out = [*lin, lowpass.value, self._h2m]
+        for t in range(k):
+            out += (hi[t], lo[t])
+        out += (h2_hi, h2_lo)
+        self.out = np.array(out)
         return self.out
 
     def state_dict(self) -> dict:

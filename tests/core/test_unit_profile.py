@@ -3,6 +3,7 @@ model: a wheelset on the DB-high track at 200 km/h with the frame held."""
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import replace
 
@@ -169,3 +170,38 @@ def test_a_speed_ramp_steps_the_linear_part_on_a_speed_grid(law, monkeypatch):
     assert peak["exponential"] == pytest.approx(peak["rk4"], rel=1e-3)
     nodes = math.log(V / (V - rate * n * h)) / math.log1p(WheelsetUnit.EXPONENTIAL_SPEED_GRID)
     assert exponentials <= 8 * (math.ceil(nodes) + 2)
+
+
+def _frame_ports(t: float, v: float, offset: float, amp: float) -> list[float]:
+    """Ports of a frame swaying at 3 Hz about ``offset`` (m) by ``amp`` (m), a small yaw and drive force."""
+    w = 2 * math.pi * 3.0
+    s, c = math.sin(w * t), math.cos(w * t)
+    return [v, offset + amp * s, amp * w * c, -amp * w * w * s, 1e-4 * c, -1e-4 * w * s, -1e-4 * w * w * c,
+            50.0 * s, 50.0 * w * c]
+
+
+@pytest.mark.parametrize("case", ["free", "flange", "ramp"])
+def test_the_fast_sub_step_loop_equals_the_reference_loop_bit_for_bit(law, case):
+    """``step`` of the profile law's exponential integrator (its sub-step loop on Python floats) against
+    ``step_substeps`` (the sub-step loop of the general nonlinear path): every output of every step and
+    the state left behind equal exactly, 1.5 s on DB-high at 2, 5 and 10 ms (1, 3 and 5 sub-steps): the
+    frame swaying ±1 mm, or ±3 mm about 12 mm (flange contact), or a speed ramp from 200 km/h down at 40 km/h/s."""
+    offset, amp = (12e-3, 3e-3) if case == "flange" else (0.0, 1e-3)
+    for h in (0.002, 0.005, 0.01):
+        fast, ref = WheelsetUnit(P, P.b, TRACK, profile=law), WheelsetUnit(P, P.b, TRACK, profile=law)
+        ports = _frame_ports(0.0, V, offset, amp)
+        assert np.array_equal(fast.start(ports), ref.start(ports))
+        peak = 0.0
+        for k in range(1, round(1.5 / h) + 1):
+            t = k * h
+            v = V - 40 / 3.6 * t if case == "ramp" else V
+            ports = _frame_ports(t, v, offset, amp)
+            got, want = fast.step(ports, h), ref.step_substeps(ports, h)
+            assert np.array_equal(got, want), (h, k, np.flatnonzero(got != want))
+            peak = max(peak, abs(got[fast.OUTPUTS.index("y_r")]))
+        assert fast.halvings == ref.halvings > 0
+        assert json.dumps(fast.state_dict()) == json.dumps(ref.state_dict())
+        assert np.array_equal(fast.stepper.vec, ref.stepper.vec)
+        assert peak > 1e-3
+        if case == "flange":  # on the flange: contact angle above 45° (tan γ > 1)
+            assert np.abs(law.row(peak)[1:3]).max() > 1.0, peak
