@@ -389,6 +389,7 @@ class WheelsetUnit(_Unit):
         self._rail_at = (lay.u(0).start, lay.u(1).start)  # x_in indices of the rail's y and ẏ
         self._at = {name: k for k, name in enumerate(self.OUTPUTS)}
         self._input_picks = _selection(self.stepper.P)
+        self._selecting: tuple = (None, False)  # (output rows, whether they select y and y_r)
         self._memo: tuple = ((), None, ())
 
     def assessment(self) -> InStepAssessment:
@@ -805,6 +806,20 @@ class WheelsetUnit(_Unit):
 
         return split
 
+    def _selecting_rows(self, rows: np.ndarray) -> bool:
+        """True if the tracked outputs (H, y, y_r) have the output rows over [z; x_in] that select y = z[0]
+        and y_r = z[0] - rail y, ones and zeros (any order of the product's sum gives one rounding)."""
+        last = self._selecting
+        if last[0] is not rows:
+            n2, n_cols = 2 * self.model.n, rows.shape[1]
+            y, y_r = np.zeros(n_cols), np.zeros(n_cols)
+            y[0] = y_r[0] = 1.0
+            y_r[n2 + self._rail_at[0]] = -1.0
+            ok = self.TRACKED == ("H", "y", "y_r") and np.array_equal(rows[self._at["y"]], y) and \
+                np.array_equal(rows[self._at["y_r"]], y_r)
+            last = self._selecting = (rows, ok)
+        return last[1]
+
     def _step_profile(self, ports: Sequence[float], v: float, h: float, m: int) -> np.ndarray:
         """:meth:`_step_loop` with the profile law's exponential integrator (:meth:`_advance`,
         :meth:`_saturate_outputs`, the low-pass, the 2 m mean) on Python floats: the same operations on
@@ -824,6 +839,8 @@ class WheelsetUnit(_Unit):
             return split(z, x)[4:]
 
         rows = st._output_rows(st.region, v_lin)
+        selecting = self._selecting_rows(rows)
+        rail = self._rail_at[0]
         at = self._at
         a_ydd, a_psidd, a_H = at["der(y,2)"], at["der(psi,2)"], at["H"]
         a_fc, a_mc, a_fg, a_mg = at["F_creep"], at["M_creep"], at["F_gravity"], at["M_gravity"]
@@ -857,16 +874,21 @@ class WheelsetUnit(_Unit):
                 raise StepError("non-finite state")
             halvings += n_h
             z, x_end = end[:n2], end[n2:]
-            lin = (rows @ np.array(end)).tolist()
             F_c, M_c, F_n, M_n, dF, dM = split(z, x_end)
-            lin[a_ydd] += dF / m_w
-            lin[a_psidd] += dM / I_w
-            lin[a_H] = -(F_c + F_n)
-            lin[a_fc], lin[a_mc], lin[a_fg], lin[a_mg] = F_c, M_c, F_n, M_n
+            if jj < m - 1 and selecting:
+                # the tracked outputs of a sub-step before the last: H (the law's), y and y_r, whose output
+                # rows select z[0] and z[0] - rail (the product's value: one rounding, -0.0 made +0.0)
+                after = [-(F_c + F_n), z[0] + 0.0, z[0] - x_end[rail]]
+            else:
+                lin = (rows @ np.array(end)).tolist()
+                lin[a_ydd] += dF / m_w
+                lin[a_psidd] += dM / I_w
+                lin[a_H] = -(F_c + F_n)
+                lin[a_fc], lin[a_mc], lin[a_fg], lin[a_mg] = F_c, M_c, F_n, M_n
+                after = [lin[t] for t in idx]
             self.s += ds
             if track_next is not None:
                 self._track_now = track_next
-            after = [lin[t] for t in idx]
             slope = [(b - a) / hs for a, b in zip(before, after)]
             for t in range(k):
                 a, b = before[t], after[t]

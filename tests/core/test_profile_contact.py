@@ -192,19 +192,19 @@ def test_a_law_table_keeps_tan_gamma_where_the_tan_of_its_angle_would_round(tmp_
 
 @pytest.mark.parametrize("creep", ["polach", "linear"])
 def test_fast_components_equal_the_components(creep):
-    """The fast path on Python floats against :meth:`components` to 1e-12 on S1002/60E1 over ±10 mm
-    (the flange rows beyond 6.3 mm included), at random creepages; on a uniform and a non-uniform table."""
+    """The fast path on Python floats (Polach's forces inlined) against :meth:`components` (numpy rows,
+    polach.translational_forces) bit for bit on S1002/60E1 over ±10 mm (the flange rows beyond 6.3 mm
+    included), at random creepages; on a uniform and a non-uniform table."""
     uniform = _s1002(creep)
     keep = np.sort(np.unique(np.r_[0, RNG.choice(uniform.y.size, 300, replace=False), uniform.y.size - 1]))
     irregular = ProfileContactLaw(uniform.y[keep], uniform.columns[:, keep], P0, uniform.l_0, uniform.r_0, creep)
     assert uniform._uniform and not irregular._uniform
     rng = np.random.default_rng(3)
     for law in (uniform, irregular):
-        scale = 0.5 * P0  # the forces' scale: Q (and Q l_0 for the moments)
         for y in np.r_[np.linspace(-10e-3, 10e-3, 801), law.y[[0, -1]]]:
             state = (y, rng.uniform(-0.1, 0.1), rng.uniform(-5e-3, 5e-3), rng.uniform(-0.1, 0.1), rng.uniform(20, 80))
             got, ref = law.fast_components(*state), law.components(*state)
-            assert got == pytest.approx(ref, rel=1e-12, abs=1e-12 * scale)
+            assert got == ref  # the same operations in the same order: bit for bit
     with pytest.raises(ContactTableError, match=r"y = 10\.5 mm is outside the contact table"):
         uniform.fast_components(10.5e-3, 0.0, 0.0, 0.0, 50.0)
 

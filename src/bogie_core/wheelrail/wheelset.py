@@ -235,8 +235,9 @@ class ProfileContactLaw:
                         v: float) -> tuple[float, float, float, float]:
         """Fast path of :meth:`components` (same values, same arguments and units): the table row, the
         creepages and the forces of :meth:`row` and :meth:`wheel_forces` inlined on Python floats instead
-        of 9-element numpy rows, about 5× faster; tests/core/test_profile_contact.py checks it against
-        :meth:`components` to 1e-12 over a grid that includes the flange rows."""
+        of 9-element numpy rows, and Polach's forces (:func:`~.polach.translational_forces`) inlined, about
+        5× faster; tests/core/test_profile_contact.py checks it against :meth:`components` over a grid that
+        includes the flange rows (bit for bit)."""
         ys, dr, tl, tr, fxl, fxr, fel, fer, nl, nr = self._lists
         if not ys[0] <= y <= ys[-1]:
             self.row(y)  # raises the one-line error
@@ -255,10 +256,21 @@ class ProfileContactLaw:
         if self.creep == "linear":
             fx_l, fy_l = -c_fxl * nu_xl, -c_fel * nu_y
             fx_r, fy_r = c_fxr * nu_xl, -c_fer * nu_y
-        else:
-            mu = self.mu
-            fx_l, fy_l = translational_forces(c_fxl, c_fel, mu * (nl[k] * a + nl[j] * w), nu_xl, nu_y)
-            fx_r, fy_r = translational_forces(c_fxr, c_fer, mu * (nr[k] * a + nr[j] * w), -nu_xl, nu_y)
+        else:  # polach.translational_forces of both wheels, inlined (|(ν_x, ν_y)| is the same for both)
+            s = math.hypot(nu_xl, nu_y)
+            if s == 0.0:
+                fx_l = fy_l = fx_r = fy_r = 0.0
+            else:
+                mu = self.mu
+                mu_n = mu * (nl[k] * a + nl[j] * w)
+                eps = math.pi * math.hypot(c_fxl * nu_xl, c_fel * nu_y) / (4.0 * mu_n)
+                f = 2.0 * mu_n / math.pi * (eps / (1.0 + eps * eps) + math.atan(eps))
+                fx_l, fy_l = -f * nu_xl / s, -f * nu_y / s
+                nu_xr = -nu_xl
+                mu_n = mu * (nr[k] * a + nr[j] * w)
+                eps = math.pi * math.hypot(c_fxr * nu_xr, c_fer * nu_y) / (4.0 * mu_n)
+                f = 2.0 * mu_n / math.pi * (eps / (1.0 + eps * eps) + math.atan(eps))
+                fx_r, fy_r = -f * nu_xr / s, -f * nu_y / s
         t_l, t_r = tl[k] * a + tl[j] * w, tr[k] * a + tr[j] * w
         Q = 0.5 * self.axle_load
         return fy_l + fy_r, self.l_0 * (fx_r - fx_l), Q * (t_r - t_l), Q * self.l_0 * (t_l + t_r) * psi
