@@ -905,8 +905,8 @@ class BlockStepper:
         halvings done); ``z`` and ``region`` are updated.
         """
         n2 = 2 * self.n
-        end, halvings = self.exponential_advance(self.z.tolist() + self.x_in().tolist(), v, h, residual, tol,
-                                                 max_halvings)
+        end, halvings = self.exponential_advance(self.z.tolist() + self.x_in().tolist(), v, h,
+                                                 lambda w: residual(w[:n2], w[n2:]), tol, max_halvings)
         if not all(map(math.isfinite, end[:n2])):
             raise StepError("non-finite state")
         w = np.array(end)
@@ -917,12 +917,13 @@ class BlockStepper:
         return out, x_end, halvings
 
     def exponential_advance(self, w: list[float], v: float, h: float,
-                            residual: Callable[[list[float], list[float]], Sequence[float]],
+                            residual: Callable[[list[float]], Sequence[float]],
                             tol: Sequence[float], max_halvings: int) -> tuple[list[float], int]:
         """The arithmetic of :meth:`step_exponential` on Python floats: ([z; x_in] at h, halvings done)
-        from w = [z; x_in] at the step start, in the current region; nothing of the stepper is changed
-        (the caller checks the end for finiteness). The first half of a halved step reuses the whole
-        step's r0 (the same value: the residual is a function of its arguments)."""
+        from w = [z; x_in] at the step start, in the current region, with ``residual`` a function of
+        [z; x_in]; nothing of the stepper is changed (the caller checks the end for finiteness). The
+        first half of a halved step reuses the whole step's r0 (the same value: the residual is a
+        function of its arguments)."""
         region = self.region
         n2 = 2 * self.n
         halvings = 0
@@ -934,20 +935,20 @@ class BlockStepper:
             nonlocal halvings
             maps = maps_of(region, v, tau)
             if r0 is None:
-                r0 = residual(w[:n2], w[n2:])
-            lin = (maps.flow @ np.array(w + list(r0))).tolist()  # [Φ z0 + GL x0 + G0 r0; S x0]
-            z_e, x1 = lin[:n2], lin[n2:]
+                r0 = residual(w)
+            lin = (maps.flow @ np.array([*w, *r0])).tolist()  # [Φ z0 + GL x0 + G0 r0; S x0]
             if pair:
-                a, b = residual(z_e, x1)
+                a, b = residual(lin)
                 d0, d1 = a - r0[0], b - r0[1]
                 delta = [0.0 + g0 * d0 + g1 * d1 for g0, g1 in maps.g1]
             else:
-                dr = list(map(sub, residual(z_e, x1), r0))
+                dr = list(map(sub, residual(lin), r0))
                 delta = [sum(map(mul, row, dr)) for row in maps.g1]
             if depth < max_halvings and max(map(truediv, map(abs, delta), tol)) > 1.0:  # exponential_error
                 halvings += 1
                 return advance(advance(w, 0.5 * tau, depth + 1, r0), 0.5 * tau, depth + 1)
-            return list(map(add, z_e, delta)) + x1
+            lin[:n2] = map(add, lin, delta)
+            return lin
 
         return advance(w, h, 0), halvings
 

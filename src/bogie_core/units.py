@@ -784,21 +784,24 @@ class WheelsetUnit(_Unit):
         self.out = self._compose(lin, lo, hi, h2_lo, h2_hi)
         return self.out
 
-    def _profile_residual_fn(self, v: float, v_linear: float) -> Callable[[list[float], list[float]], tuple]:
-        """r(z, x_in) → (F_c, M_c, F_n, M_n, ΔF, ΔM) of :meth:`_profile_split` at speed v (m/s), the linear
+    def _profile_residual_fn(self, v: float, v_linear: float) -> Callable[[list[float]], tuple]:
+        """r([z; x_in]) → (F_c, M_c, F_n, M_n, ΔF, ΔM) of :meth:`_profile_split` at speed v (m/s), the linear
         law at ``v_linear`` (m/s), on Python floats. Inlines ContactLaw.creep and ContactLaw.gravity of the
         unit's centred law (contact.py) in the same order of operations: the results are bit for bit those
         of :meth:`_profile_split` (tests/core/test_unit_profile.py compares :meth:`_step_profile`, which
         uses it, with :meth:`step_substeps`, which uses :meth:`_profile_split`)."""
         c = self.law
         i, j = self._rail_at
+        n2 = 2 * self.model.n
         fast = self.profile.fast_components
         c_f = -2.0 * c.f_eta  # -2.0 * f_eta * (...) is evaluated as (-2.0 * f_eta) * (...)
         c_m = -2.0 * c.f_xi * c.l_0
         lam, r_0, l_0, k_gy, k_gpsi = c.lambda_e, c.r_0, c.l_0, -c.k_gy, -c.k_gpsi
 
-        def split(z: list[float], x: list[float]) -> tuple[float, ...]:
-            y_r, yd_r, psi, psid = z[0] - x[i], z[2] - x[j], z[1], z[3]
+        i, j = i + n2, j + n2
+
+        def split(w: list[float]) -> tuple[float, ...]:
+            y_r, yd_r, psi, psid = w[0] - w[i], w[2] - w[j], w[1], w[3]
             F_c, M_c, F_n, M_n = fast(y_r, yd_r, psi, psid, v)
             F = c_f * (yd_r / v_linear - psi)
             M = c_m * (lam * y_r / r_0 + l_0 * psid / v_linear)
@@ -835,12 +838,12 @@ class WheelsetUnit(_Unit):
             v_lin = grid_speed(v, self.EXPONENTIAL_SPEED_GRID)
         split = self._profile_residual_fn(v, v_lin)
 
-        def residual(z: list[float], x: list[float]) -> tuple[float, float]:
-            return split(z, x)[4:]
+        def residual(w: list[float]) -> tuple[float, float]:
+            return split(w)[4:]
 
         rows = st._output_rows(st.region, v_lin)
         selecting = self._selecting_rows(rows)
-        rail = self._rail_at[0]
+        rail = 2 * st.n + self._rail_at[0]  # index of the rail's y in [z; x_in]
         at = self._at
         a_ydd, a_psidd, a_H = at["der(y,2)"], at["der(psi,2)"], at["H"]
         a_fc, a_mc, a_fg, a_mg = at["F_creep"], at["M_creep"], at["F_gravity"], at["M_gravity"]
@@ -873,12 +876,12 @@ class WheelsetUnit(_Unit):
             if not all(map(math.isfinite, end[:n2])):
                 raise StepError("non-finite state")
             halvings += n_h
-            z, x_end = end[:n2], end[n2:]
-            F_c, M_c, F_n, M_n, dF, dM = split(z, x_end)
+            z = end[:n2]
+            F_c, M_c, F_n, M_n, dF, dM = split(end)
             if jj < m - 1 and selecting:
                 # the tracked outputs of a sub-step before the last: H (the law's), y and y_r, whose output
                 # rows select z[0] and z[0] - rail (the product's value: one rounding, -0.0 made +0.0)
-                after = [-(F_c + F_n), z[0] + 0.0, z[0] - x_end[rail]]
+                after = [-(F_c + F_n), end[0] + 0.0, end[0] - end[rail]]
             else:
                 lin = (rows @ np.array(end)).tolist()
                 lin[a_ydd] += dF / m_w

@@ -54,6 +54,7 @@ TABLE_COLUMNS = ("y_m", "delta_r_m", "gamma_left_rad", "gamma_right_rad")
 #: normal forces per wheel (N).
 LAW_COLUMNS = ("tan_gamma_left", "tan_gamma_right", "f_xi_left_N", "f_xi_right_N", "f_eta_left_N",
                "f_eta_right_N", "N_left_N", "N_right_N")
+_PI, _hypot, _atan = math.pi, math.hypot, math.atan
 # columns of the interpolated table rows
 _DR, _TL, _TR, _FXL, _FXR, _FEL, _FER, _NL, _NR = range(9)
 
@@ -81,6 +82,7 @@ class ProfileContactLaw:
     name: str = "profile"
     _uniform: bool = field(init=False, repr=False, compare=False)
     _lists: tuple = field(init=False, repr=False, compare=False)
+    _constants: tuple = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if self.creep not in CREEP_LAWS:
@@ -98,6 +100,10 @@ class ProfileContactLaw:
         object.__setattr__(self, "_uniform", bool(np.allclose(dy, dy[0], rtol=1e-9, atol=0.0)))
         # the table as Python floats, for the fast path of the law (fast_components)
         object.__setattr__(self, "_lists", (self.y.tolist(), *self.columns.tolist()))
+        ys, Q = self._lists[0], 0.5 * self.axle_load
+        # the constants of fast_components, as its expressions would compute them
+        object.__setattr__(self, "_constants", (ys[0], ys[-1], ys[1] - ys[0], len(ys) - 2, 2.0 * self.r_0, self.l_0,
+                                                self.mu, Q, Q * self.l_0, self._uniform, self.creep == "linear"))
 
     # -- construction ------------------------------------------------------------------------
     @classmethod
@@ -239,41 +245,40 @@ class ProfileContactLaw:
         5× faster; tests/core/test_profile_contact.py checks it against :meth:`components` over a grid that
         includes the flange rows (bit for bit)."""
         ys, dr, tl, tr, fxl, fxr, fel, fer, nl, nr = self._lists
-        if not ys[0] <= y <= ys[-1]:
+        y_lo, y_hi, dy, last, two_r0, l_0, mu, Q, Q_l0, uniform, linear = self._constants
+        if not y_lo <= y <= y_hi:
             self.row(y)  # raises the one-line error
-        if self._uniform:
-            u = (y - ys[0]) / (ys[1] - ys[0])
-            k = min(int(u), len(ys) - 2)
+        if uniform:
+            u = (y - y_lo) / dy
+            k = min(int(u), last)
             w = u - k
         else:
-            k = min(bisect.bisect_right(ys, y) - 1, len(ys) - 2)
+            k = min(bisect.bisect_right(ys, y) - 1, last)
             w = (y - ys[k]) / (ys[k + 1] - ys[k])
         a, j = 1.0 - w, k + 1
-        nu_xl = -(dr[k] * a + dr[j] * w) / (2.0 * self.r_0) - self.l_0 * psid / v
+        nu_xl = -(dr[k] * a + dr[j] * w) / two_r0 - l_0 * psid / v
         nu_y = yd / v - psi
         c_fxl, c_fxr = fxl[k] * a + fxl[j] * w, fxr[k] * a + fxr[j] * w
         c_fel, c_fer = fel[k] * a + fel[j] * w, fer[k] * a + fer[j] * w
-        if self.creep == "linear":
+        if linear:
             fx_l, fy_l = -c_fxl * nu_xl, -c_fel * nu_y
             fx_r, fy_r = c_fxr * nu_xl, -c_fer * nu_y
         else:  # polach.translational_forces of both wheels, inlined (|(ν_x, ν_y)| is the same for both)
-            s = math.hypot(nu_xl, nu_y)
+            s = _hypot(nu_xl, nu_y)
             if s == 0.0:
                 fx_l = fy_l = fx_r = fy_r = 0.0
             else:
-                mu = self.mu
                 mu_n = mu * (nl[k] * a + nl[j] * w)
-                eps = math.pi * math.hypot(c_fxl * nu_xl, c_fel * nu_y) / (4.0 * mu_n)
-                f = 2.0 * mu_n / math.pi * (eps / (1.0 + eps * eps) + math.atan(eps))
+                eps = _PI * _hypot(c_fxl * nu_xl, c_fel * nu_y) / (4.0 * mu_n)
+                f = 2.0 * mu_n / _PI * (eps / (1.0 + eps * eps) + _atan(eps))
                 fx_l, fy_l = -f * nu_xl / s, -f * nu_y / s
                 nu_xr = -nu_xl
                 mu_n = mu * (nr[k] * a + nr[j] * w)
-                eps = math.pi * math.hypot(c_fxr * nu_xr, c_fer * nu_y) / (4.0 * mu_n)
-                f = 2.0 * mu_n / math.pi * (eps / (1.0 + eps * eps) + math.atan(eps))
+                eps = _PI * _hypot(c_fxr * nu_xr, c_fer * nu_y) / (4.0 * mu_n)
+                f = 2.0 * mu_n / _PI * (eps / (1.0 + eps * eps) + _atan(eps))
                 fx_r, fy_r = -f * nu_xr / s, -f * nu_y / s
         t_l, t_r = tl[k] * a + tl[j] * w, tr[k] * a + tr[j] * w
-        Q = 0.5 * self.axle_load
-        return fy_l + fy_r, self.l_0 * (fx_r - fx_l), Q * (t_r - t_l), Q * self.l_0 * (t_l + t_r) * psi
+        return fy_l + fy_r, l_0 * (fx_r - fx_l), Q * (t_r - t_l), Q_l0 * (t_l + t_r) * psi
 
     def forces(self, y: float, yd: float, psi: float, psid: float, v: float) -> tuple[float, float]:
         """Lateral force F (N) and yaw moment M (N m) of both contacts on the wheelset at the relative
