@@ -8,8 +8,8 @@ the profile model at most 3× the conicity model. ``--clock cpu`` takes the proc
 instead of the wall time (the FMUs run in this process): on a loaded machine the wall time also
 counts the other processes' time slices. ``--where`` adds where the profile unit's time goes
 (cProfile of the core unit at 10 ms, by function); ``--old REV`` adds the profile model of the
-WheelRail built from the sources of git revision REV, interleaved with the others. The native WheelRail
-has the conicity model only (it refuses the profile model), so there is no native ratio to print.
+WheelRail built from the sources of git revision REV, interleaved with the others. The native
+WheelRail's ratio is bench/bench_native_profile.py's.
 
     .venv/bin/python bench/bench_profile_wheelrail.py [--repeats 5] [--clock wall|cpu] [--where] [--old REV]
 """

@@ -893,10 +893,14 @@ class WheelsetUnit(_Unit):
             if track_next is not None:
                 self._track_now = track_next
             slope = [(b - a) / hs for a, b in zip(before, after)]
-            for t in range(k):
+            for t in range(k):  # lo = min(lo, min(a, b)), hi = max(hi, max(a, b)) as min() and max() pick
                 a, b = before[t], after[t]
-                lo[t] = min(lo[t], min(a, b))
-                hi[t] = max(hi[t], max(a, b))
+                c = b if b < a else a
+                if c < lo[t]:
+                    lo[t] = c
+                c = b if b > a else a
+                if c > hi[t]:
+                    hi[t] = c
             lowpass.advance(hs, before[0], slope[0], after[0], slope[0])
             I1 = lowpass.integral
             mean.push(ds, v * (I1 - I0))

@@ -250,10 +250,14 @@ class ProfileContactLaw:
             self.row(y)  # raises the one-line error
         if uniform:
             u = (y - y_lo) / dy
-            k = min(int(u), last)
+            k = int(u)
+            if k > last:
+                k = last
             w = u - k
         else:
-            k = min(bisect.bisect_right(ys, y) - 1, last)
+            k = bisect.bisect_right(ys, y) - 1
+            if k > last:
+                k = last
             w = (y - ys[k]) / (ys[k + 1] - ys[k])
         a, j = 1.0 - w, k + 1
         nu_xl = -(dr[k] * a + dr[j] * w) / two_r0 - l_0 * psid / v
