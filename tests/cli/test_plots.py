@@ -206,3 +206,25 @@ def test_root_locus_labels_hide_no_branch(tmp_path, scenarios, monkeypatch):
     for ax, note in labelled:
         points = np.asarray(ax.collections[0].get_offsets())  # every eigenvalue drawn
         assert root_locus.covered(ax, note, points) == 0, ax.get_title()  # the drive branches of panels 5-6 too
+
+
+def test_root_locus_labels_are_placed_as_in_the_drawn_figure(tmp_path, scenarios, monkeypatch):
+    """The labels are placed without drawing the figure first: each at the place that the figure, once
+    drawn (its layout final, every label's offset anchored to its star), gives it."""
+    from bogie_cosim.analysis import root_locus
+    from bogie_cosim.cli import main
+
+    kept = []
+    monkeypatch.setattr(root_locus, "savefig", lambda fig, path: kept.append(fig) or path)
+    six = ["config1_no_drive", "config2_rigid_drive", "config3_single_wheelset", "config4_flexible_fy3_xi1",
+           "paper_bogie", "config6_flexible_fy4_xi03"]
+    assert main(["rootlocus", *(str(scenarios / f"{n}.toml") for n in six), "--out", str(tmp_path),
+                 "--points", "30"]) == 0
+    (fig,) = kept
+    labelled = [(ax, ax.texts[0]) for ax in fig.axes if ax.texts]
+    placed = [(note.get_position(), note.get_ha(), note.get_va()) for _, note in labelled]
+    assert len({p for p, _, _ in placed}) > 1  # the panels' labels are not all at the first place
+    fig.canvas.draw()
+    for ax, note in labelled:
+        root_locus.place_clear(ax, note, np.asarray(ax.collections[0].get_offsets()))
+    assert [(note.get_position(), note.get_ha(), note.get_va()) for _, note in labelled] == placed

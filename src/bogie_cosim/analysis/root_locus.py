@@ -52,6 +52,16 @@ def place_clear(ax, note, points: np.ndarray) -> None:
     note.set_va(va)
 
 
+def place_labels(fig, labels: list) -> None:
+    """Place each (axes, label, locus points) of ``labels`` by :func:`place_clear`, in the figure's final
+    layout (no layout engine: the axes are where subplots_adjust and the colorbar put them). The labels'
+    offsets are anchored to their stars in display units, without drawing the figure."""
+    renderer = fig.canvas.get_renderer()
+    for ax, note, points in labels:
+        note.update_positions(renderer)  # the offset's transform from the star, as a draw sets it
+        place_clear(ax, note, points)
+
+
 def write_root_locus(models: list[tuple[str, str, Model]], out: Path, vmin_kmh: float = ROOTLOCUS_VMIN_KMH,
                      vmax_kmh: float = ROOTLOCUS_VMAX_KMH, points: int = 60) -> tuple[Path, Path]:
     """rootlocus.csv (every eigenvalue of each [(case, label, model)] at ``points`` speeds from vmin to vmax,
@@ -109,7 +119,5 @@ def write_root_locus(models: list[tuple[str, str, Model]], out: Path, vmin_kmh: 
     fig.subplots_adjust(hspace=0.35, wspace=0.3)  # before the colorbar, which takes its room from the axes
     fig.colorbar(sc, ax=axes, label="speed, km/h", shrink=0.8)
     fig.suptitle("Root locus (star: critical point)")
-    fig.canvas.draw()  # the final layout: the labels' boxes in display units
-    for ax, note, points in labels:
-        place_clear(ax, note, points)
+    place_labels(fig, labels)
     return atomic_write_text(out / "rootlocus.csv", buf.getvalue()), savefig(fig, out / "rootlocus.png")
