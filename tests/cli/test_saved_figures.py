@@ -1,11 +1,13 @@
 """A PNG saved through output.files.savefig is the one matplotlib's ``bbox_inches="tight"`` gives, byte for
-byte, although its tight box is computed without matplotlib's extra layout pass."""
+byte, although its tight box is computed without matplotlib's extra layout pass and its plain texts'
+extents are laid out once per process and font settings."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
+from bogie_cosim.output import text_extents
 from bogie_cosim.output.figures import PNG_DPI, plot_setup, tight_bbox
 from bogie_cosim.output.files import savefig
 
@@ -98,3 +100,49 @@ def test_a_figure_without_a_renderer_of_its_own_is_saved_as_matplotlib_saves_it(
     assert tight_bbox(fig) is None
     savefig(fig, tmp_path / "saved.png")
     assert (tmp_path / "saved.png").read_bytes() == (tmp_path / "reference.png").read_bytes()
+
+
+def _freetype_extents(monkeypatch) -> list[str]:
+    """The plain texts whose extents matplotlib's Agg renderer lays out with FreeType from now on."""
+    from matplotlib.backends.backend_agg import RendererAgg
+
+    measured = []
+    real = RendererAgg.get_text_width_height_descent
+
+    def measure(self, s, prop, ismath):
+        if not ismath:
+            measured.append(s)
+        return real(self, s, prop, ismath)
+
+    monkeypatch.setattr(RendererAgg, "get_text_width_height_descent", measure)
+    return measured
+
+
+def test_a_text_is_laid_out_once_for_the_tight_box_the_draw_and_the_next_figure(tmp_path, monkeypatch):
+    plt = plot_setup()
+    reference = _legend_outside(plt)
+    reference.savefig(tmp_path / "reference.png", dpi=PNG_DPI, bbox_inches="tight")
+    plt.close(reference)
+    text_extents.shared_extents().clear()  # as a process starts
+    measured = _freetype_extents(monkeypatch)
+    savefig(_legend_outside(plt), tmp_path / "first.png")
+    assert measured and len(measured) == len(set(measured))  # each text once, for the box and the draw
+    measured.clear()
+    savefig(_legend_outside(plt), tmp_path / "second.png")  # the same texts: all measured already
+    assert measured == []
+    for name in ("first.png", "second.png"):
+        assert (tmp_path / name).read_bytes() == (tmp_path / "reference.png").read_bytes(), name
+
+
+def test_text_extents_measured_with_other_font_settings_are_not_reused(tmp_path):
+    import matplotlib
+
+    plt = plot_setup()
+    savefig(_legend_outside(plt), tmp_path / "default.png")  # the texts measured with the defaults
+    with matplotlib.rc_context({"font.sans-serif": ["DejaVu Serif"]}):  # the same font properties, another font
+        reference = _legend_outside(plt)
+        reference.savefig(tmp_path / "reference.png", dpi=PNG_DPI, bbox_inches="tight")
+        plt.close(reference)
+        savefig(_legend_outside(plt), tmp_path / "saved.png")
+    assert (tmp_path / "saved.png").read_bytes() == (tmp_path / "reference.png").read_bytes()
+    assert (tmp_path / "saved.png").read_bytes() != (tmp_path / "default.png").read_bytes()

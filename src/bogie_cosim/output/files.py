@@ -83,15 +83,20 @@ def write_json(path: str | Path, data: Any) -> Path:
 
 def savefig(fig: Any, path: str | Path) -> Path:
     """Save a matplotlib figure atomically (PNG at :data:`~bogie_cosim.output.figures.PNG_DPI`, cropped
-    to its tight bounding box) and close it."""
+    to its tight bounding box) and close it. A pyplot figure is saved on a canvas whose renderers share
+    the extents of plain text (:mod:`.text_extents`): the same PNG, its texts laid out once."""
     import matplotlib.pyplot as plt
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
 
     from .figures import PNG_DPI, tight_bbox
+    from .text_extents import SharedExtentsCanvas
 
     path = prepare_target(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
     os.close(fd)
     try:
+        if type(fig.canvas) is FigureCanvasAgg:  # pyplot's, on the Agg backend (figures.plot_setup)
+            SharedExtentsCanvas(fig)  # the figure's canvas from here on
         box = tight_bbox(fig)
         fig.savefig(tmp, dpi=PNG_DPI, bbox_inches="tight" if box is None else box)
         user_mode(tmp)
