@@ -189,17 +189,26 @@ def test_critical_speed_legends_read_as_the_drive_settings():
     assert not any(m in label for label in labels for m in ("xi", "/", ":")), labels  # ":" ends a claim's label
 
 
-def test_root_locus_labels_hide_no_branch(tmp_path, scenarios, monkeypatch):
+def _six_root_loci(tmp_path, scenarios, monkeypatch):
+    """The root-locus figure of the paper's six configurations as laid out, before savefig's tight
+    bounding box changes it."""
     from bogie_cosim.analysis import root_locus
     from bogie_cosim.cli import main
 
-    drawn = []  # the figure as laid out, before savefig's tight bounding box changes it
-    monkeypatch.setattr(root_locus, "savefig", lambda fig, path: drawn.append(fig) or path)
+    kept = []
+    monkeypatch.setattr(root_locus, "savefig", lambda fig, path: kept.append(fig) or path)
     six = ["config1_no_drive", "config2_rigid_drive", "config3_single_wheelset", "config4_flexible_fy3_xi1",
            "paper_bogie", "config6_flexible_fy4_xi03"]
     assert main(["rootlocus", *(str(scenarios / f"{n}.toml") for n in six), "--out", str(tmp_path),
                  "--points", "30"]) == 0
-    (fig,) = drawn
+    (fig,) = kept
+    return fig
+
+
+def test_root_locus_labels_hide_no_branch(tmp_path, scenarios, monkeypatch):
+    from bogie_cosim.analysis import root_locus
+
+    fig = _six_root_loci(tmp_path, scenarios, monkeypatch)
     fig.canvas.draw()
     labelled = [(ax, ax.texts[0]) for ax in fig.axes if ax.texts]
     assert len(labelled) >= 5  # every configuration with a critical speed in the range
@@ -212,15 +221,8 @@ def test_root_locus_labels_are_placed_as_in_the_drawn_figure(tmp_path, scenarios
     """The labels are placed without drawing the figure first: each at the place that the figure, once
     drawn (its layout final, every label's offset anchored to its star), gives it."""
     from bogie_cosim.analysis import root_locus
-    from bogie_cosim.cli import main
 
-    kept = []
-    monkeypatch.setattr(root_locus, "savefig", lambda fig, path: kept.append(fig) or path)
-    six = ["config1_no_drive", "config2_rigid_drive", "config3_single_wheelset", "config4_flexible_fy3_xi1",
-           "paper_bogie", "config6_flexible_fy4_xi03"]
-    assert main(["rootlocus", *(str(scenarios / f"{n}.toml") for n in six), "--out", str(tmp_path),
-                 "--points", "30"]) == 0
-    (fig,) = kept
+    fig = _six_root_loci(tmp_path, scenarios, monkeypatch)
     labelled = [(ax, ax.texts[0]) for ax in fig.axes if ax.texts]
     placed = [(note.get_position(), note.get_ha(), note.get_va()) for _, note in labelled]
     assert len({p for p, _, _ in placed}) > 1  # the panels' labels are not all at the first place

@@ -117,6 +117,33 @@ def test_stages_run_on_worker_processes(tmp_path, scenarios, fmu_dir):
     check_consistent(out, ["fig11", "fig18-19"])
 
 
+def test_with_native_fmus_a_stage_runs_its_sweep_points_in_its_own_process(tmp_path, scenarios, native_dir):
+    import socket
+
+    from bogie_cosim.sweep.results import read_results
+
+    out = tmp_path / "n"
+    record = reproduce(out, quick=True, stages=["fig6", "fig7"], workers=2, scenarios=scenarios,
+                       fmu_dir=native_dir, progress=False)
+    assert record["failed_stages"] == []
+    for stage in record["stages"]:
+        files = sorted((out / stage["name"]).rglob("results.csv"))
+        assert files
+        for results in files:
+            assert {r["worker"] for r in read_results(results)[1]} == {f"{socket.gethostname()}:{stage['pid']}"}
+
+
+def test_where_a_stage_runs_its_sweep_points(native_dir, fmu_dir):
+    from bogie_cosim.reproduce.run_stages import stage_points
+    from bogie_cosim.studies import study_points
+    from bogie_cosim.sweep.backends import LocalProcesses
+
+    with stage_points(native_dir):  # native FMUs: in the stage's process
+        assert isinstance(study_points._shared_backend(1), study_points.InThisProcess)
+    with stage_points(fmu_dir):  # pythonfmu FMUs import their slave classes where they load: a worker
+        assert isinstance(study_points._shared_backend(1), LocalProcesses)
+
+
 def test_stage_selection(capsys):
     assert select(None, quick=True) == [n for n, s in STAGES.items() if not s.full_only]
     assert select(None, quick=False) == list(STAGES)

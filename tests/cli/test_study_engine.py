@@ -99,15 +99,20 @@ def test_peak_observer_limit_stops_the_run(bad):
         obs.observe(1, 0.01, np.array([bad]))
 
 
+def _three_studies(scenarios):
+    """Three short studies of the paper bogie at several speeds (one structure: the FMUs load once)."""
+    path = scenarios / "paper_bogie.toml"
+    return {f"s{k}": [StudyPoint.of(path, {"simulation.stop": 0.3, "speed.kmh": v}) for v in speeds]
+            for k, speeds in enumerate([(150.0, 210.0), (180.0,), (240.0, 120.0)])}
+
+
 def test_sweeps_in_a_shared_workers_block_reuse_one_worker_and_give_the_same_rows(tmp_path, scenarios, native_dir):
     """The sweeps of a block (as a reproduce stage runs its studies) run on one worker process, which
     loads the FMUs once; their rows equal those of sweeps that each start their own worker, bit for bit."""
     from bogie_cosim.studies.drive import DriveRunReducer
     from bogie_cosim.studies.study_points import shared_workers
 
-    path = scenarios / "paper_bogie.toml"
-    studies = {f"s{k}": [StudyPoint.of(path, {"simulation.stop": 0.3, "speed.kmh": v}) for v in speeds]
-               for k, speeds in enumerate([(150.0, 210.0), (180.0,), (240.0, 120.0)])}
+    studies = _three_studies(scenarios)
 
     def run_all(where):
         return {n: run_study(n, p, DriveRunReducer(), where, native_dir, progress=False) for n, p in studies.items()}
@@ -124,3 +129,31 @@ def test_sweeps_in_a_shared_workers_block_reuse_one_worker_and_give_the_same_row
     assert len({w for by_worker in loads(tmp_path / "shared") for w in by_worker}) == 1  # one worker process
     assert [sum(b.values()) for b in loads(tmp_path / "shared")] == [1, 1, 1]  # loaded by the first probe only
     assert len({w for by_worker in loads(tmp_path / "alone") for w in by_worker}) == 3
+
+
+def test_sweeps_in_a_points_here_block_run_in_this_process_and_give_the_rows_of_workers(tmp_path, scenarios,
+                                                                                         native_dir):
+    """The sweeps of a points_here block (a reproduce stage on native FMUs) run their points in this
+    process, on FMUs loaded once for the block; their rows equal those of sweeps on worker processes,
+    bit for bit, with the points in the same order."""
+    from bogie_cosim.studies.drive import DriveRunReducer
+    from bogie_cosim.studies.study_points import points_here
+    from bogie_cosim.sweep.results import read_results
+    from bogie_cosim.sweep.worker import STATS, worker_name
+
+    studies = _three_studies(scenarios)
+
+    def run_all(where):
+        return {n: run_study(n, p, DriveRunReducer(), where, native_dir, progress=False) for n, p in studies.items()}
+
+    alone = run_all(tmp_path / "alone")
+    loads = STATS["loads"]
+    with points_here():
+        here = run_all(tmp_path / "here")
+    assert here == alone and all(r["status"] == "ok" for rows in here.values() for r in rows)
+    assert STATS["loads"] - loads <= 1  # one structure: loaded at most once (not at all if this process had it)
+    for name in studies:
+        rows = {w: read_results(tmp_path / w / "sweeps" / name / "results.csv")[1] for w in ("alone", "here")}
+        assert {r["worker"] for r in rows["here"]} == {worker_name()}
+        assert worker_name() not in {r["worker"] for r in rows["alone"]}
+        assert [r["point_id"] for r in rows["here"]] == [r["point_id"] for r in rows["alone"]]

@@ -5,7 +5,8 @@ A stage that fails is recorded with its error (the traceback goes to its log) an
 others go on; the caller exits non-zero at the end. Worker processes are the sweep
 runner's :class:`~bogie_cosim.sweep.backends.LocalProcesses` (forked where the platform
 can, with matplotlib already imported; one BLAS thread each); a stage whose process dies is
-recorded as failed.
+recorded as failed. A stage's sweep points run in its own process with native FMUs, on one worker
+process for the stage with pythonfmu FMUs (:func:`stage_points`).
 """
 
 from __future__ import annotations
@@ -24,8 +25,9 @@ from ..output.files import atomic_write_text, open_text, write_json
 from ..output.progress import ProgressBar
 from ..output.provenance import file_record, inputs_provenance, versions
 from ..scenario.load import LOADED, load_scenario
+from ..scenario.native_tracks import is_native
 from ..scenario.record import scenario_record
-from ..studies.study_points import shared_workers
+from ..studies.study_points import points_here, shared_workers
 from .stage import StageContext
 from .stages import STAGES, select
 
@@ -49,7 +51,7 @@ def run_stage(task: StageTask) -> dict[str, Any]:
     with open_text(ctx.out / LOG, "w") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
         LOADED.clear()
         try:
-            with shared_workers():  # the stage's sweeps share one worker process and its loaded FMUs
+            with stage_points(ctx.fmu_dir):
                 output = STAGES[ctx.name].fn(ctx)
             record.update(figures=[asdict(f) for f in output.figures], data=output.data,
                           verdicts=[v.as_dict() for v in output.verdicts], notes=output.notes)
@@ -63,6 +65,15 @@ def run_stage(task: StageTask) -> dict[str, Any]:
         record["scenarios"] = base_scenarios(list(LOADED), ctx.fmu_dir)
     record["wall_s"] = time.perf_counter() - t0
     return record
+
+
+def stage_points(fmu_dir: Path) -> contextlib.AbstractContextManager:
+    """Where a stage's sweep points run: with native FMUs in the stage's own process
+    (:func:`~bogie_cosim.studies.study_points.points_here`: the FMUs loaded once for the process's
+    stages, the points' warnings in the stage's log); with pythonfmu FMUs, which put their resources
+    on ``sys.path`` and import their slave classes where they load, on one worker process for the
+    stage (:func:`~bogie_cosim.studies.study_points.shared_workers`)."""
+    return points_here() if is_native(fmu_dir) else shared_workers()
 
 
 def base_scenarios(files: list[Path], fmu_dir: Path) -> list[dict[str, Any]]:
@@ -91,7 +102,6 @@ def _check_inputs(scenarios: Path, fmu_dir: Path, echo) -> str:
     from bogie_fmu_base.build import FMUS, build_fmu, up_to_date
 
     from ..output.fmu_builds import warn_stale_folder
-    from ..scenario.native_tracks import is_native
 
     if is_native(fmu_dir):  # native FMUs (docs/native.md) are built by `bogie-cosim build`, never replaced here
         warn_stale_folder(Path(fmu_dir))  # here: the stages' processes keep their warnings to themselves

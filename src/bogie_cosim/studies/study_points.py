@@ -17,17 +17,21 @@ from __future__ import annotations
 import contextlib
 import os
 import re
-from collections.abc import Iterator, Sequence
+from collections import deque
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import Future
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
+
+from threadpoolctl import threadpool_limits
 
 from ..scenario.changes import ChangesLike, ScenarioChanges
 from ..sweep.backends import LocalProcesses
 from ..sweep.definition import Point, digest
 from ..sweep.engine import SweepRunner
 from ..sweep.results import ERROR, POINT_ID, STATUS, read_results
-from ..sweep.worker import STUDY_ROW, PointReducer, unpack_row
+from ..sweep.worker import STUDY_ROW, PointReducer, PointTask, run_point, unpack_row
 
 #: Files of an earlier run of the same study that a new run (not resuming) replaces.
 ENGINE_FILES = ("results.csv", "sweep.json")
@@ -99,8 +103,57 @@ def reducer_name(reducer: PointReducer) -> str:
     return re.sub(r" at 0x[0-9a-fA-F]+", "", repr(reducer))
 
 
-#: [(process id, workers)] of :func:`shared_workers` while its block runs in that process
-_SHARED: list[tuple[int, LocalProcesses]] = []
+#: [(process id, backend)] of :func:`shared_workers` or :func:`points_here` while its block runs in that process
+_SHARED: list[tuple[int, LocalProcesses | InThisProcess]] = []
+
+
+class InThisProcess:
+    """A sweep backend that runs the points in this process, one task after the other, in the order
+    submitted, when the engine waits for one (as a single worker would), each with BLAS on one thread
+    as on a worker. The FMUs stay loaded (:func:`~bogie_cosim.sweep.worker.cached_simulation`) for the
+    process's next sweeps and are freed at its exit."""
+
+    kind = "this process"
+    slots = 1
+    description = "this process"
+
+    def __init__(self) -> None:
+        self._queue: deque[tuple[Future, list[PointTask], bool]] = deque()
+
+    def submit(self, task: PointTask) -> Future:
+        return self._enqueue([task], chunk=False)
+
+    def submit_chunk(self, tasks: list[PointTask]) -> Future:
+        return self._enqueue(list(tasks), chunk=True)
+
+    def _enqueue(self, tasks: list[PointTask], chunk: bool) -> Future:
+        future: Future = Future()
+        self._queue.append((future, tasks, chunk))
+        return future
+
+    def wait_any(self, futures: list[Future]) -> set[Future]:
+        """The finished ones of ``futures``; if none is, the queued tasks run until one of them is done."""
+        done = {f for f in futures if f.done()}
+        while not done and self._queue:
+            future, tasks, chunk = self._queue.popleft()
+            try:
+                with threadpool_limits(limits=1):
+                    records = [run_point(task) for task in tasks]
+            except Exception as e:  # pragma: no cover - run_point records a point's failure itself
+                future.set_exception(e)
+            else:
+                future.set_result(records if chunk else records[0])
+            if future in futures:
+                done.add(future)
+        return done
+
+    def result(self, future: Future) -> Any:
+        return future.result()
+
+    def close(self, abort: bool = False) -> None:
+        for future, _, _ in self._queue:
+            future.cancel()
+        self._queue.clear()
 
 
 @contextlib.contextmanager
@@ -109,11 +162,27 @@ def shared_workers(workers: int = 1) -> Iterator[None]:
     started at the first point and stopped at the end, instead of starting processes and loading the
     FMUs again for every sweep (a worker reuses loaded FMUs for every point of the same structure, as
     within one sweep). A nested block uses the outer one's processes."""
+    with _sharing(lambda: LocalProcesses(workers)):
+        yield
+
+
+@contextlib.contextmanager
+def points_here() -> Iterator[None]:
+    """Run the sweeps of the single-worker studies inside the block in this process
+    (:class:`InThisProcess`): no worker process to start, no FMUs to load again for each block, the
+    points' output in this process's ``sys.stdout`` and ``sys.stderr``. A point that kills its
+    process kills this one. A nested block uses the outer one's backend."""
+    with _sharing(InThisProcess):
+        yield
+
+
+@contextlib.contextmanager
+def _sharing(make: Callable[[], LocalProcesses | InThisProcess]) -> Iterator[None]:
     if _SHARED and _SHARED[0][0] == os.getpid():
         yield
         return
     _SHARED.clear()  # a block of the process this one was forked from
-    backend = LocalProcesses(workers)
+    backend = make()
     _SHARED.append((os.getpid(), backend))
     try:
         yield
@@ -125,8 +194,8 @@ def shared_workers(workers: int = 1) -> Iterator[None]:
     backend.close()
 
 
-def _shared_backend(workers: int) -> LocalProcesses | None:
-    """The processes of the :func:`shared_workers` block this process runs in, if it has ``workers`` of them."""
+def _shared_backend(workers: int) -> LocalProcesses | InThisProcess | None:
+    """The backend of the block this process runs in, if it has ``workers`` worker slots."""
     if _SHARED and _SHARED[0][0] == os.getpid() and _SHARED[0][1].slots == workers:
         return _SHARED[0][1]
     return None
