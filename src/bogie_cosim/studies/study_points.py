@@ -109,9 +109,11 @@ _SHARED: list[tuple[int, LocalProcesses | InThisProcess]] = []
 
 class InThisProcess:
     """A sweep backend that runs the points in this process, one task after the other, in the order
-    submitted, when the engine waits for one (as a single worker would), each with BLAS on one thread
-    as on a worker. The FMUs stay loaded (:func:`~bogie_cosim.sweep.worker.cached_simulation`) for the
-    process's next sweeps and are freed at its exit."""
+    submitted, when the engine waits for one (as a single worker would). From the first point to
+    :meth:`close` BLAS runs on one thread, as on a worker (the limit is set once: threadpoolctl reads
+    the process's loaded libraries at each call, a few ms). The FMUs stay loaded
+    (:func:`~bogie_cosim.sweep.worker.cached_simulation`) for the process's next sweeps and are freed
+    at its exit."""
 
     kind = "this process"
     slots = 1
@@ -119,6 +121,7 @@ class InThisProcess:
 
     def __init__(self) -> None:
         self._queue: deque[tuple[Future, list[PointTask], bool]] = deque()
+        self._blas: threadpool_limits | None = None
 
     def submit(self, task: PointTask) -> Future:
         return self._enqueue([task], chunk=False)
@@ -136,9 +139,10 @@ class InThisProcess:
         done = {f for f in futures if f.done()}
         while not done and self._queue:
             future, tasks, chunk = self._queue.popleft()
+            if self._blas is None:
+                self._blas = threadpool_limits(limits=1)
             try:
-                with threadpool_limits(limits=1):
-                    records = [run_point(task) for task in tasks]
+                records = [run_point(task) for task in tasks]
             except Exception as e:  # pragma: no cover - run_point records a point's failure itself
                 future.set_exception(e)
             else:
@@ -154,6 +158,9 @@ class InThisProcess:
         for future, _, _ in self._queue:
             future.cancel()
         self._queue.clear()
+        if self._blas is not None:
+            self._blas.restore_original_limits()
+            self._blas = None
 
 
 @contextlib.contextmanager
