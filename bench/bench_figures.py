@@ -110,7 +110,7 @@ def main() -> None:
         folder = Path(tmp)
         _save(figures[0][1], "package", folder)  # fonts and caches loaded before the timing
         times: dict[str, list[list[float]]] = {way: [[] for _ in figures] for way in WAYS}
-        equal = 0
+        equal, unequal = 0, []
         for r in range(args.repeat):
             text_extents.shared_extents().clear()  # as a stage process starts
             for k, (_, blob) in enumerate(figures):
@@ -118,12 +118,18 @@ def main() -> None:
                 for way in (WAYS if (r + k) % 2 == 0 else WAYS[::-1]):
                     spent, outputs[way] = _save(blob, way, folder)
                     times[way][k].append(spent)
-                equal += outputs["tight"] == outputs["box"] == outputs["package"]
+                if outputs["tight"] == outputs["box"] == outputs["package"]:
+                    equal += 1
+                else:
+                    unequal.append(f"{figures[k][0]} #{k} (repeat {r}: "
+                                   + ", ".join(w for w in WAYS[1:] if outputs[w] != outputs["tight"]) + " differ)")
     total = {way: sum(median(x) for x in times[way]) for way in WAYS}
     print(f"{len(figures)} figures, CPU: bbox_inches='tight' {total['tight']:.2f} s, the tight box at the saved "
           f"resolution {total['box']:.2f} s ({total['box'] / total['tight']:.2f}), the package's savefig "
           f"{total['package']:.2f} s ({total['package'] / total['tight']:.2f}; against the box alone "
           f"{total['package'] / total['box']:.2f}); PNG bytes equal in {equal} of {len(figures) * args.repeat}")
+    for text in unequal:
+        print(f"  not equal: {text}")
     print(load())
 
 
