@@ -63,6 +63,12 @@ def hunting_frequency_estimate(wheelset: Mapping[str, Any], v: float, b: float) 
     return klingel_frequency(BogieParams(**values, b=b), v, bogie=True)
 
 
+def _masked_max(values: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """Per axle, the max of ``values`` (axles, rows; each >= 0 or NaN) over the ``rows`` selected
+    (at least one): 0 stands for the unselected ones, which never exceeds a selected value."""
+    return np.max(values, axis=1, where=rows, initial=0.0)
+
+
 class TrackShiftObserver(Observer):
     """Assessment of H per axle: max |H|, 2 m sliding mean, sliding-rms instability indicator; max |H| and
     the 2 m mean also over the assessed section, from ``assess_from`` m of the bogie's run on.
@@ -150,25 +156,28 @@ class TrackShiftObserver(Observer):
     def _flush(self) -> None:
         k = self._k
         if self.fine and k:
-            e = np.abs(self._ebuf[:k])  # (rows, axles, 4): H_max, H_min, H_2m_max, H_2m_min
-            np.maximum(self._abs_max, np.maximum.reduce(e[:, :, :2].max(axis=2), axis=0), out=self._abs_max)
-            m2 = e[:, :, 2:].max(axis=2)
+            # (axles, 4, rows), rows last and contiguous: numpy reduces a short inner axis (4 extremes,
+            # 2 axles) slowly, and max is exact in any order, so the maxima are those of any layout
+            e = np.ascontiguousarray(np.abs(self._ebuf[:k]).transpose(1, 2, 0))  # H_max, H_min, H_2m_max, H_2m_min
+            h_abs = np.maximum(e[:, 0], e[:, 1])  # (axles, rows)
+            m2 = np.maximum(e[:, 2], e[:, 3])
+            np.maximum(self._abs_max, h_abs.max(axis=1), out=self._abs_max)
             # the distance run after each row, added row after row as before (0 at n = 0)
             ds = np.where(self._nbuf[:k], self._vbuf[:k] * self.dt, 0.0)
             run = np.add.accumulate(np.concatenate(([self._run], ds)))[1:]
             self._run = run[-1]
             full = run >= WINDOW_M * (1.0 - 1e-12)
             if full.any():
-                np.maximum(self._2m_full, m2[full].max(axis=0), out=self._2m_full)
+                np.maximum(self._2m_full, _masked_max(m2, full), out=self._2m_full)
             if not full.all():
-                np.maximum(self._2m_partial, m2[~full].max(axis=0), out=self._2m_partial)
+                np.maximum(self._2m_partial, _masked_max(m2, ~full), out=self._2m_partial)
             # a step belongs to the assessed section when it ends beyond assess_from (its extremes are the step's)
             assessed = run > self.assess_from
             if assessed.any():
-                np.maximum(self._abs_assessed, e[assessed, :, :2].max(axis=(0, 2)), out=self._abs_assessed)
+                np.maximum(self._abs_assessed, _masked_max(h_abs, assessed), out=self._abs_assessed)
                 both = assessed & full
                 if both.any():
-                    np.maximum(self._2m_assessed, m2[both].max(axis=0), out=self._2m_assessed)
+                    np.maximum(self._2m_assessed, _masked_max(m2, both), out=self._2m_assessed)
         for j, a in enumerate(self._assessors):
             a.push(self._buf[:k, j], self._vbuf[:k])
         self._k = 0
