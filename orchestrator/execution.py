@@ -154,6 +154,7 @@ class Simulation:
         self._terminations: list[TerminationRequest] = []
         self._done = 0
         self.model_exchange_group: ModelExchangeGroup | None = None
+        self._kept_loop = None  # the compiled loop of the last run, reused while it fits (kernel.compiled_loop)
         try:
             exchange = set(system.model_exchange_members())
             for name, inst in system.instances.items():
@@ -406,7 +407,9 @@ class Simulation:
             from .kernel import compiled_loop
 
             with collecting(self._run_notes):
-                loop = compiled_loop(algorithm, plans, self._stacked, self._n_outputs, self._retrying)
+                loop = compiled_loop(algorithm, plans, self._stacked, self._n_outputs, self._retrying,
+                                     self._kept_loop)
+            self._kept_loop = loop if getattr(loop, "signature", None) is not None else None
         try:
             if loop is not None:
                 from .kernel.blocks import run_blocks
@@ -648,6 +651,7 @@ class Simulation:
 
     def close(self) -> None:
         """Free the instances and remove extracted FMUs (idempotent)."""
+        self._kept_loop = None
         for slave in self.slaves.values():
             slave.free()
         self.slaves = {}

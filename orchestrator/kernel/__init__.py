@@ -24,7 +24,7 @@ import numpy as np
 
 from ..errors import MasterWarning
 from ..notes import note
-from .binding import COPY, SUMMED, Gather, KernelLoop, load_library
+from .binding import COPY, DONE, SUMMED, Gather, KernelLoop, load_library
 from .build import KernelUnavailable, built_kernel
 from .implicit_loop import ImplicitLoop, implicit_loop
 
@@ -108,14 +108,15 @@ def blas_function(name: str) -> tuple[int, bool] | None:
 
 
 def compiled_loop(algorithm, plans: Sequence, stacked: np.ndarray, n_outputs: int,
-                  retrying=None) -> KernelLoop | ImplicitLoop | None:
+                  retrying=None, kept: KernelLoop | None = None) -> KernelLoop | ImplicitLoop | None:
     """The compiled loop for ``algorithm`` (a prepared Jacobi or GaussSeidel of
     :mod:`orchestrator.algorithms`, or LinearlyImplicit of :mod:`orchestrator.implicit`) over ``plans``
     (stepping order), or None where the Python loop must run: another algorithm, an instance whose hot
     path is not plain C calls, the BLAS or the compiler missing, or a gather that does not equal
     numpy's (checked here on random vectors; the implicit step's products when it binds a system).
     ``retrying``: the run's :class:`~orchestrator.retry.RetryingStep` (only the implicit step runs
-    with retries here)."""
+    with retries here). ``kept``: the loop of the same simulation's last run, returned again (its
+    gathers checked then) when :func:`loop_signature` is unchanged and that run ended normally."""
     from ..algorithms import GaussSeidel, Jacobi
     from ..implicit import LinearlyImplicit
 
@@ -135,6 +136,9 @@ def compiled_loop(algorithm, plans: Sequence, stacked: np.ndarray, n_outputs: in
             return None
         ports.append(port)
     gauss_seidel = isinstance(algorithm, GaussSeidel)
+    signature = loop_signature(algorithm, plans, ports, stacked, n_outputs)
+    if kept is not None and signature is not None and kept.signature == signature and kept.outcome.what == DONE:
+        return kept
     n = stacked.size // 2
     lib = library()
     if lib is None:
@@ -166,7 +170,30 @@ def compiled_loop(algorithm, plans: Sequence, stacked: np.ndarray, n_outputs: in
             warnings.warn(f"the compiled loop's inputs of {plans[k].slave.name} differ from numpy's here: the "
                           "Python loop steps the run", KernelFallback, stacklevel=2)
             return None
+    loop.signature = signature
     return loop
+
+
+def loop_signature(algorithm, plans: Sequence, ports: Sequence, stacked: np.ndarray, n_outputs: int) -> tuple | None:
+    """What a :class:`KernelLoop` is made of: the algorithm's kind, the slaves and their C functions,
+    instances, value references and buffers (arrays by identity: a kept loop holds them, so no other
+    array takes their place), the stacked vector, and the inputs' sources (Jacobi) or Gauss–Seidel's
+    weights (their bytes: a -0.0 weight is not a 0.0 one). None where a loop must not be reused: an
+    instance with typed ports (their groups' watched members and failure slots belong to one run)."""
+    if any(p.typed_in or p.typed_out for p in ports):
+        return None
+
+    def port(p) -> tuple:
+        d = p.derivatives
+        derivatives = None if d is None else tuple(id(v) if isinstance(v, np.ndarray) else v for v in d)
+        return (p.component, p.set_real, p.get_real, p.do_step, p.fmi3, p.in_refs, p.n_in, id(p.in_buf),
+                p.out_refs, p.n_out, id(p.out_buf), derivatives)
+
+    weights = getattr(algorithm, "_weights", None)
+    sources = ([(W.shape, W.tobytes()) for W in weights] if weights is not None
+               else [np.asarray(p.src).tobytes() for p in plans])
+    return (type(algorithm), id(stacked), stacked.size, n_outputs, tuple(id(p.slave) for p in plans),
+            tuple(bool(p.inputs) for p in plans), tuple(map(port, ports)), tuple(sources))
 
 
 def _candidates(W: np.ndarray) -> list[Gather]:

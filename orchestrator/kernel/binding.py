@@ -191,6 +191,8 @@ class KernelLoop:
             self.use(k, self._gathers[k])
         self._typed = [self._bind_typed(c, p) for c, p in zip(self._c, ports)]
         self.outcome = BcOutcome()
+        #: what the loop was made of (:func:`orchestrator.kernel.loop_signature`), set by compiled_loop
+        self.signature: tuple | None = None
 
     @staticmethod
     def _bind_typed(c: BcSlave, p: KernelPorts) -> TypedPorts | None:
