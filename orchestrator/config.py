@@ -37,8 +37,7 @@ def read_regular_file(path: str | Path, max_bytes: int, key: str | None = None) 
             raise ConfigError(key, f"{path} is not a regular file")
         if st.st_size > max_bytes:
             raise ConfigError(key, f"{path}: file larger than {max_bytes} bytes")
-        with os.fdopen(fd, "rb", closefd=False) as fh:
-            data = fh.read(max_bytes + 1)
+        data = _read_to_end(fd, max_bytes + 1, st.st_size)
     except OSError as e:
         raise ConfigError(key, f"cannot read the file ({e.strerror})") from None
     finally:
@@ -46,6 +45,26 @@ def read_regular_file(path: str | Path, max_bytes: int, key: str | None = None) 
     if len(data) > max_bytes:  # grew while read
         raise ConfigError(key, f"{path}: file larger than {max_bytes} bytes")
     return data
+
+
+#: the smallest read of :func:`read_regular_file`, bytes
+READ_CHUNK = 64 * 1024
+
+
+def _read_to_end(fd: int, limit: int, size: int) -> bytes:
+    """At most ``limit`` bytes from ``fd``, up to its end: reads of the file's size (``size``, from
+    fstat) plus one byte, at least :data:`READ_CHUNK`, until the end or the limit, so a file that
+    grew or reports no size (procfs) is still read on (a buffered read of ``limit`` bytes would
+    allocate all of them: 4 MiB per TOML file)."""
+    parts, left = [], limit
+    chunk = max(size + 1, READ_CHUNK)
+    while left > 0:
+        part = os.read(fd, min(left, chunk))
+        if not part:
+            break
+        parts.append(part)
+        left -= len(part)
+    return parts[0] if len(parts) == 1 else b"".join(parts)
 
 
 def nesting_depth(value: Any, limit: int = MAX_DEPTH) -> int:
