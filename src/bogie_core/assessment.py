@@ -176,6 +176,9 @@ class SlidingDistanceMean:
     ``push(x, ds)`` takes blocks (arrays of equal length) and returns the windowed
     means of the block. While less than ``window`` has been run, the mean is over
     what has been run (and :attr:`full` says from which sample on it is a full window).
+    ``x`` may hold several signals run over the same distance, one per column (samples
+    along axis 0): each column's means are those it gets alone, bit for bit (the sums
+    are the same sequential cumulative sums), for one computation of the window.
     """
 
     def __init__(self, window: float) -> None:
@@ -189,10 +192,13 @@ class SlidingDistanceMean:
     def push(self, x: np.ndarray, ds: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(means, full) for the block: ``full[k]`` is True where the window was complete."""
         x, ds = np.asarray(x, dtype=float), np.asarray(ds, dtype=float)
+        if len(self._x) == 0 and self._x.shape[1:] != x.shape[1:]:
+            self._x = np.zeros((0, *x.shape[1:]))  # the columns of the first block
         xs = np.concatenate([self._x, x])
         ws = np.concatenate([self._w, ds])
         cw = np.concatenate([[0.0], np.cumsum(ws)])
-        cx = np.concatenate([[0.0], np.cumsum(xs * ws)])
+        wide = ws if xs.ndim == 1 else ws[:, None]
+        cx = np.concatenate([np.zeros((1, *xs.shape[1:])), np.cumsum(xs * wide, axis=0)])
         n_old = len(self._x)
         end = np.arange(n_old + 1, len(xs) + 1)  # cumulative index after each new sample
         # sample j covers the distance (cw[j], cw[j+1]]; the window is (P, cw[end]], P = cw[end] - window;
@@ -201,6 +207,8 @@ class SlidingDistanceMean:
         start = np.clip(np.searchsorted(cw, P, side="right") - 1, 0, end - 1)
         cut = np.maximum(P - cw[start], 0.0)
         weight = cw[end] - cw[start] - cut
+        if xs.ndim > 1:
+            cut, weight = cut[:, None], weight[:, None]
         total = cx[end] - cx[start] - xs[start] * cut
         safe = np.where(weight > 0, weight, 1.0)
         means = np.where(weight > 0, total / safe, xs[end - 1])
@@ -311,6 +319,45 @@ class AxleAssessment:
     instability_rms_max: float | None
 
 
+class InstabilityIndicator:
+    """Streaming instability indicator of ``columns`` axles sampled every ``dt`` (s) together: each
+    axle's H band-passed around ``f0`` (Hz, :func:`bandpass_sos`), its sliding rms over
+    ``rms_window`` m, and the maximum of that (over partial windows while none was complete).
+
+    The axles run the same distance, so the window is computed once for all of them (one
+    :class:`SlidingDistanceMean` over a column per axle); each axle's numbers are those it gets
+    alone, bit for bit.
+    """
+
+    def __init__(self, dt: float, f0: float, columns: int = 1, rms_window: float = RMS_WINDOW_M,
+                 sections: Sections = SCIPY_SECTIONS) -> None:
+        sos = bandpass_sos(1.0 / dt, f0, sections=sections)
+        self._bands = [_CausalFilter(sos.copy(), sections) for _ in range(columns)]
+        self._rms = SlidingDistanceMean(rms_window)
+        self._full_max = [0.0] * columns
+        self._partial_max = [0.0] * columns
+
+    def push(self, H: np.ndarray, ds: np.ndarray) -> None:
+        """Add a block: H (N; samples x columns) and the distance run before each sample (m)."""
+        if not len(H):
+            return
+        banded = np.empty(H.shape)
+        for j, band_filter in enumerate(self._bands):
+            banded[:, j] = band_filter.push(H[:, j])
+        ms, full = self._rms.push(banded ** 2, ds)
+        rms = np.sqrt(np.maximum(ms, 0.0))
+        any_full = full.any()
+        for j in range(len(self._bands)):
+            column = rms[:, j]
+            if any_full:
+                self._full_max[j] = max(self._full_max[j], float(column[full].max()))
+            self._partial_max[j] = max(self._partial_max[j], float(column.max()))
+
+    def result(self) -> list[float]:
+        """Each axle's max sliding rms (N), over partial windows if no window was ever complete."""
+        return self._full_max if self._rms.distance >= self._rms.window else self._partial_max
+
+
 class TrackShiftAssessor:
     """Streaming assessment of the track shift force of one axle sampled every ``dt`` (s).
 
@@ -331,13 +378,10 @@ class TrackShiftAssessor:
         sos = lowpass_sos(1.0 / dt, sections=sections) if maxima else None
         self._low = _CausalFilter(sos, sections) if sos is not None else None
         self._mean = SlidingDistanceMean(window)
-        self._band = _CausalFilter(bandpass_sos(1.0 / dt, f0, sections=sections), sections) if f0 else None
-        self._rms = SlidingDistanceMean(rms_window) if f0 else None
+        self._indicator = InstabilityIndicator(dt, f0, 1, rms_window, sections) if f0 else None
         self.max_abs = 0.0
         self.sliding_max = 0.0
         self._sliding_partial = 0.0
-        self.rms_max = 0.0
-        self._rms_partial = 0.0
 
     def push(self, H: np.ndarray, v: np.ndarray | float) -> None:
         """Add a block of samples: H (N) and the speed (m/s) at each sample."""
@@ -353,19 +397,13 @@ class TrackShiftAssessor:
             if full.any():
                 self.sliding_max = max(self.sliding_max, float(a[full].max()))
             self._sliding_partial = max(self._sliding_partial, float(a.max()))
-        if self._band is not None:
-            ms, full = self._rms.push(self._band.push(H) ** 2, ds)
-            rms = np.sqrt(np.maximum(ms, 0.0))
-            if full.any():
-                self.rms_max = max(self.rms_max, float(rms[full].max()))
-            self._rms_partial = max(self._rms_partial, float(rms.max()))
+        if self._indicator is not None:
+            self._indicator.push(H[:, None], ds)
 
     def result(self) -> AxleAssessment:
         """The maxima so far (over partial windows if no window was ever complete)."""
         sliding = self.sliding_max if self._mean.distance >= self._mean.window else self._sliding_partial
-        rms = None
-        if self._rms is not None:
-            rms = self.rms_max if self._rms.distance >= self._rms.window else self._rms_partial
+        rms = self._indicator.result()[0] if self._indicator is not None else None
         if not self.maxima:
             return AxleAssessment(math.nan, math.nan, rms)
         return AxleAssessment(self.max_abs, sliding, rms)

@@ -8,9 +8,9 @@ macro step. :class:`TrackShiftObserver` sees every axle at every macro step
 (undecimated): max |H| from ``H_max``/``H_min``, the 2 m sliding mean from
 ``H_2m_max``/``H_2m_min`` of the steps after the first 2 m, and the instability
 indicator from the core's causal, bounded-memory
-:class:`~bogie_core.assessment.TrackShiftAssessor` fed with the macro samples of
-``H_lp`` in blocks. An FMU without these outputs is assessed from the samples of
-``H`` as before.
+:class:`~bogie_core.assessment.InstabilityIndicator` fed with the macro samples of
+``H_lp`` of every axle in blocks. An FMU without these outputs is assessed from the samples of
+``H`` as before (a :class:`~bogie_core.assessment.TrackShiftAssessor` per axle).
 
 The assessed section (EN 14363: the quantities of a track section) starts ``assess_from``
 metres into the run, after the start transient (initial state, track entry): the maxima over
@@ -21,12 +21,18 @@ lies in the start transient (:func:`start_transient_notes`).
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import replace
 from typing import Any
 
 import numpy as np
 
-from bogie_core.assessment import WINDOW_M, TrackShiftAssessor, band, prudhomme_limit
+from bogie_core.assessment import (
+    WINDOW_M,
+    AxleAssessment,
+    InstabilityIndicator,
+    TrackShiftAssessor,
+    band,
+    prudhomme_limit,
+)
 from bogie_core.linear import klingel_frequency
 from bogie_core.parameters import BogieParams
 from orchestrator.execution import Simulation
@@ -107,9 +113,12 @@ class TrackShiftObserver(Observer):
         b = max(xs) if xs and max(xs) > 0 else BogieParams().b
         self.f0 = hunting_frequency_estimate(values[0], self._v0, b) if axles and self._v0 > 0 else None
         self.P_0 = float(values[0]["P_0"]) if axles else BogieParams().P_0
-        # with the units' in-step extrema the maxima are the observer's own: the assessors give the indicator
-        self._assessors = [TrackShiftAssessor(self.dt, self.f0, sections=run_sections(), maxima=not self.fine)
-                           for _ in axles]
+        # with the units' in-step extrema the maxima are the observer's own, and one indicator over every
+        # axle gives the sliding rms; else an assessor per axle gives both from the samples of H
+        self._assessors = [] if self.fine else [TrackShiftAssessor(self.dt, self.f0, sections=run_sections())
+                                                for _ in axles]
+        self._indicator = (InstabilityIndicator(self.dt, self.f0, len(axles), sections=run_sections())
+                           if self.fine and self.f0 else None)
         self._buf = np.zeros((BLOCK, len(axles)))
         self._vbuf = np.zeros(BLOCK)
         self._k = 0
@@ -178,6 +187,8 @@ class TrackShiftObserver(Observer):
                 both = assessed & full
                 if both.any():
                     np.maximum(self._2m_assessed, _masked_max(m2, both), out=self._2m_assessed)
+        if self._indicator is not None and k:
+            self._indicator.push(self._buf[:k], self._vbuf[:k] * self.dt)
         for j, a in enumerate(self._assessors):
             a.push(self._buf[:k, j], self._vbuf[:k])
         self._k = 0
@@ -192,8 +203,8 @@ class TrackShiftObserver(Observer):
         res = [a.result() for a in self._assessors]
         if self.fine:
             sliding = self._2m_full if self._run >= WINDOW_M * (1.0 - 1e-12) else self._2m_partial
-            res = [replace(r, max_abs=float(a), sliding_2m_max=float(s))
-                   for r, a, s in zip(res, self._abs_max, sliding)]
+            rms = self._indicator.result() if self._indicator is not None else [None] * len(self.axles)
+            res = [AxleAssessment(float(a), float(s), r) for a, s, r in zip(self._abs_max, sliding, rms)]
         limit = prudhomme_limit(self.P_0)
         out: dict[str, Any] = {
             "track_shift_force_2m_max_kN": [r.sliding_2m_max / 1e3 for r in res],
