@@ -9,6 +9,7 @@ refused before the run instead of failing (or silently mis-wiring) later.
 
 from __future__ import annotations
 
+import weakref
 from pathlib import Path
 
 from bogie_core.units import CarBodyUnit, DriveUnitModel, FrameUnit, WheelsetUnit
@@ -44,12 +45,28 @@ def missing_ports(variables: dict, identifier: str) -> list[str]:
     return problems
 
 
+#: loaded model -> {unit: its problems as that unit}, while the model is loaded (a sweep's points check
+#: the same models again and again; a model's variables never change once loaded)
+_CHECKED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def model_problems(model, unit: str) -> list[str]:
+    """:func:`missing_ports` of ``model`` (its ``variables``) as ``unit``, kept per loaded model."""
+    try:
+        known = _CHECKED.setdefault(model, {})
+    except TypeError:  # a model object that takes no weak reference: checked every time
+        return missing_ports(model.variables, unit)
+    if unit not in known:
+        known[unit] = missing_ports(model.variables, unit)
+    return list(known[unit])
+
+
 def check_bogie_ports(sim: Simulation, vehicle: Vehicle) -> None:
     """Raise :class:`ConfigError` (key ``instances.<name>.fmu``) for an FMU without the ports of the unit
     the vehicle puts there (or, for an instance beside the vehicle, of the unit its model identifier names)."""
     for name, slave in sim.slaves.items():
         model = slave.model
-        problems = missing_ports(model.variables, vehicle.units.get(name, model.identifier))
+        problems = model_problems(model, vehicle.units.get(name, model.identifier))
         if problems:
             shown = "; ".join(problems[:3]) + (f"; and {len(problems) - 3} more" if len(problems) > 3 else "")
             raise ConfigError(f"instances.{name}.fmu", f"{model.path.name} (model {model.identifier}) lacks "
