@@ -203,15 +203,18 @@ class SlidingDistanceMean:
         end = np.arange(n_old + 1, len(xs) + 1)  # cumulative index after each new sample
         # sample j covers the distance (cw[j], cw[j+1]]; the window is (P, cw[end]], P = cw[end] - window;
         # the first sample in it counts with the part of its interval inside the window
-        P = cw[end] - self.window
-        start = np.clip(np.searchsorted(cw, P, side="right") - 1, 0, end - 1)
-        cut = np.maximum(P - cw[start], 0.0)
-        weight = cw[end] - cw[start] - cut
+        # (cw[end] is the slice cw[n_old + 1:], and np.take picks rows faster than fancy indexing)
+        cw_end = cw[n_old + 1:]
+        P = cw_end - self.window
+        start = np.minimum(np.maximum(np.searchsorted(cw, P, side="right") - 1, 0), end - 1)
+        cw_start = np.take(cw, start)
+        cut = np.maximum(P - cw_start, 0.0)
+        weight = cw_end - cw_start - cut
         if xs.ndim > 1:
             cut, weight = cut[:, None], weight[:, None]
-        total = cx[end] - cx[start] - xs[start] * cut
+        total = cx[n_old + 1:] - np.take(cx, start, axis=0) - np.take(xs, start, axis=0) * cut
         safe = np.where(weight > 0, weight, 1.0)
-        means = np.where(weight > 0, total / safe, xs[end - 1])
+        means = np.where(weight > 0, total / safe, xs[n_old:])
         run = self.distance + np.cumsum(ds)
         full = run >= self.window * (1.0 - 1e-12)
         self.distance = float(run[-1]) if len(run) else self.distance
