@@ -123,8 +123,19 @@ class Vehicle:
     def with_values(self, shared: Mapping[str, Any], own: Mapping[str, Mapping[str, Any]]) -> Vehicle:
         """This vehicle with each unit's parameters at the values the master sets: the core's defaults
         of the unit, then ``shared`` (the system's parameters) it has, then ``own[instance]``."""
-        return replace(self, values={name: resolve(UNIT_DEFAULTS[unit](), shared, own.get(name, {}))
+        return replace(self, values={name: resolve(unit_defaults(unit), shared, own.get(name, {}))
                                      for name, unit in self.units.items()})
+
+
+@cache
+def _defaults(unit: str) -> tuple[tuple[str, Any], ...]:
+    return tuple(UNIT_DEFAULTS[unit]().items())
+
+
+def unit_defaults(unit: str) -> dict[str, Any]:
+    """``UNIT_DEFAULTS[unit]()``, made once per process (the core's constant defaults, numbers and
+    strings): a new dict at every call, in the same order."""
+    return dict(_defaults(unit))
 
 
 def resolve(defaults: Mapping[str, Any], shared: Mapping[str, Any], own: Mapping[str, Any]) -> dict[str, Any]:
