@@ -12,18 +12,9 @@ import orchestrator.kernel as kernel
 from bogie_cosim.scenario import load_scenario
 from orchestrator.execution import Simulation
 from orchestrator.kernel.binding import KernelLoop
-from orchestrator.kernel.build import KernelUnavailable, built_kernel
 from orchestrator.observers import MemoryRecorder
 
 F_Y = ("instances.drive_front.parameters.f_y", "instances.drive_rear.parameters.f_y")
-
-
-@pytest.fixture(scope="module", autouse=True)
-def compiled():
-    try:
-        built_kernel()
-    except KernelUnavailable as e:
-        pytest.skip(str(e))
 
 
 @pytest.fixture
@@ -52,7 +43,7 @@ def _values(sim: Simulation) -> np.ndarray:
     return rec.values.view(np.int64)
 
 
-def test_a_reused_simulation_keeps_its_loop_while_it_fits(scenarios, native_dir, loops):
+def test_a_reused_simulation_keeps_its_loop_while_it_fits(lib, scenarios, native_dir, loops):
     systems = [_system(scenarios, native_dir, 2.0), _system(scenarios, native_dir, 6.0),
                _system(scenarios, native_dir, 6.0, step=0.0025), _system(scenarios, native_dir, 3.0, step=0.0025)]
     reused = []
