@@ -8,6 +8,7 @@ message must still name the dotted key the value came from.
 
 from __future__ import annotations
 
+import os
 import shutil
 import zipfile
 
@@ -141,6 +142,15 @@ def test_include_cycle(tmp_path, capsys):
     scenario = write(tmp_path / "s.toml", 'include = "s.toml"\n')
     code, err = run_cli(["run", str(scenario), "--out", str(tmp_path / "o")], capsys)
     assert code == 2 and "nested includes" in err and err.count("\n") == 1
+
+
+@pytest.mark.skipif(not hasattr(os, "symlink"), reason="no symbolic links here")
+def test_an_include_through_a_link_loop_is_one_line(tmp_path, capsys):
+    (tmp_path / "a.toml").symlink_to("b.toml")
+    (tmp_path / "b.toml").symlink_to("a.toml")
+    scenario = write(tmp_path / "s.toml", 'include = "a.toml"\nname = "x"\n')
+    code, err = run_cli(["run", str(scenario), "--out", str(tmp_path / "o")], capsys)
+    assert_one_line_error(code, err, str(tmp_path / "a.toml"), "cannot read the file")
 
 
 @pytest.fixture

@@ -25,6 +25,7 @@ is validated, exactly like values in the file.
 from __future__ import annotations
 
 import math
+import os
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -261,7 +262,7 @@ def load_scenario(path: str | Path, overrides: list[str] = (), fmu_dir: str | Pa
     """
     path = Path(path)
     data = read_with_includes(path)
-    LOADED.setdefault(path.resolve(), None)
+    LOADED.setdefault(Path(os.path.realpath(path)), None)  # as path.resolve(), read already
     typed = ScenarioChanges.parse(overrides), ScenarioChanges.of(changes)
     replaced = typed[0].apply(data) + typed[1].apply(data)
     C.check_keys(data, (*TOP_KEYS, *BOGIE_SECTIONS), "")

@@ -9,6 +9,7 @@ when such a relative path does not exist beside the copy, the shipped file of th
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 
@@ -34,11 +35,11 @@ def shipped_file(name: str) -> Path | None:
 
 
 def locate(base_dir: Path, name: str, where: str) -> Path:
-    """``base_dir / name`` if it exists, else the shipped file of that name (noted on stderr), else
-    ``base_dir / name`` (whose reading then fails with the usual message). ``where`` names the
-    referring file for the note."""
-    local = (base_dir / name).resolve()
-    if local.exists():
+    """``base_dir / name`` (resolved) if it exists, else the shipped file of that name (noted on
+    stderr), else ``base_dir / name`` (whose reading then fails with the usual message: a link that
+    loops too). ``where`` names the referring file for the note."""
+    local = Path(os.path.realpath(base_dir / name))  # Path.resolve: one stat more, and a loop raises
+    if os.path.exists(local):
         return local
     found = shipped_file(name)
     if found is None:
