@@ -9,6 +9,7 @@ records the hash of its sources (pythonfmu: in its slave module name; native: in
 from __future__ import annotations
 
 import functools
+import os
 import warnings
 from collections.abc import Iterable
 from pathlib import Path
@@ -43,7 +44,7 @@ def _build(path: str, size: int, mtime_ns: int, identifier: str) -> dict[str, An
 def build_record(path: str | Path, identifier: str | None) -> dict[str, Any] | None:
     """{"kind": "pythonfmu" | "native", "sources": hash it records, "current": built from the installed
     sources} for a bogie FMU of ours, None for another FMU (cached per file, size and mtime)."""
-    st = Path(path).stat()
+    st = os.stat(path)
     return _build(str(path), st.st_size, st.st_mtime_ns, identifier or "")
 
 
