@@ -358,7 +358,7 @@ class InstabilityIndicator:
 
     def result(self) -> list[float]:
         """Each axle's max sliding rms (N), over partial windows if no window was ever complete."""
-        return self._full_max if self._rms.distance >= self._rms.window else self._partial_max
+        return list(self._full_max if self._rms.distance >= self._rms.window else self._partial_max)
 
 
 class TrackShiftAssessor:
