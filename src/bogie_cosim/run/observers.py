@@ -8,9 +8,9 @@ macro step. :class:`TrackShiftObserver` sees every axle at every macro step
 (undecimated): max |H| from ``H_max``/``H_min``, the 2 m sliding mean from
 ``H_2m_max``/``H_2m_min`` of the steps after the first 2 m, and the instability
 indicator from the core's causal, bounded-memory
-:class:`~bogie_core.assessment.TrackShiftAssessor` fed with the macro samples of
-``H_lp`` in blocks. An FMU without these outputs is assessed from the samples of
-``H`` as before.
+:class:`~bogie_core.assessment.InstabilityIndicator` fed with the macro samples of
+``H_lp`` of every axle in blocks. An FMU without these outputs is assessed from the samples of
+``H`` as before (a :class:`~bogie_core.assessment.TrackShiftAssessor` per axle).
 
 The assessed section (EN 14363: the quantities of a track section) starts ``assess_from``
 metres into the run, after the start transient (initial state, track entry): the maxima over
@@ -21,12 +21,18 @@ lies in the start transient (:func:`start_transient_notes`).
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import replace
 from typing import Any
 
 import numpy as np
 
-from bogie_core.assessment import WINDOW_M, TrackShiftAssessor, band, prudhomme_limit
+from bogie_core.assessment import (
+    WINDOW_M,
+    AxleAssessment,
+    InstabilityIndicator,
+    TrackShiftAssessor,
+    band,
+    prudhomme_limit,
+)
 from bogie_core.linear import klingel_frequency
 from bogie_core.parameters import BogieParams
 from orchestrator.execution import Simulation
@@ -61,6 +67,12 @@ def hunting_frequency_estimate(wheelset: Mapping[str, Any], v: float, b: float) 
     if not values["lambda_e"] > 0:
         return None
     return klingel_frequency(BogieParams(**values, b=b), v, bogie=True)
+
+
+def _masked_max(values: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """Per axle, the max of ``values`` (axles, rows; each >= 0 or NaN) over the ``rows`` selected
+    (at least one): 0 stands for the unselected ones, which never exceeds a selected value."""
+    return np.max(values, axis=1, where=rows, initial=0.0)
 
 
 class TrackShiftObserver(Observer):
@@ -101,9 +113,12 @@ class TrackShiftObserver(Observer):
         b = max(xs) if xs and max(xs) > 0 else BogieParams().b
         self.f0 = hunting_frequency_estimate(values[0], self._v0, b) if axles and self._v0 > 0 else None
         self.P_0 = float(values[0]["P_0"]) if axles else BogieParams().P_0
-        # with the units' in-step extrema the maxima are the observer's own: the assessors give the indicator
-        self._assessors = [TrackShiftAssessor(self.dt, self.f0, sections=run_sections(), maxima=not self.fine)
-                           for _ in axles]
+        # with the units' in-step extrema the maxima are the observer's own, and one indicator over every
+        # axle gives the sliding rms; else an assessor per axle gives both from the samples of H
+        self._assessors = [] if self.fine else [TrackShiftAssessor(self.dt, self.f0, sections=run_sections())
+                                                for _ in axles]
+        self._indicator = (InstabilityIndicator(self.dt, self.f0, len(axles), sections=run_sections())
+                           if self.fine and self.f0 else None)
         self._buf = np.zeros((BLOCK, len(axles)))
         self._vbuf = np.zeros(BLOCK)
         self._k = 0
@@ -150,25 +165,30 @@ class TrackShiftObserver(Observer):
     def _flush(self) -> None:
         k = self._k
         if self.fine and k:
-            e = np.abs(self._ebuf[:k])  # (rows, axles, 4): H_max, H_min, H_2m_max, H_2m_min
-            np.maximum(self._abs_max, np.maximum.reduce(e[:, :, :2].max(axis=2), axis=0), out=self._abs_max)
-            m2 = e[:, :, 2:].max(axis=2)
+            # (axles, 4, rows), rows last and contiguous: numpy reduces a short inner axis (4 extremes,
+            # 2 axles) slowly, and max is exact in any order, so the maxima are those of any layout
+            e = np.ascontiguousarray(np.abs(self._ebuf[:k]).transpose(1, 2, 0))  # H_max, H_min, H_2m_max, H_2m_min
+            h_abs = np.maximum(e[:, 0], e[:, 1])  # (axles, rows)
+            m2 = np.maximum(e[:, 2], e[:, 3])
+            np.maximum(self._abs_max, h_abs.max(axis=1), out=self._abs_max)
             # the distance run after each row, added row after row as before (0 at n = 0)
             ds = np.where(self._nbuf[:k], self._vbuf[:k] * self.dt, 0.0)
             run = np.add.accumulate(np.concatenate(([self._run], ds)))[1:]
             self._run = run[-1]
             full = run >= WINDOW_M * (1.0 - 1e-12)
             if full.any():
-                np.maximum(self._2m_full, m2[full].max(axis=0), out=self._2m_full)
+                np.maximum(self._2m_full, _masked_max(m2, full), out=self._2m_full)
             if not full.all():
-                np.maximum(self._2m_partial, m2[~full].max(axis=0), out=self._2m_partial)
+                np.maximum(self._2m_partial, _masked_max(m2, ~full), out=self._2m_partial)
             # a step belongs to the assessed section when it ends beyond assess_from (its extremes are the step's)
             assessed = run > self.assess_from
             if assessed.any():
-                np.maximum(self._abs_assessed, e[assessed, :, :2].max(axis=(0, 2)), out=self._abs_assessed)
+                np.maximum(self._abs_assessed, _masked_max(h_abs, assessed), out=self._abs_assessed)
                 both = assessed & full
                 if both.any():
-                    np.maximum(self._2m_assessed, m2[both].max(axis=0), out=self._2m_assessed)
+                    np.maximum(self._2m_assessed, _masked_max(m2, both), out=self._2m_assessed)
+        if self._indicator is not None and k:
+            self._indicator.push(self._buf[:k], self._vbuf[:k] * self.dt)
         for j, a in enumerate(self._assessors):
             a.push(self._buf[:k, j], self._vbuf[:k])
         self._k = 0
@@ -183,8 +203,8 @@ class TrackShiftObserver(Observer):
         res = [a.result() for a in self._assessors]
         if self.fine:
             sliding = self._2m_full if self._run >= WINDOW_M * (1.0 - 1e-12) else self._2m_partial
-            res = [replace(r, max_abs=float(a), sliding_2m_max=float(s))
-                   for r, a, s in zip(res, self._abs_max, sliding)]
+            rms = self._indicator.result() if self._indicator is not None else [None] * len(self.axles)
+            res = [AxleAssessment(float(a), float(s), r) for a, s, r in zip(self._abs_max, sliding, rms)]
         limit = prudhomme_limit(self.P_0)
         out: dict[str, Any] = {
             "track_shift_force_2m_max_kN": [r.sliding_2m_max / 1e3 for r in res],
