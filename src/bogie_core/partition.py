@@ -944,7 +944,7 @@ class BlockStepper:
             else:
                 dr = list(map(sub, residual(lin), r0))
                 delta = [sum(map(mul, row, dr)) for row in maps.g1]
-            if depth < max_halvings and max(map(truediv, map(abs, delta), tol)) > 1.0:  # exponential_error
+            if depth < max_halvings and exponential_error(delta, tol) > 1.0:
                 halvings += 1
                 return advance(advance(w, 0.5 * tau, depth + 1, r0), 0.5 * tau, depth + 1)
             lin[:n2] = map(add, lin, delta)
