@@ -58,3 +58,32 @@ def test_a_small_file_takes_no_buffer_of_the_limit(tmp_path):
     finally:
         tracemalloc.stop()
     assert peak < 1024 * 1024
+
+
+@pytest.mark.skipif(not hasattr(os, "symlink"), reason="no symbolic links here")
+def test_a_link_is_followed_unless_refused(tmp_path):
+    (tmp_path / "f").write_bytes(b"data")
+    (tmp_path / "link").symlink_to(tmp_path / "f")
+    assert read_regular_file(tmp_path / "link", 100) == b"data"
+    with pytest.raises(ConfigError, match=r"link: .*link is a symbolic link; give the file itself"):
+        read_regular_file(tmp_path / "link", 100, key="link", links=False)
+
+
+@pytest.mark.skipif(not hasattr(os, "O_NOFOLLOW"), reason="no O_NOFOLLOW here")
+def test_a_link_swapped_in_after_the_check_is_refused_by_the_open(tmp_path, monkeypatch):
+    """The file is a regular one when checked and a link when opened: the open itself refuses it."""
+    (tmp_path / "target").write_bytes(b"secret")
+    path = tmp_path / "f"
+    path.write_bytes(b"mine")
+    real_lstat = os.lstat
+
+    def lstat_then_swap(p, *args, **kwargs):
+        st = real_lstat(p, *args, **kwargs)
+        if os.fspath(p) == os.fspath(path):
+            path.unlink()
+            path.symlink_to(tmp_path / "target")
+        return st
+
+    monkeypatch.setattr(C.os, "lstat", lstat_then_swap)
+    with pytest.raises(ConfigError, match="is a symbolic link; give the file itself"):
+        read_regular_file(path, 100, key="carried", links=False)

@@ -74,7 +74,7 @@ def read_carried(path: str, key: str) -> bytes:
         raise ConfigError(key, f"{path}: cannot carry it into the FMU ({e.strerror})") from None
     if link:
         raise ConfigError(key, f"{path} is a symbolic link; give the file itself to carry it into the FMU")
-    return read_regular_file(path, MAX_CARRIED_BYTES, key)
+    return read_regular_file(path, MAX_CARRIED_BYTES, key, links=False)  # and none swapped in meanwhile
 
 
 def _file_name(path: str) -> str:
