@@ -5,6 +5,11 @@
  */
 #ifndef _WIN32
 #define _XOPEN_SOURCE 700 /* realpath, PATH_MAX under -std=c99 */
+#else
+#ifndef _WIN32_WINNT
+#define _WIN32_WINNT 0x0600 /* GetFinalPathNameByHandleA */
+#endif
+#include <windows.h>
 #endif
 #include "resource.h"
 
@@ -62,6 +67,20 @@ static int absolute(const char *path)
     return path[0] == '/';
 }
 
+#ifdef _WIN32
+/* 1 and the final path of ``path`` (links and junctions followed, as the file system resolves them) in ``out``;
+   0 if it cannot be opened (a missing file is reported by its reader). */
+static int final_path(const char *path, char *out, DWORD len)
+{
+    HANDLE h = CreateFileA(path, 0, FILE_SHARE_READ | FILE_SHARE_WRITE | FILE_SHARE_DELETE, NULL, OPEN_EXISTING,
+                           FILE_FLAG_BACKUP_SEMANTICS, NULL); /* the flag opens a folder too */
+    if (h == INVALID_HANDLE_VALUE) return 0;
+    DWORD n = GetFinalPathNameByHandleA(h, out, len, FILE_NAME_NORMALIZED | VOLUME_NAME_DOS);
+    CloseHandle(h);
+    return n > 0 && n < len;
+}
+#endif
+
 /* 1 if the '/'-separated path has a ".." segment */
 static int climbs(const char *path)
 {
@@ -95,16 +114,25 @@ int bn_resource_path(const char *dir, const char *name, const char *value, char 
         snprintf(msg, mlen, "%s = '%s': the path in the resources folder is too long", name, value);
         return -1;
     }
+    int outside = 0;
 #ifndef _WIN32
     char root[PATH_MAX], real[PATH_MAX];
     if (realpath(dir, root) && realpath(out, real)) { /* a missing file is reported by its reader */
         size_t n = strlen(root);
-        if (strncmp(real, root, n) != 0 || (real[n] != '/' && !(n == 1 && root[0] == '/'))) {
-            snprintf(msg, mlen, "%s = '%s': expected a file inside the FMU's resources folder (this one leaves "
-                     "it through a link)", name, value);
-            return -1;
-        }
+        outside = strncmp(real, root, n) != 0 || (real[n] != '/' && !(n == 1 && root[0] == '/'));
+    }
+#else
+    char root[2048], real[2048]; /* "\\?\C:\..." on both: the prefix is compared without regard to case */
+    if (final_path(dir, root, sizeof root) && final_path(out, real, sizeof real)) {
+        size_t n = strlen(root);
+        while (n > 0 && root[n - 1] == '\\') n--; /* a drive's root ends in a separator */
+        outside = _strnicmp(real, root, n) != 0 || real[n] != '\\';
     }
 #endif
+    if (outside) {
+        snprintf(msg, mlen, "%s = '%s': expected a file inside the FMU's resources folder (this one leaves "
+                 "it through a link)", name, value);
+        return -1;
+    }
     return 0;
 }

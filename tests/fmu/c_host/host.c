@@ -1,10 +1,10 @@
 /*
  * A plain FMI 2.0 co-simulation host: no Python, no FMI library, only dlopen.
  *
- *   host BINARY.so RESOURCES_DIR GUID STEP N [-r VR=VALUE]... [-i VR=VALUE]... [-o VR]... [-F]
+ *   host BINARY.so RESOURCES_DIR GUID STEP N [-r VR=VALUE]... [-i VR=VALUE]... [-s VR=TEXT]... [-o VR]... [-F]
  *
  * Loads the FMU binary, instantiates it with the resources directory, sets the
- * Real (-r) and Integer (-i) start values, initialises, takes N steps of STEP
+ * Real (-r), Integer (-i) and String (-s) start values, initialises, takes N steps of STEP
  * seconds and prints time and the Real outputs (-o) after initialisation and
  * after every step as CSV (%.17g) on stdout. Terminates and frees the instance
  * and unloads the library. With -F it first finalises the Python interpreter the FMU started
@@ -71,12 +71,15 @@ int main(int argc, char **argv)
     fmi2ValueReference rvr[MAX_VARS], ivr[MAX_VARS], ovr[MAX_VARS];
     fmi2Real rval[MAX_VARS], out[MAX_VARS];
     fmi2Integer ival[MAX_VARS];
-    size_t nr = 0, ni = 0, no = 0;
+    fmi2ValueReference svr[MAX_VARS];
+    fmi2String sval[MAX_VARS];
+    size_t nr = 0, ni = 0, ns = 0, no = 0;
     char uri[PATH_MAX + 16], resources[PATH_MAX];
     int i, finalise = 0;
 
     if (argc < 6) {
-        fprintf(stderr, "usage: host BINARY.so RESOURCES_DIR GUID STEP N [-r VR=VALUE]... [-i VR=VALUE]... [-o VR]...\n");
+        fprintf(stderr, "usage: host BINARY.so RESOURCES_DIR GUID STEP N [-r VR=VALUE]... [-i VR=VALUE]... [-s VR=TEXT]... "
+                        "[-o VR]...\n");
         return 2;
     }
     double h = strtod(argv[4], NULL);
@@ -88,7 +91,7 @@ int main(int argc, char **argv)
             finalise = 1;
             continue;
         }
-        if (i + 1 >= argc || (nr >= MAX_VARS || ni >= MAX_VARS || no >= MAX_VARS)) {
+        if (i + 1 >= argc || (nr >= MAX_VARS || ni >= MAX_VARS || ns >= MAX_VARS || no >= MAX_VARS)) {
             fprintf(stderr, "host: bad argument %s\n", argv[i]);
             return 2;
         }
@@ -98,6 +101,9 @@ int main(int argc, char **argv)
         } else if (!strcmp(argv[i], "-i") && parse_pair(argv[i + 1], &vr, &value)) {
             ivr[ni] = vr;
             ival[ni++] = (fmi2Integer)value;
+        } else if (!strcmp(argv[i], "-s") && strchr(argv[i + 1], '=')) {
+            svr[ns] = (fmi2ValueReference)strtoul(argv[i + 1], NULL, 10);
+            sval[ns++] = strchr(argv[i + 1], '=') + 1;
         } else if (!strcmp(argv[i], "-o")) {
             ovr[no++] = (fmi2ValueReference)strtoul(argv[i + 1], NULL, 10);
         } else {
@@ -110,7 +116,13 @@ int main(int argc, char **argv)
         perror("host: resources directory");
         return 2;
     }
+#ifdef _WIN32
+    for (char *p = resources; *p; p++)
+        if (*p == '\\') *p = '/';
+    snprintf(uri, sizeof uri, "file:///%s", resources); /* file:///C:/... */
+#else
     snprintf(uri, sizeof uri, "file://%s", resources);
+#endif
 
     void *lib = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
     if (!lib) {
@@ -127,6 +139,7 @@ int main(int argc, char **argv)
         (fmi2ExitInitializationModeTYPE *)symbol(lib, "fmi2ExitInitializationMode");
     fmi2SetRealTYPE *setReal = (fmi2SetRealTYPE *)symbol(lib, "fmi2SetReal");
     fmi2SetIntegerTYPE *setInteger = (fmi2SetIntegerTYPE *)symbol(lib, "fmi2SetInteger");
+    fmi2SetStringTYPE *setString = (fmi2SetStringTYPE *)symbol(lib, "fmi2SetString");
     fmi2GetRealTYPE *getReal = (fmi2GetRealTYPE *)symbol(lib, "fmi2GetReal");
     fmi2DoStepTYPE *doStep = (fmi2DoStepTYPE *)symbol(lib, "fmi2DoStep");
     fmi2TerminateTYPE *terminate = (fmi2TerminateTYPE *)symbol(lib, "fmi2Terminate");
@@ -146,6 +159,7 @@ int main(int argc, char **argv)
     CHECK(setup(c, fmi2False, 0.0, 0.0, fmi2False, 0.0));
     if (nr) CHECK(setReal(c, rvr, nr, rval));
     if (ni) CHECK(setInteger(c, ivr, ni, ival));
+    if (ns) CHECK(setString(c, svr, ns, sval));
     CHECK(enterInit(c));
     CHECK(exitInit(c));
 
