@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .discrete import augmented_matrix, step_maps
+from .spectral import welch_csd
 
 #: EN 14363: low-pass of the track shift force before the 2 m sliding mean, Hz.
 LOWPASS_HZ = 20.0
@@ -439,14 +440,12 @@ def cross_phase(dt: float, a: np.ndarray, b: np.ndarray, band_hz: tuple[float, f
     """
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
     nper = min(len(a), max(16, round(segment_s / dt)))
-    from scipy import signal
-
-    f, S = signal.csd(a, b, fs=1.0 / dt, nperseg=nper, detrend="constant")
+    f, S = welch_csd(a, b, 1.0 / dt, nper)
     sel = (f >= band_hz[0]) & (f <= band_hz[1])
     if not sel.any():
         raise ValueError(f"no spectral line in {band_hz} Hz for {len(a)} samples of {dt:g} s")
     k = np.flatnonzero(sel)[int(np.argmax(np.abs(S[sel])))]
-    # scipy's csd is conj(A)·B: its angle is the phase of b relative to a
+    # the cross spectrum is conj(A)·B: its angle is the phase of b relative to a
     return float(f[k]), math.degrees(float(np.angle(S[k])))
 
 
@@ -456,11 +455,24 @@ def sliding_amplitude(y: np.ndarray, window: int) -> np.ndarray:
     y = np.abs(np.asarray(y, dtype=float))
     if window <= 1:
         return y
-    from scipy.ndimage import maximum_filter1d
+    return trailing_max(y, window)
 
-    # a trailing window: the filter is centred, so shift it by half the window
-    centred = maximum_filter1d(y, size=window, mode="nearest", origin=(window - 1) // 2)
-    return centred
+
+def trailing_max(y: np.ndarray, window: int) -> np.ndarray:
+    """max of ``y`` over the last ``window`` samples (fewer at the start), in O(n): the running maxima
+    within blocks of ``window`` samples, forwards and backwards, give every window's maximum as the
+    larger of two (van Herk / Gil–Werman). Equal to scipy.ndimage.maximum_filter1d with a trailing
+    window (``mode="nearest"``, ``origin=(window - 1) // 2``)."""
+    y = np.asarray(y, dtype=float)
+    if window <= 1 or len(y) == 0:
+        return y.copy()
+    n = len(y)
+    padded = np.concatenate([np.full(window - 1, y[0]), y])  # the window at i covers padded[i:i + window]
+    blocks = -(-len(padded) // window)
+    grid = np.concatenate([padded, np.full(blocks * window - len(padded), -np.inf)]).reshape(blocks, window)
+    ahead = np.maximum.accumulate(grid, axis=1).ravel()  # max from the block's start to here
+    behind = np.maximum.accumulate(grid[:, ::-1], axis=1)[:, ::-1].ravel()  # max from here to the block's end
+    return np.maximum(behind[:n], ahead[window - 1:window - 1 + n])
 
 
 def ramp_down_critical_speed(t: np.ndarray, v: np.ndarray, amplitude: np.ndarray, threshold: float,

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .spectral import welch_csd
 from .track import SampledTrack, Track, read_track_csv
 
 #: FRA/AAR alignment roughness A_a per class, cm²·rad/m (Garg & Dukkipati 1984, Table 2.5, after the
@@ -238,9 +239,7 @@ def welch_psd(s: np.ndarray, y: np.ndarray, segment: float = 400.0) -> tuple[np.
     Hann segments of about ``segment`` m with 50 % overlap; the PSD per cycle/m is
     divided by 2π to give it per rad/m.
     """
-    from scipy import signal
-
     ds = float(s[1] - s[0])
     nper = min(len(y), max(16, round(segment / ds)))
-    f, G = signal.welch(y, fs=1.0 / ds, window="hann", nperseg=nper, detrend="constant")
-    return 2 * math.pi * f, G / (2 * math.pi)
+    f, G = welch_csd(y, y, 1.0 / ds, nper)
+    return 2 * math.pi * f, G.real / (2 * math.pi)

@@ -15,6 +15,7 @@ import numpy as np
 from .errors import StabilityRangeError
 from .multibody import Model
 from .parameters import V_MIN, BogieParams, check_speed
+from .roots import brentq
 
 #: Imaginary part (rad/s) below which an eigenvalue counts as non-oscillatory.
 OSCILLATORY_MIN = 1e-3 * 2 * math.pi
@@ -173,8 +174,6 @@ def critical_speed(model: Model, v_max: float, v_min: float = V_MIN, n_grid: int
     bracket = _first_crossing(model, grid, float(growth[0]))
     if bracket is None:
         return CriticalSpeed(None, v_max, None)
-    from scipy.optimize import brentq  # here: importing scipy.optimize costs most of a second
-
     vc = brentq(lambda v: max_real_part(model, v), *bracket, xtol=xtol)
     return CriticalSpeed(vc, v_max, modes(model, vc)[0])
 

@@ -16,8 +16,6 @@ from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Union
 
 import numpy as np
-from scipy.integrate import solve_ivp
-from scipy.linalg import expm
 
 from .multibody import Contact, Model
 from .parameters import check_speed
@@ -218,6 +216,8 @@ def simulate(model: Model, v: float, t_end: float, dt_out: float,
             f[ip] += M
         return np.concatenate([qd, minv * f, [vt]])
 
+    from scipy.integrate import solve_ivp  # here: scipy.integrate (with scipy.optimize) costs half a second
+
     steps = round(t_end / dt_out)
     t_eval = np.arange(steps + 1) * dt_out
     z0 = np.append(_initial_state(model, q0, qd0), 0.0)
@@ -311,6 +311,8 @@ def simulate_linear(model: Model, v: float, t_end: float, dt_out: float,
                     q0: dict[str, float] | np.ndarray | None = None,
                     qd0: dict[str, float] | np.ndarray | None = None) -> TimeResponse:
     """Exact response of the linear model (ideal track, no flange) by matrix exponential."""
+    from scipy.linalg import expm  # here: importing scipy.linalg costs a fifth of a second
+
     v = check_speed(v)
     A = model.state_matrix(v)
     Phi = expm(A * dt_out)

@@ -9,7 +9,7 @@ import pytest
 
 from bogie_cosim.cli import main
 from bogie_cosim.reproduce import STAGES, reproduce, select
-from bogie_cosim.reproduce.stage import Stage
+from bogie_cosim.reproduce.stages import Stage
 from bogie_cosim.studies import fy_sweep
 
 

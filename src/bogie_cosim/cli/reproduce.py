@@ -9,7 +9,7 @@ from .options import add_fmu_dir, add_out, add_quiet, add_scenarios, add_workers
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    from ..reproduce.stages import STAGES  # here: the stages import the commands package
+    from ..reproduce.stages import STAGES  # the table only: the stage modules load where a stage runs
 
     p = add_command(sub, "reproduce")
     add_out(p, "report, claims and figures")

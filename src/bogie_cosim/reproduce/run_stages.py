@@ -29,7 +29,7 @@ from ..scenario.native_tracks import is_native
 from ..scenario.record import scenario_record
 from ..studies.study_points import points_here, shared_workers
 from .stage import StageContext
-from .stages import STAGES, select
+from .stages import STAGES, preload, select
 
 LOG = "log.txt"
 
@@ -155,7 +155,8 @@ def reproduce(out: Path, quick: bool = False, stages: list[str] | None = None, w
         else:
             from ..output.figures import plot_setup
 
-            plot_setup()  # matplotlib imported once, here: the forked stage processes inherit it
+            plot_setup()  # matplotlib and the stage modules imported once, here: the forked stage processes
+            preload(order)  # inherit them
             _run_parallel(order, tasks, slots, done, bar)
     except KeyboardInterrupt:
         _finish(out, names, results, quick, workers, started, t0, load0, fmus, interrupted=True, fmu_dir=fmu_dir)

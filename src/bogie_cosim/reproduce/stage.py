@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import csv
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -65,18 +65,6 @@ class StageOutput:
     data: list[str] = field(default_factory=list)
     verdicts: list[Claim] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
-
-
-@dataclass(frozen=True)
-class Stage:
-    """A stage: its name (the directory), title, function and rough cost (s on this machine)."""
-
-    name: str
-    title: str
-    fn: Callable[[StageContext], StageOutput]
-    cost_quick: float
-    cost_full: float
-    full_only: bool = False
 
 
 def coupling(path: str | Path, fmu_dir: str | Path) -> str:

@@ -15,6 +15,7 @@ import numpy as np
 
 from bogie_core.assessment import cross_phase
 
+from ..analysis.rank_correlation import spearman
 from ..output.figures import label_axes, plot_setup
 from ..output.files import savefig
 from .common import (
@@ -249,13 +250,11 @@ def fig9(opts: StudyOptions) -> list[Claim]:
     ax2.legend(loc="upper right", fontsize=8)
     ax.set_title("Fig. 9: FRA5, 200 km/h, xi_y = 0.3")
     savefig(fig, opts.out / "fig9.png")
-    from scipy import stats  # here: scipy.stats takes about a second to import
-
     ratios = np.array([r["H_ratio_rear_front"] for r in flex])
     dev = np.abs(ratios - 1.0)
-    rho = float(stats.spearmanr(f, dev).statistic) if len(f) > 2 else float("nan")
+    rho = spearman(f, dev) if len(f) > 2 else float("nan")
     phase_dev = np.abs(np.abs([r["phase_psi_y_deg"] for r in flex]) - 90.0)
-    rho_phase = float(stats.spearmanr(phase_dev, dev).statistic) if len(f) > 2 else float("nan")
+    rho_phase = spearman(phase_dev, dev) if len(f) > 2 else float("nan")
     all_runs = ok(rows)
     rear_bigger = sum(1 for r in all_runs if r["H_rear_kN"] > r["H_front_kN"]) / max(1, len(all_runs))
     claims = [
