@@ -76,3 +76,20 @@ def test_the_stage_modules_and_their_common_numerics_need_no_scipy():
     seen = json.loads(proc.stdout)
     assert seen["v"] is not None and seen["v"] > 0
     assert seen["scipy"] == []
+
+
+PRELOAD = """
+import json, sys
+from bogie_cosim.reproduce.stages import preload
+preload(["fig2", "s4-h"])
+print(json.dumps(sorted(m for m in sys.modules if m.startswith("bogie_cosim.reproduce."))))
+"""
+
+
+def test_preload_imports_the_modules_of_the_chosen_stages_only():
+    """The process that forks the stage workers imports the modules of the stages it will run, once for
+    both workers; fig2 and s4-h are in linear and drive, none in cosim."""
+    proc = subprocess.run([sys.executable, "-c", PRELOAD], capture_output=True, text=True, check=True)
+    loaded = set(json.loads(proc.stdout))
+    assert {"bogie_cosim.reproduce.linear", "bogie_cosim.reproduce.drive"} <= loaded
+    assert "bogie_cosim.reproduce.cosim" not in loaded
