@@ -277,6 +277,21 @@ def _selection(P: np.ndarray) -> list[int]:
     return picks
 
 
+@dataclass
+class _ProfilePlan:
+    """What :meth:`WheelsetUnit._step_profile` keeps while ``key`` = (region, v, v_lin, hs) stays the same:
+    the residual function ``split`` (:meth:`WheelsetUnit._profile_residual_fn`), the output ``rows`` over
+    [z; x_in] and whether they select the tracked y and y_r, the exponential maps per halving depth
+    ((flow, G1 as a flat list), filled as the depths are met) and the low-pass maps of a sub-step."""
+
+    key: tuple
+    split: Callable[[list[float]], tuple]
+    rows: np.ndarray
+    selecting: bool
+    maps: list[tuple[np.ndarray, list[float]]]
+    lowpass: tuple[np.ndarray, np.ndarray]
+
+
 class WheelsetUnit(_Unit):
     """One wheelset on track (docs/model.md §3) with its primary suspension to the frame.
 
@@ -391,6 +406,7 @@ class WheelsetUnit(_Unit):
         self._input_picks = _selection(self.stepper.P)
         self._selecting: tuple = (None, False)  # (output rows, whether they select y and y_r)
         self._memo: tuple = ((), None, ())
+        self._plan: _ProfilePlan | None = None  # the constants of the last _step_profile
 
     def assessment(self) -> InStepAssessment:
         """The tracked outputs, the sub-steps' port shift, the 20 Hz low-pass and its 2 m mean."""
@@ -823,41 +839,72 @@ class WheelsetUnit(_Unit):
             last = self._selecting = (rows, ok)
         return last[1]
 
+    def _profile_plan(self, v: float, v_lin: float, hs: float) -> _ProfilePlan:
+        """The constants of :meth:`_step_profile` for sub-steps of hs (s) at speed v, the linear part at
+        ``v_lin`` (m/s), in the current region: computed once and kept while they stay the same."""
+        st = self.stepper
+        key = (st.region, v, v_lin, hs)
+        plan = self._plan
+        if plan is not None and plan.key == key:
+            return plan
+        rows = st._output_rows(st.region, v_lin)
+        plan = self._plan = _ProfilePlan(key, self._profile_residual_fn(v, v_lin), rows, self._selecting_rows(rows), [],
+                                         self._lowpass.maps(hs))
+        return plan
+
+    def _depth_maps(self, plan: _ProfilePlan, depth: int) -> tuple[np.ndarray, list[float]]:
+        """(flow, G1 as 8 floats row by row) of the exponential maps of a sub-step halved ``depth`` times
+        (τ = hs / 2^depth, as the halvings compute it: τ/2 at each level)."""
+        maps = plan.maps
+        region, _, v_lin, tau = plan.key
+        for _ in range(len(maps)):
+            tau = 0.5 * tau
+        while len(maps) <= depth:
+            em = self.stepper.exponential_maps(region, v_lin, tau)
+            maps.append((em.flow, [g for row in em.g1 for g in row]))
+            tau = 0.5 * tau
+        return maps[depth]
+
     def _step_profile(self, ports: Sequence[float], v: float, h: float, m: int) -> np.ndarray:
         """:meth:`_step_loop` with the profile law's exponential integrator (:meth:`_advance`,
         :meth:`_saturate_outputs`, the low-pass, the 2 m mean) on Python floats: the same operations on
         the same values in the same order, so the same bits, with the numpy products where the
         reference has them (the exponential maps, the output rows, the low-pass maps); fewer
-        conversions, copies and calls. The unit is left as the loop leaves it (a step that raises
-        StepError leaves the state of the last completed sub-step undefined)."""
+        conversions, copies and calls. It inlines :meth:`BlockStepper.exponential_advance` (its
+        recursion of halvings as a loop over a stack of the halves still to do, its error measure
+        :func:`~bogie_core.partition.exponential_error` written out) and
+        :meth:`~bogie_core.assessment.ExactLowPass.advance` (tests/core/test_unit_profile.py compares
+        this loop with :meth:`step_substeps`, which calls them). The unit is left as the loop leaves it
+        (a step that raises StepError leaves the state of the last completed sub-step undefined)."""
         hs = h / m
         ports = list(ports)
         st = self.stepper
         v_lin = v
         if st.v_last is not None and st.v_last != v:
             v_lin = grid_speed(v, self.EXPONENTIAL_SPEED_GRID)
-        split = self._profile_residual_fn(v, v_lin)
-
-        def residual(w: list[float]) -> tuple[float, float]:
-            return split(w)[4:]
-
-        rows = st._output_rows(st.region, v_lin)
-        selecting = self._selecting_rows(rows)
+        plan = self._profile_plan(v, v_lin, hs)
+        split, rows, selecting, maps_at = plan.split, plan.rows, plan.selecting, plan.maps
+        lp_phi, lp_gam = plan.lowpass
+        depth_maps = self._depth_maps
         rail = 2 * st.n + self._rail_at[0]  # index of the rail's y in [z; x_in]
         at = self._at
         a_ydd, a_psidd, a_H = at["der(y,2)"], at["der(psi,2)"], at["H"]
         a_fc, a_mc, a_fg, a_mg = at["F_creep"], at["M_creep"], at["F_gravity"], at["M_gravity"]
         m_w, I_w = self.p.m_w, self.p.I_w
         idx, k = self._tracked, len(self._tracked)
-        tol, depth = self._exp_tol, self.EXPONENTIAL_HALVINGS
+        t0, t1, t2, t3 = self._exp_tol
+        max_depth = self.EXPONENTIAL_HALVINGS
         lowpass, mean = self._lowpass, self._mean
+        lx = lowpass.x
         n2 = 2 * st.n
         before = self._sat_prev.tolist()
         lo, hi = [math.inf] * k, [-math.inf] * k
         h2_lo, h2_hi = math.inf, -math.inf
-        I0 = lowpass.integral
+        I1 = I0 = lowpass.integral
+        h2m, lp_value = self._h2m, lowpass.value
         z = st.z.tolist()
         ds = v * hs
+        hs2 = hs * hs
         halvings = 0
         # ext = [ports, rail coefficients, 1] on Python floats; x_in = P ext picked from it (P selects: the
         # product's value, a -0.0 made +0.0 as the product's sum makes it)
@@ -871,11 +918,41 @@ class WheelsetUnit(_Unit):
             if self._irregular:
                 track_next = self.track.derivatives(self.s + ds)
                 e[r:r + 4] = self._rail_coefficients(self._track_now, track_next, v, hs)
-            x = [e[c] + 0.0 if c >= 0 else 0.0 for c in picks]
-            end, n_h = st.exponential_advance(z + x, v_lin, hs, residual, tol, depth)
+            # BlockStepper.exponential_advance from w = [z; x_in]: the sub-step, or its halves in turn
+            w = z + [e[c] + 0.0 if c >= 0 else 0.0 for c in picks]
+            _, _, _, _, r0, r1 = split(w)
+            depth, halves = 0, []  # the depths of the second halves still to do, the innermost last
+            while True:
+                flow, g = maps_at[depth] if depth < len(maps_at) else depth_maps(plan, depth)
+                end = (flow @ np.array([*w, r0, r1])).tolist()  # [Φ z0 + GL x0 + G0 r0; S x0]
+                _, _, _, _, a, b = split(end)
+                d0, d1 = a - r0, b - r1
+                e0, e1 = 0.0 + g[0] * d0 + g[1] * d1, 0.0 + g[2] * d0 + g[3] * d1
+                e2, e3 = 0.0 + g[4] * d0 + g[5] * d1, 0.0 + g[6] * d0 + g[7] * d1
+                if depth < max_depth:
+                    err = abs(e0) / t0  # exponential_error: max(|δ_i| / tol_i) as max() picks it
+                    q = abs(e1) / t1
+                    if q > err:
+                        err = q
+                    q = abs(e2) / t2
+                    if q > err:
+                        err = q
+                    q = abs(e3) / t3
+                    if q > err:
+                        err = q
+                    if err > 1.0:  # the first half from the same start (and r0), then the second
+                        halvings += 1
+                        depth += 1
+                        halves.append(depth)
+                        continue
+                end[0], end[1], end[2], end[3] = end[0] + e0, end[1] + e1, end[2] + e2, end[3] + e3
+                if not halves:
+                    break
+                w = end
+                depth = halves.pop()
+                _, _, _, _, r0, r1 = split(w)
             if not all(map(math.isfinite, end[:n2])):
                 raise StepError("non-finite state")
-            halvings += n_h
             z = end[:n2]
             F_c, M_c, F_n, M_n, dF, dM = split(end)
             if jj < m - 1 and selecting:
@@ -892,7 +969,6 @@ class WheelsetUnit(_Unit):
             self.s += ds
             if track_next is not None:
                 self._track_now = track_next
-            slope = [(b - a) / hs for a, b in zip(before, after)]
             for t in range(k):  # lo = min(lo, min(a, b)), hi = max(hi, max(a, b)) as min() and max() pick
                 a, b = before[t], after[t]
                 c = b if b < a else a
@@ -901,27 +977,35 @@ class WheelsetUnit(_Unit):
                 c = b if b > a else a
                 if c > hi[t]:
                     hi[t] = c
-            lowpass.advance(hs, before[0], slope[0], after[0], slope[0])
-            I1 = lowpass.integral
+            if hs > 0.0:  # ExactLowPass.advance of the piece: the cubic through (H, its secant) at both ends
+                x0, x1 = before[0], after[0]
+                d0 = (x1 - x0) / hs
+                lx = lp_phi @ lx + lp_gam @ np.array((x0, d0, 2.0 * (3.0 * (x1 - x0) / hs - 2.0 * d0 - d0) / hs,
+                                                      6.0 * (2.0 * (x0 - x1) / hs + d0 + d0) / hs2))
+                lxl = lx.tolist()
+                lp_value, I1 = lxl[0], lxl[4]
             mean.push(ds, v * (I1 - I0))
             I0 = I1
-            self._h2m = mean.mean(lowpass.value)
+            h2m = mean.mean(lp_value)
             if mean.full:
-                h2_lo, h2_hi = min(h2_lo, self._h2m), max(h2_hi, self._h2m)
+                h2_lo, h2_hi = min(h2_lo, h2m), max(h2_hi, h2m)
             if jj < m - 1:
                 before = after
+        lowpass.x = lx
+        self._h2m = h2m
         st.z[:] = z
         st.ext[:] = e
         st.v_last = v
         self.halvings += halvings
         self._sat_prev = np.array(after)
+        slope = [(b - a) / hs for a, b in zip(before, after)]
         st.pieces = [(hs, np.array(before + slope), np.array(after + slope))]
         st.trk_min[:] = [min(a, b) for a, b in zip(before, after)]
         st.trk_max[:] = [max(a, b) for a, b in zip(before, after)]
         self.t += h
         if h2_lo > h2_hi:
-            h2_lo = h2_hi = self._h2m
-        out = [*lin, lowpass.value, self._h2m]
+            h2_lo = h2_hi = h2m
+        out = [*lin, lp_value, h2m]
         for t in range(k):
             out += (hi[t], lo[t])
         out += (h2_hi, h2_lo)
