@@ -19,6 +19,7 @@ import math
 from collections import OrderedDict
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
+from operator import add, itemgetter
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -290,6 +291,8 @@ class _ProfilePlan:
     selecting: bool
     maps: list[tuple[np.ndarray, list[float]]]
     lowpass: tuple[np.ndarray, np.ndarray]
+    vec: np.ndarray  # [z; x_in; r0], the flow product's argument
+    prod: np.ndarray  # its result
 
 
 class WheelsetUnit(_Unit):
@@ -404,6 +407,7 @@ class WheelsetUnit(_Unit):
         self._rail_at = (lay.u(0).start, lay.u(1).start)  # x_in indices of the rail's y and ẏ
         self._at = {name: k for k, name in enumerate(self.OUTPUTS)}
         self._input_picks = _selection(self.stepper.P)
+        self._pick_inputs = itemgetter(*self._input_picks)  # x_in = P ext from ext + [0.0] (picks -1: the 0.0)
         self._selecting: tuple = (None, False)  # (output rows, whether they select y and y_r)
         self._memo: tuple = ((), None, ())
         self._plan: _ProfilePlan | None = None  # the constants of the last _step_profile
@@ -848,8 +852,9 @@ class WheelsetUnit(_Unit):
         if plan is not None and plan.key == key:
             return plan
         rows = st._output_rows(st.region, v_lin)
+        n_w = 2 * st.n + st.P.shape[0]
         plan = self._plan = _ProfilePlan(key, self._profile_residual_fn(v, v_lin), rows, self._selecting_rows(rows), [],
-                                         self._lowpass.maps(hs))
+                                         self._lowpass.maps(hs), np.empty(n_w + st.n), np.empty(n_w))
         return plan
 
     def _depth_maps(self, plan: _ProfilePlan, depth: int) -> tuple[np.ndarray, list[float]]:
@@ -885,6 +890,8 @@ class WheelsetUnit(_Unit):
         plan = self._profile_plan(v, v_lin, hs)
         split, rows, selecting, maps_at = plan.split, plan.rows, plan.selecting, plan.maps
         lp_phi, lp_gam = plan.lowpass
+        vec, prod, dot = plan.vec, plan.prod, np.dot
+        n_w = len(vec) - st.n  # [z; x_in], then the residual
         depth_maps = self._depth_maps
         rail = 2 * st.n + self._rail_at[0]  # index of the rail's y in [z; x_in]
         at = self._at
@@ -908,7 +915,7 @@ class WheelsetUnit(_Unit):
         halvings = 0
         # ext = [ports, rail coefficients, 1] on Python floats; x_in = P ext picked from it (P selects: the
         # product's value, a -0.0 made +0.0 as the product's sum makes it)
-        picks = self._input_picks
+        pick, zeros = self._pick_inputs, [0.0] * len(self._input_picks)
         e = [float(q) for q in ports] + st.ext[self._track_at:].tolist()
         r = self._track_at
         for jj in range(m):
@@ -919,12 +926,14 @@ class WheelsetUnit(_Unit):
                 track_next = self.track.derivatives(self.s + ds)
                 e[r:r + 4] = self._rail_coefficients(self._track_now, track_next, v, hs)
             # BlockStepper.exponential_advance from w = [z; x_in]: the sub-step, or its halves in turn
-            w = z + [e[c] + 0.0 if c >= 0 else 0.0 for c in picks]
+            w = z + list(map(add, pick(e + zeros[:1]), zeros))  # index -1: the 0.0 appended
             _, _, _, _, r0, r1 = split(w)
             depth, halves = 0, []  # the depths of the second halves still to do, the innermost last
             while True:
                 flow, g = maps_at[depth] if depth < len(maps_at) else depth_maps(plan, depth)
-                end = (flow @ np.array([*w, r0, r1])).tolist()  # [Φ z0 + GL x0 + G0 r0; S x0]
+                vec[:n_w] = w  # np.dot: the BLAS product of @, without the ufunc's overhead
+                vec[n_w], vec[n_w + 1] = r0, r1
+                end = dot(flow, vec, out=prod).tolist()  # [Φ z0 + GL x0 + G0 r0; S x0]
                 _, _, _, _, a, b = split(end)
                 d0, d1 = a - r0, b - r1
                 e0, e1 = 0.0 + g[0] * d0 + g[1] * d1, 0.0 + g[2] * d0 + g[3] * d1
@@ -960,7 +969,7 @@ class WheelsetUnit(_Unit):
                 # rows select z[0] and z[0] - rail (the product's value: one rounding, -0.0 made +0.0)
                 after = [-(F_c + F_n), end[0] + 0.0, end[0] - end[rail]]
             else:
-                lin = (rows @ np.array(end)).tolist()
+                lin = dot(rows, end).tolist()
                 lin[a_ydd] += dF / m_w
                 lin[a_psidd] += dM / I_w
                 lin[a_H] = -(F_c + F_n)
@@ -980,8 +989,8 @@ class WheelsetUnit(_Unit):
             if hs > 0.0:  # ExactLowPass.advance of the piece: the cubic through (H, its secant) at both ends
                 x0, x1 = before[0], after[0]
                 d0 = (x1 - x0) / hs
-                lx = lp_phi @ lx + lp_gam @ np.array((x0, d0, 2.0 * (3.0 * (x1 - x0) / hs - 2.0 * d0 - d0) / hs,
-                                                      6.0 * (2.0 * (x0 - x1) / hs + d0 + d0) / hs2))
+                lx = dot(lp_phi, lx) + dot(lp_gam, (x0, d0, 2.0 * (3.0 * (x1 - x0) / hs - 2.0 * d0 - d0) / hs,
+                                                    6.0 * (2.0 * (x0 - x1) / hs + d0 + d0) / hs2))
                 lxl = lx.tolist()
                 lp_value, I1 = lxl[0], lxl[4]
             mean.push(ds, v * (I1 - I0))
