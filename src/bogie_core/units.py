@@ -19,7 +19,6 @@ import math
 from collections import OrderedDict
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
-from operator import add, itemgetter
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -407,7 +406,6 @@ class WheelsetUnit(_Unit):
         self._rail_at = (lay.u(0).start, lay.u(1).start)  # x_in indices of the rail's y and ẏ
         self._at = {name: k for k, name in enumerate(self.OUTPUTS)}
         self._input_picks = _selection(self.stepper.P)
-        self._pick_inputs = itemgetter(*self._input_picks)  # x_in = P ext from ext + [0.0] (picks -1: the 0.0)
         self._selecting: tuple = (None, False)  # (output rows, whether they select y and y_r)
         self._memo: tuple = ((), None, ())
         self._plan: _ProfilePlan | None = None  # the constants of the last _step_profile
@@ -915,7 +913,7 @@ class WheelsetUnit(_Unit):
         halvings = 0
         # ext = [ports, rail coefficients, 1] on Python floats; x_in = P ext picked from it (P selects: the
         # product's value, a -0.0 made +0.0 as the product's sum makes it)
-        pick, zeros = self._pick_inputs, [0.0] * len(self._input_picks)
+        picks = self._input_picks
         e = [float(q) for q in ports] + st.ext[self._track_at:].tolist()
         r = self._track_at
         for jj in range(m):
@@ -926,13 +924,14 @@ class WheelsetUnit(_Unit):
                 track_next = self.track.derivatives(self.s + ds)
                 e[r:r + 4] = self._rail_coefficients(self._track_now, track_next, v, hs)
             # BlockStepper.exponential_advance from w = [z; x_in]: the sub-step, or its halves in turn
-            w = z + list(map(add, pick(e + zeros[:1]), zeros))  # index -1: the 0.0 appended
+            w = z + [e[c] + 0.0 if c >= 0 else 0.0 for c in picks]
             _, _, _, _, r0, r1 = split(w)
+            vec[:n_w] = w  # [w; r0] (a halved step's first half starts from the same)
+            vec[n_w], vec[n_w + 1] = r0, r1
             depth, halves = 0, []  # the depths of the second halves still to do, the innermost last
             while True:
                 flow, g = maps_at[depth] if depth < len(maps_at) else depth_maps(plan, depth)
-                vec[:n_w] = w  # np.dot: the BLAS product of @, without the ufunc's overhead
-                vec[n_w], vec[n_w + 1] = r0, r1
+                # np.dot: the BLAS product of @ without the ufunc's overhead
                 end = dot(flow, vec, out=prod).tolist()  # [Φ z0 + GL x0 + G0 r0; S x0]
                 _, _, _, _, a, b = split(end)
                 d0, d1 = a - r0, b - r1
@@ -957,9 +956,10 @@ class WheelsetUnit(_Unit):
                 end[0], end[1], end[2], end[3] = end[0] + e0, end[1] + e1, end[2] + e2, end[3] + e3
                 if not halves:
                     break
-                w = end
                 depth = halves.pop()
-                _, _, _, _, r0, r1 = split(w)
+                _, _, _, _, r0, r1 = split(end)
+                vec[:n_w] = end
+                vec[n_w], vec[n_w + 1] = r0, r1
             if not all(map(math.isfinite, end[:n2])):
                 raise StepError("non-finite state")
             z = end[:n2]
