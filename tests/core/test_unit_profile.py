@@ -205,3 +205,58 @@ def test_the_fast_sub_step_loop_equals_the_reference_loop_bit_for_bit(law, case)
         assert peak > 1e-3
         if case == "flange":  # on the flange: contact angle above 45° (tan γ > 1)
             assert np.abs(law.row(peak)[1:3]).max() > 1.0, peak
+
+
+def _same_steps(fast: WheelsetUnit, ref: WheelsetUnit, steps: list[tuple[float, list[float]]]) -> None:
+    """``fast.step`` and ``ref.step_substeps`` over ``steps`` (h, ports): every output and the state equal."""
+    ports = steps[0][1]
+    assert np.array_equal(fast.start(ports), ref.start(ports))
+    for k, (h, ports) in enumerate(steps):
+        got, want = fast.step(ports, h), ref.step_substeps(ports, h)
+        assert np.array_equal(got, want), (h, k, np.flatnonzero(got != want))
+    assert fast.halvings == ref.halvings
+    assert json.dumps(fast.state_dict()) == json.dumps(ref.state_dict())
+
+
+def test_the_fast_loop_equals_the_reference_where_the_halvings_reach_their_depth_limit(law):
+    """With tolerances 1000× tighter most sub-steps are halved several times and many reach the depth
+    limit (then accepted as they are): the fast loop's stack of halves takes them in the order of the
+    reference's recursion, bit for bit (0.3 s on DB-high at 5 ms, the frame swaying ±1 mm)."""
+    fast, ref = WheelsetUnit(P, P.b, TRACK, profile=law), WheelsetUnit(P, P.b, TRACK, profile=law)
+    tight = tuple(t * 1e-3 for t in WheelsetUnit.EXPONENTIAL_TOL)
+    fast._exp_tol = ref._exp_tol = tight
+    deepest = []
+    advance = ref.stepper.exponential_advance
+
+    def counting(w, v, h, residual, tol, max_halvings):
+        """The reference's halvings recorded by depth (the steps of h / 2^depth it takes)."""
+        maps_of = ref.stepper.exponential_maps
+        taus = []
+        ref.stepper.exponential_maps = lambda region, v, tau: taus.append(tau) or maps_of(region, v, tau)
+        try:
+            return advance(w, v, h, residual, tol, max_halvings)
+        finally:
+            del ref.stepper.exponential_maps
+            deepest.append(round(math.log2(h / min(taus))))
+
+    ref.stepper.exponential_advance = counting
+    h = 0.005
+    _same_steps(fast, ref, [(h, _frame_ports(k * h, V, 0.0, 1e-3)) for k in range(1, 61)])
+    assert fast.halvings > 5 * 60 * 3  # more than 5 halvings per sub-step
+    assert deepest.count(WheelsetUnit.EXPONENTIAL_HALVINGS) > 20
+
+
+def test_the_fast_loop_keeps_its_constants_per_speed_and_step(law):
+    """One unit stepped with step sizes that change from step to step at a held speed (2, 5, 10 ms: 1, 3
+    and 5 sub-steps of 2, 1.67 and 2 ms), then with speeds that change every third step at a held step
+    (200 and 180 km/h): the constants the fast loop keeps (per region, speed, linear speed and sub-step)
+    follow, so it equals the reference bit for bit."""
+    steps, t = [], 0.0
+    for k in range(60):
+        if k < 30:
+            h, v = (0.002, 0.005, 0.01)[k % 3], (V, 0.9 * V)[k // 15]
+        else:
+            h, v = (0.002, 0.005, 0.01)[(k - 30) // 10], (V, 0.9 * V)[(k // 3) % 2]
+        t += h
+        steps.append((h, _frame_ports(t, v, 0.0, 1e-3)))
+    _same_steps(WheelsetUnit(P, P.b, TRACK, profile=law), WheelsetUnit(P, P.b, TRACK, profile=law), steps)
