@@ -916,13 +916,16 @@ class WheelsetUnit(_Unit):
         picks = self._input_picks
         e = [float(q) for q in ports] + st.ext[self._track_at:].tolist()
         r = self._track_at
+        shifted, coefficients = self._shifted_ports, self._rail_coefficients
+        track_at = self.track.derivatives if self._irregular else None
+        s, track_now = self.s, self._track_now
         for jj in range(m):
             if jj:
-                e[1:9] = self._shifted_ports(ports, jj * hs)
-            track_next = None
-            if self._irregular:
-                track_next = self.track.derivatives(self.s + ds)
-                e[r:r + 4] = self._rail_coefficients(self._track_now, track_next, v, hs)
+                e[1:9] = shifted(ports, jj * hs)
+            if track_at is not None:
+                track_next = track_at(s + ds)
+                e[r:r + 4] = coefficients(track_now, track_next, v, hs)
+                track_now = track_next
             # BlockStepper.exponential_advance from w = [z; x_in]: the sub-step, or its halves in turn
             w = z + [e[c] + 0.0 if c >= 0 else 0.0 for c in picks]
             _, _, _, _, r0, r1 = split(w)
@@ -975,9 +978,7 @@ class WheelsetUnit(_Unit):
                 lin[a_H] = -(F_c + F_n)
                 lin[a_fc], lin[a_mc], lin[a_fg], lin[a_mg] = F_c, M_c, F_n, M_n
                 after = [lin[t] for t in idx]
-            self.s += ds
-            if track_next is not None:
-                self._track_now = track_next
+            s += ds
             for t in range(k):  # lo = min(lo, min(a, b)), hi = max(hi, max(a, b)) as min() and max() pick
                 a, b = before[t], after[t]
                 c = b if b < a else a
@@ -1002,6 +1003,7 @@ class WheelsetUnit(_Unit):
                 before = after
         lowpass.x = lx
         self._h2m = h2m
+        self.s, self._track_now = s, track_now
         st.z[:] = z
         st.ext[:] = e
         st.v_last = v
