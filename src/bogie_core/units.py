@@ -277,6 +277,10 @@ def _selection(P: np.ndarray) -> list[int]:
     return picks
 
 
+#: np.dot without its ``__array_function__`` dispatch: the same C function, for ndarrays the same call
+_dot = getattr(np.dot, "_implementation", np.dot)
+
+
 @dataclass
 class _ProfilePlan:
     """What :meth:`WheelsetUnit._step_profile` keeps while ``key`` = (region, v, v_lin, hs) stays the same:
@@ -888,7 +892,7 @@ class WheelsetUnit(_Unit):
         plan = self._profile_plan(v, v_lin, hs)
         split, rows, selecting, maps_at = plan.split, plan.rows, plan.selecting, plan.maps
         lp_phi, lp_gam = plan.lowpass
-        vec, prod, dot = plan.vec, plan.prod, np.dot
+        vec, prod, dot = plan.vec, plan.prod, _dot
         n_w = len(vec) - st.n  # [z; x_in], then the residual
         depth_maps = self._depth_maps
         rail = 2 * st.n + self._rail_at[0]  # index of the rail's y in [z; x_in]
@@ -934,7 +938,7 @@ class WheelsetUnit(_Unit):
             depth, halves = 0, []  # the depths of the second halves still to do, the innermost last
             while True:
                 flow, g = maps_at[depth] if depth < len(maps_at) else depth_maps(plan, depth)
-                # np.dot: the BLAS product of @ without the ufunc's overhead
+                # np.dot: the BLAS product of @ without the ufunc's overhead (_dot)
                 end = dot(flow, vec, out=prod).tolist()  # [Φ z0 + GL x0 + G0 r0; S x0]
                 _, _, _, _, a, b = split(end)
                 d0, d1 = a - r0, b - r1
