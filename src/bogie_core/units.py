@@ -286,7 +286,8 @@ class _ProfilePlan:
     """What :meth:`WheelsetUnit._step_profile` keeps while ``key`` = (region, v, v_lin, hs) stays the same:
     the residual function ``split`` (:meth:`WheelsetUnit._profile_residual_fn`), the output ``rows`` over
     [z; x_in] and whether they select the tracked y and y_r, the exponential maps per halving depth
-    ((flow, G1 as a flat list), filled as the depths are met) and the low-pass maps of a sub-step."""
+    ((flow, G1 as a flat list), filled as the depths are met), the low-pass maps of a sub-step and the
+    buffers of the flow product."""
 
     key: tuple
     split: Callable[[list[float]], tuple]
@@ -932,16 +933,16 @@ class WheelsetUnit(_Unit):
                 track_now = track_next
             # BlockStepper.exponential_advance from w = [z; x_in]: the sub-step, or its halves in turn
             w = z + [e[c] + 0.0 if c >= 0 else 0.0 for c in picks]
-            _, _, _, _, r0, r1 = split(w)
+            _, _, _, _, f0, m0 = split(w)  # r0 = (ΔF, ΔM) at the start
             vec[:n_w] = w  # [w; r0] (a halved step's first half starts from the same)
-            vec[n_w], vec[n_w + 1] = r0, r1
+            vec[n_w], vec[n_w + 1] = f0, m0
             depth, halves = 0, []  # the depths of the second halves still to do, the innermost last
             while True:
                 flow, g = maps_at[depth] if depth < len(maps_at) else depth_maps(plan, depth)
                 # np.dot: the BLAS product of @ without the ufunc's overhead (_dot)
                 end = dot(flow, vec, out=prod).tolist()  # [Φ z0 + GL x0 + G0 r0; S x0]
-                _, _, _, _, a, b = split(end)
-                d0, d1 = a - r0, b - r1
+                _, _, _, _, f1, m1 = split(end)  # r1 at the predictor
+                d0, d1 = f1 - f0, m1 - m0
                 e0, e1 = 0.0 + g[0] * d0 + g[1] * d1, 0.0 + g[2] * d0 + g[3] * d1
                 e2, e3 = 0.0 + g[4] * d0 + g[5] * d1, 0.0 + g[6] * d0 + g[7] * d1
                 if depth < max_depth:
@@ -964,9 +965,9 @@ class WheelsetUnit(_Unit):
                 if not halves:
                     break
                 depth = halves.pop()
-                _, _, _, _, r0, r1 = split(end)
+                _, _, _, _, f0, m0 = split(end)
                 vec[:n_w] = end
-                vec[n_w], vec[n_w + 1] = r0, r1
+                vec[n_w], vec[n_w + 1] = f0, m0
             if not all(map(math.isfinite, end[:n2])):
                 raise StepError("non-finite state")
             z = end[:n2]
