@@ -380,7 +380,7 @@ def s4_h(ctx: StageContext) -> StageOutput:
         check_dir = out / f"at_{CHECK_KMH:g}kmh"
         run_drive_study(DriveStudy("h", check_dir, (d,), speed_kmh=CHECK_KMH, stop=stop, track=study_track(ctx),
                                    values=(0.0, best["h_m"]), scenarios=ctx.scenarios, fmu_dir=ctx.fmu_dir,
-                                   quiet=True, say=print))
+                                   quiet=True, plot=False, say=print))
         red_check = next(r for r in json.loads((check_dir / f"drive_h_{d}_reduction.json").read_text())["reductions"]
                          if r["metric"] == "H_max_kN" and r["k_c"] == K_C)
         cut_check = red_check["reduction_percent"]
@@ -404,8 +404,8 @@ def s4_h(ctx: StageContext) -> StageOutput:
     return StageOutput(
         figures=[Figure(ctx.rel(out / f"drive_h_{d}.png"), f"§4: drive {d} on the Table 1 bogie against the "
                         f"swing-rod length, {SPEED_KMH:g} km/h, DB-high") for d in ("A", "B")],
-        data=[ctx.rel(out / f"drive_h_{d}{suffix}") for d in ("A", "B")
-              for suffix in (".csv", "_runs.csv", "_reduction.json")], verdicts=verdicts,
+        data=[ctx.rel(where / f"drive_h_{d}{suffix}") for where in (out, out / f"at_{CHECK_KMH:g}kmh")
+              for d in ("A", "B") for suffix in (".csv", "_runs.csv", "_reduction.json")], verdicts=verdicts,
         notes=[f"Co-simulated ({_couplings(ctx)}), {SPEED_KMH:g} km/h, {stop:g} s per point on {track_note(ctx)}. "
                "max|H| is the larger of the two axles' in each run."])
 

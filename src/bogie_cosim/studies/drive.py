@@ -210,6 +210,7 @@ class DriveStudy:
     workers: int = 1
     resume: bool = False
     say: Callable[[str], None] = print
+    plot: bool = True  # h/cy: the figure of each drive (a check of a few points may go without)
 
 
 def _nan(x):
@@ -260,6 +261,8 @@ def run_time(args: DriveStudy, parameter: str) -> list[Path]:
                                       {"drive": d, "speed_kmh": speed, "track": track.describe(), "reductions": cuts}))
             for r in cuts:
                 args.say(f"drive {d}, {describe(r)}")
+        if not args.plot:
+            continue
         fig, axes = plt.subplots(1, 3 if parameter == "c_y" else 2, figsize=(13, 4.2))
         scale, unit = (1.0, "m") if parameter == "h" else (1e-3, "kN s/m")
         for i, k_c in enumerate(k_cs):
