@@ -118,12 +118,20 @@ def check_model_description(archive: str | Path) -> None:
         read_xml_member(zf, "modelDescription.xml", archive)
 
 
-def extract_fmu(archive: str | Path, dest: str | Path) -> None:
-    """Extract ``archive`` into ``dest`` after checking every entry and the size limits."""
+#: Folders of an FMU that an importer never reads to run it (FMI 2.0/3.0: its documentation and its
+#: C sources): :class:`~orchestrator.slave.FmuModel` leaves them in the archive.
+NOT_RUN = ("documentation/", "sources/")
+
+
+def extract_fmu(archive: str | Path, dest: str | Path, skip: tuple[str, ...] = ()) -> None:
+    """Extract ``archive`` into ``dest`` after checking every entry and the size limits; entries whose
+    path starts with one of ``skip`` (e.g. :data:`NOT_RUN`) are checked but not written."""
     with open_archive(archive) as zf:
         dest = Path(dest)
         root = dest.resolve()
         for info in zf.infolist():
+            if info.filename.startswith(skip):
+                continue
             target = (dest / info.filename).resolve()
             if root != target and root not in target.parents:
                 raise FmuLoadError(f"archive entry {info.filename!r} escapes the extraction directory")

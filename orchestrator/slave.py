@@ -35,7 +35,7 @@ from fmpy.fmi2 import (
 )
 
 from .errors import DISCARD, FATAL, WARNING, FmiCallError, FmuLoadError, VariableError
-from .safezip import check_model_description, extract_fmu
+from .safezip import NOT_RUN, check_model_description, extract_fmu
 from .termination import TerminationRequest
 from .typed_ports import FMI2_TYPES, make_groups
 from .vartypes import KINDS, StringCodes, value_refusal
@@ -218,7 +218,7 @@ class FmuModel(FmuDescription):
         self._dir = tempfile.mkdtemp(prefix=f"bogie_{self.identifier}_")
         EXTRACTED.add(self._dir)
         try:
-            extract_fmu(self.path, self._dir)
+            extract_fmu(self.path, self._dir, skip=NOT_RUN)  # the documentation and sources stay zipped
         except BaseException as e:
             shutil.rmtree(self._dir, ignore_errors=True)
             EXTRACTED.discard(self._dir)

@@ -10,6 +10,7 @@ import os
 import stat
 import tempfile
 import zipfile
+from pathlib import Path
 
 import pytest
 
@@ -129,3 +130,30 @@ def test_cli_refuses_an_xml_bomb_fmu_in_one_line(tmp_path, fmu_dir, scenarios, c
     err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1
     assert err.startswith("bogie-cosim: error: instances.frame.fmu: ") and "declares a DTD" in err
+
+
+def test_skipped_folders_are_checked_but_not_written(tmp_path):
+    archive = make_zip(tmp_path / "fmu.zip", [("modelDescription.xml", b"<a/>"), ("binaries/linux64/m.so", b"elf"),
+                                              ("resources/table.csv", b"1,2"), ("sources/m.c", b"int x;"),
+                                              ("documentation/index.html", b"<p/>")])
+    dest = tmp_path / "dest"
+    dest.mkdir()
+    safezip.extract_fmu(archive, dest, skip=safezip.NOT_RUN)
+    written = sorted(str(p.relative_to(dest)) for p in dest.rglob("*") if p.is_file())
+    assert written == ["binaries/linux64/m.so", "modelDescription.xml", "resources/table.csv"]
+    evil = make_zip(tmp_path / "evil.zip", [("modelDescription.xml", b"<a/>"), ("sources/../../evil.c", b"x")])
+    with pytest.raises(FmuLoadError, match="escapes"):  # a skipped entry is still checked
+        safezip.extract_fmu(evil, tmp_path / "d2", skip=safezip.NOT_RUN)
+
+
+def test_a_loaded_fmu_leaves_its_documentation_and_sources_zipped(native_dir):
+    path = native_dir / "CarBody.fmu"
+    with zipfile.ZipFile(path) as zf:
+        names = zf.namelist()
+    assert any(n.startswith("sources/") for n in names) and any(n.startswith("documentation/") for n in names)
+    model = FmuModel(path)
+    try:
+        on_disk = {str(p.relative_to(model.directory)) for p in Path(model.directory).rglob("*") if p.is_file()}
+        assert on_disk == {n for n in names if not n.endswith("/") and not n.startswith(safezip.NOT_RUN)}
+    finally:
+        model.close()
