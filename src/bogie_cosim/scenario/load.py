@@ -27,6 +27,7 @@ from __future__ import annotations
 import math
 import os
 import sys
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -40,7 +41,7 @@ from .changes import SPEED_REPLACES, ChangesLike, ScenarioChanges
 from .checks import check_scenario
 from .drives import apply_drives
 from .shipped import locate
-from .vehicle import Vehicle, generate_system, vehicle_of, vehicle_of_table, vehicle_section
+from .vehicle import DRIVE, Vehicle, generate_system, unit_of, vehicle_of, vehicle_of_table, vehicle_section
 
 MAX_INCLUDE_DEPTH = 8
 BOGIE_SECTIONS = ("speed", "track", "drives", "include", "vehicle")
@@ -263,14 +264,7 @@ def load_scenario(path: str | Path, overrides: list[str] = (), fmu_dir: str | Pa
     path = Path(path)
     data = read_with_includes(path)
     LOADED.setdefault(Path(os.path.realpath(path)), None)  # as path.resolve(), read already
-    typed = ScenarioChanges.parse(overrides), ScenarioChanges.of(changes)
-    replaced = typed[0].apply(data) + typed[1].apply(data)
-    C.check_keys(data, (*TOP_KEYS, *BOGIE_SECTIONS), "")
-    section = data.pop("vehicle", None)
-    declared = vehicle_section(section) if section is not None else None
-    if declared is not None:
-        generate_system(data, declared)
-    checked = check_scenario(data, {*typed[0].paths(), *typed[1].paths()}, declared)
+    replaced, declared, checked = _validated(data, overrides, changes)
     absolute_files(data)
     track = apply_track(data, path.parent)
     if track and fmu_dir is not None:  # native FMUs take a generated irregularity as its track file
@@ -293,6 +287,56 @@ def load_scenario(path: str | Path, overrides: list[str] = (), fmu_dir: str | Pa
             vehicle = vehicle_of(system) if declared is None else vehicle_of_table(declared, data)
     return Scenario(system, data, vehicle, path, speed, notes, track=track,
                     overrides=list(overrides), changes=changes_record(changes))
+
+
+def _validated(data: dict[str, Any], overrides: list[str], changes: ChangesLike) -> tuple[list[str], Any, Any]:
+    """The first part of a load, on the merged table ``data`` (in place): the overrides and changes
+    applied, the ``[vehicle]`` written into instances, the one validation pass
+    (:func:`~.checks.check_scenario`). Returns (notes of replaced values, the declared vehicle or
+    None, what the pass found)."""
+    typed = ScenarioChanges.parse(overrides), ScenarioChanges.of(changes)
+    replaced = typed[0].apply(data) + typed[1].apply(data)
+    C.check_keys(data, (*TOP_KEYS, *BOGIE_SECTIONS), "")
+    section = data.pop("vehicle", None)
+    declared = vehicle_section(section) if section is not None else None
+    if declared is not None:
+        generate_system(data, declared)
+    return replaced, declared, check_scenario(data, {*typed[0].paths(), *typed[1].paths()}, declared)
+
+
+def checked_alone(scenario: Scenario, paths: Iterable[str]) -> bool:
+    """True if a real number at each of ``paths`` is checked by the validation pass and the system's
+    value rule alone (:func:`check_values`), in ``scenario`` loaded with a real number there: the
+    parameters of a drive unit (DriveUnit instance). Nothing after the pass derives other values from
+    them; a wheelset's feed its profile law, a frame's the lumped h = 0 drives, shared ones the track."""
+    instances = scenario.data.get("instances", {})
+    for dotted in paths:
+        parts = dotted.split(".")
+        if len(parts) != 4 or parts[0] != "instances" or parts[2] != "parameters":
+            return False
+        spec = instances.get(parts[1])
+        if not isinstance(spec, dict) or unit_of(spec.get("fmu")) != DRIVE:
+            return False
+        if not is_real(spec.get("parameters", {}).get(parts[3])):
+            return False
+    return True
+
+
+def is_real(value: Any) -> bool:
+    """An int or float (not a bool)."""
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def check_values(path: str | Path, changes: Mapping[str, Any], merged: dict[str, Any] | None = None) -> None:
+    """Refuse ``changes`` (dotted path -> value) of the scenario file ``path`` as :func:`load_scenario`
+    would, for values :func:`checked_alone` admits (real numbers at drive-unit parameters): its
+    validation pass, then the system's rule for a parameter value (a finite number). ``merged``: the
+    file's merged table, read once by the caller (:func:`read_with_includes`; copied here)."""
+    data = C.plain_copy(merged) if merged is not None else read_with_includes(Path(path))
+    _validated(data, [], changes)
+    for dotted, value in changes.items():
+        if is_real(value):
+            C.scalar(value, dotted)
 
 
 def changes_record(changes: Any) -> dict[str, Any]:

@@ -267,7 +267,7 @@ def generate_system(data: dict[str, Any], vehicle: Vehicle) -> None:
     data["connections"] = [{"from": a, "to": b} for a, b in connections(vehicle)] + own
 
 
-def _unit(fmu: Any) -> str | None:
+def unit_of(fmu: Any) -> str | None:
     """The unit an instance's FMU file is, by its name (``WheelRail``, ``.../WheelRail.fmu``), or None."""
     stem = PurePath(str(fmu)).stem
     return stem if stem in UNIT_DEFAULTS else None
@@ -277,7 +277,7 @@ def declared_vehicle(system: Any) -> Vehicle:
     """The vehicle of a system given as instances and connections (no ``[vehicle]`` table): the units
     its instances' FMU files declare, each frame with the wheelsets and drives connected to its slots
     (``<frame>.wheelset<i>.y``, ``<frame>.drive<i>.F``), the car body connected to the frames."""
-    units = {n: u for n, inst in system.instances.items() if (u := _unit(inst.fmu)) is not None}
+    units = {n: u for n, inst in system.instances.items() if (u := unit_of(inst.fmu)) is not None}
     slots: dict[str, dict[str, dict[int, str]]] = {n: {"wheelset": {}, "drive": {}}
                                                    for n, u in units.items() if u == FRAME}
     carbody = None
@@ -369,7 +369,7 @@ def _check_drive_parameterisation(data: dict[str, Any], given: set[str],
     if not isinstance(instances, dict):
         return notes
     for inst, spec in instances.items():
-        if not isinstance(spec, dict) or _unit(spec.get("fmu")) != DRIVE:
+        if not isinstance(spec, dict) or unit_of(spec.get("fmu")) != DRIVE:
             continue
         own = spec.get("parameters")
         if not isinstance(own, dict) and inst not in presets:

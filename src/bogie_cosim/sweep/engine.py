@@ -34,7 +34,7 @@ from orchestrator.errors import ConfigError
 from ..output.files import write_json
 from ..output.progress import ProgressBar
 from ..output.provenance import inputs_provenance, versions
-from ..scenario.load import Scenario, load_scenario
+from ..scenario.load import Scenario, check_values, checked_alone, is_real, load_scenario, read_with_includes
 from ..scenario.record import scenario_record
 from .backends import Backend, WorkerLost, make_backend
 from .definition import LINEAR_METRICS, Point, Sweep
@@ -147,13 +147,18 @@ class SweepRunner:
             return [load_scenario(f, fmu_dir=self.fmu_dir, changes=self.sweep.fixed) for f in files]
 
     def validate(self, between: Callable[[], None] = lambda: None) -> None:
-        """Load the scenario of every value of every axis (the other axes at their first value) in this
+        """Check the scenario of every value of every axis (the other axes at their first value) in this
         process, before any row is written: an unknown key or a bad value stops the sweep with one line.
         (Combinations of valid values that fail, e.g. a step that does not divide the stop time, fail
-        as their points, in results.csv.) ``between`` is called after each load (the workers' window
-        is refilled meanwhile)."""
+        as their points, in results.csv.) The first values are loaded in full; another value of an
+        axis whose paths :func:`~bogie_cosim.scenario.load.checked_alone` admits (real numbers at
+        drive-unit parameters) is checked by the load's rules for it alone
+        (:func:`~bogie_cosim.scenario.load.check_values`), any other in a full load. ``between`` is
+        called after each check (the workers' window is refilled meanwhile)."""
         first = {p: a.values[0][i] for a in self.sweep.axes for i, p in enumerate(a.paths)}
         seen: set[tuple] = set()
+        base: Scenario | None = None
+        merged = None
         for a in self.sweep.axes:
             for row in a.values:
                 values = {**first, **dict(zip(a.paths, row))}
@@ -162,9 +167,15 @@ class SweepRunner:
                     continue
                 seen.add(key)
                 label = ", ".join(f"{p}={v}" for p, v in zip(a.paths, row))
+                changes = {**self.sweep.fixed, **values}
                 try:
                     with contextlib.redirect_stderr(io.StringIO()):  # track warnings: the workers say them
-                        load_scenario(self.sweep.scenario, fmu_dir=self.fmu_dir, changes={**self.sweep.fixed, **values})
+                        if base is not None and all(map(is_real, row)) and checked_alone(base, a.paths):
+                            merged = merged if merged is not None else read_with_includes(Path(self.sweep.scenario))
+                            check_values(self.sweep.scenario, changes, merged)
+                        else:
+                            scenario = load_scenario(self.sweep.scenario, fmu_dir=self.fmu_dir, changes=changes)
+                            base = scenario if base is None else base
                 except ValueError as e:
                     raise ConfigError(f"sweep axis {a.name!r} ({label})", str(e)) from None
                 between()
