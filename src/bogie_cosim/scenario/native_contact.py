@@ -23,6 +23,9 @@ from typing import Any
 
 from .native_tracks import is_native, track_cache, write_cache_file
 
+#: the ``contact_model`` value of the profile contact model
+PROFILE = "profile"
+
 
 def as_law_tables(data: dict[str, Any], vehicle: Any, fmu_dir: Path) -> list[str]:
     """For native FMUs, give every wheelset of ``vehicle`` (a :class:`~.vehicle.Vehicle` at its values) on
@@ -30,15 +33,17 @@ def as_law_tables(data: dict[str, Any], vehicle: Any, fmu_dir: Path) -> list[str
     the names of the wheelsets given one."""
     if not is_native(fmu_dir):
         return []
+    owns = {name: data["instances"][name].setdefault("parameters", {}) for name in vehicle.wheelsets}
+    if not any({**data.get("parameters", {}), **own}.get("contact_model") == PROFILE for own in owns.values()):
+        return []  # the units' default is the conicity model (tested): the profile law is not imported
     from bogie_core.wheelrail.settings import parameter_defaults
 
     contact = parameter_defaults()  # the contact parameters, which the vehicle's values do not type
     given = []
-    for name in vehicle.wheelsets:
-        own = data["instances"][name].setdefault("parameters", {})
+    for name, own in owns.items():
         set_here = {**data.get("parameters", {}), **own}
         values = {**vehicle.values[name], **contact, **{k: v for k, v in set_here.items() if k in contact}}
-        if values["contact_model"] != "profile" or values["contact_table"]:
+        if values["contact_model"] != PROFILE or values["contact_table"]:
             continue
         law = _law(name, values, own)
         own.update({"contact_table": str(cached_law_table(law.to_csv_text())), "l_0": law.l_0, "r_0": law.r_0})

@@ -61,7 +61,9 @@ class PointTask:
 
 #: modules a point imports on its first run (the native law tables, the compiled loop, the FMUs'
 #: model descriptions, the BLAS limit, the build check): :func:`preload` imports them before workers fork
-POINT_MODULES = ("bogie_cosim.scenario.native_contact", "bogie_core.wheelrail.settings", "bogie_core.irregularity",
+#: (not the profile contact law, ``bogie_core.wheelrail.settings``: only a point on the profile model
+#: imports it, about 20 ms)
+POINT_MODULES = ("bogie_cosim.scenario.native_contact", "bogie_core.irregularity",
                  "orchestrator.kernel.blocks", "bogie_native.provenance", "fmpy.validation", "lxml.etree",
                  "defusedxml.ElementTree", "numpy.random", "threadpoolctl")
 
