@@ -30,8 +30,10 @@ from pathlib import Path
 from typing import Any
 
 from orchestrator.errors import ConfigError
+from orchestrator.slave import FmuDescription
 
 from ..output.files import write_json
+from ..output.fmu_builds import build_record
 from ..output.progress import ProgressBar
 from ..output.provenance import inputs_provenance, versions
 from ..scenario.load import Scenario, check_values, checked_alone, is_real, load_scenario, read_with_includes
@@ -141,10 +143,28 @@ class SweepRunner:
     def base_scenarios(self) -> list[Scenario]:
         """The base scenarios the points start from (the sweep's, and any a point names), each with the
         sweep's fixed changes: sweep.json records their resolved parameters; a point adds its swept
-        values (results.csv)."""
-        files = dict.fromkeys(str(p.scenario or self.sweep.scenario) for p in self.points) or [str(self.sweep.scenario)]
-        with contextlib.redirect_stderr(io.StringIO()):  # track warnings: the workers say them
-            return [load_scenario(f, fmu_dir=self.fmu_dir, changes=self.sweep.fixed) for f in files]
+        values (results.csv). Loaded once."""
+        if getattr(self, "_bases", None) is None:
+            files = (dict.fromkeys(str(p.scenario or self.sweep.scenario) for p in self.points)
+                     or [str(self.sweep.scenario)])
+            with contextlib.redirect_stderr(io.StringIO()):  # track warnings: the workers say them
+                self._bases = [load_scenario(f, fmu_dir=self.fmu_dir, changes=self.sweep.fixed) for f in files]
+        return self._bases
+
+    def read_fmus(self) -> None:
+        """Before the workers start: read the model descriptions of the base scenarios' FMUs and whether
+        they were built from these sources (:func:`~bogie_cosim.output.fmu_builds.build_record`), which
+        sweep.json records. Forked workers inherit both, instead of each reading them again for its
+        first point (about 25 ms per worker). A scenario or FMU that cannot be read is left to the
+        axes' check and to the points, which report it."""
+        try:
+            bases = self.base_scenarios()
+        except Exception:  # reported by the axes' check, with the axis named
+            return
+        for scenario in bases:
+            for inst in scenario.system.instances.values():
+                with contextlib.suppress(Exception):
+                    build_record(inst.fmu, FmuDescription(inst.fmu).identifier)
 
     def validate(self, between: Callable[[], None] = lambda: None) -> None:
         """Check the scenario of every value of every axis (the other axes at their first value) in this
@@ -279,6 +299,8 @@ class SweepRunner:
         t0 = time.perf_counter()
         outcome = SweepOutcome(len(self.points))
         own = backend is None
+        if own:
+            self.read_fmus()
         backend = make_backend(self.scheduler, self.workers) if own else backend
         outcome.backend = backend.description
         records: list[dict[str, Any]] = []
