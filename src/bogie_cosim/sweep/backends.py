@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import gc
 import logging
 import multiprocessing
 import os
@@ -75,6 +76,12 @@ class LocalProcesses:
             os.environ.setdefault(key, value)
         if START_METHOD == "fork":
             preload()
+            # the objects alive now, nearly all those of the modules imported (numpy, fmpy, this package:
+            # about 40 000), go to the collector's permanent generation: neither a worker's collections
+            # nor this process's final one at exit traverse them again (the exit took 60-120 ms more),
+            # and the workers' copies stay shared. Any of them that became cyclic garbage later would
+            # not be collected: they are modules and what the runner holds for the sweep's length.
+            gc.freeze()
         return ProcessPoolExecutor(self.slots, mp_context=multiprocessing.get_context(START_METHOD),
                                    initializer=_init_worker, initargs=(os.getpid(),))
 
