@@ -179,6 +179,7 @@ class SweepRunner:
         seen: set[tuple] = set()
         base: Scenario | None = None
         merged = None
+        alone: dict[tuple[str, ...], bool] = {}  # an axis's paths -> its values are checked alone
         for a in self.sweep.axes:
             for row in a.values:
                 values = {**first, **dict(zip(a.paths, row))}
@@ -190,7 +191,9 @@ class SweepRunner:
                 changes = {**self.sweep.fixed, **values}
                 try:
                     with contextlib.redirect_stderr(io.StringIO()):  # track warnings: the workers say them
-                        if base is not None and all(map(is_real, row)) and checked_alone(base, a.paths):
+                        if base is not None and a.paths not in alone:
+                            alone[a.paths] = checked_alone(base, a.paths)
+                        if base is not None and alone[a.paths] and all(map(is_real, row)):
                             merged = merged if merged is not None else read_with_includes(Path(self.sweep.scenario))
                             check_values(self.sweep.scenario, changes, merged)
                         else:
