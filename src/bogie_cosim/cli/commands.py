@@ -9,8 +9,10 @@ stub with its help line.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import gc
 import importlib
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 
 COMMANDS: dict[str, tuple[str, str]] = {
     "build": ("build", "build the FMUs: pythonfmu (fmus/) and native C (fmus/native/)"),
@@ -55,12 +57,29 @@ def add_command(sub: argparse._SubParsersAction, name: str) -> argparse.Argument
     return p
 
 
+@contextlib.contextmanager
+def collection_paused() -> Iterator[None]:
+    """The cyclic garbage collector off while a command's modules are imported (numpy, fmpy, this
+    package: about 40 000 objects that live as long as the process, which the collector would
+    otherwise traverse about 90 times on the way, 15-20 ms of every start); on again afterwards,
+    also after an import that failed, unless it was off before."""
+    was = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was:
+            gc.enable()
+
+
 def register_commands(sub: argparse._SubParsersAction, argv: Sequence[str]) -> None:
     """Register every command: the one named in ``argv`` in full, the others as help-only stubs."""
     chosen = next((a for a in argv if not a.startswith("-")), None)  # the top level has flags only
     module = COMMANDS[chosen][0] if chosen in COMMANDS else None
     if module is not None:
-        importlib.import_module(f"{__package__}.{module}").register(sub)
+        with collection_paused():
+            imported = importlib.import_module(f"{__package__}.{module}")
+        imported.register(sub)
     for name, (owner, _) in COMMANDS.items():
         if owner != module:
             add_command(sub, name)
