@@ -16,6 +16,7 @@ Both backends offer the same small interface (``submit``, ``wait_any``,
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import ctypes
 import gc
@@ -43,6 +44,17 @@ DASK_WORKER_TIMEOUT_S = 60.0
 #: docs/sweeps.md), else spawned.
 START_METHOD = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
 SINGLE_THREADED_BLAS = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
+def _frozen_at_exit() -> None:
+    """At this process's exit (after the other exit handlers), move every object to the collector's
+    permanent generation: the interpreter's final collection then skips the 40 000 or so objects of
+    numpy, fmpy and this package, which made a sweep's exit after its last row 60-120 ms longer. The
+    objects are freed as the modules are torn down, as before."""
+    gc.freeze()
+
+
+atexit.register(_frozen_at_exit)  # registered first, so it runs after the handlers registered later
 
 
 class WorkerLost(RuntimeError):
@@ -76,12 +88,6 @@ class LocalProcesses:
             os.environ.setdefault(key, value)
         if START_METHOD == "fork":
             preload()
-            # the objects alive now, nearly all those of the modules imported (numpy, fmpy, this package:
-            # about 40 000), go to the collector's permanent generation: neither a worker's collections
-            # nor this process's final one at exit traverse them again (the exit took 60-120 ms more),
-            # and the workers' copies stay shared. Any of them that became cyclic garbage later would
-            # not be collected: they are modules and what the runner holds for the sweep's length.
-            gc.freeze()
         return ProcessPoolExecutor(self.slots, mp_context=multiprocessing.get_context(START_METHOD),
                                    initializer=_init_worker, initargs=(os.getpid(),))
 
