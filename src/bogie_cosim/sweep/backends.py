@@ -92,13 +92,15 @@ class LocalProcesses:
                                    initializer=_init_worker, initargs=(os.getpid(),))
 
     def submit(self, task: PointTask) -> Any:
-        future = self._pool.submit(self._fn, task)
+        with stop_signals_blocked():  # a submission may fork the workers
+            future = self._pool.submit(self._fn, task)
         future.generation = self._generation
         return future
 
     def submit_chunk(self, tasks: list[PointTask]) -> Any:
         """One future for ``tasks`` run in turn by one worker; its result is their records' list."""
-        future = self._pool.submit(run_chunk, self._fn, tasks)
+        with stop_signals_blocked():
+            future = self._pool.submit(run_chunk, self._fn, tasks)
         future.generation = self._generation
         return future
 
@@ -123,6 +125,12 @@ class LocalProcesses:
             for proc in list(processes.values()):
                 proc.terminate()
         self._pool.shutdown(wait=not abort, cancel_futures=True)
+        manager = getattr(self._pool, "_executor_manager_thread", None) if abort else None
+        if manager is not None:
+            # the pool's manager thread closes its wake-up pipe when it ends; at the interpreter's exit,
+            # concurrent.futures writes to the pipes of the threads still listed, and one closing just
+            # then gave "Exception ignored ... Bad file descriptor" after the one-line error
+            manager.join(timeout=5.0)
 
 
 #: prctl option: the signal the kernel sends a process when its parent dies (Linux)
@@ -152,6 +160,26 @@ def _watch_parent(parent_pid: int, period_s: float = 0.25) -> None:
     _exit_now(signal.SIGTERM, None)
 
 
+#: the signals that stop a worker: blocked while the pool forks, unblocked once the worker handles them
+STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM}
+
+
+@contextlib.contextmanager
+def stop_signals_blocked():
+    """:data:`STOP_SIGNALS` held back in this thread meanwhile (delivered after): a worker forked then
+    starts with them blocked, so one that arrives before the worker has set its own handlers
+    (:func:`_init_worker`) waits for them instead of running the runner's (whose KeyboardInterrupt
+    the worker printed as "Exception ignored ..." when the sweep stopped while it was starting)."""
+    if not hasattr(signal, "pthread_sigmask"):
+        yield
+        return
+    before = signal.pthread_sigmask(signal.SIG_BLOCK, STOP_SIGNALS)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, before)
+
+
 def _exit_now(signum: int, frame: Any) -> None:
     """SIGTERM in a worker (its runner died, or stops it): remove the FMUs this process extracted and
     exit at once, without running more Python (the signal may arrive inside an FMU's step), so a worker
@@ -169,6 +197,8 @@ def _init_worker(parent_pid: int | None = None) -> None:
     runner's BLAS was started with."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _exit_now)
+    if hasattr(signal, "pthread_sigmask"):  # forked with them blocked (stop_signals_blocked)
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, STOP_SIGNALS)
     if parent_pid is not None:
         die_with_parent(parent_pid)
     from orchestrator import single_threaded_blas
