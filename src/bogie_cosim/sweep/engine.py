@@ -30,11 +30,13 @@ from pathlib import Path
 from typing import Any
 
 from orchestrator.errors import ConfigError
+from orchestrator.slave import FmuDescription
 
 from ..output.files import write_json
+from ..output.fmu_builds import build_record
 from ..output.progress import ProgressBar
 from ..output.provenance import inputs_provenance, versions
-from ..scenario.load import Scenario, load_scenario
+from ..scenario.load import Scenario, check_values, checked_alone, is_real, load_scenario, read_with_includes
 from ..scenario.record import scenario_record
 from .backends import Backend, WorkerLost, make_backend
 from .definition import LINEAR_METRICS, Point, Sweep
@@ -141,19 +143,43 @@ class SweepRunner:
     def base_scenarios(self) -> list[Scenario]:
         """The base scenarios the points start from (the sweep's, and any a point names), each with the
         sweep's fixed changes: sweep.json records their resolved parameters; a point adds its swept
-        values (results.csv)."""
-        files = dict.fromkeys(str(p.scenario or self.sweep.scenario) for p in self.points) or [str(self.sweep.scenario)]
-        with contextlib.redirect_stderr(io.StringIO()):  # track warnings: the workers say them
-            return [load_scenario(f, fmu_dir=self.fmu_dir, changes=self.sweep.fixed) for f in files]
+        values (results.csv). Loaded once."""
+        if getattr(self, "_bases", None) is None:
+            files = (dict.fromkeys(str(p.scenario or self.sweep.scenario) for p in self.points)
+                     or [str(self.sweep.scenario)])
+            with contextlib.redirect_stderr(io.StringIO()):  # track warnings: the workers say them
+                self._bases = [load_scenario(f, fmu_dir=self.fmu_dir, changes=self.sweep.fixed) for f in files]
+        return self._bases
+
+    def read_fmus(self) -> None:
+        """Before the workers start: read the model descriptions of the base scenarios' FMUs and whether
+        they were built from these sources (:func:`~bogie_cosim.output.fmu_builds.build_record`), which
+        sweep.json records. Forked workers inherit both, instead of each reading them again for its
+        first point (about 25 ms per worker). A scenario or FMU that cannot be read is left to the
+        axes' check and to the points, which report it."""
+        try:
+            bases = self.base_scenarios()
+        except Exception:  # reported by the axes' check, with the axis named
+            return
+        for scenario in bases:
+            for inst in scenario.system.instances.values():
+                with contextlib.suppress(Exception):
+                    build_record(inst.fmu, FmuDescription(inst.fmu).identifier)
 
     def validate(self, between: Callable[[], None] = lambda: None) -> None:
-        """Load the scenario of every value of every axis (the other axes at their first value) in this
+        """Check the scenario of every value of every axis (the other axes at their first value) in this
         process, before any row is written: an unknown key or a bad value stops the sweep with one line.
         (Combinations of valid values that fail, e.g. a step that does not divide the stop time, fail
-        as their points, in results.csv.) ``between`` is called after each load (the workers' window
-        is refilled meanwhile)."""
+        as their points, in results.csv.) The first values are loaded in full; another value of an
+        axis whose paths :func:`~bogie_cosim.scenario.load.checked_alone` admits (real numbers at
+        drive-unit parameters) is checked by the load's rules for it alone
+        (:func:`~bogie_cosim.scenario.load.check_values`), any other in a full load. ``between`` is
+        called after each check (the workers' window is refilled meanwhile)."""
         first = {p: a.values[0][i] for a in self.sweep.axes for i, p in enumerate(a.paths)}
         seen: set[tuple] = set()
+        base: Scenario | None = None
+        merged = None
+        alone: dict[tuple[str, ...], bool] = {}  # an axis's paths -> its values are checked alone
         for a in self.sweep.axes:
             for row in a.values:
                 values = {**first, **dict(zip(a.paths, row))}
@@ -162,9 +188,17 @@ class SweepRunner:
                     continue
                 seen.add(key)
                 label = ", ".join(f"{p}={v}" for p, v in zip(a.paths, row))
+                changes = {**self.sweep.fixed, **values}
                 try:
                     with contextlib.redirect_stderr(io.StringIO()):  # track warnings: the workers say them
-                        load_scenario(self.sweep.scenario, fmu_dir=self.fmu_dir, changes={**self.sweep.fixed, **values})
+                        if base is not None and a.paths not in alone:
+                            alone[a.paths] = checked_alone(base, a.paths)
+                        if base is not None and alone[a.paths] and all(map(is_real, row)):
+                            merged = merged if merged is not None else read_with_includes(Path(self.sweep.scenario))
+                            check_values(self.sweep.scenario, changes, merged)
+                        else:
+                            scenario = load_scenario(self.sweep.scenario, fmu_dir=self.fmu_dir, changes=changes)
+                            base = scenario if base is None else base
                 except ValueError as e:
                     raise ConfigError(f"sweep axis {a.name!r} ({label})", str(e)) from None
                 between()
@@ -268,6 +302,8 @@ class SweepRunner:
         t0 = time.perf_counter()
         outcome = SweepOutcome(len(self.points))
         own = backend is None
+        if own:
+            self.read_fmus()
         backend = make_backend(self.scheduler, self.workers) if own else backend
         outcome.backend = backend.description
         records: list[dict[str, Any]] = []
