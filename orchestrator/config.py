@@ -23,28 +23,31 @@ MAX_CONFIG_BYTES = 4 * 1024 * 1024
 MAX_DEPTH = 32
 
 
-def read_regular_file(path: str | Path, max_bytes: int, key: str | None = None, links: bool = True) -> bytes:
+def read_regular_file(path: str | Path, max_bytes: int, key: str | None = None,
+                      link_refusal: str | None = None) -> bytes:
     """The bytes of ``path``, a regular file of at most ``max_bytes``; else :class:`ConfigError` naming
-    ``key`` (default: the path). A FIFO, device or directory is refused without being opened for
-    reading (a FIFO would block, ``/dev/zero`` never ends). With ``links=False`` a symbolic link is
-    refused too: it is checked before the open and, where the platform has ``O_NOFOLLOW``, by the open
-    itself (no window in which the link could be swapped in)."""
+    ``key`` (default: the path; another key is followed by the path where the file cannot be opened).
+    A FIFO, device or directory is refused without being opened for reading (a FIFO would block,
+    ``/dev/zero`` never ends). With ``link_refusal`` (its message) a symbolic link is refused too: it
+    is checked before the open and, where the platform has ``O_NOFOLLOW``, by the open itself (no
+    window in which a link could be swapped in)."""
+    where = "" if key is None or key == str(path) else f"{path}: "
     key = key or str(path)
     flags = os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0)
-    if not links:
+    if link_refusal is not None:
         try:
             link = stat.S_ISLNK(os.lstat(path).st_mode)
         except OSError as e:
-            raise ConfigError(key, f"cannot read the file ({e.strerror})") from None
+            raise ConfigError(key, f"{where}cannot read the file ({e.strerror})") from None
         if link:
-            raise ConfigError(key, f"{path} is a symbolic link; give the file itself")
+            raise ConfigError(key, link_refusal)
         flags |= getattr(os, "O_NOFOLLOW", 0)
     try:
         fd = os.open(path, flags)
     except OSError as e:
-        if not links and e.errno == errno.ELOOP:  # became a link after the check
-            raise ConfigError(key, f"{path} is a symbolic link; give the file itself") from None
-        raise ConfigError(key, f"cannot read the file ({e.strerror})") from None
+        if link_refusal is not None and e.errno == errno.ELOOP:  # became a link after the check
+            raise ConfigError(key, link_refusal) from None
+        raise ConfigError(key, f"{where}cannot read the file ({e.strerror})") from None
     try:
         st = os.fstat(fd)
         if not stat.S_ISREG(st.st_mode):

@@ -66,7 +66,8 @@ def test_a_link_is_followed_unless_refused(tmp_path):
     (tmp_path / "link").symlink_to(tmp_path / "f")
     assert read_regular_file(tmp_path / "link", 100) == b"data"
     with pytest.raises(ConfigError, match=r"link: .*link is a symbolic link; give the file itself"):
-        read_regular_file(tmp_path / "link", 100, key="link", links=False)
+        read_regular_file(tmp_path / "link", 100, key="link",
+                          link_refusal=f"{tmp_path / 'link'} is a symbolic link; give the file itself")
 
 
 @pytest.mark.skipif(not hasattr(os, "O_NOFOLLOW"), reason="no O_NOFOLLOW here")
@@ -86,4 +87,4 @@ def test_a_link_swapped_in_after_the_check_is_refused_by_the_open(tmp_path, monk
 
     monkeypatch.setattr(C.os, "lstat", lstat_then_swap)
     with pytest.raises(ConfigError, match="is a symbolic link; give the file itself"):
-        read_regular_file(path, 100, key="carried", links=False)
+        read_regular_file(path, 100, key="carried", link_refusal=f"{path} is a symbolic link; give the file itself")

@@ -17,7 +17,6 @@ import hashlib
 import os
 import re
 import shutil
-import stat
 import zipfile
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -28,7 +27,6 @@ from bogie_core.resource_files import CARRIED, FILE_PARAMETERS, names_file
 from bogie_core.track import MAX_TRACK_BYTES
 from bogie_fmu_base.archives import replacing
 from orchestrator.config import read_regular_file
-from orchestrator.errors import ConfigError
 from orchestrator.system import System
 
 from .record import descriptions
@@ -68,13 +66,8 @@ class Carried:
 def read_carried(path: str, key: str) -> bytes:
     """The bytes of the regular file ``path`` (the value of ``key``); ConfigError naming both for a
     symbolic link, a FIFO, a device, a directory, a missing or too large file. Never blocks."""
-    try:
-        link = stat.S_ISLNK(os.lstat(path).st_mode)
-    except OSError as e:
-        raise ConfigError(key, f"{path}: cannot carry it into the FMU ({e.strerror})") from None
-    if link:
-        raise ConfigError(key, f"{path} is a symbolic link; give the file itself to carry it into the FMU")
-    return read_regular_file(path, MAX_CARRIED_BYTES, key, links=False)  # and none swapped in meanwhile
+    return read_regular_file(path, MAX_CARRIED_BYTES, key, link_refusal=f"{path} is a symbolic link; give the file "
+                                                                         "itself to carry it into the FMU")
 
 
 def _file_name(path: str) -> str:
