@@ -190,7 +190,7 @@ def default_track_length(data: dict[str, Any]) -> float:
     """Distance run at the highest speed over the run, plus ``TRACK_MARGIN`` (m); 1000 m if unknown."""
     sim = data.get("simulation", {}) if isinstance(data.get("simulation"), dict) else {}
     v, stop, start = _max_speed(data), sim.get("stop"), sim.get("start", 0.0)
-    if v is None or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in (stop, start)):
+    if v is None or not all(is_real(x) for x in (stop, start)):
         return 1000.0
     return math.ceil(v * max(float(stop) - float(start), 0.0) + TRACK_MARGIN)
 
