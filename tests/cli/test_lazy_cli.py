@@ -6,7 +6,7 @@ import subprocess
 import sys
 
 HEAVY = ("numpy", "scipy", "fmpy", "matplotlib", "pythonfmu", "bogie_core", "orchestrator.execution",
-         "bogie_cosim.cli.run", "bogie_cosim.reproduce")
+         "bogie_cosim.cli.run", "bogie_cosim.reproduce", "importlib.metadata")
 
 PROBE = """
 import contextlib, io, json, sys

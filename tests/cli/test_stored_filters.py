@@ -15,7 +15,7 @@ import pytest
 from scipy import signal
 
 from bogie_core import assessment as A
-from bogie_cosim.run.filters import StoredSections
+from bogie_cosim.run.filters import StoredSections, scipy_version
 
 ROOT = Path(__file__).resolve().parents[2]
 #: what differs between two runs of the same scenario
@@ -117,3 +117,33 @@ def test_a_second_run_imports_no_scipy_signal_and_assesses_the_same(tmp_path, na
     assert a["track_shift_force_2m_max_kN"] and a["instability_rms_max_kN"]  # both filters ran
     assert a == b
     assert (tmp_path / "a" / "results.csv").read_bytes() == (tmp_path / "b" / "results.csv").read_bytes()
+
+
+def test_the_key_names_the_installed_scipy_version():
+    """The version read from scipy's version.py (no scipy import) is the installed distribution's."""
+    from importlib import metadata
+
+    import scipy
+
+    assert StoredSections(Path("unused")).key(20.0, "low", 200.0).count(
+        f"scipy {metadata.version('scipy')} numpy {np.__version__}") == 1
+    assert scipy_version() == metadata.version("scipy") == scipy.__version__
+
+
+def test_without_a_version_file_the_metadata_names_scipy(tmp_path, monkeypatch):
+    """A scipy whose version.py holds no literal (or none at all) is named by its metadata."""
+    from importlib import metadata, util
+
+    fake = tmp_path / "scipy"
+    fake.mkdir()
+    (fake / "__init__.py").write_text("")
+    (fake / "version.py").write_text("from ._build import version\n")
+    real = util.find_spec
+
+    def find_spec(name, *args):
+        return util.spec_from_file_location("scipy", fake / "__init__.py") if name == "scipy" else real(name, *args)
+
+    monkeypatch.setattr(util, "find_spec", find_spec)
+    assert scipy_version() == metadata.version("scipy")
+    (fake / "version.py").write_text('"""doc"""\nversion = "9.8.7rc1"\nfull_version = version\n')
+    assert scipy_version() == "9.8.7rc1"

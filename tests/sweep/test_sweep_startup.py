@@ -121,7 +121,8 @@ print(json.dumps([record["status"], sorted(set(sys.modules) - before)]))
 
 def test_preload_imports_what_a_point_needs(tmp_path, scenarios, native_dir):
     """After :func:`preload` (before workers fork), a native point imports none of the package's
-    modules, numpy's, fmpy's or the XML parsers': each forked worker inherits them."""
+    modules, numpy's, fmpy's or the XML parsers': each forked worker inherits them. Nor does it import
+    ``importlib.metadata`` (about 25 ms of each worker's first point with the version lookup)."""
     import json
     import subprocess
     import sys
@@ -131,5 +132,6 @@ def test_preload_imports_what_a_point_needs(tmp_path, scenarios, native_dir):
     status, new = json.loads(done.stdout.strip().splitlines()[-1])
     assert status == "ok"
     ours = [m for m in new if m.split(".")[0] in {"bogie_cosim", "bogie_core", "bogie_native", "orchestrator",
-                                                   "numpy", "fmpy", "lxml", "defusedxml", "threadpoolctl"}]
+                                                   "numpy", "fmpy", "lxml", "defusedxml", "threadpoolctl",
+                                                   "importlib", "email"}]
     assert ours == []

@@ -38,11 +38,22 @@ def build_parser(argv: Sequence[str] = ()) -> argparse.ArgumentParser:
                      epilog="The documents cited in the help texts and messages (docs/model.md, docs/sweeps.md, "
                             "fmus/README.md, ...) are installed with the package: bogie-cosim docs TOPIC prints one "
                             "(bogie-cosim docs lists them).")
-    parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}",
-                        help="print the version and exit")
+    parser.add_argument("--version", action=_VersionAction, help="print the version and exit")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     register_commands(sub, argv)
     return parser
+
+
+class _VersionAction(argparse.Action):
+    """``--version``: the installed version, looked up only when asked (``importlib.metadata`` costs
+    about 30 ms of every command's start-up)."""
+
+    def __init__(self, option_strings: Sequence[str], dest: str = argparse.SUPPRESS, help: str | None = None):
+        super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None) -> None:
+        print(f"{parser.prog} {_version()}")  # on stdout, as argparse's "version" action
+        parser.exit()
 
 
 def _version() -> str:

@@ -13,12 +13,13 @@ does not hold its key and well-formed sections, is not used (the design is made 
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import os
+import re
 import stat
 import tempfile
-from importlib import metadata
 from pathlib import Path
 
 import numpy as np
@@ -58,7 +59,7 @@ class StoredSections(Sections):
         self._run = run_in if run_in is not None else section_filter()
         self._designs: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         self._states: dict[bytes, np.ndarray] = {}
-        self._versions = f"scipy {_version('scipy')} numpy {np.__version__}"
+        self._versions = f"scipy {scipy_version()} numpy {np.__version__}"
 
     def key(self, cutoff: float | tuple[float, float], btype: str, fs: float) -> str:
         """What a design depends on: its arguments, the layout and the versions of scipy and numpy."""
@@ -121,9 +122,26 @@ class StoredSections(Sections):
             pass  # a cache that cannot be written: the design is made again next time
 
 
-def _version(package: str) -> str:
+#: the version literal of scipy's generated ``scipy/version.py`` (``version = "1.17.1"``)
+_VERSION_LINE = re.compile(r"""^version\s*(?::\s*str\s*)?=\s*['"]([^'"]+)['"]""", re.MULTILINE)
+
+
+def scipy_version() -> str:
+    """The installed scipy's version without importing scipy or ``importlib.metadata`` (about 25 ms of a
+    run's first assessment): the literal of the package's ``version.py``, else the installed
+    distribution's metadata, else "unknown"."""
+    import importlib.util
+
+    with contextlib.suppress(ImportError, ValueError, OSError, AttributeError, TypeError):
+        spec = importlib.util.find_spec("scipy")
+        if spec is not None and spec.origin:
+            found = _VERSION_LINE.search(Path(spec.origin).with_name("version.py").read_text(encoding="utf-8"))
+            if found:
+                return found.group(1)
+    from importlib import metadata
+
     try:
-        return metadata.version(package)
+        return metadata.version("scipy")
     except metadata.PackageNotFoundError:
         return "unknown"
 
