@@ -8,8 +8,12 @@ wall time, and CPU of the process and its workers. The runs alternate (older, 2 
 then again), and the load (``uptime``) is printed with each. It prints the ratios asked of a sweep:
 older / this with 2 workers, and this on 1 worker / on 2; beside them the machine's capacity at that
 moment (two independent CPU-bound processes against one; 2.0 on two idle cores, measured after each
-repeat), which bounds the second ratio. On a loaded machine the CPU ratio (of the process and its
-workers, medians) is the steadier figure; it is printed beside the wall ratio. Each checkout
+repeat), which bounds the second ratio. Beside the command's ratio it prints the runner's own (from
+reading the FMUs to the last row: sweep.json's ``elapsed_s``), the start-up outside it, and the
+ratio the command would reach were its start-up only the floor of any Python process that steps
+FMUs through fmpy (the interpreter and ``import numpy, fmpy``, timed here). On a loaded machine the
+CPU ratio (of the process and its workers, medians) is the steadier figure; it is printed beside the
+wall ratio. Each checkout
 sweeps its own copy of the scenario (the scenario files' format may differ between them). The rows
 of the two checkouts are compared (equal, apart from the timing columns).
 
@@ -21,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import json
 import os
 import resource
 import subprocess
@@ -68,6 +73,23 @@ def sweep(tree: Path | None, fmu_dir: Path, sweep_file: Path, workers: int, out:
     return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
+def elapsed(out: Path) -> float:
+    """The runner's own time of the sweep in ``out`` (sweep.json's last run), s."""
+    return float(json.loads((out / "sweep.json").read_text())["runs"][-1]["elapsed_s"])
+
+
+def floor() -> float:
+    """Wall time of the interpreter with numpy and fmpy imported (BLAS on one thread, as a sweep's), s:
+    the least start-up of a Python process that steps FMUs through fmpy (best of 5)."""
+    env = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
+    best = float("inf")
+    for _ in range(5):
+        t = time.perf_counter()
+        subprocess.run([sys.executable, "-c", "import numpy, fmpy"], check=True, env=env)
+        best = min(best, time.perf_counter() - t)
+    return best
+
+
 def rows(out: Path) -> dict[str, dict[str, str]]:
     with open(out / "results.csv", newline="") as fh:
         lines = [line for line in fh if not line.startswith("#")]
@@ -92,6 +114,8 @@ def main() -> int:
     print(f"{args.points} points x {args.stop:g} s, paper bogie, native FMUs, f_y 1-8 Hz; {os.cpu_count()} CPUs")
     walls: dict[str, list[float]] = {k: [] for k in cases}
     cpus: dict[str, list[float]] = {k: [] for k in cases}
+    runner: dict[str, list[float]] = {k: [] for k in cases}
+    floors: list[float] = []
     with tempfile.TemporaryDirectory(prefix="bench_points_") as tmp:
         sweep_files = {label: definition(Path(tmp) / f"points{k}.toml", args.points, args.stop,
                                          SCENARIO if tree is None else tree / SCENARIO.relative_to(ROOT))
@@ -105,10 +129,12 @@ def main() -> int:
                 wall, cpu = sweep(tree, fmu_dir, sweep_files[label], workers, out)
                 walls[label].append(wall)
                 cpus[label].append(cpu)
+                runner[label].append(elapsed(out))
                 seen[label] = rows(out)
                 print(f"  {label:18s} {wall:7.2f} s wall {cpu:7.2f} s CPU ({wall / args.points * 1e3:6.1f} ms per "
-                      f"point)   before: {load_before}")
+                      f"point), runner {runner[label][-1]:5.2f} s   before: {load_before}")
             caps.append(capacity())
+            floors.append(floor())
             this = walls["this, 2 workers"][-1]
             older = (f"older / this, 2 workers {walls['older, 2 workers'][-1] / this:.2f}x; "
                      if args.against else "")
@@ -126,6 +152,11 @@ def main() -> int:
               f"{c['older, 2 workers'] / c['this, 2 workers']:.2f}x")
     print(f"this, 1 worker / 2 workers: {w['this, 1 worker'] / w['this, 2 workers']:.2f}x (target >= 1.6x); "
           f"machine capacity: {median(caps):.2f}x (2 CPU-bound processes against 1, after each repeat)")
+    e1, e2, f = median(runner["this, 1 worker"]), median(runner["this, 2 workers"]), median(floors)
+    print(f"  the runner alone (FMUs read, workers, points, rows): {e1:.2f} / {e2:.2f} s = {e1 / e2:.2f}x; "
+          f"start-up and exit outside it: {w['this, 1 worker'] - e1:.2f} and {w['this, 2 workers'] - e2:.2f} s")
+    print(f"  with a start-up of only the interpreter and `import numpy, fmpy` ({f:.2f} s): "
+          f"{(f + e1) / (f + e2):.2f}x")
     return 0
 
 

@@ -173,4 +173,7 @@ class Manipulator(Protocol):
         A manipulator may also have ``quiet_until(n, t_of) -> int | None``: the first tick after n
         at which it may write other values (None: never). Without it, the compiled loop
         (:mod:`orchestrator.kernel`) calls ``before_step`` before every macro step, as the Python loop does.
+        And it may have ``block_values(n, end, t_of) -> ndarray | None``: the values ``before_step``
+        would write at each tick n .. end - 1 (rows, one column per index), which depend on the tick
+        alone; the compiled loop then writes them itself, without ending its block at each tick.
         """

@@ -74,6 +74,20 @@ class ScheduledChange:
             m += 1
         return m
 
+    def block_values(self, n: int, end: int, t_of) -> np.ndarray | None:
+        """The values :meth:`before_step` writes into its signals before each tick n .. end - 1, as
+        rows of a float64 array (the compiled loop writes them itself), where it writes at each of
+        them: during a ramp (after its end, its final value); None before the ramp's start and once
+        it has ended (where :meth:`quiet_until` lets the block run on)."""
+        spec = self.spec
+        if not self._ramp or not spec.start <= t_of(n) < spec.start + spec.duration:
+            return None
+        t = np.array([t_of(m) for m in range(n, end)])
+        ramping = t < spec.start + spec.duration
+        values = np.where(ramping, spec.from_value + (spec.to_value - spec.from_value) * (t - spec.start)
+                          / spec.duration, spec.to_value)  # ScheduledChangeSpec.value's arithmetic
+        return np.ascontiguousarray(np.broadcast_to(values[:, None], (t.size, self._idx.size)), dtype=np.float64)
+
     def before_step(self, n: int, t: float, signals: np.ndarray) -> None:
         spec = self.spec
         if t < spec.start:

@@ -59,7 +59,7 @@ def load_library(path: str) -> ctypes.CDLL:
     if lib.bc_abi() != ABI:
         raise ValueError(f"{path} has another layout than this binding")
     lib.bc_run.restype = _I
-    lib.bc_run.argtypes = [_P, _I, _I, _P, _I, _I, ctypes.c_double, ctypes.c_double, _I, _I, _P, _I, _P]
+    lib.bc_run.argtypes = [_P, _I, _I, _P, _I, _I, ctypes.c_double, ctypes.c_double, _I, _I, _P, _I, _P, _I, _P, _P]
     lib.bc_gather_inputs.restype = None
     lib.bc_gather_inputs.argtypes = [_P, _P, _I, _I]
     return lib
@@ -226,17 +226,30 @@ class KernelLoop:
         c.x, c.product = g.x.ctypes.data, g.product.ctypes.data
         c.dgemv, c.dgemv_int64 = (self._dgemv or (0, False))[0], int((self._dgemv or (0, False))[1])
 
-    def run(self, t0: float, h: float, n_first: int, n_steps: int, rows: np.ndarray | None, resume: int = -1) -> int:
+    def run(self, t0: float, h: float, n_first: int, n_steps: int, rows: np.ndarray | None, resume: int = -1,
+            writes: tuple[np.ndarray, np.ndarray] | None = None) -> int:
         """Macro steps n_first .. n_first + n_steps - 1 from t = t0 + n h (s); the signals after each
         into the rows of ``rows`` (n_steps x n_sig, or None). Returns the steps done; ``outcome`` says
         why it stopped early. ``resume`` >= 0: the first step goes on after that slave's doStep, which
-        asked to terminate the simulation (the slaves before it have taken the step)."""
+        asked to terminate the simulation (the slaves before it have taken the step). ``writes``:
+        (signal indices, values n_steps x their number), row j written into the signals before step j
+        (a later index of the same signal wins)."""
         if rows is not None and (rows.dtype != np.float64 or not rows.flags.c_contiguous
                                  or rows.shape[1] != self.n_sig or rows.shape[0] < n_steps):
             raise ValueError("rows must be a contiguous float64 array of n_steps x n_sig")
+        n_writes, at, values = 0, None, None
+        if writes is not None:
+            at, values = writes
+            if (at.dtype != np.int64 or values.dtype != np.float64 or not at.flags.c_contiguous
+                    or not values.flags.c_contiguous or values.shape != (n_steps, at.size)
+                    or (at.size and not 0 <= int(at.min()) <= int(at.max()) < self.n_sig)):
+                raise ValueError("writes must be int64 signal indices and contiguous float64 values of "
+                                 "n_steps x their number")
+            n_writes, at, values = at.size, at.ctypes.data, values.ctypes.data
         done = self.lib.bc_run(self._c, len(self.slaves), int(self.gauss_seidel), self.stacked.ctypes.data,
                                self.n_sig, self.n_outputs, t0, h, n_first, n_steps,
-                               None if rows is None else rows.ctypes.data, resume, ctypes.byref(self.outcome))
+                               None if rows is None else rows.ctypes.data, resume, ctypes.byref(self.outcome),
+                               n_writes, at, values)
         out = self.outcome
         typed = self._typed[out.slave] if out.what == STATUS and out.function in (SET, GET) else None
         out.typed_failure = typed.failure(out.function == SET, out.status) if typed is not None else None

@@ -3,7 +3,9 @@
 Between blocks, the same things happen as between macro steps of the Python loop: manipulators
 write their inputs, observers see the signals after each step, progress is reported, a latched
 interrupt ends the run. A block ends where a manipulator may write new values (its
-``quiet_until``; before every step for one without it), at each progress report, and after
+``quiet_until``; before every step for one without it) unless it gives the values of the block's
+ticks (``block_values``, as a ramp does: the compiled loop writes them before each step), at each
+progress report, and after
 :data:`BLOCK_STEPS` steps, so an interrupt waits at most one block. The implicit loop also stops
 before a step that needs new Jacobians or that a retry must take: the Python step takes that one
 (with its observers, as in the Python loop) and the blocks go on after it.
@@ -26,15 +28,36 @@ from .implicit_loop import REBUILD, REQUESTED, RETRY, ImplicitLoop
 BLOCK_STEPS = 256
 
 
-def _block_end(manipulators: Sequence, n: int, t_of: Callable[[int], float]) -> int | None:
-    """The first tick after n at which a manipulator may write new values (None: none will)."""
+def _block_end(manipulators: Sequence, n: int, t_of: Callable[[int], float], skip: Sequence[bool] = ()) -> int | None:
+    """The first tick after n at which a manipulator may write new values (None: none will); those
+    marked in ``skip`` are left out."""
     ends = []
-    for m in manipulators:
+    for k, m in enumerate(manipulators):
+        if k < len(skip) and skip[k]:
+            continue
         quiet = getattr(m, "quiet_until", None)
         end = n + 1 if quiet is None else quiet(n, t_of)
         if end is not None:
             ends.append(end)
     return min(ends) if ends else None
+
+
+def _tabled(manipulators: Sequence, indices: Sequence[Sequence[int]], n: int, end: int,
+            t_of: Callable[[int], float]) -> tuple[list[bool], tuple[np.ndarray, np.ndarray] | None]:
+    """Which manipulators give the values they write at ticks n .. end - 1 (``block_values``) and,
+    for those, the loop's writes: (signal indices, values), in the manipulators' order. A manipulator
+    that does not is left to end the block (:func:`_block_end`); none is tabled if one of them writes
+    a signal that another, untabled one writes too (their order at each tick would be lost)."""
+    tables = [getattr(m, "block_values", None) for m in manipulators]
+    values = [None if f is None or not len(ix) else f(n, end, t_of) for f, ix in zip(tables, indices, strict=True)]
+    tabled = [v is not None for v in values]
+    if not any(tabled):
+        return tabled, None
+    mine = {i for ix, t in zip(indices, tabled, strict=True) if t for i in ix}
+    if any(not t and mine.intersection(ix) for ix, t in zip(indices, tabled, strict=True)):
+        return [False] * len(tabled), None
+    at = np.array([i for ix, t in zip(indices, tabled, strict=True) if t for i in ix], dtype=np.int64)
+    return tabled, (at, np.ascontiguousarray(np.hstack([v for v in values if v is not None])))
 
 
 def observe(observers: Sequence, n_first: int, times: np.ndarray, rows: np.ndarray, live: np.ndarray | None) -> None:
@@ -67,16 +90,20 @@ def run_blocks(sim, loop: KernelLoop | ImplicitLoop, observers: Sequence, progre
         return t0 + m * h
 
     n = sim._done
+    kernel = isinstance(loop, KernelLoop)  # the implicit loop takes no writes: a tick per block while they change
     while n < steps:
         for m in sim.manipulators:
             m.before_step(n, t_of(n), signals)
         end = min(steps, n + len(rows))
-        quiet = _block_end(sim.manipulators, n, t_of)
-        if quiet is not None:
-            end = min(end, quiet)
         if progress is not None:
             end = min(end, (n // every + 1) * every)
-        k = loop.run(t0, h, n, end - n, rows)
+        tabled, writes = _tabled(sim.manipulators, sim.layout.manipulated, n, end, t_of) if kernel else ([], None)
+        quiet = _block_end(sim.manipulators, n, t_of, tabled)
+        if quiet is not None and quiet < end:
+            end = quiet
+            if writes is not None:  # the tabled values of the shorter block
+                writes = writes[0], np.ascontiguousarray(writes[1][:end - n])
+        k = loop.run(t0, h, n, end - n, rows, **({} if writes is None else {"writes": writes}))
         outcome = loop.outcome
         _sync_times(loop, n, k, outcome, t_of)
         implicit = isinstance(loop, ImplicitLoop)

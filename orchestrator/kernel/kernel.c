@@ -203,17 +203,23 @@ static int macro_step(const bc_slave *slaves, int64_t n_slaves, int64_t gauss_se
  * Run macro steps n_first .. n_first + n_steps - 1 (t = t0 + n h); after each, copy the signals
  * (n_sig of them) into the next row of ``rows`` (n_steps x n_sig, or NULL). Returns the steps done.
  * With resume >= 0 the first step goes on after that slave's doStep (see macro_step).
+ * Before step j, the manipulators' values of row j of ``writes`` (n_steps x n_writes) go into the
+ * signals at ``write_at`` (in that order: a later one of the same signal wins), as the manipulators
+ * write them before each step of the Python loop.
  */
 int64_t bc_run(const bc_slave *slaves, int64_t n_slaves, int64_t gauss_seidel, double *stacked, int64_t n_sig,
                int64_t n_outputs, double t0, double h, int64_t n_first, int64_t n_steps, double *rows,
-               int64_t resume, bc_outcome *out)
+               int64_t resume, bc_outcome *out, int64_t n_writes, const int64_t *write_at, const double *writes)
 {
     memset(out, 0, sizeof *out);
-    /* whether stacked is finite at each step's start: checked here, then the outputs after every step
-       (the loop stops on a non-finite one) and the other signals stay as they are within the call */
-    const int64_t finite_start = bc_all_finite(stacked, 2 * n_sig);
+    /* whether stacked is finite at each step's start: checked here (with the values written), then the
+       outputs after every step (the loop stops on a non-finite one); the other signals stay as they
+       are within the call, or take the written values */
+    const int64_t finite_start = bc_all_finite(stacked, 2 * n_sig)
+                                 && (!n_writes || bc_all_finite(writes, n_steps * n_writes));
     for (int64_t j = 0; j < n_steps; ++j) {
         double t = t0 + (double)(n_first + j) * h;
+        for (int64_t i = 0; i < n_writes; ++i) stacked[write_at[i]] = writes[j * n_writes + i];
         if (macro_step(slaves, n_slaves, gauss_seidel, stacked, n_sig, t, h, j ? -1 : resume, finite_start, out))
             break;
         int finite = 1;

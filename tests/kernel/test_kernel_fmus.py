@@ -28,16 +28,19 @@ def compiled():
         pytest.skip(str(e))
 
 
-def _both(system: System) -> tuple[tuple, tuple, int]:
-    """(records of the compiled loop, of the Python loop, macro steps the compiled loop did)."""
+def _both(system: System, calls: list | None = None) -> tuple[tuple, tuple, int]:
+    """(records of the compiled loop, of the Python loop, macro steps the compiled loop did); each
+    call of the compiled loop is appended to ``calls``."""
     out = []
     done = 0
     run = KernelLoop.run
 
-    def counting(self, *args):
+    def counting(self, *args, **kw):
         nonlocal done
-        k = run(self, *args)
+        k = run(self, *args, **kw)
         done += k
+        if calls is not None:
+            calls.append(k)
         return k
 
     for enabled in (True, False):
@@ -74,6 +77,28 @@ def test_the_paper_bogie_runs_bit_identically(request, scenarios, kind, algorith
     assert done == sc.system.steps  # the compiled loop did every macro step
     _assert_same(fast, slow)
     assert fast[3]["wheelset_front.y"] > 0  # the bogie moved
+
+
+@pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
+def test_a_speed_ramp_runs_bit_identically_in_blocks(scenarios, native_dir, algorithm):
+    """The speed ramps from 200 to 150 km/h over 0.6 s of a 1 s run: the compiled loop writes the
+    ramp's values before each step itself, in blocks, and the records equal the Python loop's, whose
+    manipulator writes them before each step."""
+    sc = load_scenario(scenarios / "paper_bogie.toml", ["simulation.stop=1.0", f"simulation.algorithm=\"{algorithm}\"",
+                                                         "speed = {from_kmh = 200.0, to_kmh = 150.0, start_s = 0.2, "
+                                                         "duration_s = 0.6}"], fmu_dir=native_dir)
+    calls: list[int] = []
+    fast, slow, done = _both(sc.system, calls)
+    assert done == sc.system.steps and len(calls) < sc.system.steps // 20  # blocks, not a call per ramp tick
+    _assert_same(fast, slow)
+    steady = load_scenario(scenarios / "paper_bogie.toml", ["simulation.stop=1.0", "speed.kmh = 200.0",
+                                                            f"simulation.algorithm=\"{algorithm}\""],
+                           fmu_dir=native_dir)
+    kernel.ENABLED = True
+    rec = MemoryRecorder()
+    with Simulation(steady.system) as sim:
+        sim.run([rec])
+    assert rec.values.shape == fast[1].shape and not np.array_equal(rec.values, fast[1])  # the ramp acted
 
 
 @pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])

@@ -8,6 +8,7 @@ import os
 import signal
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import orchestrator.kernel as kernel
@@ -28,9 +29,9 @@ def calls(monkeypatch):
     seen: list[tuple[int, int]] = []
     run = KernelLoop.run
 
-    def counting(self, t0, h, n_first, n_steps, rows, resume=-1):
+    def counting(self, t0, h, n_first, n_steps, rows, resume=-1, writes=None):
         seen.append((n_first, n_steps))
-        return run(self, t0, h, n_first, n_steps, rows, resume)
+        return run(self, t0, h, n_first, n_steps, rows, resume, writes)
 
     monkeypatch.setattr(KernelLoop, "run", counting)
     return seen
@@ -93,17 +94,44 @@ def test_a_non_finite_output_ends_both_loops_alike(mock_lib, calls, algorithm):
     assert "b.x" not in str(error) and "output x = nan" in str(error) and error.result.steps_done == 411
 
 
-@pytest.mark.parametrize("kind,duration", [("step", 0.0), ("ramp", 0.5)])
-def test_a_manipulator_splits_the_block_where_it_acts(mock_lib, calls, kind, duration):
+@pytest.mark.parametrize("algorithm", ["jacobi", "gauss-seidel"])
+@pytest.mark.parametrize("kind,duration", [("step", 0.0), ("ramp", 0.5), ("ramp", 3.5)])
+def test_a_manipulator_splits_the_block_where_it_acts(mock_lib, calls, algorithm, kind, duration):
+    """A step or a ramp starts a block at its first tick; a ramp's values are then written by the
+    compiled loop before each step (block_values), so it splits no block while it ramps: the records
+    equal the Python loop's, which writes them before each step, bit for bit."""
     # a's input u is fed by c.x; the manipulated input is der(u) of a (its connection has no chain)
     change = ScheduledChangeSpec(kind, "a.der(u)", 2.0, duration, 0.0, 3.0)
-    fast, _ = _same(mock_lib, "gauss-seidel", manipulators=[change])
+    fast, _ = _same(mock_lib, algorithm, manipulators=[change])
     starts = [n for n, _ in calls]
     assert 200 in starts  # a block starts at the tick of t = 2.0 s
-    if kind == "ramp":
-        assert all(n in starts for n in range(200, 250))  # one step per block while it ramps
-    else:
-        assert len(calls) <= STEPS // blocks.BLOCK_STEPS + 3  # and only there
+    assert len(calls) <= STEPS // blocks.BLOCK_STEPS + 3  # and only there
+    assert fast[2].steps_done == STEPS
+    x = fast[0]["c.x"]
+    if kind == "ramp":  # the ramp moved the signals (not only the step's final value at its end)
+        ramp_only = _run(mock_lib, algorithm, True, manipulators=[ScheduledChangeSpec("step", "a.der(u)", 2.0, 0.0,
+                                                                                        0.0, 3.0)])[0]["c.x"]
+        assert not np.array_equal(x, ramp_only)
+
+
+@pytest.mark.parametrize("algorithm", ["jacobi", "gauss-seidel"])
+@pytest.mark.parametrize("fail,nan", [({"b": (230, DO_STEP, 3)}, None), ({"a": (230, SET, 3)}, None),
+                                      (None, {"b": 231})])
+def test_a_failure_while_a_ramp_acts_ends_both_loops_alike(mock_lib, calls, algorithm, fail, nan):
+    """A failing call or a non-finite output in the middle of a ramp's block: the same records, error
+    and step count as the Python loop (whose manipulator wrote the same values before each step)."""
+    change = ScheduledChangeSpec("ramp", "a.der(u)", 2.0, 1.0, 0.0, 3.0)
+    fast, _ = _same(mock_lib, algorithm, fail=fail, nan=nan, manipulators=[change])
+    assert isinstance(fast[2], SimulationFailed) and fast[2].result.steps_done in (230, 231)
+    assert len(calls) <= 4  # the ramp ran in the block that failed
+
+
+def test_a_ramp_and_a_step_on_the_same_input_keep_their_order(mock_lib, calls):
+    """Two manipulators of one input, the second a step that ends within the ramp: the Python loop
+    lets the later one win at each tick, and so does the compiled one (the ramp is not tabled then)."""
+    ramp = ScheduledChangeSpec("ramp", "a.der(u)", 2.0, 2.0, 0.0, 3.0)
+    step = ScheduledChangeSpec("step", "a.der(u)", 2.5, 0.0, 0.0, -1.0)
+    fast, _ = _same(mock_lib, "gauss-seidel", manipulators=[ramp, step])
     assert fast[2].steps_done == STEPS
 
 
