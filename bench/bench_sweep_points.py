@@ -5,7 +5,8 @@ The sweep is the paper bogie with native FMUs, ``--points`` points (default 200)
 (default 2 s) over the drives' f_y (log grid 1–8 Hz), ``--no-plots``. Each measurement is a fresh
 ``python -m bogie_cosim.cli sweep`` process (start-up, probe, workers, points, results.csv):
 wall time, and CPU of the process and its workers. The runs alternate (older, 2 workers, 1 worker,
-then again), and the load (``uptime``) is printed with each. It prints the ratios asked of a sweep:
+then again), and the load (``uptime``) is printed with each. It prints the ratios asked of a sweep
+(the median of the repeats' ratios, with their range):
 older / this with 2 workers, and this on 1 worker / on 2; beside them the machine's capacity at that
 moment (two independent CPU-bound processes against one; 2.0 on two idle cores, measured after each
 repeat), which bounds the second ratio. Beside the command's ratio it prints the runner's own (from
@@ -143,20 +144,25 @@ def main() -> int:
         print(f"  after: {uptime()}")
     first = next(iter(seen.values()))
     print("rows of all cases equal (timing columns apart):", all(v == first for v in seen.values()))
-    w = {k: median(v) for k, v in walls.items()}
-    c = {k: median(v) for k, v in cpus.items()}
-    print(f"medians of {args.repeat} repeat(s):")
+    def ratios(a: list[float], b: list[float]) -> str:
+        """The median of the repeats' ratios a / b and their range."""
+        r = [x / y for x, y in zip(a, b, strict=True)]
+        return f"{median(r):.2f}x ({min(r):.2f}-{max(r):.2f})"
+
+    one, two = "this, 1 worker", "this, 2 workers"
+    print(f"medians of the {args.repeat} repeat(s)' ratios (their range):")
     if args.against:
-        print(f"older / this, 2 workers: {w['older, 2 workers'] / w['this, 2 workers']:.2f}x (target >= 3x); "
-              f"CPU (process and workers) {c['older, 2 workers']:.2f} / {c['this, 2 workers']:.2f} s = "
-              f"{c['older, 2 workers'] / c['this, 2 workers']:.2f}x")
-    print(f"this, 1 worker / 2 workers: {w['this, 1 worker'] / w['this, 2 workers']:.2f}x (target >= 1.6x); "
-          f"machine capacity: {median(caps):.2f}x (2 CPU-bound processes against 1, after each repeat)")
-    e1, e2, f = median(runner["this, 1 worker"]), median(runner["this, 2 workers"]), median(floors)
-    print(f"  the runner alone (FMUs read, workers, points, rows): {e1:.2f} / {e2:.2f} s = {e1 / e2:.2f}x; "
-          f"start-up and exit outside it: {w['this, 1 worker'] - e1:.2f} and {w['this, 2 workers'] - e2:.2f} s")
-    print(f"  with a start-up of only the interpreter and `import numpy, fmpy` ({f:.2f} s): "
-          f"{(f + e1) / (f + e2):.2f}x")
+        older = "older, 2 workers"
+        print(f"older / this, 2 workers: {ratios(walls[older], walls[two])} (target >= 3x); CPU (process and "
+              f"workers) {ratios(cpus[older], cpus[two])}")
+    print(f"this, 1 worker / 2 workers: {ratios(walls[one], walls[two])} (target >= 1.6x); machine capacity "
+          f"{median(caps):.2f}x ({min(caps):.2f}-{max(caps):.2f}; 2 CPU-bound processes against 1, after each repeat)")
+    print(f"  the runner alone (FMUs read, workers, points, rows): {ratios(runner[one], runner[two])}; start-up and "
+          f"exit outside it: {median([w - e for w, e in zip(walls[one], runner[one], strict=True)]):.2f} and "
+          f"{median([w - e for w, e in zip(walls[two], runner[two], strict=True)]):.2f} s")
+    floored = [(f + e1) / (f + e2) for f, e1, e2 in zip(floors, runner[one], runner[two], strict=True)]
+    print(f"  with a start-up of only the interpreter and `import numpy, fmpy` ({median(floors):.2f} s): "
+          f"{median(floored):.2f}x ({min(floored):.2f}-{max(floored):.2f})")
     return 0
 
 
