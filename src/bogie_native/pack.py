@@ -162,8 +162,11 @@ def compile_binary(sources: Path, name: str, out: Path, compiler: str = "cc", wi
         # -s: the static mingw CRT carries debug info naming the toolchain's folders; a DLL ships without it
         cmd = [compiler, *flags, "-shared", "-static-libgcc", "-s", f"-I{sources}", *files, "-o", str(out)]
     else:
-        cmd = [compiler, *flags, "-fPIC", "-shared", "-fvisibility=hidden", f"-I{sources}", *files, "-o",
-               str(out), "-lm"]
+        # -Bsymbolic: the FMU's own calls of its exported functions (the FMI 3.0 calls over the FMI 2.0
+        # ones, Model Exchange's variables) bind to its own definitions, never to another FMU's or the
+        # host's functions of the same name in the process's global scope
+        cmd = [compiler, *flags, "-fPIC", "-shared", "-fvisibility=hidden", "-Wl,-Bsymbolic", f"-I{sources}", *files,
+               "-o", str(out), "-lm"]
     out.parent.mkdir(parents=True, exist_ok=True)
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0 or proc.stderr.strip():
