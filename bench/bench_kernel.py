@@ -6,8 +6,9 @@ shared: the wall clock counts the other processes too), with the load average be
 
 1. **Master**: the same loaded simulation stepped by the compiled loop and by the Python loop
    (``orchestrator.kernel.ENABLED``), per simulated second of stepping (initialisation apart): the
-   native paper bogie (Gauss–Seidel 5 ms) and locomotive 1 (Gauss–Seidel 2 ms; the implicit-hermite
-   coupling at 5 ms, its implicit_block), bare and with the observers of ``bogie-cosim run`` (peaks,
+   native paper bogie (Gauss–Seidel 5 ms; also with a speed ramp from 250 to 150 km/h over 9 s, whose
+   values the compiled loop writes before each step) and locomotive 1 (Gauss–Seidel 2 ms; the
+   implicit-hermite coupling at 5 ms, its implicit_block), bare and with the observers of ``bogie-cosim run`` (peaks,
    track-shift assessment, ranges) plus a CSV of every 10 ms. Targets: ≥ 5× and ≥ 8× (bare, Gauss–Seidel).
 2. **libcosim** (if libcosimpy is installed): the paper bogie's SSP with native FMUs, both masters
    recording every output at every step (libcosim's file observer, our CSV), 10 s. Target ≥ 3×.
@@ -54,7 +55,9 @@ CASES = {"paper bogie, GS 5 ms": (SCENARIO, 10.0, ["simulation.step=0.005"], 5.0
          "locomotive 1, GS 2 ms": (ROOT / "scenarios" / "locomotive1.toml", 4.0,
                                    ['simulation.algorithm="gauss-seidel"', "simulation.step=0.002"], 8.0),
          "locomotive 1, hermite 5 ms": (ROOT / "scenarios" / "locomotive1.toml", 4.0,
-                                        ['simulation.algorithm="implicit-hermite"', "simulation.step=0.005"], None)}
+                                        ['simulation.algorithm="implicit-hermite"', "simulation.step=0.005"], None),
+         "paper bogie, ramp, GS 5 ms": (SCENARIO, 10.0, ["simulation.step=0.005", "speed = {from_kmh = 250.0, "
+                                                          "to_kmh = 150.0, start_s = 0.5, duration_s = 9.0}"], None)}
 
 
 def _observers(sim: Simulation, vehicle: Vehicle, speed: float | None, csv: Path) -> list:
@@ -68,9 +71,9 @@ IN_C = [0.0, 0]
 
 def _count_in_c() -> None:
     for loop in (KernelLoop, ImplicitLoop):
-        def timed(self, *args, run=loop.run):
+        def timed(self, *args, run=loop.run, **kw):
             t0 = time.process_time()
-            k = run(self, *args)
+            k = run(self, *args, **kw)
             IN_C[0] += time.process_time() - t0
             IN_C[1] += k
             return k
