@@ -1,10 +1,12 @@
 """The native runtime's fast arithmetic gives the bits of its plain loops.
 
 The step matrix product runs four rows at a time (SSE2, or the same order in plain C without it) and
-the sub-steps' port shift sums only its non-zero columns; both keep every sum's terms and order, so a
-build with ``BN_REFERENCE_ARITHMETIC`` (one row at a time, every column) or ``BN_NO_SSE2`` must write
-the same results.csv bytes as the shipped build, over a coupled run of the paper bogie (sub-stepped
-wheelsets, derivative chains, inputs that change every step).
+the sub-steps' port shift sums only its non-zero columns, and the matrix products of the step
+matrices (``bn_matmul``) sum eight or two columns at once (SSE2); all keep every sum's terms and
+order, so a build with ``BN_REFERENCE_ARITHMETIC`` (one row at a time, every column) or ``BN_NO_SSE2``
+must write the same results.csv bytes as the shipped build, over a coupled run of the paper bogie
+(sub-stepped wheelsets, derivative chains, inputs that change every step), also with a speed ramp
+(new step matrices at every step).
 """
 
 from __future__ import annotations
@@ -41,18 +43,25 @@ def _rebuilt(native_dir: Path, out: Path, define: str) -> Path:
     return out
 
 
-def _csv(fmu_dir: Path, path: Path) -> bytes:
-    sc = load_scenario(ROOT / "scenarios" / "paper_bogie.toml", ["simulation.stop=1.0", "output.interval=0.005"],
+#: a speed ramp through the flange's range: new step matrices (matrix exponentials, their products) at every step
+RAMP = "speed = {from_kmh = 320.0, to_kmh = 120.0, start_s = 0.1, duration_s = 0.8}"
+
+
+def _csv(fmu_dir: Path, path: Path, ramp: bool = False) -> bytes:
+    sc = load_scenario(ROOT / "scenarios" / "paper_bogie.toml", ["simulation.stop=1.0", "output.interval=0.005",
+                                                                 *([RAMP, "instances.wheelset_front.parameters.y0 = 0.006"]
+                                                                   if ramp else [])],
                        fmu_dir=fmu_dir)
     with Simulation(sc.system) as sim:
         sim.run([CsvRecorder(path)])
     return path.read_bytes()
 
 
+@pytest.mark.parametrize("ramp", [False, True])
 @pytest.mark.parametrize("define", ["BN_REFERENCE_ARITHMETIC", "BN_NO_SSE2"])
-def test_fast_paths_write_the_bits_of_the_plain_loops(native_dir, tmp_path, define):
-    shipped = _csv(native_dir, tmp_path / "shipped.csv")
-    plain = _csv(_rebuilt(native_dir, tmp_path / "plain", define), tmp_path / "plain.csv")
+def test_fast_paths_write_the_bits_of_the_plain_loops(native_dir, tmp_path, define, ramp):
+    shipped = _csv(native_dir, tmp_path / "shipped.csv", ramp)
+    plain = _csv(_rebuilt(native_dir, tmp_path / "plain", define), tmp_path / "plain.csv", ramp)
     rows = shipped.decode().splitlines()
     assert len(rows) == 202 and len(set(rows[1:])) == 201  # 1 s at 5 ms: the signals move at every step
     assert plain == shipped

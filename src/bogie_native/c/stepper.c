@@ -22,14 +22,50 @@
 #endif
 
 /* ---- small dense linear algebra (row-major) ---------------------------------------------------- */
+/* C = A B (n x k times k x m; C must not overlap A or B). Each C[i][j] is the sum over l = 0 .. k - 1 in
+   order, from 0.0, of A[i][l] B[l][j]. With SSE2 eight (then two) columns of a row are summed at once in
+   registers, each lane with the same operations in the same order as the plain loop. */
 void bn_matmul(int n, int k, int m, const double *A, const double *B, double *C)
 {
+#if BN_SSE2
+    const int wide = m - m % 8, pairs = m - m % 2;
+    for (int i = 0; i < n; i++) {
+        const double *a = A + i * k;
+        double *c = C + i * m;
+        for (int j = 0; j < wide; j += 8) {
+            __m128d s0 = _mm_setzero_pd(), s1 = s0, s2 = s0, s3 = s0;
+            for (int l = 0; l < k; l++) {
+                const __m128d x = _mm_set1_pd(a[l]);
+                const double *b = B + l * m + j;
+                s0 = _mm_add_pd(s0, _mm_mul_pd(x, _mm_loadu_pd(b)));
+                s1 = _mm_add_pd(s1, _mm_mul_pd(x, _mm_loadu_pd(b + 2)));
+                s2 = _mm_add_pd(s2, _mm_mul_pd(x, _mm_loadu_pd(b + 4)));
+                s3 = _mm_add_pd(s3, _mm_mul_pd(x, _mm_loadu_pd(b + 6)));
+            }
+            _mm_storeu_pd(c + j, s0);
+            _mm_storeu_pd(c + j + 2, s1);
+            _mm_storeu_pd(c + j + 4, s2);
+            _mm_storeu_pd(c + j + 6, s3);
+        }
+        for (int j = wide; j < pairs; j += 2) {
+            __m128d s0 = _mm_setzero_pd();
+            for (int l = 0; l < k; l++) s0 = _mm_add_pd(s0, _mm_mul_pd(_mm_set1_pd(a[l]), _mm_loadu_pd(B + l * m + j)));
+            _mm_storeu_pd(c + j, s0);
+        }
+        for (int j = pairs; j < m; j++) {
+            double s0 = 0.0;
+            for (int l = 0; l < k; l++) s0 += a[l] * B[l * m + j];
+            c[j] = s0;
+        }
+    }
+#else
     for (int i = 0; i < n; i++)
         for (int j = 0; j < m; j++) {
             double s = 0.0;
             for (int l = 0; l < k; l++) s += A[i * k + l] * B[l * m + j];
             C[i * m + j] = s;
         }
+#endif
 }
 
 static void matvec(int n, int m, const double *A, const double *x, double *y)
