@@ -5,7 +5,8 @@ run, medians of interleaved repeats, in CPU seconds of the process that steps (t
 shared: the wall clock counts the other processes too), with the load average before and after:
 
 1. **Master**: the same loaded simulation stepped by the compiled loop and by the Python loop
-   (``orchestrator.kernel.ENABLED``), per simulated second of stepping (initialisation apart): the
+   (``orchestrator.kernel.ENABLED``), per simulated second of stepping (initialisation apart, after
+   an untimed run of each case, which builds and checks the compiled loop that the later runs reuse): the
    native paper bogie (Gauss–Seidel 5 ms; also with a speed ramp from 250 to 150 km/h over 9 s, whose
    values the compiled loop writes before each step) and locomotive 1 (Gauss–Seidel 2 ms; the
    implicit-hermite coupling at 5 ms, its implicit_block), bare and with the observers of ``bogie-cosim run`` (peaks,
@@ -117,6 +118,11 @@ def master(quick: bool, dirs: list[Path], only: list[str] | None = None) -> None
                                                                                        csv)}, sim)
             times: dict[tuple[Path, str, bool], list[float]] = {}
             in_c = {d: [0.0, 0] for d in dirs}
+            for _, cases, sim in runs.values():  # untimed: the compiled loop's first build and its checks
+                for observers in cases.values():
+                    for compiled in (True, False):
+                        _cpu_per_simulated_s(sim, observers(), compiled)
+            IN_C[:] = [0.0, 0]
             for _ in range(2 if quick else 5):
                 for d, (_, cases, sim) in runs.items():
                     for what, observers in cases.items():
