@@ -1,10 +1,11 @@
 """The native runtime's fast arithmetic gives the bits of its plain loops.
 
-The step matrix product runs four rows at a time (SSE2, or the same order in plain C without it) and
+The step matrix product runs four rows at a time (AVX or SSE2, or the same order in plain C without them) and
 the sub-steps' port shift sums only its non-zero columns, and the matrix products of the step
 matrices (``bn_matmul``) sum eight or two columns at once (SSE2); all keep every sum's terms and
-order, so a build with ``BN_REFERENCE_ARITHMETIC`` (one row at a time, every column) or ``BN_NO_SSE2``
-must write the same results.csv bytes as the shipped build, over a coupled run of the paper bogie
+order, so a build with ``BN_REFERENCE_ARITHMETIC`` (one row at a time, every column), ``BN_NO_SSE2`` or
+``BN_NO_AVX`` (the product in SSE2 registers where the shipped build takes AVX's on a processor that
+has them) must write the same results.csv bytes as the shipped build, over a coupled run of the paper bogie
 (sub-stepped wheelsets, derivative chains, inputs that change every step), also with a speed ramp
 (new step matrices at every step).
 """
@@ -58,7 +59,7 @@ def _csv(fmu_dir: Path, path: Path, ramp: bool = False) -> bytes:
 
 
 @pytest.mark.parametrize("ramp", [False, True])
-@pytest.mark.parametrize("define", ["BN_REFERENCE_ARITHMETIC", "BN_NO_SSE2"])
+@pytest.mark.parametrize("define", ["BN_REFERENCE_ARITHMETIC", "BN_NO_SSE2", "BN_NO_AVX"])
 def test_fast_paths_write_the_bits_of_the_plain_loops(native_dir, tmp_path, define, ramp):
     shipped = _csv(native_dir, tmp_path / "shipped.csv", ramp)
     plain = _csv(_rebuilt(native_dir, tmp_path / "plain", define), tmp_path / "plain.csv", ramp)

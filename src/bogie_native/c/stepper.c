@@ -21,6 +21,21 @@
 #define BN_SSE2 0
 #endif
 
+/* The step matrix product in AVX registers where the processor and the system have them (checked once
+   when the library loads), with GCC or clang on x86-64; BN_NO_AVX leaves it to SSE2. */
+#if BN_SSE2 && defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__)) && !defined(BN_NO_AVX)
+#define BN_AVX 1
+#include <immintrin.h>
+static int bn_avx;
+__attribute__((constructor)) static void bn_detect_avx(void)
+{
+    __builtin_cpu_init();
+    bn_avx = __builtin_cpu_supports("avx");
+}
+#else
+#define BN_AVX 0
+#endif
+
 /* ---- small dense linear algebra (row-major) ---------------------------------------------------- */
 /* C = A B (n x k times k x m; C must not overlap A or B). Each C[i][j] is the sum over l = 0 .. k - 1 in
    order, from 0.0, of A[i][l] B[l][j]. With SSE2 eight (then two) columns of a row are summed at once in
@@ -634,11 +649,40 @@ static int step_with_events(bn_stepper *s, double *z, double *x, int *region, do
 /* res = T vec, four rows at a time, with four partial sums per row: column j in sum j mod 4, the last
    cols mod 4 columns in sum 0, then (s0 + s1) + (s2 + s3). A step's cost is mostly this product: four
    rows with four sums each are sixteen independent additions in flight, where one row's sums would wait
-   on each other. Every row's arithmetic and its order are the same with SSE2, without it (BN_NO_SSE2) and
-   in the plain row-by-row loop (BN_REFERENCE_ARITHMETIC), so all three give the same bits. */
+   on each other. Every row's arithmetic and its order are the same with AVX (a panel's four rows in one
+   register), with SSE2 (two registers), without either (BN_NO_SSE2) and in the plain row-by-row loop
+   (BN_REFERENCE_ARITHMETIC), so all of them give the same bits. */
+#if BN_AVX
+__attribute__((target("avx"))) static void product_rows_avx(int rows, int cols, const double *T, const double *vec,
+                                                           double *res)
+{
+    int tail = cols - cols % 4;
+    for (int b = 0; b < rows; b += 4) {
+        const double *p = T + b * cols;
+        __m256d a0 = _mm256_setzero_pd(), a1 = a0, a2 = a0, a3 = a0; /* sum j mod 4 of rows b .. b + 3 */
+        int j = 0;
+        for (; j < tail; j += 4) {
+            const double *q = p + 4 * j;
+            a0 = _mm256_add_pd(a0, _mm256_mul_pd(_mm256_loadu_pd(q), _mm256_broadcast_sd(vec + j)));
+            a1 = _mm256_add_pd(a1, _mm256_mul_pd(_mm256_loadu_pd(q + 4), _mm256_broadcast_sd(vec + j + 1)));
+            a2 = _mm256_add_pd(a2, _mm256_mul_pd(_mm256_loadu_pd(q + 8), _mm256_broadcast_sd(vec + j + 2)));
+            a3 = _mm256_add_pd(a3, _mm256_mul_pd(_mm256_loadu_pd(q + 12), _mm256_broadcast_sd(vec + j + 3)));
+        }
+        for (; j < cols; j++)
+            a0 = _mm256_add_pd(a0, _mm256_mul_pd(_mm256_loadu_pd(p + 4 * j), _mm256_broadcast_sd(vec + j)));
+        _mm256_storeu_pd(res + b, _mm256_add_pd(_mm256_add_pd(a0, a1), _mm256_add_pd(a2, a3)));
+    }
+}
+#endif
 #if BN_SSE2
 static void product_rows(int rows, int cols, const double *T, const double *vec, double *res)
 {
+#if BN_AVX
+    if (bn_avx) {
+        product_rows_avx(rows, cols, T, vec, res);
+        return;
+    }
+#endif
     int tail = cols - cols % 4;
     for (int b = 0; b < rows; b += 4) {
         const double *p = T + b * cols;
