@@ -5,9 +5,9 @@ write their inputs, observers see the signals after each step, progress is repor
 interrupt ends the run. A block ends where a manipulator may write new values (its
 ``quiet_until``; before every step for one without it) unless it gives the values of the block's
 ticks (``block_values``, as a ramp does: the compiled loop writes them before each step), at each
-progress report, and after :data:`BLOCK_STEPS` steps, so an interrupt waits at most one block. The implicit loop also stops
-before a step that needs new Jacobians or that a retry must take: the Python step takes that one
-(with its observers, as in the Python loop) and the blocks go on after it.
+progress report, and after :data:`BLOCK_STEPS` steps, so an interrupt waits at most one block.
+The implicit loop also stops before a step that needs new Jacobians or that a retry must take: the
+Python step takes that one (with its observers, as in the Python loop) and the blocks go on after it.
 
 Observers that take blocks (``takes_blocks``) get each block at once (``observe_block``); if any
 does not, every observer sees every step in turn, in the Python loop's order.
