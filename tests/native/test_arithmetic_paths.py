@@ -49,10 +49,10 @@ RAMP = "speed = {from_kmh = 320.0, to_kmh = 120.0, start_s = 0.1, duration_s = 0
 
 
 def _csv(fmu_dir: Path, path: Path, ramp: bool = False) -> bytes:
-    sc = load_scenario(ROOT / "scenarios" / "paper_bogie.toml", ["simulation.stop=1.0", "output.interval=0.005",
-                                                                 *([RAMP, "instances.wheelset_front.parameters.y0 = 0.006"]
-                                                                   if ramp else [])],
-                       fmu_dir=fmu_dir)
+    changes = ["simulation.stop=1.0", "output.interval=0.005"]
+    if ramp:
+        changes += [RAMP, "instances.wheelset_front.parameters.y0 = 0.006"]
+    sc = load_scenario(ROOT / "scenarios" / "paper_bogie.toml", changes, fmu_dir=fmu_dir)
     with Simulation(sc.system) as sim:
         sim.run([CsvRecorder(path)])
     return path.read_bytes()
