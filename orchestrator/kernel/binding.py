@@ -48,8 +48,8 @@ class BcOutcome(ctypes.Structure):
     typed_failure: TypedFailure | None = None
 
 
-#: the ABI of kernel.c the binding was written for (its bc_abi()): 5, the typed ports
-ABI = 1000 * ctypes.sizeof(BcSlave) + ctypes.sizeof(BcOutcome) + 1000000 * 5 + 100000000 * ctypes.sizeof(BcTyped)
+#: the ABI of kernel.c the binding was written for (its bc_abi()): 6, the manipulators' writes in bc_run
+ABI = 1000 * ctypes.sizeof(BcSlave) + ctypes.sizeof(BcOutcome) + 1000000 * 6 + 100000000 * ctypes.sizeof(BcTyped)
 
 
 def load_library(path: str) -> ctypes.CDLL:

@@ -362,6 +362,6 @@ static int get_typed(const bc_slave *s)
 /* The ABI of this file, checked by the binding before use. */
 int64_t bc_abi(void)
 {
-    return 1000 * (int64_t)sizeof(bc_slave) + (int64_t)sizeof(bc_outcome) + 1000000 * 5
+    return 1000 * (int64_t)sizeof(bc_slave) + (int64_t)sizeof(bc_outcome) + 1000000 * 6
            + 100000000 * (int64_t)sizeof(bc_typed);
 }
